@@ -1,0 +1,87 @@
+//! Source files on disk: the CLI's implementation of the elaborator's `SourceLoader`.
+//!
+//! Keeps every file it read (path and text) so that diagnostics can show any of them, and so that
+//! watch mode knows which files a scene depends on.
+
+use sdfc_ir::SourceLoader;
+use sdfc_syntax::FileId;
+use std::path::{Path, PathBuf};
+
+/// Largest source file sdfc reads.
+pub const MAX_SOURCE_BYTES: u64 = 16 * 1024 * 1024;
+
+pub struct SourceFile {
+    /// As shown in diagnostics.
+    pub name: String,
+    /// Canonical path, `None` for stdin.
+    pub path: Option<PathBuf>,
+    pub text: String,
+}
+
+#[derive(Default)]
+pub struct Files {
+    pub files: Vec<SourceFile>,
+}
+
+impl Files {
+    pub fn add(&mut self, name: String, path: Option<PathBuf>, text: String) -> FileId {
+        self.files.push(SourceFile { name, path, text });
+        FileId(self.files.len() as u32 - 1)
+    }
+
+    pub fn get(&self, id: FileId) -> &SourceFile {
+        &self.files[id.0 as usize]
+    }
+
+    /// The directory imports of `id` are relative to.
+    fn base_dir(&self, id: FileId) -> PathBuf {
+        match &self.get(id).path {
+            Some(p) => p.parent().map(Path::to_path_buf).unwrap_or_default(),
+            None => std::env::current_dir().unwrap_or_default(),
+        }
+    }
+}
+
+/// Reads a source file as UTF-8 text, refusing huge, binary or non-UTF-8 files.
+pub fn read_source(path: &Path) -> Result<String, String> {
+    let meta = std::fs::metadata(path).map_err(|e| io_message(&e))?;
+    if meta.is_dir() {
+        return Err("it is a directory".into());
+    }
+    if meta.len() > MAX_SOURCE_BYTES {
+        return Err(format!("it is {} bytes; the limit is {MAX_SOURCE_BYTES} bytes", meta.len()));
+    }
+    let bytes = std::fs::read(path).map_err(|e| io_message(&e))?;
+    decode_source(bytes)
+}
+
+pub fn decode_source(bytes: Vec<u8>) -> Result<String, String> {
+    if bytes.len() as u64 > MAX_SOURCE_BYTES {
+        return Err(format!("it is {} bytes; the limit is {MAX_SOURCE_BYTES} bytes", bytes.len()));
+    }
+    if bytes.contains(&0) {
+        return Err("it is a binary file, not .sdf text".into());
+    }
+    String::from_utf8(bytes).map_err(|e| format!("it is not valid UTF-8 (at byte {})", e.utf8_error().valid_up_to()))
+}
+
+pub fn io_message(e: &std::io::Error) -> String {
+    match e.kind() {
+        std::io::ErrorKind::NotFound => "no such file".into(),
+        std::io::ErrorKind::PermissionDenied => "permission denied".into(),
+        _ => e.to_string(),
+    }
+}
+
+impl SourceLoader for Files {
+    fn load(&mut self, from: FileId, path: &str) -> Result<(FileId, String), String> {
+        let full = self.base_dir(from).join(path);
+        let canon = full.canonicalize().map_err(|e| format!("{} ({})", io_message(&e), full.display()))?;
+        if let Some(i) = self.files.iter().position(|f| f.path.as_deref() == Some(canon.as_path())) {
+            return Ok((FileId(i as u32), self.files[i].text.clone()));
+        }
+        let text = read_source(&canon).map_err(|e| format!("{e} ({})", full.display()))?;
+        let id = self.add(full.display().to_string(), Some(canon), text.clone());
+        Ok((id, text))
+    }
+}

@@ -1,0 +1,476 @@
+//! `sdfc`: the command line of the sdfc compiler. The only part of sdfc that touches files, the
+//! terminal, the GPU driver and exit codes; everything else is the pure crates' work.
+
+mod loader;
+mod output;
+mod report;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use loader::Files;
+use output::Target;
+use report::{Format, Reporter};
+use sdfc_ir::{Evaluator, Scene};
+use sdfc_syntax::{Diagnostic, FileId};
+use std::io::{IsTerminal, Read};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+/// Exit codes (documented in the README's table).
+pub mod exit {
+    pub const OK: u8 = 0;
+    /// The program has errors, or an input or output file cannot be used.
+    pub const ERRORS: u8 = 1;
+    /// The command line is wrong.
+    pub const USAGE: u8 = 2;
+    /// No GPU adapter, or the GPU failed.
+    pub const GPU: u8 = 3;
+    /// A bug in sdfc: it produced WGSL that naga or the driver rejected.
+    pub const INTERNAL: u8 = 4;
+}
+
+#[derive(Parser)]
+#[command(name = "sdfc", version, about = "Compile signed-distance-field scenes (.sdf) to validated WGSL, and render them.")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+    /// How diagnostics are printed.
+    #[arg(long, global = true, value_enum, default_value = "human")]
+    diagnostic_format: Format,
+    /// Colour in diagnostics (`auto` honours NO_COLOR and whether stderr is a terminal).
+    #[arg(long, global = true, value_enum, default_value = "auto")]
+    color: ColorChoice,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ColorChoice {
+    Auto,
+    Always,
+    Never,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Check a scene and print its diagnostics.
+    Check {
+        /// The scene (`-` for stdin).
+        input: PathBuf,
+    },
+    /// Compile a scene to WGSL (validated by naga).
+    Compile {
+        input: PathBuf,
+        /// Output file (`-` or none: stdout).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// What to print.
+        #[arg(long, value_enum, default_value = "wgsl")]
+        emit: Emit,
+    },
+    /// Render a scene to a PNG on the GPU (or lavapipe).
+    Render(RenderArgs),
+    /// Evaluate the scene's distance at points on the CPU; one distance per line.
+    Eval {
+        input: PathBuf,
+        /// A point `x,y,z` (repeatable).
+        #[arg(long = "at", value_parser = parse_point, allow_hyphen_values = true)]
+        at: Vec<[f64; 3]>,
+        /// A file of points, one `x y z` per line (`-` for stdin).
+        #[arg(long)]
+        points: Option<PathBuf>,
+        #[command(flatten)]
+        inputs: InputArgs,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum, PartialEq)]
+enum Emit {
+    /// The compute tracer that `sdfc render` runs.
+    Wgsl,
+    /// The parsed syntax tree.
+    Ast,
+    /// The scene IR.
+    Ir,
+}
+
+#[derive(Args)]
+struct InputArgs {
+    /// Value of `time`, in seconds.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    time: f64,
+    /// Set a param: `name=value` (repeatable).
+    #[arg(long = "set", value_parser = parse_set)]
+    set: Vec<(String, f64)>,
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    input: PathBuf,
+    /// The PNG to write.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Image width (overrides the render block).
+    #[arg(long)]
+    width: Option<u32>,
+    /// Image height (overrides the render block).
+    #[arg(long)]
+    height: Option<u32>,
+    /// Samples per pixel (overrides the render block).
+    #[arg(long)]
+    samples: Option<u32>,
+    /// What to write: the shaded image, or a geometric output.
+    #[arg(long, value_enum, default_value = "color")]
+    aov: Aov,
+    /// Use the adapter whose name contains this text.
+    #[arg(long)]
+    adapter: Option<String>,
+    /// Print time per stage and the adapter used.
+    #[arg(long)]
+    stats: bool,
+    #[command(flatten)]
+    inputs: InputArgs,
+}
+
+#[derive(Clone, Copy, ValueEnum, PartialEq, Debug)]
+enum Aov {
+    /// The shaded image (RGB).
+    Color,
+    /// 255 where the camera ray hits the scene, 0 elsewhere (8-bit grey).
+    Mask,
+    /// Distance along the ray / max_distance (16-bit grey).
+    Depth,
+    /// Surface normal as RGB.
+    Normal,
+    /// Tracer steps as a heat map.
+    Steps,
+    /// A flat colour per material id.
+    Material,
+}
+
+impl Aov {
+    fn code(self) -> u32 {
+        match self {
+            Aov::Color => 0,
+            Aov::Mask => 1,
+            Aov::Depth => 2,
+            Aov::Normal => 3,
+            Aov::Steps => 4,
+            Aov::Material => 5,
+        }
+    }
+}
+
+fn parse_point(s: &str) -> Result<[f64; 3], String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        return Err(format!("expected `x,y,z`, found `{s}`"));
+    }
+    let mut p = [0.0; 3];
+    for (i, part) in parts.iter().enumerate() {
+        p[i] = part.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| format!("`{part}` is not a finite number"))?;
+    }
+    Ok(p)
+}
+
+fn parse_set(s: &str) -> Result<(String, f64), String> {
+    let (name, value) = s.split_once('=').ok_or_else(|| format!("expected `name=value`, found `{s}`"))?;
+    let v = value.trim().parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| format!("`{value}` is not a finite number"))?;
+    Ok((name.trim().to_string(), v))
+}
+
+/// A failure that ends the command: what to print and the exit code.
+struct Failure {
+    code: u8,
+    message: Option<String>,
+}
+
+impl Failure {
+    fn errors() -> Failure {
+        Failure { code: exit::ERRORS, message: None }
+    }
+    fn user(message: impl Into<String>) -> Failure {
+        Failure { code: exit::ERRORS, message: Some(message.into()) }
+    }
+}
+
+struct Session {
+    files: Files,
+    reporter: Reporter,
+}
+
+impl Session {
+    fn report(&self, diags: &[Diagnostic]) {
+        let mut err = std::io::stderr().lock();
+        self.reporter.emit(&self.files, diags, &mut err);
+    }
+
+    /// Reads the main file (or stdin).
+    fn read_main(&mut self, input: &Path) -> Result<FileId, Failure> {
+        if input.as_os_str() == "-" {
+            let mut bytes = vec![];
+            std::io::stdin()
+                .take(loader::MAX_SOURCE_BYTES + 1)
+                .read_to_end(&mut bytes)
+                .map_err(|e| Failure::user(format!("cannot read stdin: {e}")))?;
+            let text = loader::decode_source(bytes).map_err(|e| Failure::user(format!("cannot read stdin: {e}")))?;
+            return Ok(self.files.add("<stdin>".into(), None, text));
+        }
+        let text = loader::read_source(input).map_err(|e| Failure::user(format!("cannot read {}: {e}", input.display())))?;
+        let canon = input.canonicalize().ok();
+        Ok(self.files.add(input.display().to_string(), canon, text))
+    }
+
+    /// Parses, elaborates and reports; the scene if there were no errors.
+    fn scene(&mut self, input: &Path) -> Result<Scene, Failure> {
+        let main = self.read_main(input)?;
+        let text = self.files.get(main).text.clone();
+        let el = sdfc_ir::elaborate(main, &text, &mut self.files);
+        self.report(&el.diagnostics);
+        el.scene.ok_or_else(Failure::errors)
+    }
+
+    fn input_paths(&self) -> Vec<PathBuf> {
+        self.files.files.iter().filter_map(|f| f.path.clone()).collect()
+    }
+}
+
+/// Run-time inputs from the command line, checked against the scene's params.
+fn run_inputs(scene: &Scene, args: &InputArgs) -> Result<(f64, Vec<f64>), Failure> {
+    let mut params = scene.default_params();
+    for (name, value) in &args.set {
+        let Some(i) = scene.params.iter().position(|p| p.name == *name) else {
+            let names: Vec<&str> = scene.params.iter().map(|p| p.name.as_str()).collect();
+            let hint = match sdfc_syntax::diagnostic::did_you_mean(name, names.iter().copied()) {
+                Some(s) => format!("; did you mean `{s}`?"),
+                None if names.is_empty() => "; the scene has no params".into(),
+                None => format!("; the scene's params are {}", names.join(", ")),
+            };
+            return Err(Failure { code: exit::USAGE, message: Some(format!("--set: unknown param `{name}`{hint}")) });
+        };
+        let p = &scene.params[i];
+        if *value < p.min || *value > p.max {
+            return Err(Failure {
+                code: exit::USAGE,
+                message: Some(format!("--set: {name} = {value} is outside its range {}..{}", p.min, p.max)),
+            });
+        }
+        params[i] = *value;
+    }
+    Ok((args.time, params))
+}
+
+fn compile_wgsl(scene: &Scene) -> Result<(String, Duration), Failure> {
+    let start = Instant::now();
+    match sdfc_wgsl::compile_compute(scene) {
+        Ok(w) => Ok((w, start.elapsed())),
+        Err(e) => Err(internal_error("naga rejected the WGSL that sdfc generated", &e.message, &e.wgsl)),
+    }
+}
+
+/// Saves the WGSL for a bug report and says so.
+fn internal_error(what: &str, detail: &str, wgsl: &str) -> Failure {
+    let path = std::env::temp_dir().join(format!("sdfc-internal-error-{}.wgsl", std::process::id()));
+    let saved = match std::fs::write(&path, wgsl) {
+        Ok(()) => format!("the WGSL is saved in {}", path.display()),
+        Err(e) => format!("the WGSL could not be saved ({e})"),
+    };
+    Failure {
+        code: exit::INTERNAL,
+        message: Some(format!(
+            "internal compiler error: {what}.\nThis is a bug in sdfc, not in your scene; please report it with the scene and the saved WGSL ({saved}).\n\n{detail}"
+        )),
+    }
+}
+
+fn run(cli: Cli) -> Result<(), Failure> {
+    let color = match cli.color {
+        ColorChoice::Always => true,
+        ColorChoice::Never => false,
+        ColorChoice::Auto => std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty()) && std::io::stderr().is_terminal(),
+    };
+    let mut session = Session { files: Files::default(), reporter: Reporter { format: cli.diagnostic_format, color } };
+    match cli.command {
+        Command::Check { input } => {
+            session.scene(&input)?;
+            Ok(())
+        }
+        Command::Compile { input, output, emit } => {
+            let target = Target::from_arg(output.as_deref());
+            if let Target::File(p) = &target {
+                output::check_writable(p, &[]).map_err(Failure::user)?;
+            }
+            let text = match emit {
+                Emit::Ast => {
+                    let main = session.read_main(&input)?;
+                    let (ast, diags) = sdfc_syntax::parse(main, &session.files.get(main).text);
+                    session.report(&diags);
+                    if sdfc_syntax::diagnostic::has_errors(&diags) {
+                        return Err(Failure::errors());
+                    }
+                    format!("{ast:#?}\n")
+                }
+                Emit::Ir => {
+                    let scene = session.scene(&input)?;
+                    sdfc_ir::dump::dump(&scene)
+                }
+                Emit::Wgsl => {
+                    let scene = session.scene(&input)?;
+                    compile_wgsl(&scene)?.0
+                }
+            };
+            if let Target::File(p) = &target {
+                output::check_writable(p, &session.input_paths()).map_err(Failure::user)?;
+            }
+            output::write(&target, text.as_bytes()).map_err(Failure::user)
+        }
+        Command::Eval { input, at, points, inputs } => {
+            let scene = session.scene(&input)?;
+            let (time, params) = run_inputs(&scene, &inputs)?;
+            let mut pts = at;
+            if let Some(file) = points {
+                let text = if file.as_os_str() == "-" {
+                    let mut s = String::new();
+                    std::io::stdin().read_to_string(&mut s).map_err(|e| Failure::user(format!("cannot read stdin: {e}")))?;
+                    s
+                } else {
+                    loader::read_source(&file).map_err(|e| Failure::user(format!("cannot read {}: {e}", file.display())))?
+                };
+                for (n, line) in text.lines().enumerate() {
+                    let line = line.trim();
+                    if line.is_empty() || line.starts_with('#') {
+                        continue;
+                    }
+                    let nums: Vec<f64> = line.split_whitespace().filter_map(|s| s.parse().ok()).collect();
+                    if nums.len() != 3 || line.split_whitespace().count() != 3 || nums.iter().any(|v| !v.is_finite()) {
+                        return Err(Failure::user(format!("{}:{}: expected three numbers `x y z`, found `{line}`", file.display(), n + 1)));
+                    }
+                    pts.push([nums[0], nums[1], nums[2]]);
+                }
+            }
+            if pts.is_empty() {
+                return Err(Failure { code: exit::USAGE, message: Some("eval needs points: `--at x,y,z` or `--points FILE`".into()) });
+            }
+            let ev = Evaluator { scene: &scene, time, params };
+            let mut out = String::new();
+            for p in pts {
+                out.push_str(&format!("{}\n", ev.distance(p)));
+            }
+            output::write(&Target::Stdout, out.as_bytes()).map_err(Failure::user)
+        }
+        Command::Render(args) => render(&mut session, args),
+    }
+}
+
+fn render(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
+    let t0 = Instant::now();
+    if args.output.as_os_str() == "-" {
+        return Err(Failure { code: exit::USAGE, message: Some("render writes a PNG file; give it a path with -o".into()) });
+    }
+    output::check_writable(&args.output, &[]).map_err(Failure::user)?;
+    let mut scene = session.scene(&args.input)?;
+    output::check_writable(&args.output, &session.input_paths()).map_err(Failure::user)?;
+    let (time, params) = run_inputs(&scene, &args.inputs)?;
+    let t_front = t0.elapsed();
+    let r = &mut scene.render;
+    if let Some(w) = args.width {
+        r.width = w;
+    }
+    if let Some(h) = args.height {
+        r.height = h;
+    }
+    if let Some(s) = args.samples {
+        r.samples = s;
+    }
+    let (w, h) = (r.width, r.height);
+    let max = sdfc_render::MAX_IMAGE_SIDE;
+    if w == 0 || h == 0 || w > max || h > max {
+        return Err(Failure { code: exit::USAGE, message: Some(format!("image size {w}x{h} is outside 1..={max} pixels per side")) });
+    }
+    if r.samples == 0 || r.samples > 1024 {
+        return Err(Failure { code: exit::USAGE, message: Some(format!("samples must be from 1 to 1024, found {}", r.samples)) });
+    }
+    let (wgsl, t_emit) = compile_wgsl(&scene)?;
+    let gpu_fail = |e: sdfc_render::RenderError| match e {
+        sdfc_render::RenderError::Pipeline(m) => internal_error("the GPU driver rejected the generated shader", &m, &wgsl),
+        sdfc_render::RenderError::Limits(m) => Failure { code: exit::USAGE, message: Some(m) },
+        other => Failure { code: exit::GPU, message: Some(format!("error: {other}")) },
+    };
+    let t = Instant::now();
+    let gpu = sdfc_render::Gpu::new(&sdfc_render::AdapterChoice { name: args.adapter.clone() }).map_err(gpu_fail)?;
+    let t_adapter = t.elapsed();
+    let (tracer, t_pipeline) = gpu.tracer(&wgsl, scene.params.len()).map_err(gpu_fail)?;
+    let frame = sdfc_render::Frame {
+        width: w,
+        height: h,
+        time: time as f32,
+        aov: args.aov.code(),
+        samples: scene.render.samples,
+        params: params.iter().map(|&p| p as f32).collect(),
+    };
+    let (pixels, timings) = gpu.render(&tracer, &frame).map_err(gpu_fail)?;
+    let t = Instant::now();
+    let png = encode_png(&pixels, w, h, args.aov).map_err(Failure::user)?;
+    let t_png = t.elapsed();
+    output::write_atomic(&args.output, &png).map_err(Failure::user)?;
+    if args.stats {
+        eprintln!("adapter:   {}", gpu.describe());
+        eprintln!("front end: {:>8.2} ms (parse + elaborate)", ms(t_front));
+        eprintln!("emit+naga: {:>8.2} ms", ms(t_emit));
+        eprintln!("adapter:   {:>8.2} ms", ms(t_adapter));
+        eprintln!("pipeline:  {:>8.2} ms", ms(t_pipeline));
+        eprintln!("render:    {:>8.2} ms", ms(timings.render));
+        eprintln!("readback:  {:>8.2} ms", ms(timings.readback));
+        eprintln!("png:       {:>8.2} ms", ms(t_png));
+        eprintln!("total:     {:>8.2} ms", ms(t0.elapsed()));
+    }
+    Ok(())
+}
+
+fn ms(d: Duration) -> f64 {
+    d.as_secs_f64() * 1000.0
+}
+
+fn encode_png(pixels: &[u32], w: u32, h: u32, aov: Aov) -> Result<Vec<u8>, String> {
+    use image::{ExtendedColorType, ImageEncoder, codecs::png::PngEncoder};
+    let mut out = Vec::new();
+    let enc = PngEncoder::new(&mut out);
+    let r = match aov {
+        Aov::Mask => {
+            let data: Vec<u8> = pixels.iter().map(|&p| if p != 0 { 255 } else { 0 }).collect();
+            enc.write_image(&data, w, h, ExtendedColorType::L8)
+        }
+        Aov::Depth => {
+            // PNG stores 16-bit samples big-endian.
+            let data: Vec<u8> = pixels.iter().flat_map(|&p| (p.min(65535) as u16).to_be_bytes()).collect();
+            enc.write_image(&data, w, h, ExtendedColorType::L16)
+        }
+        _ => {
+            let data: Vec<u8> = pixels.iter().flat_map(|&p| [p as u8, (p >> 8) as u8, (p >> 16) as u8]).collect();
+            enc.write_image(&data, w, h, ExtendedColorType::Rgb8)
+        }
+    };
+    r.map_err(|e| format!("cannot encode the PNG: {e}"))?;
+    Ok(out)
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() { exit::USAGE } else { exit::OK });
+        }
+    };
+    match run(cli) {
+        Ok(()) => ExitCode::from(exit::OK),
+        Err(f) => {
+            if let Some(m) = f.message {
+                if m.starts_with("error") || m.starts_with("internal") {
+                    eprintln!("{m}");
+                } else {
+                    eprintln!("error: {m}");
+                }
+            }
+            ExitCode::from(f.code)
+        }
+    }
+}

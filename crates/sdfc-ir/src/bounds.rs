@@ -1,0 +1,253 @@
+//! Conservative axis-aligned bounding boxes of shape nodes.
+//!
+//! Invariant: every point where a node's distance is ≤ 0 lies inside its box. Boxes may be
+//! infinite on any axis (planes, fields, infinite repetition, run-time sizes we cannot bound).
+
+use crate::expr::{Expr, ExprId, Exprs, Unary};
+use crate::scene::*;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aabb {
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+}
+
+impl Aabb {
+    pub const INFINITE: Aabb = Aabb { min: [f64::NEG_INFINITY; 3], max: [f64::INFINITY; 3] };
+    pub const EMPTY: Aabb = Aabb { min: [f64::INFINITY; 3], max: [f64::NEG_INFINITY; 3] };
+
+    pub fn symmetric(h: [f64; 3]) -> Aabb {
+        Aabb { min: h.map(|c| -c.abs()), max: h.map(f64::abs) }
+    }
+
+    pub fn is_finite(&self) -> bool {
+        self.min.iter().chain(&self.max).all(|c| c.is_finite())
+    }
+
+    pub fn is_empty(&self) -> bool {
+        (0..3).any(|i| self.min[i] > self.max[i])
+    }
+
+    pub fn union(&self, o: &Aabb) -> Aabb {
+        Aabb { min: std::array::from_fn(|i| self.min[i].min(o.min[i])), max: std::array::from_fn(|i| self.max[i].max(o.max[i])) }
+    }
+
+    pub fn intersect(&self, o: &Aabb) -> Aabb {
+        Aabb { min: std::array::from_fn(|i| self.min[i].max(o.min[i])), max: std::array::from_fn(|i| self.max[i].min(o.max[i])) }
+    }
+
+    pub fn grow(&self, r: f64) -> Aabb {
+        Aabb { min: self.min.map(|c| c - r), max: self.max.map(|c| c + r) }
+    }
+
+    /// Largest distance from the Y axis (`xz`) of a point in the box.
+    pub fn radius_xz(&self) -> f64 {
+        let x = self.min[0].abs().max(self.max[0].abs());
+        let z = self.min[2].abs().max(self.max[2].abs());
+        (x * x + z * z).sqrt()
+    }
+
+    /// Largest distance from the Z axis (`xy`) of a point in the box.
+    pub fn radius_xy(&self) -> f64 {
+        let x = self.min[0].abs().max(self.max[0].abs());
+        let y = self.min[1].abs().max(self.max[1].abs());
+        (x * x + y * y).sqrt()
+    }
+
+    pub fn radius(&self) -> f64 {
+        let m: [f64; 3] = std::array::from_fn(|i| self.min[i].abs().max(self.max[i].abs()));
+        (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt()
+    }
+}
+
+/// An upper bound of `|e|` over all run-time inputs, if one is known: constants, params (by their
+/// range), and the operations that keep such bounds.
+pub fn abs_bound(exprs: &Exprs, params: &[Param], e: ExprId) -> Option<f64> {
+    match exprs.get(e) {
+        Expr::Const(c) => Some(c.abs()),
+        Expr::Param(i) => params.get(i as usize).map(|p| p.min.abs().max(p.max.abs())),
+        Expr::Time | Expr::Point(_) => None,
+        Expr::Unary(Unary::Sin | Unary::Cos, _) => Some(1.0),
+        Expr::Unary(Unary::Neg | Unary::Abs, a) => abs_bound(exprs, params, a),
+        Expr::Unary(Unary::Radians, a) => abs_bound(exprs, params, a).map(f64::to_radians),
+        Expr::Binary(crate::expr::Binary::Add | crate::expr::Binary::Sub, a, b) => {
+            Some(abs_bound(exprs, params, a)? + abs_bound(exprs, params, b)?)
+        }
+        Expr::Binary(crate::expr::Binary::Mul, a, b) => Some(abs_bound(exprs, params, a)? * abs_bound(exprs, params, b)?),
+        Expr::Binary(crate::expr::Binary::Min | crate::expr::Binary::Max, a, b) => {
+            Some(abs_bound(exprs, params, a)?.max(abs_bound(exprs, params, b)?))
+        }
+        _ => None,
+    }
+}
+
+/// Bounds of every node, indexed by node id (children come first, so one forward pass).
+pub fn node_bounds(scene: &Scene) -> Vec<Aabb> {
+    let mut out: Vec<Aabb> = Vec::with_capacity(scene.nodes.len());
+    let b = |e: ExprId| abs_bound(&scene.exprs, &scene.params, e).unwrap_or(f64::INFINITY);
+    let b3 = |v: &V3| v.map(|e| abs_bound(&scene.exprs, &scene.params, e).unwrap_or(f64::INFINITY));
+    for node in &scene.nodes {
+        let bb = match &node.kind {
+            NodeKind::Empty => Aabb::EMPTY,
+            NodeKind::Prim(p) => match p {
+                Prim::Sphere { radius } => Aabb::symmetric([b(*radius); 3]),
+                Prim::Box { size, .. } | Prim::BoxFrame { size, .. } => Aabb::symmetric(b3(size).map(|c| c / 2.0)),
+                Prim::Torus { major, minor } => {
+                    let (r, t) = (b(*major), b(*minor));
+                    Aabb::symmetric([r + t, t, r + t])
+                }
+                Prim::Link { length, major, minor } => {
+                    let (l, r, t) = (b(*length), b(*major), b(*minor));
+                    Aabb::symmetric([r + t, l / 2.0 + r + t, t])
+                }
+                Prim::Cylinder { radius, height } => Aabb::symmetric([b(*radius), b(*height) / 2.0, b(*radius)]),
+                Prim::Cone { radius, height, top } => {
+                    let r = b(*radius).max(b(*top));
+                    Aabb::symmetric([r, b(*height) / 2.0, r])
+                }
+                Prim::Capsule { radius, height } => Aabb::symmetric([b(*radius), b(*height) / 2.0 + b(*radius), b(*radius)]),
+                Prim::Plane { .. } | Prim::Gyroid { .. } => Aabb::INFINITE,
+                Prim::Ellipsoid { radii } => Aabb::symmetric(b3(radii)),
+                Prim::Octahedron { radius } => Aabb::symmetric([b(*radius); 3]),
+                Prim::HexPrism { radius, height } => {
+                    let r = b(*radius);
+                    Aabb::symmetric([r * 2.0 / 3f64.sqrt(), b(*height) / 2.0, r])
+                }
+                Prim::TriPrism { radius, height } => {
+                    let r = b(*radius);
+                    Aabb { min: [-(3f64.sqrt()) * r, -b(*height) / 2.0, -r], max: [3f64.sqrt() * r, b(*height) / 2.0, 2.0 * r] }
+                }
+                Prim::Pyramid { base, height } => {
+                    let h = b(*base) / 2.0;
+                    Aabb { min: [-h, 0.0, -h], max: [h, b(*height), h] }
+                }
+                // The bulb of power 8 fits in a ball of radius ~1.14; lower powers are larger.
+                Prim::Mandelbulb { .. } => Aabb::symmetric([1.5; 3]),
+                Prim::Menger { size, .. } => Aabb::symmetric([b(*size) / 2.0; 3]),
+                Prim::Sierpinski { size, .. } => Aabb::symmetric([b(*size); 3]),
+            },
+            NodeKind::Combine { op, blend, children } => {
+                let cb = children.iter().map(|c| out[c.0 as usize]);
+                let widen = match blend {
+                    Blend::Hard => 0.0,
+                    Blend::Smooth(k) | Blend::Chamfer(k) | Blend::Round(k) => b(*k),
+                    Blend::Stairs { radius, .. } => b(*radius),
+                };
+                match op {
+                    CombineOp::Union => cb.fold(Aabb::EMPTY, |a, c| a.union(&c)).grow(widen),
+                    CombineOp::Intersection => cb.fold(Aabb::INFINITE, |a, c| a.intersect(&c)).grow(widen),
+                    CombineOp::Difference => out[children[0].0 as usize].grow(widen),
+                }
+            }
+            NodeKind::Transform { transform, child } => transform_bounds(scene, transform, &out[child.0 as usize], &b, &b3),
+            NodeKind::Round { radius, child } => out[child.0 as usize].grow(b(*radius)),
+            NodeKind::Onion { thickness, child } => out[child.0 as usize].grow(b(*thickness)),
+            NodeKind::Displace { .. } | NodeKind::Field { .. } => Aabb::INFINITE,
+            NodeKind::Material { child, .. } => out[child.0 as usize],
+        };
+        out.push(bb);
+    }
+    out
+}
+
+fn transform_bounds(
+    scene: &Scene,
+    t: &Transform,
+    c: &Aabb,
+    b: &dyn Fn(ExprId) -> f64,
+    b3: &dyn Fn(&V3) -> [f64; 3],
+) -> Aabb {
+    if c.is_empty() {
+        return *c;
+    }
+    let consts = |v: &V3| -> Option<[f64; 3]> {
+        let mut o = [0.0; 3];
+        for i in 0..3 {
+            o[i] = scene.exprs.as_const(v[i])?;
+        }
+        Some(o)
+    };
+    match t {
+        Transform::Translate(v) => match consts(v) {
+            Some(v) => Aabb { min: std::array::from_fn(|i| c.min[i] + v[i]), max: std::array::from_fn(|i| c.max[i] + v[i]) },
+            None => Aabb::INFINITE,
+        },
+        Transform::Rotate(m) => {
+            let mut mm = [0.0; 9];
+            for i in 0..9 {
+                match scene.exprs.as_const(m[i]) {
+                    Some(x) => mm[i] = x,
+                    None => return Aabb::symmetric([c.radius(); 3]),
+                }
+            }
+            if !c.is_finite() {
+                return Aabb::INFINITE;
+            }
+            // The child at transpose(R) p: the shape is turned by R.
+            let mut out = Aabb::EMPTY;
+            for k in 0..8 {
+                let q = [
+                    if k & 1 == 0 { c.min[0] } else { c.max[0] },
+                    if k & 2 == 0 { c.min[1] } else { c.max[1] },
+                    if k & 4 == 0 { c.min[2] } else { c.max[2] },
+                ];
+                let r: [f64; 3] = std::array::from_fn(|i| mm[i * 3] * q[0] + mm[i * 3 + 1] * q[1] + mm[i * 3 + 2] * q[2]);
+                out = out.union(&Aabb { min: r, max: r });
+            }
+            out
+        }
+        Transform::Scale(s) => match scene.exprs.as_const(*s) {
+            Some(s) => Aabb { min: c.min.map(|x| x * s), max: c.max.map(|x| x * s) },
+            None => Aabb::INFINITE,
+        },
+        Transform::ScaleVec(v) => match consts(v) {
+            Some(s) => Aabb { min: std::array::from_fn(|i| c.min[i] * s[i]), max: std::array::from_fn(|i| c.max[i] * s[i]) },
+            None => Aabb::INFINITE,
+        },
+        Transform::Mirror(axes) => {
+            let mut o = *c;
+            for i in 0..3 {
+                if axes[i] {
+                    let m = c.max[i].max(0.0);
+                    o.min[i] = -m;
+                    o.max[i] = m;
+                }
+            }
+            o
+        }
+        Transform::Repeat(spacing) => {
+            let mut o = *c;
+            for i in 0..3 {
+                if spacing[i].is_some() {
+                    o.min[i] = f64::NEG_INFINITY;
+                    o.max[i] = f64::INFINITY;
+                }
+            }
+            o
+        }
+        Transform::RepeatCount { spacing, count } => {
+            let n = b3(count);
+            let mut o = *c;
+            for i in 0..3 {
+                if let Some(s) = spacing[i] {
+                    let ext = b(s) * (n[i] - 1.0) / 2.0;
+                    o.min[i] -= ext;
+                    o.max[i] += ext;
+                }
+            }
+            o
+        }
+        Transform::RepeatPolar(_) | Transform::Twist(_) => {
+            let r = c.radius_xz();
+            Aabb { min: [-r, c.min[1], -r], max: [r, c.max[1], r] }
+        }
+        Transform::Bend(_) => {
+            let r = c.radius_xy();
+            Aabb { min: [-r, -r, c.min[2]], max: [r, r, c.max[2]] }
+        }
+        Transform::Elongate(v) => {
+            let h = b3(v).map(|x| x / 2.0);
+            Aabb { min: std::array::from_fn(|i| c.min[i] - h[i]), max: std::array::from_fn(|i| c.max[i] + h[i]) }
+        }
+    }
+}

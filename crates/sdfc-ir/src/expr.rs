@@ -1,0 +1,326 @@
+//! Scalar expressions of the scene IR, in an arena with typed handles.
+//!
+//! Everything numeric in a scene (a radius, a matrix entry, a `field` body) is a scalar expression.
+//! Vectors are arrays of handles, expanded component by component during elaboration. The builder
+//! folds as it builds: an operation on constants is computed at once, in f64 (contract §1), so a
+//! handle is a constant exactly when nothing it depends on varies at run time (`time`, a `param`,
+//! or the point `p`).
+//!
+//! Invariant: no `Unary`/`Binary`/`Ternary` node has only `Const` operands.
+
+use std::collections::HashMap;
+
+/// Handle of an expression in [`Exprs`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct ExprId(pub u32);
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Unary {
+    Neg,
+    Abs,
+    Sign,
+    Floor,
+    Ceil,
+    Fract,
+    Sqrt,
+    Exp,
+    Log,
+    Sin,
+    Cos,
+    Tan,
+    Asin,
+    Acos,
+    Atan,
+    Radians,
+    Degrees,
+    Round,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Binary {
+    Add,
+    Sub,
+    Mul,
+    Div,
+    /// Floored modulo, like GLSL `mod`: `a - b * floor(a / b)`.
+    Mod,
+    Min,
+    Max,
+    Pow,
+    Atan2,
+    Step,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Ternary {
+    Clamp,
+    Mix,
+    Smoothstep,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Expr {
+    Const(f64),
+    /// The `time` uniform, in seconds.
+    Time,
+    /// The `param` with this index in [`crate::Scene::params`].
+    Param(u32),
+    /// Component 0, 1 or 2 of the point `p` of the enclosing `field` or `.displace`.
+    Point(u8),
+    Unary(Unary, ExprId),
+    Binary(Binary, ExprId, ExprId),
+    Ternary(Ternary, ExprId, ExprId, ExprId),
+}
+
+/// Hashable key for hash-consing (f64 by bits).
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+enum Key {
+    Const(u64),
+    Time,
+    Param(u32),
+    Point(u8),
+    Unary(Unary, ExprId),
+    Binary(Binary, ExprId, ExprId),
+    Ternary(Ternary, ExprId, ExprId, ExprId),
+}
+
+/// The expression arena. Structurally equal expressions share one handle.
+#[derive(Clone, Debug, Default)]
+pub struct Exprs {
+    nodes: Vec<Expr>,
+    dedup: HashMap<KeyWrap, ExprId>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+struct KeyWrap(Key);
+impl std::fmt::Debug for KeyWrap {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("key")
+    }
+}
+
+impl Exprs {
+    pub fn get(&self, id: ExprId) -> Expr {
+        self.nodes[id.0 as usize]
+    }
+
+    pub fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+
+    fn intern(&mut self, e: Expr) -> ExprId {
+        let key = KeyWrap(match e {
+            Expr::Const(v) => Key::Const(if v == 0.0 { 0 } else { v.to_bits() }),
+            Expr::Time => Key::Time,
+            Expr::Param(i) => Key::Param(i),
+            Expr::Point(i) => Key::Point(i),
+            Expr::Unary(o, a) => Key::Unary(o, a),
+            Expr::Binary(o, a, b) => Key::Binary(o, a, b),
+            Expr::Ternary(o, a, b, c) => Key::Ternary(o, a, b, c),
+        });
+        if let Some(&id) = self.dedup.get(&key) {
+            return id;
+        }
+        let id = ExprId(self.nodes.len() as u32);
+        self.nodes.push(e);
+        self.dedup.insert(key, id);
+        id
+    }
+
+    pub fn constant(&mut self, v: f64) -> ExprId {
+        self.intern(Expr::Const(v))
+    }
+
+    pub fn time(&mut self) -> ExprId {
+        self.intern(Expr::Time)
+    }
+
+    pub fn param(&mut self, index: u32) -> ExprId {
+        self.intern(Expr::Param(index))
+    }
+
+    pub fn point(&mut self, axis: u8) -> ExprId {
+        self.intern(Expr::Point(axis))
+    }
+
+    /// The value of a constant expression.
+    pub fn as_const(&self, id: ExprId) -> Option<f64> {
+        match self.get(id) {
+            Expr::Const(v) => Some(v),
+            _ => None,
+        }
+    }
+
+    pub fn unary(&mut self, op: Unary, a: ExprId) -> ExprId {
+        if let Some(x) = self.as_const(a) {
+            return self.constant(apply_unary(op, x));
+        }
+        self.intern(Expr::Unary(op, a))
+    }
+
+    pub fn binary(&mut self, op: Binary, a: ExprId, b: ExprId) -> ExprId {
+        match (self.as_const(a), self.as_const(b)) {
+            (Some(x), Some(y)) => return self.constant(apply_binary(op, x, y)),
+            // Identities that keep run-time expressions small; all are exact in IEEE arithmetic
+            // for finite operands.
+            (Some(x), None) if x == 0.0 && op == Binary::Add => return b,
+            (None, Some(y)) if y == 0.0 && matches!(op, Binary::Add | Binary::Sub) => return a,
+            (Some(x), None) if x == 1.0 && op == Binary::Mul => return b,
+            (None, Some(y)) if y == 1.0 && matches!(op, Binary::Mul | Binary::Div) => return a,
+            _ => {}
+        }
+        self.intern(Expr::Binary(op, a, b))
+    }
+
+    pub fn ternary(&mut self, op: Ternary, a: ExprId, b: ExprId, c: ExprId) -> ExprId {
+        if let (Some(x), Some(y), Some(z)) = (self.as_const(a), self.as_const(b), self.as_const(c)) {
+            return self.constant(apply_ternary(op, x, y, z));
+        }
+        self.intern(Expr::Ternary(op, a, b, c))
+    }
+
+    pub fn add(&mut self, a: ExprId, b: ExprId) -> ExprId {
+        self.binary(Binary::Add, a, b)
+    }
+    pub fn sub(&mut self, a: ExprId, b: ExprId) -> ExprId {
+        self.binary(Binary::Sub, a, b)
+    }
+    pub fn mul(&mut self, a: ExprId, b: ExprId) -> ExprId {
+        self.binary(Binary::Mul, a, b)
+    }
+    pub fn div(&mut self, a: ExprId, b: ExprId) -> ExprId {
+        self.binary(Binary::Div, a, b)
+    }
+    pub fn neg(&mut self, a: ExprId) -> ExprId {
+        self.unary(Unary::Neg, a)
+    }
+
+    /// True when the expression depends on the point `p`.
+    pub fn uses_point(&self, id: ExprId) -> bool {
+        match self.get(id) {
+            Expr::Point(_) => true,
+            Expr::Const(_) | Expr::Time | Expr::Param(_) => false,
+            Expr::Unary(_, a) => self.uses_point(a),
+            Expr::Binary(_, a, b) => self.uses_point(a) || self.uses_point(b),
+            Expr::Ternary(_, a, b, c) => self.uses_point(a) || self.uses_point(b) || self.uses_point(c),
+        }
+    }
+
+    /// Evaluates in f64 with the given run-time inputs.
+    pub fn eval(&self, id: ExprId, env: &EvalEnv<'_>) -> f64 {
+        match self.get(id) {
+            Expr::Const(v) => v,
+            Expr::Time => env.time,
+            Expr::Param(i) => env.params.get(i as usize).copied().unwrap_or(0.0),
+            Expr::Point(i) => env.point[i as usize],
+            Expr::Unary(op, a) => apply_unary(op, self.eval(a, env)),
+            Expr::Binary(op, a, b) => apply_binary(op, self.eval(a, env), self.eval(b, env)),
+            Expr::Ternary(op, a, b, c) => apply_ternary(op, self.eval(a, env), self.eval(b, env), self.eval(c, env)),
+        }
+    }
+}
+
+/// Run-time inputs for evaluation: the point of the enclosing field, `time`, and param values.
+#[derive(Clone, Copy, Debug)]
+pub struct EvalEnv<'a> {
+    pub point: [f64; 3],
+    pub time: f64,
+    pub params: &'a [f64],
+}
+
+pub fn apply_unary(op: Unary, x: f64) -> f64 {
+    match op {
+        Unary::Neg => -x,
+        Unary::Abs => x.abs(),
+        Unary::Sign => {
+            if x > 0.0 {
+                1.0
+            } else if x < 0.0 {
+                -1.0
+            } else {
+                0.0
+            }
+        }
+        Unary::Floor => x.floor(),
+        Unary::Ceil => x.ceil(),
+        Unary::Fract => x - x.floor(),
+        Unary::Sqrt => x.sqrt(),
+        Unary::Exp => x.exp(),
+        Unary::Log => x.ln(),
+        Unary::Sin => x.sin(),
+        Unary::Cos => x.cos(),
+        Unary::Tan => x.tan(),
+        Unary::Asin => x.asin(),
+        Unary::Acos => x.acos(),
+        Unary::Atan => x.atan(),
+        Unary::Radians => x.to_radians(),
+        Unary::Degrees => x.to_degrees(),
+        // WGSL's `round` rounds half to even.
+        Unary::Round => x.round_ties_even(),
+    }
+}
+
+pub fn apply_binary(op: Binary, a: f64, b: f64) -> f64 {
+    match op {
+        Binary::Add => a + b,
+        Binary::Sub => a - b,
+        Binary::Mul => a * b,
+        Binary::Div => a / b,
+        Binary::Mod => a - b * (a / b).floor(),
+        Binary::Min => a.min(b),
+        Binary::Max => a.max(b),
+        Binary::Pow => a.powf(b),
+        Binary::Atan2 => a.atan2(b),
+        Binary::Step => {
+            if b < a {
+                0.0
+            } else {
+                1.0
+            }
+        }
+    }
+}
+
+pub fn apply_ternary(op: Ternary, a: f64, b: f64, c: f64) -> f64 {
+    match op {
+        Ternary::Clamp => a.max(b).min(c),
+        Ternary::Mix => a + (b - a) * c,
+        Ternary::Smoothstep => {
+            let t = ((c - a) / (b - a)).clamp(0.0, 1.0);
+            t * t * (3.0 - 2.0 * t)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn folds_in_f64() {
+        let mut e = Exprs::default();
+        let three = e.constant(3.0);
+        let tenth3 = e.constant(0.3);
+        let q = e.div(three, tenth3);
+        let f = e.unary(Unary::Floor, q);
+        assert_eq!(e.as_const(f), Some(10.0));
+        let m7 = e.constant(-7.0);
+        let m = e.binary(Binary::Mod, m7, three);
+        assert_eq!(e.as_const(m), Some(2.0));
+    }
+
+    #[test]
+    fn run_time_values_stay_symbolic() {
+        let mut e = Exprs::default();
+        let t = e.time();
+        let two = e.constant(2.0);
+        let x = e.mul(t, two);
+        assert_eq!(e.as_const(x), None);
+        let env = EvalEnv { point: [0.0; 3], time: 1.5, params: &[] };
+        assert_eq!(e.eval(x, &env), 3.0);
+    }
+}

@@ -1,0 +1,75 @@
+//! Lipschitz bounds of node distances: how fast each distance can change per unit of space.
+//!
+//! An exact distance has bound 1. The tracer divides its step by the root's bound so that twist,
+//! bend, displacement and `field(lipschitz: L)` never step through a surface; `eval` and the
+//! emitted distance function stay unscaled (contract §7).
+//!
+//! Invariant: `|d(p) - d(q)| ≤ L · |p - q|` for the node's distance `d`, as far as the formulas
+//! allow (repetition assumes the shape fits in its cell).
+
+use crate::bounds::{Aabb, abs_bound, node_bounds};
+use crate::scene::*;
+
+/// The bound used for a twist or bend whose rate or extent cannot be bounded at compile time.
+pub const UNBOUNDED_DEFORMATION: f64 = 4.0;
+
+/// Per node, indexed by node id.
+pub fn node_lipschitz(scene: &Scene) -> Vec<f64> {
+    let bounds = node_bounds(scene);
+    let mut out: Vec<f64> = Vec::with_capacity(scene.nodes.len());
+    let rate = |e| abs_bound(&scene.exprs, &scene.params, e).map(f64::to_radians);
+    for node in &scene.nodes {
+        let l = match &node.kind {
+            NodeKind::Empty => 1.0,
+            // |∇g| ≤ √6 for the gyroid's g, so (|g| - t) / (s √3) changes at most √2 per unit.
+            NodeKind::Prim(Prim::Gyroid { .. }) => std::f64::consts::SQRT_2,
+            NodeKind::Prim(_) => 1.0,
+            NodeKind::Combine { blend, children, .. } => {
+                let m = children.iter().map(|c| out[c.0 as usize]).fold(1.0f64, f64::max);
+                match blend {
+                    // (a + b - k) √½ and the round blend's length term can change √2 times faster.
+                    Blend::Chamfer(_) | Blend::Round(_) => m * std::f64::consts::SQRT_2,
+                    _ => m,
+                }
+            }
+            NodeKind::Transform { transform, child } => {
+                let c = out[child.0 as usize];
+                let cb: &Aabb = &bounds[child.0 as usize];
+                let deform = |k: Option<f64>, r: f64| match k {
+                    Some(k) if r.is_finite() => (1.0 + (k * r).powi(2)).sqrt(),
+                    _ => UNBOUNDED_DEFORMATION,
+                };
+                match transform {
+                    Transform::Twist(k) => c * deform(rate(*k), cb.radius_xz()),
+                    Transform::Bend(k) => c * deform(rate(*k), cb.radius_xy()),
+                    _ => c,
+                }
+            }
+            NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } | NodeKind::Material { child, .. } => out[child.0 as usize],
+            NodeKind::Displace { lipschitz, child, .. } => out[child.0 as usize] + lipschitz,
+            NodeKind::Field { lipschitz, .. } => *lipschitz,
+        };
+        out.push(l);
+    }
+    out
+}
+
+/// Whether each node's distance is exact (a true Euclidean distance), per the contract's table.
+pub fn node_exact(scene: &Scene) -> Vec<bool> {
+    let mut out: Vec<bool> = Vec::with_capacity(scene.nodes.len());
+    for node in &scene.nodes {
+        let e = match &node.kind {
+            NodeKind::Empty => true,
+            NodeKind::Prim(p) => p.is_exact(),
+            NodeKind::Combine { children, .. } => children.iter().all(|c| out[c.0 as usize]),
+            NodeKind::Transform { transform, child } => {
+                out[child.0 as usize] && !matches!(transform, Transform::ScaleVec(_) | Transform::Twist(_) | Transform::Bend(_))
+            }
+            NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } | NodeKind::Material { child, .. } => out[child.0 as usize],
+            NodeKind::Displace { .. } => false,
+            NodeKind::Field { lipschitz, .. } => *lipschitz <= 1.0,
+        };
+        out.push(e);
+    }
+    out
+}

@@ -1,0 +1,278 @@
+//! The scene IR: a tree of shape nodes in an arena, plus the scene's settings.
+//!
+//! This is what the optimizer rewrites, the CPU evaluator runs and the WGSL emitter prints. Every
+//! number in it is an [`ExprId`] into [`Scene::exprs`]; settings that must be known at compile time
+//! (camera, lights, render block, materials) are plain `f64`.
+//!
+//! Invariants: children come before their parents in `nodes` (a node only refers to smaller ids),
+//! and `root` is the last node, so a forward walk visits every child before its parent.
+
+use crate::expr::{ExprId, Exprs};
+use sdfc_syntax::Span;
+
+/// Handle of a shape node in [`Scene::nodes`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct NodeId(pub u32);
+
+/// Index into [`Scene::materials`]; 0 is the default material.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct MaterialId(pub u32);
+
+pub type V3 = [ExprId; 3];
+
+/// The primitives of contract §5, with their arguments resolved (defaults filled in, numbers
+/// broadcast to vectors).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Prim {
+    Sphere { radius: ExprId },
+    Box { size: V3, radius: ExprId },
+    BoxFrame { size: V3, thickness: ExprId },
+    Torus { major: ExprId, minor: ExprId },
+    Link { length: ExprId, major: ExprId, minor: ExprId },
+    Cylinder { radius: ExprId, height: ExprId },
+    Cone { radius: ExprId, height: ExprId, top: ExprId },
+    Capsule { radius: ExprId, height: ExprId },
+    Plane { normal: V3, offset: ExprId },
+    Ellipsoid { radii: V3 },
+    Octahedron { radius: ExprId },
+    HexPrism { radius: ExprId, height: ExprId },
+    TriPrism { radius: ExprId, height: ExprId },
+    Pyramid { base: ExprId, height: ExprId },
+    Gyroid { scale: ExprId, thickness: ExprId },
+    Mandelbulb { power: ExprId, iterations: u32 },
+    Menger { size: ExprId, iterations: u32 },
+    Sierpinski { size: ExprId, iterations: u32 },
+}
+
+impl Prim {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Prim::Sphere { .. } => "sphere",
+            Prim::Box { .. } => "box",
+            Prim::BoxFrame { .. } => "box_frame",
+            Prim::Torus { .. } => "torus",
+            Prim::Link { .. } => "link",
+            Prim::Cylinder { .. } => "cylinder",
+            Prim::Cone { .. } => "cone",
+            Prim::Capsule { .. } => "capsule",
+            Prim::Plane { .. } => "plane",
+            Prim::Ellipsoid { .. } => "ellipsoid",
+            Prim::Octahedron { .. } => "octahedron",
+            Prim::HexPrism { .. } => "hex_prism",
+            Prim::TriPrism { .. } => "tri_prism",
+            Prim::Pyramid { .. } => "pyramid",
+            Prim::Gyroid { .. } => "gyroid",
+            Prim::Mandelbulb { .. } => "mandelbulb",
+            Prim::Menger { .. } => "menger",
+            Prim::Sierpinski { .. } => "sierpinski",
+        }
+    }
+
+    /// Whether the primitive's distance is exact (contract §5) rather than a bound.
+    pub fn is_exact(&self) -> bool {
+        !matches!(
+            self,
+            Prim::Ellipsoid { .. }
+                | Prim::TriPrism { .. }
+                | Prim::Gyroid { .. }
+                | Prim::Mandelbulb { .. }
+                | Prim::Menger { .. }
+                | Prim::Sierpinski { .. }
+        )
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CombineOp {
+    Union,
+    Intersection,
+    /// The first child minus each of the others.
+    Difference,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Blend {
+    Hard,
+    Smooth(ExprId),
+    Chamfer(ExprId),
+    Round(ExprId),
+    Stairs { radius: ExprId, steps: ExprId },
+}
+
+/// A change of the evaluation point (or of the distance, for scale) applied to one child.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Transform {
+    /// Evaluate the child at `p - v`.
+    Translate(V3),
+    /// Evaluate the child at `transpose(R) · p`; `R` is row-major.
+    Rotate([ExprId; 9]),
+    /// `s · d(p / s)`.
+    Scale(ExprId),
+    /// `min(s) · d(p / s)`: a bound.
+    ScaleVec(V3),
+    /// `p[i] = abs(p[i])` on the marked axes.
+    Mirror([bool; 3]),
+    /// `q = p - s · round(p / s)` on the axes that have a spacing.
+    Repeat([Option<ExprId>; 3]),
+    /// Limited repetition: `count` copies per repeated axis.
+    RepeatCount { spacing: [Option<ExprId>; 3], count: V3 },
+    /// `n` copies around the Y axis.
+    RepeatPolar(ExprId),
+    /// Degrees per unit of height.
+    Twist(ExprId),
+    /// Degrees per unit of x.
+    Bend(ExprId),
+    Elongate(V3),
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum NodeKind {
+    /// Contains no point: the union of nothing. Its distance is `+inf` (a large constant on the GPU).
+    Empty,
+    Prim(Prim),
+    Combine { op: CombineOp, blend: Blend, children: Vec<NodeId> },
+    Transform { transform: Transform, child: NodeId },
+    /// `d - r`.
+    Round { radius: ExprId, child: NodeId },
+    /// `abs(d) - t`.
+    Onion { thickness: ExprId, child: NodeId },
+    /// `d + expr(p)`; `lipschitz` bounds the gradient of `expr`.
+    Displace { expr: ExprId, lipschitz: f64, child: NodeId },
+    /// A distance written as an expression of the point.
+    Field { expr: ExprId, lipschitz: f64 },
+    /// Everything below has this material (the outermost `.material` wins).
+    Material { material: MaterialId, child: NodeId },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Node {
+    pub kind: NodeKind,
+    /// Where the node was written, for diagnostics of later passes.
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    /// `None` for anonymous materials made by `.color(c)` and for the default.
+    pub name: Option<String>,
+    /// Linear RGB.
+    pub color: [f64; 3],
+    pub roughness: f64,
+    pub metallic: f64,
+    pub emission: [f64; 3],
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        let c = srgb_to_linear(0xcc as f64 / 255.0);
+        Material { name: None, color: [c, c, c], roughness: 0.5, metallic: 0.0, emission: [0.0; 3] }
+    }
+}
+
+pub fn srgb_to_linear(c: f64) -> f64 {
+    if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Camera {
+    pub position: [f64; 3],
+    pub target: [f64; 3],
+    pub up: [f64; 3],
+    /// Vertical field of view, degrees.
+    pub fov: f64,
+}
+
+impl Default for Camera {
+    fn default() -> Self {
+        Camera { position: [0.0, 2.0, 6.0], target: [0.0; 3], up: [0.0, 1.0, 0.0], fov: 45.0 }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum LightKind {
+    /// Pointing from the surface towards the light (not normalized).
+    Directional([f64; 3]),
+    Point([f64; 3]),
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Light {
+    pub kind: LightKind,
+    pub color: [f64; 3],
+    pub intensity: f64,
+    /// Soft-shadow sharpness k; 0 turns shadows off.
+    pub shadow: f64,
+}
+
+impl Default for Light {
+    fn default() -> Self {
+        Light { kind: LightKind::Directional([-0.5, 1.0, 0.3]), color: [1.0; 3], intensity: 1.0, shadow: 16.0 }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct RenderSettings {
+    pub width: u32,
+    pub height: u32,
+    pub samples: u32,
+    pub max_steps: u32,
+    pub max_distance: f64,
+    pub epsilon: f64,
+    /// Linear RGB.
+    pub background: [f64; 3],
+    pub ao: bool,
+    pub fog: f64,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        let bg = [0x8f, 0xa8, 0xc8].map(|c| srgb_to_linear(c as f64 / 255.0));
+        RenderSettings {
+            width: 640,
+            height: 360,
+            samples: 1,
+            max_steps: 256,
+            max_distance: 100.0,
+            epsilon: 0.0005,
+            background: bg,
+            ao: true,
+            fog: 0.0,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Param {
+    pub name: String,
+    pub default: f64,
+    pub min: f64,
+    pub max: f64,
+    pub span: Span,
+}
+
+/// A whole compiled program: the scene's shape plus everything needed to render it.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    pub exprs: Exprs,
+    pub nodes: Vec<Node>,
+    pub root: NodeId,
+    /// Index 0 is the default material.
+    pub materials: Vec<Material>,
+    pub params: Vec<Param>,
+    pub camera: Camera,
+    pub lights: Vec<Light>,
+    pub render: RenderSettings,
+    /// Whether anything depends on `time`.
+    pub uses_time: bool,
+}
+
+impl Scene {
+    pub fn node(&self, id: NodeId) -> &Node {
+        &self.nodes[id.0 as usize]
+    }
+
+    /// Default values of the params, in order.
+    pub fn default_params(&self) -> Vec<f64> {
+        self.params.iter().map(|p| p.default).collect()
+    }
+}

@@ -1,0 +1,287 @@
+//! `sdfc-render`: runs a compiled compute tracer on a GPU with wgpu, headless, and reads the image
+//! back. A hardware adapter is preferred; lavapipe (software Vulkan) serves when there is none.
+//!
+//! The image is rendered in tiles: each tile is its own dispatch and submission, so no single
+//! dispatch runs long enough to trip a GPU watchdog, and GPU memory stays bounded by one tile.
+
+use std::time::{Duration, Instant};
+
+/// Side of a square tile, in pixels.
+pub const TILE: u32 = 256;
+/// The largest image side sdfc renders.
+pub const MAX_IMAGE_SIDE: u32 = 16384;
+
+#[derive(Debug, Clone)]
+pub enum RenderError {
+    /// No adapter at all (or none matching `--adapter`).
+    NoAdapter(String),
+    /// The adapter refused a device, the device was lost, or memory ran out.
+    Device(String),
+    /// The shader did not become a pipeline (a compiler bug: the WGSL passed naga).
+    Pipeline(String),
+    /// The request cannot be met (image too large for the adapter, …).
+    Limits(String),
+}
+
+impl std::fmt::Display for RenderError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RenderError::NoAdapter(m) | RenderError::Device(m) | RenderError::Pipeline(m) | RenderError::Limits(m) => f.write_str(m),
+        }
+    }
+}
+
+/// Which adapter to use.
+#[derive(Debug, Clone, Default)]
+pub struct AdapterChoice {
+    /// Substring of the adapter's name (case-insensitive).
+    pub name: Option<String>,
+}
+
+/// An open device.
+pub struct Gpu {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    pub adapter: wgpu::AdapterInfo,
+    pub limits: wgpu::Limits,
+}
+
+/// A compiled tracer, ready to dispatch.
+pub struct Tracer {
+    pipeline: wgpu::ComputePipeline,
+    layout: wgpu::BindGroupLayout,
+    /// Length of the params array in the frame uniforms, in vec4s.
+    param_vec4s: usize,
+}
+
+/// What one frame asks for.
+#[derive(Debug, Clone)]
+pub struct Frame {
+    pub width: u32,
+    pub height: u32,
+    pub time: f32,
+    /// 0 colour, 1 mask, 2 depth, 3 normal, 4 steps, 5 material (the shader's SDFC_AOV_*).
+    pub aov: u32,
+    pub samples: u32,
+    pub params: Vec<f32>,
+}
+
+/// Time spent per stage, for `--stats`.
+#[derive(Debug, Clone, Default)]
+pub struct Timings {
+    pub pipeline: Duration,
+    pub render: Duration,
+    pub readback: Duration,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct FrameHeader {
+    width: u32,
+    height: u32,
+    tile_x: u32,
+    tile_y: u32,
+    time: f32,
+    aov: u32,
+    samples: u32,
+    tile_width: u32,
+}
+
+const NO_ADAPTER_HELP: &str = "no GPU adapter found: sdfc renders with wgpu on a GPU or on lavapipe (software Vulkan).\n\
+     help: on Debian or Ubuntu, `apt-get install mesa-vulkan-drivers libvulkan1` installs lavapipe";
+
+impl Gpu {
+    pub fn new(choice: &AdapterChoice) -> Result<Gpu, RenderError> {
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle());
+        let mut adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
+        if let Some(name) = &choice.name {
+            let want = name.to_lowercase();
+            let names: Vec<String> = adapters.iter().map(|a| a.get_info().name).collect();
+            adapters.retain(|a| a.get_info().name.to_lowercase().contains(&want));
+            if adapters.is_empty() {
+                return Err(RenderError::NoAdapter(format!(
+                    "no adapter matches `{name}`; the adapters here are: {}",
+                    if names.is_empty() { "none".to_string() } else { names.join(", ") }
+                )));
+            }
+        }
+        // Hardware first, then software (lavapipe); Vulkan before other backends.
+        adapters.sort_by_key(|a| {
+            let info = a.get_info();
+            let kind = match info.device_type {
+                wgpu::DeviceType::DiscreteGpu => 0,
+                wgpu::DeviceType::IntegratedGpu => 1,
+                wgpu::DeviceType::VirtualGpu => 2,
+                wgpu::DeviceType::Cpu => 3,
+                wgpu::DeviceType::Other => 4,
+            };
+            (kind, info.backend != wgpu::Backend::Vulkan)
+        });
+        let adapter = adapters.into_iter().next().ok_or_else(|| RenderError::NoAdapter(NO_ADAPTER_HELP.to_string()))?;
+        let limits = adapter.limits();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("sdfc"),
+            required_limits: wgpu::Limits::downlevel_defaults().using_resolution(limits.clone()),
+            ..Default::default()
+        }))
+        .map_err(|e| RenderError::Device(format!("the adapter refused a device: {e}")))?;
+        Ok(Gpu { device, queue, adapter: adapter.get_info(), limits })
+    }
+
+    /// One line naming the adapter, e.g. for `--stats`.
+    pub fn describe(&self) -> String {
+        format!("{} ({:?}, {:?})", self.adapter.name, self.adapter.backend, self.adapter.device_type)
+    }
+
+    /// Builds the pipeline of a compute tracer emitted by `sdfc-wgsl`.
+    pub fn tracer(&self, wgsl: &str, param_count: usize) -> Result<(Tracer, Duration), RenderError> {
+        let start = Instant::now();
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = self.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("sdfc tracer"),
+            source: wgpu::ShaderSource::Wgsl(wgsl.into()),
+        });
+        let layout = self.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("sdfc frame"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Storage { read_only: false },
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+            ],
+        });
+        let pipeline_layout = self.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("sdfc"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = self.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("sdfc tracer"),
+            layout: Some(&pipeline_layout),
+            module: &module,
+            entry_point: Some("sdfc_main"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        if let Some(err) = pollster::block_on(scope.pop()) {
+            return Err(RenderError::Pipeline(format!("the tracer did not build into a pipeline: {err}")));
+        }
+        Ok((Tracer { pipeline, layout, param_vec4s: param_count.div_ceil(4).max(1) }, start.elapsed()))
+    }
+
+    /// Renders a frame; returns one `u32` per pixel, row-major from the top-left (RGBA8 packed for
+    /// colour AOVs, 0/0xffffffff for the mask, 0..65535 for depth).
+    pub fn render(&self, tracer: &Tracer, frame: &Frame) -> Result<(Vec<u32>, Timings), RenderError> {
+        if frame.width == 0 || frame.height == 0 || frame.width > MAX_IMAGE_SIDE || frame.height > MAX_IMAGE_SIDE {
+            return Err(RenderError::Limits(format!(
+                "image size {}x{} is outside 1..={MAX_IMAGE_SIDE} per side",
+                frame.width, frame.height
+            )));
+        }
+        let mut timings = Timings::default();
+        let tile_bytes = (TILE * TILE * 4) as u64;
+        let uniform_size = (std::mem::size_of::<FrameHeader>() + tracer.param_vec4s * 16) as u64;
+        let uniforms = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("sdfc frame"),
+            size: uniform_size,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let pixels = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("sdfc tile"),
+            size: tile_bytes,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("sdfc readback"),
+            size: tile_bytes,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let bind = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("sdfc frame"),
+            layout: &tracer.layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: pixels.as_entire_binding() },
+            ],
+        });
+        let mut params = frame.params.clone();
+        params.resize(tracer.param_vec4s * 4, 0.0);
+        let mut image = vec![0u32; frame.width as usize * frame.height as usize];
+        for ty in (0..frame.height).step_by(TILE as usize) {
+            for tx in (0..frame.width).step_by(TILE as usize) {
+                let tw = TILE.min(frame.width - tx);
+                let th = TILE.min(frame.height - ty);
+                let header = FrameHeader {
+                    width: frame.width,
+                    height: frame.height,
+                    tile_x: tx,
+                    tile_y: ty,
+                    time: frame.time,
+                    aov: frame.aov,
+                    samples: frame.samples,
+                    tile_width: tw,
+                };
+                let mut bytes = bytemuck::bytes_of(&header).to_vec();
+                bytes.extend_from_slice(bytemuck::cast_slice(&params));
+                self.queue.write_buffer(&uniforms, 0, &bytes);
+                let start = Instant::now();
+                let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sdfc tile") });
+                {
+                    let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("sdfc trace"), timestamp_writes: None });
+                    pass.set_pipeline(&tracer.pipeline);
+                    pass.set_bind_group(0, &bind, &[]);
+                    pass.dispatch_workgroups(tw.div_ceil(8), th.div_ceil(8), 1);
+                }
+                let used = (tw * th * 4) as u64;
+                enc.copy_buffer_to_buffer(&pixels, 0, &staging, 0, used);
+                let scope = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+                self.queue.submit([enc.finish()]);
+                let slice = staging.slice(0..used);
+                let (tx_done, rx_done) = std::sync::mpsc::channel();
+                slice.map_async(wgpu::MapMode::Read, move |r| {
+                    let _ = tx_done.send(r);
+                });
+                self.device
+                    .poll(wgpu::PollType::wait_indefinitely())
+                    .map_err(|e| RenderError::Device(format!("the GPU stopped responding: {e}")))?;
+                if let Some(err) = pollster::block_on(scope.pop()) {
+                    return Err(RenderError::Device(format!("the GPU ran out of memory: {err}")));
+                }
+                timings.render += start.elapsed();
+                let start = Instant::now();
+                match rx_done.recv() {
+                    Ok(Ok(())) => {}
+                    Ok(Err(e)) => return Err(RenderError::Device(format!("reading the image back failed: {e}"))),
+                    Err(_) => return Err(RenderError::Device("the GPU device was lost while rendering".into())),
+                }
+                {
+                    let view = slice.get_mapped_range().map_err(|e| RenderError::Device(format!("reading the image back failed: {e}")))?;
+                    let data: &[u32] = bytemuck::cast_slice(&view);
+                    for row in 0..th {
+                        let src = &data[(row * tw) as usize..((row + 1) * tw) as usize];
+                        let dst = ((ty + row) * frame.width + tx) as usize;
+                        image[dst..dst + tw as usize].copy_from_slice(src);
+                    }
+                }
+                staging.unmap();
+                timings.readback += start.elapsed();
+            }
+        }
+        Ok((image, timings))
+    }
+}

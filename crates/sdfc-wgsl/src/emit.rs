@@ -1,0 +1,602 @@
+//! The WGSL emitter: scene IR to WGSL source text.
+//!
+//! The distance function is emitted as one small WGSL function per IR node (`sdfc_d<N>`), so that
+//! no function grows long (naga's front end is quadratic in statements per function); large
+//! combinations are split into chained chunks that keep the contract's left fold. A parallel set
+//! of `sdfc_h<N>` functions returns distance and material; they are used once per pixel, at the
+//! hit, never while marching. Nodes whose subtree has one material share the distance function.
+
+use sdfc_ir::bounds::{Aabb, node_bounds};
+use sdfc_ir::expr::{Binary, Expr, ExprId, Ternary, Unary};
+use sdfc_ir::lipschitz::node_lipschitz;
+use sdfc_ir::*;
+use std::collections::{BTreeSet, HashMap};
+use std::fmt::Write as _;
+
+/// Children per emitted function when a combination is split into chunks.
+pub const CHUNK: usize = 32;
+
+const PRIMS_WGSL: &str = include_str!("wgsl/prims.wgsl");
+const TRACE_WGSL: &str = include_str!("wgsl/trace.wgsl");
+
+/// The helper functions of `prims.wgsl`, by name.
+fn helper(name: &str) -> &'static str {
+    let marker = format!("//! {name}\n");
+    let start = PRIMS_WGSL.find(&marker).expect("every helper is in prims.wgsl") + marker.len();
+    let end = PRIMS_WGSL[start..].find("//! ").map_or(PRIMS_WGSL.len(), |e| start + e);
+    &PRIMS_WGSL[start..end]
+}
+
+/// Formats an f64 as a WGSL f32 literal, parenthesized when negative.
+pub fn lit(x: f64) -> String {
+    let f = x as f32;
+    let f = if f.is_finite() { f } else { f32::MAX.copysign(f) };
+    let s = if f == 0.0 { "0.0".to_string() } else { format!("{f:?}") };
+    if f < 0.0 { format!("({s})") } else { s }
+}
+
+fn vec3_lit(v: [f64; 3]) -> String {
+    format!("vec3<f32>({}, {}, {})", lit(v[0]), lit(v[1]), lit(v[2]))
+}
+
+/// WGSL field name of a param in `SdfcInputs`.
+pub fn param_field(name: &str) -> String {
+    format!("param_{name}")
+}
+
+/// Per-function state: `let` statements for run-time subexpressions, shared within the function.
+struct Body<'s> {
+    scene: &'s Scene,
+    lets: String,
+    cache: HashMap<ExprId, String>,
+    point: String,
+}
+
+impl<'s> Body<'s> {
+    fn new(scene: &'s Scene, point: &str) -> Self {
+        Body { scene, lets: String::new(), cache: HashMap::new(), point: point.to_string() }
+    }
+
+    fn expr(&mut self, e: ExprId, used: &mut BTreeSet<&'static str>) -> String {
+        let ex = &self.scene.exprs;
+        let text = match ex.get(e) {
+            Expr::Const(c) => return lit(c),
+            Expr::Time => return "inp.time".into(),
+            Expr::Param(i) => return format!("inp.{}", param_field(&self.scene.params[i as usize].name)),
+            Expr::Point(i) => return format!("{}.{}", self.point, ["x", "y", "z"][i as usize]),
+            _ if self.cache.contains_key(&e) => return self.cache[&e].clone(),
+            Expr::Unary(op, a) => {
+                let a = self.expr(a, used);
+                match op {
+                    Unary::Neg => format!("-({a})"),
+                    _ => format!("{}({a})", unary_name(op)),
+                }
+            }
+            Expr::Binary(op, a, b) => {
+                let (a, b) = (self.expr(a, used), self.expr(b, used));
+                match op {
+                    Binary::Add => format!("{a} + {b}"),
+                    Binary::Sub => format!("{a} - {b}"),
+                    Binary::Mul => format!("{a} * {b}"),
+                    Binary::Div => format!("{a} / {b}"),
+                    Binary::Mod => {
+                        used.insert("sdfc_mod");
+                        format!("sdfc_mod({a}, {b})")
+                    }
+                    Binary::Min => format!("min({a}, {b})"),
+                    Binary::Max => format!("max({a}, {b})"),
+                    Binary::Pow => format!("pow({a}, {b})"),
+                    Binary::Atan2 => format!("atan2({a}, {b})"),
+                    Binary::Step => format!("step({a}, {b})"),
+                }
+            }
+            Expr::Ternary(op, a, b, c) => {
+                let (a, b, c) = (self.expr(a, used), self.expr(b, used), self.expr(c, used));
+                let f = match op {
+                    Ternary::Clamp => "clamp",
+                    Ternary::Mix => "mix",
+                    Ternary::Smoothstep => "smoothstep",
+                };
+                format!("{f}({a}, {b}, {c})")
+            }
+        };
+        let name = format!("e{}", e.0);
+        let _ = writeln!(self.lets, "    let {name} = {text};");
+        self.cache.insert(e, name.clone());
+        name
+    }
+
+    fn v3(&mut self, v: &[ExprId; 3], used: &mut BTreeSet<&'static str>) -> String {
+        let c: Vec<String> = v.iter().map(|e| self.expr(*e, used)).collect();
+        if c[0] == c[1] && c[1] == c[2] { format!("vec3<f32>({})", c[0]) } else { format!("vec3<f32>({}, {}, {})", c[0], c[1], c[2]) }
+    }
+}
+
+fn unary_name(op: Unary) -> &'static str {
+    match op {
+        Unary::Neg => "-",
+        Unary::Abs => "abs",
+        Unary::Sign => "sign",
+        Unary::Floor => "floor",
+        Unary::Ceil => "ceil",
+        Unary::Fract => "fract",
+        Unary::Sqrt => "sqrt",
+        Unary::Exp => "exp",
+        Unary::Log => "log",
+        Unary::Sin => "sin",
+        Unary::Cos => "cos",
+        Unary::Tan => "tan",
+        Unary::Asin => "asin",
+        Unary::Acos => "acos",
+        Unary::Atan => "atan",
+        Unary::Radians => "radians",
+        Unary::Degrees => "degrees",
+        Unary::Round => "round",
+    }
+}
+
+/// Facts about the scene that the emitted code bakes in.
+pub struct SceneFacts {
+    pub bounds: Aabb,
+    pub lipschitz: f64,
+}
+
+pub fn scene_facts(scene: &Scene) -> SceneFacts {
+    let bounds = node_bounds(scene)[scene.root.0 as usize];
+    let lipschitz = node_lipschitz(scene)[scene.root.0 as usize].max(1.0);
+    SceneFacts { bounds, lipschitz }
+}
+
+/// The library part shared by every flavour: inputs struct, distance, hit and material functions.
+pub struct Library {
+    pub text: String,
+}
+
+pub fn emit_library(scene: &Scene) -> Library {
+    let mut used: BTreeSet<&'static str> = BTreeSet::new();
+    let mut funcs = String::new();
+    let reachable = reachable(scene);
+    let uniform = uniform_materials(scene);
+    for (i, node) in scene.nodes.iter().enumerate() {
+        if !reachable[i] {
+            continue;
+        }
+        emit_distance_fn(scene, NodeId(i as u32), node, &mut used, &mut funcs);
+    }
+    for (i, node) in scene.nodes.iter().enumerate() {
+        if reachable[i] && uniform[i].is_none() {
+            emit_hit_fn(scene, NodeId(i as u32), node, &uniform, &mut used, &mut funcs);
+        }
+    }
+    let mut out = String::new();
+    out.push_str("// ---- scene inputs --------------------------------------------------------------------------\n");
+    out.push_str("struct SdfcInputs {\n    time: f32,\n");
+    for p in &scene.params {
+        let _ = writeln!(out, "    {}: f32,", param_field(&p.name));
+    }
+    out.push_str("}\n\n");
+    out.push_str("struct SdfcHit {\n    distance: f32,\n    material: u32,\n}\n\n");
+    out.push_str(
+        "struct SdfcMaterial {\n    color: vec3<f32>,\n    roughness: f32,\n    metallic: f32,\n    emission: vec3<f32>,\n}\n\n",
+    );
+    let facts = scene_facts(scene);
+    let _ = writeln!(out, "const SDFC_LIPSCHITZ: f32 = {};", lit(facts.lipschitz));
+    let finite = facts.bounds.is_finite() && !facts.bounds.is_empty();
+    let _ = writeln!(out, "const SDFC_HAS_BOUNDS: bool = {finite};");
+    let (bmin, bmax) = if finite { (facts.bounds.min, facts.bounds.max) } else { ([0.0; 3], [0.0; 3]) };
+    let _ = writeln!(out, "const SDFC_BOUNDS_MIN: vec3<f32> = {};", vec3_lit(bmin));
+    let _ = writeln!(out, "const SDFC_BOUNDS_MAX: vec3<f32> = {};", vec3_lit(bmax));
+    out.push_str("const SDFC_FAR: f32 = 1e10;\n\n");
+    out.push_str("// ---- helpers ---------------------------------------------------------------------------------\n");
+    for h in &used {
+        out.push_str(helper(h));
+    }
+    out.push_str("\n// ---- distance and hit functions, one per IR node ----------------------------------------------\n");
+    out.push_str(&funcs);
+    let root = scene.root.0;
+    let _ = write!(
+        out,
+        "// The scene's distance at p (unscaled: divide by SDFC_LIPSCHITZ for a safe step).\n\
+         fn sdfc_distance(p: vec3<f32>, inp: SdfcInputs) -> f32 {{\n    return sdfc_d{root}(p, inp);\n}}\n\n"
+    );
+    let hit = match uniform[root as usize] {
+        Some(m) => format!("SdfcHit(sdfc_d{root}(p, inp), {}u)", m.0),
+        None => format!("sdfc_h{root}(p, inp)"),
+    };
+    let _ = write!(
+        out,
+        "// Distance and material id at p; evaluate once, at the hit.\n\
+         fn sdfc_hit(p: vec3<f32>, inp: SdfcInputs) -> SdfcHit {{\n    return {hit};\n}}\n\n"
+    );
+    out.push_str("// Material table: id to material (0 is the default).\nfn sdfc_material(id: u32) -> SdfcMaterial {\n    switch id {\n");
+    for (i, m) in scene.materials.iter().enumerate().skip(1) {
+        let _ = writeln!(out, "        case {i}u: {{\n            return {};\n        }}", material_lit(m));
+    }
+    let _ = writeln!(out, "        default: {{\n            return {};\n        }}\n    }}\n}}", material_lit(&scene.materials[0]));
+    Library { text: out }
+}
+
+fn material_lit(m: &Material) -> String {
+    format!("SdfcMaterial({}, {}, {}, {})", vec3_lit(m.color), lit(m.roughness), lit(m.metallic), vec3_lit(m.emission))
+}
+
+fn reachable(scene: &Scene) -> Vec<bool> {
+    let mut seen = vec![false; scene.nodes.len()];
+    let mut stack = vec![scene.root];
+    while let Some(n) = stack.pop() {
+        if std::mem::replace(&mut seen[n.0 as usize], true) {
+            continue;
+        }
+        stack.extend(children(&scene.node(n).kind));
+    }
+    seen
+}
+
+pub fn children(kind: &NodeKind) -> Vec<NodeId> {
+    match kind {
+        NodeKind::Combine { children, .. } => children.clone(),
+        NodeKind::Transform { child, .. }
+        | NodeKind::Round { child, .. }
+        | NodeKind::Onion { child, .. }
+        | NodeKind::Displace { child, .. }
+        | NodeKind::Material { child, .. } => vec![*child],
+        NodeKind::Empty | NodeKind::Prim(_) | NodeKind::Field { .. } => vec![],
+    }
+}
+
+/// For each node, the one material of its whole subtree, if it has only one.
+fn uniform_materials(scene: &Scene) -> Vec<Option<MaterialId>> {
+    let mut out: Vec<Option<MaterialId>> = Vec::with_capacity(scene.nodes.len());
+    for node in &scene.nodes {
+        let m = match &node.kind {
+            NodeKind::Material { material, .. } => Some(*material),
+            NodeKind::Combine { op: CombineOp::Difference, children, .. } => out[children[0].0 as usize],
+            NodeKind::Combine { children, .. } => {
+                let first = out[children[0].0 as usize];
+                if children.iter().all(|c| out[c.0 as usize] == first) { first } else { None }
+            }
+            NodeKind::Transform { child, .. } | NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } | NodeKind::Displace { child, .. } => {
+                out[child.0 as usize]
+            }
+            NodeKind::Empty | NodeKind::Prim(_) | NodeKind::Field { .. } => Some(MaterialId(0)),
+        };
+        out.push(m);
+    }
+    out
+}
+
+const SIG: &str = "(p: vec3<f32>, inp: SdfcInputs) -> f32";
+
+fn combine_expr(op: CombineOp, blend: &Blend, a: &str, b: &str, body: &mut Body, used: &mut BTreeSet<&'static str>) -> String {
+    let (sa, sb, flip) = match op {
+        CombineOp::Union => (a.to_string(), b.to_string(), false),
+        CombineOp::Intersection => (format!("-{a}"), format!("-({b})"), true),
+        CombineOp::Difference => (format!("-{a}"), b.to_string(), true),
+    };
+    if let (Blend::Hard, false) = (blend, flip) {
+        return format!("min({sa}, {sb})");
+    }
+    let u = match blend {
+        Blend::Hard => return if op == CombineOp::Intersection { format!("max({a}, {b})") } else { format!("max({a}, -({b}))") },
+        Blend::Smooth(k) => {
+            used.insert("sdfc_smooth_union");
+            format!("sdfc_smooth_union({sa}, {sb}, {})", body.expr(*k, used))
+        }
+        Blend::Chamfer(k) => {
+            used.insert("sdfc_chamfer_union");
+            format!("sdfc_chamfer_union({sa}, {sb}, {})", body.expr(*k, used))
+        }
+        Blend::Round(k) => {
+            used.insert("sdfc_round_union");
+            format!("sdfc_round_union({sa}, {sb}, {})", body.expr(*k, used))
+        }
+        Blend::Stairs { radius, steps } => {
+            used.insert("sdfc_stairs_union");
+            format!("sdfc_stairs_union({sa}, {sb}, {}, {})", body.expr(*radius, used), body.expr(*steps, used))
+        }
+    };
+    if flip { format!("-{u}") } else { u }
+}
+
+/// `(point expression, distance factor, correction term)` of a transform, with `p` the input.
+fn transform_code(t: &Transform, b: &mut Body, used: &mut BTreeSet<&'static str>) -> (String, String, String) {
+    let one = "1.0".to_string();
+    let none = String::new();
+    match t {
+        Transform::Translate(v) => (format!("p - {}", b.v3(v, used)), one, none),
+        Transform::Rotate(m) => {
+            let c: Vec<String> = m.iter().map(|e| b.expr(*e, used)).collect();
+            // WGSL matrices are column-major: this mat3x3 has the rows of R as columns, so it is
+            // transpose(R), which is what the child is evaluated at.
+            (
+                format!(
+                    "mat3x3<f32>(vec3<f32>({}, {}, {}), vec3<f32>({}, {}, {}), vec3<f32>({}, {}, {})) * p",
+                    c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8]
+                ),
+                one,
+                none,
+            )
+        }
+        Transform::Scale(s) => {
+            let s = b.expr(*s, used);
+            (format!("p / {s}"), s, none)
+        }
+        Transform::ScaleVec(v) => {
+            let s = b.v3(v, used);
+            let _ = writeln!(b.lets, "    let s = {s};");
+            ("p / s".into(), "min(s.x, min(s.y, s.z))".into(), none)
+        }
+        Transform::Mirror(axes) => {
+            let c: Vec<String> = (0..3).map(|i| if axes[i] { format!("abs(p.{})", ["x", "y", "z"][i]) } else { format!("p.{}", ["x", "y", "z"][i]) }).collect();
+            (format!("vec3<f32>({}, {}, {})", c[0], c[1], c[2]), one, none)
+        }
+        Transform::Repeat(spacing) => {
+            let c: Vec<String> = (0..3)
+                .map(|i| {
+                    let a = ["x", "y", "z"][i];
+                    match spacing[i] {
+                        Some(s) => {
+                            let s = b.expr(s, used);
+                            format!("p.{a} - {s} * round(p.{a} / {s})")
+                        }
+                        None => format!("p.{a}"),
+                    }
+                })
+                .collect();
+            (format!("vec3<f32>({}, {}, {})", c[0], c[1], c[2]), one, none)
+        }
+        Transform::RepeatCount { spacing, count } => {
+            let c: Vec<String> = (0..3)
+                .map(|i| {
+                    let a = ["x", "y", "z"][i];
+                    match spacing[i] {
+                        Some(s) => {
+                            let s = b.expr(s, used);
+                            let n = b.expr(count[i], used);
+                            format!("p.{a} - {s} * (clamp(round(p.{a} / {s} + ({n} - 1.0) * 0.5), 0.0, {n} - 1.0) - ({n} - 1.0) * 0.5)")
+                        }
+                        None => format!("p.{a}"),
+                    }
+                })
+                .collect();
+            (format!("vec3<f32>({}, {}, {})", c[0], c[1], c[2]), one, none)
+        }
+        Transform::RepeatPolar(n) => {
+            let n = b.expr(*n, used);
+            let _ = writeln!(b.lets, "    let sector = 6.2831853 / {n};");
+            let _ = writeln!(b.lets, "    let a0 = atan2(p.z, p.x);");
+            let _ = writeln!(b.lets, "    let a = a0 - sector * round(a0 / sector);");
+            let _ = writeln!(b.lets, "    let r = length(p.xz);");
+            ("vec3<f32>(r * cos(a), p.y, r * sin(a))".into(), one, none)
+        }
+        Transform::Twist(k) => {
+            let k = b.expr(*k, used);
+            let _ = writeln!(b.lets, "    let th = radians({k} * p.y);");
+            let _ = writeln!(b.lets, "    let c = cos(th);\n    let s = sin(th);");
+            ("vec3<f32>(c * p.x - s * p.z, p.y, s * p.x + c * p.z)".into(), one, none)
+        }
+        Transform::Bend(k) => {
+            let k = b.expr(*k, used);
+            let _ = writeln!(b.lets, "    let th = radians({k} * p.x);");
+            let _ = writeln!(b.lets, "    let c = cos(th);\n    let s = sin(th);");
+            ("vec3<f32>(c * p.x - s * p.y, s * p.x + c * p.y, p.z)".into(), one, none)
+        }
+        Transform::Elongate(v) => {
+            let v = b.v3(v, used);
+            let _ = writeln!(b.lets, "    let w = abs(p) - {v} * 0.5;");
+            ("sign(p) * max(w, vec3<f32>(0.0))".into(), one, " + min(max(w.x, max(w.y, w.z)), 0.0)".into())
+        }
+    }
+}
+
+fn prim_code(prim: &Prim, b: &mut Body, used: &mut BTreeSet<&'static str>) -> String {
+    let (name, args) = prim_args(prim, b, used);
+    used.insert(name);
+    format!("{name}({args})")
+}
+
+fn prim_args(prim: &Prim, b: &mut Body, u: &mut BTreeSet<&'static str>) -> (&'static str, String) {
+    let mut e = |x: &ExprId| b.expr(*x, u);
+    match prim {
+        Prim::Sphere { radius } => ("sdfc_sphere", format!("p, {}", e(radius))),
+        Prim::Box { size, radius } => {
+            let r = e(radius);
+            let s = b.v3(size, u);
+            ("sdfc_box", format!("p, {s} * 0.5, {r}"))
+        }
+        Prim::BoxFrame { size, thickness } => {
+            let t = e(thickness);
+            let s = b.v3(size, u);
+            ("sdfc_box_frame", format!("p, {s} * 0.5, {t} * 0.5"))
+        }
+        Prim::Torus { major, minor } => ("sdfc_torus", format!("p, {}, {}", e(major), e(minor))),
+        Prim::Link { length, major, minor } => ("sdfc_link", format!("p, {} * 0.5, {}, {}", e(length), e(major), e(minor))),
+        Prim::Cylinder { radius, height } => ("sdfc_cylinder", format!("p, {}, {} * 0.5", e(radius), e(height))),
+        Prim::Cone { radius, height, top } => ("sdfc_cone", format!("p, {} * 0.5, {}, {}", e(height), e(radius), e(top))),
+        Prim::Capsule { radius, height } => ("sdfc_capsule", format!("p, {}, {} * 0.5", e(radius), e(height))),
+        Prim::Plane { normal, offset } => {
+            let o = e(offset);
+            let n = b.v3(normal, u);
+            ("sdfc_plane", format!("p, {n}, {o}"))
+        }
+        Prim::Ellipsoid { radii } => ("sdfc_ellipsoid", format!("p, {}", b.v3(radii, u))),
+        Prim::Octahedron { radius } => ("sdfc_octahedron", format!("p, {}", e(radius))),
+        Prim::HexPrism { radius, height } => ("sdfc_hex_prism", format!("p, {}, {} * 0.5", e(radius), e(height))),
+        Prim::TriPrism { radius, height } => ("sdfc_tri_prism", format!("p, {}, {} * 0.5", e(radius), e(height))),
+        Prim::Pyramid { base, height } => {
+            let bs = e(base);
+            let h = e(height);
+            // Scaled to the helper's unit base; the distance scales back.
+            return ("sdfc_pyramid", format!("p / {bs}, {h} / {bs}) * ({bs}"));
+        }
+        Prim::Gyroid { scale, thickness } => ("sdfc_gyroid", format!("p, {}, {}", e(scale), e(thickness))),
+        Prim::Mandelbulb { power, iterations } => ("sdfc_mandelbulb", format!("p, {}, {iterations}", e(power))),
+        Prim::Menger { size, iterations } => {
+            let h = e(size);
+            return ("sdfc_menger", format!("p / ({h} * 0.5), {iterations}) * ({h} * 0.5"));
+        }
+        Prim::Sierpinski { size, iterations } => {
+            let s = e(size);
+            return ("sdfc_sierpinski", format!("p / {s}, {iterations}) * ({s}"));
+        }
+    }
+}
+
+fn emit_distance_fn(scene: &Scene, id: NodeId, node: &Node, used: &mut BTreeSet<&'static str>, out: &mut String) {
+    let n = id.0;
+    let mut b = Body::new(scene, "p");
+    let ret = match &node.kind {
+        NodeKind::Empty => "SDFC_FAR".to_string(),
+        NodeKind::Prim(prim) => prim_code(prim, &mut b, used),
+        NodeKind::Field { expr, .. } => b.expr(*expr, used),
+        NodeKind::Round { radius, child } => format!("sdfc_d{}(p, inp) - {}", child.0, b.expr(*radius, used)),
+        NodeKind::Onion { thickness, child } => format!("abs(sdfc_d{}(p, inp)) - {}", child.0, b.expr(*thickness, used)),
+        NodeKind::Displace { expr, child, .. } => format!("sdfc_d{}(p, inp) + {}", child.0, b.expr(*expr, used)),
+        NodeKind::Material { child, .. } => format!("sdfc_d{}(p, inp)", child.0),
+        NodeKind::Transform { transform, child } => {
+            let (q, scale, corr) = transform_code(transform, &mut b, used);
+            let _ = writeln!(b.lets, "    let q = {q};");
+            if scale == "1.0" { format!("sdfc_d{}(q, inp){corr}", child.0) } else { format!("{scale} * sdfc_d{}(q, inp){corr}", child.0) }
+        }
+        NodeKind::Combine { op, blend, children } => {
+            // Chunks chain the fold: chunk i takes the running distance from chunk i - 1.
+            let chunks: Vec<&[NodeId]> = children[1..].chunks(CHUNK).collect();
+            for (ci, chunk) in chunks.iter().enumerate().skip(1) {
+                let mut cb = Body::new(scene, "p");
+                let mut s = String::new();
+                for c in chunk.iter() {
+                    let e = combine_expr(*op, blend, "d", &format!("sdfc_d{}(p, inp)", c.0), &mut cb, used);
+                    let _ = writeln!(s, "    d = {e};");
+                }
+                let _ = write!(
+                    out,
+                    "fn sdfc_d{n}_{ci}(p: vec3<f32>, inp: SdfcInputs, d0: f32) -> f32 {{\n{}    var d = d0;\n{s}    return d;\n}}\n\n",
+                    cb.lets
+                );
+            }
+            let mut s = format!("    var d = sdfc_d{}(p, inp);\n", children[0].0);
+            if let Some(first) = chunks.first() {
+                for c in first.iter() {
+                    let e = combine_expr(*op, blend, "d", &format!("sdfc_d{}(p, inp)", c.0), &mut b, used);
+                    let _ = writeln!(s, "    d = {e};");
+                }
+            }
+            for ci in 1..chunks.len() {
+                let _ = writeln!(s, "    d = sdfc_d{n}_{ci}(p, inp, d);");
+            }
+            b.lets.push_str(&s);
+            "d".into()
+        }
+    };
+    let _ = write!(out, "fn sdfc_d{n}{SIG} {{\n{}    return {ret};\n}}\n\n", b.lets);
+}
+
+fn emit_hit_fn(scene: &Scene, id: NodeId, node: &Node, uniform: &[Option<MaterialId>], used: &mut BTreeSet<&'static str>, out: &mut String) {
+    let n = id.0;
+    let hit_of = |c: NodeId, pt: &str| match uniform[c.0 as usize] {
+        Some(m) => format!("SdfcHit(sdfc_d{}({pt}, inp), {}u)", c.0, m.0),
+        None => format!("sdfc_h{}({pt}, inp)", c.0),
+    };
+    let mut b = Body::new(scene, "p");
+    let ret = match &node.kind {
+        NodeKind::Transform { transform, child } => {
+            let (q, scale, corr) = transform_code(transform, &mut b, used);
+            let _ = writeln!(b.lets, "    let q = {q};");
+            let _ = writeln!(b.lets, "    let h = {};", hit_of(*child, "q"));
+            format!("SdfcHit({scale} * h.distance{corr}, h.material)")
+        }
+        NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } | NodeKind::Displace { child, .. } => {
+            let _ = writeln!(b.lets, "    let h = {};", hit_of(*child, "p"));
+            format!("SdfcHit(sdfc_d{n}(p, inp), h.material)")
+        }
+        NodeKind::Combine { op, blend, children } => {
+            let _ = writeln!(b.lets, "    var h = {};", hit_of(children[0], "p"));
+            for (i, c) in children[1..].iter().enumerate() {
+                let _ = writeln!(b.lets, "    let c{i} = {};", hit_of(*c, "p"));
+                let d = combine_expr(*op, blend, "h.distance", &format!("c{i}.distance"), &mut b, used);
+                let m = match op {
+                    CombineOp::Union => format!("select(h.material, c{i}.material, c{i}.distance < h.distance)"),
+                    CombineOp::Intersection => format!("select(h.material, c{i}.material, c{i}.distance > h.distance)"),
+                    CombineOp::Difference => "h.material".into(),
+                };
+                let _ = writeln!(b.lets, "    h = SdfcHit({d}, {m});");
+            }
+            "h".into()
+        }
+        // Material nodes, primitives and fields always have a uniform material.
+        _ => unreachable!("only combinations and wrappers can mix materials"),
+    };
+    let _ = write!(out, "fn sdfc_h{n}(p: vec3<f32>, inp: SdfcInputs) -> SdfcHit {{\n{}    return {ret};\n}}\n\n", b.lets);
+}
+
+/// Render settings and camera as baked into the compute tracer.
+pub fn emit_compute(scene: &Scene) -> String {
+    let lib = emit_library(scene);
+    let r = &scene.render;
+    let c = &scene.camera;
+    let fwd = normalize(sub(c.target, c.position));
+    let right = normalize(cross(fwd, c.up));
+    let up = cross(right, fwd);
+    let mut out = String::new();
+    out.push_str(&lib.text);
+    out.push('\n');
+    let _ = writeln!(out, "const SDFC_MAX_STEPS: u32 = {}u;", r.max_steps);
+    let _ = writeln!(out, "const SDFC_MAX_DISTANCE: f32 = {};", lit(r.max_distance));
+    let _ = writeln!(out, "const SDFC_EPSILON: f32 = {};", lit(r.epsilon));
+    let _ = writeln!(out, "const SDFC_NORMAL_STEP: f32 = {};", lit((r.epsilon * 0.5).max(1e-5)));
+    let _ = writeln!(out, "const SDFC_BACKGROUND: vec3<f32> = {};", vec3_lit(r.background));
+    let _ = writeln!(out, "const SDFC_AO: bool = {};", r.ao);
+    let _ = writeln!(out, "const SDFC_FOG: f32 = {};", lit(r.fog));
+    let _ = writeln!(out, "const SDFC_CAMERA_POSITION: vec3<f32> = {};", vec3_lit(c.position));
+    let _ = writeln!(out, "const SDFC_CAMERA_FORWARD: vec3<f32> = {};", vec3_lit(fwd));
+    let _ = writeln!(out, "const SDFC_CAMERA_RIGHT: vec3<f32> = {};", vec3_lit(right));
+    let _ = writeln!(out, "const SDFC_CAMERA_UP: vec3<f32> = {};", vec3_lit(up));
+    let _ = writeln!(out, "const SDFC_TAN_HALF_FOV: f32 = {};", lit((c.fov.to_radians() / 2.0).tan()));
+    let vec4s = scene.params.len().div_ceil(4).max(1);
+    let _ = writeln!(out, "const SDFC_PARAM_VEC4S: u32 = {vec4s}u;\n");
+    // Inputs from the frame uniforms.
+    out.push_str("fn sdfc_frame_inputs() -> SdfcInputs {\n    return SdfcInputs(sdfc_frame.time");
+    for i in 0..scene.params.len() {
+        let _ = write!(out, ", sdfc_frame.params[{}].{}", i / 4, ["x", "y", "z", "w"][i % 4]);
+    }
+    out.push_str(");\n}\n\n");
+    // Lights, baked.
+    out.push_str("fn sdfc_lights(p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: SdfcMaterial, inp: SdfcInputs) -> vec3<f32> {\n    var col = vec3<f32>(0.0);\n");
+    for light in &scene.lights {
+        let radiance = vec3_lit(light.color.map(|x| x * light.intensity));
+        out.push_str("    {\n");
+        match light.kind {
+            LightKind::Directional(d) => {
+                let _ = writeln!(out, "        let l = {};\n        let dist = SDFC_MAX_DISTANCE;\n        let falloff = 1.0;", vec3_lit(normalize(d)));
+            }
+            LightKind::Point(pos) => {
+                let _ = writeln!(
+                    out,
+                    "        let to = {} - p;\n        let dist = length(to);\n        let l = to / dist;\n        let falloff = 1.0 / max(dist * dist, 1e-4);",
+                    vec3_lit(pos)
+                );
+            }
+        }
+        out.push_str("        let ndl = dot(n, l);\n        if (ndl > 0.0) {\n");
+        if light.shadow > 0.0 {
+            let _ = writeln!(out, "            let sh = sdfc_shadow(p, l, dist, {}, inp);", lit(light.shadow));
+        } else {
+            out.push_str("            let sh = 1.0;\n");
+        }
+        let _ = writeln!(out, "            col = col + {radiance} * falloff * sh * sdfc_brdf(n, v, l, m);\n        }}\n    }}");
+    }
+    out.push_str("    return col;\n}\n\n");
+    out.push_str(TRACE_WGSL);
+    out
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+fn normalize(a: [f64; 3]) -> [f64; 3] {
+    let l = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+    a.map(|x| x / l)
+}

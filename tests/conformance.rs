@@ -1,0 +1,86 @@
+//! The conformance suite in `../shared/conformance/`, scene by scene, through the `sdfc` binary:
+//! `eval --points` against `.points` (CPU tolerance), and `render --aov mask` against `.mask.png`
+//! (on the GPU adapter in use: lavapipe in CI). A failure names the scene, the point and both values.
+
+mod support;
+use support::*;
+
+fn scenes() -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(conformance_dir())
+        .expect("../shared/conformance exists beside the checkout")
+        .filter_map(|e| {
+            let p = e.unwrap().path();
+            (p.extension()? == "sdf").then(|| p.file_stem().unwrap().to_string_lossy().into_owned())
+        })
+        .collect();
+    names.sort();
+    assert!(names.len() >= 15, "expected the 15 conformance scenes, found {}", names.len());
+    names
+}
+
+/// Checks `sdfc eval` on one scene; returns the failures.
+fn check_points(name: &str, dir: &std::path::Path) -> Vec<String> {
+    let scene = conformance_dir().join(format!("{name}.sdf"));
+    let text = std::fs::read_to_string(conformance_dir().join(format!("{name}.points"))).unwrap();
+    let rows: Vec<Vec<&str>> =
+        text.lines().filter(|l| !l.starts_with('#') && !l.trim().is_empty()).map(|l| l.split_whitespace().collect()).collect();
+    let pts: String = rows.iter().map(|r| format!("{} {} {}\n", r[1], r[2], r[3])).collect();
+    let pts_file = dir.join(format!("{name}.xyz"));
+    std::fs::write(&pts_file, pts).unwrap();
+    let run = sdfc(&["eval", scene.to_str().unwrap(), "--points", pts_file.to_str().unwrap()]);
+    if run.code != 0 {
+        return vec![format!("{name}: eval exited {}: {}", run.code, run.stderr)];
+    }
+    let got: Vec<f64> = run.stdout.lines().map(|l| l.parse().unwrap()).collect();
+    if got.len() != rows.len() {
+        return vec![format!("{name}: {} values for {} points", got.len(), rows.len())];
+    }
+    let mut failures = vec![];
+    for (r, g) in rows.iter().zip(&got) {
+        let want: f64 = r[4].parse().unwrap();
+        let ok = match r[0] {
+            "exact" => (g - want).abs() <= 1e-4 * want.abs().max(1.0),
+            "sign" => *g != 0.0 && g.signum() == want,
+            k => panic!("unknown point kind {k}"),
+        };
+        if !ok && failures.len() < 10 {
+            failures.push(format!("{name}: {} point ({}, {}, {}): expected {want}, got {g}", r[0], r[1], r[2], r[3]));
+        }
+    }
+    failures
+}
+
+#[test]
+fn cpu_eval_matches_points() {
+    let dir = scratch("conformance-points");
+    let failures: Vec<String> = scenes().iter().flat_map(|s| check_points(s, &dir)).collect();
+    assert!(failures.is_empty(), "\n{}", failures.join("\n"));
+}
+
+#[test]
+fn gpu_masks_match() {
+    let dir = scratch("conformance-masks");
+    let mut failures = vec![];
+    for name in scenes() {
+        let scene = conformance_dir().join(format!("{name}.sdf"));
+        let out = dir.join(format!("{name}.mask.png"));
+        let run = sdfc(&["render", scene.to_str().unwrap(), "--aov", "mask", "-o", out.to_str().unwrap()]);
+        if run.code != 0 {
+            failures.push(format!("{name}: render exited {}: {}", run.code, run.stderr));
+            continue;
+        }
+        if let Err(e) = compare_masks(&conformance_dir().join(format!("{name}.mask.png")), &out) {
+            failures.push(format!("{name}: mask: {e}"));
+        }
+    }
+    assert!(failures.is_empty(), "\n{}", failures.join("\n"));
+}
+
+/// The comparison itself must be able to fail: two different scenes' masks do not match.
+#[test]
+fn mask_comparison_rejects_a_different_scene() {
+    let a = conformance_dir().join("03_csg_hard.mask.png");
+    let b = conformance_dir().join("06_rotation.mask.png");
+    assert!(compare_masks(&a, &b).is_err());
+    assert_eq!(compare_masks(&a, &a), Ok(0));
+}
