@@ -1,1 +1,198 @@
+//! End-to-end tests of the `sdfc` command line: subcommands, exit codes, outputs and their files.
 
+mod support;
+use support::*;
+
+/// One CLI case: arguments (with `{dir}` replaced by a scratch directory), optional stdin, the
+/// expected exit code, and text that stdout and stderr must contain.
+struct Case<'a> {
+    args: &'a [&'a str],
+    stdin: Option<&'a str>,
+    code: i32,
+    stdout: &'a [&'a str],
+    stderr: &'a [&'a str],
+}
+
+fn check(name: &str, case: Case) -> Run {
+    let dir = scratch(&format!("cli-{name}"));
+    let d = dir.to_str().unwrap().to_string();
+    let args: Vec<String> = case.args.iter().map(|a| a.replace("{dir}", &d)).collect();
+    let argv: Vec<&str> = args.iter().map(String::as_str).collect();
+    let run = sdfc_with_stdin(&argv, case.stdin.map(str::as_bytes));
+    assert_eq!(run.code, case.code, "{name}: exit code\nstdout: {}\nstderr: {}", run.stdout, run.stderr);
+    for s in case.stdout {
+        assert!(run.stdout.contains(s), "{name}: stdout lacks {s:?}:\n{}", run.stdout);
+    }
+    for s in case.stderr {
+        assert!(run.stderr.contains(s), "{name}: stderr lacks {s:?}:\n{}", run.stderr);
+    }
+    run
+}
+
+const SPHERE: &str = "scene { sphere(1) }";
+
+#[test]
+fn check_accepts_a_good_scene_and_reports_errors() {
+    check("check-ok", Case { args: &["check", "-"], stdin: Some(SPHERE), code: 0, stdout: &[], stderr: &[] });
+    check(
+        "check-bad",
+        Case {
+            args: &["check", "-"],
+            stdin: Some("scene { spere(1) }"),
+            code: 1,
+            stdout: &[],
+            stderr: &["unknown function or shape `spere`", "did you mean `sphere`?", "<stdin>:1:9"],
+        },
+    );
+}
+
+#[test]
+fn several_errors_are_reported_in_one_run() {
+    let run = check(
+        "many-errors",
+        Case {
+            args: &["check", "--diagnostic-format", "short", "-"],
+            stdin: Some("let a = 1 / 0\nscene { sphere(bogus) box(1, 2, 3) torus(1) }"),
+            code: 1,
+            stdout: &[],
+            stderr: &[],
+        },
+    );
+    let errors = run.stderr.lines().filter(|l| l.contains(": error: ")).count();
+    assert!(errors >= 4, "expected at least 4 errors, got:\n{}", run.stderr);
+}
+
+#[test]
+fn compile_writes_validated_wgsl_to_stdout_or_a_file() {
+    let run = check("compile-stdout", Case { args: &["compile", "-"], stdin: Some(SPHERE), code: 0, stdout: &["fn sdfc_distance", "@compute"], stderr: &[] });
+    sdfc_wgsl::validate(&run.stdout).expect("the printed WGSL passes naga");
+    check("compile-file", Case { args: &["compile", "-", "-o", "{dir}/out.wgsl"], stdin: Some(SPHERE), code: 0, stdout: &[], stderr: &[] });
+    let text = std::fs::read_to_string(root().join("target/test-scratch/cli-compile-file/out.wgsl")).unwrap();
+    assert!(text.contains("fn sdfc_distance"));
+}
+
+#[test]
+fn a_failed_compile_leaves_no_file() {
+    check("no-partial", Case { args: &["compile", "-", "-o", "{dir}/out.wgsl"], stdin: Some("scene { nope }"), code: 1, stdout: &[], stderr: &["unknown name `nope`"] });
+    assert!(!root().join("target/test-scratch/cli-no-partial/out.wgsl").exists());
+}
+
+#[test]
+fn output_into_a_missing_directory_is_an_error() {
+    check(
+        "missing-dir",
+        Case { args: &["compile", "-", "-o", "{dir}/no/such/dir/out.wgsl"], stdin: Some(SPHERE), code: 1, stdout: &[], stderr: &["does not exist"] },
+    );
+}
+
+#[test]
+fn output_never_overwrites_the_input() {
+    let dir = scratch("cli-overwrite");
+    let scene = dir.join("scene.sdf");
+    std::fs::write(&scene, SPHERE).unwrap();
+    let s = scene.to_str().unwrap();
+    let run = sdfc(&["compile", s, "-o", s]);
+    assert_eq!(run.code, 1, "{}", run.stderr);
+    assert!(run.stderr.contains("refusing to write the output over the input"));
+    assert_eq!(std::fs::read_to_string(&scene).unwrap(), SPHERE);
+}
+
+#[test]
+fn eval_prints_one_distance_per_point() {
+    let run = check(
+        "eval-at",
+        Case { args: &["eval", "-", "--at", "2,0,0", "--at", "0,0,0", "--at", "-1,-1,-1"], stdin: Some(SPHERE), code: 0, stdout: &[], stderr: &[] },
+    );
+    let v: Vec<f64> = run.stdout.lines().map(|l| l.parse().unwrap()).collect();
+    assert_eq!(v.len(), 3);
+    assert!((v[0] - 1.0).abs() < 1e-12 && (v[1] + 1.0).abs() < 1e-12 && (v[2] - (3f64.sqrt() - 1.0)).abs() < 1e-12, "{v:?}");
+}
+
+#[test]
+fn eval_reads_points_files_and_params() {
+    let dir = scratch("cli-eval-points");
+    std::fs::write(dir.join("pts.txt"), "# x y z\n3 0 0\n0 0 0\n").unwrap();
+    std::fs::write(dir.join("s.sdf"), "param r = 1 in 0..2\nscene { sphere(r) }").unwrap();
+    let s = dir.join("s.sdf");
+    let p = dir.join("pts.txt");
+    let run = sdfc(&["eval", s.to_str().unwrap(), "--points", p.to_str().unwrap(), "--set", "r=1.5"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert_eq!(run.stdout, "1.5\n-1.5\n");
+    let run = sdfc(&["eval", s.to_str().unwrap(), "--at", "0,0,0", "--set", "r=3"]);
+    assert_eq!(run.code, 2);
+    assert!(run.stderr.contains("outside its range"), "{}", run.stderr);
+    let run = sdfc(&["eval", s.to_str().unwrap(), "--at", "0,0,0", "--set", "radius=1"]);
+    assert_eq!(run.code, 2);
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    check("usage-none", Case { args: &[], stdin: None, code: 2, stdout: &[], stderr: &["Usage"] });
+    check("usage-flag", Case { args: &["render", "x.sdf"], stdin: None, code: 2, stdout: &[], stderr: &["--output"] });
+    check("usage-point", Case { args: &["eval", "-", "--at", "1,2"], stdin: Some(SPHERE), code: 2, stdout: &[], stderr: &["x,y,z"] });
+}
+
+#[test]
+fn unreadable_inputs_get_a_clear_error() {
+    check("missing-input", Case { args: &["check", "{dir}/nope.sdf"], stdin: None, code: 1, stdout: &[], stderr: &["cannot read", "no such file"] });
+    let dir = scratch("cli-binary");
+    std::fs::write(dir.join("bin.sdf"), [0u8, 159, 146, 150, 0, 1, 2]).unwrap();
+    let run = sdfc(&["check", dir.join("bin.sdf").to_str().unwrap()]);
+    assert_eq!(run.code, 1);
+    assert!(run.stderr.contains("binary"), "{}", run.stderr);
+    std::fs::write(dir.join("latin1.sdf"), b"scene { sphere(1) } // caf\xe9").unwrap();
+    let run = sdfc(&["check", dir.join("latin1.sdf").to_str().unwrap()]);
+    assert_eq!(run.code, 1);
+    assert!(run.stderr.contains("UTF-8"), "{}", run.stderr);
+    check("empty", Case { args: &["check", "-"], stdin: Some(""), code: 1, stdout: &[], stderr: &["no `scene` block"] });
+}
+
+#[test]
+fn render_writes_a_png_of_the_requested_size() {
+    let run = check(
+        "render",
+        Case { args: &["render", "-", "-o", "{dir}/out.png", "--width", "40", "--height", "24", "--stats"], stdin: Some(SPHERE), code: 0, stdout: &[], stderr: &["adapter:"] },
+    );
+    let img = image::open(root().join("target/test-scratch/cli-render/out.png")).unwrap();
+    assert_eq!((img.width(), img.height()), (40, 24), "{}", run.stderr);
+    // The sphere is in the middle of the default camera's view; the corner is background.
+    let rgb = img.to_rgb8();
+    assert_ne!(rgb.get_pixel(20, 12), rgb.get_pixel(0, 0));
+}
+
+#[test]
+fn render_mask_is_greyscale_hits() {
+    check("mask", Case { args: &["render", "-", "-o", "{dir}/m.png", "--aov", "mask", "--width", "32", "--height", "32"], stdin: Some(SPHERE), code: 0, stdout: &[], stderr: &[] });
+    let img = image::open(root().join("target/test-scratch/cli-mask/m.png")).unwrap();
+    assert_eq!(img.color(), image::ColorType::L8);
+    let l = img.to_luma8();
+    assert_eq!(l.get_pixel(16, 16).0[0], 255);
+    assert_eq!(l.get_pixel(0, 0).0[0], 0);
+    assert!(l.pixels().all(|p| p.0[0] == 0 || p.0[0] == 255));
+}
+
+#[test]
+fn render_with_errors_leaves_no_png() {
+    check("render-bad", Case { args: &["render", "-", "-o", "{dir}/out.png"], stdin: Some("scene { box() }"), code: 1, stdout: &[], stderr: &["missing its argument `size`"] });
+    assert!(!root().join("target/test-scratch/cli-render-bad/out.png").exists());
+}
+
+#[test]
+fn imports_resolve_relative_to_the_importing_file() {
+    let dir = scratch("cli-import");
+    std::fs::create_dir_all(dir.join("lib/deep")).unwrap();
+    std::fs::write(dir.join("lib/a.sdf"), "import \"deep/b.sdf\"\nlet a = sphere(b_radius)").unwrap();
+    std::fs::write(dir.join("lib/deep/b.sdf"), "let b_radius = 0.5").unwrap();
+    std::fs::write(dir.join("main.sdf"), "import \"lib/a.sdf\"\nscene { a }").unwrap();
+    let run = sdfc(&["eval", dir.join("main.sdf").to_str().unwrap(), "--at", "1,0,0"]);
+    assert_eq!((run.code, run.stdout.as_str()), (0, "0.5\n"), "{}", run.stderr);
+    // A cycle and a missing file are errors with the chain shown.
+    std::fs::write(dir.join("lib/deep/b.sdf"), "import \"../a.sdf\"\nlet b_radius = 0.5").unwrap();
+    let run = sdfc(&["check", dir.join("main.sdf").to_str().unwrap()]);
+    assert_eq!(run.code, 1);
+    assert!(run.stderr.contains("import cycle") && run.stderr.contains("imported from here"), "{}", run.stderr);
+    std::fs::write(dir.join("lib/deep/b.sdf"), "import \"gone.sdf\"\nlet b_radius = 0.5").unwrap();
+    let run = sdfc(&["check", dir.join("main.sdf").to_str().unwrap()]);
+    assert_eq!(run.code, 1);
+    assert!(run.stderr.contains("cannot import \"gone.sdf\""), "{}", run.stderr);
+}

@@ -1,1 +1,82 @@
+//! Every scene in `examples/` compiles to naga-valid WGSL and renders; a few are compared with
+//! small golden images (per-channel tolerance, not byte equality).
 
+mod support;
+use support::*;
+
+fn examples() -> Vec<std::path::PathBuf> {
+    let mut v: Vec<_> = std::fs::read_dir(root().join("examples"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "sdf"))
+        .collect();
+    v.sort();
+    assert!(v.len() >= 8, "examples/ has only {} scenes", v.len());
+    v
+}
+
+#[test]
+fn every_example_compiles_to_valid_wgsl() {
+    for ex in examples() {
+        let run = sdfc(&["compile", ex.to_str().unwrap()]);
+        assert_eq!(run.code, 0, "{}: {}", ex.display(), run.stderr);
+        assert!(run.stderr.is_empty(), "{} has warnings:\n{}", ex.display(), run.stderr);
+        sdfc_wgsl::validate(&run.stdout).unwrap_or_else(|e| panic!("{}: {e}", ex.display()));
+    }
+}
+
+#[test]
+fn every_example_renders() {
+    let dir = scratch("examples-render");
+    for ex in examples() {
+        let out = dir.join(ex.file_name().unwrap()).with_extension("png");
+        let run = sdfc(&["render", ex.to_str().unwrap(), "-o", out.to_str().unwrap(), "--width", "96", "--height", "54", "--samples", "1"]);
+        assert_eq!(run.code, 0, "{}: {}", ex.display(), run.stderr);
+        let img = image::open(&out).unwrap().to_rgb8();
+        assert_eq!(img.dimensions(), (96, 54));
+        // Not a flat image: something was hit and shaded.
+        let first = img.get_pixel(0, 0);
+        assert!(img.pixels().any(|p| p != first), "{} renders a flat image", ex.display());
+    }
+}
+
+/// Golden images in `tests/golden/`, rendered at 160×90, 1 sample. Each was looked at when it was
+/// made (`SDFC_BLESS=1 cargo test --test examples golden` rewrites them).
+#[test]
+fn golden_images_match() {
+    let dir = scratch("golden");
+    let bless = std::env::var_os("SDFC_BLESS").is_some();
+    let mut failures = vec![];
+    for name in ["showcase", "csg_blends", "fractals", "snowman"] {
+        let ex = root().join("examples").join(format!("{name}.sdf"));
+        let out = dir.join(format!("{name}.png"));
+        let run = sdfc(&["render", ex.to_str().unwrap(), "-o", out.to_str().unwrap(), "--width", "160", "--height", "90", "--samples", "1"]);
+        assert_eq!(run.code, 0, "{name}: {}", run.stderr);
+        let golden = root().join("tests/golden").join(format!("{name}.png"));
+        if bless {
+            std::fs::create_dir_all(golden.parent().unwrap()).unwrap();
+            std::fs::copy(&out, &golden).unwrap();
+            continue;
+        }
+        let want = image::open(&golden).unwrap_or_else(|e| panic!("{}: {e}", golden.display())).to_rgb8();
+        let got = image::open(&out).unwrap().to_rgb8();
+        assert_eq!(want.dimensions(), got.dimensions());
+        // A pixel is off when a channel differs by more than 24 levels; allow 1% such pixels
+        // (silhouettes move with float noise between adapters), and a small mean difference.
+        let mut off = 0;
+        let mut total = 0u64;
+        for (a, b) in want.pixels().zip(got.pixels()) {
+            let d = (0..3).map(|c| (a.0[c] as i32 - b.0[c] as i32).unsigned_abs()).max().unwrap();
+            total += d as u64;
+            if d > 24 {
+                off += 1;
+            }
+        }
+        let n = (want.width() * want.height()) as u64;
+        let mean = total as f64 / n as f64;
+        if off as u64 * 100 > n || mean > 3.0 {
+            failures.push(format!("{name}: {off} pixels off, mean difference {mean:.2} levels"));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

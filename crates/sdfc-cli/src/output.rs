@@ -47,8 +47,15 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
     };
+    // A replaced file keeps its permissions; a new one gets the usual rw-r--r--, not the 0600 of
+    // a temporary file.
+    let perms = match std::fs::metadata(path) {
+        Ok(m) => m.permissions(),
+        Err(_) => default_permissions(),
+    };
     let mut tmp = tempfile::Builder::new()
         .prefix(".sdfc-")
+        .permissions(perms)
         .tempfile_in(&dir)
         .map_err(|e| format!("cannot write {}: {}", path.display(), crate::loader::io_message(&e)))?;
     tmp.write_all(bytes).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
@@ -65,4 +72,15 @@ pub fn write(target: &Target, bytes: &[u8]) -> Result<(), String> {
         }
         Target::File(p) => write_atomic(p, bytes),
     }
+}
+
+#[cfg(unix)]
+fn default_permissions() -> std::fs::Permissions {
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::Permissions::from_mode(0o644)
+}
+
+#[cfg(not(unix))]
+fn default_permissions() -> std::fs::Permissions {
+    tempfile::tempfile().and_then(|f| f.metadata()).map(|m| m.permissions()).expect("a temporary file can be made")
 }

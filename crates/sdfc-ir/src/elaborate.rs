@@ -61,9 +61,15 @@ pub fn elaborate(main: FileId, src: &str, loader: &mut dyn SourceLoader) -> Elab
     let mut chain = vec![main];
     load_imports(0, &mut files, &mut index, &mut chain, &mut vec![], loader, &mut diags);
     let file_ids = files.iter().map(|(f, _)| *f).collect();
+    // After a syntax error the AST is partial: a missing scene or an unused name is then most
+    // likely a consequence, not a second mistake, so those reports are held back.
+    let syntax_errors = sdfc_syntax::diagnostic::has_errors(&diags);
     let mut el = Elaborator::new(&files, &mut diags);
+    el.quiet_cascades = syntax_errors;
     el.run();
     let scene = el.finish();
+    // Reading order: by file, then position; diagnostics without a span keep their place at the end.
+    diags.sort_by_key(|d| d.primary_span().map_or((u32::MAX, u32::MAX), |s| (s.file.0, s.start)));
     let ok = !sdfc_syntax::diagnostic::has_errors(&diags);
     Elaborated { scene: if ok { scene } else { None }, diagnostics: diags, files: file_ids }
 }
@@ -197,6 +203,7 @@ struct Elaborator<'a, 'd> {
     unroll_reported: bool,
     scene: Scene,
     root: Option<NodeId>,
+    quiet_cascades: bool,
 }
 
 impl<'a, 'd> Elaborator<'a, 'd> {
@@ -226,6 +233,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             unroll_reported: false,
             scene,
             root: None,
+            quiet_cascades: false,
         }
     }
 
@@ -341,6 +349,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 let root = self.union_of(children, item.span);
                 self.root = Some(root);
             }
+            None if self.quiet_cascades => {}
             None => {
                 let end = main.items.last().map_or(Span::new(self.files[0].0, 0..0), |i| i.span);
                 self.diags.push(
@@ -354,6 +363,9 @@ impl<'a, 'd> Elaborator<'a, 'd> {
     }
 
     fn unused_warnings(&mut self) {
+        if self.quiet_cascades {
+            return;
+        }
         let main_items = &self.files[0].1.items;
         for item in main_items {
             let (name, what) = match &item.kind {

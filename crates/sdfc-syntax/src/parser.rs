@@ -61,7 +61,7 @@ fn check_nesting(tokens: &[(Token<'_>, Span)]) -> Option<Diagnostic> {
 fn rich_to_diagnostic(e: &Rich<'_, Token<'_>, Span>) -> Diagnostic {
     let span = *e.span();
     match e.reason() {
-        RichReason::Custom(msg) => Diagnostic::error("syntax", msg.clone()).at(span, msg.clone()),
+        RichReason::Custom(msg) => Diagnostic::error("syntax", msg.clone()).at(span, "here"),
         RichReason::ExpectedFound { .. } => {
             let found = e.found().map_or("the end of the file".to_string(), |t| t.describe());
             let mut expected: Vec<String> = e

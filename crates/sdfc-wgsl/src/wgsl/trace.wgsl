@@ -167,7 +167,9 @@ fn sdfc_shade(ro: vec3<f32>, rd: vec3<f32>, inp: SdfcInputs) -> vec3<f32> {
     let sky = SDFC_BACKGROUND * (0.55 + 0.45 * n.y) + vec3<f32>(0.04) * (0.5 - 0.5 * n.y);
     col = col + mat.color * (1.0 - mat.metallic) * sky * 0.35 * ao;
     let refl = reflect(rd, n);
-    let env = SDFC_BACKGROUND * (0.6 + 0.6 * clamp(refl.y, 0.0, 1.0)) + vec3<f32>(0.05);
+    // A studio-like environment: the background plus a neutral overhead light, so that metals
+    // read as metal even in front of a dark background.
+    let env = (SDFC_BACKGROUND * 0.5 + vec3<f32>(0.5)) * (0.4 + 0.8 * clamp(refl.y, 0.0, 1.0));
     let f0 = mix(vec3<f32>(0.04), mat.color, mat.metallic);
     let ndv = max(dot(n, v), 0.0);
     let gloss = 1.0 - clamp(mat.roughness, 0.0, 1.0);
