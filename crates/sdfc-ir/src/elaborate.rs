@@ -337,10 +337,12 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             self.scene.lights.push(Light::default());
         }
         // Every let is evaluated (and checked) even when the scene does not use it.
-        for (name, g) in self.globals.clone() {
-            if matches!(g.kind, GlobalKind::Let) {
-                self.global_let(name, g.item);
-            }
+        // In source order, so that diagnostics come out the same on every run.
+        let mut lets: Vec<(&'a str, &'a ast::Item)> =
+            self.globals.iter().filter(|(_, g)| matches!(g.kind, GlobalKind::Let)).map(|(n, g)| (*n, g.item)).collect();
+        lets.sort_by_key(|(_, item)| (item.span.file, item.span.start));
+        for (name, item) in lets {
+            self.global_let(name, item);
         }
         match scene_item {
             Some(item) => {
