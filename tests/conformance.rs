@@ -18,8 +18,8 @@ fn scenes() -> Vec<String> {
     names
 }
 
-/// Checks `sdfc eval` on one scene; returns the failures.
-fn check_points(name: &str, dir: &std::path::Path) -> Vec<String> {
+/// Checks `sdfc eval` (CPU, or `--gpu` with the GPU tolerance) on one scene; returns the failures.
+fn check_points(name: &str, dir: &std::path::Path, gpu: bool) -> Vec<String> {
     let scene = conformance_dir().join(format!("{name}.sdf"));
     let text = std::fs::read_to_string(conformance_dir().join(format!("{name}.points"))).unwrap();
     let rows: Vec<Vec<&str>> =
@@ -27,7 +27,12 @@ fn check_points(name: &str, dir: &std::path::Path) -> Vec<String> {
     let pts: String = rows.iter().map(|r| format!("{} {} {}\n", r[1], r[2], r[3])).collect();
     let pts_file = dir.join(format!("{name}.xyz"));
     std::fs::write(&pts_file, pts).unwrap();
-    let run = sdfc(&["eval", scene.to_str().unwrap(), "--points", pts_file.to_str().unwrap()]);
+    let mut args = vec!["eval", scene.to_str().unwrap(), "--points", pts_file.to_str().unwrap()];
+    if gpu {
+        args.push("--gpu");
+    }
+    let run = sdfc(&args);
+    let tol = if gpu { 2e-3 } else { 1e-4 };
     if run.code != 0 {
         return vec![format!("{name}: eval exited {}: {}", run.code, run.stderr)];
     }
@@ -39,12 +44,19 @@ fn check_points(name: &str, dir: &std::path::Path) -> Vec<String> {
     for (r, g) in rows.iter().zip(&got) {
         let want: f64 = r[4].parse().unwrap();
         let ok = match r[0] {
-            "exact" => (g - want).abs() <= 1e-4 * want.abs().max(1.0),
+            "exact" => (g - want).abs() <= tol * want.abs().max(1.0),
             "sign" => *g != 0.0 && g.signum() == want,
             k => panic!("unknown point kind {k}"),
         };
         if !ok && failures.len() < 10 {
-            failures.push(format!("{name}: {} point ({}, {}, {}): expected {want}, got {g}", r[0], r[1], r[2], r[3]));
+            failures.push(format!(
+                "{name}: {} point ({}, {}, {}) on the {}: expected {want}, got {g}",
+                r[0],
+                r[1],
+                r[2],
+                r[3],
+                if gpu { "GPU" } else { "CPU" }
+            ));
         }
     }
     failures
@@ -53,7 +65,14 @@ fn check_points(name: &str, dir: &std::path::Path) -> Vec<String> {
 #[test]
 fn cpu_eval_matches_points() {
     let dir = scratch("conformance-points");
-    let failures: Vec<String> = scenes().iter().flat_map(|s| check_points(s, &dir)).collect();
+    let failures: Vec<String> = scenes().iter().flat_map(|s| check_points(s, &dir, false)).collect();
+    assert!(failures.is_empty(), "\n{}", failures.join("\n"));
+}
+
+#[test]
+fn gpu_eval_matches_points() {
+    let dir = scratch("conformance-points-gpu");
+    let failures: Vec<String> = scenes().iter().flat_map(|s| check_points(s, &dir, true)).collect();
     assert!(failures.is_empty(), "\n{}", failures.join("\n"));
 }
 

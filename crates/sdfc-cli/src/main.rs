@@ -77,6 +77,12 @@ enum Command {
         /// A file of points, one `x y z` per line (`-` for stdin).
         #[arg(long)]
         points: Option<PathBuf>,
+        /// Evaluate with the emitted WGSL on the GPU (f32) instead of on the CPU (f64).
+        #[arg(long)]
+        gpu: bool,
+        /// With `--gpu`: use the adapter whose name contains this text.
+        #[arg(long, requires = "gpu")]
+        adapter: Option<String>,
         #[command(flatten)]
         inputs: InputArgs,
     },
@@ -322,7 +328,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
             }
             output::write(&target, text.as_bytes()).map_err(Failure::user)
         }
-        Command::Eval { input, at, points, inputs } => {
+        Command::Eval { input, at, points, gpu, adapter, inputs } => {
             let scene = session.scene(&input)?;
             let (time, params) = run_inputs(&scene, &inputs)?;
             let mut pts = at;
@@ -349,10 +355,27 @@ fn run(cli: Cli) -> Result<(), Failure> {
             if pts.is_empty() {
                 return Err(Failure { code: exit::USAGE, message: Some("eval needs points: `--at x,y,z` or `--points FILE`".into()) });
             }
-            let ev = Evaluator { scene: &scene, time, params };
             let mut out = String::new();
-            for p in pts {
-                out.push_str(&format!("{}\n", ev.distance(p)));
+            if gpu {
+                let wgsl = match sdfc_wgsl::compile_points(&scene) {
+                    Ok(w) => w,
+                    Err(e) => return Err(internal_error("naga rejected the WGSL that sdfc generated", &e.message, &e.wgsl)),
+                };
+                let fail = |e: sdfc_render::RenderError| match e {
+                    sdfc_render::RenderError::Pipeline(m) => internal_error("the GPU driver rejected the generated shader", &m, &wgsl),
+                    other => Failure { code: exit::GPU, message: Some(format!("error: {other}")) },
+                };
+                let gpu = sdfc_render::Gpu::new(&sdfc_render::AdapterChoice { name: adapter }).map_err(fail)?;
+                let p32: Vec<f32> = params.iter().map(|&x| x as f32).collect();
+                let pts32: Vec<[f32; 3]> = pts.iter().map(|p| p.map(|c| c as f32)).collect();
+                for d in gpu.eval_points(&wgsl, &p32, time as f32, &pts32).map_err(fail)? {
+                    out.push_str(&format!("{d}\n"));
+                }
+            } else {
+                let ev = Evaluator { scene: &scene, time, params };
+                for p in pts {
+                    out.push_str(&format!("{}\n", ev.distance(p)));
+                }
             }
             output::write(&Target::Stdout, out.as_bytes()).map_err(Failure::user)
         }

@@ -285,3 +285,97 @@ impl Gpu {
         Ok((image, timings))
     }
 }
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct EvalHeader {
+    count: u32,
+    time: f32,
+    pad: [u32; 2],
+}
+
+impl Gpu {
+    /// Evaluates the distance at `points` with a point-evaluation shader from `sdfc-wgsl`.
+    pub fn eval_points(&self, wgsl: &str, params: &[f32], time: f32, points: &[[f32; 3]]) -> Result<Vec<f32>, RenderError> {
+        if points.is_empty() {
+            return Ok(vec![]);
+        }
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = self.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("sdfc points"),
+            source: wgpu::ShaderSource::Wgsl(wgsl.into()),
+        });
+        let pipeline = self.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("sdfc points"),
+            layout: None,
+            module: &module,
+            entry_point: Some("sdfc_eval_main"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        if let Some(err) = pollster::block_on(scope.pop()) {
+            return Err(RenderError::Pipeline(format!("the point shader did not build into a pipeline: {err}")));
+        }
+        use wgpu::util::DeviceExt;
+        let vec4s = params.len().div_ceil(4).max(1);
+        let mut p = params.to_vec();
+        p.resize(vec4s * 4, 0.0);
+        let mut header = bytemuck::bytes_of(&EvalHeader { count: points.len() as u32, time, pad: [0; 2] }).to_vec();
+        header.extend_from_slice(bytemuck::cast_slice(&p));
+        let uniforms = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("sdfc eval frame"),
+            contents: &header,
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let pts: Vec<[f32; 4]> = points.iter().map(|p| [p[0], p[1], p[2], 0.0]).collect();
+        let input = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("sdfc points"),
+            contents: bytemuck::cast_slice(&pts),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let size = (points.len() * 4) as u64;
+        let output = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("sdfc distances"),
+            size,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("sdfc distances readback"),
+            size,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let bind = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("sdfc points"),
+            layout: &pipeline.get_bind_group_layout(0),
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: input.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 2, resource: output.as_entire_binding() },
+            ],
+        });
+        let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sdfc points") });
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("sdfc points"), timestamp_writes: None });
+            pass.set_pipeline(&pipeline);
+            pass.set_bind_group(0, &bind, &[]);
+            pass.dispatch_workgroups((points.len() as u32).div_ceil(64), 1, 1);
+        }
+        enc.copy_buffer_to_buffer(&output, 0, &staging, 0, size);
+        self.queue.submit([enc.finish()]);
+        let slice = staging.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| RenderError::Device(format!("the GPU stopped responding: {e}")))?;
+        match rx.recv() {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => return Err(RenderError::Device(format!("reading the distances back failed: {e}"))),
+            Err(_) => return Err(RenderError::Device("the GPU device was lost".into())),
+        }
+        let view = slice.get_mapped_range().map_err(|e| RenderError::Device(format!("reading the distances back failed: {e}")))?;
+        Ok(bytemuck::cast_slice(&view).to_vec())
+    }
+}

@@ -600,3 +600,28 @@ fn normalize(a: [f64; 3]) -> [f64; 3] {
     let l = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
     a.map(|x| x / l)
 }
+
+/// A compute shader that evaluates the distance at a list of points: the GPU side of
+/// `sdfc eval --gpu` and of the conformance tests' GPU tolerance check.
+pub fn emit_points(scene: &Scene) -> String {
+    let lib = emit_library(scene);
+    let vec4s = scene.params.len().div_ceil(4).max(1);
+    let mut out = lib.text;
+    let _ = write!(
+        out,
+        "\n// ---- point evaluation --------------------------------------------------------------------\n\
+         struct SdfcEvalFrame {{\n    count: u32,\n    time: f32,\n    _pad0: u32,\n    _pad1: u32,\n    params: array<vec4<f32>, {vec4s}>,\n}}\n\n\
+         @group(0) @binding(0) var<uniform> sdfc_eval: SdfcEvalFrame;\n\
+         @group(0) @binding(1) var<storage, read> sdfc_points: array<vec4<f32>>;\n\
+         @group(0) @binding(2) var<storage, read_write> sdfc_out: array<f32>;\n\n\
+         @compute @workgroup_size(64, 1, 1)\n\
+         fn sdfc_eval_main(@builtin(global_invocation_id) gid: vec3<u32>) {{\n    \
+             if (gid.x >= sdfc_eval.count) {{\n        return;\n    }}\n    \
+             let inp = SdfcInputs(sdfc_eval.time"
+    );
+    for i in 0..scene.params.len() {
+        let _ = write!(out, ", sdfc_eval.params[{}].{}", i / 4, ["x", "y", "z", "w"][i % 4]);
+    }
+    out.push_str(");\n    sdfc_out[gid.x] = sdfc_distance(sdfc_points[gid.x].xyz, inp);\n}\n");
+    out
+}

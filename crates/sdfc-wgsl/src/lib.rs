@@ -6,7 +6,7 @@
 
 pub mod emit;
 
-pub use emit::{emit_compute, emit_library, scene_facts};
+pub use emit::{emit_compute, emit_library, emit_points, scene_facts};
 
 /// naga rejected WGSL that the emitter wrote.
 #[derive(Debug, Clone)]
@@ -27,6 +27,15 @@ pub fn validate(wgsl: &str) -> Result<naga::Module, String> {
 /// The compute tracer of a scene, validated.
 pub fn compile_compute(scene: &sdfc_ir::Scene) -> Result<String, InternalError> {
     let wgsl = emit_compute(scene);
+    match validate(&wgsl) {
+        Ok(_) => Ok(wgsl),
+        Err(message) => Err(InternalError { message, wgsl }),
+    }
+}
+
+/// The point-evaluation shader of a scene, validated.
+pub fn compile_points(scene: &sdfc_ir::Scene) -> Result<String, InternalError> {
+    let wgsl = emit_points(scene);
     match validate(&wgsl) {
         Ok(_) => Ok(wgsl),
         Err(message) => Err(InternalError { message, wgsl }),
