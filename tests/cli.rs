@@ -196,3 +196,26 @@ fn imports_resolve_relative_to_the_importing_file() {
     assert_eq!(run.code, 1);
     assert!(run.stderr.contains("cannot import \"gone.sdf\""), "{}", run.stderr);
 }
+
+#[test]
+fn diagnostics_as_json_lines() {
+    let run = check(
+        "json",
+        Case { args: &["check", "--diagnostic-format", "json", "-"], stdin: Some("scene { spere(1) }"), code: 1, stdout: &[], stderr: &[] },
+    );
+    let line = run.stderr.lines().next().unwrap();
+    let v: serde_json::Value = serde_json::from_str(line).expect("one JSON object per line");
+    assert_eq!(v["severity"], "error");
+    assert_eq!(v["code"], "unknown-name");
+    assert_eq!(v["labels"][0]["line"], 1);
+    assert_eq!(v["labels"][0]["column"], 9);
+    assert_eq!(v["notes"][0], "help: did you mean `sphere`?");
+}
+
+#[test]
+fn color_always_and_never() {
+    let run = sdfc_with_stdin(&["check", "--color", "always", "-"], Some(b"scene { spere(1) }"));
+    assert!(run.stderr.contains("\u{1b}["), "no ANSI colour with --color always");
+    let run = sdfc_with_stdin(&["check", "--color", "never", "-"], Some(b"scene { spere(1) }"));
+    assert!(!run.stderr.contains("\u{1b}["), "ANSI colour with --color never");
+}

@@ -1,4 +1,4 @@
-//! Diagnostics snapshots: each `tests/diagnostics/*.sdf` is checked by `sdfc check`, and the
+//! Diagnostics snapshots: each `tests/diagnostics/*.sdf` (errors, or warnings only) is checked by `sdfc check`, and the
 //! snapshot holds the source, the exit code and the rendered diagnostics together (the human
 //! format, without colour), so a reviewer sees the input beside what users see.
 
@@ -17,7 +17,6 @@ fn diagnostics() {
             .output()
             .unwrap();
         let stderr = String::from_utf8_lossy(&run.stderr);
-        assert_ne!(run.status.code(), Some(0), "{rel} should have errors");
         insta::assert_snapshot!(format!("{src}\n---- exit code {} ----\n{stderr}", run.status.code().unwrap_or(-1)));
     });
 }

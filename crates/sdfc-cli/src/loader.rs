@@ -81,7 +81,12 @@ impl SourceLoader for Files {
             return Ok((FileId(i as u32), self.files[i].text.clone()));
         }
         let text = read_source(&canon).map_err(|e| format!("{e} ({})", full.display()))?;
-        let id = self.add(full.display().to_string(), Some(canon), text.clone());
+        // Shown as the user would write it: the importing file's name, joined with the import path.
+        let shown = match Path::new(&self.get(from).name).parent() {
+            Some(dir) if self.get(from).path.is_some() => dir.join(path),
+            _ => PathBuf::from(path),
+        };
+        let id = self.add(shown.display().to_string(), Some(canon), text.clone());
         Ok((id, text))
     }
 }

@@ -118,8 +118,9 @@ fn load_imports(
             Ok((id, text)) => {
                 if chain.contains(&id) {
                     diags.push(with_chain(
-                        Diagnostic::error("import-cycle", format!("import cycle: \"{}\" imports itself", path.node))
-                            .at(path.span, "this import closes the cycle"),
+                        Diagnostic::error("import-cycle", format!("import cycle: \"{}\" is already being imported", path.node))
+                            .at(path.span, "this import closes the cycle")
+                            .note("note: a file cannot import itself, directly or through other files"),
                         chain_spans,
                     ));
                     continue;
@@ -364,6 +365,25 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         self.unused_warnings();
     }
 
+    /// `round` and `onion` assume an exact distance: on a bound they give a different shape.
+    fn bound_warnings(&mut self) {
+        let exact = crate::lipschitz::node_exact(&self.scene);
+        for node in &self.scene.nodes {
+            let (child, what) = match &node.kind {
+                NodeKind::Round { child, .. } => (*child, "round"),
+                NodeKind::Onion { child, .. } => (*child, "onion"),
+                _ => continue,
+            };
+            if !exact[child.0 as usize] {
+                self.diags.push(
+                    Diagnostic::warning("bound", format!("`.{what}` applied to a shape whose distance is only a bound"))
+                        .at(node.span, "the result is not an offset surface of this shape")
+                        .note("note: twist, bend, non-uniform scale, displace, fields and some primitives give bounds, not exact distances"),
+                );
+            }
+        }
+    }
+
     fn unused_warnings(&mut self) {
         if self.quiet_cascades {
             return;
@@ -387,6 +407,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
 
     fn finish(mut self) -> Option<Scene> {
         let root = self.root?;
+        self.bound_warnings();
         // Keep the root last (scene invariant): it is, since it was built last.
         debug_assert_eq!(root.0 as usize, self.scene.nodes.len() - 1);
         self.scene.root = root;
