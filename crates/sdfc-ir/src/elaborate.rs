@@ -200,7 +200,9 @@ struct Elaborator<'a, 'd> {
     used: HashSet<&'a str>,
     locals: Vec<(String, Value)>,
     call_depth: usize,
+    /// Shapes produced inside `for` loops so far, and how deep in loops the walk is.
     unrolled: usize,
+    loop_depth: usize,
     unroll_reported: bool,
     scene: Scene,
     root: Option<NodeId>,
@@ -231,6 +233,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             locals: vec![],
             call_depth: 0,
             unrolled: 0,
+            loop_depth: 0,
             unroll_reported: false,
             scene,
             root: None,
@@ -1346,7 +1349,12 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                     self.locals.push((name.node.clone(), v));
                 }
                 BlockItem::Expr(e) => match self.expr(e) {
-                    Value::Shape(s) => out.push(s),
+                    Value::Shape(s) => {
+                        out.push(s);
+                        if self.loop_depth > 0 {
+                            self.unrolled += 1;
+                        }
+                    }
                     Value::Error => {}
                     other => {
                         let t = other.type_name();
@@ -1367,22 +1375,22 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                         self.report_unroll(*span);
                         continue;
                     }
+                    self.loop_depth += 1;
                     for k in 0..n as usize {
                         if self.unroll_reported {
                             break;
                         }
-                        let before = out.len();
                         let i = self.scene.exprs.constant(a + k as f64);
                         let mark = self.locals.len();
                         self.locals.push((var.node.clone(), Value::Num(i)));
                         self.block_items(&body.items, out);
                         self.locals.truncate(mark);
-                        self.unrolled += out.len() - before;
                         if self.unrolled > limits::MAX_UNROLLED_SHAPES {
                             self.report_unroll(*span);
                             break;
                         }
                     }
+                    self.loop_depth -= 1;
                 }
             }
         }
