@@ -62,9 +62,21 @@ enum Command {
         /// Output file (`-` or none: stdout).
         #[arg(short, long)]
         output: Option<PathBuf>,
-        /// What to print.
+        /// What to print: a shader flavour, or an earlier stage.
         #[arg(long, value_enum, default_value = "wgsl")]
         emit: Emit,
+        /// Shading language of the output (through naga's back ends).
+        #[arg(long, value_enum, default_value = "wgsl")]
+        target: TargetArg,
+        /// Prefix of every emitted symbol (lower-case letters and digits).
+        #[arg(long, default_value = "sdfc")]
+        prefix: String,
+        /// Bind group of the standalone flavour's uniforms.
+        #[arg(long, default_value_t = 0)]
+        group: u32,
+        /// Binding of the standalone flavour's uniforms.
+        #[arg(long, default_value_t = 0)]
+        binding: u32,
     },
     /// Render a scene to a PNG on the GPU (or lavapipe).
     Render(RenderArgs),
@@ -90,12 +102,33 @@ enum Command {
 
 #[derive(Clone, Copy, ValueEnum, PartialEq)]
 enum Emit {
-    /// The compute tracer that `sdfc render` runs.
+    /// The compute tracer that `sdfc render` runs (same as `compute`).
     Wgsl,
+    /// Functions, constants and structs only, to paste or include in any WGSL module.
+    Library,
+    /// Vertex + fragment shader with one documented uniform struct.
+    Standalone,
+    /// The compute tracer that `sdfc render` runs.
+    Compute,
+    /// The library as a naga_oil module (`#define_import_path`), for Bevy.
+    NagaOil,
+    /// The library as a WESL module.
+    Wesl,
+    /// GLSL `mainImage` for Shadertoy.
+    Shadertoy,
     /// The parsed syntax tree.
     Ast,
     /// The scene IR.
     Ir,
+}
+
+#[derive(Clone, Copy, ValueEnum, PartialEq)]
+enum TargetArg {
+    Wgsl,
+    Spirv,
+    Glsl,
+    Msl,
+    Hlsl,
 }
 
 #[derive(Args)]
@@ -299,9 +332,15 @@ fn run(cli: Cli) -> Result<(), Failure> {
             session.scene(&input)?;
             Ok(())
         }
-        Command::Compile { input, output, emit } => {
-            let target = Target::from_arg(output.as_deref());
-            if let Target::File(p) = &target {
+        Command::Compile { input, output, emit, target, prefix, group, binding } => {
+            if !sdfc_wgsl::flavour::is_valid_prefix(&prefix) {
+                return Err(Failure {
+                    code: exit::USAGE,
+                    message: Some(format!("--prefix must be lower-case letters and digits, starting with a letter; found `{prefix}`")),
+                });
+            }
+            let target_out = Target::from_arg(output.as_deref());
+            if let Target::File(p) = &target_out {
                 output::check_writable(p, &[]).map_err(Failure::user)?;
             }
             let text = match emit {
@@ -318,15 +357,51 @@ fn run(cli: Cli) -> Result<(), Failure> {
                     let scene = session.scene(&input)?;
                     sdfc_ir::dump::dump(&scene)
                 }
-                Emit::Wgsl => {
+                flavour => {
                     let scene = session.scene(&input)?;
-                    compile_wgsl(&scene)?.0
+                    let flavour = match flavour {
+                        Emit::Library => sdfc_wgsl::Flavour::Library,
+                        Emit::Standalone => sdfc_wgsl::Flavour::Standalone { group, binding },
+                        Emit::NagaOil => sdfc_wgsl::Flavour::NagaOil,
+                        Emit::Wesl => sdfc_wgsl::Flavour::Wesl,
+                        Emit::Shadertoy => sdfc_wgsl::Flavour::Shadertoy,
+                        _ => sdfc_wgsl::Flavour::Compute,
+                    };
+                    let target_lang = match target {
+                        TargetArg::Wgsl => sdfc_wgsl::Target::Wgsl,
+                        TargetArg::Spirv => sdfc_wgsl::Target::Spirv,
+                        TargetArg::Glsl => sdfc_wgsl::Target::Glsl,
+                        TargetArg::Msl => sdfc_wgsl::Target::Msl,
+                        TargetArg::Hlsl => sdfc_wgsl::Target::Hlsl,
+                    };
+                    if flavour == sdfc_wgsl::Flavour::Shadertoy && target_lang != sdfc_wgsl::Target::Wgsl {
+                        return Err(Failure { code: exit::USAGE, message: Some("--emit shadertoy is GLSL already; leave out --target".into()) });
+                    }
+                    if matches!(flavour, sdfc_wgsl::Flavour::Library | sdfc_wgsl::Flavour::NagaOil | sdfc_wgsl::Flavour::Wesl)
+                        && target_lang == sdfc_wgsl::Target::Glsl
+                    {
+                        return Err(Failure { code: exit::USAGE, message: Some("GLSL output needs an entry point: use --emit standalone or compute".into()) });
+                    }
+                    if matches!(flavour, sdfc_wgsl::Flavour::NagaOil | sdfc_wgsl::Flavour::Wesl) && target_lang != sdfc_wgsl::Target::Wgsl {
+                        return Err(Failure { code: exit::USAGE, message: Some("naga-oil and wesl modules are WGSL; leave out --target".into()) });
+                    }
+                    let hash = sdfc_wgsl::flavour::source_hash(session.files.files.iter().map(|f| f.text.as_str()));
+                    let opts = sdfc_wgsl::Options { flavour, target: target_lang, prefix, source_hash: hash };
+                    match sdfc_wgsl::compile(&scene, &opts) {
+                        Ok(out) => {
+                            if let Target::File(p) = &target_out {
+                                output::check_writable(p, &session.input_paths()).map_err(Failure::user)?;
+                            }
+                            return output::write(&target_out, out.bytes()).map_err(Failure::user);
+                        }
+                        Err(e) => return Err(internal_error("naga rejected the shader that sdfc generated", &e.message, &e.wgsl)),
+                    }
                 }
             };
-            if let Target::File(p) = &target {
+            if let Target::File(p) = &target_out {
                 output::check_writable(p, &session.input_paths()).map_err(Failure::user)?;
             }
-            output::write(&target, text.as_bytes()).map_err(Failure::user)
+            output::write(&target_out, text.as_bytes()).map_err(Failure::user)
         }
         Command::Eval { input, at, points, gpu, adapter, inputs } => {
             let scene = session.scene(&input)?;

@@ -17,7 +17,12 @@ use std::fmt::Write as _;
 pub const CHUNK: usize = 32;
 
 const PRIMS_WGSL: &str = include_str!("wgsl/prims.wgsl");
-const TRACE_WGSL: &str = include_str!("wgsl/trace.wgsl");
+const SHADE_WGSL: &str = include_str!("wgsl/shade.wgsl");
+const COMPUTE_WGSL: &str = include_str!("wgsl/compute.wgsl");
+
+/// Version of the library ABI: the names, signatures and meaning of everything `emit_library`
+/// writes. Bump it with any change a caller could notice (`tests/abi.rs` enforces this).
+pub const ABI_VERSION: u32 = 1;
 
 /// The helper functions of `prims.wgsl`, by name.
 fn helper(name: &str) -> &'static str {
@@ -169,7 +174,9 @@ pub fn emit_library(scene: &Scene) -> Library {
         }
     }
     let mut out = String::new();
+    let _ = writeln!(out, "const SDFC_ABI_VERSION: u32 = {ABI_VERSION}u;\n");
     out.push_str("// ---- scene inputs --------------------------------------------------------------------------\n");
+    out.push_str("// Run-time inputs: `time` in seconds, then one field per `param`, in declaration order.\n");
     out.push_str("struct SdfcInputs {\n    time: f32,\n");
     for p in &scene.params {
         let _ = writeln!(out, "    {}: f32,", param_field(&p.name));
@@ -212,7 +219,9 @@ pub fn emit_library(scene: &Scene) -> Library {
     for (i, m) in scene.materials.iter().enumerate().skip(1) {
         let _ = writeln!(out, "        case {i}u: {{\n            return {};\n        }}", material_lit(m));
     }
-    let _ = writeln!(out, "        default: {{\n            return {};\n        }}\n    }}\n}}", material_lit(&scene.materials[0]));
+    let _ = writeln!(out, "        default: {{\n            return {};\n        }}\n    }}\n}}\n", material_lit(&scene.materials[0]));
+    emit_scene_settings(scene, &mut out);
+    out.push_str(SHADE_WGSL);
     Library { text: out }
 }
 
@@ -529,17 +538,14 @@ fn emit_hit_fn(scene: &Scene, id: NodeId, node: &Node, uniform: &[Option<Materia
     let _ = write!(out, "fn sdfc_h{n}(p: vec3<f32>, inp: SdfcInputs) -> SdfcHit {{\n{}    return {ret};\n}}\n\n", b.lets);
 }
 
-/// Render settings and camera as baked into the compute tracer.
-pub fn emit_compute(scene: &Scene) -> String {
-    let lib = emit_library(scene);
+/// The scene's render settings, camera and lights as library constants and functions.
+fn emit_scene_settings(scene: &Scene, out: &mut String) {
     let r = &scene.render;
     let c = &scene.camera;
     let fwd = normalize(sub(c.target, c.position));
     let right = normalize(cross(fwd, c.up));
     let up = cross(right, fwd);
-    let mut out = String::new();
-    out.push_str(&lib.text);
-    out.push('\n');
+    out.push_str("// ---- the scene's render settings and camera ------------------------------------------------\n");
     let _ = writeln!(out, "const SDFC_MAX_STEPS: u32 = {}u;", r.max_steps);
     let _ = writeln!(out, "const SDFC_MAX_DISTANCE: f32 = {};", lit(r.max_distance));
     let _ = writeln!(out, "const SDFC_EPSILON: f32 = {};", lit(r.epsilon));
@@ -547,20 +553,16 @@ pub fn emit_compute(scene: &Scene) -> String {
     let _ = writeln!(out, "const SDFC_BACKGROUND: vec3<f32> = {};", vec3_lit(r.background));
     let _ = writeln!(out, "const SDFC_AO: bool = {};", r.ao);
     let _ = writeln!(out, "const SDFC_FOG: f32 = {};", lit(r.fog));
+    let _ = writeln!(out, "const SDFC_SAMPLES: u32 = {}u;", r.samples);
+    let _ = writeln!(out, "const SDFC_IMAGE_SIZE: vec2<u32> = vec2<u32>({}u, {}u);", r.width, r.height);
     let _ = writeln!(out, "const SDFC_CAMERA_POSITION: vec3<f32> = {};", vec3_lit(c.position));
+    let _ = writeln!(out, "const SDFC_CAMERA_TARGET: vec3<f32> = {};", vec3_lit(c.target));
     let _ = writeln!(out, "const SDFC_CAMERA_FORWARD: vec3<f32> = {};", vec3_lit(fwd));
     let _ = writeln!(out, "const SDFC_CAMERA_RIGHT: vec3<f32> = {};", vec3_lit(right));
     let _ = writeln!(out, "const SDFC_CAMERA_UP: vec3<f32> = {};", vec3_lit(up));
-    let _ = writeln!(out, "const SDFC_TAN_HALF_FOV: f32 = {};", lit((c.fov.to_radians() / 2.0).tan()));
-    let vec4s = scene.params.len().div_ceil(4).max(1);
-    let _ = writeln!(out, "const SDFC_PARAM_VEC4S: u32 = {vec4s}u;\n");
-    // Inputs from the frame uniforms.
-    out.push_str("fn sdfc_frame_inputs() -> SdfcInputs {\n    return SdfcInputs(sdfc_frame.time");
-    for i in 0..scene.params.len() {
-        let _ = write!(out, ", sdfc_frame.params[{}].{}", i / 4, ["x", "y", "z", "w"][i % 4]);
-    }
-    out.push_str(");\n}\n\n");
+    let _ = writeln!(out, "const SDFC_TAN_HALF_FOV: f32 = {};\n", lit((c.fov.to_radians() / 2.0).tan()));
     // Lights, baked.
+    out.push_str("// Direct light from the scene's lights at p (normal n, view direction v), shadows included.\n");
     out.push_str("fn sdfc_lights(p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: SdfcMaterial, inp: SdfcInputs) -> vec3<f32> {\n    var col = vec3<f32>(0.0);\n");
     for light in &scene.lights {
         let radiance = vec3_lit(light.color.map(|x| x * light.intensity));
@@ -586,7 +588,29 @@ pub fn emit_compute(scene: &Scene) -> String {
         let _ = writeln!(out, "            col = col + {radiance} * falloff * sh * sdfc_brdf(n, v, l, m);\n        }}\n    }}");
     }
     out.push_str("    return col;\n}\n\n");
-    out.push_str(TRACE_WGSL);
+}
+
+/// `SdfcInputs` built from an array of vec4 params in a uniform (`{uniform}.time`, `{uniform}.params`).
+pub(crate) fn inputs_from_uniform(scene: &Scene, uniform: &str) -> String {
+    let mut s = format!("SdfcInputs({uniform}.time");
+    for i in 0..scene.params.len() {
+        let _ = write!(s, ", {uniform}.params[{}].{}", i / 4, ["x", "y", "z", "w"][i % 4]);
+    }
+    s.push(')');
+    s
+}
+
+/// Length of the params array in uniforms, in vec4s (at least 1: WGSL has no empty arrays).
+pub fn param_vec4s(scene: &Scene) -> usize {
+    scene.params.len().div_ceil(4).max(1)
+}
+
+/// The compute tracer that `sdfc render` runs: the library plus frame uniforms and `sdfc_main`.
+pub fn emit_compute(scene: &Scene) -> String {
+    let mut out = emit_library(scene).text;
+    let _ = writeln!(out, "const SDFC_PARAM_VEC4S: u32 = {}u;\n", param_vec4s(scene));
+    let _ = writeln!(out, "fn sdfc_frame_inputs() -> SdfcInputs {{\n    return {};\n}}\n", inputs_from_uniform(scene, "sdfc_frame"));
+    out.push_str(COMPUTE_WGSL);
     out
 }
 
@@ -604,24 +628,20 @@ fn normalize(a: [f64; 3]) -> [f64; 3] {
 /// A compute shader that evaluates the distance at a list of points: the GPU side of
 /// `sdfc eval --gpu` and of the conformance tests' GPU tolerance check.
 pub fn emit_points(scene: &Scene) -> String {
-    let lib = emit_library(scene);
-    let vec4s = scene.params.len().div_ceil(4).max(1);
-    let mut out = lib.text;
+    let mut out = emit_library(scene).text;
     let _ = write!(
         out,
         "\n// ---- point evaluation --------------------------------------------------------------------\n\
-         struct SdfcEvalFrame {{\n    count: u32,\n    time: f32,\n    _pad0: u32,\n    _pad1: u32,\n    params: array<vec4<f32>, {vec4s}>,\n}}\n\n\
+         struct SdfcEvalFrame {{\n    count: u32,\n    time: f32,\n    _pad0: u32,\n    _pad1: u32,\n    params: array<vec4<f32>, {}>,\n}}\n\n\
          @group(0) @binding(0) var<uniform> sdfc_eval: SdfcEvalFrame;\n\
          @group(0) @binding(1) var<storage, read> sdfc_points: array<vec4<f32>>;\n\
          @group(0) @binding(2) var<storage, read_write> sdfc_out: array<f32>;\n\n\
          @compute @workgroup_size(64, 1, 1)\n\
          fn sdfc_eval_main(@builtin(global_invocation_id) gid: vec3<u32>) {{\n    \
              if (gid.x >= sdfc_eval.count) {{\n        return;\n    }}\n    \
-             let inp = SdfcInputs(sdfc_eval.time"
+             sdfc_out[gid.x] = sdfc_distance(sdfc_points[gid.x].xyz, {});\n}}\n",
+        param_vec4s(scene),
+        inputs_from_uniform(scene, "sdfc_eval")
     );
-    for i in 0..scene.params.len() {
-        let _ = write!(out, ", sdfc_eval.params[{}].{}", i / 4, ["x", "y", "z", "w"][i % 4]);
-    }
-    out.push_str(");\n    sdfc_out[gid.x] = sdfc_distance(sdfc_points[gid.x].xyz, inp);\n}\n");
     out
 }

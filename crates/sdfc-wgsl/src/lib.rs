@@ -5,8 +5,11 @@
 //! as an [`InternalError`] holding the WGSL for the bug report.
 
 pub mod emit;
+pub mod flavour;
+pub mod targets;
 
-pub use emit::{emit_compute, emit_library, emit_points, scene_facts};
+pub use emit::{ABI_VERSION, emit_compute, emit_library, emit_points, scene_facts};
+pub use flavour::{Flavour, Options, Output, Target, compile};
 
 /// naga rejected WGSL that the emitter wrote.
 #[derive(Debug, Clone)]

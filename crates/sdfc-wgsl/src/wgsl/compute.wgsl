@@ -1,0 +1,82 @@
+// ---- compute tracer: what `sdfc render` runs ------------------------------------------------
+// Frame uniforms: everything that changes between dispatches of one compiled scene.
+struct SdfcFrame {
+    width: u32,
+    height: u32,
+    tile_x: u32,
+    tile_y: u32,
+    time: f32,
+    aov: u32,
+    samples: u32,
+    tile_width: u32,
+    params: array<vec4<f32>, SDFC_PARAM_VEC4S>,
+}
+
+@group(0) @binding(0) var<uniform> sdfc_frame: SdfcFrame;
+@group(0) @binding(1) var<storage, read_write> sdfc_pixels: array<u32>;
+
+const SDFC_AOV_COLOR: u32 = 0u;
+const SDFC_AOV_MASK: u32 = 1u;
+const SDFC_AOV_DEPTH: u32 = 2u;
+const SDFC_AOV_NORMAL: u32 = 3u;
+const SDFC_AOV_STEPS: u32 = 4u;
+const SDFC_AOV_MATERIAL: u32 = 5u;
+
+fn sdfc_heat(x: f32) -> vec3<f32> {
+    let t = clamp(x, 0.0, 1.0);
+    return clamp(vec3<f32>(1.5 * t, 2.0 * t - 0.5, 4.0 * t * (1.0 - t) + max(3.0 * t - 2.0, 0.0)), vec3<f32>(0.0), vec3<f32>(1.0));
+}
+
+fn sdfc_pack(c: vec3<f32>) -> u32 {
+    return pack4x8unorm(vec4<f32>(clamp(c, vec3<f32>(0.0), vec3<f32>(1.0)), 1.0));
+}
+
+@compute @workgroup_size(8, 8, 1)
+fn sdfc_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let x = gid.x + sdfc_frame.tile_x;
+    let y = gid.y + sdfc_frame.tile_y;
+    if (x >= sdfc_frame.width || y >= sdfc_frame.height) {
+        return;
+    }
+    let inp = sdfc_frame_inputs();
+    let size = vec2<f32>(f32(sdfc_frame.width), f32(sdfc_frame.height));
+    let ro = SDFC_CAMERA_POSITION;
+    let index = gid.y * sdfc_frame.tile_width + gid.x;
+    let centre = vec2<f32>(f32(x) + 0.5, f32(y) + 0.5);
+    let aov = sdfc_frame.aov;
+    if (aov != SDFC_AOV_COLOR) {
+        // Geometric outputs take one sample at the pixel centre.
+        let rd = sdfc_camera_ray(centre, size);
+        let m = sdfc_march(ro, rd, inp);
+        var out = 0u;
+        if (aov == SDFC_AOV_MASK) {
+            out = select(0u, 0xffffffffu, m.hit);
+        } else if (aov == SDFC_AOV_DEPTH) {
+            out = u32(clamp(m.t / SDFC_MAX_DISTANCE, 0.0, 1.0) * 65535.0 + 0.5);
+        } else if (aov == SDFC_AOV_STEPS) {
+            out = sdfc_pack(sdfc_heat(f32(m.steps) / f32(SDFC_MAX_STEPS)));
+        } else if (!m.hit) {
+            out = sdfc_pack(vec3<f32>(0.0));
+        } else if (aov == SDFC_AOV_NORMAL) {
+            out = sdfc_pack(sdfc_normal(ro + rd * m.t, inp) * 0.5 + vec3<f32>(0.5));
+        } else {
+            let id = sdfc_hit(ro + rd * m.t, inp).material;
+            let h = fract(sin(vec3<f32>(f32(id) * 12.9898 + 1.0, f32(id) * 78.233 + 2.0, f32(id) * 37.719 + 3.0)) * 43758.5453);
+            out = sdfc_pack(select(h * 0.8 + vec3<f32>(0.2), vec3<f32>(0.5), id == 0u));
+        }
+        sdfc_pixels[index] = out;
+        return;
+    }
+    // Colour: stratified sub-pixel samples from the R2 low-discrepancy sequence, deterministic.
+    var acc = vec3<f32>(0.0);
+    let n = max(sdfc_frame.samples, 1u);
+    for (var s = 0u; s < n; s = s + 1u) {
+        var off = vec2<f32>(0.5);
+        if (n > 1u) {
+            off = fract(vec2<f32>(0.5) + f32(s) * vec2<f32>(0.7548776662, 0.5698402910));
+        }
+        let rd = sdfc_camera_ray(vec2<f32>(f32(x), f32(y)) + off, size);
+        acc = acc + sdfc_tonemap(sdfc_shade(ro, rd, inp));
+    }
+    sdfc_pixels[index] = sdfc_pack(sdfc_linear_to_srgb(acc / f32(n)));
+}
