@@ -113,3 +113,35 @@ fn output_is_deterministic_and_prefixed() {
     let bad = sdfc(&["compile", ex.to_str().unwrap(), "--emit", "library", "--prefix", "Bad-Name"]);
     assert_eq!(bad.code, 2);
 }
+
+/// `examples/embed_wgpu.rs` renders the library output with its own entry point and camera; its
+/// image matches `sdfc render` of the same scene and view.
+#[test]
+fn the_embedding_example_matches_sdfc_render() {
+    let dir = scratch("embed-wgpu");
+    let scene = root().join("examples/snowman.sdf");
+    let lib = dir.join("snowman.wgsl");
+    let run = sdfc(&["compile", scene.to_str().unwrap(), "--emit", "library", "-o", lib.to_str().unwrap()]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    // cargo builds examples with the tests; the binary sits beside the test binaries' folder.
+    let exe = std::env::current_exe().unwrap().parent().unwrap().parent().unwrap().join("examples/embed_wgpu");
+    if !exe.exists() {
+        // `cargo test --test embedding` alone does not build examples; `cargo test` does.
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let st = Command::new(cargo).args(["build", "-p", "sdfc-cli", "--example", "embed_wgpu"]).status().unwrap();
+        assert!(st.success(), "cannot build the embed_wgpu example");
+    }
+    let ours = dir.join("embedded.png");
+    let out = Command::new(&exe)
+        .args([lib.to_str().unwrap(), ours.to_str().unwrap(), "160", "90", "--camera", "2.2,2.2,5.2", "--target", "0,1.25,0", "--fov", "40"])
+        .output()
+        .unwrap_or_else(|e| panic!("{}: {e}", exe.display()));
+    assert!(out.status.success(), "embed_wgpu failed: {}", String::from_utf8_lossy(&out.stderr));
+    let reference = dir.join("reference.png");
+    let run = sdfc(&["render", scene.to_str().unwrap(), "-o", reference.to_str().unwrap(), "--width", "160", "--height", "90", "--samples", "1"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let a = image::open(&ours).unwrap().to_rgb8();
+    let b = image::open(&reference).unwrap().to_rgb8();
+    let off = a.pixels().zip(b.pixels()).filter(|(x, y)| (0..3).any(|c| (x.0[c] as i32 - y.0[c] as i32).abs() > 8)).count();
+    assert!(off * 100 <= (160 * 90), "{off} pixels differ by more than 8 levels");
+}

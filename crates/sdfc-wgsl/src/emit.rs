@@ -24,6 +24,14 @@ const COMPUTE_WGSL: &str = include_str!("wgsl/compute.wgsl");
 /// writes. Bump it with any change a caller could notice (`tests/abi.rs` enforces this).
 pub const ABI_VERSION: u32 = 1;
 
+/// Names of the internal helper functions in `prims.wgsl` (not part of the library ABI).
+pub const HELPERS: &[&str] = &[
+    "sdfc_mod", "sdfc_sphere", "sdfc_box", "sdfc_box_frame", "sdfc_torus", "sdfc_link", "sdfc_cylinder", "sdfc_cone",
+    "sdfc_capsule", "sdfc_plane", "sdfc_ellipsoid", "sdfc_octahedron", "sdfc_hex_prism", "sdfc_tri_prism",
+    "sdfc_pyramid", "sdfc_gyroid", "sdfc_mandelbulb", "sdfc_menger", "sdfc_sierpinski", "sdfc_smooth_union",
+    "sdfc_chamfer_union", "sdfc_round_union", "sdfc_stairs_union",
+];
+
 /// The helper functions of `prims.wgsl`, by name.
 fn helper(name: &str) -> &'static str {
     let marker = format!("//! {name}\n");
