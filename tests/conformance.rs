@@ -19,7 +19,7 @@ fn scenes() -> Vec<String> {
 }
 
 /// Checks `sdfc eval` (CPU, or `--gpu` with the GPU tolerance) on one scene; returns the failures.
-fn check_points(name: &str, dir: &std::path::Path, gpu: bool) -> Vec<String> {
+fn check_points(name: &str, dir: &std::path::Path, gpu: bool, level: &str) -> Vec<String> {
     let scene = conformance_dir().join(format!("{name}.sdf"));
     let text = std::fs::read_to_string(conformance_dir().join(format!("{name}.points"))).unwrap();
     let rows: Vec<Vec<&str>> =
@@ -27,7 +27,7 @@ fn check_points(name: &str, dir: &std::path::Path, gpu: bool) -> Vec<String> {
     let pts: String = rows.iter().map(|r| format!("{} {} {}\n", r[1], r[2], r[3])).collect();
     let pts_file = dir.join(format!("{name}.xyz"));
     std::fs::write(&pts_file, pts).unwrap();
-    let mut args = vec!["eval", scene.to_str().unwrap(), "--points", pts_file.to_str().unwrap()];
+    let mut args = vec![level, "eval", scene.to_str().unwrap(), "--points", pts_file.to_str().unwrap()];
     if gpu {
         args.push("--gpu");
     }
@@ -50,7 +50,7 @@ fn check_points(name: &str, dir: &std::path::Path, gpu: bool) -> Vec<String> {
         };
         if !ok && failures.len() < 10 {
             failures.push(format!(
-                "{name}: {} point ({}, {}, {}) on the {}: expected {want}, got {g}",
+                "{name} {level}: {} point ({}, {}, {}) on the {}: expected {want}, got {g}",
                 r[0],
                 r[1],
                 r[2],
@@ -65,14 +65,18 @@ fn check_points(name: &str, dir: &std::path::Path, gpu: bool) -> Vec<String> {
 #[test]
 fn cpu_eval_matches_points() {
     let dir = scratch("conformance-points");
-    let failures: Vec<String> = scenes().iter().flat_map(|s| check_points(s, &dir, false)).collect();
+    // The suite passes at every optimization level.
+    let mut failures = vec![];
+    for level in ["-O0", "-O1", "-O2"] {
+        failures.extend(scenes().iter().flat_map(|s| check_points(s, &dir, false, level)));
+    }
     assert!(failures.is_empty(), "\n{}", failures.join("\n"));
 }
 
 #[test]
 fn gpu_eval_matches_points() {
     let dir = scratch("conformance-points-gpu");
-    let failures: Vec<String> = scenes().iter().flat_map(|s| check_points(s, &dir, true)).collect();
+    let failures: Vec<String> = scenes().iter().flat_map(|s| check_points(s, &dir, true, "-O2")).collect();
     assert!(failures.is_empty(), "\n{}", failures.join("\n"));
 }
 
@@ -80,16 +84,16 @@ fn gpu_eval_matches_points() {
 fn gpu_masks_match() {
     let dir = scratch("conformance-masks");
     let mut failures = vec![];
-    for name in scenes() {
+    for (level, name) in ["-O0", "-O2"].iter().flat_map(|l| scenes().into_iter().map(move |n| (*l, n))) {
         let scene = conformance_dir().join(format!("{name}.sdf"));
-        let out = dir.join(format!("{name}.mask.png"));
-        let run = sdfc(&["render", scene.to_str().unwrap(), "--aov", "mask", "-o", out.to_str().unwrap()]);
+        let out = dir.join(format!("{name}{level}.mask.png"));
+        let run = sdfc(&[level, "render", scene.to_str().unwrap(), "--aov", "mask", "-o", out.to_str().unwrap()]);
         if run.code != 0 {
             failures.push(format!("{name}: render exited {}: {}", run.code, run.stderr));
             continue;
         }
         if let Err(e) = compare_masks(&conformance_dir().join(format!("{name}.mask.png")), &out) {
-            failures.push(format!("{name}: mask: {e}"));
+            failures.push(format!("{name} {level}: mask: {e}"));
         }
     }
     assert!(failures.is_empty(), "\n{}", failures.join("\n"));

@@ -40,6 +40,10 @@ struct Cli {
     /// Colour in diagnostics (`auto` honours NO_COLOR and whether stderr is a terminal).
     #[arg(long, global = true, value_enum, default_value = "auto")]
     color: ColorChoice,
+    /// Optimization level: 0 (straight lowering), 1 (flatten, fold transforms), 2 (also
+    /// limited repetition of regular grids).
+    #[arg(short = 'O', global = true, default_value_t = 2, value_parser = clap::value_parser!(u8).range(0..=2))]
+    opt_level: u8,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -118,8 +122,10 @@ enum Emit {
     Shadertoy,
     /// The parsed syntax tree.
     Ast,
-    /// The scene IR.
+    /// The scene IR as elaborated.
     Ir,
+    /// The scene IR after the optimizer.
+    IrOpt,
 }
 
 #[derive(Clone, Copy, ValueEnum, PartialEq)]
@@ -234,6 +240,7 @@ impl Failure {
 struct Session {
     files: Files,
     reporter: Reporter,
+    opt_level: sdfc_ir::opt::OptLevel,
 }
 
 impl Session {
@@ -259,12 +266,18 @@ impl Session {
     }
 
     /// Parses, elaborates and reports; the scene if there were no errors.
-    fn scene(&mut self, input: &Path) -> Result<Scene, Failure> {
+    fn elaborate(&mut self, input: &Path) -> Result<Scene, Failure> {
         let main = self.read_main(input)?;
         let text = self.files.get(main).text.clone();
         let el = sdfc_ir::elaborate(main, &text, &mut self.files);
         self.report(&el.diagnostics);
         el.scene.ok_or_else(Failure::errors)
+    }
+
+    /// The elaborated scene after the optimizer at the session's level.
+    fn scene(&mut self, input: &Path) -> Result<Scene, Failure> {
+        let scene = self.elaborate(input)?;
+        Ok(sdfc_ir::opt::optimize(&scene, self.opt_level))
     }
 
     fn input_paths(&self) -> Vec<PathBuf> {
@@ -326,7 +339,12 @@ fn run(cli: Cli) -> Result<(), Failure> {
         ColorChoice::Never => false,
         ColorChoice::Auto => std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty()) && std::io::stderr().is_terminal(),
     };
-    let mut session = Session { files: Files::default(), reporter: Reporter { format: cli.diagnostic_format, color } };
+    let opt_level = match cli.opt_level {
+        0 => sdfc_ir::opt::OptLevel::O0,
+        1 => sdfc_ir::opt::OptLevel::O1,
+        _ => sdfc_ir::opt::OptLevel::O2,
+    };
+    let mut session = Session { files: Files::default(), reporter: Reporter { format: cli.diagnostic_format, color }, opt_level };
     match cli.command {
         Command::Check { input } => {
             session.scene(&input)?;
@@ -354,6 +372,10 @@ fn run(cli: Cli) -> Result<(), Failure> {
                     format!("{ast:#?}\n")
                 }
                 Emit::Ir => {
+                    let scene = session.elaborate(&input)?;
+                    sdfc_ir::dump::dump(&scene)
+                }
+                Emit::IrOpt => {
                     let scene = session.scene(&input)?;
                     sdfc_ir::dump::dump(&scene)
                 }

@@ -172,6 +172,10 @@ fn transform_bounds(
             Some(v) => Aabb { min: std::array::from_fn(|i| c.min[i] + v[i]), max: std::array::from_fn(|i| c.max[i] + v[i]) },
             None => Aabb::INFINITE,
         },
+        Transform::Rigid { rotation, translation } => {
+            let rotated = transform_bounds(scene, &Transform::Rotate(*rotation), c, b, b3);
+            transform_bounds(scene, &Transform::Translate(*translation), &rotated, b, b3)
+        }
         Transform::Rotate(m) => {
             let mut mm = [0.0; 9];
             for i in 0..9 {

@@ -97,6 +97,11 @@ fn node_text(scene: &Scene, kind: &NodeKind) -> String {
                 Transform::Twist(k) => format!("twist {}", e(k)),
                 Transform::Bend(k) => format!("bend {}", e(k)),
                 Transform::Elongate(v) => format!("elongate {}", v3(scene, v)),
+                Transform::Rigid { rotation, translation } => format!(
+                    "rigid [{}] + {}",
+                    rotation.iter().map(|x| e(x)).collect::<Vec<_>>().join(", "),
+                    v3(scene, translation)
+                ),
             };
             format!("{t} n{}", child.0)
         }
@@ -119,15 +124,7 @@ pub fn dump(scene: &Scene) -> String {
         if std::mem::replace(&mut reach[n.0 as usize], true) {
             continue;
         }
-        match &scene.node(n).kind {
-            NodeKind::Combine { children, .. } => stack.extend(children),
-            NodeKind::Transform { child, .. }
-            | NodeKind::Round { child, .. }
-            | NodeKind::Onion { child, .. }
-            | NodeKind::Displace { child, .. }
-            | NodeKind::Material { child, .. } => stack.push(*child),
-            _ => {}
-        }
+        stack.extend(scene.node(n).kind.children());
     }
     let mut out = String::new();
     for (i, node) in scene.nodes.iter().enumerate() {

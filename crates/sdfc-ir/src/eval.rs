@@ -189,6 +189,19 @@ impl<'s> Evaluator<'s> {
                 let (s, c) = th.sin_cos();
                 ([c * p[0] - s * p[1], s * p[0] + c * p[1], p[2]], 1.0)
             }
+            Transform::Rigid { rotation, translation } => {
+                let t = self.v3(translation, p);
+                let m: Vec<f64> = rotation.iter().map(|e| self.x(*e, p)).collect();
+                let d = [p[0] - t[0], p[1] - t[1], p[2] - t[2]];
+                (
+                    [
+                        m[0] * d[0] + m[3] * d[1] + m[6] * d[2],
+                        m[1] * d[0] + m[4] * d[1] + m[7] * d[2],
+                        m[2] * d[0] + m[5] * d[1] + m[8] * d[2],
+                    ],
+                    1.0,
+                )
+            }
             Transform::Elongate(v) => {
                 let v = self.v3(v, p);
                 let mut q = [0.0; 3];

@@ -15,6 +15,7 @@ pub mod elaborate;
 pub mod eval;
 pub mod expr;
 pub mod lipschitz;
+pub mod opt;
 pub mod scene;
 
 pub use elaborate::{Elaborated, NoImports, SourceLoader, Value, elaborate, limits};

@@ -123,6 +123,9 @@ pub enum Transform {
     /// Degrees per unit of x.
     Bend(ExprId),
     Elongate(V3),
+    /// Made by the optimizer from chains of translations and rotations: evaluate the child at
+    /// `transpose(R) · (p - t)`; `R` is row-major.
+    Rigid { rotation: [ExprId; 9], translation: V3 },
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -142,6 +145,36 @@ pub enum NodeKind {
     Field { expr: ExprId, lipschitz: f64 },
     /// Everything below has this material (the outermost `.material` wins).
     Material { material: MaterialId, child: NodeId },
+}
+
+impl NodeKind {
+    /// The nodes this node refers to, in order.
+    pub fn children(&self) -> Vec<NodeId> {
+        match self {
+            NodeKind::Combine { children, .. } => children.clone(),
+            NodeKind::Transform { child, .. }
+            | NodeKind::Round { child, .. }
+            | NodeKind::Onion { child, .. }
+            | NodeKind::Displace { child, .. }
+            | NodeKind::Material { child, .. } => vec![*child],
+            NodeKind::Empty | NodeKind::Prim(_) | NodeKind::Field { .. } => vec![],
+        }
+    }
+
+    /// The same node with its children replaced through `f`.
+    pub fn map_children(&self, mut f: impl FnMut(NodeId) -> NodeId) -> NodeKind {
+        let mut k = self.clone();
+        match &mut k {
+            NodeKind::Combine { children, .. } => children.iter_mut().for_each(|c| *c = f(*c)),
+            NodeKind::Transform { child, .. }
+            | NodeKind::Round { child, .. }
+            | NodeKind::Onion { child, .. }
+            | NodeKind::Displace { child, .. }
+            | NodeKind::Material { child, .. } => *child = f(*child),
+            NodeKind::Empty | NodeKind::Prim(_) | NodeKind::Field { .. } => {}
+        }
+        k
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]

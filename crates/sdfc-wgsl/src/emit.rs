@@ -170,8 +170,9 @@ pub fn emit_library(scene: &Scene) -> Library {
     let mut funcs = String::new();
     let reachable = reachable(scene);
     let uniform = uniform_materials(scene);
+    let needs = needs_function(scene, &reachable);
     for (i, node) in scene.nodes.iter().enumerate() {
-        if !reachable[i] {
+        if !reachable[i] || !needs[i] {
             continue;
         }
         emit_distance_fn(scene, NodeId(i as u32), node, &mut used, &mut funcs);
@@ -244,21 +245,9 @@ fn reachable(scene: &Scene) -> Vec<bool> {
         if std::mem::replace(&mut seen[n.0 as usize], true) {
             continue;
         }
-        stack.extend(children(&scene.node(n).kind));
+        stack.extend(scene.node(n).kind.children());
     }
     seen
-}
-
-pub fn children(kind: &NodeKind) -> Vec<NodeId> {
-    match kind {
-        NodeKind::Combine { children, .. } => children.clone(),
-        NodeKind::Transform { child, .. }
-        | NodeKind::Round { child, .. }
-        | NodeKind::Onion { child, .. }
-        | NodeKind::Displace { child, .. }
-        | NodeKind::Material { child, .. } => vec![*child],
-        NodeKind::Empty | NodeKind::Prim(_) | NodeKind::Field { .. } => vec![],
-    }
 }
 
 /// For each node, the one material of its whole subtree, if it has only one.
@@ -398,6 +387,24 @@ fn transform_code(t: &Transform, b: &mut Body, used: &mut BTreeSet<&'static str>
             let _ = writeln!(b.lets, "    let c = cos(th);\n    let s = sin(th);");
             ("vec3<f32>(c * p.x - s * p.y, s * p.x + c * p.y, p.z)".into(), one, none)
         }
+        Transform::Rigid { rotation, translation } => {
+            let c: Vec<String> = rotation.iter().map(|e| b.expr(*e, used)).collect();
+            let t = b.v3(translation, used);
+            let identity = (0..9).all(|i| c[i] == if i % 4 == 0 { "1.0" } else { "0.0" });
+            let shifted = if t == "vec3<f32>(0.0)" { "p".to_string() } else { format!("(p - {t})") };
+            if identity {
+                (shifted, one, none)
+            } else {
+                (
+                    format!(
+                        "mat3x3<f32>(vec3<f32>({}, {}, {}), vec3<f32>({}, {}, {}), vec3<f32>({}, {}, {})) * {shifted}",
+                        c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8]
+                    ),
+                    one,
+                    none,
+                )
+            }
+        }
         Transform::Elongate(v) => {
             let v = b.v3(v, used);
             let _ = writeln!(b.lets, "    let w = abs(p) - {v} * 0.5;");
@@ -406,9 +413,14 @@ fn transform_code(t: &Transform, b: &mut Body, used: &mut BTreeSet<&'static str>
     }
 }
 
-fn prim_code(prim: &Prim, b: &mut Body, used: &mut BTreeSet<&'static str>) -> String {
+fn prim_code(prim: &Prim, b: &mut Body, used: &mut BTreeSet<&'static str>, pt: &str) -> String {
     let (name, args) = prim_args(prim, b, used);
     used.insert(name);
+    // Arguments are written for the point `p`; a primitive inlined into its parent reads another.
+    let args = match args.strip_prefix('p') {
+        Some(rest) if pt != "p" => format!("{pt}{rest}"),
+        _ => args,
+    };
     format!("{name}({args})")
 }
 
@@ -459,21 +471,62 @@ fn prim_args(prim: &Prim, b: &mut Body, u: &mut BTreeSet<&'static str>) -> (&'st
     }
 }
 
+/// The distance of `child` at the point `pt`: a call of its function, or a primitive inlined.
+fn child_distance(scene: &Scene, child: NodeId, pt: &str, b: &mut Body, used: &mut BTreeSet<&'static str>) -> String {
+    match &scene.node(child).kind {
+        NodeKind::Prim(prim) => prim_code(prim, b, used, pt),
+        _ => format!("sdfc_d{}({pt}, inp)", child.0),
+    }
+}
+
+/// Which reachable nodes need a function of their own: all but primitives that every parent
+/// inlines.
+fn needs_function(scene: &Scene, reachable: &[bool]) -> Vec<bool> {
+    let mut needs: Vec<bool> = scene.nodes.iter().map(|n| !matches!(n.kind, NodeKind::Prim(_))).collect();
+    needs[scene.root.0 as usize] = true;
+    for (i, node) in scene.nodes.iter().enumerate() {
+        if !reachable[i] {
+            continue;
+        }
+        // Parents that inline a primitive child; combinations call functions.
+        let inlines = matches!(
+            node.kind,
+            NodeKind::Transform { .. } | NodeKind::Round { .. } | NodeKind::Onion { .. } | NodeKind::Displace { .. } | NodeKind::Material { .. }
+        );
+        if !inlines {
+            for c in node.kind.children() {
+                needs[c.0 as usize] = true;
+            }
+        }
+    }
+    needs
+}
+
 fn emit_distance_fn(scene: &Scene, id: NodeId, node: &Node, used: &mut BTreeSet<&'static str>, out: &mut String) {
     let n = id.0;
     let mut b = Body::new(scene, "p");
     let ret = match &node.kind {
         NodeKind::Empty => "SDFC_FAR".to_string(),
-        NodeKind::Prim(prim) => prim_code(prim, &mut b, used),
+        NodeKind::Prim(prim) => prim_code(prim, &mut b, used, "p"),
         NodeKind::Field { expr, .. } => b.expr(*expr, used),
-        NodeKind::Round { radius, child } => format!("sdfc_d{}(p, inp) - {}", child.0, b.expr(*radius, used)),
-        NodeKind::Onion { thickness, child } => format!("abs(sdfc_d{}(p, inp)) - {}", child.0, b.expr(*thickness, used)),
-        NodeKind::Displace { expr, child, .. } => format!("sdfc_d{}(p, inp) + {}", child.0, b.expr(*expr, used)),
-        NodeKind::Material { child, .. } => format!("sdfc_d{}(p, inp)", child.0),
+        NodeKind::Round { radius, child } => {
+            let r = b.expr(*radius, used);
+            format!("{} - {r}", child_distance(scene, *child, "p", &mut b, used))
+        }
+        NodeKind::Onion { thickness, child } => {
+            let t = b.expr(*thickness, used);
+            format!("abs({}) - {t}", child_distance(scene, *child, "p", &mut b, used))
+        }
+        NodeKind::Displace { expr, child, .. } => {
+            let e = b.expr(*expr, used);
+            format!("{} + {e}", child_distance(scene, *child, "p", &mut b, used))
+        }
+        NodeKind::Material { child, .. } => child_distance(scene, *child, "p", &mut b, used),
         NodeKind::Transform { transform, child } => {
             let (q, scale, corr) = transform_code(transform, &mut b, used);
             let _ = writeln!(b.lets, "    let q = {q};");
-            if scale == "1.0" { format!("sdfc_d{}(q, inp){corr}", child.0) } else { format!("{scale} * sdfc_d{}(q, inp){corr}", child.0) }
+            let d = child_distance(scene, *child, "q", &mut b, used);
+            if scale == "1.0" { format!("{d}{corr}") } else { format!("{scale} * {d}{corr}") }
         }
         NodeKind::Combine { op, blend, children } => {
             // Chunks chain the fold: chunk i takes the running distance from chunk i - 1.
@@ -510,8 +563,8 @@ fn emit_distance_fn(scene: &Scene, id: NodeId, node: &Node, used: &mut BTreeSet<
 
 fn emit_hit_fn(scene: &Scene, id: NodeId, node: &Node, uniform: &[Option<MaterialId>], used: &mut BTreeSet<&'static str>, out: &mut String) {
     let n = id.0;
-    let hit_of = |c: NodeId, pt: &str| match uniform[c.0 as usize] {
-        Some(m) => format!("SdfcHit(sdfc_d{}({pt}, inp), {}u)", c.0, m.0),
+    let hit_of = |c: NodeId, pt: &str, b: &mut Body, used: &mut BTreeSet<&'static str>| match uniform[c.0 as usize] {
+        Some(m) => format!("SdfcHit({}, {}u)", child_distance(scene, c, pt, b, used), m.0),
         None => format!("sdfc_h{}({pt}, inp)", c.0),
     };
     let mut b = Body::new(scene, "p");
@@ -519,17 +572,21 @@ fn emit_hit_fn(scene: &Scene, id: NodeId, node: &Node, uniform: &[Option<Materia
         NodeKind::Transform { transform, child } => {
             let (q, scale, corr) = transform_code(transform, &mut b, used);
             let _ = writeln!(b.lets, "    let q = {q};");
-            let _ = writeln!(b.lets, "    let h = {};", hit_of(*child, "q"));
+            let h = hit_of(*child, "q", &mut b, used);
+            let _ = writeln!(b.lets, "    let h = {h};");
             format!("SdfcHit({scale} * h.distance{corr}, h.material)")
         }
         NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } | NodeKind::Displace { child, .. } => {
-            let _ = writeln!(b.lets, "    let h = {};", hit_of(*child, "p"));
+            let h = hit_of(*child, "p", &mut b, used);
+            let _ = writeln!(b.lets, "    let h = {h};");
             format!("SdfcHit(sdfc_d{n}(p, inp), h.material)")
         }
         NodeKind::Combine { op, blend, children } => {
-            let _ = writeln!(b.lets, "    var h = {};", hit_of(children[0], "p"));
+            let h0 = hit_of(children[0], "p", &mut b, used);
+            let _ = writeln!(b.lets, "    var h = {h0};");
             for (i, c) in children[1..].iter().enumerate() {
-                let _ = writeln!(b.lets, "    let c{i} = {};", hit_of(*c, "p"));
+                let hc = hit_of(*c, "p", &mut b, used);
+                let _ = writeln!(b.lets, "    let c{i} = {hc};");
                 let d = combine_expr(*op, blend, "h.distance", &format!("c{i}.distance"), &mut b, used);
                 let m = match op {
                     CombineOp::Union => format!("select(h.material, c{i}.material, c{i}.distance < h.distance)"),

@@ -1,0 +1,189 @@
+//! Regular structure: a hard union whose children include copies of one shape translated over
+//! a full regular grid (what `for` loops over `translate` produce) becomes limited repetition,
+//! O(1) work per evaluation instead of O(n).
+//!
+//! Invariant: the distance is unchanged for exact shapes. Only the copy in the cell that holds
+//! the point is evaluated, which is exact when the shape lies inside its cell and is mirror-
+//! symmetric about the cell centre on every repeated axis (the copy nearest to any point is then
+//! the one in its own cell).
+
+use super::rewrite;
+use crate::bounds::node_bounds;
+use crate::lipschitz::node_exact;
+use crate::scene::*;
+use std::collections::HashMap;
+
+/// Fewest copies worth turning into repetition.
+pub const MIN_COPIES: usize = 8;
+
+pub fn run(scene: &Scene) -> Scene {
+    let bounds = node_bounds(scene);
+    let exact = node_exact(scene);
+    let canon = canonical(scene);
+    let sym = symmetric_axes(scene);
+    let mut exprs = scene.exprs.clone();
+    let mut out = rewrite(scene, |b, node, kind| {
+        let NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children } = &kind else { return b.push(kind, node.span) };
+        let NodeKind::Combine { children: old_children, .. } = &node.kind else { unreachable!() };
+        if children.len() < MIN_COPIES {
+            return b.push(kind.clone(), node.span);
+        }
+        // Group the children that are a constant translation of some shape by that shape.
+        let mut groups: HashMap<u32, Vec<(usize, [f64; 3])>> = HashMap::new();
+        for (i, &c) in old_children.iter().enumerate() {
+            if let Some((shape, t)) = translated(scene, c) {
+                groups.entry(canon[shape.0 as usize]).or_default().push((i, t));
+            }
+        }
+        let mut taken = vec![false; children.len()];
+        let mut extra = vec![];
+        let mut keys: Vec<u32> = groups.keys().copied().collect();
+        keys.sort();
+        for key in keys {
+            let members = &groups[&key];
+            if members.len() < MIN_COPIES {
+                continue;
+            }
+            let shape = NodeId(key);
+            if !exact[shape.0 as usize] {
+                continue;
+            }
+            let Some((spacing, count, centre)) = grid(members.iter().map(|m| m.1).collect()) else { continue };
+            let sb = bounds[shape.0 as usize];
+            let fits = (0..3).all(|a| match spacing[a] {
+                Some(s) => sb.is_finite() && sb.min[a] > -s / 2.0 && sb.max[a] < s / 2.0 && sym[shape.0 as usize][a],
+                None => true,
+            });
+            if !fits {
+                continue;
+            }
+            for m in members {
+                taken[m.0] = true;
+            }
+            let new_shape = b.map[shape.0 as usize];
+            let rep = Transform::RepeatCount {
+                spacing: spacing.map(|s| s.map(|s| exprs.constant(s))),
+                count: count.map(|n| exprs.constant(n as f64)),
+            };
+            let r = b.push(NodeKind::Transform { transform: rep, child: new_shape }, node.span);
+            let zero = exprs.constant(0.0);
+            let one = exprs.constant(1.0);
+            let rigid = Transform::Rigid {
+                rotation: [one, zero, zero, zero, one, zero, zero, zero, one],
+                translation: centre.map(|c| exprs.constant(c)),
+            };
+            extra.push(b.push(NodeKind::Transform { transform: rigid, child: r }, node.span));
+        }
+        if extra.is_empty() {
+            return b.push(kind.clone(), node.span);
+        }
+        let mut kept: Vec<NodeId> = children.iter().enumerate().filter(|(i, _)| !taken[*i]).map(|(_, c)| *c).collect();
+        kept.extend(extra);
+        if kept.len() == 1 {
+            return kept[0];
+        }
+        b.push(NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children: kept }, node.span)
+    });
+    out.exprs = exprs;
+    out
+}
+
+/// `Rigid(I, t)` around a shape, with a constant `t`; any other node is itself at `t = 0` (a
+/// copy translated by zero lost its transform in `flatten`).
+fn translated(scene: &Scene, id: NodeId) -> Option<(NodeId, [f64; 3])> {
+    let NodeKind::Transform { transform: Transform::Rigid { rotation, translation }, child } = &scene.node(id).kind else {
+        return Some((id, [0.0; 3]));
+    };
+    let ex = &scene.exprs;
+    for (i, r) in rotation.iter().enumerate() {
+        if ex.as_const(*r)? != if i % 4 == 0 { 1.0 } else { 0.0 } {
+            return None;
+        }
+    }
+    Some((*child, [ex.as_const(translation[0])?, ex.as_const(translation[1])?, ex.as_const(translation[2])?]))
+}
+
+/// The spacing (None: a single layer), count and centre of a full regular grid of points.
+fn grid(points: Vec<[f64; 3]>) -> Option<([Option<f64>; 3], [usize; 3], [f64; 3])> {
+    let mut spacing = [None; 3];
+    let mut count = [1usize; 3];
+    let mut centre = [0.0; 3];
+    let mut axes: Vec<Vec<f64>> = vec![];
+    for a in 0..3 {
+        let mut v: Vec<f64> = points.iter().map(|p| p[a]).collect();
+        v.sort_by(f64::total_cmp);
+        v.dedup_by(|x, y| (*x - *y).abs() <= 1e-9 * (1.0 + y.abs()));
+        centre[a] = (v[0] + v[v.len() - 1]) / 2.0;
+        if v.len() > 1 {
+            let s = (v[v.len() - 1] - v[0]) / (v.len() - 1) as f64;
+            if s <= 0.0 || v.windows(2).any(|w| ((w[1] - w[0]) - s).abs() > 1e-6 * s) {
+                return None;
+            }
+            spacing[a] = Some(s);
+            count[a] = v.len();
+        }
+        axes.push(v);
+    }
+    if count[0] * count[1] * count[2] != points.len() {
+        return None;
+    }
+    // Every grid point present exactly once.
+    let mut seen = std::collections::HashSet::new();
+    for p in &points {
+        let idx: Vec<i64> = (0..3)
+            .map(|a| match spacing[a] {
+                Some(s) => ((p[a] - axes[a][0]) / s).round() as i64,
+                None => 0,
+            })
+            .collect();
+        if !seen.insert(idx) {
+            return None;
+        }
+    }
+    Some((spacing, count, centre))
+}
+
+/// Structural equality classes: `canon[i]` is the first node structurally equal to node `i`.
+pub fn canonical(scene: &Scene) -> Vec<u32> {
+    let mut canon = Vec::with_capacity(scene.nodes.len());
+    let mut seen: HashMap<String, u32> = HashMap::new();
+    for (i, node) in scene.nodes.iter().enumerate() {
+        let k = node.kind.map_children(|c| NodeId(canon[c.0 as usize]));
+        let key = format!("{k:?}");
+        let id = *seen.entry(key).or_insert(i as u32);
+        canon.push(id);
+    }
+    canon
+}
+
+/// The axes along which each node's shape is mirror-symmetric about the origin.
+fn symmetric_axes(scene: &Scene) -> Vec<[bool; 3]> {
+    let mut out: Vec<[bool; 3]> = Vec::with_capacity(scene.nodes.len());
+    for node in &scene.nodes {
+        let s = match &node.kind {
+            NodeKind::Prim(p) => match p {
+                Prim::Sphere { .. }
+                | Prim::Box { .. }
+                | Prim::BoxFrame { .. }
+                | Prim::Torus { .. }
+                | Prim::Link { .. }
+                | Prim::Cylinder { .. }
+                | Prim::Capsule { .. }
+                | Prim::Ellipsoid { .. }
+                | Prim::Octahedron { .. }
+                | Prim::HexPrism { .. } => [true; 3],
+                Prim::Cone { .. } | Prim::Pyramid { .. } => [true, false, true],
+                Prim::TriPrism { .. } => [true, true, false],
+                _ => [false; 3],
+            },
+            NodeKind::Material { child, .. } | NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } => out[child.0 as usize],
+            NodeKind::Transform { transform: Transform::Elongate(_) | Transform::Mirror(_), child } => out[child.0 as usize],
+            NodeKind::Combine { children, .. } => {
+                children.iter().fold([true; 3], |a, c| [0, 1, 2].map(|i| a[i] && out[c.0 as usize][i]))
+            }
+            _ => [false; 3],
+        };
+        out.push(s);
+    }
+    out
+}

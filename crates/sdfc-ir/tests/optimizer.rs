@@ -1,0 +1,93 @@
+//! The optimizer keeps the distance: over random scenes, `-O0` and `-O2` agree on inside and
+//! outside everywhere, the optimized distance is never larger (beyond 1e-5), and the two are equal
+//! within 1e-5 wherever the unoptimized |d| is below 0.01. Bounded: a fixed number of cases.
+
+use proptest::prelude::*;
+use sdfc_ir::opt::{OptLevel, optimize};
+use sdfc_ir::{Evaluator, NoImports, elaborate};
+use sdfc_syntax::FileId;
+
+fn num(lo: f64, hi: f64) -> impl Strategy<Value = String> {
+    (lo..hi).prop_map(|v| format!("{v:.3}"))
+}
+
+fn vec3(lo: f64, hi: f64) -> impl Strategy<Value = String> {
+    (num(lo, hi), num(lo, hi), num(lo, hi)).prop_map(|(a, b, c)| format!("[{a}, {b}, {c}]"))
+}
+
+fn primitive() -> impl Strategy<Value = String> {
+    prop_oneof![
+        num(0.1, 0.8).prop_map(|r| format!("sphere({r})")),
+        vec3(0.2, 1.2).prop_map(|s| format!("box({s})")),
+        (num(0.3, 0.8), num(0.05, 0.2)).prop_map(|(a, b)| format!("torus({a}, {b})")),
+        (num(0.1, 0.5), num(0.2, 1.0)).prop_map(|(a, b)| format!("cylinder({a}, {b})")),
+        (num(0.1, 0.4), num(0.2, 1.0)).prop_map(|(a, b)| format!("capsule({a}, {b})")),
+        num(0.2, 0.7).prop_map(|r| format!("octahedron({r})")),
+    ]
+}
+
+fn transform() -> impl Strategy<Value = String> {
+    prop_oneof![
+        vec3(-1.5, 1.5).prop_map(|v| format!(".translate({v})")),
+        vec3(-90.0, 90.0).prop_map(|v| format!(".rotate({v})")),
+        num(0.5, 1.5).prop_map(|s| format!(".scale({s})")),
+        Just(String::new()),
+    ]
+}
+
+fn shape() -> impl Strategy<Value = String> {
+    let leaf = (primitive(), transform(), transform()).prop_map(|(p, a, b)| format!("{p}{a}{b}"));
+    leaf.prop_recursive(3, 24, 4, |inner| {
+        prop_oneof![
+            (prop::collection::vec(inner.clone(), 1..4), transform()).prop_map(|(v, t)| format!("union {{ {} }}{t}", v.join(" "))),
+            (prop::collection::vec(inner.clone(), 2..4), num(0.05, 0.3)).prop_map(|(v, k)| format!("union(smooth: {k}) {{ {} }}", v.join(" "))),
+            (inner.clone(), inner.clone()).prop_map(|(a, b)| format!("({a} & {b})")),
+            (inner.clone(), inner.clone()).prop_map(|(a, b)| format!("({a} - {b})")),
+            // A for-loop grid of translated copies, which -O2 turns into repetition.
+            (primitive(), 2u32..4, 2u32..4, num(1.6, 2.5)).prop_map(|(p, n, m, s)| format!(
+                "union {{ for i in 0..{n} {{ for j in 0..{m} {{ {p}.translate([i * {s}, 0, j * {s}]) }} }} }}"
+            )),
+        ]
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+
+    #[test]
+    fn o2_keeps_the_distance(body in prop::collection::vec(shape(), 1..4), pts in prop::collection::vec((-4.0f64..4.0, -4.0f64..4.0, -4.0f64..4.0), 64)) {
+        let src = format!("scene {{ {} }}", body.join("\n"));
+        let el = elaborate(FileId(0), &src, &mut NoImports);
+        let scene = el.scene.unwrap_or_else(|| panic!("generated scene does not compile:\n{src}\n{:?}", el.diagnostics));
+        let o2 = optimize(&scene, OptLevel::O2);
+        let (e0, e2) = (Evaluator::new(&scene), Evaluator::new(&o2));
+        for (x, y, z) in pts {
+            let p = [x, y, z];
+            let (d0, d2) = (e0.distance(p), e2.distance(p));
+            prop_assert!(d2 <= d0 + 1e-5, "optimized distance larger at {p:?}: {d2} > {d0}\n{src}");
+            prop_assert!((d0 < 0.0) == (d2 < 0.0) || d0.abs() < 1e-9, "inside/outside differ at {p:?}: {d0} vs {d2}\n{src}");
+            if d0.abs() < 0.01 {
+                prop_assert!((d0 - d2).abs() <= 1e-5, "near the surface at {p:?}: {d0} vs {d2}\n{src}");
+            }
+        }
+    }
+}
+
+/// The grid of a `for` loop becomes limited repetition at -O2, and the node count drops.
+#[test]
+fn for_grids_become_repetition() {
+    let src = "scene { for i in 0..10 { for j in 0..10 { for k in 0..10 { sphere(0.3).translate([i, j, k]) } } } }";
+    let scene = elaborate(FileId(0), src, &mut NoImports).scene.unwrap();
+    let o2 = optimize(&scene, OptLevel::O2);
+    assert!(scene.nodes.len() > 2000);
+    assert!(o2.nodes.len() <= 4, "{}", sdfc_ir::dump::dump(&o2));
+    let (e0, e2) = (Evaluator::new(&scene), Evaluator::new(&o2));
+    for p in [[0.1, 0.2, 0.3], [4.5, 4.5, 4.5], [12.0, -3.0, 5.0], [9.2, 9.0, 9.4], [-0.6, 0.0, 0.0]] {
+        assert!((e0.distance(p) - e2.distance(p)).abs() < 1e-12, "{p:?}");
+    }
+    // A shape that is not mirror-symmetric along the grid stays a union: repetition would change it.
+    let src = "scene { for i in 0..10 { tri_prism(0.2, 0.5).rotate([90, 0, 0]).translate([0, 0, i]) } }";
+    let scene = elaborate(FileId(0), src, &mut NoImports).scene.unwrap();
+    let o2 = optimize(&scene, OptLevel::O2);
+    assert!(!sdfc_ir::dump::dump(&o2).contains("repeat"));
+}
