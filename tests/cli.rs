@@ -219,3 +219,15 @@ fn color_always_and_never() {
     let run = sdfc_with_stdin(&["check", "--color", "never", "-"], Some(b"scene { spere(1) }"));
     assert!(!run.stderr.contains("\u{1b}["), "ANSI colour with --color never");
 }
+
+#[test]
+fn long_operator_and_method_chains_do_not_overflow_the_stack() {
+    let chain = format!("scene {{ {} }}", vec!["sphere(1)"; 20_000].join(" | "));
+    let run = sdfc_with_stdin(&["-O0", "eval", "-", "--at", "0,0,0"], Some(chain.as_bytes()));
+    assert_eq!((run.code, run.stdout.as_str()), (0, "-1\n"), "{}", run.stderr);
+    let methods = format!("scene {{ sphere(1){} }}", ".translate([0.001, 0, 0])".repeat(20_000));
+    let run = sdfc_with_stdin(&["eval", "-", "--at", "0,0,0"], Some(methods.as_bytes()));
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let run = sdfc_with_stdin(&["compile", "-", "-o", "-"], Some(chain.as_bytes()));
+    assert_eq!(run.code, 0, "{}", run.stderr);
+}

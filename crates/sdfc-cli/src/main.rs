@@ -572,7 +572,20 @@ fn encode_png(pixels: &[u32], w: u32, h: u32, aov: Aov) -> Result<Vec<u8>, Strin
     Ok(out)
 }
 
+/// Stack of the thread that compiles: the front end, the optimizer and the CPU evaluator recurse
+/// over the program's structure, and a long operator or method chain is a deep structure. The
+/// nesting limits keep the depth bounded; this keeps that bound well inside the stack.
+const COMPILER_STACK: usize = 1 << 30;
+
 fn main() -> ExitCode {
+    // The thread's stack is reserved address space, committed only as it is used.
+    match std::thread::Builder::new().name("sdfc".into()).stack_size(COMPILER_STACK).spawn(real_main) {
+        Ok(handle) => handle.join().unwrap_or(ExitCode::from(exit::INTERNAL)),
+        Err(_) => real_main(),
+    }
+}
+
+fn real_main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {

@@ -12,15 +12,30 @@ use crate::scene::*;
 
 pub fn run(scene: &Scene) -> Scene {
     let exprs = scene.exprs.clone();
+    let merged = merged_into_parent(scene);
     rewrite(scene, |b, node, kind| match kind {
         NodeKind::Combine { op, blend: Blend::Hard, children } if op != CombineOp::Difference => {
+            let me = b.map.len();
+            if merged[me] {
+                // Its parent takes its children; this copy becomes unreachable.
+                return b.push(NodeKind::Combine { op, blend: Blend::Hard, children }, node.span);
+            }
+            // Collect the leaves through every merged descendant, left to right, in one walk, so a
+            // chain `a | b | c | …` costs O(n) and not O(n²).
+            let NodeKind::Combine { children: old, .. } = &node.kind else { unreachable!() };
             let mut flat = vec![];
-            for c in children {
-                match b.kind(c) {
-                    NodeKind::Combine { op: o, blend: Blend::Hard, children: cc } if *o == op => flat.extend(cc.iter().copied()),
-                    NodeKind::Empty if op == CombineOp::Union => {}
-                    _ => flat.push(c),
+            let mut stack: Vec<NodeId> = old.iter().rev().copied().collect();
+            while let Some(c) = stack.pop() {
+                if merged[c.0 as usize] {
+                    let NodeKind::Combine { children: cc, .. } = &scene.node(c).kind else { unreachable!() };
+                    stack.extend(cc.iter().rev());
+                    continue;
                 }
+                let n = b.map[c.0 as usize];
+                if op == CombineOp::Union && matches!(b.kind(n), NodeKind::Empty) {
+                    continue;
+                }
+                flat.push(n);
             }
             match flat.len() {
                 0 => b.push(NodeKind::Empty, node.span),
@@ -28,10 +43,7 @@ pub fn run(scene: &Scene) -> Scene {
                 _ => b.push(NodeKind::Combine { op, blend: Blend::Hard, children: flat }, node.span),
             }
         }
-        NodeKind::Transform { transform, child } if is_identity(&exprs, &transform) => {
-            let _ = &transform;
-            child
-        }
+        NodeKind::Transform { transform, child } if is_identity(&exprs, &transform) => child,
         NodeKind::Material { material, child } => {
             // The outermost material wins, so an inner one is dead.
             let inner = match b.kind(child) {
@@ -42,6 +54,32 @@ pub fn run(scene: &Scene) -> Scene {
         }
         other => push(b, other, node),
     })
+}
+
+/// Hard unions (intersections) used once, by a hard union (intersection): their parent merges
+/// their children into its own.
+fn merged_into_parent(scene: &Scene) -> Vec<bool> {
+    let mut uses = vec![0u32; scene.nodes.len()];
+    let mut parent_op: Vec<Option<CombineOp>> = vec![None; scene.nodes.len()];
+    for node in &scene.nodes {
+        let op = match &node.kind {
+            NodeKind::Combine { op, blend: Blend::Hard, .. } if *op != CombineOp::Difference => Some(*op),
+            _ => None,
+        };
+        for c in node.kind.children() {
+            uses[c.0 as usize] += 1;
+            parent_op[c.0 as usize] = op;
+        }
+    }
+    scene
+        .nodes
+        .iter()
+        .enumerate()
+        .map(|(i, n)| match &n.kind {
+            NodeKind::Combine { op, blend: Blend::Hard, .. } => uses[i] == 1 && parent_op[i] == Some(*op) && i != scene.root.0 as usize,
+            _ => false,
+        })
+        .collect()
 }
 
 fn push(b: &mut Builder, kind: NodeKind, node: &Node) -> NodeId {
