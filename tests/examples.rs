@@ -80,3 +80,22 @@ fn golden_images_match() {
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// The CPU backend (f64, the oracle) and the GPU tracer render the same images, within a
+/// per-channel tolerance that catches a wrong shader but not float noise.
+#[test]
+fn cpu_and_gpu_images_agree() {
+    let dir = scratch("cpu-vs-gpu");
+    for name in ["snowman", "csg_blends", "twisted"] {
+        let ex = root().join("examples").join(format!("{name}.sdf"));
+        let mut imgs = vec![];
+        for backend in ["cpu", "gpu"] {
+            let out = dir.join(format!("{name}.{backend}.png"));
+            let run = sdfc(&["render", ex.to_str().unwrap(), "-o", out.to_str().unwrap(), "--width", "96", "--height", "54", "--samples", "1", "--backend", backend]);
+            assert_eq!(run.code, 0, "{name} on {backend}: {}", run.stderr);
+            imgs.push(image::open(&out).unwrap().to_rgb8());
+        }
+        let off = imgs[0].pixels().zip(imgs[1].pixels()).filter(|(a, b)| (0..3).any(|c| (a.0[c] as i32 - b.0[c] as i32).abs() > 16)).count();
+        assert!(off * 50 <= 96 * 54, "{name}: {off} pixels differ by more than 16 levels between CPU and GPU");
+    }
+}

@@ -168,11 +168,22 @@ struct RenderArgs {
     /// Use the adapter whose name contains this text.
     #[arg(long)]
     adapter: Option<String>,
+    /// Where to render: `auto` uses a GPU adapter and falls back to the CPU (with a warning)
+    /// when there is none; `gpu` requires an adapter; `cpu` uses all cores.
+    #[arg(long, value_enum, default_value = "auto")]
+    backend: Backend,
     /// Print time per stage and the adapter used.
     #[arg(long)]
     stats: bool,
     #[command(flatten)]
     inputs: InputArgs,
+}
+
+#[derive(Clone, Copy, ValueEnum, PartialEq, Debug)]
+enum Backend {
+    Auto,
+    Gpu,
+    Cpu,
 }
 
 #[derive(Clone, Copy, ValueEnum, PartialEq, Debug)]
@@ -514,10 +525,6 @@ fn render(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
         sdfc_render::RenderError::Limits(m) => Failure { code: exit::USAGE, message: Some(m) },
         other => Failure { code: exit::GPU, message: Some(format!("error: {other}")) },
     };
-    let t = Instant::now();
-    let gpu = sdfc_render::Gpu::new(&sdfc_render::AdapterChoice { name: args.adapter.clone() }).map_err(gpu_fail)?;
-    let t_adapter = t.elapsed();
-    let (tracer, t_pipeline) = gpu.tracer(&wgsl, scene.params.len()).map_err(gpu_fail)?;
     let frame = sdfc_render::Frame {
         width: w,
         height: h,
@@ -526,13 +533,39 @@ fn render(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
         samples: scene.render.samples,
         params: params.iter().map(|&p| p as f32).collect(),
     };
-    let (pixels, timings) = gpu.render(&tracer, &frame).map_err(gpu_fail)?;
+    let t = Instant::now();
+    let gpu = match args.backend {
+        Backend::Cpu => None,
+        Backend::Gpu => Some(sdfc_render::Gpu::new(&sdfc_render::AdapterChoice { name: args.adapter.clone() }).map_err(gpu_fail)?),
+        Backend::Auto => match sdfc_render::Gpu::new(&sdfc_render::AdapterChoice { name: args.adapter.clone() }) {
+            Ok(g) => Some(g),
+            Err(sdfc_render::RenderError::NoAdapter(_)) if args.adapter.is_none() => {
+                eprintln!("warning: no GPU adapter found; rendering on the CPU (install mesa-vulkan-drivers for lavapipe, or pass --backend cpu)");
+                None
+            }
+            Err(e) => return Err(gpu_fail(e)),
+        },
+    };
+    let t_adapter = t.elapsed();
+    let (pixels, timings, t_pipeline, adapter) = match &gpu {
+        Some(gpu) => {
+            let (tracer, t_pipeline) = gpu.tracer(&wgsl, scene.params.len()).map_err(gpu_fail)?;
+            let (pixels, timings) = gpu.render(&tracer, &frame).map_err(gpu_fail)?;
+            (pixels, timings, t_pipeline, gpu.describe())
+        }
+        None => {
+            let t = Instant::now();
+            let pixels = sdfc_render::cpu::render(&scene, &frame);
+            let timings = sdfc_render::Timings { render: t.elapsed(), ..Default::default() };
+            (pixels, timings, Duration::ZERO, format!("CPU ({} threads)", std::thread::available_parallelism().map_or(1, |n| n.get())))
+        }
+    };
     let t = Instant::now();
     let png = encode_png(&pixels, w, h, args.aov).map_err(Failure::user)?;
     let t_png = t.elapsed();
     output::write_atomic(&args.output, &png).map_err(Failure::user)?;
     if args.stats {
-        eprintln!("adapter:   {}", gpu.describe());
+        eprintln!("adapter:   {adapter}");
         eprintln!("front end: {:>8.2} ms (parse + elaborate)", ms(t_front));
         eprintln!("emit+naga: {:>8.2} ms", ms(t_emit));
         eprintln!("adapter:   {:>8.2} ms", ms(t_adapter));

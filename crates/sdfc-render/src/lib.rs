@@ -4,6 +4,8 @@
 //! The image is rendered in tiles: each tile is its own dispatch and submission, so no single
 //! dispatch runs long enough to trip a GPU watchdog, and GPU memory stays bounded by one tile.
 
+pub mod cpu;
+
 use std::time::{Duration, Instant};
 
 /// Side of a square tile, in pixels.
