@@ -231,3 +231,71 @@ fn long_operator_and_method_chains_do_not_overflow_the_stack() {
     let run = sdfc_with_stdin(&["compile", "-", "-o", "-"], Some(chain.as_bytes()));
     assert_eq!(run.code, 0, "{}", run.stderr);
 }
+
+#[test]
+fn animation_frames_follow_the_pattern_and_time() {
+    let dir = scratch("cli-anim");
+    let ex = root().join("examples/params.sdf");
+    let pattern = dir.join("f_%03d.png");
+    let run = sdfc(&["render", ex.to_str().unwrap(), "-o", pattern.to_str().unwrap(), "--frames", "3", "--fps", "2", "--width", "48", "--height", "32"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let frames: Vec<_> = (0..3).map(|i| image::open(dir.join(format!("f_{i:03}.png"))).unwrap().to_rgb8()).collect();
+    assert_ne!(frames[0], frames[1], "time does not advance between frames");
+    assert!(run.stderr.contains("frame 3/3"), "{}", run.stderr);
+    let run = sdfc(&["render", ex.to_str().unwrap(), "-o", dir.join("plain.png").to_str().unwrap(), "--frames", "2"]);
+    assert_eq!(run.code, 2);
+    assert!(run.stderr.contains("pattern"), "{}", run.stderr);
+}
+
+#[test]
+fn stats_as_json() {
+    let run = check("stats-json", Case { args: &["render", "-", "-o", "{dir}/s.png", "--width", "16", "--height", "16", "--stats", "json"], stdin: Some(SPHERE), code: 0, stdout: &[], stderr: &[] });
+    let line = run.stderr.lines().last().unwrap();
+    let v: serde_json::Value = serde_json::from_str(line).expect("one JSON object");
+    assert!(v["render_ms"].as_f64().unwrap() >= 0.0 && v["adapter"].is_string() && v["naga_ms"].is_null());
+}
+
+#[test]
+fn every_aov_has_its_format() {
+    let dir = scratch("cli-aovs");
+    for (aov, color) in [
+        ("color", image::ColorType::Rgb8),
+        ("mask", image::ColorType::L8),
+        ("depth", image::ColorType::L16),
+        ("normal", image::ColorType::Rgb8),
+        ("steps", image::ColorType::Rgb8),
+        ("material", image::ColorType::Rgb8),
+    ] {
+        let out = dir.join(format!("{aov}.png"));
+        let run = sdfc_with_stdin(&["render", "-", "-o", out.to_str().unwrap(), "--aov", aov, "--width", "32", "--height", "32"], Some(SPHERE.as_bytes()));
+        assert_eq!(run.code, 0, "{aov}: {}", run.stderr);
+        let img = image::open(&out).unwrap();
+        assert_eq!(img.color(), color, "{aov}");
+        if aov == "depth" {
+            let d = img.to_luma16();
+            // The sphere is nearer than the background (65535 = max_distance).
+            assert!(d.get_pixel(16, 16).0[0] < 65535 && d.get_pixel(0, 0).0[0] == 65535);
+        }
+        if aov == "normal" {
+            // At the centre the normal faces the camera (+Z): blue is high.
+            assert!(img.to_rgb8().get_pixel(16, 16).0[2] > 200);
+        }
+    }
+}
+
+/// Images wider and taller than one tile are stitched from several dispatches; they match the
+/// CPU backend, which renders in one piece.
+#[test]
+fn tiled_gpu_render_matches_the_untiled_cpu_render() {
+    let dir = scratch("cli-tiles");
+    let ex = root().join("examples/snowman.sdf");
+    let mut imgs = vec![];
+    for backend in ["gpu", "cpu"] {
+        let out = dir.join(format!("{backend}.png"));
+        let run = sdfc(&["render", ex.to_str().unwrap(), "-o", out.to_str().unwrap(), "--width", "300", "--height", "24", "--samples", "1", "--aov", "normal", "--backend", backend]);
+        assert_eq!(run.code, 0, "{}", run.stderr);
+        imgs.push(image::open(&out).unwrap().to_rgb8());
+    }
+    let off = imgs[0].pixels().zip(imgs[1].pixels()).filter(|(a, b)| (0..3).any(|c| (a.0[c] as i32 - b.0[c] as i32).abs() > 8)).count();
+    assert!(off * 100 <= 300 * 24, "{off} pixels differ");
+}

@@ -172,12 +172,41 @@ struct RenderArgs {
     /// when there is none; `gpu` requires an adapter; `cpu` uses all cores.
     #[arg(long, value_enum, default_value = "auto")]
     backend: Backend,
-    /// Print time per stage and the adapter used.
-    #[arg(long)]
-    stats: bool,
+    /// Print time per stage and the adapter used (`--stats json` for one JSON object).
+    #[arg(long, num_args = 0..=1, default_missing_value = "text", value_enum)]
+    stats: Option<StatsFormat>,
+    /// Render an animation of this many frames; `-o` then holds a `%d` or `%04d` pattern.
+    #[arg(long, default_value_t = 1)]
+    frames: u32,
+    /// Frames per second of an animation (`time` advances by 1/fps per frame).
+    #[arg(long, default_value_t = 30.0)]
+    fps: f64,
     #[command(flatten)]
     inputs: InputArgs,
 }
+
+#[derive(Clone, Copy, ValueEnum, PartialEq, Debug)]
+enum StatsFormat {
+    Text,
+    Json,
+}
+
+/// The file name of frame `i` from a pattern with `%d` or `%0Nd`.
+fn frame_path(pattern: &Path, i: u32) -> Option<PathBuf> {
+    let s = pattern.to_str()?;
+    let start = s.find('%')?;
+    let rest = &s[start + 1..];
+    let end = rest.find('d')?;
+    let spec = &rest[..end];
+    if !spec.chars().all(|c| c.is_ascii_digit()) {
+        return None;
+    }
+    let width: usize = spec.parse().unwrap_or(0);
+    Some(PathBuf::from(format!("{}{:0width$}{}", &s[..start], i, &rest[end + 1..])))
+}
+
+/// Largest animation sdfc renders in one run.
+const MAX_FRAMES: u32 = 100_000;
 
 #[derive(Clone, Copy, ValueEnum, PartialEq, Debug)]
 enum Backend {
@@ -496,9 +525,28 @@ fn render(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
     if args.output.as_os_str() == "-" {
         return Err(Failure { code: exit::USAGE, message: Some("render writes a PNG file; give it a path with -o".into()) });
     }
-    output::check_writable(&args.output, &[]).map_err(Failure::user)?;
+    if args.frames == 0 || args.frames > MAX_FRAMES {
+        return Err(Failure { code: exit::USAGE, message: Some(format!("--frames must be from 1 to {MAX_FRAMES}")) });
+    }
+    if !(args.fps.is_finite() && args.fps > 0.0) {
+        return Err(Failure { code: exit::USAGE, message: Some("--fps must be a positive number".into()) });
+    }
+    let outputs: Vec<PathBuf> = if args.frames > 1 {
+        if frame_path(&args.output, 0).is_none() {
+            return Err(Failure {
+                code: exit::USAGE,
+                message: Some(format!("with --frames, -o needs a frame-number pattern such as out_%04d.png, found {}", args.output.display())),
+            });
+        }
+        (0..args.frames).map(|i| frame_path(&args.output, i).unwrap()).collect()
+    } else {
+        vec![args.output.clone()]
+    };
+    output::check_writable(&outputs[0], &[]).map_err(Failure::user)?;
     let mut scene = session.scene(&args.input)?;
-    output::check_writable(&args.output, &session.input_paths()).map_err(Failure::user)?;
+    for o in &outputs {
+        output::check_writable(o, &session.input_paths()).map_err(Failure::user)?;
+    }
     let (time, params) = run_inputs(&scene, &args.inputs)?;
     let t_front = t0.elapsed();
     let r = &mut scene.render;
@@ -525,7 +573,7 @@ fn render(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
         sdfc_render::RenderError::Limits(m) => Failure { code: exit::USAGE, message: Some(m) },
         other => Failure { code: exit::GPU, message: Some(format!("error: {other}")) },
     };
-    let frame = sdfc_render::Frame {
+    let mut frame = sdfc_render::Frame {
         width: w,
         height: h,
         time: time as f32,
@@ -547,33 +595,70 @@ fn render(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
         },
     };
     let t_adapter = t.elapsed();
-    let (pixels, timings, t_pipeline, adapter) = match &gpu {
-        Some(gpu) => {
-            let (tracer, t_pipeline) = gpu.tracer(&wgsl, scene.params.len()).map_err(gpu_fail)?;
-            let (pixels, timings) = gpu.render(&tracer, &frame).map_err(gpu_fail)?;
-            (pixels, timings, t_pipeline, gpu.describe())
+    let (tracer, t_pipeline) = match &gpu {
+        Some(g) => {
+            let (tr, d) = g.tracer(&wgsl, scene.params.len()).map_err(gpu_fail)?;
+            (Some(tr), d)
         }
-        None => {
-            let t = Instant::now();
-            let pixels = sdfc_render::cpu::render(&scene, &frame);
-            let timings = sdfc_render::Timings { render: t.elapsed(), ..Default::default() };
-            (pixels, timings, Duration::ZERO, format!("CPU ({} threads)", std::thread::available_parallelism().map_or(1, |n| n.get())))
-        }
+        None => (None, Duration::ZERO),
     };
-    let t = Instant::now();
-    let png = encode_png(&pixels, w, h, args.aov).map_err(Failure::user)?;
-    let t_png = t.elapsed();
-    output::write_atomic(&args.output, &png).map_err(Failure::user)?;
-    if args.stats {
-        eprintln!("adapter:   {adapter}");
-        eprintln!("front end: {:>8.2} ms (parse + elaborate)", ms(t_front));
-        eprintln!("emit+naga: {:>8.2} ms", ms(t_emit));
-        eprintln!("adapter:   {:>8.2} ms", ms(t_adapter));
-        eprintln!("pipeline:  {:>8.2} ms", ms(t_pipeline));
-        eprintln!("render:    {:>8.2} ms", ms(timings.render));
-        eprintln!("readback:  {:>8.2} ms", ms(timings.readback));
-        eprintln!("png:       {:>8.2} ms", ms(t_png));
-        eprintln!("total:     {:>8.2} ms", ms(t0.elapsed()));
+    let adapter = match &gpu {
+        Some(g) => g.describe(),
+        None => format!("CPU ({} threads)", std::thread::available_parallelism().map_or(1, |n| n.get())),
+    };
+    let progress = if args.frames > 1 && std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::new(args.frames as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let mut timings = sdfc_render::Timings::default();
+    let mut t_png = Duration::ZERO;
+    for (i, out) in outputs.iter().enumerate() {
+        frame.time = (time + i as f64 / args.fps) as f32;
+        let (pixels, tm) = match (&gpu, &tracer) {
+            (Some(g), Some(tr)) => g.render(tr, &frame).map_err(gpu_fail)?,
+            _ => {
+                let t = Instant::now();
+                let px = sdfc_render::cpu::render(&scene, &frame);
+                (px, sdfc_render::Timings { render: t.elapsed(), ..Default::default() })
+            }
+        };
+        timings.render += tm.render;
+        timings.readback += tm.readback;
+        let t = Instant::now();
+        let png = encode_png(&pixels, w, h, args.aov).map_err(Failure::user)?;
+        t_png += t.elapsed();
+        output::write_atomic(out, &png).map_err(Failure::user)?;
+        if args.frames > 1 {
+            if progress.is_hidden() {
+                eprintln!("frame {}/{}: {}", i + 1, args.frames, out.display());
+            }
+            progress.inc(1);
+        }
+    }
+    progress.finish_and_clear();
+    let stages = [
+        ("front_end", t_front),
+        ("emit_and_naga", t_emit),
+        ("adapter", t_adapter),
+        ("pipeline", t_pipeline),
+        ("render", timings.render),
+        ("readback", timings.readback),
+        ("png", t_png),
+        ("total", t0.elapsed()),
+    ];
+    match args.stats {
+        Some(StatsFormat::Text) => {
+            eprintln!("adapter:   {adapter}");
+            for (name, d) in stages {
+                eprintln!("{:<14} {:>9.2} ms", format!("{name}:"), ms(d));
+            }
+        }
+        Some(StatsFormat::Json) => {
+            let fields: Vec<String> = stages.iter().map(|(n, d)| format!("\"{n}_ms\":{:.3}", ms(*d))).collect();
+            eprintln!("{{\"adapter\":\"{}\",\"frames\":{},{}}}", adapter.replace('"', "'"), args.frames, fields.join(","));
+        }
+        None => {}
     }
     Ok(())
 }
