@@ -299,3 +299,47 @@ fn tiled_gpu_render_matches_the_untiled_cpu_render() {
     let off = imgs[0].pixels().zip(imgs[1].pixels()).filter(|(a, b)| (0..3).any(|c| (a.0[c] as i32 - b.0[c] as i32).abs() > 8)).count();
     assert!(off * 100 <= 300 * 24, "{off} pixels differ");
 }
+
+/// `sdfc watch` re-renders when the scene or an import changes, keeps the last good image on an
+/// error, and does not exit.
+#[test]
+fn watch_rerenders_on_save_and_survives_errors() {
+    use std::time::{Duration, Instant};
+    let dir = scratch("cli-watch");
+    let scene = dir.join("scene.sdf");
+    let lib = dir.join("lib.sdf");
+    let out = dir.join("out.png");
+    std::fs::write(&lib, "let r = 0.8").unwrap();
+    std::fs::write(&scene, "import \"lib.sdf\"\nscene { sphere(r).color(#ff0000) }").unwrap();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_sdfc"))
+        .args(["watch", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--width", "32", "--height", "32"])
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let wait_for = |pred: &dyn Fn() -> bool| {
+        let start = Instant::now();
+        while !pred() {
+            assert!(start.elapsed() < Duration::from_secs(30), "watch did not react in time");
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    };
+    let centre = || image::open(&out).ok().map(|i| i.to_rgb8().get_pixel(16, 16).0);
+    wait_for(&|| centre().is_some_and(|c| c[0] > c[2]));
+    // Edit the scene: the sphere turns blue.
+    std::fs::write(&scene, "import \"lib.sdf\"\nscene { sphere(r).color(#0000ff) }").unwrap();
+    wait_for(&|| centre().is_some_and(|c| c[2] > c[0]));
+    // Edit the import: the sphere grows, so the image changes.
+    let blue = std::fs::read(&out).unwrap();
+    std::fs::write(&lib, "let r = 1.6").unwrap();
+    wait_for(&|| std::fs::read(&out).is_ok_and(|b| b != blue));
+    // An error keeps the last image and the watcher alive.
+    let before = std::fs::read(&out).unwrap();
+    std::fs::write(&scene, "scene { sphere( }").unwrap();
+    std::thread::sleep(Duration::from_millis(800));
+    assert!(child.try_wait().unwrap().is_none(), "watch exited on an error");
+    assert_eq!(std::fs::read(&out).unwrap(), before);
+    child.kill().unwrap();
+    child.wait().unwrap();
+}

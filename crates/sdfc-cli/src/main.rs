@@ -84,6 +84,9 @@ enum Command {
     },
     /// Render a scene to a PNG on the GPU (or lavapipe).
     Render(RenderArgs),
+    /// Render, then render again on every save of the scene or of any file it imports. Errors
+    /// are printed and the last good image kept; stop with Ctrl-C.
+    Watch(RenderArgs),
     /// Evaluate the scene's distance at points on the CPU; one distance per line.
     Eval {
         input: PathBuf,
@@ -137,7 +140,7 @@ enum TargetArg {
     Hlsl,
 }
 
-#[derive(Args)]
+#[derive(Args, Clone)]
 struct InputArgs {
     /// Value of `time`, in seconds.
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
@@ -147,7 +150,7 @@ struct InputArgs {
     set: Vec<(String, f64)>,
 }
 
-#[derive(Args)]
+#[derive(Args, Clone)]
 struct RenderArgs {
     input: PathBuf,
     /// The PNG to write.
@@ -517,6 +520,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
             output::write(&Target::Stdout, out.as_bytes()).map_err(Failure::user)
         }
         Command::Render(args) => render(&mut session, args),
+        Command::Watch(args) => watch(session, args),
     }
 }
 
@@ -661,6 +665,60 @@ fn render(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
         None => {}
     }
     Ok(())
+}
+
+/// Watch mode: every change to a file the scene read triggers a new render in a fresh session.
+fn watch(first: Session, args: RenderArgs) -> Result<(), Failure> {
+    use notify::{RecursiveMode, Watcher};
+    let (tx, rx) = std::sync::mpsc::channel();
+    let mut watcher = notify::recommended_watcher(move |e: notify::Result<notify::Event>| {
+        if let Ok(e) = e
+            && (e.kind.is_modify() || e.kind.is_create())
+        {
+            let _ = tx.send(e.paths);
+        }
+    })
+    .map_err(|e| Failure::user(format!("cannot watch files: {e}")))?;
+    let (reporter, opt_level) = (first.reporter, first.opt_level);
+    let mut watched: Vec<PathBuf> = vec![];
+    let output = args.output.canonicalize().unwrap_or_else(|_| args.output.clone());
+    loop {
+        let mut session = Session { files: Files::default(), reporter: Reporter { ..reporter }, opt_level };
+        match render(&mut session, args.clone()) {
+            Ok(()) => eprintln!("watch: rendered {}", args.output.display()),
+            Err(f) => {
+                if let Some(m) = f.message {
+                    eprintln!("{m}");
+                }
+                eprintln!("watch: kept the last good image; waiting for changes");
+            }
+        }
+        // Watch the directories of every file read (editors often replace files on save).
+        let mut inputs = session.input_paths();
+        if inputs.is_empty() {
+            inputs.push(args.input.canonicalize().unwrap_or_else(|_| args.input.clone()));
+        }
+        for p in &inputs {
+            let dir = p.parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("."));
+            if !watched.contains(&dir) && watcher.watch(&dir, RecursiveMode::NonRecursive).is_ok() {
+                watched.push(dir);
+            }
+        }
+        // Wait for a change to one of the inputs (not our own output), then let a burst of
+        // events from one save settle.
+        loop {
+            let paths = rx.recv().map_err(|_| Failure::user("the file watcher stopped"))?;
+            let relevant = paths.iter().any(|p| {
+                let c = p.canonicalize().unwrap_or_else(|_| p.clone());
+                c != output && inputs.iter().any(|i| *i == c)
+            });
+            if relevant {
+                break;
+            }
+        }
+        std::thread::sleep(Duration::from_millis(50));
+        while rx.try_recv().is_ok() {}
+    }
 }
 
 fn ms(d: Duration) -> f64 {

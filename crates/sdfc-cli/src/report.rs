@@ -15,6 +15,7 @@ pub enum Format {
     Json,
 }
 
+#[derive(Clone, Copy)]
 pub struct Reporter {
     pub format: Format,
     pub color: bool,
