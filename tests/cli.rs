@@ -253,6 +253,8 @@ fn stats_as_json() {
     let line = run.stderr.lines().last().unwrap();
     let v: serde_json::Value = serde_json::from_str(line).expect("one JSON object");
     assert!(v["render_ms"].as_f64().unwrap() >= 0.0 && v["adapter"].is_string() && v["naga_ms"].is_null());
+    let (mean, p99, max) = (v["steps_mean"].as_f64().unwrap(), v["steps_p99"].as_f64().unwrap(), v["steps_max"].as_f64().unwrap());
+    assert!(mean > 0.0 && mean <= p99 + 1e-9 && p99 <= max && max <= 256.0, "{v}");
 }
 
 #[test]

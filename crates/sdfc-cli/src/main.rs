@@ -641,6 +641,21 @@ fn render(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
         }
     }
     progress.finish_and_clear();
+    // Steps per pixel of the last frame, from one more pass that returns raw step counts.
+    let steps = if args.stats.is_some() {
+        frame.aov = 6;
+        let counts = match (&gpu, &tracer) {
+            (Some(g), Some(tr)) => g.render(tr, &frame).map_err(gpu_fail)?.0,
+            _ => sdfc_render::cpu::render(&scene, &frame),
+        };
+        let mut sorted = counts.clone();
+        sorted.sort_unstable();
+        let mean = counts.iter().map(|&c| c as f64).sum::<f64>() / counts.len() as f64;
+        let p99 = sorted[((sorted.len() as f64 * 0.99) as usize).min(sorted.len() - 1)];
+        Some((mean, p99, *sorted.last().unwrap()))
+    } else {
+        None
+    };
     let stages = [
         ("front_end", t_front),
         ("emit_and_naga", t_emit),
@@ -657,9 +672,15 @@ fn render(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
             for (name, d) in stages {
                 eprintln!("{:<14} {:>9.2} ms", format!("{name}:"), ms(d));
             }
+            if let Some((mean, p99, max)) = steps {
+                eprintln!("steps per pixel: mean {mean:.1}, p99 {p99}, max {max}");
+            }
         }
         Some(StatsFormat::Json) => {
-            let fields: Vec<String> = stages.iter().map(|(n, d)| format!("\"{n}_ms\":{:.3}", ms(*d))).collect();
+            let mut fields: Vec<String> = stages.iter().map(|(n, d)| format!("\"{n}_ms\":{:.3}", ms(*d))).collect();
+            if let Some((mean, p99, max)) = steps {
+                fields.push(format!("\"steps_mean\":{mean:.3},\"steps_p99\":{p99},\"steps_max\":{max}"));
+            }
             eprintln!("{{\"adapter\":\"{}\",\"frames\":{},{}}}", adapter.replace('"', "'"), args.frames, fields.join(","));
         }
         None => {}

@@ -246,6 +246,7 @@ pub fn render(scene: &Scene, frame: &Frame) -> Vec<u32> {
                     1 => if m.hit { 0xffff_ffff } else { 0 },
                     2 => ((m.t / tracer.max_distance).clamp(0.0, 1.0) * 65535.0 + 0.5) as u32,
                     4 => pack(heat(m.steps as f64 / tracer.max_steps as f64)),
+                    6 => m.steps,
                     _ if !m.hit => pack([0.0; 3]),
                     3 => pack(add(mul(tracer.normal(p), 0.5), [0.5; 3])),
                     _ => {

@@ -62,7 +62,8 @@ pub struct Frame {
     pub width: u32,
     pub height: u32,
     pub time: f32,
-    /// 0 colour, 1 mask, 2 depth, 3 normal, 4 steps, 5 material (the shader's SDFC_AOV_*).
+    /// 0 colour, 1 mask, 2 depth, 3 normal, 4 steps (heat map), 5 material, 6 raw step count
+    /// (the shader's SDFC_AOV_*).
     pub aov: u32,
     pub samples: u32,
     pub params: Vec<f32>,

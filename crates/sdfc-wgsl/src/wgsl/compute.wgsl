@@ -21,6 +21,8 @@ const SDFC_AOV_DEPTH: u32 = 2u;
 const SDFC_AOV_NORMAL: u32 = 3u;
 const SDFC_AOV_STEPS: u32 = 4u;
 const SDFC_AOV_MATERIAL: u32 = 5u;
+// The raw number of tracer steps of the pixel's centre ray, for statistics.
+const SDFC_AOV_STEP_COUNT: u32 = 6u;
 
 fn sdfc_heat(x: f32) -> vec3<f32> {
     let t = clamp(x, 0.0, 1.0);
@@ -53,6 +55,8 @@ fn sdfc_main(@builtin(global_invocation_id) gid: vec3<u32>) {
             out = select(0u, 0xffffffffu, m.hit);
         } else if (aov == SDFC_AOV_DEPTH) {
             out = u32(clamp(m.t / SDFC_MAX_DISTANCE, 0.0, 1.0) * 65535.0 + 0.5);
+        } else if (aov == SDFC_AOV_STEP_COUNT) {
+            out = m.steps;
         } else if (aov == SDFC_AOV_STEPS) {
             out = sdfc_pack(sdfc_heat(f32(m.steps) / f32(SDFC_MAX_STEPS)));
         } else if (!m.hit) {
