@@ -252,7 +252,10 @@ fn stats_as_json() {
     let run = check("stats-json", Case { args: &["render", "-", "-o", "{dir}/s.png", "--width", "16", "--height", "16", "--stats", "json"], stdin: Some(SPHERE), code: 0, stdout: &[], stderr: &[] });
     let line = run.stderr.lines().last().unwrap();
     let v: serde_json::Value = serde_json::from_str(line).expect("one JSON object");
-    assert!(v["render_ms"].as_f64().unwrap() >= 0.0 && v["adapter"].is_string() && v["naga_ms"].is_null());
+    assert!(v["render_ms"].as_f64().unwrap() >= 0.0 && v["adapter"].is_string());
+    for stage in ["parse_and_elaborate", "optimize", "emit", "naga", "adapter", "pipeline", "render", "readback", "png", "total"] {
+        assert!(v[format!("{stage}_ms")].is_number(), "no {stage}_ms in {v}");
+    }
     let (mean, p99, max) = (v["steps_mean"].as_f64().unwrap(), v["steps_p99"].as_f64().unwrap(), v["steps_max"].as_f64().unwrap());
     assert!(mean > 0.0 && mean <= p99 + 1e-9 && p99 <= max && max <= 256.0, "{v}");
 }

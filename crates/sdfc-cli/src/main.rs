@@ -353,11 +353,15 @@ fn run_inputs(scene: &Scene, args: &InputArgs) -> Result<(f64, Vec<f64>), Failur
     Ok((args.time, params))
 }
 
-fn compile_wgsl(scene: &Scene) -> Result<(String, Duration), Failure> {
+/// The compute tracer, validated; with the time spent emitting and in naga.
+fn compile_wgsl(scene: &Scene) -> Result<(String, Duration, Duration), Failure> {
     let start = Instant::now();
-    match sdfc_wgsl::compile_compute(scene) {
-        Ok(w) => Ok((w, start.elapsed())),
-        Err(e) => Err(internal_error("naga rejected the WGSL that sdfc generated", &e.message, &e.wgsl)),
+    let wgsl = sdfc_wgsl::emit_compute(scene);
+    let t_emit = start.elapsed();
+    let start = Instant::now();
+    match sdfc_wgsl::validate(&wgsl) {
+        Ok(_) => Ok((wgsl, t_emit, start.elapsed())),
+        Err(message) => Err(internal_error("naga rejected the WGSL that sdfc generated", &message, &wgsl)),
     }
 }
 
@@ -547,12 +551,15 @@ fn render(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
         vec![args.output.clone()]
     };
     output::check_writable(&outputs[0], &[]).map_err(Failure::user)?;
-    let mut scene = session.scene(&args.input)?;
+    let elaborated = session.elaborate(&args.input)?;
+    let t_front = t0.elapsed();
+    let t = Instant::now();
+    let mut scene = sdfc_ir::opt::optimize(&elaborated, session.opt_level);
+    let t_opt = t.elapsed();
     for o in &outputs {
         output::check_writable(o, &session.input_paths()).map_err(Failure::user)?;
     }
     let (time, params) = run_inputs(&scene, &args.inputs)?;
-    let t_front = t0.elapsed();
     let r = &mut scene.render;
     if let Some(w) = args.width {
         r.width = w;
@@ -571,7 +578,7 @@ fn render(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
     if r.samples == 0 || r.samples > 1024 {
         return Err(Failure { code: exit::USAGE, message: Some(format!("samples must be from 1 to 1024, found {}", r.samples)) });
     }
-    let (wgsl, t_emit) = compile_wgsl(&scene)?;
+    let (wgsl, t_emit, t_naga) = compile_wgsl(&scene)?;
     let gpu_fail = |e: sdfc_render::RenderError| match e {
         sdfc_render::RenderError::Pipeline(m) => internal_error("the GPU driver rejected the generated shader", &m, &wgsl),
         sdfc_render::RenderError::Limits(m) => Failure { code: exit::USAGE, message: Some(m) },
@@ -657,8 +664,10 @@ fn render(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
         None
     };
     let stages = [
-        ("front_end", t_front),
-        ("emit_and_naga", t_emit),
+        ("parse_and_elaborate", t_front),
+        ("optimize", t_opt),
+        ("emit", t_emit),
+        ("naga", t_naga),
         ("adapter", t_adapter),
         ("pipeline", t_pipeline),
         ("render", timings.render),
