@@ -76,16 +76,16 @@ pub fn io_message(e: &std::io::Error) -> String {
 impl SourceLoader for Files {
     fn load(&mut self, from: FileId, path: &str) -> Result<(FileId, String), String> {
         let full = self.base_dir(from).join(path);
-        let canon = full.canonicalize().map_err(|e| format!("{} ({})", io_message(&e), full.display()))?;
-        if let Some(i) = self.files.iter().position(|f| f.path.as_deref() == Some(canon.as_path())) {
-            return Ok((FileId(i as u32), self.files[i].text.clone()));
-        }
-        let text = read_source(&canon).map_err(|e| format!("{e} ({})", full.display()))?;
         // Shown as the user would write it: the importing file's name, joined with the import path.
         let shown = match Path::new(&self.get(from).name).parent() {
             Some(dir) if self.get(from).path.is_some() => dir.join(path),
             _ => PathBuf::from(path),
         };
+        let canon = full.canonicalize().map_err(|e| format!("{} ({})", io_message(&e), shown.display()))?;
+        if let Some(i) = self.files.iter().position(|f| f.path.as_deref() == Some(canon.as_path())) {
+            return Ok((FileId(i as u32), self.files[i].text.clone()));
+        }
+        let text = read_source(&canon).map_err(|e| format!("{e} ({})", shown.display()))?;
         let id = self.add(shown.display().to_string(), Some(canon), text.clone());
         Ok((id, text))
     }
