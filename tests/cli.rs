@@ -348,3 +348,38 @@ fn watch_rerenders_on_save_and_survives_errors() {
     child.kill().unwrap();
     child.wait().unwrap();
 }
+
+/// Without a Vulkan driver: `--backend gpu` fails with exit code 3 and says how to get lavapipe;
+/// the default `auto` renders on the CPU with a one-line warning.
+#[test]
+fn no_adapter_is_a_clear_error_or_a_cpu_fallback() {
+    let dir = scratch("cli-no-adapter");
+    let run_without_driver = |backend: &str, out: &str| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_sdfc"))
+            .args(["render", "-", "-o", dir.join(out).to_str().unwrap(), "--width", "8", "--height", "8", "--backend", backend])
+            .env("VK_ICD_FILENAMES", "/nonexistent.json")
+            .env("VK_DRIVER_FILES", "/nonexistent.json")
+            .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+            .stdin(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .and_then(|mut c| {
+                use std::io::Write;
+                c.stdin.take().unwrap().write_all(SPHERE.as_bytes())?;
+                c.wait_with_output()
+            })
+            .unwrap();
+        (o.status.code().unwrap(), String::from_utf8_lossy(&o.stderr).into_owned())
+    };
+    let (code, stderr) = run_without_driver("gpu", "gpu.png");
+    assert_eq!(code, 3, "{stderr}");
+    assert!(stderr.contains("mesa-vulkan-drivers"), "{stderr}");
+    assert!(!dir.join("gpu.png").exists());
+    let (code, stderr) = run_without_driver("auto", "auto.png");
+    assert_eq!(code, 0, "{stderr}");
+    assert_eq!(stderr.lines().filter(|l| l.starts_with("warning:")).count(), 1, "{stderr}");
+    assert!(dir.join("auto.png").exists());
+    let run = sdfc_with_stdin(&["render", "-", "-o", dir.join("x.png").to_str().unwrap(), "--adapter", "no-such-adapter"], Some(SPHERE.as_bytes()));
+    assert_eq!(run.code, 3);
+    assert!(run.stderr.contains("no adapter matches"), "{}", run.stderr);
+}
