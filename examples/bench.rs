@@ -5,6 +5,7 @@
 //! ```sh
 //! cargo run --release -p sdfc-cli --example bench            # 256x256, on the adapter wgpu picks
 //! cargo run --release -p sdfc-cli --example bench -- 512      # another image size
+//! cargo run --release -p sdfc-cli --example bench -- 256 grid  # only scenes whose name has "grid"
 //! ```
 //!
 //! It prints a Markdown table (the one in the book's Performance chapter).
@@ -40,6 +41,7 @@ fn scattered(n: usize) -> String {
 
 fn main() {
     let size: u32 = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(256);
+    let filter = std::env::args().nth(2).unwrap_or_default();
     let gpu = sdfc_render::Gpu::new(&Default::default()).expect("a GPU adapter (or lavapipe)");
     println!("Adapter: {}; image {size}x{size}, 1 sample.\n", gpu.describe());
     println!("| scene | level | sdfc ms | naga ms | WGSL KiB | pipeline ms | render ms | mean steps/px |");
@@ -55,7 +57,7 @@ fn main() {
     for ex in ["showcase", "columns", "fractals"] {
         scenes.push((format!("examples/{ex}"), std::fs::read_to_string(root.join(format!("{ex}.sdf"))).unwrap()));
     }
-    for (name, src) in scenes {
+    for (name, src) in scenes.into_iter().filter(|(n, _)| n.contains(&filter)) {
         for level in [OptLevel::O0, OptLevel::O2] {
             let t = Instant::now();
             let el = elaborate(FileId(0), &src, &mut NoImports);
