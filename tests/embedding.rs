@@ -7,16 +7,6 @@ use std::path::Path;
 use std::process::Command;
 use support::*;
 
-fn examples() -> Vec<std::path::PathBuf> {
-    let mut v: Vec<_> = std::fs::read_dir(root().join("examples"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "sdf"))
-        .collect();
-    v.sort();
-    v
-}
-
 /// An external validator; in CI its absence is a failure, elsewhere the check says it is missing.
 fn tool(name: &str) -> Option<&str> {
     let found = Command::new(name).arg("--version").output().is_ok();
@@ -57,7 +47,7 @@ fn every_flavour_and_target_validates() {
         ("wesl", "wgsl"),
         ("shadertoy", "wgsl"),
     ];
-    for ex in examples() {
+    for ex in example_scenes() {
         let stem = ex.file_stem().unwrap().to_string_lossy().to_string();
         for (flavour, target) in combos {
             let out = dir.join(format!("{stem}.{flavour}.{target}"));

@@ -5,12 +5,7 @@ mod support;
 use support::*;
 
 fn examples() -> Vec<std::path::PathBuf> {
-    let mut v: Vec<_> = std::fs::read_dir(root().join("examples"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "sdf"))
-        .collect();
-    v.sort();
+    let v = example_scenes();
     assert!(v.len() >= 8, "examples/ has only {} scenes", v.len());
     v
 }

@@ -104,3 +104,14 @@ pub fn compare_masks(expected: &Path, got: &Path) -> Result<usize, String> {
     }
     Ok(differing)
 }
+
+/// Every scene in `examples/`, sorted.
+pub fn example_scenes() -> Vec<PathBuf> {
+    let mut v: Vec<_> = std::fs::read_dir(root().join("examples"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "sdf"))
+        .collect();
+    v.sort();
+    v
+}

@@ -1830,23 +1830,6 @@ fn cross3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 
-/// Row-major 3×3 product of symbolic matrices.
-fn matmul(ex: &mut crate::expr::Exprs, a: &[ExprId; 9], b: &[ExprId; 9]) -> [ExprId; 9] {
-    let zero = ex.constant(0.0);
-    let mut out = [zero; 9];
-    for r in 0..3 {
-        for c in 0..3 {
-            let mut acc = zero;
-            for k in 0..3 {
-                let m = ex.mul(a[r * 3 + k], b[k * 3 + c]);
-                acc = ex.add(acc, m);
-            }
-            out[r * 3 + c] = acc;
-        }
-    }
-    out
-}
-
 fn cos_sin(ex: &mut crate::expr::Exprs, degrees: ExprId) -> (ExprId, ExprId) {
     let r = ex.unary(Unary::Radians, degrees);
     (ex.unary(Unary::Cos, r), ex.unary(Unary::Sin, r))
@@ -1865,8 +1848,8 @@ fn euler(ex: &mut crate::expr::Exprs, a: [ExprId; 3]) -> [ExprId; 9] {
     let rx = [one, zero, zero, zero, cx, nsx, zero, sx, cx];
     let ry = [cy, zero, sy, zero, one, zero, nsy, zero, cy];
     let rz = [cz, nsz, zero, sz, cz, zero, zero, zero, one];
-    let yx = matmul(ex, &ry, &rx);
-    matmul(ex, &rz, &yx)
+    let yx = ex.mat3_mul(&ry, &rx);
+    ex.mat3_mul(&rz, &yx)
 }
 
 /// Rodrigues' rotation by `angle` degrees about `axis` (normalized here).

@@ -199,6 +199,23 @@ impl Exprs {
         self.unary(Unary::Neg, a)
     }
 
+    /// Product of two row-major 3×3 matrices of expressions (folded when constant).
+    pub fn mat3_mul(&mut self, a: &[ExprId; 9], b: &[ExprId; 9]) -> [ExprId; 9] {
+        let zero = self.constant(0.0);
+        let mut out = [zero; 9];
+        for r in 0..3 {
+            for c in 0..3 {
+                let mut acc = zero;
+                for k in 0..3 {
+                    let m = self.mul(a[r * 3 + k], b[k * 3 + c]);
+                    acc = self.add(acc, m);
+                }
+                out[r * 3 + c] = acc;
+            }
+        }
+        out
+    }
+
     /// True when the expression depends on the point `p`.
     pub fn uses_point(&self, id: ExprId) -> bool {
         match self.get(id) {

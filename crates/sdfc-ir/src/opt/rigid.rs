@@ -23,7 +23,7 @@ pub fn run(scene: &Scene) -> Scene {
         };
         let (r, t, child) = match b.kind(child).clone() {
             NodeKind::Transform { transform: Transform::Rigid { rotation: r2, translation: t2 }, child: inner } => {
-                let r12 = matmul(&mut exprs, &r, &r2);
+                let r12 = exprs.mat3_mul(&r, &r2);
                 let rt2 = matvec(&mut exprs, &r, &t2);
                 let t12 = [0, 1, 2].map(|i| exprs.add(t[i], rt2[i]));
                 (r12, t12, inner)
@@ -39,22 +39,6 @@ pub fn run(scene: &Scene) -> Scene {
 fn identity(ex: &mut Exprs) -> [ExprId; 9] {
     let (z, o) = (ex.constant(0.0), ex.constant(1.0));
     [o, z, z, z, o, z, z, z, o]
-}
-
-fn matmul(ex: &mut Exprs, a: &[ExprId; 9], b: &[ExprId; 9]) -> [ExprId; 9] {
-    let zero = ex.constant(0.0);
-    let mut out = [zero; 9];
-    for r in 0..3 {
-        for c in 0..3 {
-            let mut acc = zero;
-            for k in 0..3 {
-                let m = ex.mul(a[r * 3 + k], b[k * 3 + c]);
-                acc = ex.add(acc, m);
-            }
-            out[r * 3 + c] = acc;
-        }
-    }
-    out
 }
 
 fn matvec(ex: &mut Exprs, a: &[ExprId; 9], v: &[ExprId; 3]) -> [ExprId; 3] {
