@@ -383,3 +383,37 @@ fn no_adapter_is_a_clear_error_or_a_cpu_fallback() {
     assert_eq!(run.code, 3);
     assert!(run.stderr.contains("no adapter matches"), "{}", run.stderr);
 }
+
+/// Each limit is reported with its value (see the book's Limits chapter).
+#[test]
+fn limits_are_reported_with_their_value() {
+    let dir = scratch("cli-limits");
+    // Source size: 16 MiB.
+    let big = dir.join("big.sdf");
+    std::fs::write(&big, vec![b' '; 16 * 1024 * 1024 + 1]).unwrap();
+    let run = sdfc(&["check", big.to_str().unwrap()]);
+    assert_eq!(run.code, 1);
+    assert!(run.stderr.contains("16777216"), "{}", run.stderr);
+    // Image size: 16384 per side, checked before any work.
+    let run = sdfc_with_stdin(&["render", "-", "-o", dir.join("x.png").to_str().unwrap(), "--width", "16385", "--height", "8"], Some(SPHERE.as_bytes()));
+    assert_eq!(run.code, 2);
+    assert!(run.stderr.contains("16384"), "{}", run.stderr);
+    // Frame count.
+    let run = sdfc_with_stdin(&["render", "-", "-o", dir.join("f_%d.png").to_str().unwrap(), "--frames", "100001"], Some(SPHERE.as_bytes()));
+    assert_eq!(run.code, 2);
+    assert!(run.stderr.contains("100000"), "{}", run.stderr);
+    // Import depth: 64 nested imports.
+    for i in 0..70 {
+        std::fs::write(dir.join(format!("i{i}.sdf")), format!("import \"i{}.sdf\"\nlet v{i} = 1", i + 1)).unwrap();
+    }
+    std::fs::write(dir.join("i70.sdf"), "let v70 = 1").unwrap();
+    std::fs::write(dir.join("main.sdf"), "import \"i0.sdf\"\nscene { sphere(v0) }").unwrap();
+    let run = sdfc(&["check", dir.join("main.sdf").to_str().unwrap()]);
+    assert_eq!(run.code, 1);
+    assert!(run.stderr.contains("imports nested deeper than 64"), "{}", run.stderr);
+    // Bracket nesting: 256.
+    let deep = format!("scene {{ sphere({}1{}) }}", "(".repeat(300), ")".repeat(300));
+    let run = sdfc_with_stdin(&["check", "-"], Some(deep.as_bytes()));
+    assert_eq!(run.code, 1);
+    assert!(run.stderr.contains("nested deeper than 256"), "{}", run.stderr);
+}
