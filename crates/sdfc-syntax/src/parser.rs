@@ -138,6 +138,44 @@ where
         .labelled("a method or swizzle name")
 }
 
+/// A `{ … }` block of shape children, lets and loops, over a given expression parser.
+fn block_parser<'t, 's: 't, I, P>(expr: P) -> impl Parser<'t, I, Block, Extra<'t, 's>> + Clone
+where
+    I: ValueInput<'t, Token = Token<'s>, Span = Span>,
+    P: Parser<'t, I, Expr, Extra<'t, 's>> + Clone + 't,
+{
+    recursive(move |block: Recursive<dyn Parser<'t, I, Block, Extra<'t, 's>>>| {
+        let separator = select! { Token::Comma => (), Token::Semi => () }.repeated();
+        let let_item = just(Token::Let)
+            .ignore_then(ident())
+            .then_ignore(just(Token::Eq))
+            .then(expr.clone())
+            .map(|(name, value)| BlockItem::Let { name, value });
+        let for_item = just(Token::For)
+            .ignore_then(ident())
+            .then_ignore(just(Token::In))
+            .then(expr.clone())
+            .then_ignore(just(Token::DotDot))
+            .then(expr.clone())
+            .then(block.clone())
+            .map_with(|(((var, start), end), body), e| BlockItem::For { var, start, end, body, span: e.span() });
+        let block_item = choice((let_item, for_item, expr.clone().map(BlockItem::Expr))).boxed();
+        separator
+            .clone()
+            .ignore_then(block_item.then_ignore(separator).repeated().collect::<Vec<_>>())
+            .delimited_by(just(Token::LBrace), just(Token::RBrace))
+            .map_with(|items, e| Block { items, span: e.span() })
+            .recover_with(via_parser(nested_delimiters(
+                Token::LBrace,
+                Token::RBrace,
+                [(Token::LParen, Token::RParen), (Token::LBracket, Token::RBracket)],
+                |span| Block { items: vec![], span },
+            )))
+            .labelled("a block")
+            .boxed()
+    })
+}
+
 fn expr_parser<'t, 's: 't, I>() -> (
     impl Parser<'t, I, Expr, Extra<'t, 's>> + Clone,
     impl Parser<'t, I, Block, Extra<'t, 's>> + Clone,
@@ -145,8 +183,10 @@ fn expr_parser<'t, 's: 't, I>() -> (
 where
     I: ValueInput<'t, Token = Token<'s>, Span = Span>,
 {
-    let mut block = Recursive::declare();
     let expr = recursive(|expr: Recursive<dyn Parser<'t, I, Expr, Extra<'t, 's>>>| {
+        // Built from the closure's handle on `expr`, which chumsky holds weakly: no Rc cycle, so
+        // no memory leaks per parse (a `declare`/`define` pair would leak the parser graph).
+        let block = block_parser(expr.clone());
         let args = ident()
             .then_ignore(just(Token::Colon))
             .or_not()
@@ -265,36 +305,7 @@ where
         level(inter, select! { Token::Pipe => BinOp::Union }).boxed()
     });
 
-    let separator = select! { Token::Comma => (), Token::Semi => () }.repeated();
-    let let_item = just(Token::Let)
-        .ignore_then(ident())
-        .then_ignore(just(Token::Eq))
-        .then(expr.clone())
-        .map(|(name, value)| BlockItem::Let { name, value });
-    let for_item = just(Token::For)
-        .ignore_then(ident())
-        .then_ignore(just(Token::In))
-        .then(expr.clone())
-        .then_ignore(just(Token::DotDot))
-        .then(expr.clone())
-        .then(block.clone())
-        .map_with(|(((var, start), end), body), e| BlockItem::For { var, start, end, body, span: e.span() });
-    let block_item = choice((let_item, for_item, expr.clone().map(BlockItem::Expr))).boxed();
-    block.define(
-        separator
-            .clone()
-            .ignore_then(block_item.then_ignore(separator).repeated().collect::<Vec<_>>())
-            .delimited_by(just(Token::LBrace), just(Token::RBrace))
-            .map_with(|items, e| Block { items, span: e.span() })
-            .recover_with(via_parser(nested_delimiters(
-                Token::LBrace,
-                Token::RBrace,
-                [(Token::LParen, Token::RParen), (Token::LBracket, Token::RBracket)],
-                |span| Block { items: vec![], span },
-            )))
-            .labelled("a block")
-            .boxed(),
-    );
+    let block = block_parser(expr.clone());
     (expr, block)
 }
 
