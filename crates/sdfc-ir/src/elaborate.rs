@@ -1559,6 +1559,23 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             return Value::Error;
         }
         let n: Vec<ExprId> = nums.into_iter().map(Option::unwrap).collect();
+        // Sizes these formulas divide by must be positive when they are known.
+        let positive: &[&str] = match name {
+            "pyramid" => &["base", "height"],
+            "menger" | "sierpinski" => &["size"],
+            "gyroid" => &["scale"],
+            _ => &[],
+        };
+        let num_params: Vec<&ParamSpec> = sig.params.iter().filter(|p| p.ty == ArgTy::Num).collect();
+        for (i, p) in num_params.iter().enumerate() {
+            if positive.contains(&p.name)
+                && let Some(c) = self.scene.exprs.as_const(n[i])
+                && c <= 0.0
+            {
+                let s = b.iter().zip(sig.params).find(|(_, q)| q.name == p.name).and_then(|(a, _)| a.as_ref().map(|a| a.1)).unwrap_or(span);
+                return self.error(Diagnostic::error("range", format!("`{name}`'s {} must be positive, found {c}", p.name)).at(s, "not positive"));
+            }
+        }
         let v: Vec<V3> = vecs.into_iter().map(Option::unwrap).collect();
         let i: Vec<u32> = ints.into_iter().map(Option::unwrap).collect();
         let prim = match name {
