@@ -120,7 +120,7 @@ impl<'s> Evaluator<'s> {
                 ([p[0] - v[0], p[1] - v[1], p[2] - v[2]], 1.0)
             }
             Transform::Rotate(m) => {
-                let m: Vec<f64> = m.iter().map(|e| self.x(*e, p)).collect();
+                let m: [f64; 9] = std::array::from_fn(|i| self.x(m[i], p));
                 // transpose(R) · p
                 (
                     [
@@ -191,7 +191,7 @@ impl<'s> Evaluator<'s> {
             }
             Transform::Rigid { rotation, translation } => {
                 let t = self.v3(translation, p);
-                let m: Vec<f64> = rotation.iter().map(|e| self.x(*e, p)).collect();
+                let m: [f64; 9] = std::array::from_fn(|i| self.x(rotation[i], p));
                 let d = [p[0] - t[0], p[1] - t[1], p[2] - t[2]];
                 (
                     [
@@ -219,7 +219,7 @@ impl<'s> Evaluator<'s> {
         match t {
             Transform::Elongate(v) => {
                 let v = self.v3(v, p);
-                let w: Vec<f64> = (0..3).map(|i| p[i].abs() - v[i] / 2.0).collect();
+                let w: [f64; 3] = std::array::from_fn(|i| p[i].abs() - v[i] / 2.0);
                 w[0].max(w[1]).max(w[2]).min(0.0)
             }
             _ => 0.0,
