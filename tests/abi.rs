@@ -37,11 +37,10 @@ fn surface(wgsl: &str) -> String {
         let ret = f.result.as_ref().map(|r| ty(r.ty)).unwrap_or_default();
         lines.push(format!("fn {name}({}) -> {ret}", args.join(", ")));
     }
-    for (h, t) in module.types.iter() {
+    for (_, t) in module.types.iter() {
         if let (Some(name), naga::TypeInner::Struct { members, .. }) = (&t.name, &t.inner) {
             let fields: Vec<String> = members.iter().map(|m| format!("{}: {}", m.name.clone().unwrap(), ty(m.ty))).collect();
             lines.push(format!("struct {name} {{ {} }}", fields.join(", ")));
-            let _ = h;
         }
     }
     for (_, c) in module.constants.iter() {

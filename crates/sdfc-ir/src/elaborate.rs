@@ -1092,7 +1092,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         if let Some(g) = self.globals.get(name).copied() {
             self.used.insert(item_name(g.item));
             if let GlobalKind::Fn = g.kind {
-                return self.call_fn(g, callee, arg_list, span);
+                return self.call_fn(g, arg_list, span);
             }
             return self.error(
                 Diagnostic::error("type", format!("`{name}` is not a function"))
@@ -1143,7 +1143,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         self.error(d)
     }
 
-    fn call_fn(&mut self, g: Global<'a>, callee: &ast::Ident, args: &[ast::Arg], span: Span) -> Value {
+    fn call_fn(&mut self, g: Global<'a>, args: &[ast::Arg], span: Span) -> Value {
         let ItemKind::Fn { name, params, body } = &g.item.kind else { unreachable!() };
         if self.call_depth >= limits::MAX_CALL_DEPTH {
             return self.error(
@@ -1225,7 +1225,6 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         let result = result.unwrap_or_else(|| self.expr(body));
         self.call_depth -= 1;
         self.locals = saved;
-        let _ = callee;
         result
     }
 

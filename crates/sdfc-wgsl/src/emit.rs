@@ -414,59 +414,55 @@ fn transform_code(t: &Transform, b: &mut Body, used: &mut BTreeSet<&'static str>
 }
 
 fn prim_code(prim: &Prim, b: &mut Body, used: &mut BTreeSet<&'static str>, pt: &str) -> String {
-    let (name, args) = prim_args(prim, b, used);
+    let (name, args) = prim_args(prim, b, used, pt);
     used.insert(name);
-    // Arguments are written for the point `p`; a primitive inlined into its parent reads another.
-    let args = match args.strip_prefix('p') {
-        Some(rest) if pt != "p" => format!("{pt}{rest}"),
-        _ => args,
-    };
     format!("{name}({args})")
 }
 
-fn prim_args(prim: &Prim, b: &mut Body, u: &mut BTreeSet<&'static str>) -> (&'static str, String) {
+/// The helper and its arguments for a primitive evaluated at the point `pt`.
+fn prim_args(prim: &Prim, b: &mut Body, u: &mut BTreeSet<&'static str>, pt: &str) -> (&'static str, String) {
     let mut e = |x: &ExprId| b.expr(*x, u);
     match prim {
-        Prim::Sphere { radius } => ("sdfc_sphere", format!("p, {}", e(radius))),
+        Prim::Sphere { radius } => ("sdfc_sphere", format!("{pt}, {}", e(radius))),
         Prim::Box { size, radius } => {
             let r = e(radius);
             let s = b.v3(size, u);
-            ("sdfc_box", format!("p, {s} * 0.5, {r}"))
+            ("sdfc_box", format!("{pt}, {s} * 0.5, {r}"))
         }
         Prim::BoxFrame { size, thickness } => {
             let t = e(thickness);
             let s = b.v3(size, u);
-            ("sdfc_box_frame", format!("p, {s} * 0.5, {t} * 0.5"))
+            ("sdfc_box_frame", format!("{pt}, {s} * 0.5, {t} * 0.5"))
         }
-        Prim::Torus { major, minor } => ("sdfc_torus", format!("p, {}, {}", e(major), e(minor))),
-        Prim::Link { length, major, minor } => ("sdfc_link", format!("p, {} * 0.5, {}, {}", e(length), e(major), e(minor))),
-        Prim::Cylinder { radius, height } => ("sdfc_cylinder", format!("p, {}, {} * 0.5", e(radius), e(height))),
-        Prim::Cone { radius, height, top } => ("sdfc_cone", format!("p, {} * 0.5, {}, {}", e(height), e(radius), e(top))),
-        Prim::Capsule { radius, height } => ("sdfc_capsule", format!("p, {}, {} * 0.5", e(radius), e(height))),
+        Prim::Torus { major, minor } => ("sdfc_torus", format!("{pt}, {}, {}", e(major), e(minor))),
+        Prim::Link { length, major, minor } => ("sdfc_link", format!("{pt}, {} * 0.5, {}, {}", e(length), e(major), e(minor))),
+        Prim::Cylinder { radius, height } => ("sdfc_cylinder", format!("{pt}, {}, {} * 0.5", e(radius), e(height))),
+        Prim::Cone { radius, height, top } => ("sdfc_cone", format!("{pt}, {} * 0.5, {}, {}", e(height), e(radius), e(top))),
+        Prim::Capsule { radius, height } => ("sdfc_capsule", format!("{pt}, {}, {} * 0.5", e(radius), e(height))),
         Prim::Plane { normal, offset } => {
             let o = e(offset);
             let n = b.v3(normal, u);
-            ("sdfc_plane", format!("p, {n}, {o}"))
+            ("sdfc_plane", format!("{pt}, {n}, {o}"))
         }
-        Prim::Ellipsoid { radii } => ("sdfc_ellipsoid", format!("p, {}", b.v3(radii, u))),
-        Prim::Octahedron { radius } => ("sdfc_octahedron", format!("p, {}", e(radius))),
-        Prim::HexPrism { radius, height } => ("sdfc_hex_prism", format!("p, {}, {} * 0.5", e(radius), e(height))),
-        Prim::TriPrism { radius, height } => ("sdfc_tri_prism", format!("p, {}, {} * 0.5", e(radius), e(height))),
+        Prim::Ellipsoid { radii } => ("sdfc_ellipsoid", format!("{pt}, {}", b.v3(radii, u))),
+        Prim::Octahedron { radius } => ("sdfc_octahedron", format!("{pt}, {}", e(radius))),
+        Prim::HexPrism { radius, height } => ("sdfc_hex_prism", format!("{pt}, {}, {} * 0.5", e(radius), e(height))),
+        Prim::TriPrism { radius, height } => ("sdfc_tri_prism", format!("{pt}, {}, {} * 0.5", e(radius), e(height))),
         Prim::Pyramid { base, height } => {
             let bs = e(base);
             let h = e(height);
             // Scaled to the helper's unit base; the distance scales back.
-            return ("sdfc_pyramid", format!("p / {bs}, {h} / {bs}) * ({bs}"));
+            return ("sdfc_pyramid", format!("{pt} / {bs}, {h} / {bs}) * ({bs}"));
         }
-        Prim::Gyroid { scale, thickness } => ("sdfc_gyroid", format!("p, {}, {}", e(scale), e(thickness))),
-        Prim::Mandelbulb { power, iterations } => ("sdfc_mandelbulb", format!("p, {}, {iterations}", e(power))),
+        Prim::Gyroid { scale, thickness } => ("sdfc_gyroid", format!("{pt}, {}, {}", e(scale), e(thickness))),
+        Prim::Mandelbulb { power, iterations } => ("sdfc_mandelbulb", format!("{pt}, {}, {iterations}", e(power))),
         Prim::Menger { size, iterations } => {
             let h = e(size);
-            return ("sdfc_menger", format!("p / ({h} * 0.5), {iterations}) * ({h} * 0.5"));
+            return ("sdfc_menger", format!("{pt} / ({h} * 0.5), {iterations}) * ({h} * 0.5"));
         }
         Prim::Sierpinski { size, iterations } => {
             let s = e(size);
-            return ("sdfc_sierpinski", format!("p / {s}, {iterations}) * ({s}"));
+            return ("sdfc_sierpinski", format!("{pt} / {s}, {iterations}) * ({s}"));
         }
     }
 }

@@ -186,7 +186,7 @@ pub fn compile(scene: &Scene, opts: &Options) -> Result<Output, InternalError> {
     let fail = |message: String| InternalError { message, wgsl: wgsl.clone() };
     if opts.flavour == Flavour::Shadertoy {
         let glsl = crate::targets::to_glsl(&module, naga::ShaderStage::Fragment, "main").map_err(fail)?;
-        return Ok(Output::Text(header(opts, "//") + &crate::targets::shadertoy_from_glsl(&glsl, &opts.prefix)));
+        return Ok(Output::Text(header(opts, "//") + &crate::targets::shadertoy_from_glsl(&glsl)));
     }
     let text = match opts.flavour {
         Flavour::NagaOil => format!("{}#define_import_path {}::scene\n\n{wgsl}", header(opts, "//"), opts.prefix),

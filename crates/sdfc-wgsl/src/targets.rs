@@ -46,7 +46,7 @@ pub fn to_hlsl(module: &naga::Module) -> Result<String, String> {
 
 /// Turns naga's GLSL for the Shadertoy entry point (a fragment `main` reading one uniform block
 /// with `resolution` and `time`) into a `mainImage` using Shadertoy's own uniforms.
-pub fn shadertoy_from_glsl(glsl: &str, prefix: &str) -> String {
+pub fn shadertoy_from_glsl(glsl: &str) -> String {
     let mut out = String::new();
     let mut uniform_var = None;
     let mut out_var = None;
@@ -98,6 +98,5 @@ pub fn shadertoy_from_glsl(glsl: &str, prefix: &str) -> String {
         out = out.replace(&format!("{o} = "), "fragColor = ");
     }
     // naga ends `main` with an empty `return;` after writing the output; that is fine in mainImage.
-    let _ = prefix;
     out
 }
