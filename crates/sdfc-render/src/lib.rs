@@ -254,34 +254,17 @@ impl Gpu {
                 enc.copy_buffer_to_buffer(&pixels, 0, &staging, 0, used);
                 let scope = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
                 self.queue.submit([enc.finish()]);
-                let slice = staging.slice(0..used);
-                let (tx_done, rx_done) = std::sync::mpsc::channel();
-                slice.map_async(wgpu::MapMode::Read, move |r| {
-                    let _ = tx_done.send(r);
-                });
-                self.device
-                    .poll(wgpu::PollType::wait_indefinitely())
-                    .map_err(|e| RenderError::Device(format!("the GPU stopped responding: {e}")))?;
+                let data = self.read_back(&staging, used)?;
                 if let Some(err) = pollster::block_on(scope.pop()) {
                     return Err(RenderError::Device(format!("the GPU ran out of memory: {err}")));
                 }
                 timings.render += start.elapsed();
                 let start = Instant::now();
-                match rx_done.recv() {
-                    Ok(Ok(())) => {}
-                    Ok(Err(e)) => return Err(RenderError::Device(format!("reading the image back failed: {e}"))),
-                    Err(_) => return Err(RenderError::Device("the GPU device was lost while rendering".into())),
+                for row in 0..th {
+                    let src = &data[(row * tw) as usize..((row + 1) * tw) as usize];
+                    let dst = ((ty + row) * frame.width + tx) as usize;
+                    image[dst..dst + tw as usize].copy_from_slice(src);
                 }
-                {
-                    let view = slice.get_mapped_range().map_err(|e| RenderError::Device(format!("reading the image back failed: {e}")))?;
-                    let data: &[u32] = bytemuck::cast_slice(&view);
-                    for row in 0..th {
-                        let src = &data[(row * tw) as usize..((row + 1) * tw) as usize];
-                        let dst = ((ty + row) * frame.width + tx) as usize;
-                        image[dst..dst + tw as usize].copy_from_slice(src);
-                    }
-                }
-                staging.unmap();
                 timings.readback += start.elapsed();
             }
         }
@@ -367,7 +350,14 @@ impl Gpu {
         }
         enc.copy_buffer_to_buffer(&output, 0, &staging, 0, size);
         self.queue.submit([enc.finish()]);
-        let slice = staging.slice(..);
+        let words = self.read_back(&staging, size)?;
+        Ok(bytemuck::cast_slice(&words).to_vec())
+    }
+
+    /// Waits for the submitted work, then copies the first `len` bytes of a `MAP_READ` buffer out
+    /// as words and unmaps it.
+    fn read_back(&self, buffer: &wgpu::Buffer, len: u64) -> Result<Vec<u32>, RenderError> {
+        let slice = buffer.slice(0..len);
         let (tx, rx) = std::sync::mpsc::channel();
         slice.map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
@@ -375,10 +365,14 @@ impl Gpu {
         self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| RenderError::Device(format!("the GPU stopped responding: {e}")))?;
         match rx.recv() {
             Ok(Ok(())) => {}
-            Ok(Err(e)) => return Err(RenderError::Device(format!("reading the distances back failed: {e}"))),
+            Ok(Err(e)) => return Err(RenderError::Device(format!("reading results back from the GPU failed: {e}"))),
             Err(_) => return Err(RenderError::Device("the GPU device was lost".into())),
         }
-        let view = slice.get_mapped_range().map_err(|e| RenderError::Device(format!("reading the distances back failed: {e}")))?;
-        Ok(bytemuck::cast_slice(&view).to_vec())
+        let words = {
+            let view = slice.get_mapped_range().map_err(|e| RenderError::Device(format!("reading results back from the GPU failed: {e}")))?;
+            bytemuck::cast_slice::<u8, u32>(&view).to_vec()
+        };
+        buffer.unmap();
+        Ok(words)
     }
 }
