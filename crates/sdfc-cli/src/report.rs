@@ -48,9 +48,11 @@ fn json_str(s: &str) -> String {
 
 impl Reporter {
     pub fn emit(&self, files: &Files, diags: &[Diagnostic], w: &mut dyn Write) {
+        // One source cache for the whole report, not one per diagnostic.
+        let mut cache = ariadne::sources(files.files.iter().map(|f| (f.name.clone(), f.text.clone())));
         for d in diags {
             let _ = match self.format {
-                Format::Human => self.human(files, d, w),
+                Format::Human => self.human(files, d, &mut cache, w),
                 Format::Short => self.short(files, d, w),
                 Format::Json => self.json(files, d, w),
             };
@@ -102,7 +104,7 @@ impl Reporter {
         )
     }
 
-    fn human(&self, files: &Files, d: &Diagnostic, w: &mut dyn Write) -> std::io::Result<()> {
+    fn human(&self, files: &Files, d: &Diagnostic, cache: &mut impl ariadne::Cache<String>, w: &mut dyn Write) -> std::io::Result<()> {
         let kind = if d.severity == Severity::Error { ReportKind::Error } else { ReportKind::Warning };
         let Some(primary) = d.primary_span() else {
             let sev = if d.severity == Severity::Error { "error" } else { "warning" };
@@ -124,7 +126,6 @@ impl Reporter {
                 report = report.with_note(n.strip_prefix("note: ").unwrap_or(n));
             }
         }
-        let cache = ariadne::sources(files.files.iter().map(|f| (f.name.clone(), f.text.clone())));
         report.finish().write(cache, w)
     }
 }

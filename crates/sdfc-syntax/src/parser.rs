@@ -138,6 +138,15 @@ where
         .labelled("a method or swizzle name")
 }
 
+/// `keyword name = expr`, as in `let` (in a block or at top level) and `param`.
+fn binding<'t, 's: 't, I, P>(keyword: Token<'s>, expr: P) -> impl Parser<'t, I, (Ident, Expr), Extra<'t, 's>> + Clone
+where
+    I: ValueInput<'t, Token = Token<'s>, Span = Span>,
+    P: Parser<'t, I, Expr, Extra<'t, 's>> + Clone,
+{
+    just(keyword).ignore_then(ident()).then_ignore(just(Token::Eq)).then(expr)
+}
+
 /// A `{ … }` block of shape children, lets and loops, over a given expression parser.
 fn block_parser<'t, 's: 't, I, P>(expr: P) -> impl Parser<'t, I, Block, Extra<'t, 's>> + Clone
 where
@@ -146,11 +155,7 @@ where
 {
     recursive(move |block: Recursive<dyn Parser<'t, I, Block, Extra<'t, 's>>>| {
         let separator = select! { Token::Comma => (), Token::Semi => () }.repeated();
-        let let_item = just(Token::Let)
-            .ignore_then(ident())
-            .then_ignore(just(Token::Eq))
-            .then(expr.clone())
-            .map(|(name, value)| BlockItem::Let { name, value });
+        let let_item = binding(Token::Let, expr.clone()).map(|(name, value)| BlockItem::Let { name, value });
         let for_item = just(Token::For)
             .ignore_then(ident())
             .then_ignore(just(Token::In))
@@ -334,15 +339,8 @@ where
     let import = just(Token::Import)
         .ignore_then(select! { Token::Str(s) => s.to_string() }.map_with(|node, e| Spanned { node, span: e.span() }))
         .map(|path| ItemKind::Import { path });
-    let let_ = just(Token::Let)
-        .ignore_then(ident())
-        .then_ignore(just(Token::Eq))
-        .then(expr.clone())
-        .map(|(name, value)| ItemKind::Let { name, value });
-    let param = just(Token::Param)
-        .ignore_then(ident())
-        .then_ignore(just(Token::Eq))
-        .then(expr.clone())
+    let let_ = binding(Token::Let, expr.clone()).map(|(name, value)| ItemKind::Let { name, value });
+    let param = binding(Token::Param, expr.clone())
         .then_ignore(just(Token::In))
         .then(expr.clone())
         .then_ignore(just(Token::DotDot))
