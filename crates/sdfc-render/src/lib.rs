@@ -77,6 +77,7 @@ pub struct Timings {
     pub readback: Duration,
 }
 
+/// The fixed part of `SdfcFrame` in `compute.wgsl`, field for field; the params array follows.
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct FrameHeader {
@@ -272,6 +273,7 @@ impl Gpu {
     }
 }
 
+/// The fixed part of `SdfcEvalFrame` in `emit_points`, field for field; the params array follows.
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct EvalHeader {
