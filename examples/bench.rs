@@ -6,9 +6,12 @@
 //! cargo run --release -p sdfc-cli --example bench            # 256x256, on the adapter wgpu picks
 //! cargo run --release -p sdfc-cli --example bench -- 512      # another image size
 //! cargo run --release -p sdfc-cli --example bench -- 256 grid  # only scenes whose name has "grid"
+//! cargo run --release -p sdfc-cli --example bench -- tracer    # the tracer settings table
 //! ```
 //!
-//! It prints a Markdown table (the one in the book's Performance chapter).
+//! It prints a Markdown table (the ones in the book's Performance chapter). The `tracer` table
+//! renders every example and conformance scene with each tracer setting (over-relaxation factor,
+//! near-miss refinement) and compares steps per pixel and hit masks with the plain sphere tracer.
 
 use sdfc_ir::opt::{OptLevel, optimize};
 use sdfc_ir::{NoImports, elaborate};
@@ -39,13 +42,91 @@ fn scattered(n: usize) -> String {
     )
 }
 
+/// Imports relative to the importing file, for the example and conformance scenes.
+struct DirLoader {
+    dirs: Vec<std::path::PathBuf>,
+}
+
+impl sdfc_ir::SourceLoader for DirLoader {
+    fn load(&mut self, from: FileId, path: &str) -> Result<(FileId, String), String> {
+        let file = self.dirs[from.0 as usize].join(path);
+        let text = std::fs::read_to_string(&file).map_err(|e| format!("{}: {e}", file.display()))?;
+        self.dirs.push(file.parent().unwrap().to_path_buf());
+        Ok((FileId(self.dirs.len() as u32 - 1), text))
+    }
+}
+
+/// Steps per pixel and hit masks of every example and conformance scene under each tracer
+/// setting, against the plain sphere tracer (no relaxation, no refinement).
+fn tracer_table(size: u32, filter: &str) {
+    let gpu = sdfc_render::Gpu::new(&Default::default()).expect("a GPU adapter (or lavapipe)");
+    println!("Adapter: {}; image {size}x{size}, centre ray per pixel.\n", gpu.describe());
+    let here = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let mut files = vec![];
+    for dir in [here.join("examples"), here.join("../shared/conformance")] {
+        let mut v: Vec<_> = std::fs::read_dir(&dir).unwrap().flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|e| e == "sdf")).collect();
+        v.sort();
+        files.extend(v.into_iter().filter(|p| p.to_string_lossy().contains(filter)));
+    }
+    let settings = [(1.0, false), (1.0, true), (1.2, false), (1.2, true)];
+    let mut total_steps = vec![0.0; settings.len()];
+    let (mut lost, mut gained) = (vec![0usize; settings.len()], vec![0usize; settings.len()]);
+    let mut pixels = 0usize;
+    println!("| scene | plain steps/px | refine | 1.2 | 1.2 + refine | hits lost (refine / 1.2 / 1.2+r) | hits gained (refine / 1.2 / 1.2+r) |");
+    println!("|---|---:|---:|---:|---:|---|---|");
+    for file in files {
+        let src = std::fs::read_to_string(&file).unwrap();
+        let mut loader = DirLoader { dirs: vec![file.parent().unwrap().to_path_buf()] };
+        let el = elaborate(FileId(0), &src, &mut loader);
+        let Some(scene) = el.scene else { panic!("{} does not compile: {:?}", file.display(), el.diagnostics) };
+        let mut scene = optimize(&scene, OptLevel::O2);
+        let mut runs = vec![];
+        for &(relaxation, refine) in &settings {
+            scene.render.relaxation = relaxation;
+            scene.render.refine = refine;
+            let wgsl = sdfc_wgsl::emit_compute(&scene);
+            let (tracer, _) = gpu.tracer(&wgsl, scene.params.len()).unwrap();
+            let mut frame = sdfc_render::Frame { width: size, height: size, time: 0.0, aov: 6, samples: 1, params: scene.default_params().iter().map(|&p| p as f32).collect() };
+            let (steps, _) = gpu.render(&tracer, &frame).unwrap();
+            frame.aov = 1;
+            let (mask, _) = gpu.render(&tracer, &frame).unwrap();
+            runs.push((steps, mask));
+        }
+        pixels += runs[0].0.len();
+        let mut row = vec![];
+        let (mut l, mut g) = (vec![], vec![]);
+        for (k, (steps, mask)) in runs.iter().enumerate() {
+            let sum: f64 = steps.iter().map(|&s| s as f64).sum();
+            total_steps[k] += sum;
+            row.push(format!("{:.1}", sum / steps.len() as f64));
+            let lo = mask.iter().zip(&runs[0].1).filter(|(a, b)| **a == 0 && **b != 0).count();
+            let ga = mask.iter().zip(&runs[0].1).filter(|(a, b)| **a != 0 && **b == 0).count();
+            lost[k] += lo;
+            gained[k] += ga;
+            if k > 0 {
+                l.push(lo.to_string());
+                g.push(ga.to_string());
+            }
+        }
+        let name = file.strip_prefix(&here).unwrap_or(&file).display().to_string();
+        println!("| {name} | {} | {} | {} |", row.join(" | "), l.join(" / "), g.join(" / "));
+    }
+    let mean: Vec<String> = total_steps.iter().map(|s| format!("{:.1}", s / pixels as f64)).collect();
+    let fmt = |v: &[usize]| v[1..].iter().map(|x| x.to_string()).collect::<Vec<_>>().join(" / ");
+    println!("| **all** | {} | {} | {} |", mean.join(" | "), fmt(&lost), fmt(&gained));
+}
+
 fn main() {
+    if std::env::args().nth(1).as_deref() == Some("tracer") {
+        tracer_table(std::env::args().nth(2).and_then(|s| s.parse().ok()).unwrap_or(256), &std::env::args().nth(3).unwrap_or_default());
+        return;
+    }
     let size: u32 = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(256);
     let filter = std::env::args().nth(2).unwrap_or_default();
     let gpu = sdfc_render::Gpu::new(&Default::default()).expect("a GPU adapter (or lavapipe)");
     println!("Adapter: {}; image {size}x{size}, 1 sample.\n", gpu.describe());
-    println!("| scene | level | sdfc ms | naga ms | WGSL KiB | pipeline ms | render ms | mean steps/px |");
-    println!("|---|---|---:|---:|---:|---:|---:|---:|");
+    println!("| scene | level | sdfc ms | naga ms | WGSL KiB | pipeline ms | render ms | mean steps/px | prim evals/px |");
+    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|");
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
     let mut scenes: Vec<(String, String)> = vec![];
     for n in [10, 100, 1000, 10000] {
@@ -68,14 +149,40 @@ fn main() {
             let t = Instant::now();
             sdfc_wgsl::validate(&wgsl).expect("valid WGSL");
             let t_naga = t.elapsed();
+            let params: Vec<f32> = scene.default_params().iter().map(|&p| p as f32).collect();
+            let mut frame = sdfc_render::Frame { width: size, height: size, time: 0.0, aov: 0, samples: 1, params };
+            let prims = scene.nodes.iter().filter(|n| matches!(n.kind, sdfc_ir::NodeKind::Prim(_))).count();
+            // The -O0 tracer of 10 000 shapes takes minutes to build and to run on lavapipe;
+            // its numbers come from the CPU backend (which traces the same -O0 distance) and
+            // from the rule that -O0 evaluates every primitive at every step.
+            if level == OptLevel::O0 && prims >= 10_000 {
+                let t = Instant::now();
+                frame.aov = 6;
+                let steps = sdfc_render::cpu::render(&scene, &frame);
+                let mean = steps.iter().map(|&s| s as f64).sum::<f64>() / steps.len() as f64;
+                println!(
+                    "| {name} | -O0 | {:.1} | {:.1} | {:.0} | — | — (CPU backend: {:.0} s) | {mean:.1} | {:.0} (= {prims} × steps) |",
+                    t_sdfc.as_secs_f64() * 1e3,
+                    t_naga.as_secs_f64() * 1e3,
+                    wgsl.len() as f64 / 1024.0,
+                    t.elapsed().as_secs_f64(),
+                    mean * prims as f64
+                );
+                continue;
+            }
             let (tracer, t_pipe) = gpu.tracer(&wgsl, scene.params.len()).unwrap();
-            let mut frame = sdfc_render::Frame { width: size, height: size, time: 0.0, aov: 0, samples: 1, params: scene.default_params().iter().map(|&p| p as f32).collect() };
             let (_, timings) = gpu.render(&tracer, &frame).unwrap();
             frame.aov = 6;
             let (steps, _) = gpu.render(&tracer, &frame).unwrap();
             let mean = steps.iter().map(|&s| s as f64).sum::<f64>() / steps.len() as f64;
+            drop(tracer);
+            // Primitive evaluations, from the counting build of the same tracer.
+            let (counting, _) = gpu.tracer(&sdfc_wgsl::emit_compute_counting(&scene), scene.params.len()).unwrap();
+            frame.aov = 7;
+            let (evals, _) = gpu.render(&counting, &frame).unwrap();
+            let evals = evals.iter().map(|&s| s as f64).sum::<f64>() / evals.len() as f64;
             println!(
-                "| {name} | -O{} | {:.1} | {:.1} | {:.0} | {:.0} | {:.0} | {mean:.1} |",
+                "| {name} | -O{} | {:.1} | {:.1} | {:.0} | {:.0} | {:.0} | {mean:.1} | {evals:.1} |",
                 level as u8,
                 t_sdfc.as_secs_f64() * 1e3,
                 t_naga.as_secs_f64() * 1e3,

@@ -1,6 +1,9 @@
 //! The library ABI is a contract: the public names and signatures of `--emit library` are
-//! recorded per ABI version in `tests/abi/v<N>.txt`. If they change while `SDFC_ABI_VERSION`
-//! stays the same, this test fails: bump `sdfc_wgsl::ABI_VERSION` and record the new surface.
+//! recorded per ABI version in `tests/abi/v<N>.txt`. If a recorded one changes or disappears
+//! while `SDFC_ABI_VERSION` stays the same, this test fails: bump `sdfc_wgsl::ABI_VERSION` and
+//! record the new surface. Additions keep code written against the version working, so they
+//! keep the version, but they must be recorded too (`SDFC_BLESS=1`), so that the file stays the
+//! whole surface.
 
 mod support;
 use support::*;
@@ -66,5 +69,10 @@ fn abi_changes_bump_the_version() {
         std::fs::write(&path, &got).unwrap();
     }
     let want = std::fs::read_to_string(&path).unwrap_or_else(|_| panic!("no recorded surface for ABI v{version}: {}", path.display()));
-    assert_eq!(got, want, "the library ABI changed but SDFC_ABI_VERSION is still {version}: bump it and record tests/abi/v{}.txt", version + 1);
+    let have: std::collections::BTreeSet<&str> = got.lines().collect();
+    let gone: Vec<&str> = want.lines().filter(|l| !have.contains(l)).collect();
+    assert!(gone.is_empty(), "the library ABI changed but SDFC_ABI_VERSION is still {version}: bump it and record tests/abi/v{}.txt\nchanged or removed:\n{}", version + 1, gone.join("\n"));
+    let recorded: std::collections::BTreeSet<&str> = want.lines().collect();
+    let added: Vec<&str> = got.lines().filter(|l| !recorded.contains(l)).collect();
+    assert!(added.is_empty(), "the library ABI gained names; record them in {} (SDFC_BLESS=1):\n{}", path.display(), added.join("\n"));
 }

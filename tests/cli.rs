@@ -305,6 +305,70 @@ fn tiled_gpu_render_matches_the_untiled_cpu_render() {
     assert!(off * 100 <= 300 * 24, "{off} pixels differ");
 }
 
+/// The tracer's near-miss refinement: with a field whose declared Lipschitz bound is too low
+/// (true bound about 4, declared 1), plain sphere tracing jumps over the tips of the bumps; the
+/// refinement finds most of them again. The reference is the same field declared with a safe
+/// bound. Over-relaxation (`--relaxation`) keeps the silhouette of an exact scene.
+#[test]
+fn refinement_recovers_thin_parts_and_relaxation_keeps_silhouettes() {
+    let dir = scratch("cli-tracer");
+    let bumpy = |l: u32| {
+        format!(
+            "camera {{ position: [0, 1.5, 4], target: [0, 0, 0], fov: 40 }}\n\
+             scene {{ field(lipschitz: {l}) {{ length(p) - 1 + 0.15 * sin(12 * p.x) * sin(12 * p.y) * sin(12 * p.z) }} }}\n"
+        )
+    };
+    let mask = |name: &str, src: &str, extra: &[&str]| {
+        let scene = dir.join(format!("{name}.sdf"));
+        std::fs::write(&scene, src).unwrap();
+        let out = dir.join(format!("{name}.png"));
+        let mut args = vec!["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--aov", "mask", "--width", "320", "--height", "180"];
+        args.extend_from_slice(extra);
+        let run = sdfc(&args);
+        assert_eq!(run.code, 0, "{}", run.stderr);
+        load_mask(&out).2
+    };
+    let lost = |want: &[bool], got: &[bool]| want.iter().zip(got).filter(|(w, g)| **w && !**g).count();
+    let safe = mask("safe", &bumpy(5), &[]);
+    let plain = lost(&safe, &mask("plain", &bumpy(1), &["--no-refine"]));
+    let refined = lost(&safe, &mask("refined", &bumpy(1), &[]));
+    assert!(plain >= 10, "the test scene should make plain tracing miss thin parts (lost {plain})");
+    assert!(refined * 4 <= plain, "refinement should find most missed parts: lost {refined} of {plain}");
+
+    let exact = "scene { sphere(1) box([3, 0.05, 3]).translate([0, -1.2, 0]) torus(1.4, 0.02) }\n";
+    let unrelaxed = mask("unrelaxed", exact, &["--no-refine"]);
+    let relaxed = mask("relaxed", exact, &["--no-refine", "--relaxation", "1.5"]);
+    assert_eq!(lost(&unrelaxed, &relaxed), 0, "over-relaxation lost hits on an exact scene");
+    let bad = sdfc(&["render", dir.join("relaxed.sdf").to_str().unwrap(), "-o", dir.join("x.png").to_str().unwrap(), "--relaxation", "2.5"]);
+    assert_eq!(bad.code, 2, "{}", bad.stderr);
+    assert!(bad.stderr.contains("--relaxation must be from 1 to 1.9"), "{}", bad.stderr);
+}
+
+/// GPU faults, caused for real through the `SDFC_SIMULATE_GPU_FAULT` hook: a lost device is
+/// one error line and exit code 3; a shader the driver rejects is an internal error (exit 4)
+/// with the WGSL saved. Neither leaves a PNG behind.
+#[test]
+fn gpu_faults_are_one_clear_error_and_leave_no_file() {
+    let dir = scratch("cli-gpu-faults");
+    let ex = root().join("examples/snowman.sdf");
+    for (fault, code, says) in [("device-lost", 3, "the GPU device was lost"), ("pipeline", 4, "internal compiler error")] {
+        let out = dir.join(format!("{fault}.png"));
+        let run = support::sdfc_env(
+            &["render", ex.to_str().unwrap(), "-o", out.to_str().unwrap(), "--backend", "gpu", "--width", "64", "--height", "64"],
+            &[("SDFC_SIMULATE_GPU_FAULT", fault)],
+        );
+        assert_eq!(run.code, code, "{fault}: {}", run.stderr);
+        assert!(run.stderr.contains(says), "{fault}: {}", run.stderr);
+        assert!(!out.exists(), "{fault}: a PNG was left behind");
+        if fault == "device-lost" {
+            assert_eq!(run.stderr.trim().lines().count(), 1, "not one line: {}", run.stderr);
+        } else {
+            let saved = run.stderr.split("saved in ").nth(1).and_then(|s| s.split(')').next()).expect("the WGSL path");
+            assert!(std::fs::read_to_string(saved).unwrap().contains("fn sdfc_main"));
+        }
+    }
+}
+
 /// `sdfc watch` re-renders when the scene or an import changes, keeps the last good image on an
 /// error, and does not exit.
 #[test]
@@ -416,4 +480,29 @@ fn limits_are_reported_with_their_value() {
     let run = sdfc_with_stdin(&["check", "-"], Some(deep.as_bytes()));
     assert_eq!(run.code, 1);
     assert!(run.stderr.contains("nested deeper than 256"), "{}", run.stderr);
+    // The rest, each with the limit's value in the message.
+    let t = ".translate([1, 0, 0])".repeat(12);
+    let nodes = format!("scene {{ for i in 0..90000 {{ sphere(1){t} }} }}");
+    let cases: &[(&[&str], String, &str)] = &[
+        (&["check", "-"], "scene { for i in 0..400 { for j in 0..400 { sphere(1) } } }".into(), "100000"),
+        (&["check", "-"], nodes, "more than 1000000 shapes"),
+        (&["check", "-"], "fn f(x) = f(x)\nscene { f(1) }".into(), "deeper than 64"),
+        (&["check", "-"], "scene { menger(1, 65) }".into(), "from 0 to 64"),
+        (&["check", "-"], "render { samples: 1025 }\nscene { sphere(1) }".into(), "from 1 to 1024"),
+        (&["check", "-"], "render { max_steps: 100001 }\nscene { sphere(1) }".into(), "from 1 to 100000"),
+        (
+            &["-O0", "compile", "-"],
+            "scene { for i in 0..100000 { sphere(0.1).rotate([i, 2 * i, 3 * i]).translate([i, 0, 0]) } }".into(),
+            "over the limit of 16 MiB",
+        ),
+    ];
+    for (args, src, says) in cases {
+        let run = sdfc_with_stdin(args, Some(src.as_bytes()));
+        assert_eq!(run.code, 1, "{says}: {}", run.stderr);
+        assert!(run.stderr.contains(says), "{says}: {}", run.stderr);
+        assert!(run.stdout.is_empty(), "{says}: partial output");
+    }
+    let run = sdfc_with_stdin(&["render", "-", "-o", dir.join("s.png").to_str().unwrap(), "--samples", "1025"], Some(SPHERE.as_bytes()));
+    assert_eq!(run.code, 2);
+    assert!(run.stderr.contains("1 to 1024"), "{}", run.stderr);
 }

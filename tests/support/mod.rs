@@ -27,8 +27,18 @@ pub fn sdfc(args: &[&str]) -> Run {
 }
 
 pub fn sdfc_with_stdin(args: &[&str], stdin: Option<&[u8]>) -> Run {
+    sdfc_full(args, stdin, &[])
+}
+
+/// `sdfc` with extra environment variables.
+pub fn sdfc_env(args: &[&str], env: &[(&str, &str)]) -> Run {
+    sdfc_full(args, None, env)
+}
+
+fn sdfc_full(args: &[&str], stdin: Option<&[u8]>, env: &[(&str, &str)]) -> Run {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_sdfc"));
     cmd.args(args).env("NO_COLOR", "1").env_remove("CLICOLOR_FORCE");
+    cmd.envs(env.iter().copied());
     if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
         // Mesa warns on stderr without it.
         let dir = std::env::temp_dir().join("sdfc-test-xdg");

@@ -184,6 +184,13 @@ struct RenderArgs {
     /// Frames per second of an animation (`time` advances by 1/fps per frame).
     #[arg(long, default_value_t = 30.0)]
     fps: f64,
+    /// Over-relaxation factor of the tracer's steps, from 1 (off) to 1.9; a relaxed step that
+    /// overshoots falls back to the safe one.
+    #[arg(long, default_value_t = sdfc_ir::scene::DEFAULT_RELAXATION)]
+    relaxation: f64,
+    /// Do not march near misses again with half steps.
+    #[arg(long)]
+    no_refine: bool,
     #[command(flatten)]
     inputs: InputArgs,
 }
@@ -359,9 +366,17 @@ fn compile_wgsl(scene: &Scene) -> Result<(String, Duration, Duration), Failure> 
     let wgsl = sdfc_wgsl::emit_compute(scene);
     let t_emit = start.elapsed();
     let start = Instant::now();
-    match sdfc_wgsl::validate(&wgsl) {
-        Ok(_) => Ok((wgsl, t_emit, start.elapsed())),
-        Err(message) => Err(internal_error("naga rejected the WGSL that sdfc generated", &message, &wgsl)),
+    match sdfc_wgsl::check(wgsl) {
+        Ok((wgsl, _)) => Ok((wgsl, t_emit, start.elapsed())),
+        Err(e) => Err(compile_failure(e)),
+    }
+}
+
+/// A shader over the size limit is the scene's problem; one naga rejects is ours.
+fn compile_failure(e: sdfc_wgsl::CompileError) -> Failure {
+    match e {
+        sdfc_wgsl::CompileError::TooLarge { bytes } => Failure::user(format!("error: {}", sdfc_wgsl::CompileError::too_large_message(bytes))),
+        sdfc_wgsl::CompileError::Internal(e) => internal_error("naga rejected the shader that sdfc generated", &e.message, &e.wgsl),
     }
 }
 
@@ -463,7 +478,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
                             }
                             return output::write(&target_out, out.bytes()).map_err(Failure::user);
                         }
-                        Err(e) => return Err(internal_error("naga rejected the shader that sdfc generated", &e.message, &e.wgsl)),
+                        Err(e) => return Err(compile_failure(e)),
                     }
                 }
             };
@@ -501,10 +516,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
             }
             let mut out = String::new();
             if gpu {
-                let wgsl = match sdfc_wgsl::compile_points(&scene) {
-                    Ok(w) => w,
-                    Err(e) => return Err(internal_error("naga rejected the WGSL that sdfc generated", &e.message, &e.wgsl)),
-                };
+                let wgsl = sdfc_wgsl::compile_points(&scene).map_err(compile_failure)?;
                 let fail = |e: sdfc_render::RenderError| match e {
                     sdfc_render::RenderError::Pipeline(m) => internal_error("the GPU driver rejected the generated shader", &m, &wgsl),
                     other => Failure { code: exit::GPU, message: Some(format!("error: {other}")) },
@@ -570,6 +582,11 @@ fn render(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
     if let Some(s) = args.samples {
         r.samples = s;
     }
+    if !(1.0..=1.9).contains(&args.relaxation) {
+        return Err(Failure { code: exit::USAGE, message: Some(format!("--relaxation must be from 1 to 1.9, found {}", args.relaxation)) });
+    }
+    r.relaxation = args.relaxation;
+    r.refine = !args.no_refine;
     let (w, h) = (r.width, r.height);
     let max = sdfc_render::MAX_IMAGE_SIDE;
     if w == 0 || h == 0 || w > max || h > max {
@@ -606,6 +623,12 @@ fn render(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
         },
     };
     let t_adapter = t.elapsed();
+    // A test hook: `SDFC_SIMULATE_GPU_FAULT=pipeline|device-lost` makes the GPU fail for real
+    // (book, For contributors), so that tests see what users see.
+    let fault = std::env::var("SDFC_SIMULATE_GPU_FAULT").ok().and_then(|v| sdfc_render::SimulatedFault::parse(&v));
+    if let (Some(g), Some(f @ sdfc_render::SimulatedFault::Pipeline)) = (&gpu, fault) {
+        g.simulate_fault(f);
+    }
     let (tracer, t_pipeline) = match &gpu {
         Some(g) => {
             let (tr, d) = g.tracer(&wgsl, scene.params.len()).map_err(gpu_fail)?;
@@ -613,6 +636,9 @@ fn render(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
         }
         None => (None, Duration::ZERO),
     };
+    if let (Some(g), Some(f @ sdfc_render::SimulatedFault::DeviceLost)) = (&gpu, fault) {
+        g.simulate_fault(f);
+    }
     let adapter = match &gpu {
         Some(g) => g.describe(),
         None => format!("CPU ({} threads)", std::thread::available_parallelism().map_or(1, |n| n.get())),
@@ -712,7 +738,16 @@ fn watch(first: Session, args: RenderArgs) -> Result<(), Failure> {
     let (reporter, opt_level) = (first.reporter, first.opt_level);
     let mut watched: Vec<PathBuf> = vec![];
     let output = args.output.canonicalize().unwrap_or_else(|_| args.output.clone());
+    // The scene's own directory is watched before the first render; directories of imports
+    // are added once a render has read them.
+    let main_input = args.input.canonicalize().unwrap_or_else(|_| args.input.clone());
+    if let Some(dir) = main_input.parent()
+        && watcher.watch(dir, RecursiveMode::NonRecursive).is_ok()
+    {
+        watched.push(dir.to_path_buf());
+    }
     loop {
+        let started = std::time::SystemTime::now();
         let mut session = Session { files: Files::default(), reporter: Reporter { ..reporter }, opt_level };
         match render(&mut session, args.clone()) {
             Ok(()) => eprintln!("watch: rendered {}", args.output.display()),
@@ -734,9 +769,12 @@ fn watch(first: Session, args: RenderArgs) -> Result<(), Failure> {
                 watched.push(dir);
             }
         }
-        // Wait for a change to one of the inputs (not our own output), then let a burst of
-        // events from one save settle.
-        loop {
+        // A file saved after the render began but before its directory was watched sent no
+        // event: render again at once.
+        let missed = inputs.iter().any(|p| std::fs::metadata(p).and_then(|m| m.modified()).is_ok_and(|m| m > started));
+        // Otherwise wait for a change to one of the inputs (not our own output), then let a
+        // burst of events from one save settle.
+        while !missed {
             let paths = rx.recv().map_err(|_| Failure::user("the file watcher stopped"))?;
             let relevant = paths.iter().any(|p| {
                 let c = p.canonicalize().unwrap_or_else(|_| p.clone());

@@ -255,7 +255,23 @@ pub struct RenderSettings {
     pub background: [f64; 3],
     pub ao: bool,
     pub fog: f64,
+    /// Tracer settings that are not part of the language (the command line sets them): the
+    /// over-relaxation factor of sphere-tracing steps (1 turns it off) and whether near misses
+    /// are marched again with half steps.
+    pub relaxation: f64,
+    pub refine: bool,
 }
+
+/// The default over-relaxation factor: off. `bench tracer` (book, Performance chapter) measured
+/// 8% fewer steps at 1.2, but also lost hits where a folding operation makes the distance
+/// overestimate (polar and limited repetition), so it stays a `--relaxation` option.
+pub const DEFAULT_RELAXATION: f64 = 1.0;
+/// Steps closer than this many epsilons to a surface are not relaxed.
+pub const RELAX_MIN_DISTANCE_EPSILONS: f64 = 64.0;
+/// A ray that escapes within this many epsilons of a surface is marched again.
+pub const REFINE_DISTANCE_EPSILONS: f64 = 200.0;
+/// The most half steps that second march takes.
+pub const REFINE_STEPS: u32 = 32;
 
 impl Default for RenderSettings {
     fn default() -> Self {
@@ -270,6 +286,8 @@ impl Default for RenderSettings {
             background: bg,
             ao: true,
             fog: 0.0,
+            relaxation: DEFAULT_RELAXATION,
+            refine: true,
         }
     }
 }
@@ -302,6 +320,26 @@ pub struct Scene {
 impl Scene {
     pub fn node(&self, id: NodeId) -> &Node {
         &self.nodes[id.0 as usize]
+    }
+
+    /// Whether the scene's Lipschitz bound rests on one the user declared (`field`,
+    /// `.displace`). Only then does the tracer refine near misses: the compiler's own bounds
+    /// are safe, and folding operations (repetition) are traced as the contract's reference
+    /// tracer traces them.
+    pub fn declares_lipschitz(&self) -> bool {
+        let mut stack = vec![self.root];
+        let mut seen = vec![false; self.nodes.len()];
+        while let Some(id) = stack.pop() {
+            if std::mem::replace(&mut seen[id.0 as usize], true) {
+                continue;
+            }
+            let kind = &self.node(id).kind;
+            if matches!(kind, NodeKind::Field { .. } | NodeKind::Displace { .. }) {
+                return true;
+            }
+            stack.extend(kind.children());
+        }
+        false
     }
 
     /// Default values of the params, in order.

@@ -43,6 +43,8 @@ struct Tracer<'s> {
     max_steps: u32,
     max_distance: f64,
     eps: f64,
+    relaxation: f64,
+    refine: bool,
     background: V,
 }
 
@@ -71,18 +73,52 @@ impl Tracer<'_> {
                 return March { t: self.max_distance, steps: 0, hit: false };
             }
         }
-        let mut t = t0;
-        for i in 0..self.max_steps {
+        // Over-relaxed steps with the safe fallback, then the near-miss refinement: as in
+        // `sdfc_march` (shade.wgsl).
+        let (mut t, mut omega, mut prev_r, mut step) = (t0, self.relaxation, 0.0f64, 0.0f64);
+        let (mut best_r, mut best_t) = (f64::INFINITY, t0);
+        let mut i = 0;
+        let mut escaped = false;
+        while i < self.max_steps {
             let d = self.d(add(ro, mul(rd, t)));
+            let r = d.abs() / self.lipschitz;
+            if omega > 1.0 && step > 0.0 && (d < 0.0 || r + prev_r < step) {
+                t = t - step + prev_r;
+                omega = 1.0;
+                step = 0.0;
+                i += 1;
+                continue;
+            }
             if d < self.eps {
                 return March { t, steps: i + 1, hit: true };
             }
-            t += d / self.lipschitz;
+            if r < best_r {
+                (best_r, best_t) = (r, t - step);
+            }
+            step = r * if r > self.eps * sdfc_ir::scene::RELAX_MIN_DISTANCE_EPSILONS { omega } else { 1.0 };
+            prev_r = r;
+            t += step;
+            i += 1;
             if t > t1 {
-                return March { t: self.max_distance, steps: i + 1, hit: false };
+                escaped = true;
+                break;
             }
         }
-        March { t: self.max_distance, steps: self.max_steps, hit: false }
+        if self.refine && escaped && best_r < self.eps * sdfc_ir::scene::REFINE_DISTANCE_EPSILONS {
+            let mut tr = best_t;
+            for j in 0..sdfc_ir::scene::REFINE_STEPS {
+                let d = self.d(add(ro, mul(rd, tr)));
+                if d < self.eps {
+                    return March { t: tr, steps: i + j + 1, hit: true };
+                }
+                tr += (0.5 * d / self.lipschitz).max(0.5 * self.eps);
+                if tr > t1 || d / self.lipschitz > 4.0 * self.eps * sdfc_ir::scene::REFINE_DISTANCE_EPSILONS {
+                    return March { t: self.max_distance, steps: i + j + 1, hit: false };
+                }
+            }
+            return March { t: self.max_distance, steps: i + sdfc_ir::scene::REFINE_STEPS, hit: false };
+        }
+        March { t: self.max_distance, steps: i, hit: false }
     }
 
     fn normal(&self, p: V) -> V {
@@ -219,6 +255,8 @@ pub fn render(scene: &Scene, frame: &Frame) -> Vec<u32> {
         max_steps: r.max_steps,
         max_distance: r.max_distance,
         eps: r.epsilon,
+        relaxation: r.relaxation,
+        refine: r.refine && scene.declares_lipschitz(),
         background: r.background,
     };
     let c = &scene.camera;

@@ -46,6 +46,31 @@ pub struct Gpu {
     queue: wgpu::Queue,
     pub adapter: wgpu::AdapterInfo,
     pub limits: wgpu::Limits,
+    /// The first error wgpu reported outside an error scope, or the device's loss: wgpu's
+    /// default handler would panic, so the handler keeps the message and every read-back returns it.
+    fault: std::sync::Arc<std::sync::Mutex<Option<String>>>,
+    /// Set by [`Gpu::simulate_fault`] with `pipeline`: the next tracer gets a broken shader.
+    break_next_shader: std::cell::Cell<bool>,
+}
+
+/// A GPU fault that [`Gpu::simulate_fault`] can cause, so that tests see the real error paths.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SimulatedFault {
+    /// The device is destroyed, as when a driver resets or a GPU is unplugged.
+    DeviceLost,
+    /// The next tracer's shader is broken after naga validated it, as when a driver rejects it.
+    Pipeline,
+}
+
+impl SimulatedFault {
+    /// From `SDFC_SIMULATE_GPU_FAULT`'s value: `device-lost` or `pipeline`.
+    pub fn parse(s: &str) -> Option<SimulatedFault> {
+        match s {
+            "device-lost" => Some(SimulatedFault::DeviceLost),
+            "pipeline" => Some(SimulatedFault::Pipeline),
+            _ => None,
+        }
+    }
 }
 
 /// A compiled tracer, ready to dispatch.
@@ -129,7 +154,42 @@ impl Gpu {
             ..Default::default()
         }))
         .map_err(|e| RenderError::Device(format!("the adapter refused a device: {e}")))?;
-        Ok(Gpu { device, queue, adapter: adapter.get_info(), limits })
+        let fault = std::sync::Arc::new(std::sync::Mutex::new(None::<String>));
+        // One line: wgpu's messages span several ("Caused by: ...").
+        let keep = |fault: &std::sync::Arc<std::sync::Mutex<Option<String>>>, m: String| {
+            let line = m.split_whitespace().collect::<Vec<_>>().join(" ");
+            let mut f = fault.lock().unwrap_or_else(|p| p.into_inner());
+            f.get_or_insert(line);
+        };
+        let f = fault.clone();
+        device.on_uncaptured_error(std::sync::Arc::new(move |e: wgpu::Error| keep(&f, format!("the GPU reported an error: {e}"))));
+        let f = fault.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            let why = if message.trim().is_empty() { String::new() } else { format!(": {message}") };
+            keep(&f, format!("the GPU device was lost ({reason:?}){why}"))
+        });
+        Ok(Gpu { device, queue, adapter: adapter.get_info(), limits, fault, break_next_shader: std::cell::Cell::new(false) })
+    }
+
+    /// Causes a GPU fault on purpose (`SDFC_SIMULATE_GPU_FAULT`), for the tests of what users
+    /// see when a GPU fails.
+    pub fn simulate_fault(&self, fault: SimulatedFault) {
+        match fault {
+            SimulatedFault::DeviceLost => {
+                self.device.destroy();
+                // Lets the device-lost callback run.
+                let _ = self.device.poll(wgpu::PollType::wait_indefinitely());
+            }
+            SimulatedFault::Pipeline => self.break_next_shader.set(true),
+        }
+    }
+
+    /// The recorded fault, if any, as an error.
+    fn check_fault(&self) -> Result<(), RenderError> {
+        match self.fault.lock().unwrap_or_else(|p| p.into_inner()).clone() {
+            Some(m) => Err(RenderError::Device(m)),
+            None => Ok(()),
+        }
     }
 
     /// One line naming the adapter, e.g. for `--stats`.
@@ -140,7 +200,9 @@ impl Gpu {
     /// Builds the pipeline of a compute tracer emitted by `sdfc-wgsl`.
     pub fn tracer(&self, wgsl: &str, param_count: usize) -> Result<(Tracer, Duration), RenderError> {
         let start = Instant::now();
+        self.check_fault()?;
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let wgsl = if self.break_next_shader.replace(false) { format!("{wgsl}\nfn sdfc_broken() -> f32 {{ return sdfc_missing; }}\n") } else { wgsl.to_string() };
         let module = self.device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("sdfc tracer"),
             source: wgpu::ShaderSource::Wgsl(wgsl.into()),
@@ -194,6 +256,7 @@ impl Gpu {
                 frame.width, frame.height
             )));
         }
+        self.check_fault()?;
         let mut timings = Timings::default();
         let tile_bytes = (TILE * TILE * 4) as u64;
         let uniform_size = (std::mem::size_of::<FrameHeader>() + tracer.param_vec4s * 16) as u64;
@@ -359,6 +422,7 @@ impl Gpu {
     /// Waits for the submitted work, then copies the first `len` bytes of a `MAP_READ` buffer out
     /// as words and unmaps it.
     fn read_back(&self, buffer: &wgpu::Buffer, len: u64) -> Result<Vec<u32>, RenderError> {
+        self.check_fault()?;
         let slice = buffer.slice(0..len);
         let (tx, rx) = std::sync::mpsc::channel();
         slice.map_async(wgpu::MapMode::Read, move |r| {
@@ -368,8 +432,12 @@ impl Gpu {
         match rx.recv() {
             Ok(Ok(())) => {}
             Ok(Err(e)) => return Err(RenderError::Device(format!("reading results back from the GPU failed: {e}"))),
-            Err(_) => return Err(RenderError::Device("the GPU device was lost".into())),
+            Err(_) => {
+                self.check_fault()?;
+                return Err(RenderError::Device("the GPU device was lost".into()));
+            }
         }
+        self.check_fault()?;
         let words = {
             let view = slice.get_mapped_range().map_err(|e| RenderError::Device(format!("reading results back from the GPU failed: {e}")))?;
             bytemuck::cast_slice::<u8, u32>(&view).to_vec()

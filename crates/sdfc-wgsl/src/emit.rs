@@ -413,10 +413,21 @@ fn transform_code(t: &Transform, b: &mut Body, used: &mut BTreeSet<&'static str>
     }
 }
 
+thread_local! {
+    /// Set while `emit_compute_counting` runs: every primitive and field evaluation then counts
+    /// itself in `sdfc_prim_evals`.
+    static COUNTING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// `d`, counted as one primitive evaluation when emitting the counting tracer.
+fn counted(d: String) -> String {
+    if COUNTING.get() { format!("sdfc_counted({d})") } else { d }
+}
+
 fn prim_code(prim: &Prim, b: &mut Body, used: &mut BTreeSet<&'static str>, pt: &str) -> String {
     let (name, args) = prim_args(prim, b, used, pt);
     used.insert(name);
-    format!("{name}({args})")
+    counted(format!("{name}({args})"))
 }
 
 /// The helper and its arguments for a primitive evaluated at the point `pt`.
@@ -504,7 +515,7 @@ fn emit_distance_fn(scene: &Scene, id: NodeId, node: &Node, used: &mut BTreeSet<
     let ret = match &node.kind {
         NodeKind::Empty => "SDFC_FAR".to_string(),
         NodeKind::Prim(prim) => prim_code(prim, &mut b, used, "p"),
-        NodeKind::Field { expr, .. } => b.expr(*expr, used),
+        NodeKind::Field { expr, .. } => counted(b.expr(*expr, used)),
         NodeKind::Round { radius, child } => {
             let r = b.expr(*radius, used);
             format!("{} - {r}", child_distance(scene, *child, "p", &mut b, used))
@@ -614,6 +625,11 @@ fn emit_scene_settings(scene: &Scene, out: &mut String) {
     let _ = writeln!(out, "const SDFC_BACKGROUND: vec3<f32> = {};", vec3_lit(r.background));
     let _ = writeln!(out, "const SDFC_AO: bool = {};", r.ao);
     let _ = writeln!(out, "const SDFC_FOG: f32 = {};", lit(r.fog));
+    let _ = writeln!(out, "const SDFC_RELAXATION: f32 = {};", lit(r.relaxation));
+    let _ = writeln!(out, "const SDFC_RELAX_MIN_DISTANCE: f32 = {};", lit(r.epsilon * sdfc_ir::scene::RELAX_MIN_DISTANCE_EPSILONS));
+    let _ = writeln!(out, "const SDFC_REFINE: bool = {};", r.refine && scene.declares_lipschitz());
+    let _ = writeln!(out, "const SDFC_REFINE_DISTANCE: f32 = {};", lit(r.epsilon * sdfc_ir::scene::REFINE_DISTANCE_EPSILONS));
+    let _ = writeln!(out, "const SDFC_REFINE_STEPS: u32 = {}u;", sdfc_ir::scene::REFINE_STEPS);
     let _ = writeln!(out, "const SDFC_SAMPLES: u32 = {}u;", r.samples);
     let _ = writeln!(out, "const SDFC_IMAGE_SIZE: vec2<u32> = vec2<u32>({}u, {}u);", r.width, r.height);
     let _ = writeln!(out, "const SDFC_CAMERA_POSITION: vec3<f32> = {};", vec3_lit(c.position));
@@ -672,6 +688,16 @@ pub fn emit_compute(scene: &Scene) -> String {
     let _ = writeln!(out, "const SDFC_PARAM_VEC4S: u32 = {}u;\n", param_vec4s(scene));
     let _ = writeln!(out, "fn sdfc_frame_inputs() -> SdfcInputs {{\n    return {};\n}}\n", inputs_from_uniform(scene, "sdfc_frame"));
     out.push_str(COMPUTE_WGSL);
+    out
+}
+
+/// The compute tracer with every primitive and field evaluation counted, for the benchmark:
+/// `Frame::aov` 7 then gives the evaluations of each pixel's centre ray while marching.
+pub fn emit_compute_counting(scene: &Scene) -> String {
+    COUNTING.set(true);
+    let mut out = emit_compute(scene);
+    COUNTING.set(false);
+    out.push_str("\nfn sdfc_counted(d: f32) -> f32 {\n    sdfc_prim_evals = sdfc_prim_evals + 1u;\n    return d;\n}\n");
     out
 }
 

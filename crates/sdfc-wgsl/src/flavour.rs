@@ -6,7 +6,7 @@
 //! byte-for-byte a function of the scene and the options (no timestamps, no hash-map order).
 
 use crate::emit::{self, ABI_VERSION, emit_library, param_vec4s};
-use crate::{InternalError, validate};
+use crate::{CompileError, InternalError};
 use sdfc_ir::Scene;
 use std::fmt::Write as _;
 
@@ -180,10 +180,9 @@ fn shadertoy_params(scene: &Scene) -> String {
 
 /// Compiles a scene in a flavour and target. The WGSL is validated by naga before anything is
 /// translated or returned; a rejection is an internal error.
-pub fn compile(scene: &Scene, opts: &Options) -> Result<Output, InternalError> {
-    let wgsl = apply_prefix(&wgsl_module(scene, opts.flavour), &opts.prefix);
-    let module = validate(&wgsl).map_err(|message| InternalError { message, wgsl: wgsl.clone() })?;
-    let fail = |message: String| InternalError { message, wgsl: wgsl.clone() };
+pub fn compile(scene: &Scene, opts: &Options) -> Result<Output, CompileError> {
+    let (wgsl, module) = crate::check(apply_prefix(&wgsl_module(scene, opts.flavour), &opts.prefix))?;
+    let fail = |message: String| CompileError::Internal(InternalError { message, wgsl: wgsl.clone() });
     if opts.flavour == Flavour::Shadertoy {
         let glsl = crate::targets::to_glsl(&module, naga::ShaderStage::Fragment, "main").map_err(fail)?;
         return Ok(Output::Text(header(opts, "//") + &crate::targets::shadertoy_from_glsl(&glsl)));

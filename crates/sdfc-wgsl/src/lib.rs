@@ -8,7 +8,7 @@ pub mod emit;
 pub mod flavour;
 pub mod targets;
 
-pub use emit::{ABI_VERSION, emit_compute, emit_library, emit_points, scene_facts};
+pub use emit::{ABI_VERSION, emit_compute, emit_compute_counting, emit_library, emit_points, scene_facts};
 pub use flavour::{Flavour, Options, Output, Target, compile};
 
 /// naga rejected WGSL that the emitter wrote.
@@ -16,6 +16,41 @@ pub use flavour::{Flavour, Options, Output, Target, compile};
 pub struct InternalError {
     pub message: String,
     pub wgsl: String,
+}
+
+/// Largest shader sdfc emits. Past it, naga and GPU drivers take minutes to compile, so a scene
+/// that needs more is refused as a limit (of the scene, not a bug).
+pub const MAX_SHADER_BYTES: usize = 16 << 20;
+
+/// Why a scene has no shader.
+#[derive(Debug, Clone)]
+pub enum CompileError {
+    /// The emitted WGSL is over [`MAX_SHADER_BYTES`].
+    TooLarge { bytes: usize },
+    /// naga rejected the emitted WGSL: a bug of this compiler.
+    Internal(InternalError),
+}
+
+impl CompileError {
+    /// The message for the user, for [`CompileError::TooLarge`].
+    pub fn too_large_message(bytes: usize) -> String {
+        format!(
+            "the generated shader is {:.1} MiB, over the limit of {} MiB; use -O2, fewer shapes, or `.repeat` instead of `for` loops",
+            bytes as f64 / (1 << 20) as f64,
+            MAX_SHADER_BYTES >> 20
+        )
+    }
+}
+
+/// Refuses WGSL over [`MAX_SHADER_BYTES`], then validates it with naga.
+pub fn check(wgsl: String) -> Result<(String, naga::Module), CompileError> {
+    if wgsl.len() > MAX_SHADER_BYTES {
+        return Err(CompileError::TooLarge { bytes: wgsl.len() });
+    }
+    match validate(&wgsl) {
+        Ok(module) => Ok((wgsl, module)),
+        Err(message) => Err(CompileError::Internal(InternalError { message, wgsl })),
+    }
 }
 
 /// Parses and validates WGSL with naga, as wgpu would.
@@ -28,19 +63,11 @@ pub fn validate(wgsl: &str) -> Result<naga::Module, String> {
 }
 
 /// The compute tracer of a scene, validated.
-pub fn compile_compute(scene: &sdfc_ir::Scene) -> Result<String, InternalError> {
-    let wgsl = emit_compute(scene);
-    match validate(&wgsl) {
-        Ok(_) => Ok(wgsl),
-        Err(message) => Err(InternalError { message, wgsl }),
-    }
+pub fn compile_compute(scene: &sdfc_ir::Scene) -> Result<String, CompileError> {
+    check(emit_compute(scene)).map(|(wgsl, _)| wgsl)
 }
 
 /// The point-evaluation shader of a scene, validated.
-pub fn compile_points(scene: &sdfc_ir::Scene) -> Result<String, InternalError> {
-    let wgsl = emit_points(scene);
-    match validate(&wgsl) {
-        Ok(_) => Ok(wgsl),
-        Err(message) => Err(InternalError { message, wgsl }),
-    }
+pub fn compile_points(scene: &sdfc_ir::Scene) -> Result<String, CompileError> {
+    check(emit_points(scene)).map(|(wgsl, _)| wgsl)
 }

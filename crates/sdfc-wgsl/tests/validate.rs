@@ -15,8 +15,7 @@ fn conformance_scenes_pass_naga() {
         let src = std::fs::read_to_string(&path).unwrap();
         let scene = elaborate(FileId(0), &src, &mut NoImports).scene.unwrap_or_else(|| panic!("{path:?} does not compile"));
         if let Err(e) = sdfc_wgsl::compile_compute(&scene) {
-            std::fs::write("/tmp/bad.wgsl", &e.wgsl).unwrap();
-            panic!("{path:?}: {}", e.message);
+            panic!("{path:?}: {e:?}");
         }
         n += 1;
     }

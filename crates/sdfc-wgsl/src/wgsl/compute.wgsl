@@ -23,6 +23,10 @@ const SDFC_AOV_STEPS: u32 = 4u;
 const SDFC_AOV_MATERIAL: u32 = 5u;
 // The raw number of tracer steps of the pixel's centre ray, for statistics.
 const SDFC_AOV_STEP_COUNT: u32 = 6u;
+// Primitive evaluations while marching the centre ray; non-zero only in the counting tracer
+// (`emit_compute_counting`), which increments this counter.
+const SDFC_AOV_PRIM_EVALS: u32 = 7u;
+var<private> sdfc_prim_evals: u32;
 
 fn sdfc_heat(x: f32) -> vec3<f32> {
     let t = clamp(x, 0.0, 1.0);
@@ -49,9 +53,12 @@ fn sdfc_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (aov != SDFC_AOV_COLOR) {
         // Geometric outputs take one sample at the pixel centre.
         let rd = sdfc_camera_ray(centre, size);
+        sdfc_prim_evals = 0u;
         let m = sdfc_march(ro, rd, inp);
         var out = 0u;
-        if (aov == SDFC_AOV_MASK) {
+        if (aov == SDFC_AOV_PRIM_EVALS) {
+            out = sdfc_prim_evals;
+        } else if (aov == SDFC_AOV_MASK) {
             out = select(0u, 0xffffffffu, m.hit);
         } else if (aov == SDFC_AOV_DEPTH) {
             out = u32(clamp(m.t / SDFC_MAX_DISTANCE, 0.0, 1.0) * 65535.0 + 0.5);

@@ -7,6 +7,14 @@ struct SdfcMarch {
 
 // The ray is clipped to the scene's bounds, then marched with steps divided by the scene's
 // Lipschitz bound; a hit is an absolute distance below the render block's epsilon.
+// Steps are over-relaxed by SDFC_RELAXATION (Keinert et al. 2014): when a relaxed step leaves
+// the previous point's empty sphere, the tracer goes back to the safe step and stops relaxing,
+// so it never steps through a surface it would not have stepped through unrelaxed. Steps within
+// SDFC_RELAX_MIN_DISTANCE of a surface are not relaxed, so that rays grazing a silhouette are
+// sampled as densely as by the plain tracer.
+// A ray that leaves the bounds without a hit but came within SDFC_REFINE_DISTANCE of a surface is marched
+// again from its closest point with half steps: that finds thin parts a step that trusted an
+// underestimated Lipschitz bound jumped over.
 fn sdfc_march(ro: vec3<f32>, rd: vec3<f32>, inp: SdfcInputs) -> SdfcMarch {
     var t0 = 0.0;
     var t1 = SDFC_MAX_DISTANCE;
@@ -23,17 +31,55 @@ fn sdfc_march(ro: vec3<f32>, rd: vec3<f32>, inp: SdfcInputs) -> SdfcMarch {
         }
     }
     var t = t0;
-    for (var i = 0u; i < SDFC_MAX_STEPS; i = i + 1u) {
+    var omega = SDFC_RELAXATION;
+    var prev_r = 0.0;
+    var step = 0.0;
+    var best_r = 3.4e38;
+    var best_t = t0;
+    var i = 0u;
+    var escaped = false;
+    for (; i < SDFC_MAX_STEPS; i = i + 1u) {
         let d = sdfc_distance(ro + rd * t, inp);
+        let r = abs(d) / SDFC_LIPSCHITZ;
+        if (omega > 1.0 && step > 0.0 && (d < 0.0 || r + prev_r < step)) {
+            t = t - step + prev_r;
+            omega = 1.0;
+            step = 0.0;
+            continue;
+        }
         if (d < SDFC_EPSILON) {
             return SdfcMarch(t, i + 1u, true);
         }
-        t = t + d / SDFC_LIPSCHITZ;
+        // The refinement starts one sample before the closest one: a skipped thin part lies
+        // between the two.
+        if (r < best_r) {
+            best_r = r;
+            best_t = t - step;
+        }
+        step = r * select(1.0, omega, r > SDFC_RELAX_MIN_DISTANCE);
+        prev_r = r;
+        t = t + step;
         if (t > t1) {
-            return SdfcMarch(SDFC_MAX_DISTANCE, i + 1u, false);
+            i = i + 1u;
+            escaped = true;
+            break;
         }
     }
-    return SdfcMarch(SDFC_MAX_DISTANCE, SDFC_MAX_STEPS, false);
+    if (SDFC_REFINE && escaped && best_r < SDFC_REFINE_DISTANCE) {
+        var tr = best_t;
+        for (var j = 0u; j < SDFC_REFINE_STEPS; j = j + 1u) {
+            let d = sdfc_distance(ro + rd * tr, inp);
+            if (d < SDFC_EPSILON) {
+                return SdfcMarch(tr, i + j + 1u, true);
+            }
+            tr = tr + max(0.5 * d / SDFC_LIPSCHITZ, 0.5 * SDFC_EPSILON);
+            if (tr > t1 || d / SDFC_LIPSCHITZ > 4.0 * SDFC_REFINE_DISTANCE) {
+                return SdfcMarch(SDFC_MAX_DISTANCE, i + j + 1u, false);
+            }
+        }
+        return SdfcMarch(SDFC_MAX_DISTANCE, i + SDFC_REFINE_STEPS, false);
+    }
+    return SdfcMarch(SDFC_MAX_DISTANCE, i, false);
 }
 
 // Normal from four evaluations on a tetrahedron.
