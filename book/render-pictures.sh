@@ -1,14 +1,21 @@
 #!/usr/bin/env bash
-# Regenerates every picture of the README gallery (examples/gallery/) from examples/*.sdf, with
-# the release build of sdfc. Run from anywhere: book/render-pictures.sh [WIDTH HEIGHT]
+# Regenerates every picture: the README gallery (examples/gallery/, from examples/*.sdf) and the
+# book's reference pictures (book/src/reference/pictures/, from book/src/reference/scenes/*.sdf,
+# each at the size its own render block gives), with the release build of sdfc.
+# Run from anywhere: book/render-pictures.sh [GALLERY_WIDTH GALLERY_HEIGHT]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 w=${1:-480}
 h=${2:-270}
 cargo build --release -q -p sdfc-cli
-mkdir -p examples/gallery
+mkdir -p examples/gallery book/src/reference/pictures
 for scene in examples/*.sdf; do
     name=$(basename "$scene" .sdf)
-    echo "rendering $name"
+    echo "rendering examples/$name"
     target/release/sdfc render "$scene" -o "examples/gallery/$name.png" --width "$w" --height "$h"
+done
+for scene in book/src/reference/scenes/*.sdf; do
+    name=$(basename "$scene" .sdf)
+    echo "rendering reference/$name"
+    target/release/sdfc render "$scene" -o "book/src/reference/pictures/$name.png"
 done

@@ -24,6 +24,7 @@ fn grid(n: usize) -> String {
     let (a, b, c) = match n {
         10 => (10, 1, 1),
         100 => (10, 10, 1),
+        10000 => (25, 20, 20),
         _ => (a, a, n / (a * a)),
     };
     format!(
@@ -85,7 +86,7 @@ fn tracer_table(size: u32, filter: &str) {
             scene.render.relaxation = relaxation;
             scene.render.refine = refine;
             let wgsl = sdfc_wgsl::emit_compute(&scene);
-            let (tracer, _) = gpu.tracer(&wgsl, scene.params.len()).unwrap();
+            let (tracer, _) = gpu.tracer(&wgsl, scene.params.len(), &sdfc_wgsl::emit::cull_data(&scene)).unwrap();
             let mut frame = sdfc_render::Frame { width: size, height: size, time: 0.0, aov: 6, samples: 1, params: scene.default_params().iter().map(|&p| p as f32).collect() };
             let (steps, _) = gpu.render(&tracer, &frame).unwrap();
             frame.aov = 1;
@@ -125,13 +126,17 @@ fn main() {
     let filter = std::env::args().nth(2).unwrap_or_default();
     let gpu = sdfc_render::Gpu::new(&Default::default()).expect("a GPU adapter (or lavapipe)");
     println!("Adapter: {}; image {size}x{size}, 1 sample.\n", gpu.describe());
-    println!("| scene | level | sdfc ms | naga ms | WGSL KiB | pipeline ms | render ms | mean steps/px | prim evals/px |");
+    println!("| scene | level | sdfc ms | naga ms | WGSL KiB | pipeline + first frame ms | render ms | mean steps/px | prim evals/px |");
     println!("|---|---|---:|---:|---:|---:|---:|---:|---:|");
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
     let mut scenes: Vec<(String, String)> = vec![];
     for n in [10, 100, 1000, 10000] {
         scenes.push((format!("grid {n}"), grid(n)));
     }
+    scenes.push((
+        "grid 1000, hand-written .repeat".into(),
+        "camera { position: [14, 11, 16], target: [0, 0, 0], fov: 45 }\nscene { sphere(0.3).repeat(1, count: 10) }".into(),
+    ));
     for n in [10, 100, 1000, 10000] {
         scenes.push((format!("scattered {n}"), scattered(n)));
     }
@@ -152,10 +157,11 @@ fn main() {
             let params: Vec<f32> = scene.default_params().iter().map(|&p| p as f32).collect();
             let mut frame = sdfc_render::Frame { width: size, height: size, time: 0.0, aov: 0, samples: 1, params };
             let prims = scene.nodes.iter().filter(|n| matches!(n.kind, sdfc_ir::NodeKind::Prim(_))).count();
-            // The -O0 tracer of 10 000 shapes takes minutes to build and to run on lavapipe;
-            // its numbers come from the CPU backend (which traces the same -O0 distance) and
-            // from the rule that -O0 evaluates every primitive at every step.
-            if level == OptLevel::O0 && prims >= 10_000 {
+            // The -O0 tracer of 10 000 shapes takes minutes to build on lavapipe: its steps come
+            // from the CPU backend, which traces the same -O0 distance, and its primitive
+            // evaluations from the rule that -O0 evaluates every primitive at every step (the
+            // counting build confirms the rule on every smaller row).
+            if level == OptLevel::O0 && prims >= 5_000 {
                 let t = Instant::now();
                 frame.aov = 6;
                 let steps = sdfc_render::cpu::render(&scene, &frame);
@@ -170,14 +176,17 @@ fn main() {
                 );
                 continue;
             }
-            let (tracer, t_pipe) = gpu.tracer(&wgsl, scene.params.len()).unwrap();
+            let (tracer, t_pipe) = gpu.tracer(&wgsl, scene.params.len(), &sdfc_wgsl::emit::cull_data(&scene)).unwrap();
+            // lavapipe compiles the shader at its first dispatch: time the second frame.
+            let (_, first) = gpu.render(&tracer, &frame).unwrap();
+            let t_pipe = t_pipe + first.render;
             let (_, timings) = gpu.render(&tracer, &frame).unwrap();
             frame.aov = 6;
             let (steps, _) = gpu.render(&tracer, &frame).unwrap();
             let mean = steps.iter().map(|&s| s as f64).sum::<f64>() / steps.len() as f64;
             drop(tracer);
             // Primitive evaluations, from the counting build of the same tracer.
-            let (counting, _) = gpu.tracer(&sdfc_wgsl::emit_compute_counting(&scene), scene.params.len()).unwrap();
+            let (counting, _) = gpu.tracer(&sdfc_wgsl::emit_compute_counting(&scene), scene.params.len(), &sdfc_wgsl::emit::cull_data(&scene)).unwrap();
             frame.aov = 7;
             let (evals, _) = gpu.render(&counting, &frame).unwrap();
             let evals = evals.iter().map(|&s| s as f64).sum::<f64>() / evals.len() as f64;

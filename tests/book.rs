@@ -17,6 +17,8 @@ fn book_code_blocks_compile_or_fail_as_stated() {
     }
     assert!(pages.len() >= 6);
     let mut blocks = 0;
+    let mut pictures = 0;
+    let mut included = std::collections::BTreeSet::new();
     for page in pages {
         let text = std::fs::read_to_string(src.join(&page)).unwrap();
         let mut rest = text.as_str();
@@ -27,7 +29,24 @@ fn book_code_blocks_compile_or_fail_as_stated() {
             let code = &body_start[1..end];
             rest = &body_start[end + 4..];
             blocks += 1;
-            let run = sdfc_with_stdin(&["check", "--diagnostic-format", "short", "-"], Some(code.as_bytes()));
+            // `{{#include scenes/x.sdf}}` (mdbook's include): the scene file itself is checked, so
+            // that its imports resolve next to it, and its picture must follow the block.
+            let run = if let Some(inc) = code.trim().strip_prefix("{{#include ").and_then(|c| c.strip_suffix("}}")) {
+                let dir = src.join(&page).parent().unwrap().to_path_buf();
+                let file = dir.join(inc);
+                assert!(file.exists(), "{page}: includes a missing {inc}");
+                included.insert(file.canonicalize().unwrap());
+                let name = std::path::Path::new(inc).file_stem().unwrap().to_str().unwrap().to_string();
+                let picture = format!("pictures/{name}.png");
+                assert!(rest.trim_start().starts_with(&format!("![{name}]({picture})")), "{page}: {inc} is not followed by its picture");
+                let png = dir.join(&picture);
+                let img = image::open(&png).unwrap_or_else(|e| panic!("{page}: {}: {e} (run book/render-pictures.sh)", png.display()));
+                assert!(img.width() <= 480 && img.height() <= 320, "{page}: {picture} is not small");
+                pictures += 1;
+                sdfc(&["check", "--diagnostic-format", "short", file.to_str().unwrap()])
+            } else {
+                sdfc_with_stdin(&["check", "--diagnostic-format", "short", "-"], Some(code.as_bytes()))
+            };
             match tag.trim() {
                 "" => assert_eq!(run.code, 0, "{page}: a block that should compile:\n{code}\n{}", run.stderr),
                 ",fails" => {
@@ -45,4 +64,13 @@ fn book_code_blocks_compile_or_fail_as_stated() {
         }
     }
     assert!(blocks >= 8, "only {blocks} sdf blocks in the book");
+    // Every reference scene is on a page, with its picture.
+    let scenes = src.join("reference/scenes");
+    for e in std::fs::read_dir(&scenes).unwrap() {
+        let path = e.unwrap().path();
+        if path.extension().is_some_and(|x| x == "sdf") {
+            assert!(included.contains(&path.canonicalize().unwrap()), "{} is on no page", path.display());
+        }
+    }
+    assert!(pictures >= 50, "only {pictures} reference pictures");
 }

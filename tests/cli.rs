@@ -344,6 +344,44 @@ fn refinement_recovers_thin_parts_and_relaxation_keeps_silhouettes() {
     assert!(bad.stderr.contains("--relaxation must be from 1 to 1.9"), "{}", bad.stderr);
 }
 
+/// A scattered set of 400 shapes is culled at -O2 (`opt/cull.rs`): the GPU tracer reads the
+/// grid and the shapes' records from a storage buffer. Its silhouettes match -O0's and the CPU
+/// backend's, and the shaded images agree with -O0's within a per-channel tolerance.
+#[test]
+fn culled_unions_render_like_the_plain_union() {
+    let dir = scratch("cli-culled");
+    let scene = dir.join("scattered.sdf");
+    let mut src = String::from("camera { position: [9, 7, 11], target: [0, 0, 0], fov: 45 }\nmaterial red { color: #c03020 }\nscene {\n    plane([0, 1, 0], -4)\n");
+    for i in 0..400 {
+        let f = |a: f64| (i as f64 * a).fract() * 8.0 - 4.0;
+        let shape = ["sphere(0.3)", "box([0.5, 0.3, 0.4], radius: 0.05)", "torus(0.3, 0.08)", "capsule(0.12, 0.4)", "cylinder(0.2, 0.5)"][i % 5];
+        let mat = if i % 3 == 0 { ".material(red)" } else { "" };
+        src += &format!("    {shape}.rotate([{}, {}, 0]).translate([{:.3}, {:.3}, {:.3}]){mat}\n", i * 37 % 360, i * 53 % 360, f(0.1234), f(0.3571), f(0.7719));
+    }
+    src += "}\n";
+    std::fs::write(&scene, &src).unwrap();
+    let ir = sdfc(&["compile", scene.to_str().unwrap(), "--emit", "ir-opt"]);
+    assert!(ir.stdout.contains("culled union"), "not culled:\n{}", ir.stdout);
+    let render = |name: &str, args: &[&str]| {
+        let out = dir.join(format!("{name}.png"));
+        let mut a = vec!["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--width", "200", "--height", "150"];
+        a.extend_from_slice(args);
+        let run = sdfc(&a);
+        assert_eq!(run.code, 0, "{name}: {}", run.stderr);
+        out
+    };
+    let o0 = render("mask-o0", &["-O0", "--aov", "mask", "--backend", "gpu"]);
+    let o2 = render("mask-o2", &["--aov", "mask", "--backend", "gpu"]);
+    let cpu = render("mask-cpu", &["--aov", "mask", "--backend", "cpu"]);
+    compare_masks(&o0, &o2).unwrap();
+    compare_masks(&o0, &cpu).unwrap();
+    let (a, b) = (image::open(render("o0", &["-O0", "--backend", "gpu"])).unwrap().to_rgb8(), image::open(render("o2", &["--backend", "gpu"])).unwrap().to_rgb8());
+    let off = a.pixels().zip(b.pixels()).filter(|(x, y)| (0..3).any(|c| (x.0[c] as i32 - y.0[c] as i32).abs() > 12)).count();
+    assert!(off * 100 <= 200 * 150, "{off} pixels differ between -O0 and -O2");
+    // Materials come through the records: red shapes are there.
+    assert!(b.pixels().any(|p| p.0[0] as i32 > 2 * p.0[1] as i32 + 40), "no red in the culled image");
+}
+
 /// GPU faults, caused for real through the `SDFC_SIMULATE_GPU_FAULT` hook: a lost device is
 /// one error line and exit code 3; a shader the driver rejects is an internal error (exit 4)
 /// with the WGSL saved. Neither leaves a PNG behind.
@@ -380,13 +418,23 @@ fn watch_rerenders_on_save_and_survives_errors() {
     let out = dir.join("out.png");
     std::fs::write(&lib, "let r = 0.8").unwrap();
     std::fs::write(&scene, "import \"lib.sdf\"\nscene { sphere(r).color(#ff0000) }").unwrap();
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_sdfc"))
+    /// Stops the watcher however the test ends.
+    struct Watcher(std::process::Child);
+    impl Drop for Watcher {
+        fn drop(&mut self) {
+            let _ = self.0.kill();
+            let _ = self.0.wait();
+        }
+    }
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_sdfc"))
         .args(["watch", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--width", "32", "--height", "32"])
         .env("XDG_RUNTIME_DIR", std::env::temp_dir())
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
+    let mut guard = Watcher(child);
+    let child = &mut guard.0;
     let wait_for = |pred: &dyn Fn() -> bool| {
         let start = Instant::now();
         while !pred() {
@@ -409,8 +457,6 @@ fn watch_rerenders_on_save_and_survives_errors() {
     std::thread::sleep(Duration::from_millis(800));
     assert!(child.try_wait().unwrap().is_none(), "watch exited on an error");
     assert_eq!(std::fs::read(&out).unwrap(), before);
-    child.kill().unwrap();
-    child.wait().unwrap();
 }
 
 /// Without a Vulkan driver: `--backend gpu` fails with exit code 3 and says how to get lavapipe;

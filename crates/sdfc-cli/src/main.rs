@@ -631,7 +631,7 @@ fn render(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
     }
     let (tracer, t_pipeline) = match &gpu {
         Some(g) => {
-            let (tr, d) = g.tracer(&wgsl, scene.params.len()).map_err(gpu_fail)?;
+            let (tr, d) = g.tracer(&wgsl, scene.params.len(), &sdfc_wgsl::emit::cull_data(&scene)).map_err(gpu_fail)?;
             (Some(tr), d)
         }
         None => (None, Duration::ZERO),

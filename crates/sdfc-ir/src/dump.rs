@@ -82,6 +82,13 @@ fn node_text(scene: &Scene, kind: &NodeKind) -> String {
             };
             format!("{}{b} {{ {} }}", format!("{op:?}").to_lowercase(), ids(children))
         }
+        NodeKind::Culled { children, grid } => format!(
+            "culled union {:?} cells, margin {}, {} listed {{ {} }}",
+            grid.dims,
+            grid.margin,
+            grid.items.len(),
+            ids(children)
+        ),
         NodeKind::Transform { transform, child } => {
             let t = match transform {
                 Transform::Translate(v) => format!("translate {}", v3(scene, v)),

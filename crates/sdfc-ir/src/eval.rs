@@ -51,6 +51,13 @@ impl<'s> Evaluator<'s> {
                 }
                 d
             }
+            NodeKind::Culled { children, grid } => match grid.locate(p) {
+                Err(d) => d,
+                Ok((cell, stand_in)) => {
+                    let listed = &grid.items[grid.starts[cell] as usize..grid.starts[cell + 1] as usize];
+                    listed.iter().fold(stand_in, |d, &i| d.min(self.node(children[i as usize], p)))
+                }
+            },
             NodeKind::Transform { transform, child } => {
                 let (q, scale) = self.transform_point(transform, p);
                 scale * self.node(*child, q) + self.elongate_correction(transform, p)
@@ -78,6 +85,21 @@ impl<'s> Evaluator<'s> {
                     d = self.combine(*op, blend, d, dc, p);
                     if pick_child && *op != CombineOp::Difference {
                         m = mc;
+                    }
+                }
+                (d, m)
+            }
+            NodeKind::Culled { children, grid } => {
+                // The nearest listed child gives the material; with none listed, the stand-in
+                // distance is far from every surface and the default material is as good as any.
+                let d = self.node(id, p);
+                let (mut best, mut m) = (f64::INFINITY, MaterialId(0));
+                if let Ok((cell, _)) = grid.locate(p) {
+                    for &i in &grid.items[grid.starts[cell] as usize..grid.starts[cell + 1] as usize] {
+                        let (dc, mc) = self.node_hit(children[i as usize], p);
+                        if dc < best {
+                            (best, m) = (dc, mc);
+                        }
                     }
                 }
                 (d, m)

@@ -32,6 +32,7 @@ pub fn node_lipschitz(scene: &Scene) -> Vec<f64> {
                     _ => m,
                 }
             }
+            NodeKind::Culled { children, .. } => children.iter().map(|c| out[c.0 as usize]).fold(1.0f64, f64::max),
             NodeKind::Transform { transform, child } => {
                 let c = out[child.0 as usize];
                 let cb: &Aabb = &bounds[child.0 as usize];
@@ -61,7 +62,7 @@ pub fn node_exact(scene: &Scene) -> Vec<bool> {
         let e = match &node.kind {
             NodeKind::Empty => true,
             NodeKind::Prim(p) => p.is_exact(),
-            NodeKind::Combine { children, .. } => children.iter().all(|c| out[c.0 as usize]),
+            NodeKind::Combine { children, .. } | NodeKind::Culled { children, .. } => children.iter().all(|c| out[c.0 as usize]),
             NodeKind::Transform { transform, child } => {
                 out[child.0 as usize] && !matches!(transform, Transform::ScaleVec(_) | Transform::Twist(_) | Transform::Bend(_))
             }

@@ -145,13 +145,59 @@ pub enum NodeKind {
     Field { expr: ExprId, lipschitz: f64 },
     /// Everything below has this material (the outermost `.material` wins).
     Material { material: MaterialId, child: NodeId },
+    /// A hard union whose children are looked up in a grid of cells (`opt/cull.rs`): only the
+    /// children listed in the point's cell are evaluated.
+    Culled { children: Vec<NodeId>, grid: Box<CullGrid> },
+}
+
+/// The cells of a culled union. The grid covers the box `lo .. lo + cell * dims`, which holds
+/// every child's bounds widened by `margin`; cell `c` (x fastest) lists, in
+/// `items[starts[c] .. starts[c + 1]]`, the children whose bounds widened by `margin` meet it,
+/// and `far[c]` is a lower bound of the distance from the cell to any child's bounds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CullGrid {
+    pub lo: [f64; 3],
+    pub cell: [f64; 3],
+    pub dims: [u32; 3],
+    pub margin: f64,
+    pub starts: Vec<u32>,
+    pub items: Vec<u32>,
+    pub far: Vec<f64>,
+}
+
+impl CullGrid {
+    /// The far corner of the grid.
+    pub fn hi(&self) -> [f64; 3] {
+        std::array::from_fn(|i| self.lo[i] + self.cell[i] * self.dims[i] as f64)
+    }
+
+    /// Where `p` falls: `Err(d)` outside the grid, with `d` a lower bound of the union's
+    /// distance; `Ok((cell, stand_in))` inside, where `stand_in` is a lower bound of the distance
+    /// to every child the cell does not list.
+    pub fn locate(&self, p: [f64; 3]) -> Result<(usize, f64), f64> {
+        let hi = self.hi();
+        let outside: f64 = (0..3).map(|i| (self.lo[i] - p[i]).max(p[i] - hi[i]).max(0.0).powi(2)).sum::<f64>().sqrt();
+        if outside > 0.0 {
+            // Every child lies inside the grid shrunk by the margin.
+            return Err(outside + self.margin);
+        }
+        let mut index = 0usize;
+        let mut inner = f64::INFINITY;
+        for i in (0..3).rev() {
+            let c = (((p[i] - self.lo[i]) / self.cell[i]).floor().max(0.0) as u32).min(self.dims[i] - 1);
+            let cmin = self.lo[i] + c as f64 * self.cell[i];
+            inner = inner.min((p[i] - cmin).min(cmin + self.cell[i] - p[i]).max(0.0));
+            index = index * self.dims[i] as usize + c as usize;
+        }
+        Ok((index, self.far[index].max(self.margin + inner)))
+    }
 }
 
 impl NodeKind {
     /// The nodes this node refers to, in order.
     pub fn children(&self) -> Vec<NodeId> {
         match self {
-            NodeKind::Combine { children, .. } => children.clone(),
+            NodeKind::Combine { children, .. } | NodeKind::Culled { children, .. } => children.clone(),
             NodeKind::Transform { child, .. }
             | NodeKind::Round { child, .. }
             | NodeKind::Onion { child, .. }
@@ -165,7 +211,7 @@ impl NodeKind {
     pub fn map_children(&self, mut f: impl FnMut(NodeId) -> NodeId) -> NodeKind {
         let mut k = self.clone();
         match &mut k {
-            NodeKind::Combine { children, .. } => children.iter_mut().for_each(|c| *c = f(*c)),
+            NodeKind::Combine { children, .. } | NodeKind::Culled { children, .. } => children.iter_mut().for_each(|c| *c = f(*c)),
             NodeKind::Transform { child, .. }
             | NodeKind::Round { child, .. }
             | NodeKind::Onion { child, .. }

@@ -91,3 +91,63 @@ fn for_grids_become_repetition() {
     let o2 = optimize(&scene, OptLevel::O2);
     assert!(!sdfc_ir::dump::dump(&o2).contains("repeat"));
 }
+
+/// The primitives a culled union's table holds.
+fn tabled_primitive() -> impl Strategy<Value = String> {
+    prop_oneof![
+        num(0.1, 0.8).prop_map(|r| format!("sphere({r})")),
+        (vec3(0.2, 1.2), num(0.0, 0.1)).prop_map(|(s, r)| format!("box({s}, radius: {r})")),
+        (num(0.3, 0.8), num(0.05, 0.2)).prop_map(|(a, b)| format!("torus({a}, {b})")),
+        (num(0.1, 0.5), num(0.2, 1.0)).prop_map(|(a, b)| format!("cylinder({a}, {b})")),
+        (num(0.1, 0.4), num(0.2, 1.0)).prop_map(|(a, b)| format!("capsule({a}, {b})")),
+    ]
+}
+
+/// A point at distance `r + delta` from `c` along the direction `(a, b)` (spherical angles).
+fn near(c: [f64; 3], r: f64, a: f64, b: f64, delta: f64) -> [f64; 3] {
+    let u = [a.cos() * b.sin(), b.cos(), a.sin() * b.sin()];
+    std::array::from_fn(|i| c[i] + u[i] * (r + delta))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    /// Big unions are culled at -O2 (`opt/cull.rs`), and culling keeps the optimizer's promise:
+    /// never larger, same sign, and equal near surfaces, probed both at random points and
+    /// within 0.01 of known spheres.
+    #[test]
+    fn culled_unions_keep_the_distance(
+        items in prop::collection::vec((tabled_primitive(), vec3(-4.0, 4.0), vec3(-90.0, 90.0)), 64..160),
+        spheres in prop::collection::vec(((-4.0f64..4.0, -4.0f64..4.0, -4.0f64..4.0), 0.1f64..0.6), 8),
+        pts in prop::collection::vec((-6.0f64..6.0, -6.0f64..6.0, -6.0f64..6.0), 64),
+        probes in prop::collection::vec((0usize..8, 0.0f64..6.283, 0.0f64..3.141, -0.009f64..0.009), 48),
+    ) {
+        let mut body: Vec<String> = items.iter().map(|(p, t, r)| format!("{p}.rotate({r}).translate({t})")).collect();
+        body.extend(spheres.iter().map(|((x, y, z), r)| format!("sphere({r}).translate([{x}, {y}, {z}])")));
+        // A plane, an octahedron and a smooth blend are not culled: they stay beside the grid.
+        let src = format!(
+            "scene {{ plane([0, 1, 0], -5) octahedron(0.5).translate([1, 2, 0]) union(smooth: 0.2) {{ sphere(0.3) box(0.4) }} {} }}",
+            body.join("\n")
+        );
+        let scene = elaborate(FileId(0), &src, &mut NoImports).scene.unwrap();
+        let o2 = optimize(&scene, OptLevel::O2);
+        prop_assert!(sdfc_ir::dump::dump(&o2).contains("culled union"), "not culled:\n{src}");
+        let (e0, e2) = (Evaluator::new(&scene), Evaluator::new(&o2));
+        let mut points: Vec<[f64; 3]> = pts.iter().map(|&(x, y, z)| [x, y, z]).collect();
+        points.extend(probes.iter().map(|&(i, a, b, delta)| {
+            let ((x, y, z), r) = spheres[i];
+            near([x, y, z], r, a, b, delta)
+        }));
+        let mut close = 0;
+        for p in points {
+            let (d0, d2) = (e0.distance(p), e2.distance(p));
+            prop_assert!(d2 <= d0 + 1e-5, "culled distance larger at {p:?}: {d2} > {d0}");
+            prop_assert!((d0 < 0.0) == (d2 < 0.0) || d0.abs() < 1e-9, "inside/outside differ at {p:?}: {d0} vs {d2}");
+            if d0.abs() < 0.01 {
+                close += 1;
+                prop_assert!((d0 - d2).abs() <= 1e-5, "near the surface at {p:?}: {d0} vs {d2}");
+            }
+        }
+        prop_assert!(close >= 10, "only {close} probes near a surface");
+    }
+}

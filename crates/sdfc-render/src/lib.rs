@@ -77,6 +77,8 @@ impl SimulatedFault {
 pub struct Tracer {
     pipeline: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
+    /// The grids of culled unions (binding 2).
+    cull: wgpu::Buffer,
     /// Length of the params array in the frame uniforms, in vec4s.
     param_vec4s: usize,
 }
@@ -197,8 +199,9 @@ impl Gpu {
         format!("{} ({:?}, {:?})", self.adapter.name, self.adapter.backend, self.adapter.device_type)
     }
 
-    /// Builds the pipeline of a compute tracer emitted by `sdfc-wgsl`.
-    pub fn tracer(&self, wgsl: &str, param_count: usize) -> Result<(Tracer, Duration), RenderError> {
+    /// Builds the pipeline of a compute tracer emitted by `sdfc-wgsl`, with the contents of its
+    /// `sdfc_cull` buffer (`sdfc_wgsl::emit::cull_data`).
+    pub fn tracer(&self, wgsl: &str, param_count: usize, cull: &[u32]) -> Result<(Tracer, Duration), RenderError> {
         let start = Instant::now();
         self.check_fault()?;
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
@@ -226,8 +229,23 @@ impl Gpu {
                     },
                     count: None,
                 },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Storage { read_only: true },
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
             ],
         });
+        let words: &[u32] = if cull.is_empty() { &[0] } else { cull };
+        let cull_buffer = wgpu::util::DeviceExt::create_buffer_init(
+            &self.device,
+            &wgpu::util::BufferInitDescriptor { label: Some("sdfc cull"), contents: bytemuck::cast_slice(words), usage: wgpu::BufferUsages::STORAGE },
+        );
         let pipeline_layout = self.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("sdfc"),
             bind_group_layouts: &[Some(&layout)],
@@ -244,7 +262,7 @@ impl Gpu {
         if let Some(err) = pollster::block_on(scope.pop()) {
             return Err(RenderError::Pipeline(format!("the tracer did not build into a pipeline: {err}")));
         }
-        Ok((Tracer { pipeline, layout, param_vec4s: param_count.div_ceil(4).max(1) }, start.elapsed()))
+        Ok((Tracer { pipeline, layout, cull: cull_buffer, param_vec4s: param_count.div_ceil(4).max(1) }, start.elapsed()))
     }
 
     /// Renders a frame; returns one `u32` per pixel, row-major from the top-left (RGBA8 packed for
@@ -284,6 +302,7 @@ impl Gpu {
             entries: &[
                 wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 1, resource: pixels.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 2, resource: tracer.cull.as_entire_binding() },
             ],
         });
         let mut params = frame.params.clone();

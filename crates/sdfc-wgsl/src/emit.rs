@@ -29,7 +29,7 @@ pub const HELPERS: &[&str] = &[
     "sdfc_mod", "sdfc_sphere", "sdfc_box", "sdfc_box_frame", "sdfc_torus", "sdfc_link", "sdfc_cylinder", "sdfc_cone",
     "sdfc_capsule", "sdfc_plane", "sdfc_ellipsoid", "sdfc_octahedron", "sdfc_hex_prism", "sdfc_tri_prism",
     "sdfc_pyramid", "sdfc_gyroid", "sdfc_mandelbulb", "sdfc_menger", "sdfc_sierpinski", "sdfc_smooth_union",
-    "sdfc_chamfer_union", "sdfc_round_union", "sdfc_stairs_union",
+    "sdfc_chamfer_union", "sdfc_round_union", "sdfc_stairs_union", "sdfc_cull_prim",
 ];
 
 /// The helper functions of `prims.wgsl`, by name.
@@ -238,6 +238,8 @@ fn material_lit(m: &Material) -> String {
     format!("SdfcMaterial({}, {}, {}, {})", vec3_lit(m.color), lit(m.roughness), lit(m.metallic), vec3_lit(m.emission))
 }
 
+/// The nodes the emitted code evaluates: what the root reaches, except the children of culled
+/// unions where those are read from the grid buffer's records instead.
 fn reachable(scene: &Scene) -> Vec<bool> {
     let mut seen = vec![false; scene.nodes.len()];
     let mut stack = vec![scene.root];
@@ -245,7 +247,10 @@ fn reachable(scene: &Scene) -> Vec<bool> {
         if std::mem::replace(&mut seen[n.0 as usize], true) {
             continue;
         }
-        stack.extend(scene.node(n).kind.children());
+        let kind = &scene.node(n).kind;
+        if !(CULL_BUFFER.get() && matches!(kind, NodeKind::Culled { .. })) {
+            stack.extend(kind.children());
+        }
     }
     seen
 }
@@ -257,7 +262,7 @@ fn uniform_materials(scene: &Scene) -> Vec<Option<MaterialId>> {
         let m = match &node.kind {
             NodeKind::Material { material, .. } => Some(*material),
             NodeKind::Combine { op: CombineOp::Difference, children, .. } => out[children[0].0 as usize],
-            NodeKind::Combine { children, .. } => {
+            NodeKind::Combine { children, .. } | NodeKind::Culled { children, .. } => {
                 let first = out[children[0].0 as usize];
                 if children.iter().all(|c| out[c.0 as usize] == first) { first } else { None }
             }
@@ -417,6 +422,68 @@ thread_local! {
     /// Set while `emit_compute_counting` runs: every primitive and field evaluation then counts
     /// itself in `sdfc_prim_evals`.
     static COUNTING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+    /// Set while `emit_compute` runs: culled unions read their grids from the `sdfc_cull`
+    /// storage buffer (binding 2, [`cull_data`]). Everywhere else (the library has no bindings)
+    /// a culled union is emitted as the plain union it stands for.
+    static CULL_BUFFER: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// A culled union as the plain hard union it stands for, where no grid buffer is bound.
+fn uncull(kind: &NodeKind) -> Option<NodeKind> {
+    match kind {
+        NodeKind::Culled { children, .. } if !CULL_BUFFER.get() => {
+            Some(NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children: children.clone() })
+        }
+        _ => None,
+    }
+}
+
+/// Words per child in a culled union's record table: kind (and a rotation flag), the
+/// translation, four arguments, the 3×3 map and the material (`sdfc_cull_prim` in prims.wgsl
+/// reads them).
+const RECORD_WORDS: usize = 18;
+
+/// Where each culled union's tables start in [`cull_data`], in words, by node id: cell starts,
+/// listed children, far distances, child records.
+fn cull_offsets(scene: &Scene) -> Vec<Option<[usize; 4]>> {
+    let mut at = 0usize;
+    scene
+        .nodes
+        .iter()
+        .map(|n| match &n.kind {
+            NodeKind::Culled { children, grid } => {
+                let o = [at, at + grid.starts.len(), at + grid.starts.len() + grid.items.len(), at + grid.starts.len() + grid.items.len() + grid.far.len()];
+                at = o[3] + children.len() * RECORD_WORDS;
+                Some(o)
+            }
+            _ => None,
+        })
+        .collect()
+}
+
+/// The contents of the compute tracer's `sdfc_cull` buffer: every culled union's cell starts,
+/// listed children, far distances (f32 bits) and child records, in node order. Never empty,
+/// since a binding needs at least one word.
+pub fn cull_data(scene: &Scene) -> Vec<u32> {
+    let mut out = vec![];
+    for n in &scene.nodes {
+        if let NodeKind::Culled { children, grid } = &n.kind {
+            out.extend_from_slice(&grid.starts);
+            out.extend_from_slice(&grid.items);
+            out.extend(grid.far.iter().map(|&f| (f as f32).to_bits()));
+            for &c in children {
+                let r = sdfc_ir::opt::cull::prim_record(scene, c).expect("the cull pass culls only tabled primitives");
+                let rotated = r.m != [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+                out.push(r.kind | if rotated { 256 } else { 0 });
+                out.extend(r.t.iter().chain(&r.args).chain(&r.m).map(|&x| (x as f32).to_bits()));
+                out.push(r.material.0);
+            }
+        }
+    }
+    if out.is_empty() {
+        out.push(0);
+    }
+    out
 }
 
 /// `d`, counted as one primitive evaluation when emitting the counting tracer.
@@ -510,6 +577,9 @@ fn needs_function(scene: &Scene, reachable: &[bool]) -> Vec<bool> {
 }
 
 fn emit_distance_fn(scene: &Scene, id: NodeId, node: &Node, used: &mut BTreeSet<&'static str>, out: &mut String) {
+    if let Some(kind) = uncull(&node.kind) {
+        return emit_distance_fn(scene, id, &Node { kind, span: node.span }, used, out);
+    }
     let n = id.0;
     let mut b = Body::new(scene, "p");
     let ret = match &node.kind {
@@ -534,6 +604,11 @@ fn emit_distance_fn(scene: &Scene, id: NodeId, node: &Node, used: &mut BTreeSet<
             let _ = writeln!(b.lets, "    let q = {q};");
             let d = child_distance(scene, *child, "q", &mut b, used);
             if scale == "1.0" { format!("{d}{corr}") } else { format!("{scale} * {d}{corr}") }
+        }
+        NodeKind::Culled { grid, .. } => {
+            used.extend(["sdfc_cull_prim", "sdfc_box", "sdfc_torus", "sdfc_cylinder", "sdfc_capsule"]);
+            b.lets.push_str(&cull_walk(grid, cull_offsets(scene)[n as usize].unwrap(), false));
+            "d".into()
         }
         NodeKind::Combine { op, blend, children } => {
             // Chunks chain the fold: chunk i takes the running distance from chunk i - 1.
@@ -569,6 +644,9 @@ fn emit_distance_fn(scene: &Scene, id: NodeId, node: &Node, used: &mut BTreeSet<
 }
 
 fn emit_hit_fn(scene: &Scene, id: NodeId, node: &Node, uniform: &[Option<MaterialId>], used: &mut BTreeSet<&'static str>, out: &mut String) {
+    if let Some(kind) = uncull(&node.kind) {
+        return emit_hit_fn(scene, id, &Node { kind, span: node.span }, uniform, used, out);
+    }
     let n = id.0;
     let hit_of = |c: NodeId, pt: &str, b: &mut Body, used: &mut BTreeSet<&'static str>| match uniform[c.0 as usize] {
         Some(m) => format!("SdfcHit({}, {}u)", child_distance(scene, c, pt, b, used), m.0),
@@ -587,6 +665,10 @@ fn emit_hit_fn(scene: &Scene, id: NodeId, node: &Node, uniform: &[Option<Materia
             let h = hit_of(*child, "p", &mut b, used);
             let _ = writeln!(b.lets, "    let h = {h};");
             format!("SdfcHit(sdfc_d{n}(p, inp), h.material)")
+        }
+        NodeKind::Culled { grid, .. } => {
+            b.lets.push_str(&cull_walk(grid, cull_offsets(scene)[n as usize].unwrap(), true));
+            "h".into()
         }
         NodeKind::Combine { op, blend, children } => {
             let h0 = hit_of(children[0], "p", &mut b, used);
@@ -608,6 +690,37 @@ fn emit_hit_fn(scene: &Scene, id: NodeId, node: &Node, uniform: &[Option<Materia
         _ => unreachable!("only combinations and wrappers can mix materials"),
     };
     let _ = write!(out, "fn sdfc_h{n}(p: vec3<f32>, inp: SdfcInputs) -> SdfcHit {{\n{}    return {ret};\n}}\n\n", b.lets);
+}
+
+/// The body of a culled union's distance function (or, with `hit`, of its hit function), its
+/// tables at `offsets` in `sdfc_cull`: outside the grid, the distance to it plus the margin
+/// stands in; inside, the stand-in of the point's cell, lowered by each child the cell lists.
+/// The hit keeps the material of the nearest listed child.
+fn cull_walk(grid: &CullGrid, [starts, items, far, records]: [usize; 4], hit: bool) -> String {
+    let [dx, dy, dz] = grid.dims;
+    let margin = lit(grid.margin);
+    let mut s = String::new();
+    if hit {
+        s.push_str("    var h = SdfcHit(SDFC_FAR, 0u);\n");
+    }
+    let _ = writeln!(s, "    let lo = {};\n    let cell = {};\n    let dims = vec3<i32>({dx}, {dy}, {dz});", vec3_lit(grid.lo), vec3_lit(grid.cell));
+    let _ = writeln!(s, "    let outside = length(max(max(lo - p, p - (lo + cell * vec3<f32>(dims))), vec3<f32>(0.0)));");
+    let _ = writeln!(s, "    if (outside > 0.0) {{\n        return {};\n    }}", if hit { format!("SdfcHit(outside + {margin}, 0u)") } else { format!("outside + {margin}") });
+    let _ = writeln!(s, "    let c = clamp(vec3<i32>(floor((p - lo) / cell)), vec3<i32>(0), dims - vec3<i32>(1));");
+    let _ = writeln!(s, "    let ci = u32(c.x + dims.x * (c.y + dims.y * c.z));");
+    let _ = writeln!(s, "    let cmin = lo + vec3<f32>(c) * cell;\n    let w = min(p - cmin, cmin + cell - p);");
+    let _ = writeln!(s, "    var d = max(bitcast<f32>(sdfc_cull[{far}u + ci]), {margin} + max(min(w.x, min(w.y, w.z)), 0.0));");
+    let _ = writeln!(s, "    let end = sdfc_cull[{starts}u + ci + 1u];\n    for (var k = sdfc_cull[{starts}u + ci]; k < end; k = k + 1u) {{");
+    let _ = writeln!(s, "        let r = {records}u + sdfc_cull[{items}u + k] * {RECORD_WORDS}u;");
+    let _ = writeln!(s, "        let dc = {};", counted("sdfc_cull_prim(r, p)".into()));
+    if hit {
+        s.push_str("        if (dc < d) {\n            h.material = sdfc_cull[r + 17u];\n        }\n");
+    }
+    s.push_str("        d = min(d, dc);\n    }\n");
+    if hit {
+        s.push_str("    h.distance = d;\n");
+    }
+    s
 }
 
 /// The scene's render settings, camera and lights as library constants and functions.
@@ -683,8 +796,22 @@ pub fn param_vec4s(scene: &Scene) -> usize {
 }
 
 /// The compute tracer that `sdfc render` runs: the library plus frame uniforms and `sdfc_main`.
+/// Culled unions read their grids from the `sdfc_cull` buffer at binding 2, filled with
+/// [`cull_data`].
 pub fn emit_compute(scene: &Scene) -> String {
+    emit_compute_with(scene, true)
+}
+
+/// The compute tracer for embedders (`--emit compute`): the same, with culled unions written as
+/// plain unions, so that it needs no data beyond its uniforms (`sdfc_cull` is declared, unused).
+pub fn emit_compute_plain(scene: &Scene) -> String {
+    emit_compute_with(scene, false)
+}
+
+fn emit_compute_with(scene: &Scene, cull: bool) -> String {
+    CULL_BUFFER.set(cull);
     let mut out = emit_library(scene).text;
+    CULL_BUFFER.set(false);
     let _ = writeln!(out, "const SDFC_PARAM_VEC4S: u32 = {}u;\n", param_vec4s(scene));
     let _ = writeln!(out, "fn sdfc_frame_inputs() -> SdfcInputs {{\n    return {};\n}}\n", inputs_from_uniform(scene, "sdfc_frame"));
     out.push_str(COMPUTE_WGSL);

@@ -158,7 +158,7 @@ fn standalone_entry(scene: &Scene, group: u32, binding: u32) -> String {
 fn wgsl_module(scene: &Scene, flavour: Flavour) -> String {
     match flavour {
         Flavour::Library | Flavour::NagaOil | Flavour::Wesl => emit_library(scene).text,
-        Flavour::Compute => emit::emit_compute(scene),
+        Flavour::Compute => emit::emit_compute_plain(scene),
         Flavour::Standalone { group, binding } => emit_library(scene).text + &standalone_entry(scene, group, binding),
         Flavour::Shadertoy => {
             emit_library(scene).text

@@ -4,7 +4,7 @@
 //! |---|---|
 //! | `-O0` | none: the straight lowering of the program |
 //! | `-O1` | [`flatten`], [`rigid`], then [`compact`] |
-//! | `-O2` (default) | `-O1`, then [`repetition`] |
+//! | `-O2` (default) | `-O1`, then [`repetition`] and [`cull`] |
 //!
 //! Constant folding itself happens as expressions are built ([`crate::expr`]), because loop
 //! bounds must be known while unrolling; the passes here work on shapes.
@@ -13,6 +13,7 @@
 //! node arena in one forward walk; [`compact`] then drops what the root no longer reaches.
 
 pub mod compact;
+pub mod cull;
 pub mod flatten;
 pub mod repetition;
 pub mod rigid;
@@ -36,6 +37,7 @@ pub fn optimize(scene: &Scene, level: OptLevel) -> Scene {
     if level >= OptLevel::O2 {
         s = repetition::run(&s);
         s = compact::run(&s);
+        s = cull::run(&s);
     }
     s
 }

@@ -14,6 +14,8 @@ struct SdfcFrame {
 
 @group(0) @binding(0) var<uniform> sdfc_frame: SdfcFrame;
 @group(0) @binding(1) var<storage, read_write> sdfc_pixels: array<u32>;
+// The grids of culled unions (`emit::cull_data`).
+@group(0) @binding(2) var<storage, read> sdfc_cull: array<u32>;
 
 const SDFC_AOV_COLOR: u32 = 0u;
 const SDFC_AOV_MASK: u32 = 1u;

@@ -209,3 +209,37 @@ fn sdfc_stairs_union(a: f32, b: f32, r: f32, n: f32) -> f32 {
     let m = x - 2.0 * s * floor(x / (2.0 * s));
     return min(min(a, b), 0.5 * (u + a + abs(m - s)));
 }
+//! sdfc_cull_prim
+// A culled union's child from its record at word r of `sdfc_cull` (compute tracer only): the
+// kind (bit 8 set when the record has a rotation), the translation t, four arguments, the 3x3
+// map m (row-major) and the material. The primitive is evaluated at m * (p - t). Only the words
+// a record needs are read: on lavapipe every read is a gather.
+fn sdfc_cull_prim(r: u32, p: vec3<f32>) -> f32 {
+    let head = sdfc_cull[r];
+    var q = p - vec3<f32>(bitcast<f32>(sdfc_cull[r + 1u]), bitcast<f32>(sdfc_cull[r + 2u]), bitcast<f32>(sdfc_cull[r + 3u]));
+    if ((head & 256u) != 0u) {
+        let m0 = vec3<f32>(bitcast<f32>(sdfc_cull[r + 8u]), bitcast<f32>(sdfc_cull[r + 9u]), bitcast<f32>(sdfc_cull[r + 10u]));
+        let m1 = vec3<f32>(bitcast<f32>(sdfc_cull[r + 11u]), bitcast<f32>(sdfc_cull[r + 12u]), bitcast<f32>(sdfc_cull[r + 13u]));
+        let m2 = vec3<f32>(bitcast<f32>(sdfc_cull[r + 14u]), bitcast<f32>(sdfc_cull[r + 15u]), bitcast<f32>(sdfc_cull[r + 16u]));
+        q = vec3<f32>(dot(m0, q), dot(m1, q), dot(m2, q));
+    }
+    let a0 = bitcast<f32>(sdfc_cull[r + 4u]);
+    switch head & 255u {
+        case 0u: {
+            return length(q) - a0;
+        }
+        case 1u: {
+            let b = vec3<f32>(a0, bitcast<f32>(sdfc_cull[r + 5u]), bitcast<f32>(sdfc_cull[r + 6u]));
+            return sdfc_box(q, b, bitcast<f32>(sdfc_cull[r + 7u]));
+        }
+        case 2u: {
+            return sdfc_torus(q, a0, bitcast<f32>(sdfc_cull[r + 5u]));
+        }
+        case 3u: {
+            return sdfc_cylinder(q, a0, bitcast<f32>(sdfc_cull[r + 5u]));
+        }
+        default: {
+            return sdfc_capsule(q, a0, bitcast<f32>(sdfc_cull[r + 5u]));
+        }
+    }
+}

@@ -1,0 +1,249 @@
+//! Culling (`-O2`): a hard union of many shapes with finite bounds becomes a [`NodeKind::Culled`]
+//! union over a grid of cells, built here at compile time, so that a point evaluates only the
+//! few children near it instead of all of them.
+//!
+//! Invariant: the culled distance is never larger than the union's, equals it wherever the
+//! union's distance is below the grid's margin (so inside/outside, hits and normals are
+//! unchanged), and is still a lower bound of the distance to the surface everywhere, so that
+//! sphere tracing stays safe. This rests on every culled child's distance being at least the
+//! distance to its bounding box: an unlisted child is then at least the cell's stand-in
+//! distance away.
+//!
+//! The children culled are exact primitives with constant sizes under rigid motions
+//! ([`prim_record`]): the GPU evaluates them from a table, with no per-child code, because
+//! lavapipe runs a switch over thousands of child functions many times slower than the plain
+//! union (measured: 32 s against 1.5 s for 1 000 spheres at 256²). Other children (a floor
+//! plane, blends, fractals) stay in an ordinary union beside the culled one.
+
+use super::rewrite;
+use crate::bounds::{Aabb, node_bounds};
+use crate::scene::*;
+use std::collections::VecDeque;
+
+/// Fewer children than this are evaluated faster without the grid.
+pub const MIN_CHILDREN: usize = 64;
+/// The grid has about this many cells per child, and at most `MAX_CELLS`.
+const CELLS_PER_CHILD: f64 = 2.0;
+const MAX_CELLS: f64 = 262_144.0;
+/// Cells per axis, at most.
+const MAX_DIM: u32 = 128;
+/// The smallest margin: below it, distances are exact (the optimizer tests compare there).
+const MIN_MARGIN: f64 = 0.01;
+/// Past this many listed children per child on average, culling would not pay.
+const MAX_LISTINGS_PER_CHILD: usize = 216;
+
+pub fn run(scene: &Scene) -> Scene {
+    let bounds = node_bounds(scene);
+    let shadow_sharpness = scene.lights.iter().map(|l| l.shadow).fold(0.0, f64::max);
+    let tabled: Vec<bool> = (0..scene.nodes.len()).map(|i| prim_record(scene, NodeId(i as u32)).is_some()).collect();
+    // Decided on the old arena, applied on the new one (`rewrite` maps ids forward).
+    let mut new_bounds: Vec<Aabb> = vec![];
+    let mut new_tabled: Vec<bool> = vec![];
+    rewrite(scene, |b, node, kind| {
+        let old = b.map.len();
+        let id = match &kind {
+            NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children } if children.len() >= MIN_CHILDREN => {
+                let (cull, keep): (Vec<NodeId>, Vec<NodeId>) = children.iter().partition(|c| {
+                    let i = c.0 as usize;
+                    new_tabled[i] && new_bounds[i].is_finite() && !new_bounds[i].is_empty()
+                });
+                let child_bounds: Vec<Aabb> = cull.iter().map(|c| new_bounds[c.0 as usize]).collect();
+                match (cull.len() >= MIN_CHILDREN).then(|| build_grid(&child_bounds, shadow_sharpness)).flatten() {
+                    Some(grid) => {
+                        let culled = b.push(NodeKind::Culled { children: cull, grid: Box::new(grid) }, node.span);
+                        if keep.is_empty() {
+                            culled
+                        } else {
+                            let mut children = keep;
+                            children.push(culled);
+                            b.push(NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children }, node.span)
+                        }
+                    }
+                    None => b.push(kind.clone(), node.span),
+                }
+            }
+            _ => b.push(kind.clone(), node.span),
+        };
+        // The new nodes' facts are the old node's: same shape (a culled union is never a
+        // child of another union here, since `flatten` ran before).
+        while new_bounds.len() < b.nodes.len() {
+            new_bounds.push(bounds[old]);
+            new_tabled.push(tabled[old]);
+        }
+        id
+    })
+}
+
+/// A culled child as the GPU's table holds it: an exact primitive evaluated at `m · (p - t)`
+/// (`m` row-major, a rotation), with its material.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PrimRecord {
+    /// 0 sphere (radius), 1 box (half extents, edge radius), 2 torus (major, minor),
+    /// 3 cylinder (radius, half height), 4 capsule (radius, half height).
+    pub kind: u32,
+    pub args: [f64; 4],
+    pub m: [f64; 9],
+    pub t: [f64; 3],
+    pub material: MaterialId,
+}
+
+/// The table record of node `id`, if it is one of the primitives above with constant sizes,
+/// under constant translations and rotations (and at most one `.material`).
+pub fn prim_record(scene: &Scene, mut id: NodeId) -> Option<PrimRecord> {
+    let c = |e: crate::ExprId| scene.exprs.as_const(e);
+    let consts9 = |r: &[crate::ExprId; 9]| -> Option<[f64; 9]> {
+        let mut out = [0.0; 9];
+        for (o, &e) in out.iter_mut().zip(r) {
+            *o = c(e)?;
+        }
+        Some(out)
+    };
+    let mut m = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+    let mut t = [0.0; 3];
+    let mut material = None;
+    // p ↦ m (p - t) so far; a child evaluated at x - v, or at transpose(R) x, composes onto it.
+    let translate = |m: &[f64; 9], t: &mut [f64; 3], v: [f64; 3]| {
+        for i in 0..3 {
+            t[i] += m[i] * v[0] + m[3 + i] * v[1] + m[6 + i] * v[2];
+        }
+    };
+    let rotate = |m: &mut [f64; 9], r: [f64; 9]| {
+        let old = *m;
+        for i in 0..3 {
+            for j in 0..3 {
+                m[3 * i + j] = (0..3).map(|k| r[3 * k + i] * old[3 * k + j]).sum();
+            }
+        }
+    };
+    for _ in 0..8 {
+        match &scene.node(id).kind {
+            NodeKind::Material { material: mat, child } => {
+                material.get_or_insert(*mat);
+                id = *child;
+            }
+            NodeKind::Transform { transform, child } => {
+                match transform {
+                    Transform::Translate(v) => translate(&m, &mut t, [c(v[0])?, c(v[1])?, c(v[2])?]),
+                    Transform::Rotate(r) => rotate(&mut m, consts9(r)?),
+                    Transform::Rigid { rotation, translation } => {
+                        translate(&m, &mut t, [c(translation[0])?, c(translation[1])?, c(translation[2])?]);
+                        rotate(&mut m, consts9(rotation)?);
+                    }
+                    _ => return None,
+                }
+                id = *child;
+            }
+            NodeKind::Prim(p) => {
+                let (kind, args) = match p {
+                    Prim::Sphere { radius } => (0, [c(*radius)?, 0.0, 0.0, 0.0]),
+                    Prim::Box { size, radius } => (1, [c(size[0])? / 2.0, c(size[1])? / 2.0, c(size[2])? / 2.0, c(*radius)?]),
+                    Prim::Torus { major, minor } => (2, [c(*major)?, c(*minor)?, 0.0, 0.0]),
+                    Prim::Cylinder { radius, height } => (3, [c(*radius)?, c(*height)? / 2.0, 0.0, 0.0]),
+                    Prim::Capsule { radius, height } => (4, [c(*radius)?, c(*height)? / 2.0, 0.0, 0.0]),
+                    _ => return None,
+                };
+                return Some(PrimRecord { kind, args, m, t, material: material.unwrap_or(MaterialId(0)) });
+            }
+            _ => return None,
+        }
+    }
+    None
+}
+
+/// The grid over children with these (finite) bounds, or `None` where it would not pay.
+/// `shadow_sharpness` is the largest soft-shadow k of the scene's lights: a soft shadow darkens
+/// by `k · d / t` where a shadow ray passes at distance `d` after travelling `t`, so distances up
+/// to about `t / k` must be exact for penumbrae to come out as without culling; the margin is
+/// sized for shadow rays as long as half the grid's diagonal, up to one cell.
+pub fn build_grid(child_bounds: &[Aabb], shadow_sharpness: f64) -> Option<CullGrid> {
+    let n = child_bounds.len();
+    let all = child_bounds.iter().fold(Aabb::EMPTY, |a, c| a.union(c));
+    let extent: [f64; 3] = std::array::from_fn(|i| all.max[i] - all.min[i]);
+    let cells = (n as f64 * CELLS_PER_CHILD).min(MAX_CELLS);
+    // A first side from the volume; flat scenes get one cell across their thin axis.
+    let volume: f64 = extent.iter().map(|e| e.max(1e-9)).product();
+    let mut side = (volume / cells).cbrt();
+    let thin = extent.iter().filter(|&&e| e < side).count();
+    if thin > 0 && thin < 3 {
+        let area: f64 = extent.iter().filter(|&&e| e >= side).product();
+        side = (area / cells).powf(1.0 / (3 - thin) as f64);
+    }
+    let diagonal = extent.iter().map(|e| e * e).sum::<f64>().sqrt();
+    let penumbra = if shadow_sharpness > 0.0 { 0.5 * diagonal / shadow_sharpness } else { 0.0 };
+    // At most one cell: past that, dense sets list too many children per cell to pay.
+    let margin = (0.25 * side).max(penumbra.min(side)).max(MIN_MARGIN);
+    let lo: [f64; 3] = std::array::from_fn(|i| all.min[i] - margin);
+    let full: [f64; 3] = std::array::from_fn(|i| extent[i] + 2.0 * margin);
+    let dims: [u32; 3] = std::array::from_fn(|i| ((full[i] / side).ceil() as u32).clamp(1, MAX_DIM));
+    let cell: [f64; 3] = std::array::from_fn(|i| full[i] / dims[i] as f64);
+    let count = dims.iter().map(|&d| d as usize).product::<usize>();
+    let index = |c: [u32; 3]| (c[0] + dims[0] * (c[1] + dims[1] * c[2])) as usize;
+    let range = |b: &Aabb, grow: f64| -> ([u32; 3], [u32; 3]) {
+        let f = |x: f64, i: usize| (((x - lo[i]) / cell[i]).floor().max(0.0) as u32).min(dims[i] - 1);
+        (std::array::from_fn(|i| f(b.min[i] - grow, i)), std::array::from_fn(|i| f(b.max[i] + grow, i)))
+    };
+    // Listings: each child in every cell its widened bounds meet.
+    let mut lists: Vec<Vec<u32>> = vec![vec![]; count];
+    let mut listed = 0usize;
+    let mut occupied = vec![false; count];
+    for (k, b) in child_bounds.iter().enumerate() {
+        let (a, z) = range(b, margin);
+        for cz in a[2]..=z[2] {
+            for cy in a[1]..=z[1] {
+                for cx in a[0]..=z[0] {
+                    lists[index([cx, cy, cz])].push(k as u32);
+                    listed += 1;
+                }
+            }
+        }
+        if listed > MAX_LISTINGS_PER_CHILD * n {
+            return None;
+        }
+        let (a, z) = range(b, 0.0);
+        for cz in a[2]..=z[2] {
+            for cy in a[1]..=z[1] {
+                for cx in a[0]..=z[0] {
+                    occupied[index([cx, cy, cz])] = true;
+                }
+            }
+        }
+    }
+    // Far: k layers of cells (Chebyshev) from the nearest occupied cell put every child's
+    // bounds at least (k - 1) cells away.
+    let mut layers = vec![u32::MAX; count];
+    let mut queue = VecDeque::new();
+    for (i, &o) in occupied.iter().enumerate() {
+        if o {
+            layers[i] = 0;
+            queue.push_back(i);
+        }
+    }
+    while let Some(i) = queue.pop_front() {
+        let c = [i as u32 % dims[0], (i as u32 / dims[0]) % dims[1], i as u32 / (dims[0] * dims[1])];
+        for dz in -1i64..=1 {
+            for dy in -1i64..=1 {
+                for dx in -1i64..=1 {
+                    let q = [c[0] as i64 + dx, c[1] as i64 + dy, c[2] as i64 + dz];
+                    if (0..3).any(|a| q[a] < 0 || q[a] >= dims[a] as i64) {
+                        continue;
+                    }
+                    let j = index([q[0] as u32, q[1] as u32, q[2] as u32]);
+                    if layers[j] == u32::MAX {
+                        layers[j] = layers[i] + 1;
+                        queue.push_back(j);
+                    }
+                }
+            }
+        }
+    }
+    let step = cell.iter().cloned().fold(f64::INFINITY, f64::min);
+    let far = layers.iter().map(|&k| k.saturating_sub(1) as f64 * step).collect();
+    let mut starts = Vec::with_capacity(count + 1);
+    let mut items = Vec::with_capacity(listed);
+    for l in &lists {
+        starts.push(items.len() as u32);
+        items.extend_from_slice(l);
+    }
+    starts.push(items.len() as u32);
+    Some(CullGrid { lo, cell, dims, margin, starts, items, far })
+}
