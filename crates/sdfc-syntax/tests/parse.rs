@@ -18,6 +18,15 @@ fn deep_nesting_is_refused_not_a_stack_overflow() {
     let (_, diags) = parse(FileId(0), &src);
     assert_eq!(diags.len(), 1);
     assert!(diags[0].message.contains("nested deeper than 256"), "{}", diags[0].message);
+    // Blocks, and unclosed ones, the same.
+    for src in [
+        format!("scene {{ {}sphere(1){} }}", "union { ".repeat(100_000), " }".repeat(100_000)),
+        format!("scene {{ {}", "union { ".repeat(100_000)),
+        format!("scene {{ {}", "[".repeat(100_000)),
+    ] {
+        let (_, diags) = parse(FileId(0), &src);
+        assert!(diags.iter().any(|d| d.message.contains("nested deeper than 256")), "{diags:?}");
+    }
 }
 
 #[test]
