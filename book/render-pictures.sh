@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Regenerates every picture: the README gallery (examples/gallery/, from examples/*.sdf) and the
 # book's reference pictures (book/src/reference/pictures/, from book/src/reference/scenes/*.sdf,
-# each at the size its own render block gives), with the release build of sdfc.
+# each at the size its own render block gives; the other pages' pictures from book/src/scenes/
+# at 320x180), with the release build of sdfc.
 # Run from anywhere: book/render-pictures.sh [GALLERY_WIDTH GALLERY_HEIGHT]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -18,4 +19,10 @@ for scene in book/src/reference/scenes/*.sdf; do
     name=$(basename "$scene" .sdf)
     echo "rendering reference/$name"
     target/release/sdfc render "$scene" -o "book/src/reference/pictures/$name.png"
+done
+mkdir -p book/src/pictures
+for scene in book/src/scenes/*.sdf; do
+    name=$(basename "$scene" .sdf)
+    echo "rendering $name"
+    target/release/sdfc render "$scene" -o "book/src/pictures/$name.png" --width 320 --height 180 --samples 4
 done

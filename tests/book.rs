@@ -64,12 +64,13 @@ fn book_code_blocks_compile_or_fail_as_stated() {
         }
     }
     assert!(blocks >= 8, "only {blocks} sdf blocks in the book");
-    // Every reference scene is on a page, with its picture.
-    let scenes = src.join("reference/scenes");
-    for e in std::fs::read_dir(&scenes).unwrap() {
-        let path = e.unwrap().path();
-        if path.extension().is_some_and(|x| x == "sdf") {
-            assert!(included.contains(&path.canonicalize().unwrap()), "{} is on no page", path.display());
+    // Every scene kept for the book is on a page, with its picture.
+    for scenes in [src.join("scenes"), src.join("reference/scenes")] {
+        for e in std::fs::read_dir(&scenes).unwrap() {
+            let path = e.unwrap().path();
+            if path.extension().is_some_and(|x| x == "sdf") {
+                assert!(included.contains(&path.canonicalize().unwrap()), "{} is on no page", path.display());
+            }
         }
     }
     assert!(pictures >= 50, "only {pictures} reference pictures");
