@@ -60,14 +60,20 @@ pub fn param_field(name: &str) -> String {
 /// Per-function state: `let` statements for run-time subexpressions, shared within the function.
 struct Body<'s> {
     scene: &'s Scene,
+    mode: &'s Mode,
     lets: String,
     cache: HashMap<ExprId, String>,
     point: String,
 }
 
 impl<'s> Body<'s> {
-    fn new(scene: &'s Scene, point: &str) -> Self {
-        Body { scene, lets: String::new(), cache: HashMap::new(), point: point.to_string() }
+    fn new(scene: &'s Scene, mode: &'s Mode, point: &str) -> Self {
+        Body { scene, mode, lets: String::new(), cache: HashMap::new(), point: point.to_string() }
+    }
+
+    /// `d`, counted as one primitive evaluation in the counting tracer.
+    fn counted(&self, d: String) -> String {
+        if self.mode.count { format!("sdfc_counted({d})") } else { d }
     }
 
     fn expr(&mut self, e: ExprId, used: &mut BTreeSet<&'static str>) -> String {
@@ -166,20 +172,35 @@ pub struct Library {
 }
 
 pub fn emit_library(scene: &Scene) -> Library {
+    emit_library_in(scene, &Mode::default())
+}
+
+/// How the library is emitted: the plain library by default; the compute tracer may count
+/// primitive evaluations and read culled unions' grids from the `sdfc_cull` buffer.
+#[derive(Default)]
+struct Mode {
+    /// Every primitive and field evaluation counts itself in `sdfc_prim_evals`.
+    count: bool,
+    /// The layout of `sdfc_cull`; without it (the library has no bindings), a culled union is
+    /// emitted as the plain union it stands for.
+    cull: Option<CullLayout>,
+}
+
+fn emit_library_in(scene: &Scene, mode: &Mode) -> Library {
     let mut used: BTreeSet<&'static str> = BTreeSet::new();
     let mut funcs = String::new();
-    let reachable = reachable(scene);
+    let reachable = reachable(scene, mode);
     let uniform = uniform_materials(scene);
     let needs = needs_function(scene, &reachable);
     for (i, node) in scene.nodes.iter().enumerate() {
         if !reachable[i] || !needs[i] {
             continue;
         }
-        emit_distance_fn(scene, NodeId(i as u32), node, &mut used, &mut funcs);
+        emit_distance_fn(scene, mode, NodeId(i as u32), node, &mut used, &mut funcs);
     }
     for (i, node) in scene.nodes.iter().enumerate() {
         if reachable[i] && uniform[i].is_none() {
-            emit_hit_fn(scene, NodeId(i as u32), node, &uniform, &mut used, &mut funcs);
+            emit_hit_fn(scene, mode, NodeId(i as u32), node, &uniform, &mut used, &mut funcs);
         }
     }
     let mut out = String::new();
@@ -240,7 +261,7 @@ fn material_lit(m: &Material) -> String {
 
 /// The nodes the emitted code evaluates: what the root reaches, except the children of culled
 /// unions where those are read from the grid buffer's records instead.
-fn reachable(scene: &Scene) -> Vec<bool> {
+fn reachable(scene: &Scene, mode: &Mode) -> Vec<bool> {
     let mut seen = vec![false; scene.nodes.len()];
     let mut stack = vec![scene.root];
     while let Some(n) = stack.pop() {
@@ -248,7 +269,7 @@ fn reachable(scene: &Scene) -> Vec<bool> {
             continue;
         }
         let kind = &scene.node(n).kind;
-        if !(CULL_BUFFER.get() && matches!(kind, NodeKind::Culled { .. })) {
+        if !(mode.cull.is_some() && matches!(kind, NodeKind::Culled { .. })) {
             stack.extend(kind.children());
         }
     }
@@ -418,20 +439,10 @@ fn transform_code(t: &Transform, b: &mut Body, used: &mut BTreeSet<&'static str>
     }
 }
 
-thread_local! {
-    /// Set while `emit_compute_counting` runs: every primitive and field evaluation then counts
-    /// itself in `sdfc_prim_evals`.
-    static COUNTING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
-    /// Set while `emit_compute` runs: culled unions read their grids from the `sdfc_cull`
-    /// storage buffer (binding 2, [`cull_data`]). Everywhere else (the library has no bindings)
-    /// a culled union is emitted as the plain union it stands for.
-    static CULL_BUFFER: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
-}
-
 /// A culled union as the plain hard union it stands for, where no grid buffer is bound.
-fn uncull(kind: &NodeKind) -> Option<NodeKind> {
+fn uncull(kind: &NodeKind, mode: &Mode) -> Option<NodeKind> {
     match kind {
-        NodeKind::Culled { children, .. } if !CULL_BUFFER.get() => {
+        NodeKind::Culled { children, .. } if mode.cull.is_none() => {
             Some(NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children: children.clone() })
         }
         _ => None,
@@ -443,58 +454,53 @@ fn uncull(kind: &NodeKind) -> Option<NodeKind> {
 /// reads them).
 const RECORD_WORDS: usize = 18;
 
-/// Where each culled union's tables start in [`cull_data`], in words, by node id: cell starts,
-/// listed children, far distances, child records.
-fn cull_offsets(scene: &Scene) -> Vec<Option<[usize; 4]>> {
-    let mut at = 0usize;
-    scene
-        .nodes
-        .iter()
-        .map(|n| match &n.kind {
-            NodeKind::Culled { children, grid } => {
-                let o = [at, at + grid.starts.len(), at + grid.starts.len() + grid.items.len(), at + grid.starts.len() + grid.items.len() + grid.far.len()];
-                at = o[3] + children.len() * RECORD_WORDS;
-                Some(o)
-            }
-            _ => None,
-        })
-        .collect()
+/// The contents of the `sdfc_cull` buffer and where each culled union's tables start in it.
+struct CullLayout {
+    data: Vec<u32>,
+    /// By node id, in words: cell starts, listed children, far distances, child records.
+    offsets: Vec<Option<[usize; 4]>>,
 }
 
-/// The contents of the compute tracer's `sdfc_cull` buffer: every culled union's cell starts,
-/// listed children, far distances (f32 bits) and child records, in node order. Never empty,
-/// since a binding needs at least one word.
-pub fn cull_data(scene: &Scene) -> Vec<u32> {
-    let mut out = vec![];
-    for n in &scene.nodes {
-        if let NodeKind::Culled { children, grid } = &n.kind {
-            out.extend_from_slice(&grid.starts);
-            out.extend_from_slice(&grid.items);
-            out.extend(grid.far.iter().map(|&f| (f as f32).to_bits()));
+impl CullLayout {
+    fn new(scene: &Scene) -> CullLayout {
+        let mut data = vec![];
+        let mut offsets = vec![None; scene.nodes.len()];
+        for (i, n) in scene.nodes.iter().enumerate() {
+            let NodeKind::Culled { children, grid } = &n.kind else { continue };
+            let starts = data.len();
+            data.extend_from_slice(&grid.starts);
+            let items = data.len();
+            data.extend_from_slice(&grid.items);
+            let far = data.len();
+            data.extend(grid.far.iter().map(|&f| (f as f32).to_bits()));
+            let records = data.len();
             for &c in children {
                 let r = sdfc_ir::opt::cull::prim_record(scene, c).expect("the cull pass culls only tabled primitives");
                 let rotated = r.m != [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
-                out.push(r.kind | if rotated { 256 } else { 0 });
-                out.extend(r.t.iter().chain(&r.args).chain(&r.m).map(|&x| (x as f32).to_bits()));
-                out.push(r.material.0);
+                data.push(r.kind | if rotated { 256 } else { 0 });
+                data.extend(r.t.iter().chain(&r.args).chain(&r.m).map(|&x| (x as f32).to_bits()));
+                data.push(r.material.0);
             }
+            offsets[i] = Some([starts, items, far, records]);
         }
+        // A binding needs at least one word.
+        if data.is_empty() {
+            data.push(0);
+        }
+        CullLayout { data, offsets }
     }
-    if out.is_empty() {
-        out.push(0);
-    }
-    out
 }
 
-/// `d`, counted as one primitive evaluation when emitting the counting tracer.
-fn counted(d: String) -> String {
-    if COUNTING.get() { format!("sdfc_counted({d})") } else { d }
+/// The contents of the compute tracer's `sdfc_cull` buffer: every culled union's cell starts,
+/// listed children, far distances (f32 bits) and child records, in node order.
+pub fn cull_data(scene: &Scene) -> Vec<u32> {
+    CullLayout::new(scene).data
 }
 
 fn prim_code(prim: &Prim, b: &mut Body, used: &mut BTreeSet<&'static str>, pt: &str) -> String {
     let (name, args) = prim_args(prim, b, used, pt);
     used.insert(name);
-    counted(format!("{name}({args})"))
+    b.counted(format!("{name}({args})"))
 }
 
 /// The helper and its arguments for a primitive evaluated at the point `pt`.
@@ -576,16 +582,19 @@ fn needs_function(scene: &Scene, reachable: &[bool]) -> Vec<bool> {
     needs
 }
 
-fn emit_distance_fn(scene: &Scene, id: NodeId, node: &Node, used: &mut BTreeSet<&'static str>, out: &mut String) {
-    if let Some(kind) = uncull(&node.kind) {
-        return emit_distance_fn(scene, id, &Node { kind, span: node.span }, used, out);
+fn emit_distance_fn(scene: &Scene, mode: &Mode, id: NodeId, node: &Node, used: &mut BTreeSet<&'static str>, out: &mut String) {
+    if let Some(kind) = uncull(&node.kind, mode) {
+        return emit_distance_fn(scene, mode, id, &Node { kind, span: node.span }, used, out);
     }
     let n = id.0;
-    let mut b = Body::new(scene, "p");
+    let mut b = Body::new(scene, mode, "p");
     let ret = match &node.kind {
         NodeKind::Empty => "SDFC_FAR".to_string(),
         NodeKind::Prim(prim) => prim_code(prim, &mut b, used, "p"),
-        NodeKind::Field { expr, .. } => counted(b.expr(*expr, used)),
+        NodeKind::Field { expr, .. } => {
+            let e = b.expr(*expr, used);
+            b.counted(e)
+        }
         NodeKind::Round { radius, child } => {
             let r = b.expr(*radius, used);
             format!("{} - {r}", child_distance(scene, *child, "p", &mut b, used))
@@ -607,14 +616,15 @@ fn emit_distance_fn(scene: &Scene, id: NodeId, node: &Node, used: &mut BTreeSet<
         }
         NodeKind::Culled { grid, .. } => {
             used.extend(["sdfc_cull_prim", "sdfc_box", "sdfc_torus", "sdfc_cylinder", "sdfc_capsule"]);
-            b.lets.push_str(&cull_walk(grid, cull_offsets(scene)[n as usize].unwrap(), false));
+            let walk = cull_walk(grid, mode, n, false);
+            b.lets.push_str(&walk);
             "d".into()
         }
         NodeKind::Combine { op, blend, children } => {
             // Chunks chain the fold: chunk i takes the running distance from chunk i - 1.
             let chunks: Vec<&[NodeId]> = children[1..].chunks(CHUNK).collect();
             for (ci, chunk) in chunks.iter().enumerate().skip(1) {
-                let mut cb = Body::new(scene, "p");
+                let mut cb = Body::new(scene, mode, "p");
                 let mut s = String::new();
                 for c in chunk.iter() {
                     let e = combine_expr(*op, blend, "d", &format!("sdfc_d{}(p, inp)", c.0), &mut cb, used);
@@ -643,16 +653,16 @@ fn emit_distance_fn(scene: &Scene, id: NodeId, node: &Node, used: &mut BTreeSet<
     let _ = write!(out, "fn sdfc_d{n}{SIG} {{\n{}    return {ret};\n}}\n\n", b.lets);
 }
 
-fn emit_hit_fn(scene: &Scene, id: NodeId, node: &Node, uniform: &[Option<MaterialId>], used: &mut BTreeSet<&'static str>, out: &mut String) {
-    if let Some(kind) = uncull(&node.kind) {
-        return emit_hit_fn(scene, id, &Node { kind, span: node.span }, uniform, used, out);
+fn emit_hit_fn(scene: &Scene, mode: &Mode, id: NodeId, node: &Node, uniform: &[Option<MaterialId>], used: &mut BTreeSet<&'static str>, out: &mut String) {
+    if let Some(kind) = uncull(&node.kind, mode) {
+        return emit_hit_fn(scene, mode, id, &Node { kind, span: node.span }, uniform, used, out);
     }
     let n = id.0;
     let hit_of = |c: NodeId, pt: &str, b: &mut Body, used: &mut BTreeSet<&'static str>| match uniform[c.0 as usize] {
         Some(m) => format!("SdfcHit({}, {}u)", child_distance(scene, c, pt, b, used), m.0),
         None => format!("sdfc_h{}({pt}, inp)", c.0),
     };
-    let mut b = Body::new(scene, "p");
+    let mut b = Body::new(scene, mode, "p");
     let ret = match &node.kind {
         NodeKind::Transform { transform, child } => {
             let (q, scale, corr) = transform_code(transform, &mut b, used);
@@ -667,7 +677,8 @@ fn emit_hit_fn(scene: &Scene, id: NodeId, node: &Node, uniform: &[Option<Materia
             format!("SdfcHit(sdfc_d{n}(p, inp), h.material)")
         }
         NodeKind::Culled { grid, .. } => {
-            b.lets.push_str(&cull_walk(grid, cull_offsets(scene)[n as usize].unwrap(), true));
+            let walk = cull_walk(grid, mode, n, true);
+            b.lets.push_str(&walk);
             "h".into()
         }
         NodeKind::Combine { op, blend, children } => {
@@ -692,11 +703,13 @@ fn emit_hit_fn(scene: &Scene, id: NodeId, node: &Node, uniform: &[Option<Materia
     let _ = write!(out, "fn sdfc_h{n}(p: vec3<f32>, inp: SdfcInputs) -> SdfcHit {{\n{}    return {ret};\n}}\n\n", b.lets);
 }
 
-/// The body of a culled union's distance function (or, with `hit`, of its hit function), its
-/// tables at `offsets` in `sdfc_cull`: outside the grid, the distance to it plus the margin
-/// stands in; inside, the stand-in of the point's cell, lowered by each child the cell lists.
-/// The hit keeps the material of the nearest listed child.
-fn cull_walk(grid: &CullGrid, [starts, items, far, records]: [usize; 4], hit: bool) -> String {
+/// The body of culled union `n`'s distance function (or, with `hit`, of its hit function), its
+/// tables read from `sdfc_cull`: outside the grid, the distance to it plus the margin stands
+/// in; inside, the stand-in of the point's cell, lowered by each child the cell lists. The hit
+/// keeps the material of the nearest listed child.
+fn cull_walk(grid: &CullGrid, mode: &Mode, n: u32, hit: bool) -> String {
+    let layout = mode.cull.as_ref().expect("culled unions are walked only with a grid buffer");
+    let [starts, items, far, records] = layout.offsets[n as usize].expect("every culled union has tables");
     let [dx, dy, dz] = grid.dims;
     let margin = lit(grid.margin);
     let mut s = String::new();
@@ -712,9 +725,9 @@ fn cull_walk(grid: &CullGrid, [starts, items, far, records]: [usize; 4], hit: bo
     let _ = writeln!(s, "    var d = max(bitcast<f32>(sdfc_cull[{far}u + ci]), {margin} + max(min(w.x, min(w.y, w.z)), 0.0));");
     let _ = writeln!(s, "    let end = sdfc_cull[{starts}u + ci + 1u];\n    for (var k = sdfc_cull[{starts}u + ci]; k < end; k = k + 1u) {{");
     let _ = writeln!(s, "        let r = {records}u + sdfc_cull[{items}u + k] * {RECORD_WORDS}u;");
-    let _ = writeln!(s, "        let dc = {};", counted("sdfc_cull_prim(r, p)".into()));
+    let _ = writeln!(s, "        let dc = {};", if mode.count { "sdfc_counted(sdfc_cull_prim(r, p))" } else { "sdfc_cull_prim(r, p)" });
     if hit {
-        s.push_str("        if (dc < d) {\n            h.material = sdfc_cull[r + 17u];\n        }\n");
+        let _ = writeln!(s, "        if (dc < d) {{\n            h.material = sdfc_cull[r + {}u];\n        }}", RECORD_WORDS - 1);
     }
     s.push_str("        d = min(d, dc);\n    }\n");
     if hit {
@@ -799,32 +812,28 @@ pub fn param_vec4s(scene: &Scene) -> usize {
 /// Culled unions read their grids from the `sdfc_cull` buffer at binding 2, filled with
 /// [`cull_data`].
 pub fn emit_compute(scene: &Scene) -> String {
-    emit_compute_with(scene, true)
+    emit_compute_in(scene, &Mode { count: false, cull: Some(CullLayout::new(scene)) })
 }
 
 /// The compute tracer for embedders (`--emit compute`): the same, with culled unions written as
 /// plain unions, so that it needs no data beyond its uniforms (`sdfc_cull` is declared, unused).
 pub fn emit_compute_plain(scene: &Scene) -> String {
-    emit_compute_with(scene, false)
-}
-
-fn emit_compute_with(scene: &Scene, cull: bool) -> String {
-    CULL_BUFFER.set(cull);
-    let mut out = emit_library(scene).text;
-    CULL_BUFFER.set(false);
-    let _ = writeln!(out, "const SDFC_PARAM_VEC4S: u32 = {}u;\n", param_vec4s(scene));
-    let _ = writeln!(out, "fn sdfc_frame_inputs() -> SdfcInputs {{\n    return {};\n}}\n", inputs_from_uniform(scene, "sdfc_frame"));
-    out.push_str(COMPUTE_WGSL);
-    out
+    emit_compute_in(scene, &Mode::default())
 }
 
 /// The compute tracer with every primitive and field evaluation counted, for the benchmark:
 /// `Frame::aov` 7 then gives the evaluations of each pixel's centre ray while marching.
 pub fn emit_compute_counting(scene: &Scene) -> String {
-    COUNTING.set(true);
-    let mut out = emit_compute(scene);
-    COUNTING.set(false);
+    let mut out = emit_compute_in(scene, &Mode { count: true, cull: Some(CullLayout::new(scene)) });
     out.push_str("\nfn sdfc_counted(d: f32) -> f32 {\n    sdfc_prim_evals = sdfc_prim_evals + 1u;\n    return d;\n}\n");
+    out
+}
+
+fn emit_compute_in(scene: &Scene, mode: &Mode) -> String {
+    let mut out = emit_library_in(scene, mode).text;
+    let _ = writeln!(out, "const SDFC_PARAM_VEC4S: u32 = {}u;\n", param_vec4s(scene));
+    let _ = writeln!(out, "fn sdfc_frame_inputs() -> SdfcInputs {{\n    return {};\n}}\n", inputs_from_uniform(scene, "sdfc_frame"));
+    out.push_str(COMPUTE_WGSL);
     out
 }
 
