@@ -54,8 +54,7 @@ impl<'s> Evaluator<'s> {
             NodeKind::Culled { children, grid } => match grid.locate(p) {
                 Err(d) => d,
                 Ok((cell, stand_in)) => {
-                    let listed = &grid.items[grid.starts[cell] as usize..grid.starts[cell + 1] as usize];
-                    listed.iter().fold(stand_in, |d, &i| d.min(self.node(children[i as usize], p)))
+                    grid.listed(cell).iter().fold(stand_in, |d, &i| d.min(self.node(children[i as usize], p)))
                 }
             },
             NodeKind::Transform { transform, child } => {
@@ -89,21 +88,18 @@ impl<'s> Evaluator<'s> {
                 }
                 (d, m)
             }
-            NodeKind::Culled { children, grid } => {
-                // The nearest listed child gives the material; with none listed, the stand-in
-                // distance is far from every surface and the default material is as good as any.
-                let d = self.node(id, p);
-                let (mut best, mut m) = (f64::INFINITY, MaterialId(0));
-                if let Ok((cell, _)) = grid.locate(p) {
-                    for &i in &grid.items[grid.starts[cell] as usize..grid.starts[cell + 1] as usize] {
+            // The nearest listed child closer than the stand-in gives the material (as on the
+            // GPU); with none, the point is far from every surface and any material will do.
+            NodeKind::Culled { children, grid } => match grid.locate(p) {
+                Err(d) => (d, MaterialId(0)),
+                Ok((cell, stand_in)) => grid.listed(cell).iter().fold(
+                    (stand_in, MaterialId(0)),
+                    |(d, m), &i| {
                         let (dc, mc) = self.node_hit(children[i as usize], p);
-                        if dc < best {
-                            (best, m) = (dc, mc);
-                        }
-                    }
-                }
-                (d, m)
-            }
+                        if dc < d { (dc, mc) } else { (d, m) }
+                    },
+                ),
+            },
             NodeKind::Transform { transform, child } => {
                 let (q, scale) = self.transform_point(transform, p);
                 let (d, m) = self.node_hit(*child, q);

@@ -171,6 +171,11 @@ impl CullGrid {
         std::array::from_fn(|i| self.lo[i] + self.cell[i] * self.dims[i] as f64)
     }
 
+    /// The children cell `cell` lists.
+    pub fn listed(&self, cell: usize) -> &[u32] {
+        &self.items[self.starts[cell] as usize..self.starts[cell + 1] as usize]
+    }
+
     /// Where `p` falls: `Err(d)` outside the grid, with `d` a lower bound of the union's
     /// distance; `Ok((cell, stand_in))` inside, where `stand_in` is a lower bound of the distance
     /// to every child the cell does not list.
