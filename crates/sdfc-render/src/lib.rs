@@ -48,10 +48,13 @@ pub struct Gpu {
     pub limits: wgpu::Limits,
     /// The first error wgpu reported outside an error scope, or the device's loss: wgpu's
     /// default handler would panic, so the handler keeps the message and every read-back returns it.
-    fault: std::sync::Arc<std::sync::Mutex<Option<String>>>,
+    fault: FaultLog,
     /// Set by [`Gpu::simulate_fault`] with `pipeline`: the next tracer gets a broken shader.
     break_next_shader: std::cell::Cell<bool>,
 }
+
+/// The first GPU fault wgpu reported, as one line, shared with wgpu's callbacks.
+type FaultLog = std::sync::Arc<std::sync::Mutex<Option<String>>>;
 
 /// A GPU fault that [`Gpu::simulate_fault`] can cause, so that tests see the real error paths.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -156,9 +159,9 @@ impl Gpu {
             ..Default::default()
         }))
         .map_err(|e| RenderError::Device(format!("the adapter refused a device: {e}")))?;
-        let fault = std::sync::Arc::new(std::sync::Mutex::new(None::<String>));
+        let fault = FaultLog::default();
         // One line: wgpu's messages span several ("Caused by: ...").
-        let keep = |fault: &std::sync::Arc<std::sync::Mutex<Option<String>>>, m: String| {
+        let keep = |fault: &FaultLog, m: String| {
             let line = m.split_whitespace().collect::<Vec<_>>().join(" ");
             let mut f = fault.lock().unwrap_or_else(|p| p.into_inner());
             f.get_or_insert(line);
@@ -205,10 +208,14 @@ impl Gpu {
         let start = Instant::now();
         self.check_fault()?;
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let wgsl = if self.break_next_shader.replace(false) { format!("{wgsl}\nfn sdfc_broken() -> f32 {{ return sdfc_missing; }}\n") } else { wgsl.to_string() };
+        let wgsl: std::borrow::Cow<str> = if self.break_next_shader.replace(false) {
+            format!("{wgsl}\nfn sdfc_broken() -> f32 {{ return sdfc_missing; }}\n").into()
+        } else {
+            wgsl.into()
+        };
         let module = self.device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("sdfc tracer"),
-            source: wgpu::ShaderSource::Wgsl(wgsl.into()),
+            source: wgpu::ShaderSource::Wgsl(wgsl),
         });
         let layout = self.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("sdfc frame"),
