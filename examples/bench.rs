@@ -85,8 +85,8 @@ fn tracer_table(size: u32, filter: &str) {
         for &(relaxation, refine) in &settings {
             scene.render.relaxation = relaxation;
             scene.render.refine = refine;
-            let wgsl = sdfc_wgsl::emit_compute(&scene);
-            let (tracer, _) = gpu.tracer(&wgsl, scene.params.len(), &sdfc_wgsl::emit::cull_data(&scene)).unwrap();
+            let (wgsl, cull) = sdfc_wgsl::emit::emit_render(&scene);
+            let (tracer, _) = gpu.tracer(&wgsl, scene.params.len(), &cull).unwrap();
             let mut frame = sdfc_render::Frame { width: size, height: size, time: 0.0, aov: 6, samples: 1, params: scene.default_params().iter().map(|&p| p as f32).collect() };
             let (steps, _) = gpu.render(&tracer, &frame).unwrap();
             frame.aov = 1;
@@ -149,7 +149,7 @@ fn main() {
             let el = elaborate(FileId(0), &src, &mut NoImports);
             let Some(scene) = el.scene else { panic!("{name} does not compile: {:?}", el.diagnostics) };
             let scene = optimize(&scene, level);
-            let wgsl = sdfc_wgsl::emit_compute(&scene);
+            let (wgsl, cull) = sdfc_wgsl::emit::emit_render(&scene);
             let t_sdfc = t.elapsed();
             let t = Instant::now();
             sdfc_wgsl::validate(&wgsl).expect("valid WGSL");
@@ -176,7 +176,7 @@ fn main() {
                 );
                 continue;
             }
-            let (tracer, t_pipe) = gpu.tracer(&wgsl, scene.params.len(), &sdfc_wgsl::emit::cull_data(&scene)).unwrap();
+            let (tracer, t_pipe) = gpu.tracer(&wgsl, scene.params.len(), &cull).unwrap();
             // lavapipe compiles the shader at its first dispatch: time the second frame.
             let (_, first) = gpu.render(&tracer, &frame).unwrap();
             let t_pipe = t_pipe + first.render;
@@ -186,7 +186,7 @@ fn main() {
             let mean = steps.iter().map(|&s| s as f64).sum::<f64>() / steps.len() as f64;
             drop(tracer);
             // Primitive evaluations, from the counting build of the same tracer.
-            let (counting, _) = gpu.tracer(&sdfc_wgsl::emit_compute_counting(&scene), scene.params.len(), &sdfc_wgsl::emit::cull_data(&scene)).unwrap();
+            let (counting, _) = gpu.tracer(&sdfc_wgsl::emit_compute_counting(&scene), scene.params.len(), &cull).unwrap();
             frame.aov = 7;
             let (evals, _) = gpu.render(&counting, &frame).unwrap();
             let evals = evals.iter().map(|&s| s as f64).sum::<f64>() / evals.len() as f64;

@@ -361,13 +361,15 @@ fn run_inputs(scene: &Scene, args: &InputArgs) -> Result<(f64, Vec<f64>), Failur
 }
 
 /// The compute tracer, validated; with the time spent emitting and in naga.
-fn compile_wgsl(scene: &Scene) -> Result<(String, Duration, Duration), Failure> {
+/// The compute tracer and its `sdfc_cull` buffer, validated, with the time to emit and to
+/// validate.
+fn compile_wgsl(scene: &Scene) -> Result<(String, Vec<u32>, Duration, Duration), Failure> {
     let start = Instant::now();
-    let wgsl = sdfc_wgsl::emit_compute(scene);
+    let (wgsl, cull) = sdfc_wgsl::emit::emit_render(scene);
     let t_emit = start.elapsed();
     let start = Instant::now();
     match sdfc_wgsl::check(wgsl) {
-        Ok((wgsl, _)) => Ok((wgsl, t_emit, start.elapsed())),
+        Ok((wgsl, _)) => Ok((wgsl, cull, t_emit, start.elapsed())),
         Err(e) => Err(compile_failure(e)),
     }
 }
@@ -595,7 +597,7 @@ fn render(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
     if r.samples == 0 || r.samples > 1024 {
         return Err(Failure { code: exit::USAGE, message: Some(format!("samples must be from 1 to 1024, found {}", r.samples)) });
     }
-    let (wgsl, t_emit, t_naga) = compile_wgsl(&scene)?;
+    let (wgsl, cull, t_emit, t_naga) = compile_wgsl(&scene)?;
     let gpu_fail = |e: sdfc_render::RenderError| match e {
         sdfc_render::RenderError::Pipeline(m) => internal_error("the GPU driver rejected the generated shader", &m, &wgsl),
         sdfc_render::RenderError::Limits(m) => Failure { code: exit::USAGE, message: Some(m) },
@@ -631,7 +633,7 @@ fn render(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
     }
     let (tracer, t_pipeline) = match &gpu {
         Some(g) => {
-            let (tr, d) = g.tracer(&wgsl, scene.params.len(), &sdfc_wgsl::emit::cull_data(&scene)).map_err(gpu_fail)?;
+            let (tr, d) = g.tracer(&wgsl, scene.params.len(), &cull).map_err(gpu_fail)?;
             (Some(tr), d)
         }
         None => (None, Duration::ZERO),

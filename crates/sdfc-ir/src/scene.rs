@@ -373,11 +373,15 @@ impl Scene {
         &self.nodes[id.0 as usize]
     }
 
-    /// Whether the scene's Lipschitz bound rests on one the user declared (`field`,
-    /// `.displace`). Only then does the tracer refine near misses: the compiler's own bounds
-    /// are safe, and folding operations (repetition) are traced as the contract's reference
-    /// tracer traces them.
-    pub fn declares_lipschitz(&self) -> bool {
+    /// Whether the tracer refines near misses: where asked (`RenderSettings::refine`) and where
+    /// the scene's Lipschitz bound rests on one the user declared (`field`, `.displace`). The
+    /// compiler's own bounds are safe, and folding operations (repetition) are traced as the
+    /// contract's reference tracer traces them.
+    pub fn refines_near_misses(&self) -> bool {
+        self.render.refine && self.declares_lipschitz()
+    }
+
+    fn declares_lipschitz(&self) -> bool {
         let mut stack = vec![self.root];
         let mut seen = vec![false; self.nodes.len()];
         while let Some(id) = stack.pop() {

@@ -256,7 +256,7 @@ pub fn render(scene: &Scene, frame: &Frame) -> Vec<u32> {
         max_distance: r.max_distance,
         eps: r.epsilon,
         relaxation: r.relaxation,
-        refine: r.refine && scene.declares_lipschitz(),
+        refine: scene.refines_near_misses(),
         background: r.background,
     };
     let c = &scene.camera;

@@ -753,7 +753,7 @@ fn emit_scene_settings(scene: &Scene, out: &mut String) {
     let _ = writeln!(out, "const SDFC_FOG: f32 = {};", lit(r.fog));
     let _ = writeln!(out, "const SDFC_RELAXATION: f32 = {};", lit(r.relaxation));
     let _ = writeln!(out, "const SDFC_RELAX_MIN_DISTANCE: f32 = {};", lit(r.epsilon * sdfc_ir::scene::RELAX_MIN_DISTANCE_EPSILONS));
-    let _ = writeln!(out, "const SDFC_REFINE: bool = {};", r.refine && scene.declares_lipschitz());
+    let _ = writeln!(out, "const SDFC_REFINE: bool = {};", scene.refines_near_misses());
     let _ = writeln!(out, "const SDFC_REFINE_DISTANCE: f32 = {};", lit(r.epsilon * sdfc_ir::scene::REFINE_DISTANCE_EPSILONS));
     let _ = writeln!(out, "const SDFC_REFINE_STEPS: u32 = {}u;", sdfc_ir::scene::REFINE_STEPS);
     let _ = writeln!(out, "const SDFC_SAMPLES: u32 = {}u;", r.samples);
@@ -812,7 +812,14 @@ pub fn param_vec4s(scene: &Scene) -> usize {
 /// Culled unions read their grids from the `sdfc_cull` buffer at binding 2, filled with
 /// [`cull_data`].
 pub fn emit_compute(scene: &Scene) -> String {
-    emit_compute_in(scene, &Mode { count: false, cull: Some(CullLayout::new(scene)) })
+    emit_render(scene).0
+}
+
+/// [`emit_compute`] and the contents of its `sdfc_cull` buffer, from one layout.
+pub fn emit_render(scene: &Scene) -> (String, Vec<u32>) {
+    let mode = Mode { count: false, cull: Some(CullLayout::new(scene)) };
+    let wgsl = emit_compute_in(scene, &mode);
+    (wgsl, mode.cull.map(|c| c.data).unwrap_or_default())
 }
 
 /// The compute tracer for embedders (`--emit compute`): the same, with culled unions written as
