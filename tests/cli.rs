@@ -382,6 +382,21 @@ fn culled_unions_render_like_the_plain_union() {
     assert!(b.pixels().any(|p| p.0[0] as i32 > 2 * p.0[1] as i32 + 40), "no red in the culled image");
 }
 
+/// Mesa warns on stderr when `XDG_RUNTIME_DIR` is missing (containers, CI); sdfc gives it a
+/// private directory, so a render without the variable prints nothing.
+#[test]
+fn a_render_without_xdg_runtime_dir_is_quiet() {
+    let dir = scratch("cli-no-xdg");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_sdfc"))
+        .args(["render", root().join("examples/snowman.sdf").to_str().unwrap(), "-o", dir.join("s.png").to_str().unwrap()])
+        .args(["--width", "32", "--height", "18", "--backend", "gpu"])
+        .env_remove("XDG_RUNTIME_DIR")
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(String::from_utf8_lossy(&out.stderr), "", "a successful render printed something");
+}
+
 /// GPU faults, caused for real through the `SDFC_SIMULATE_GPU_FAULT` hook: a lost device is
 /// one error line and exit code 3; a shader the driver rejects is an internal error (exit 4)
 /// with the WGSL saved. Neither leaves a PNG behind.

@@ -823,7 +823,27 @@ fn encode_png(pixels: &[u32], w: u32, h: u32, aov: Aov) -> Result<Vec<u8>, Strin
 /// nesting limits keep the depth bounded; this keeps that bound well inside the stack.
 const COMPILER_STACK: usize = 1 << 30;
 
+/// Mesa's Vulkan drivers print "error: XDG_RUNTIME_DIR is invalid or not set" on every run
+/// where the variable is missing (containers, CI, ssh without a session), although sdfc renders
+/// headless and needs no display. Without one, point it at a private directory of our own.
+/// This runs first in `main`, while the process has one thread, so setting the variable is sound.
+fn give_mesa_a_runtime_dir() {
+    #[cfg(unix)]
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        use std::os::unix::fs::{DirBuilderExt, MetadataExt};
+        // SAFETY: geteuid has no preconditions and cannot fail.
+        let uid = unsafe { libc::geteuid() };
+        let dir = std::env::temp_dir().join(format!("sdfc-runtime-{uid}"));
+        let _ = std::fs::DirBuilder::new().mode(0o700).create(&dir);
+        if std::fs::metadata(&dir).is_ok_and(|m| m.is_dir() && m.uid() == uid) {
+            // SAFETY: no other thread exists yet (see above).
+            unsafe { std::env::set_var("XDG_RUNTIME_DIR", &dir) };
+        }
+    }
+}
+
 fn main() -> ExitCode {
+    give_mesa_a_runtime_dir();
     // The thread's stack is reserved address space, committed only as it is used.
     match std::thread::Builder::new().name("sdfc".into()).stack_size(COMPILER_STACK).spawn(real_main) {
         Ok(handle) => handle.join().unwrap_or(ExitCode::from(exit::INTERNAL)),
