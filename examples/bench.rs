@@ -16,6 +16,7 @@
 use sdfc_ir::opt::{OptLevel, optimize};
 use sdfc_ir::{NoImports, elaborate};
 use sdfc_syntax::FileId;
+use sdfc_render::Aov;
 use std::time::Instant;
 
 fn grid(n: usize) -> String {
@@ -85,11 +86,12 @@ fn tracer_table(size: u32, filter: &str) {
         for &(relaxation, refine) in &settings {
             scene.render.relaxation = relaxation;
             scene.render.refine = refine;
-            let (wgsl, cull) = sdfc_wgsl::emit::emit_render(&scene);
+            let info = sdfc_ir::SceneInfo::of(&scene);
+            let (wgsl, cull) = sdfc_wgsl::emit::emit_render(&scene, &info);
             let (tracer, _) = gpu.tracer(&wgsl, scene.params.len(), &cull).unwrap();
-            let mut frame = sdfc_render::Frame { width: size, height: size, time: 0.0, aov: 6, samples: 1, params: scene.default_params().iter().map(|&p| p as f32).collect() };
+            let mut frame = sdfc_render::Frame { width: size, height: size, time: 0.0, aov: Aov::StepCount, samples: 1, params: scene.default_params().iter().map(|&p| p as f32).collect() };
             let (steps, _) = gpu.render(&tracer, &frame).unwrap();
-            frame.aov = 1;
+            frame.aov = Aov::Mask;
             let (mask, _) = gpu.render(&tracer, &frame).unwrap();
             runs.push((steps, mask));
         }
@@ -149,13 +151,14 @@ fn main() {
             let el = elaborate(FileId(0), &src, &mut NoImports);
             let Some(scene) = el.scene else { panic!("{name} does not compile: {:?}", el.diagnostics) };
             let scene = optimize(&scene, level);
-            let (wgsl, cull) = sdfc_wgsl::emit::emit_render(&scene);
+            let info = sdfc_ir::SceneInfo::of(&scene);
+            let (wgsl, cull) = sdfc_wgsl::emit::emit_render(&scene, &info);
             let t_sdfc = t.elapsed();
             let t = Instant::now();
             sdfc_wgsl::validate(&wgsl).expect("valid WGSL");
             let t_naga = t.elapsed();
             let params: Vec<f32> = scene.default_params().iter().map(|&p| p as f32).collect();
-            let mut frame = sdfc_render::Frame { width: size, height: size, time: 0.0, aov: 0, samples: 1, params };
+            let mut frame = sdfc_render::Frame { width: size, height: size, time: 0.0, aov: Aov::Color, samples: 1, params };
             let prims = scene.nodes.iter().filter(|n| matches!(n.kind, sdfc_ir::NodeKind::Prim(_))).count();
             // The -O0 tracer of 10 000 shapes takes minutes to build on lavapipe: its steps come
             // from the CPU backend, which traces the same -O0 distance, and its primitive
@@ -163,8 +166,8 @@ fn main() {
             // counting build confirms the rule on every smaller row).
             if level == OptLevel::O0 && prims >= 5_000 {
                 let t = Instant::now();
-                frame.aov = 6;
-                let steps = sdfc_render::cpu::render(&scene, &frame);
+                frame.aov = Aov::StepCount;
+                let steps = sdfc_render::cpu::render(&scene, &info, &frame);
                 let mean = steps.iter().map(|&s| s as f64).sum::<f64>() / steps.len() as f64;
                 println!(
                     "| {name} | -O0 | {:.1} | {:.1} | {:.0} | — | — (CPU backend: {:.0} s) | {mean:.1} | {:.0} (= {prims} × steps) |",
@@ -181,13 +184,13 @@ fn main() {
             let (_, first) = gpu.render(&tracer, &frame).unwrap();
             let t_pipe = t_pipe + first.render;
             let (_, timings) = gpu.render(&tracer, &frame).unwrap();
-            frame.aov = 6;
+            frame.aov = Aov::StepCount;
             let (steps, _) = gpu.render(&tracer, &frame).unwrap();
             let mean = steps.iter().map(|&s| s as f64).sum::<f64>() / steps.len() as f64;
             drop(tracer);
             // Primitive evaluations, from the counting build of the same tracer.
-            let (counting, _) = gpu.tracer(&sdfc_wgsl::emit_compute_counting(&scene), scene.params.len(), &cull).unwrap();
-            frame.aov = 7;
+            let (counting, _) = gpu.tracer(&sdfc_wgsl::emit_compute_counting(&scene, &info), scene.params.len(), &cull).unwrap();
+            frame.aov = Aov::PrimEvals;
             let (evals, _) = gpu.render(&counting, &frame).unwrap();
             let evals = evals.iter().map(|&s| s as f64).sum::<f64>() / evals.len() as f64;
             println!(

@@ -28,7 +28,7 @@ fn surface(wgsl: &str) -> String {
     let internal = |name: &str| {
         let rest = name.strip_prefix("sdfc_").unwrap_or(name);
         (rest.starts_with('d') || rest.starts_with('h')) && rest[1..].chars().next().is_some_and(|c| c.is_ascii_digit())
-            || sdfc_wgsl::emit::HELPERS.contains(&name)
+            || sdfc_wgsl::emit::is_helper(name)
     };
     let mut lines = vec![];
     for (_, f) in module.functions.iter() {

@@ -567,3 +567,61 @@ fn limits_are_reported_with_their_value() {
     assert_eq!(run.code, 2);
     assert!(run.stderr.contains("1 to 1024"), "{}", run.stderr);
 }
+
+/// `sdfc eval` prints the contract's distance at every optimization level, also where `-O2`
+/// culls a big union through a grid (whose stand-in distance is only a bound for tracing): it
+/// printed 0.2185 for 0.3214 here before.
+#[test]
+fn eval_is_the_same_at_every_level_on_culled_scenes() {
+    let dir = scratch("eval-levels");
+    let scene = dir.join("spheres.sdf");
+    std::fs::write(
+        &scene,
+        "scene { for i in 0..1000 { sphere(0.05 + 0.1 * fract(i * 0.618)).translate([fract(i * 0.1234) * 8 - 4, fract(i * 0.3571) * 8 - 4, fract(i * 0.7719) * 8 - 4]) } }",
+    )
+    .unwrap();
+    let pts: String = (0..200).map(|k| format!("{} {} {}\n", (k as f64 * 0.37) % 9.0 - 4.5, (k as f64 * 0.73) % 9.0 - 4.5, (k as f64 * 0.11) % 9.0 - 4.5)).collect();
+    let pts_file = dir.join("pts.txt");
+    std::fs::write(&pts_file, pts).unwrap();
+    let ir = sdfc(&["compile", scene.to_str().unwrap(), "--emit", "ir-opt"]);
+    assert!(ir.stdout.contains("culled union"), "the scene is culled at -O2:\n{}", ir.stdout);
+    let outputs: Vec<String> = ["-O0", "-O1", "-O2"]
+        .iter()
+        .map(|l| {
+            let run = sdfc(&[l, "eval", scene.to_str().unwrap(), "--points", pts_file.to_str().unwrap()]);
+            assert_eq!(run.code, 0, "{l}: {}", run.stderr);
+            run.stdout
+        })
+        .collect();
+    assert_eq!(outputs[0].lines().count(), 200);
+    assert_eq!(outputs[0], outputs[1]);
+    assert_eq!(outputs[0], outputs[2]);
+}
+
+/// A points file is data: a million points stream through in batches, and a file over the
+/// 16 MiB source limit is fine; both separators work.
+#[test]
+fn eval_streams_large_point_files_with_either_separator() {
+    let dir = scratch("eval-stream");
+    let scene = dir.join("s.sdf");
+    std::fs::write(&scene, "scene { sphere(1) }").unwrap();
+    let mut text = String::with_capacity(24_000_000);
+    for k in 0..1_000_000u32 {
+        let x = (k % 1000) as f64 * 0.001;
+        if k % 2 == 0 {
+            text.push_str(&format!("{x:.6} 0.000000 2.000000\n"));
+        } else {
+            text.push_str(&format!("{x:.6},0.000000,2.000000\n"));
+        }
+    }
+    assert!(text.len() as u64 > 16 << 20);
+    let file = dir.join("pts.txt");
+    std::fs::write(&file, text).unwrap();
+    let run = sdfc(&["eval", scene.to_str().unwrap(), "--points", file.to_str().unwrap()]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let lines: Vec<&str> = run.stdout.lines().collect();
+    assert_eq!(lines.len(), 1_000_000);
+    assert_eq!(lines[0], "1");
+    let d: f64 = lines[1].parse().unwrap();
+    assert!((d - ((0.001f64).powi(2) + 4.0).sqrt() + 1.0).abs() < 1e-9, "{d}");
+}

@@ -87,7 +87,7 @@ fn gpu_masks_match() {
     for (level, name) in ["-O0", "-O2"].iter().flat_map(|l| scenes().into_iter().map(move |n| (*l, n))) {
         let scene = conformance_dir().join(format!("{name}.sdf"));
         let out = dir.join(format!("{name}{level}.mask.png"));
-        let run = sdfc(&[level, "render", scene.to_str().unwrap(), "--aov", "mask", "-o", out.to_str().unwrap()]);
+        let run = sdfc(&[level, "render", scene.to_str().unwrap(), "--aov", "mask", "-o", out.to_str().unwrap(), "--backend", "gpu"]);
         if run.code != 0 {
             failures.push(format!("{name}: render exited {}: {}", run.code, run.stderr));
             continue;

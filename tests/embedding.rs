@@ -128,7 +128,7 @@ fn the_embedding_example_matches_sdfc_render() {
         .unwrap_or_else(|e| panic!("{}: {e}", exe.display()));
     assert!(out.status.success(), "embed_wgpu failed: {}", String::from_utf8_lossy(&out.stderr));
     let reference = dir.join("reference.png");
-    let run = sdfc(&["render", scene.to_str().unwrap(), "-o", reference.to_str().unwrap(), "--width", "160", "--height", "90", "--samples", "1"]);
+    let run = sdfc(&["render", scene.to_str().unwrap(), "-o", reference.to_str().unwrap(), "--width", "160", "--height", "90", "--samples", "1", "--backend", "gpu"]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     let a = image::open(&ours).unwrap().to_rgb8();
     let b = image::open(&reference).unwrap().to_rgb8();

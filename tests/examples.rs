@@ -25,7 +25,7 @@ fn every_example_renders() {
     let dir = scratch("examples-render");
     for ex in examples() {
         let out = dir.join(ex.file_name().unwrap()).with_extension("png");
-        let run = sdfc(&["render", ex.to_str().unwrap(), "-o", out.to_str().unwrap(), "--width", "96", "--height", "54", "--samples", "1"]);
+        let run = sdfc(&["render", ex.to_str().unwrap(), "-o", out.to_str().unwrap(), "--width", "96", "--height", "54", "--samples", "1", "--backend", "gpu"]);
         assert_eq!(run.code, 0, "{}: {}", ex.display(), run.stderr);
         let img = image::open(&out).unwrap().to_rgb8();
         assert_eq!(img.dimensions(), (96, 54));
@@ -45,7 +45,7 @@ fn golden_images_match() {
     for name in ["showcase", "csg_blends", "fractals", "snowman"] {
         let ex = root().join("examples").join(format!("{name}.sdf"));
         let out = dir.join(format!("{name}.png"));
-        let run = sdfc(&["render", ex.to_str().unwrap(), "-o", out.to_str().unwrap(), "--width", "160", "--height", "90", "--samples", "1"]);
+        let run = sdfc(&["render", ex.to_str().unwrap(), "-o", out.to_str().unwrap(), "--width", "160", "--height", "90", "--samples", "1", "--backend", "gpu"]);
         assert_eq!(run.code, 0, "{name}: {}", run.stderr);
         let golden = root().join("tests/golden").join(format!("{name}.png"));
         if bless {

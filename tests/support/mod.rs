@@ -50,7 +50,11 @@ fn sdfc_full(args: &[&str], stdin: Option<&[u8]>, env: &[(&str, &str)]) -> Run {
     let mut child = cmd.spawn().expect("the sdfc binary runs");
     if let Some(input) = stdin {
         use std::io::Write;
-        child.stdin.take().unwrap().write_all(input).unwrap();
+        // sdfc may stop reading early (input over a limit): a broken pipe is its answer, not a
+        // failure of the test.
+        if let Err(e) = child.stdin.take().unwrap().write_all(input) {
+            assert_eq!(e.kind(), std::io::ErrorKind::BrokenPipe, "writing sdfc's stdin: {e}");
+        }
     }
     let Output { status, stdout, stderr } = child.wait_with_output().unwrap();
     Run { code: status.code().unwrap_or(-1), stdout: String::from_utf8_lossy(&stdout).into(), stderr: String::from_utf8_lossy(&stderr).into() }

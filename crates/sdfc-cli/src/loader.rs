@@ -8,7 +8,7 @@ use sdfc_syntax::FileId;
 use std::path::{Path, PathBuf};
 
 /// Largest source file sdfc reads.
-pub const MAX_SOURCE_BYTES: u64 = 16 * 1024 * 1024;
+pub use sdfc_ir::limits::MAX_SOURCE_BYTES;
 
 pub struct SourceFile {
     /// As shown in diagnostics.

@@ -3,7 +3,8 @@
 //! Invariant: every point where a node's distance is ≤ 0 lies inside its box. Boxes may be
 //! infinite on any axis (planes, fields, infinite repetition, run-time sizes we cannot bound).
 
-use crate::expr::{Expr, ExprId, Exprs, Unary};
+use crate::expr::{ExprId, Exprs};
+use crate::interval::{self, Interval};
 use crate::scene::*;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -63,22 +64,8 @@ impl Aabb {
 /// An upper bound of `|e|` over all run-time inputs, if one is known: constants, params (by their
 /// range), and the operations that keep such bounds.
 pub fn abs_bound(exprs: &Exprs, params: &[Param], e: ExprId) -> Option<f64> {
-    match exprs.get(e) {
-        Expr::Const(c) => Some(c.abs()),
-        Expr::Param(i) => params.get(i as usize).map(|p| p.min.abs().max(p.max.abs())),
-        Expr::Time | Expr::Point(_) => None,
-        Expr::Unary(Unary::Sin | Unary::Cos, _) => Some(1.0),
-        Expr::Unary(Unary::Neg | Unary::Abs, a) => abs_bound(exprs, params, a),
-        Expr::Unary(Unary::Radians, a) => abs_bound(exprs, params, a).map(f64::to_radians),
-        Expr::Binary(crate::expr::Binary::Add | crate::expr::Binary::Sub, a, b) => {
-            Some(abs_bound(exprs, params, a)? + abs_bound(exprs, params, b)?)
-        }
-        Expr::Binary(crate::expr::Binary::Mul, a, b) => Some(abs_bound(exprs, params, a)? * abs_bound(exprs, params, b)?),
-        Expr::Binary(crate::expr::Binary::Min | crate::expr::Binary::Max, a, b) => {
-            Some(abs_bound(exprs, params, a)?.max(abs_bound(exprs, params, b)?))
-        }
-        _ => None,
-    }
+    let m = interval::of(exprs, params, e).magnitude();
+    m.is_finite().then_some(m)
 }
 
 /// Bounds of every node, indexed by node id (children come first, so one forward pass).
@@ -89,49 +76,15 @@ pub fn node_bounds(scene: &Scene) -> Vec<Aabb> {
     for node in &scene.nodes {
         let bb = match &node.kind {
             NodeKind::Empty => Aabb::EMPTY,
-            NodeKind::Prim(p) => match p {
-                Prim::Sphere { radius } => Aabb::symmetric([b(*radius); 3]),
-                Prim::Box { size, .. } | Prim::BoxFrame { size, .. } => Aabb::symmetric(b3(size).map(|c| c / 2.0)),
-                Prim::Torus { major, minor } => {
-                    let (r, t) = (b(*major), b(*minor));
-                    Aabb::symmetric([r + t, t, r + t])
-                }
-                Prim::Link { length, major, minor } => {
-                    let (l, r, t) = (b(*length), b(*major), b(*minor));
-                    Aabb::symmetric([r + t, l / 2.0 + r + t, t])
-                }
-                Prim::Cylinder { radius, height } => Aabb::symmetric([b(*radius), b(*height) / 2.0, b(*radius)]),
-                Prim::Cone { radius, height, top } => {
-                    let r = b(*radius).max(b(*top));
-                    Aabb::symmetric([r, b(*height) / 2.0, r])
-                }
-                Prim::Capsule { radius, height } => Aabb::symmetric([b(*radius), b(*height) / 2.0 + b(*radius), b(*radius)]),
-                Prim::Plane { .. } | Prim::Gyroid { .. } => Aabb::INFINITE,
-                Prim::Ellipsoid { radii } => Aabb::symmetric(b3(radii)),
-                Prim::Octahedron { radius } => Aabb::symmetric([b(*radius); 3]),
-                Prim::HexPrism { radius, height } => {
-                    let r = b(*radius);
-                    Aabb::symmetric([r * 2.0 / 3f64.sqrt(), b(*height) / 2.0, r])
-                }
-                Prim::TriPrism { radius, height } => {
-                    let r = b(*radius);
-                    Aabb { min: [-(3f64.sqrt()) * r, -b(*height) / 2.0, -r], max: [3f64.sqrt() * r, b(*height) / 2.0, 2.0 * r] }
-                }
-                Prim::Pyramid { base, height } => {
-                    let h = b(*base) / 2.0;
-                    Aabb { min: [-h, 0.0, -h], max: [h, b(*height), h] }
-                }
-                // The bulb of power 8 fits in a ball of radius ~1.14; lower powers are larger.
-                Prim::Mandelbulb { .. } => Aabb::symmetric([1.5; 3]),
-                Prim::Menger { size, .. } => Aabb::symmetric([b(*size) / 2.0; 3]),
-                Prim::Sierpinski { size, .. } => Aabb::symmetric([b(*size); 3]),
-            },
+            NodeKind::Prim(p) => {
+                let args: Vec<Interval> = p.args.iter().map(|&e| interval::of(&scene.exprs, &scene.params, e)).collect();
+                (p.def().bounds)(&args)
+            }
             NodeKind::Combine { op, blend, children } => {
                 let cb = children.iter().map(|c| out[c.0 as usize]);
                 let widen = match blend {
                     Blend::Hard => 0.0,
-                    Blend::Smooth(k) | Blend::Chamfer(k) | Blend::Round(k) => b(*k),
-                    Blend::Stairs { radius, .. } => b(*radius),
+                    Blend::Soft { kind, k, .. } => (kind.def().widen)(interval::of(&scene.exprs, &scene.params, *k)),
                 };
                 match op {
                     CombineOp::Union => cb.fold(Aabb::EMPTY, |a, c| a.union(&c)).grow(widen),

@@ -1,7 +1,11 @@
-//! The tables of built-in names: primitives, shape methods, block shapes, functions, constants.
+//! The tables of built-in names: shape methods, block shapes, functions, constants and settings
+//! keys. Primitives have a file each in [`crate::prim`]; [`primitive`] looks them up.
 //!
 //! One table per kind, used by the elaborator to bind arguments, by diagnostics for "did you
-//! mean", and by tests that check the grammar files list the same names.
+//! mean", by the language server for hover and completion, and by tests that check the grammar
+//! files list the same names.
+
+use crate::prim::{self, PrimDef};
 
 /// The type an argument is converted to.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -26,91 +30,116 @@ pub enum Default {
     None,
 }
 
+/// The values a numeric argument may take. A constant outside is an error; a run-time value is
+/// taken to the nearest allowed one (`max(x, 0)`, or `max(x, MIN_POSITIVE)`), the same on every
+/// backend, so every formula is total.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Domain {
+    Any,
+    NonNegative,
+    /// The formula divides by it.
+    Positive,
+}
+
+/// What a run-time argument of a [`Domain::Positive`] parameter is raised to when it is smaller.
+pub const MIN_POSITIVE: f64 = 1e-6;
+
 #[derive(Clone, Copy, Debug)]
 pub struct ParamSpec {
     pub name: &'static str,
     pub ty: ArgTy,
     pub default: Default,
+    pub domain: Domain,
+}
+
+impl ParamSpec {
+    pub const fn num(name: &'static str) -> ParamSpec {
+        ParamSpec { name, ty: ArgTy::Num, default: Default::Required, domain: Domain::Any }
+    }
+    pub const fn vec3(name: &'static str) -> ParamSpec {
+        ParamSpec { name, ty: ArgTy::Vec3, default: Default::Required, domain: Domain::Any }
+    }
+    pub const fn int(name: &'static str) -> ParamSpec {
+        ParamSpec { name, ty: ArgTy::Int, default: Default::Required, domain: Domain::Any }
+    }
+    pub const fn default(self, v: f64) -> ParamSpec {
+        ParamSpec { default: Default::Num(v), ..self }
+    }
+    pub const fn domain(self, domain: Domain) -> ParamSpec {
+        ParamSpec { domain, ..self }
+    }
 }
 
 const fn req(name: &'static str, ty: ArgTy) -> ParamSpec {
-    ParamSpec { name, ty, default: Default::Required }
+    ParamSpec { name, ty, default: Default::Required, domain: Domain::Any }
 }
 const fn num(name: &'static str, v: f64) -> ParamSpec {
-    ParamSpec { name, ty: ArgTy::Num, default: Default::Num(v) }
-}
-const fn int(name: &'static str, v: f64) -> ParamSpec {
-    ParamSpec { name, ty: ArgTy::Int, default: Default::Num(v) }
+    ParamSpec { name, ty: ArgTy::Num, default: Default::Num(v), domain: Domain::Any }
 }
 const fn opt(name: &'static str, ty: ArgTy) -> ParamSpec {
-    ParamSpec { name, ty, default: Default::None }
+    ParamSpec { name, ty, default: Default::None, domain: Domain::Any }
 }
 
 pub struct Signature {
     pub name: &'static str,
+    /// One sentence: what it does (hover text).
+    pub summary: &'static str,
     pub params: &'static [ParamSpec],
 }
 
 use ArgTy::*;
 
-/// Primitives of contract §5, with their positional order and defaults.
-pub const PRIMITIVES: &[Signature] = &[
-    Signature { name: "sphere", params: &[req("radius", Num)] },
-    Signature { name: "box", params: &[req("size", Vec3), num("radius", 0.0)] },
-    Signature { name: "box_frame", params: &[req("size", Vec3), req("thickness", Num)] },
-    Signature { name: "torus", params: &[req("major", Num), req("minor", Num)] },
-    Signature { name: "link", params: &[req("length", Num), req("major", Num), req("minor", Num)] },
-    Signature { name: "cylinder", params: &[req("radius", Num), req("height", Num)] },
-    Signature { name: "cone", params: &[req("radius", Num), req("height", Num), num("top", 0.0)] },
-    Signature { name: "capsule", params: &[req("radius", Num), req("height", Num)] },
-    Signature {
-        name: "plane",
-        params: &[ParamSpec { name: "normal", ty: Vec3, default: Default::Vec3([0.0, 1.0, 0.0]) }, num("offset", 0.0)],
-    },
-    Signature { name: "ellipsoid", params: &[req("radii", Vec3)] },
-    Signature { name: "octahedron", params: &[req("radius", Num)] },
-    Signature { name: "hex_prism", params: &[req("radius", Num), req("height", Num)] },
-    Signature { name: "tri_prism", params: &[req("radius", Num), req("height", Num)] },
-    Signature { name: "pyramid", params: &[req("base", Num), req("height", Num)] },
-    Signature { name: "gyroid", params: &[num("scale", 1.0), num("thickness", 0.1)] },
-    Signature { name: "mandelbulb", params: &[num("power", 8.0), int("iterations", 8.0)] },
-    Signature { name: "menger", params: &[num("size", 2.0), int("iterations", 4.0)] },
-    Signature { name: "sierpinski", params: &[num("size", 1.0), int("iterations", 8.0)] },
-];
+const BLEND_PARAMS: &[ParamSpec] =
+    &[opt("smooth", Num), opt("chamfer", Num), opt("round", Num), opt("stairs", Num), opt("steps", Num)];
 
 /// Shapes written with a `{ … }` block: their named arguments.
 pub const BLOCK_SHAPES: &[Signature] = &[
-    Signature {
-        name: "union",
-        params: &[opt("smooth", Num), opt("chamfer", Num), opt("round", Num), opt("stairs", Num), opt("steps", Num)],
-    },
+    Signature { name: "union", summary: "The union of the shapes in the block (hard, or with one blend).", params: BLEND_PARAMS },
     Signature {
         name: "intersection",
-        params: &[opt("smooth", Num), opt("chamfer", Num), opt("round", Num), opt("stairs", Num), opt("steps", Num)],
+        summary: "The intersection of the shapes in the block (hard, or with one blend).",
+        params: BLEND_PARAMS,
     },
     Signature {
         name: "difference",
-        params: &[opt("smooth", Num), opt("chamfer", Num), opt("round", Num), opt("stairs", Num), opt("steps", Num)],
+        summary: "The first shape of the block minus each of the others (hard, or with one blend).",
+        params: BLEND_PARAMS,
     },
-    Signature { name: "field", params: &[num("lipschitz", 1.0)] },
+    Signature {
+        name: "field",
+        summary: "A distance written as an expression of the point `p`; `lipschitz` bounds its gradient.",
+        params: &[num("lipschitz", 1.0)],
+    },
 ];
 
 /// Postfix methods on shapes, contract §7.
 pub const METHODS: &[Signature] = &[
-    Signature { name: "translate", params: &[req("v", Vec3)] },
-    Signature { name: "rotate", params: &[req("v", NumOrVec3), opt("axis", Vec3)] },
-    Signature { name: "scale", params: &[req("s", NumOrVec3)] },
-    Signature { name: "mirror", params: &[req("v", Vec3)] },
-    Signature { name: "repeat", params: &[req("spacing", Vec3), opt("count", Vec3)] },
-    Signature { name: "repeat_polar", params: &[req("n", Num)] },
-    Signature { name: "twist", params: &[req("k", Num)] },
-    Signature { name: "bend", params: &[req("k", Num)] },
-    Signature { name: "elongate", params: &[req("v", Vec3)] },
-    Signature { name: "round", params: &[req("r", Num)] },
-    Signature { name: "onion", params: &[req("t", Num)] },
-    Signature { name: "displace", params: &[req("expr", Num), num("lipschitz", 1.0)] },
-    Signature { name: "material", params: &[req("name", Any)] },
-    Signature { name: "color", params: &[req("c", Vec3)] },
+    Signature { name: "translate", summary: "Moves the shape by `v`.", params: &[req("v", Vec3)] },
+    Signature {
+        name: "rotate",
+        summary: "Rotates the shape: by `v.x` about X, then the fixed Y, then the fixed Z (degrees); or by an angle about `axis`.",
+        params: &[req("v", NumOrVec3), opt("axis", Vec3)],
+    },
+    Signature { name: "scale", summary: "Scales the shape: exact for a number, a bound for a vector.", params: &[req("s", NumOrVec3)] },
+    Signature { name: "mirror", summary: "Reflects the positive half onto the negative half on each axis whose component is not 0.", params: &[req("v", Vec3)] },
+    Signature {
+        name: "repeat",
+        summary: "Copies on each axis whose spacing is positive: infinitely, or `count` copies centred on the origin.",
+        params: &[req("spacing", Vec3), opt("count", Vec3)],
+    },
+    Signature { name: "repeat_polar", summary: "`n` copies around the Y axis.", params: &[req("n", Num)] },
+    Signature { name: "twist", summary: "Turns the cross-section at height y by `k · y` degrees about +Y (a bound).", params: &[req("k", Num)] },
+    Signature { name: "bend", summary: "Bends the shape in the XY plane by `k · x` degrees about +Z (a bound).", params: &[req("k", Num)] },
+    Signature { name: "elongate", summary: "Stretches the shape by `v` (full extra length per axis), splitting it at the origin.", params: &[req("v", Vec3)] },
+    Signature { name: "round", summary: "Rounds the shape by `r`: `d - r`.", params: &[req("r", Num)] },
+    Signature { name: "onion", summary: "A shell of wall thickness `2t`: `abs(d) - t`.", params: &[req("t", Num)] },
+    Signature {
+        name: "displace",
+        summary: "Adds `expr` (an expression of the local point `p`) to the distance; `lipschitz` bounds its gradient.",
+        params: &[req("expr", Num), num("lipschitz", 1.0)],
+    },
+    Signature { name: "material", summary: "Gives the shape a declared material.", params: &[req("name", Any)] },
+    Signature { name: "color", summary: "Gives the shape an anonymous material of colour `c`.", params: &[req("c", Vec3)] },
 ];
 
 /// Built-in functions on numbers and vectors, with their arity.
@@ -156,8 +185,12 @@ pub const MATERIAL_KEYS: &[&str] = &["color", "roughness", "metallic", "emission
 pub const RENDER_KEYS: &[&str] =
     &["width", "height", "samples", "max_steps", "max_distance", "epsilon", "background", "ao", "fog"];
 
-pub fn primitive(name: &str) -> Option<&'static Signature> {
-    PRIMITIVES.iter().find(|s| s.name == name)
+pub fn primitive(name: &str) -> Option<&'static PrimDef> {
+    prim::ALL.iter().copied().find(|d| d.name == name)
+}
+/// The names of every primitive.
+pub fn primitive_names() -> impl Iterator<Item = &'static str> {
+    prim::ALL.iter().map(|d| d.name)
 }
 pub fn block_shape(name: &str) -> Option<&'static Signature> {
     BLOCK_SHAPES.iter().find(|s| s.name == name)
@@ -167,4 +200,18 @@ pub fn method(name: &str) -> Option<&'static Signature> {
 }
 pub fn function(name: &str) -> Option<usize> {
     FUNCTIONS.iter().find(|(n, _)| *n == name).map(|(_, a)| *a)
+}
+
+/// Parameters as a signature shows them: `size, radius = 0`.
+pub fn signature_text(params: &[ParamSpec]) -> String {
+    params
+        .iter()
+        .map(|p| match p.default {
+            Default::Required => p.name.to_string(),
+            Default::Num(v) => format!("{} = {v}", p.name),
+            Default::Vec3(v) => format!("{} = [{}, {}, {}]", p.name, v[0], v[1], v[2]),
+            Default::None => format!("{}: …", p.name),
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
 }

@@ -47,38 +47,44 @@ fn v3(scene: &Scene, v: &V3) -> String {
     format!("[{}, {}, {}]", expr(scene, v[0]), expr(scene, v[1]), expr(scene, v[2]))
 }
 
+/// A primitive's arguments as written: required ones by position, optional ones by name where
+/// the primitive also has required ones.
+fn prim_args(scene: &Scene, p: &Prim) -> String {
+    let def = p.def();
+    let has_required = def.params.iter().any(|q| q.default == crate::builtins::Default::Required);
+    let mut at = 0;
+    let mut parts = vec![];
+    for q in def.params {
+        let text = if q.ty == crate::builtins::ArgTy::Vec3 {
+            let v = [p.args[at], p.args[at + 1], p.args[at + 2]];
+            at += 3;
+            v3(scene, &v)
+        } else if q.ty == crate::builtins::ArgTy::Int {
+            at += 1;
+            format!("{}", scene.exprs.as_const(p.args[at - 1]).unwrap_or(0.0) as u32)
+        } else {
+            at += 1;
+            expr(scene, p.args[at - 1])
+        };
+        let named = has_required && q.default != crate::builtins::Default::Required;
+        parts.push(if named { format!("{}: {text}", q.name) } else { text });
+    }
+    parts.join(", ")
+}
+
 fn node_text(scene: &Scene, kind: &NodeKind) -> String {
     let e = |x: &ExprId| expr(scene, *x);
     let ids = |c: &[NodeId]| c.iter().map(|n| format!("n{}", n.0)).collect::<Vec<_>>().join(", ");
     match kind {
         NodeKind::Empty => "empty".into(),
-        NodeKind::Prim(p) => {
-            let args = match p {
-                Prim::Sphere { radius } => e(radius),
-                Prim::Box { size, radius } => format!("{}, radius: {}", v3(scene, size), e(radius)),
-                Prim::BoxFrame { size, thickness } => format!("{}, {}", v3(scene, size), e(thickness)),
-                Prim::Torus { major, minor } => format!("{}, {}", e(major), e(minor)),
-                Prim::Link { length, major, minor } => format!("{}, {}, {}", e(length), e(major), e(minor)),
-                Prim::Cylinder { radius, height } | Prim::Capsule { radius, height } => format!("{}, {}", e(radius), e(height)),
-                Prim::Cone { radius, height, top } => format!("{}, {}, top: {}", e(radius), e(height), e(top)),
-                Prim::Plane { normal, offset } => format!("{}, {}", v3(scene, normal), e(offset)),
-                Prim::Ellipsoid { radii } => v3(scene, radii),
-                Prim::Octahedron { radius } => e(radius),
-                Prim::HexPrism { radius, height } | Prim::TriPrism { radius, height } => format!("{}, {}", e(radius), e(height)),
-                Prim::Pyramid { base, height } => format!("{}, {}", e(base), e(height)),
-                Prim::Gyroid { scale, thickness } => format!("{}, {}", e(scale), e(thickness)),
-                Prim::Mandelbulb { power, iterations } => format!("{}, {iterations}", e(power)),
-                Prim::Menger { size, iterations } | Prim::Sierpinski { size, iterations } => format!("{}, {iterations}", e(size)),
-            };
-            format!("{}({args})", p.name())
-        }
+        NodeKind::Prim(p) => format!("{}({})", p.name(), prim_args(scene, p)),
         NodeKind::Combine { op, blend, children } => {
             let b = match blend {
                 Blend::Hard => String::new(),
-                Blend::Smooth(k) => format!(" smooth {}", e(k)),
-                Blend::Chamfer(k) => format!(" chamfer {}", e(k)),
-                Blend::Round(k) => format!(" round {}", e(k)),
-                Blend::Stairs { radius, steps } => format!(" stairs {} steps {}", e(radius), e(steps)),
+                Blend::Soft { kind, k, second } => match kind.def().second {
+                    Some((name, _)) => format!(" {} {} {name} {}", kind.def().name, e(k), e(second)),
+                    None => format!(" {} {}", kind.def().name, e(k)),
+                },
             };
             format!("{}{b} {{ {} }}", format!("{op:?}").to_lowercase(), ids(children))
         }

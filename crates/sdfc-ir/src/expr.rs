@@ -114,7 +114,7 @@ impl Exprs {
 
     fn intern(&mut self, e: Expr) -> ExprId {
         let key = KeyWrap(match e {
-            Expr::Const(v) => Key::Const(if v == 0.0 { 0 } else { v.to_bits() }),
+            Expr::Const(v) => Key::Const(v.to_bits()),
             Expr::Time => Key::Time,
             Expr::Param(i) => Key::Param(i),
             Expr::Point(i) => Key::Point(i),

@@ -4,21 +4,30 @@
 //! - [`expr`]: folded scalar expressions in an arena.
 //! - [`scene`]: shape nodes, materials, camera, lights, render settings.
 //! - [`eval`]: the CPU distance evaluator (what `sdfc eval` prints; the oracle of GPU tests).
+//! - [`prim`]: one file per primitive, and the registry everything else reads; [`blend`]: the blends.
+//! - [`analysis`]: the facts back ends need (bounds, Lipschitz bounds, exactness, reachability,
+//!   uniform materials), computed once per scene.
 //! - [`lipschitz`]: per-node bounds on the gradient of the distance, which the tracer divides by.
 //!
 //! Pure: files come through [`SourceLoader`]; nothing prints.
 
+pub mod analysis;
+pub mod blend;
 pub mod bounds;
 pub mod builtins;
 pub mod dump;
 pub mod elaborate;
 pub mod eval;
 pub mod expr;
+pub mod interval;
+pub mod limits;
 pub mod lipschitz;
 pub mod opt;
+pub mod prim;
 pub mod scene;
 
-pub use elaborate::{Elaborated, NoImports, SourceLoader, Value, elaborate, limits};
+pub use elaborate::{Elaborated, NoImports, SourceLoader, Value, elaborate};
+pub use analysis::SceneInfo;
 pub use eval::Evaluator;
 pub use expr::{EvalEnv, Expr, ExprId, Exprs};
 pub use scene::*;

@@ -7,29 +7,25 @@
 //! Invariant: `|d(p) - d(q)| ≤ L · |p - q|` for the node's distance `d`, as far as the formulas
 //! allow (repetition assumes the shape fits in its cell).
 
-use crate::bounds::{Aabb, abs_bound, node_bounds};
+use crate::bounds::{Aabb, abs_bound};
 use crate::scene::*;
 
 /// The bound used for a twist or bend whose rate or extent cannot be bounded at compile time.
 pub const UNBOUNDED_DEFORMATION: f64 = 4.0;
 
 /// Per node, indexed by node id.
-pub fn node_lipschitz(scene: &Scene) -> Vec<f64> {
-    let bounds = node_bounds(scene);
+pub fn node_lipschitz(scene: &Scene, bounds: &[Aabb]) -> Vec<f64> {
     let mut out: Vec<f64> = Vec::with_capacity(scene.nodes.len());
     let rate = |e| abs_bound(&scene.exprs, &scene.params, e).map(f64::to_radians);
     for node in &scene.nodes {
         let l = match &node.kind {
             NodeKind::Empty => 1.0,
-            // |∇g| ≤ √6 for the gyroid's g, so (|g| - t) / (s √3) changes at most √2 per unit.
-            NodeKind::Prim(Prim::Gyroid { .. }) => std::f64::consts::SQRT_2,
-            NodeKind::Prim(_) => 1.0,
+            NodeKind::Prim(p) => p.def().lipschitz,
             NodeKind::Combine { blend, children, .. } => {
                 let m = children.iter().map(|c| out[c.0 as usize]).fold(1.0f64, f64::max);
                 match blend {
-                    // (a + b - k) √½ and the round blend's length term can change √2 times faster.
-                    Blend::Chamfer(_) | Blend::Round(_) => m * std::f64::consts::SQRT_2,
-                    _ => m,
+                    Blend::Hard => m,
+                    Blend::Soft { kind, .. } => m * kind.def().lipschitz,
                 }
             }
             NodeKind::Culled { children, .. } => children.iter().map(|c| out[c.0 as usize]).fold(1.0f64, f64::max),

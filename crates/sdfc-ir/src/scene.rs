@@ -7,7 +7,9 @@
 //! Invariants: children come before their parents in `nodes` (a node only refers to smaller ids),
 //! and `root` is the last node, so a forward walk visits every child before its parent.
 
+use crate::blend::BlendKind;
 use crate::expr::{ExprId, Exprs};
+use crate::prim::{Exactness, PrimDef, PrimKind};
 use sdfc_syntax::Span;
 
 /// Handle of a shape node in [`Scene::nodes`].
@@ -20,65 +22,26 @@ pub struct MaterialId(pub u32);
 
 pub type V3 = [ExprId; 3];
 
-/// The primitives of contract §5, with their arguments resolved (defaults filled in, numbers
-/// broadcast to vectors).
+/// A primitive with its arguments resolved (defaults filled in, numbers broadcast to vectors),
+/// flattened to scalars in the order of its parameters ([`crate::prim`]).
 #[derive(Clone, Debug, PartialEq)]
-pub enum Prim {
-    Sphere { radius: ExprId },
-    Box { size: V3, radius: ExprId },
-    BoxFrame { size: V3, thickness: ExprId },
-    Torus { major: ExprId, minor: ExprId },
-    Link { length: ExprId, major: ExprId, minor: ExprId },
-    Cylinder { radius: ExprId, height: ExprId },
-    Cone { radius: ExprId, height: ExprId, top: ExprId },
-    Capsule { radius: ExprId, height: ExprId },
-    Plane { normal: V3, offset: ExprId },
-    Ellipsoid { radii: V3 },
-    Octahedron { radius: ExprId },
-    HexPrism { radius: ExprId, height: ExprId },
-    TriPrism { radius: ExprId, height: ExprId },
-    Pyramid { base: ExprId, height: ExprId },
-    Gyroid { scale: ExprId, thickness: ExprId },
-    Mandelbulb { power: ExprId, iterations: u32 },
-    Menger { size: ExprId, iterations: u32 },
-    Sierpinski { size: ExprId, iterations: u32 },
+pub struct Prim {
+    pub kind: PrimKind,
+    pub args: Vec<ExprId>,
 }
 
 impl Prim {
-    pub fn name(&self) -> &'static str {
-        match self {
-            Prim::Sphere { .. } => "sphere",
-            Prim::Box { .. } => "box",
-            Prim::BoxFrame { .. } => "box_frame",
-            Prim::Torus { .. } => "torus",
-            Prim::Link { .. } => "link",
-            Prim::Cylinder { .. } => "cylinder",
-            Prim::Cone { .. } => "cone",
-            Prim::Capsule { .. } => "capsule",
-            Prim::Plane { .. } => "plane",
-            Prim::Ellipsoid { .. } => "ellipsoid",
-            Prim::Octahedron { .. } => "octahedron",
-            Prim::HexPrism { .. } => "hex_prism",
-            Prim::TriPrism { .. } => "tri_prism",
-            Prim::Pyramid { .. } => "pyramid",
-            Prim::Gyroid { .. } => "gyroid",
-            Prim::Mandelbulb { .. } => "mandelbulb",
-            Prim::Menger { .. } => "menger",
-            Prim::Sierpinski { .. } => "sierpinski",
-        }
+    pub fn def(&self) -> &'static PrimDef {
+        self.kind.def()
     }
 
-    /// Whether the primitive's distance is exact (contract §5) rather than a bound.
+    pub fn name(&self) -> &'static str {
+        self.kind.name()
+    }
+
+    /// Whether the distance is exact (outside, at least: contract §5) rather than a bound.
     pub fn is_exact(&self) -> bool {
-        !matches!(
-            self,
-            Prim::Ellipsoid { .. }
-                | Prim::TriPrism { .. }
-                | Prim::Gyroid { .. }
-                | Prim::Mandelbulb { .. }
-                | Prim::Menger { .. }
-                | Prim::Sierpinski { .. }
-        )
+        self.def().exactness != Exactness::Bound
     }
 }
 
@@ -93,10 +56,9 @@ pub enum CombineOp {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Blend {
     Hard,
-    Smooth(ExprId),
-    Chamfer(ExprId),
-    Round(ExprId),
-    Stairs { radius: ExprId, steps: ExprId },
+    /// A blend of [`crate::blend::BLENDS`] with its argument `k` and its second argument (the
+    /// blend's default, or `k` again where it has none).
+    Soft { kind: BlendKind, k: ExprId, second: ExprId },
 }
 
 /// A change of the evaluation point (or of the distance, for scale) applied to one child.
@@ -371,30 +333,6 @@ pub struct Scene {
 impl Scene {
     pub fn node(&self, id: NodeId) -> &Node {
         &self.nodes[id.0 as usize]
-    }
-
-    /// Whether the tracer refines near misses: where asked (`RenderSettings::refine`) and where
-    /// the scene's Lipschitz bound rests on one the user declared (`field`, `.displace`). The
-    /// compiler's own bounds are safe, and folding operations (repetition) are traced as the
-    /// contract's reference tracer traces them.
-    pub fn refines_near_misses(&self) -> bool {
-        self.render.refine && self.declares_lipschitz()
-    }
-
-    fn declares_lipschitz(&self) -> bool {
-        let mut stack = vec![self.root];
-        let mut seen = vec![false; self.nodes.len()];
-        while let Some(id) = stack.pop() {
-            if std::mem::replace(&mut seen[id.0 as usize], true) {
-                continue;
-            }
-            let kind = &self.node(id).kind;
-            if matches!(kind, NodeKind::Field { .. } | NodeKind::Displace { .. }) {
-                return true;
-            }
-            stack.extend(kind.children());
-        }
-        false
     }
 
     /// Default values of the params, in order.

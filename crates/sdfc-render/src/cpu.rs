@@ -2,11 +2,9 @@
 //! the scene IR's f64 evaluator, over all cores. It renders where no GPU adapter exists, and it is
 //! the oracle GPU images are compared against. Keep it in step with the WGSL.
 
-use crate::Frame;
+use crate::{Aov, Frame};
 use rayon::prelude::*;
-use sdfc_ir::bounds::node_bounds;
-use sdfc_ir::lipschitz::node_lipschitz;
-use sdfc_ir::{Evaluator, LightKind, MaterialId, Scene};
+use sdfc_ir::{Evaluator, LightKind, MaterialId, Scene, SceneInfo};
 
 type V = [f64; 3];
 
@@ -243,20 +241,19 @@ impl Tracer<'_> {
 }
 
 /// Renders a frame of `scene` on the CPU; same output format as [`crate::Gpu::render`].
-pub fn render(scene: &Scene, frame: &Frame) -> Vec<u32> {
-    let root = scene.root.0 as usize;
-    let b = node_bounds(scene)[root];
+pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
     let r = &scene.render;
-    let ev = Evaluator { scene, time: frame.time as f64, params: frame.params.iter().map(|&p| p as f64).collect() };
+    // The tracer reads culled unions' grids, as the GPU's does.
+    let ev = Evaluator { grids: true, ..Evaluator::with_inputs(scene, frame.time as f64, frame.params.iter().map(|&p| p as f64).collect()) };
     let tracer = Tracer {
         ev,
-        lipschitz: node_lipschitz(scene)[root].max(1.0),
-        bounds: (b.is_finite() && !b.is_empty()).then_some((b.min, b.max)),
+        lipschitz: info.step_divisor(scene),
+        bounds: info.root_bounds(scene).map(|b| (b.min, b.max)),
         max_steps: r.max_steps,
         max_distance: r.max_distance,
         eps: r.epsilon,
         relaxation: r.relaxation,
-        refine: scene.refines_near_misses(),
+        refine: info.refines_near_misses(scene),
         background: r.background,
     };
     let c = &scene.camera;
@@ -276,17 +273,19 @@ pub fn render(scene: &Scene, frame: &Frame) -> Vec<u32> {
         .into_par_iter()
         .map(|i| {
             let (x, y) = ((i % frame.width as usize) as f64, (i / frame.width as usize) as f64);
-            if frame.aov != 0 {
+            if frame.aov != Aov::Color {
                 let rd = ray(x + 0.5, y + 0.5);
                 let m = tracer.march(ro, rd);
                 let p = add(ro, mul(rd, m.t));
                 return match frame.aov {
-                    1 => if m.hit { 0xffff_ffff } else { 0 },
-                    2 => ((m.t / tracer.max_distance).clamp(0.0, 1.0) * 65535.0 + 0.5) as u32,
-                    4 => pack(heat(m.steps as f64 / tracer.max_steps as f64)),
-                    6 => m.steps,
+                    Aov::Mask => if m.hit { 0xffff_ffff } else { 0 },
+                    Aov::Depth => ((m.t / tracer.max_distance).clamp(0.0, 1.0) * 65535.0 + 0.5) as u32,
+                    Aov::Steps => pack(heat(m.steps as f64 / tracer.max_steps as f64)),
+                    Aov::StepCount => m.steps,
+                    // The CPU has no counting build.
+                    Aov::PrimEvals => 0,
                     _ if !m.hit => pack([0.0; 3]),
-                    3 => pack(add(mul(tracer.normal(p), 0.5), [0.5; 3])),
+                    Aov::Normal => pack(add(mul(tracer.normal(p), 0.5), [0.5; 3])),
                     _ => {
                         let MaterialId(id) = tracer.ev.hit(p).1;
                         let f = id as f64;

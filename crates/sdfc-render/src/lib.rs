@@ -10,8 +10,52 @@ use std::time::{Duration, Instant};
 
 /// Side of a square tile, in pixels.
 pub const TILE: u32 = 256;
-/// The largest image side sdfc renders.
-pub const MAX_IMAGE_SIDE: u32 = 16384;
+pub use sdfc_ir::limits::MAX_IMAGE_SIDE;
+
+/// What a frame computes per pixel. The codes are the shader's `SDFC_AOV_*` constants
+/// (`compute.wgsl`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Aov {
+    /// The shaded image, RGBA8 packed.
+    Color,
+    /// 0xffffffff where the centre ray hits, 0 elsewhere.
+    Mask,
+    /// Distance along the centre ray / max_distance, 0..=65535.
+    Depth,
+    /// The surface normal as RGBA8.
+    Normal,
+    /// Tracer steps as a heat map, RGBA8.
+    Steps,
+    /// A flat colour per material id, RGBA8.
+    Material,
+    /// The raw number of tracer steps of the centre ray (statistics).
+    StepCount,
+    /// Primitive evaluations while marching the centre ray (the counting tracer only).
+    PrimEvals,
+}
+
+impl Aov {
+    pub const ALL: [Aov; 8] = [Aov::Color, Aov::Mask, Aov::Depth, Aov::Normal, Aov::Steps, Aov::Material, Aov::StepCount, Aov::PrimEvals];
+
+    /// The shader's code for it.
+    pub fn code(self) -> u32 {
+        self as u32
+    }
+
+    /// The name of its `SDFC_AOV_*` constant.
+    pub fn wgsl_name(self) -> &'static str {
+        match self {
+            Aov::Color => "SDFC_AOV_COLOR",
+            Aov::Mask => "SDFC_AOV_MASK",
+            Aov::Depth => "SDFC_AOV_DEPTH",
+            Aov::Normal => "SDFC_AOV_NORMAL",
+            Aov::Steps => "SDFC_AOV_STEPS",
+            Aov::Material => "SDFC_AOV_MATERIAL",
+            Aov::StepCount => "SDFC_AOV_STEP_COUNT",
+            Aov::PrimEvals => "SDFC_AOV_PRIM_EVALS",
+        }
+    }
+}
 
 #[derive(Debug, Clone)]
 pub enum RenderError {
@@ -92,9 +136,7 @@ pub struct Frame {
     pub width: u32,
     pub height: u32,
     pub time: f32,
-    /// 0 colour, 1 mask, 2 depth, 3 normal, 4 steps (heat map), 5 material, 6 raw step count
-    /// (the shader's SDFC_AOV_*).
-    pub aov: u32,
+    pub aov: Aov,
     pub samples: u32,
     pub params: Vec<f32>,
 }
@@ -325,7 +367,7 @@ impl Gpu {
                     tile_x: tx,
                     tile_y: ty,
                     time: frame.time,
-                    aov: frame.aov,
+                    aov: frame.aov.code(),
                     samples: frame.samples,
                     tile_width: tw,
                 };
@@ -374,6 +416,13 @@ struct EvalHeader {
 impl Gpu {
     /// Evaluates the distance at `points` with a point-evaluation shader from `sdfc-wgsl`.
     pub fn eval_points(&self, wgsl: &str, params: &[f32], time: f32, points: &[[f32; 3]]) -> Result<Vec<f32>, RenderError> {
+        let pts: Vec<[f32; 4]> = points.iter().map(|p| [p[0], p[1], p[2], 0.0]).collect();
+        self.eval_points4(wgsl, params, time, &pts)
+    }
+
+    /// [`Gpu::eval_points`] with a fourth component per point that the shader may read (a
+    /// shader holding several scenes reads which one a point is for).
+    pub fn eval_points4(&self, wgsl: &str, params: &[f32], time: f32, points: &[[f32; 4]]) -> Result<Vec<f32>, RenderError> {
         if points.is_empty() {
             return Ok(vec![]);
         }
@@ -404,10 +453,9 @@ impl Gpu {
             contents: &header,
             usage: wgpu::BufferUsages::UNIFORM,
         });
-        let pts: Vec<[f32; 4]> = points.iter().map(|p| [p[0], p[1], p[2], 0.0]).collect();
         let input = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("sdfc points"),
-            contents: bytemuck::cast_slice(&pts),
+            contents: bytemuck::cast_slice(points),
             usage: wgpu::BufferUsages::STORAGE,
         });
         let size = (points.len() * 4) as u64;
@@ -470,5 +518,24 @@ impl Gpu {
         };
         buffer.unmap();
         Ok(words)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Aov;
+
+    /// The codes are the shader's: each `SDFC_AOV_*` constant of `compute.wgsl` has its variant's.
+    #[test]
+    fn aov_codes_match_the_shader() {
+        let wgsl = sdfc_wgsl_compute_source();
+        for aov in Aov::ALL {
+            let line = format!("const {}: u32 = {}u;", aov.wgsl_name(), aov.code());
+            assert!(wgsl.contains(&line), "compute.wgsl lacks `{line}`");
+        }
+    }
+
+    fn sdfc_wgsl_compute_source() -> String {
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../sdfc-wgsl/src/wgsl/compute.wgsl")).unwrap()
     }
 }

@@ -7,7 +7,7 @@
 
 use crate::emit::{self, ABI_VERSION, emit_library, param_vec4s};
 use crate::{CompileError, InternalError};
-use sdfc_ir::Scene;
+use sdfc_ir::{Scene, SceneInfo};
 use std::fmt::Write as _;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -93,7 +93,7 @@ fn header(opts: &Options, comment: &str) -> String {
 }
 
 /// Renames `sdfc_`, `Sdfc` and `SDFC_` at the start of identifiers.
-fn apply_prefix(text: &str, prefix: &str) -> String {
+pub fn apply_prefix(text: &str, prefix: &str) -> String {
     if prefix == "sdfc" {
         return text.to_string();
     }
@@ -155,13 +155,13 @@ fn standalone_entry(scene: &Scene, group: u32, binding: u32) -> String {
 }
 
 /// The WGSL module a flavour is built from and validated as.
-fn wgsl_module(scene: &Scene, flavour: Flavour) -> String {
+fn wgsl_module(scene: &Scene, info: &SceneInfo, flavour: Flavour) -> String {
     match flavour {
-        Flavour::Library | Flavour::NagaOil | Flavour::Wesl => emit_library(scene).text,
-        Flavour::Compute => emit::emit_compute_plain(scene),
-        Flavour::Standalone { group, binding } => emit_library(scene).text + &standalone_entry(scene, group, binding),
+        Flavour::Library | Flavour::NagaOil | Flavour::Wesl => emit_library(scene, info).text,
+        Flavour::Compute => emit::emit_compute_plain(scene, info),
+        Flavour::Standalone { group, binding } => emit_library(scene, info).text + &standalone_entry(scene, group, binding),
         Flavour::Shadertoy => {
-            emit_library(scene).text
+            emit_library(scene, info).text
                 + "\nstruct SdfcShadertoy {\n    resolution: vec3<f32>,\n    time: f32,\n}\n\n\
                    @group(0) @binding(0) var<uniform> sdfc_shadertoy: SdfcShadertoy;\n\n\
                    @fragment\nfn main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {\n    \
@@ -180,8 +180,8 @@ fn shadertoy_params(scene: &Scene) -> String {
 
 /// Compiles a scene in a flavour and target. The WGSL is validated by naga before anything is
 /// translated or returned; a rejection is an internal error.
-pub fn compile(scene: &Scene, opts: &Options) -> Result<Output, CompileError> {
-    let (wgsl, module) = crate::check(apply_prefix(&wgsl_module(scene, opts.flavour), &opts.prefix))?;
+pub fn compile(scene: &Scene, info: &SceneInfo, opts: &Options) -> Result<Output, CompileError> {
+    let (wgsl, module) = crate::check(apply_prefix(&wgsl_module(scene, info, opts.flavour), &opts.prefix))?;
     let fail = |message: String| CompileError::Internal(InternalError { message, wgsl: wgsl.clone() });
     if opts.flavour == Flavour::Shadertoy {
         let glsl = crate::targets::to_glsl(&module, naga::ShaderStage::Fragment, "main").map_err(fail)?;

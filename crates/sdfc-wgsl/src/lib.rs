@@ -8,7 +8,8 @@ pub mod emit;
 pub mod flavour;
 pub mod targets;
 
-pub use emit::{ABI_VERSION, emit_compute, emit_compute_counting, emit_library, emit_points, scene_facts};
+pub use emit::{ABI_VERSION, emit_compute, emit_compute_counting, emit_library, emit_points};
+pub use sdfc_ir::limits::MAX_SHADER_BYTES;
 pub use flavour::{Flavour, Options, Output, Target, compile};
 
 /// naga rejected WGSL that the emitter wrote.
@@ -17,10 +18,6 @@ pub struct InternalError {
     pub message: String,
     pub wgsl: String,
 }
-
-/// Largest shader sdfc emits. Past it, naga and GPU drivers take minutes to compile, so a scene
-/// that needs more is refused as a limit (of the scene, not a bug).
-pub const MAX_SHADER_BYTES: usize = 16 << 20;
 
 /// Why a scene has no shader.
 #[derive(Debug, Clone)]
@@ -63,11 +60,11 @@ pub fn validate(wgsl: &str) -> Result<naga::Module, String> {
 }
 
 /// The compute tracer of a scene, validated.
-pub fn compile_compute(scene: &sdfc_ir::Scene) -> Result<String, CompileError> {
-    check(emit_compute(scene)).map(|(wgsl, _)| wgsl)
+pub fn compile_compute(scene: &sdfc_ir::Scene, info: &sdfc_ir::SceneInfo) -> Result<String, CompileError> {
+    check(emit_compute(scene, info)).map(|(wgsl, _)| wgsl)
 }
 
 /// The point-evaluation shader of a scene, validated.
-pub fn compile_points(scene: &sdfc_ir::Scene) -> Result<String, CompileError> {
-    check(emit_points(scene)).map(|(wgsl, _)| wgsl)
+pub fn compile_points(scene: &sdfc_ir::Scene, info: &sdfc_ir::SceneInfo) -> Result<String, CompileError> {
+    check(emit_points(scene, info)).map(|(wgsl, _)| wgsl)
 }

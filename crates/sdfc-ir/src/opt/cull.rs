@@ -9,14 +9,15 @@
 //! distance to its bounding box: an unlisted child is then at least the cell's stand-in
 //! distance away.
 //!
-//! The children culled are exact primitives with constant sizes under rigid motions
-//! ([`prim_record`]): the GPU evaluates them from a table, with no per-child code, because
+//! The children culled are cullable primitives ([`crate::prim`]) with constant sizes under rigid
+//! motions ([`prim_record`]): the GPU evaluates them from a table, with no per-child code, because
 //! lavapipe runs a switch over thousands of child functions many times slower than the plain
 //! union (measured: 32 s against 1.5 s for 1 000 spheres at 256²). Other children (a floor
 //! plane, blends, fractals) stay in an ordinary union beside the culled one.
 
 use super::rewrite;
 use crate::bounds::{Aabb, node_bounds};
+use crate::prim::{MAX_RECORD_SCALARS, PrimKind};
 use crate::scene::*;
 use std::collections::VecDeque;
 
@@ -78,17 +79,17 @@ pub fn run(scene: &Scene) -> Scene {
 /// (`m` row-major, a rotation), with its material.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PrimRecord {
-    /// 0 sphere (radius), 1 box (half extents, edge radius), 2 torus (major, minor),
-    /// 3 cylinder (radius, half height), 4 capsule (radius, half height).
-    pub kind: u32,
-    pub args: [f64; 4],
+    /// A primitive whose definition is `cullable`.
+    pub kind: PrimKind,
+    /// Its scalars, as the primitive takes them (zero after the last).
+    pub args: [f64; MAX_RECORD_SCALARS],
     pub m: [f64; 9],
     pub t: [f64; 3],
     pub material: MaterialId,
 }
 
-/// The table record of node `id`, if it is one of the primitives above with constant sizes,
-/// under constant translations and rotations (and at most one `.material`).
+/// The table record of node `id`, if it is a cullable primitive ([`crate::prim::PrimDef`]) with
+/// constant arguments, under constant translations and rotations (and at most one `.material`).
 pub fn prim_record(scene: &Scene, mut id: NodeId) -> Option<PrimRecord> {
     let c = |e: crate::ExprId| scene.exprs.as_const(e);
     let consts9 = |r: &[crate::ExprId; 9]| -> Option<[f64; 9]> {
@@ -133,16 +134,12 @@ pub fn prim_record(scene: &Scene, mut id: NodeId) -> Option<PrimRecord> {
                 }
                 id = *child;
             }
-            NodeKind::Prim(p) => {
-                let (kind, args) = match p {
-                    Prim::Sphere { radius } => (0, [c(*radius)?, 0.0, 0.0, 0.0]),
-                    Prim::Box { size, radius } => (1, [c(size[0])? / 2.0, c(size[1])? / 2.0, c(size[2])? / 2.0, c(*radius)?]),
-                    Prim::Torus { major, minor } => (2, [c(*major)?, c(*minor)?, 0.0, 0.0]),
-                    Prim::Cylinder { radius, height } => (3, [c(*radius)?, c(*height)? / 2.0, 0.0, 0.0]),
-                    Prim::Capsule { radius, height } => (4, [c(*radius)?, c(*height)? / 2.0, 0.0, 0.0]),
-                    _ => return None,
-                };
-                return Some(PrimRecord { kind, args, m, t, material: material.unwrap_or(MaterialId(0)) });
+            NodeKind::Prim(p) if p.def().cullable => {
+                let mut args = [0.0; MAX_RECORD_SCALARS];
+                for (a, &e) in args.iter_mut().zip(&p.args) {
+                    *a = c(e)?;
+                }
+                return Some(PrimRecord { kind: p.kind, args, m, t, material: material.unwrap_or(MaterialId(0)) });
             }
             _ => return None,
         }

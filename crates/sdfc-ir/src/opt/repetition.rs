@@ -161,21 +161,7 @@ fn symmetric_axes(scene: &Scene) -> Vec<[bool; 3]> {
     let mut out: Vec<[bool; 3]> = Vec::with_capacity(scene.nodes.len());
     for node in &scene.nodes {
         let s = match &node.kind {
-            NodeKind::Prim(p) => match p {
-                Prim::Sphere { .. }
-                | Prim::Box { .. }
-                | Prim::BoxFrame { .. }
-                | Prim::Torus { .. }
-                | Prim::Link { .. }
-                | Prim::Cylinder { .. }
-                | Prim::Capsule { .. }
-                | Prim::Ellipsoid { .. }
-                | Prim::Octahedron { .. }
-                | Prim::HexPrism { .. } => [true; 3],
-                Prim::Cone { .. } | Prim::Pyramid { .. } => [true, false, true],
-                Prim::TriPrism { .. } => [true, true, false],
-                _ => [false; 3],
-            },
+            NodeKind::Prim(p) => p.def().symmetric,
             NodeKind::Material { child, .. } | NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } => out[child.0 as usize],
             NodeKind::Transform { transform: Transform::Elongate(_) | Transform::Mirror(_), child } => out[child.0 as usize],
             NodeKind::Combine { children, .. } => {

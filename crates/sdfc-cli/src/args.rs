@@ -1,0 +1,237 @@
+//! The command line's types: commands, their arguments, and the parsers of argument values.
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use crate::report::Format;
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(name = "sdfc", version, about = "Compile signed-distance-field scenes (.sdf) to validated WGSL, and render them.")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+    /// How diagnostics are printed.
+    #[arg(long, global = true, value_enum, default_value = "human")]
+    pub diagnostic_format: Format,
+    /// Colour in diagnostics (`auto` honours NO_COLOR and whether stderr is a terminal).
+    #[arg(long, global = true, value_enum, default_value = "auto")]
+    pub color: ColorChoice,
+    /// Optimization level: 0 (straight lowering), 1 (flatten, fold transforms), 2 (also
+    /// limited repetition of regular grids).
+    #[arg(short = 'O', global = true, default_value_t = 2, value_parser = clap::value_parser!(u8).range(0..=2))]
+    pub opt_level: u8,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum ColorChoice {
+    Auto,
+    Always,
+    Never,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Check a scene and print its diagnostics.
+    Check {
+        /// The scene (`-` for stdin).
+        input: PathBuf,
+    },
+    /// Compile a scene to WGSL (validated by naga).
+    Compile(CompileArgs),
+    /// Render a scene to a PNG on the GPU (or lavapipe).
+    Render(RenderArgs),
+    /// Render, then render again on every save of the scene or of any file it imports. Errors
+    /// are printed and the last good image kept; stop with Ctrl-C.
+    Watch(RenderArgs),
+    /// Evaluate the scene's distance at points on the CPU; one distance per line.
+    Eval(EvalArgs),
+}
+
+#[derive(Clone, Copy, ValueEnum, PartialEq)]
+pub enum Emit {
+    /// The compute tracer that `sdfc render` runs (same as `compute`).
+    Wgsl,
+    /// Functions, constants and structs only, to paste or include in any WGSL module.
+    Library,
+    /// Vertex + fragment shader with one documented uniform struct.
+    Standalone,
+    /// The compute tracer that `sdfc render` runs.
+    Compute,
+    /// The library as a naga_oil module (`#define_import_path`), for Bevy.
+    NagaOil,
+    /// The library as a WESL module.
+    Wesl,
+    /// GLSL `mainImage` for Shadertoy.
+    Shadertoy,
+    /// The parsed syntax tree.
+    Ast,
+    /// The scene IR as elaborated.
+    Ir,
+    /// The scene IR after the optimizer.
+    IrOpt,
+}
+
+#[derive(Clone, Copy, ValueEnum, PartialEq)]
+pub enum TargetArg {
+    Wgsl,
+    Spirv,
+    Glsl,
+    Msl,
+    Hlsl,
+}
+
+#[derive(Args, Clone)]
+pub struct InputArgs {
+    /// Value of `time`, in seconds.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub time: f64,
+    /// Set a param: `name=value` (repeatable).
+    #[arg(long = "set", value_parser = parse_set)]
+    pub set: Vec<(String, f64)>,
+}
+
+#[derive(Args, Clone)]
+pub struct RenderArgs {
+    pub input: PathBuf,
+    /// The PNG to write.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Image width (overrides the render block).
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Image height (overrides the render block).
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// Samples per pixel (overrides the render block).
+    #[arg(long)]
+    pub samples: Option<u32>,
+    /// What to write: the shaded image, or a geometric output.
+    #[arg(long, value_enum, default_value = "color")]
+    pub aov: AovArg,
+    /// Use the adapter whose name contains this text.
+    #[arg(long)]
+    pub adapter: Option<String>,
+    /// Where to render: `auto` uses a GPU adapter and falls back to the CPU (with a warning)
+    /// when there is none; `gpu` requires an adapter; `cpu` uses all cores.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub backend: Backend,
+    /// Print time per stage and the adapter used (`--stats json` for one JSON object).
+    #[arg(long, num_args = 0..=1, default_missing_value = "text", value_enum)]
+    pub stats: Option<StatsFormat>,
+    /// Render an animation of this many frames; `-o` then holds a `%d` or `%04d` pattern.
+    #[arg(long, default_value_t = 1)]
+    pub frames: u32,
+    /// Frames per second of an animation (`time` advances by 1/fps per frame).
+    #[arg(long, default_value_t = 30.0)]
+    pub fps: f64,
+    /// Over-relaxation factor of the tracer's steps, from 1 (off) to 1.9; a relaxed step that
+    /// overshoots falls back to the safe one.
+    #[arg(long, default_value_t = sdfc_ir::scene::DEFAULT_RELAXATION)]
+    pub relaxation: f64,
+    /// Do not march near misses again with half steps.
+    #[arg(long)]
+    pub no_refine: bool,
+    #[command(flatten)]
+    pub inputs: InputArgs,
+}
+
+#[derive(Clone, Copy, ValueEnum, PartialEq, Debug)]
+pub enum StatsFormat {
+    Text,
+    Json,
+}
+
+#[derive(Clone, Copy, ValueEnum, PartialEq, Debug)]
+pub enum Backend {
+    Auto,
+    Gpu,
+    Cpu,
+}
+
+#[derive(Clone, Copy, ValueEnum, PartialEq, Debug)]
+pub enum AovArg {
+    /// The shaded image (RGB).
+    Color,
+    /// 255 where the camera ray hits the scene, 0 elsewhere (8-bit grey).
+    Mask,
+    /// Distance along the ray / max_distance (16-bit grey).
+    Depth,
+    /// Surface normal as RGB.
+    Normal,
+    /// Tracer steps as a heat map.
+    Steps,
+    /// A flat colour per material id.
+    Material,
+}
+
+impl AovArg {
+    pub fn aov(self) -> sdfc_render::Aov {
+        match self {
+            AovArg::Color => sdfc_render::Aov::Color,
+            AovArg::Mask => sdfc_render::Aov::Mask,
+            AovArg::Depth => sdfc_render::Aov::Depth,
+            AovArg::Normal => sdfc_render::Aov::Normal,
+            AovArg::Steps => sdfc_render::Aov::Steps,
+            AovArg::Material => sdfc_render::Aov::Material,
+        }
+    }
+}
+
+pub fn parse_point(s: &str) -> Result<[f64; 3], String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        return Err(format!("expected `x,y,z`, found `{s}`"));
+    }
+    let mut p = [0.0; 3];
+    for (i, part) in parts.iter().enumerate() {
+        p[i] = part.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| format!("`{part}` is not a finite number"))?;
+    }
+    Ok(p)
+}
+
+pub fn parse_set(s: &str) -> Result<(String, f64), String> {
+    let (name, value) = s.split_once('=').ok_or_else(|| format!("expected `name=value`, found `{s}`"))?;
+    let v = value.trim().parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| format!("`{value}` is not a finite number"))?;
+    Ok((name.trim().to_string(), v))
+}
+
+#[derive(Args, Clone)]
+pub struct CompileArgs {
+    pub input: PathBuf,
+    /// Output file (`-` or none: stdout).
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// What to print: a shader flavour, or an earlier stage.
+    #[arg(long, value_enum, default_value = "wgsl")]
+    pub emit: Emit,
+    /// Shading language of the output (through naga's back ends).
+    #[arg(long, value_enum, default_value = "wgsl")]
+    pub target: TargetArg,
+    /// Prefix of every emitted symbol (lower-case letters and digits).
+    #[arg(long, default_value = "sdfc")]
+    pub prefix: String,
+    /// Bind group of the standalone flavour's uniforms.
+    #[arg(long, default_value_t = 0)]
+    pub group: u32,
+    /// Binding of the standalone flavour's uniforms.
+    #[arg(long, default_value_t = 0)]
+    pub binding: u32,
+}
+
+#[derive(Args, Clone)]
+pub struct EvalArgs {
+    pub input: PathBuf,
+    /// A point `x,y,z` (repeatable).
+    #[arg(long = "at", value_parser = parse_point, allow_hyphen_values = true)]
+    pub at: Vec<[f64; 3]>,
+    /// A file of points, one `x y z` per line (`-` for stdin).
+    #[arg(long)]
+    pub points: Option<PathBuf>,
+    /// Evaluate with the emitted WGSL on the GPU (f32) instead of on the CPU (f64).
+    #[arg(long)]
+    pub gpu: bool,
+    /// With `--gpu`: use the adapter whose name contains this text.
+    #[arg(long, requires = "gpu")]
+    pub adapter: Option<String>,
+    #[command(flatten)]
+    pub inputs: InputArgs,
+}

@@ -1,0 +1,114 @@
+//! `sdfc eval`: the contract's distance at points, one per line, in f64 on the CPU (or in f32
+//! with the emitted WGSL on the GPU). Point files are data, not source: they are streamed in
+//! batches, with memory bounded by a batch, and each batch's distances are written as soon as
+//! they are computed.
+//!
+//! The point format: one point per line, three numbers separated by whitespace or commas
+//! (`1 2 3`, `1,2,3`, `1, 2, 3`); empty lines and lines starting with `#` are skipped.
+
+use crate::args::EvalArgs;
+use crate::failure::{Failure, compile_failure, exit, internal_error};
+use crate::session::{Session, run_inputs};
+use rayon::prelude::*;
+use sdfc_ir::{Evaluator, SceneInfo};
+use std::io::{BufRead, Write};
+
+/// Points evaluated (and held in memory) at a time.
+const BATCH: usize = 1 << 16;
+
+/// One point of a points file: three finite numbers, separated by whitespace or commas.
+pub fn parse_point_line(line: &str) -> Option<[f64; 3]> {
+    let mut parts = line.split(|c: char| c == ',' || c.is_whitespace()).filter(|s| !s.is_empty());
+    let mut p = [0.0; 3];
+    for c in p.iter_mut() {
+        *c = parts.next()?.parse::<f64>().ok().filter(|v| v.is_finite())?;
+    }
+    parts.next().is_none().then_some(p)
+}
+
+pub fn run(session: &mut Session, args: EvalArgs) -> Result<(), Failure> {
+    let scene = session.scene(&args.input)?;
+    let (time, params) = run_inputs(&scene, &args.inputs)?;
+    if args.at.is_empty() && args.points.is_none() {
+        return Err(Failure::usage("eval needs points: `--at x,y,z` or `--points FILE`"));
+    }
+    let info = SceneInfo::of(&scene);
+    let gpu = if args.gpu {
+        let wgsl = sdfc_wgsl::compile_points(&scene, &info).map_err(compile_failure)?;
+        let device = sdfc_render::Gpu::new(&sdfc_render::AdapterChoice { name: args.adapter.clone() }).map_err(|e| gpu_failure(e, &wgsl))?;
+        Some((device, wgsl))
+    } else {
+        None
+    };
+    let ev = Evaluator::with_inputs(&scene, time, params.clone());
+    let stdout = std::io::stdout();
+    let mut out = std::io::BufWriter::new(stdout.lock());
+    let mut flush = |batch: &mut Vec<[f64; 3]>| -> Result<(), Failure> {
+        let mut text = String::with_capacity(batch.len() * 20);
+        match &gpu {
+            Some((device, wgsl)) => {
+                let p32: Vec<f32> = params.iter().map(|&x| x as f32).collect();
+                let pts: Vec<[f32; 3]> = batch.iter().map(|p| p.map(|c| c as f32)).collect();
+                for d in device.eval_points(wgsl, &p32, time as f32, &pts).map_err(|e| gpu_failure(e, wgsl))? {
+                    text.push_str(&format!("{d}\n"));
+                }
+            }
+            None => {
+                let ds: Vec<f64> = batch.par_iter().map(|&p| ev.distance(p)).collect();
+                for d in ds {
+                    text.push_str(&format!("{d}\n"));
+                }
+            }
+        }
+        batch.clear();
+        out.write_all(text.as_bytes()).map_err(|e| Failure::user(format!("cannot write the distances: {e}")))
+    };
+    let mut batch: Vec<[f64; 3]> = args.at.clone();
+    if let Some(file) = &args.points {
+        let reader: Box<dyn BufRead> = if file.as_os_str() == "-" {
+            Box::new(std::io::stdin().lock())
+        } else {
+            let f = std::fs::File::open(file).map_err(|e| Failure::user(format!("cannot read {}: {e}", file.display())))?;
+            Box::new(std::io::BufReader::new(f))
+        };
+        for (n, line) in reader.lines().enumerate() {
+            let line = line.map_err(|e| Failure::user(format!("cannot read {}: {e}", file.display())))?;
+            let line = line.trim();
+            if line.is_empty() || line.starts_with('#') {
+                continue;
+            }
+            let p = parse_point_line(line).ok_or_else(|| {
+                Failure::user(format!("{}:{}: expected three numbers `x y z` (or `x,y,z`), found `{line}`", file.display(), n + 1))
+            })?;
+            batch.push(p);
+            if batch.len() == BATCH {
+                flush(&mut batch)?;
+            }
+        }
+    }
+    flush(&mut batch)?;
+    out.flush().map_err(|e| Failure::user(format!("cannot write the distances: {e}")))
+}
+
+fn gpu_failure(e: sdfc_render::RenderError, wgsl: &str) -> Failure {
+    match e {
+        sdfc_render::RenderError::Pipeline(m) => internal_error("the GPU driver rejected the generated shader", &m, wgsl),
+        other => Failure { code: exit::GPU, message: Some(format!("error: {other}")) },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_point_line;
+
+    #[test]
+    fn points_take_spaces_or_commas() {
+        assert_eq!(parse_point_line("1 2 3"), Some([1.0, 2.0, 3.0]));
+        assert_eq!(parse_point_line("1,2,3"), Some([1.0, 2.0, 3.0]));
+        assert_eq!(parse_point_line("1, -2,\t3e1"), Some([1.0, -2.0, 30.0]));
+        assert_eq!(parse_point_line("1 2"), None);
+        assert_eq!(parse_point_line("1 2 3 4"), None);
+        assert_eq!(parse_point_line("1 2 inf"), None);
+        assert_eq!(parse_point_line("a b c"), None);
+    }
+}

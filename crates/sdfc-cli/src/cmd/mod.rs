@@ -1,0 +1,8 @@
+//! One module per command: what it reads, what it computes through the pure crates, what it
+//! writes.
+
+pub mod check;
+pub mod compile;
+pub mod eval;
+pub mod render;
+pub mod watch;

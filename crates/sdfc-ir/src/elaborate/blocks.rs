@@ -1,0 +1,201 @@
+//! Blocks of shapes: `scene`, `union`/`intersection`/`difference` with their blends, `field`,
+//! block-scoped `let`s and `for` loops unrolled (up to the limit).
+
+use super::{Elaborator, Value, limits};
+use crate::blend::BlendKind;
+use crate::builtins;
+use crate::expr::ExprId;
+use crate::scene::*;
+use sdfc_syntax::ast::{self, BlockItem};
+use sdfc_syntax::{Diagnostic, Span};
+
+impl<'a, 'd> Elaborator<'a, 'd> {
+    pub(super) fn block_shape(
+        &mut self,
+        sig: &builtins::Signature,
+        callee: &ast::Ident,
+        args: &[ast::Arg],
+        block: Option<&ast::Block>,
+        span: Span,
+    ) -> Value {
+        let name = sig.name;
+        let Some(block) = block else {
+            return self.error(
+                Diagnostic::error("syntax", format!("`{name}` needs a block: `{name} {{ … }}`")).at(callee.span, "no block"),
+            );
+        };
+        let values = self.eval_args(args);
+        // `union(0.3)` could mean any of the blends: only `field` has one argument to give by position.
+        let Some(bound) = self.bind_builtin(name, sig.params, name == "field", args, values, callee.span) else { return Value::Error };
+        if name == "field" {
+            let lip = bound[0].clone().map(|(v, s)| (self.const_num(&v, s, "a field's lipschitz bound"), s));
+            let lipschitz = match lip {
+                Some((Some(l), s)) if l <= 0.0 => {
+                    return self.error(Diagnostic::error("range", "lipschitz must be positive").at(s, "not positive"));
+                }
+                Some((Some(l), _)) => l,
+                _ => return Value::Error,
+            };
+            let exprs: Vec<&ast::Expr> = block
+                .items
+                .iter()
+                .filter_map(|i| if let BlockItem::Expr(e) = i { Some(e) } else { None })
+                .collect();
+            if exprs.len() != 1 || block.items.len() != 1 {
+                return self.error(
+                    Diagnostic::error("syntax", "`field { … }` holds exactly one expression of `p`").at(block.span, "expected one expression"),
+                );
+            }
+            let v = self.with_point(|el| el.expr(exprs[0]));
+            let Some(expr) = self.to_num(&v, exprs[0].span) else { return Value::Error };
+            return Value::Shape(self.push_node(NodeKind::Field { expr, lipschitz }, span));
+        }
+        let op = match name {
+            "union" => CombineOp::Union,
+            "intersection" => CombineOp::Intersection,
+            _ => CombineOp::Difference,
+        };
+        let get = |i: usize| bound[i].clone();
+        let mut blend = Blend::Hard;
+        let mut given = vec![];
+        for (i, p) in sig.params.iter().enumerate() {
+            let Some(kind) = BlendKind::by_name(p.name) else { continue };
+            let Some((v, s)) = get(i) else { continue };
+            given.push((p.name, s));
+            let Some(k) = self.to_num(&v, s) else { return Value::Error };
+            if let Some(c) = self.scene.exprs.as_const(k)
+                && c < 0.0
+            {
+                return self.error(Diagnostic::error("range", format!("`{}` must not be negative, found {c}", p.name)).at(s, "negative"));
+            }
+            let second = match kind.def().second {
+                None => k,
+                Some((second, default)) => match sig.params.iter().position(|q| q.name == second).and_then(get) {
+                    Some((v, s)) => match self.to_num(&v, s) {
+                        Some(n) => n,
+                        None => return Value::Error,
+                    },
+                    None => self.scene.exprs.constant(default),
+                },
+            };
+            blend = Blend::Soft { kind, k, second };
+        }
+        if given.len() > 1 {
+            return self.error(
+                Diagnostic::error("arguments", format!("`{name}` takes one blend, found `{}` and `{}`", given[0].0, given[1].0))
+                    .at(given[1].1, "second blend")
+                    .with(given[0].1, "first blend"),
+            );
+        }
+        // A blend's second argument without the blend (`steps` without `stairs`).
+        for b in crate::blend::BLENDS {
+            let Some((second, _)) = b.second else { continue };
+            let used = matches!(blend, Blend::Soft { kind, .. } if kind.def().name == b.name);
+            if let (Some((_, s)), false) = (sig.params.iter().position(|q| q.name == second).and_then(get), used) {
+                return self.error(Diagnostic::error("arguments", format!("`{second}` goes with `{}: k`", b.name)).at(s, format!("no `{}` blend", b.name)));
+            }
+        }
+        let children = self.block_shapes(block);
+        let node = match (op, children.len()) {
+            (CombineOp::Union, 0) => self.push_node(NodeKind::Empty, span),
+            (_, 0) => {
+                return self.error(Diagnostic::error("empty", format!("`{name}` needs at least one shape")).at(block.span, "empty block"));
+            }
+            (_, 1) => children[0],
+            _ => self.push_node(NodeKind::Combine { op, blend, children }, span),
+        };
+        Value::Shape(node)
+    }
+
+    pub(super) fn with_point(&mut self, f: impl FnOnce(&mut Self) -> Value) -> Value {
+        let p: Vec<ExprId> = (0..3).map(|i| self.scene.exprs.point(i)).collect();
+        self.locals.push(("p".into(), Value::Vec(p)));
+        let v = f(self);
+        self.locals.pop();
+        v
+    }
+
+    /// The shapes of a block, loops unrolled and lets scoped to the block.
+    pub(super) fn block_shapes(&mut self, block: &ast::Block) -> Vec<NodeId> {
+        let mark = self.locals.len();
+        let mut out = vec![];
+        self.block_items(&block.items, &mut out);
+        self.locals.truncate(mark);
+        out
+    }
+
+    pub(super) fn block_items(&mut self, items: &[BlockItem], out: &mut Vec<NodeId>) {
+        for item in items {
+            match item {
+                BlockItem::Let { name, value } => {
+                    let v = self.expr(value);
+                    self.locals.push((name.node.clone(), v));
+                }
+                BlockItem::Expr(e) => match self.expr(e) {
+                    Value::Shape(s) => {
+                        out.push(s);
+                        if self.loop_depth > 0 {
+                            self.unrolled += 1;
+                        }
+                    }
+                    Value::Error => {}
+                    other => {
+                        let t = other.type_name();
+                        self.diags.push(
+                            Diagnostic::error("type", format!("a block holds shapes, found {t}")).at(e.span, format!("this is {t}, not a shape")),
+                        );
+                    }
+                },
+                BlockItem::For { var, start, end, body, span } => {
+                    let a = self.expr(start);
+                    let b = self.expr(end);
+                    let (Some(a), Some(b)) = (self.const_num(&a, start.span, "a loop bound"), self.const_num(&b, end.span, "a loop bound"))
+                    else {
+                        continue;
+                    };
+                    let n = if b > a { (b - a).ceil() } else { 0.0 };
+                    if n > limits::MAX_UNROLLED_SHAPES as f64 {
+                        self.report_unroll(*span);
+                        continue;
+                    }
+                    self.loop_depth += 1;
+                    for k in 0..n as usize {
+                        if self.unroll_reported {
+                            break;
+                        }
+                        let i = self.scene.exprs.constant(a + k as f64);
+                        let mark = self.locals.len();
+                        self.locals.push((var.node.clone(), Value::Num(i)));
+                        self.block_items(&body.items, out);
+                        self.locals.truncate(mark);
+                        if self.unrolled > limits::MAX_UNROLLED_SHAPES {
+                            self.report_unroll(*span);
+                            break;
+                        }
+                    }
+                    self.loop_depth -= 1;
+                }
+            }
+        }
+    }
+
+    pub(super) fn report_unroll(&mut self, span: Span) {
+        if !self.unroll_reported {
+            self.unroll_reported = true;
+            self.diags.push(
+                Diagnostic::error("limit", format!("loops unroll to more than {} shapes", limits::MAX_UNROLLED_SHAPES))
+                    .at(span, "this loop goes over the limit")
+                    .note("help: use `.repeat(spacing, count: n)` for regular arrays of shapes"),
+            );
+        }
+    }
+
+    pub(super) fn union_of(&mut self, children: Vec<NodeId>, span: Span) -> NodeId {
+        match children.len() {
+            0 => self.push_node(NodeKind::Empty, span),
+            // Wrapped anyway so that the root is the last node.
+            _ => self.push_node(NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children }, span),
+        }
+    }
+
+}

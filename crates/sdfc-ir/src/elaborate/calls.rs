@@ -1,0 +1,197 @@
+//! Calls: user `fn`s (bound by the one binder and evaluated in their own scope), built-in
+//! functions, block shapes, and primitives, bound from their definitions in [`crate::prim`] and
+//! checked against their parameters' domains.
+
+use super::bind::{Callee, Formal};
+use super::scope::{item_name, item_name_span};
+use super::{Elaborator, Global, GlobalKind, Value, limits};
+use crate::builtins::{self, ArgTy, Domain, MIN_POSITIVE};
+use crate::expr::{Binary, ExprId};
+use crate::prim::{PrimDef, PrimKind};
+use crate::scene::*;
+use sdfc_syntax::ast::{self, ItemKind};
+use sdfc_syntax::diagnostic::did_you_mean;
+use sdfc_syntax::{Diagnostic, Span};
+use std::collections::HashMap;
+
+impl<'a, 'd> Elaborator<'a, 'd> {
+    pub(super) fn call(&mut self, callee: &ast::Ident, args: Option<&[ast::Arg]>, block: Option<&ast::Block>, span: Span) -> Value {
+        let name = callee.node.as_str();
+        let no_args: &[ast::Arg] = &[];
+        let arg_list = args.unwrap_or(no_args);
+        // Locals shadow everything, but are never callable.
+        if self.locals.iter().any(|(n, _)| n == name) {
+            return self.error(Diagnostic::error("type", format!("`{name}` is a value, not a function")).at(callee.span, "not callable"));
+        }
+        if let Some(g) = self.globals.get(name).copied() {
+            self.used.insert(item_name(g.item));
+            if let GlobalKind::Fn = g.kind {
+                return self.call_fn(g, arg_list, span);
+            }
+            return self.error(
+                Diagnostic::error("type", format!("`{name}` is not a function"))
+                    .at(callee.span, "called here")
+                    .with(item_name_span(g.item), "defined here"),
+            );
+        }
+        if let Some(sig) = builtins::block_shape(name) {
+            return self.block_shape(sig, callee, arg_list, block, span);
+        }
+        if block.is_some() {
+            unreachable!("the parser attaches blocks only to block shapes");
+        }
+        if let Some(def) = builtins::primitive(name) {
+            let values = self.eval_args(arg_list);
+            let Some(bound) = self.bind_builtin(name, def.params, true, arg_list, values, span) else { return Value::Error };
+            return self.primitive(def, bound, span);
+        }
+        if let Some(arity) = builtins::function(name) {
+            let values = self.eval_args(arg_list);
+            if arg_list.iter().any(|a| a.name.is_some()) {
+                return self.error(
+                    Diagnostic::error("arguments", format!("built-in `{name}` takes positional arguments only")).at(span, "named argument"),
+                );
+            }
+            if values.len() != arity {
+                return self.error(
+                    Diagnostic::error("arguments", format!("`{name}` takes {arity} argument{}, found {}", super::bind::plural(arity), values.len()))
+                        .at(span, "wrong number of arguments"),
+                );
+            }
+            if values.iter().any(|v| matches!(v, Value::Error)) {
+                return Value::Error;
+            }
+            let spans: Vec<Span> = arg_list.iter().map(|a| a.value.span).collect();
+            let r = self.builtin_fn(name, &values, &spans, span);
+            return self.check_finite(r, span);
+        }
+        let mut candidates: Vec<&str> = self.globals.keys().copied().collect();
+        candidates.extend(builtins::primitive_names().map(|n| -> &str { n }));
+        candidates.extend(builtins::BLOCK_SHAPES.iter().map(|s| s.name));
+        candidates.extend(builtins::FUNCTIONS.iter().map(|(n, _)| *n));
+        let mut d = Diagnostic::error("unknown-name", format!("unknown function or shape `{name}`")).at(callee.span, "not defined");
+        if let Some(s) = did_you_mean(name, candidates) {
+            d = d.note(format!("help: did you mean `{s}`?"));
+        }
+        self.error(d)
+    }
+
+    fn call_fn(&mut self, g: Global<'a>, args: &[ast::Arg], span: Span) -> Value {
+        let ItemKind::Fn { name, params, body } = &g.item.kind else { unreachable!() };
+        if self.call_depth >= limits::MAX_CALL_DEPTH {
+            return self.error(
+                Diagnostic::error("limit", format!("calls nested deeper than {} (is `{}` recursive?)", limits::MAX_CALL_DEPTH, name.node))
+                    .at(span, "too deep")
+                    .with(name.span, "this function"),
+            );
+        }
+        let values = self.eval_args(args);
+        let callee = Callee {
+            what: name.node.clone(),
+            formals: params.iter().map(|p| Formal { name: &p.name.node, required: p.default.is_none(), decl: Some(p.name.span) }).collect(),
+            decl: Some(name.span),
+            signature: None,
+            positional: true,
+        };
+        let Some(mut bound) = self.bind(&callee, args, values, span) else { return Value::Error };
+        // Defaults are evaluated in the function's own scope: globals and the earlier parameters.
+        let saved = std::mem::take(&mut self.locals);
+        self.call_depth += 1;
+        for (i, p) in params.iter().enumerate() {
+            let v = match bound[i].take() {
+                Some((v, _)) => v,
+                None => self.expr(p.default.as_ref().expect("the binder reported missing required arguments")),
+            };
+            self.locals.push((p.name.node.clone(), v));
+        }
+        let result = self.expr(body);
+        self.call_depth -= 1;
+        self.locals = saved;
+        result
+    }
+
+    /// A `fn` whose parameters repeat a name cannot be called meaningfully: reported once, at
+    /// the definition.
+    pub(super) fn check_fn_params(&mut self, params: &[ast::FnParam]) {
+        let mut seen: HashMap<&str, Span> = HashMap::new();
+        for p in params {
+            if let Some(first) = seen.insert(&p.name.node, p.name.span) {
+                self.diags.push(
+                    Diagnostic::error("duplicate", format!("parameter `{}` is declared twice", p.name.node))
+                        .at(p.name.span, "second declaration")
+                        .with(first, "first declaration"),
+                );
+            }
+        }
+    }
+
+    /// A primitive node from bound arguments: converted to the parameters' types, flattened to
+    /// scalars, with constants checked against each parameter's domain (an error) and run-time
+    /// values taken into it (`max(x, 0)`), so that every formula is total on every backend.
+    fn primitive(&mut self, def: &'static PrimDef, bound: Vec<super::bind::Bound>, span: Span) -> Value {
+        let mut args: Vec<ExprId> = vec![];
+        let mut consts: Vec<Option<f64>> = vec![];
+        let mut param_spans: Vec<Span> = vec![];
+        let mut ok = true;
+        for (p, arg) in def.params.iter().zip(bound) {
+            let (v, s) = arg.expect("a primitive's parameters are required or have defaults");
+            param_spans.push(s);
+            let scalars: Option<Vec<ExprId>> = match p.ty {
+                ArgTy::Vec3 => self.to_vec3(&v, s).map(|x| x.to_vec()),
+                ArgTy::Int => match self.const_num(&v, s, "an iteration count") {
+                    Some(n) if n.fract() == 0.0 && (0.0..=limits::MAX_ITERATIONS as f64).contains(&n) => Some(vec![self.scene.exprs.constant(n)]),
+                    Some(n) => {
+                        self.diags.push(
+                            Diagnostic::error("range", format!("iterations must be a whole number from 0 to {}, found {n}", limits::MAX_ITERATIONS))
+                                .at(s, "out of range"),
+                        );
+                        None
+                    }
+                    None => None,
+                },
+                _ => self.to_num(&v, s).map(|x| vec![x]),
+            };
+            let Some(scalars) = scalars else {
+                ok = false;
+                continue;
+            };
+            let mut reported = false;
+            for x in scalars {
+                let c = self.scene.exprs.as_const(x);
+                let (bad, floor) = match p.domain {
+                    Domain::Any => (false, None),
+                    Domain::NonNegative => (c.is_some_and(|c| c < 0.0), Some(0.0)),
+                    Domain::Positive => (c.is_some_and(|c| c <= 0.0), Some(MIN_POSITIVE)),
+                };
+                if bad && !reported {
+                    reported = true;
+                    ok = false;
+                    let (must, label) = if p.domain == Domain::Positive { ("be positive", "not positive") } else { ("not be negative", "negative") };
+                    self.diags.push(
+                        Diagnostic::error("range", format!("`{}`'s {} must {must}, found {}", def.name, p.name, c.unwrap_or(0.0))).at(s, label),
+                    );
+                }
+                let x = match (c, floor) {
+                    (None, Some(f)) => {
+                        let f = self.scene.exprs.constant(f);
+                        self.scene.exprs.binary(Binary::Max, x, f)
+                    }
+                    _ => x,
+                };
+                consts.push(c);
+                args.push(x);
+            }
+        }
+        if !ok {
+            return Value::Error;
+        }
+        if let Err(problem) = (def.check)(&consts) {
+            return self.error(Diagnostic::error("range", problem.message).at(param_spans[problem.param], "here"));
+        }
+        if self.scene.nodes.len() >= limits::MAX_NODES {
+            return self.error(Diagnostic::error("limit", format!("the scene has more than {} shapes", limits::MAX_NODES)).at(span, "too many shapes"));
+        }
+        let kind = PrimKind::by_name(def.name).expect("every definition is in the registry");
+        Value::Shape(self.push_node(NodeKind::Prim(Prim { kind, args }), span))
+    }
+}

@@ -1,0 +1,265 @@
+//! Shape methods (contract §7): transforms, modifiers, `.displace`, `.material` and `.color`.
+
+use super::{Elaborator, Value};
+use crate::builtins;
+use crate::expr::{ExprId, Unary};
+use crate::scene::*;
+use sdfc_syntax::ast;
+use sdfc_syntax::diagnostic::did_you_mean;
+use sdfc_syntax::{Diagnostic, Span};
+
+impl<'a, 'd> Elaborator<'a, 'd> {
+    pub(super) fn method(&mut self, recv: Value, recv_span: Span, name: &ast::Ident, args: &[ast::Arg], span: Span) -> Value {
+        let Some(sig) = builtins::method(&name.node) else {
+            let mut d = Diagnostic::error("unknown-name", format!("unknown method `.{}`", name.node)).at(name.span, "not a method");
+            if let Some(s) = did_you_mean(&name.node, builtins::METHODS.iter().map(|m| m.name)) {
+                d = d.note(format!("help: did you mean `.{s}`?"));
+            }
+            return self.error(d);
+        };
+        let values = if sig.name == "displace" {
+            let mut vs = vec![];
+            for (i, a) in args.iter().enumerate() {
+                let is_expr = a.name.as_ref().map_or(i == 0, |n| n.node == "expr");
+                vs.push(if is_expr { self.with_point(|el| el.expr(&a.value)) } else { self.expr(&a.value) });
+            }
+            vs
+        } else {
+            self.eval_args(args)
+        };
+        match recv {
+            Value::Shape(child) => self.method_on(sig, child, args, values, span),
+            // The receiver's error is reported; the arguments' own mistakes are independent
+            // ones, checked on a stand-in receiver.
+            Value::Error => {
+                let stand_in = self.push_node(NodeKind::Empty, span);
+                self.method_on(sig, stand_in, args, values, span);
+                Value::Error
+            }
+            other => {
+                let t = other.type_name();
+                self.error(
+                    Diagnostic::error("type", format!("`.{}` is a shape method, but this is {t}", name.node))
+                        .at(name.span, "shape method")
+                        .with(recv_span, format!("this is {t}")),
+                )
+            }
+        }
+    }
+
+    fn method_on(&mut self, sig: &'static builtins::Signature, child: NodeId, args: &[ast::Arg], values: Vec<Value>, span: Span) -> Value {
+        let what = format!(".{}", sig.name);
+        let Some(b) = self.bind_builtin(&what, sig.params, true, args, values, span) else { return Value::Error };
+        let arg = |i: usize| b[i].clone();
+        let transform = |el: &mut Self, t: Transform| Value::Shape(el.push_node(NodeKind::Transform { transform: t, child }, span));
+        match sig.name {
+            "translate" => {
+                let (v, s) = arg(0).unwrap();
+                let Some(v) = self.to_vec3(&v, s) else { return Value::Error };
+                transform(self, Transform::Translate(v))
+            }
+            "rotate" => {
+                let (v, s) = arg(0).unwrap();
+                let m = match arg(1) {
+                    Some((axis, axs)) => {
+                        let Some(angle) = self.to_num(&v, s) else { return Value::Error };
+                        let Some(axis) = self.to_vec3(&axis, axs) else { return Value::Error };
+                        if let Some(c) = axis.iter().map(|x| self.scene.exprs.as_const(*x)).collect::<Option<Vec<_>>>()
+                            && c.iter().all(|x| *x == 0.0)
+                        {
+                            return self.error(Diagnostic::error("range", "a rotation axis must not be zero").at(axs, "zero axis"));
+                        }
+                        axis_angle(&mut self.scene.exprs, angle, axis)
+                    }
+                    None => match &v {
+                        Value::Vec(c) if c.len() == 3 => euler(&mut self.scene.exprs, [c[0], c[1], c[2]]),
+                        Value::Error => return Value::Error,
+                        other => {
+                            let t = other.type_name();
+                            return self.error(
+                                Diagnostic::error("type", format!("`.rotate` takes a vec3 of angles, or an angle and `axis:`, found {t}"))
+                                    .at(s, format!("this is {t}"))
+                                    .note("help: `.rotate([0, 45, 0])` or `.rotate(45, axis: [0, 1, 0])`"),
+                            );
+                        }
+                    },
+                };
+                transform(self, Transform::Rotate(m))
+            }
+            "scale" => {
+                let (v, s) = arg(0).unwrap();
+                match v {
+                    Value::Num(x) => {
+                        if let Some(c) = self.scene.exprs.as_const(x)
+                            && c <= 0.0
+                        {
+                            return self.error(Diagnostic::error("range", format!("a scale must be positive, found {c}")).at(s, "not positive"));
+                        }
+                        transform(self, Transform::Scale(x))
+                    }
+                    Value::Vec(ref c) if c.len() == 3 => {
+                        for x in c {
+                            if let Some(k) = self.scene.exprs.as_const(*x)
+                                && k <= 0.0
+                            {
+                                return self.error(Diagnostic::error("range", format!("a scale must be positive, found {k}")).at(s, "not positive"));
+                            }
+                        }
+                        let all_same = c.iter().all(|x| *x == c[0]);
+                        if all_same { transform(self, Transform::Scale(c[0])) } else { transform(self, Transform::ScaleVec([c[0], c[1], c[2]])) }
+                    }
+                    Value::Error => Value::Error,
+                    other => {
+                        let t = other.type_name();
+                        self.error(Diagnostic::error("type", format!("`.scale` takes a number or a vec3, found {t}")).at(s, format!("this is {t}")))
+                    }
+                }
+            }
+            "mirror" => {
+                let (v, s) = arg(0).unwrap();
+                let Some(c) = self.const_vec3(&v, s, "a mirror's axes") else { return Value::Error };
+                transform(self, Transform::Mirror([c[0] != 0.0, c[1] != 0.0, c[2] != 0.0]))
+            }
+            "repeat" => {
+                let (v, s) = arg(0).unwrap();
+                let Some(sp) = self.to_vec3(&v, s) else { return Value::Error };
+                let mut spacing = [None; 3];
+                for i in 0..3 {
+                    match self.scene.exprs.as_const(sp[i]) {
+                        Some(c) if c <= 0.0 => {}
+                        _ => spacing[i] = Some(sp[i]),
+                    }
+                }
+                match arg(1) {
+                    None => transform(self, Transform::Repeat(spacing)),
+                    Some((cv, cs)) => {
+                        let Some(count) = self.const_vec3(&cv, cs, "a repeat count") else { return Value::Error };
+                        if count.iter().any(|c| c.fract() != 0.0 || *c < 1.0) {
+                            return self.error(
+                                Diagnostic::error("range", "repeat counts must be whole numbers of at least 1").at(cs, "not a count"),
+                            );
+                        }
+                        let count = count.map(|c| self.scene.exprs.constant(c));
+                        transform(self, Transform::RepeatCount { spacing, count })
+                    }
+                }
+            }
+            "repeat_polar" => {
+                let (v, s) = arg(0).unwrap();
+                let Some(n) = self.const_num(&v, s, "a polar repeat count") else { return Value::Error };
+                if n.fract() != 0.0 || n < 1.0 {
+                    return self.error(Diagnostic::error("range", format!("repeat_polar needs a whole number of at least 1, found {n}")).at(s, "not a count"));
+                }
+                let n = self.scene.exprs.constant(n);
+                transform(self, Transform::RepeatPolar(n))
+            }
+            "twist" | "bend" | "round" | "onion" => {
+                let (v, s) = arg(0).unwrap();
+                let Some(k) = self.to_num(&v, s) else { return Value::Error };
+                match sig.name {
+                    "twist" => transform(self, Transform::Twist(k)),
+                    "bend" => transform(self, Transform::Bend(k)),
+                    "round" => Value::Shape(self.push_node(NodeKind::Round { radius: k, child }, span)),
+                    _ => Value::Shape(self.push_node(NodeKind::Onion { thickness: k, child }, span)),
+                }
+            }
+            "elongate" => {
+                let (v, s) = arg(0).unwrap();
+                let Some(e) = self.to_vec3(&v, s) else { return Value::Error };
+                transform(self, Transform::Elongate(e))
+            }
+            "displace" => {
+                let (v, s) = arg(0).unwrap();
+                let Some(expr) = self.to_num(&v, s) else { return Value::Error };
+                let (lv, ls) = arg(1).unwrap();
+                let Some(l) = self.const_num(&lv, ls, "a displacement's lipschitz bound") else { return Value::Error };
+                if l < 0.0 {
+                    return self.error(Diagnostic::error("range", "lipschitz must not be negative").at(ls, "negative"));
+                }
+                Value::Shape(self.push_node(NodeKind::Displace { expr, lipschitz: l, child }, span))
+            }
+            "material" => {
+                let (v, s) = arg(0).unwrap();
+                match v {
+                    Value::Material(m) => Value::Shape(self.push_node(NodeKind::Material { material: m, child }, span)),
+                    Value::Error => Value::Error,
+                    other => {
+                        let t = other.type_name();
+                        self.error(
+                            Diagnostic::error("type", format!("`.material` takes the name of a `material`, found {t}"))
+                                .at(s, format!("this is {t}"))
+                                .note("help: declare one with `material gold { color: #ffcc44 }`, or use `.color(c)`"),
+                        )
+                    }
+                }
+            }
+            "color" => {
+                let (v, s) = arg(0).unwrap();
+                let Some(c) = self.const_vec3(&v, s, "a colour") else { return Value::Error };
+                let id = match self.scene.materials.iter().position(|m| m.name.is_none() && m.color == c && m == &Material { color: c, ..Material::default() }) {
+                    Some(i) if i > 0 => MaterialId(i as u32),
+                    _ => {
+                        self.scene.materials.push(Material { color: c, ..Material::default() });
+                        MaterialId(self.scene.materials.len() as u32 - 1)
+                    }
+                };
+                Value::Shape(self.push_node(NodeKind::Material { material: id, child }, span))
+            }
+            _ => unreachable!("every method in the table is handled"),
+        }
+    }
+}
+
+fn cos_sin(ex: &mut crate::expr::Exprs, degrees: ExprId) -> (ExprId, ExprId) {
+    let r = ex.unary(Unary::Radians, degrees);
+    (ex.unary(Unary::Cos, r), ex.unary(Unary::Sin, r))
+}
+
+/// `R = Rz(z) · Ry(y) · Rx(x)`: about X first, then the fixed Y, then the fixed Z (contract §7).
+fn euler(ex: &mut crate::expr::Exprs, a: [ExprId; 3]) -> [ExprId; 9] {
+    let zero = ex.constant(0.0);
+    let one = ex.constant(1.0);
+    let (cx, sx) = cos_sin(ex, a[0]);
+    let (cy, sy) = cos_sin(ex, a[1]);
+    let (cz, sz) = cos_sin(ex, a[2]);
+    let nsx = ex.neg(sx);
+    let nsy = ex.neg(sy);
+    let nsz = ex.neg(sz);
+    let rx = [one, zero, zero, zero, cx, nsx, zero, sx, cx];
+    let ry = [cy, zero, sy, zero, one, zero, nsy, zero, cy];
+    let rz = [cz, nsz, zero, sz, cz, zero, zero, zero, one];
+    let yx = ex.mat3_mul(&ry, &rx);
+    ex.mat3_mul(&rz, &yx)
+}
+
+/// Rodrigues' rotation by `angle` degrees about `axis` (normalized here).
+fn axis_angle(ex: &mut crate::expr::Exprs, angle: ExprId, axis: V3) -> [ExprId; 9] {
+    let mut l2 = ex.constant(0.0);
+    for a in axis {
+        let sq = ex.mul(a, a);
+        l2 = ex.add(l2, sq);
+    }
+    let l = ex.unary(Unary::Sqrt, l2);
+    let [x, y, z] = axis.map(|a| ex.div(a, l));
+    let (c, s) = cos_sin(ex, angle);
+    let one = ex.constant(1.0);
+    let t = ex.sub(one, c);
+    let m = |ex: &mut crate::expr::Exprs, a: ExprId, b: ExprId| {
+        let ab = ex.mul(a, b);
+        ex.mul(t, ab)
+    };
+    let (txx, tyy, tzz) = (m(ex, x, x), m(ex, y, y), m(ex, z, z));
+    let (txy, txz, tyz) = (m(ex, x, y), m(ex, x, z), m(ex, y, z));
+    let (sx, sy, sz) = (ex.mul(s, x), ex.mul(s, y), ex.mul(s, z));
+    [
+        ex.add(txx, c),
+        ex.sub(txy, sz),
+        ex.add(txz, sy),
+        ex.add(txy, sz),
+        ex.add(tyy, c),
+        ex.sub(tyz, sx),
+        ex.sub(txz, sy),
+        ex.add(tyz, sx),
+        ex.add(tzz, c),
+    ]
+}

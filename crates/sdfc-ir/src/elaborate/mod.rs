@@ -1,0 +1,321 @@
+//! Elaboration: ASTs of a program's files to the scene IR.
+//!
+//! This is name resolution, type checking and compile-time evaluation in one walk: `let`, `fn`
+//! and `for` are evaluated away, arguments are bound to the tables in [`crate::builtins`], and
+//! what is left is a shape DAG whose numbers are (folded) expressions. Errors never stop the walk:
+//! a failed expression becomes [`Value::Error`], which is silently accepted everywhere, so each
+//! mistake is reported once.
+//!
+//! Files come from a [`SourceLoader`] supplied by the driver, which keeps this crate free of IO.
+//!
+//! One module per part of the language: [`imports`], [`scope`] (names), [`settings`] (the
+//! settings items), [`expr`] (expressions), [`bind`] (the one argument binder), [`calls`]
+//! (functions and primitives), [`blocks`] (blocks and loops), [`functions`] (built-in
+//! functions), [`methods`] (shape methods) and [`lints`] (warnings).
+
+mod bind;
+mod blocks;
+mod calls;
+mod expr;
+mod functions;
+mod imports;
+mod lints;
+mod methods;
+mod scope;
+mod settings;
+
+use crate::builtins;
+use crate::expr::ExprId;
+use crate::limits;
+use crate::scene::*;
+use scope::item_name_span;
+use sdfc_syntax::ast::{self, ItemKind};
+use sdfc_syntax::{Diagnostic, FileId, Span};
+use std::collections::{HashMap, HashSet};
+
+/// Reads imported files for the elaborator. `load` resolves `path` relative to the file `from`
+/// and returns the file's id and text. The same file must always get the same id.
+pub trait SourceLoader {
+    fn load(&mut self, from: FileId, path: &str) -> Result<(FileId, String), String>;
+}
+
+/// A loader for programs without imports (and tests): every import fails.
+pub struct NoImports;
+impl SourceLoader for NoImports {
+    fn load(&mut self, _from: FileId, path: &str) -> Result<(FileId, String), String> {
+        Err(format!("imports are not available here (`{path}`)"))
+    }
+}
+
+/// The result of elaboration: the scene when there were no errors, and all diagnostics.
+pub struct Elaborated {
+    pub scene: Option<Scene>,
+    pub diagnostics: Vec<Diagnostic>,
+    /// The files that were read (the main file first), for watch mode and error rendering.
+    pub files: Vec<FileId>,
+}
+
+/// Parses `src` (file `main`) and everything it imports, and elaborates the program.
+pub fn elaborate(main: FileId, src: &str, loader: &mut dyn SourceLoader) -> Elaborated {
+    let mut diags = Vec::new();
+    let (ast, d) = sdfc_syntax::parse(main, src);
+    diags.extend(d);
+    let mut files = vec![(main, ast)];
+    let mut index = HashMap::new();
+    index.insert(main, 0usize);
+    let mut chain = vec![main];
+    imports::load_imports(0, &mut files, &mut index, &mut chain, &mut vec![], loader, &mut diags);
+    let file_ids = files.iter().map(|(f, _)| *f).collect();
+    // After a syntax error the AST is partial: a missing scene or an unused name is then most
+    // likely a consequence, not a second mistake, so those reports are held back.
+    let syntax_errors = sdfc_syntax::diagnostic::has_errors(&diags);
+    let mut el = Elaborator::new(&files, &mut diags);
+    el.quiet_cascades = syntax_errors;
+    el.run();
+    let scene = el.finish();
+    // Reading order: by file, then position; diagnostics without a span keep their place at the end.
+    diags.sort_by_key(|d| d.primary_span().map_or((u32::MAX, u32::MAX), |s| (s.file.0, s.start)));
+    let ok = !sdfc_syntax::diagnostic::has_errors(&diags);
+    Elaborated { scene: if ok { scene } else { None }, diagnostics: diags, files: file_ids }
+}
+
+
+
+/// A value during elaboration.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Value {
+    Num(ExprId),
+    /// 2 to 4 components.
+    Vec(Vec<ExprId>),
+    Bool(bool),
+    Shape(NodeId),
+    Material(MaterialId),
+    /// An expression that failed; its error is already reported.
+    Error,
+}
+
+impl Value {
+    pub(crate) fn type_name(&self) -> &'static str {
+        match self {
+            Value::Num(_) => "a number",
+            Value::Vec(v) if v.len() == 3 => "a vec3",
+            Value::Vec(v) if v.len() == 2 => "a vec2",
+            Value::Vec(_) => "a vec4",
+            Value::Bool(_) => "a boolean",
+            Value::Shape(_) => "a shape",
+            Value::Material(_) => "a material",
+            Value::Error => "an error",
+        }
+    }
+}
+
+#[derive(Clone, Copy)]
+enum GlobalKind {
+    Let,
+    Fn,
+    Param,
+    Material,
+}
+
+#[derive(Clone, Copy)]
+struct Global<'a> {
+    kind: GlobalKind,
+    item: &'a ast::Item,
+}
+
+enum LetState {
+    InProgress,
+    Done(Value),
+}
+
+struct Elaborator<'a, 'd> {
+    files: &'a [(FileId, ast::File)],
+    diags: &'d mut Vec<Diagnostic>,
+    globals: HashMap<&'a str, Global<'a>>,
+    lets: HashMap<&'a str, LetState>,
+    params: HashMap<&'a str, u32>,
+    materials_by_name: HashMap<&'a str, MaterialId>,
+    used: HashSet<&'a str>,
+    locals: Vec<(String, Value)>,
+    call_depth: usize,
+    /// Shapes produced inside `for` loops so far, and how deep in loops the walk is.
+    unrolled: usize,
+    loop_depth: usize,
+    unroll_reported: bool,
+    scene: Scene,
+    root: Option<NodeId>,
+    quiet_cascades: bool,
+}
+
+impl<'a, 'd> Elaborator<'a, 'd> {
+    fn new(files: &'a [(FileId, ast::File)], diags: &'d mut Vec<Diagnostic>) -> Self {
+        let scene = Scene {
+            exprs: Default::default(),
+            nodes: vec![],
+            root: NodeId(0),
+            materials: vec![Material::default()],
+            params: vec![],
+            camera: Camera::default(),
+            lights: vec![],
+            render: RenderSettings::default(),
+            uses_time: false,
+        };
+        Elaborator {
+            files,
+            diags,
+            globals: HashMap::new(),
+            lets: HashMap::new(),
+            params: HashMap::new(),
+            materials_by_name: HashMap::new(),
+            used: HashSet::new(),
+            locals: vec![],
+            call_depth: 0,
+            unrolled: 0,
+            loop_depth: 0,
+            unroll_reported: false,
+            scene,
+            root: None,
+            quiet_cascades: false,
+        }
+    }
+
+    fn error(&mut self, d: Diagnostic) -> Value {
+        self.diags.push(d);
+        Value::Error
+    }
+
+    fn push_node(&mut self, kind: NodeKind, span: Span) -> NodeId {
+        let id = NodeId(self.scene.nodes.len() as u32);
+        self.scene.nodes.push(Node { kind, span });
+        id
+    }
+
+    fn run(&mut self) {
+        // Global names, imported files included.
+        for (_, file) in self.files.iter() {
+            for item in &file.items {
+                let (name, kind) = match &item.kind {
+                    ItemKind::Let { name, .. } => (name, GlobalKind::Let),
+                    ItemKind::Fn { name, .. } => (name, GlobalKind::Fn),
+                    ItemKind::Param { name, .. } => (name, GlobalKind::Param),
+                    ItemKind::Material { name, .. } => (name, GlobalKind::Material),
+                    _ => continue,
+                };
+                if builtins::CONSTANTS.contains(&name.node.as_str()) || name.node == "p" {
+                    self.diags.push(
+                        Diagnostic::error("duplicate", format!("`{}` is a built-in name and cannot be redefined", name.node))
+                            .at(name.span, "choose another name"),
+                    );
+                    continue;
+                }
+                if let Some(prev) = self.globals.get(name.node.as_str()) {
+                    let prev_span = item_name_span(prev.item);
+                    self.diags.push(
+                        Diagnostic::error("duplicate", format!("`{}` is defined twice", name.node))
+                            .at(name.span, "second definition")
+                            .with(prev_span, "first definition")
+                            .note("note: top-level names must be unique, imported ones included"),
+                    );
+                    continue;
+                }
+                if let ItemKind::Fn { params, .. } = &item.kind {
+                    self.check_fn_params(params);
+                }
+                self.globals.insert(&name.node, Global { kind, item });
+            }
+        }
+        // Materials and params first: they are values that other items refer to.
+        for (_, file) in self.files {
+            for item in &file.items {
+                match &item.kind {
+                    ItemKind::Material { name, fields } => self.material_item(name, fields),
+                    ItemKind::Param { name, default, min, max } => self.param_item(name, default, min, max),
+                    _ => {}
+                }
+            }
+        }
+        // The main file's settings and scene; imported files contribute only names.
+        let main = &self.files[0].1;
+        let mut scene_item: Option<&ast::Item> = None;
+        let mut camera_seen: Option<Span> = None;
+        let mut render_seen: Option<Span> = None;
+        for item in &main.items {
+            match &item.kind {
+                ItemKind::Camera { fields } => {
+                    if let Some(prev) = camera_seen {
+                        self.diags.push(
+                            Diagnostic::error("duplicate", "a program has at most one `camera` block")
+                                .at(item.span, "second camera")
+                                .with(prev, "first camera"),
+                        );
+                    }
+                    camera_seen = Some(item.span);
+                    self.camera_item(fields);
+                }
+                ItemKind::Light { fields } => self.light_item(fields, item.span),
+                ItemKind::Render { fields } => {
+                    if let Some(prev) = render_seen {
+                        self.diags.push(
+                            Diagnostic::error("duplicate", "a program has at most one `render` block")
+                                .at(item.span, "second render block")
+                                .with(prev, "first render block"),
+                        );
+                    }
+                    render_seen = Some(item.span);
+                    self.render_item(fields);
+                }
+                ItemKind::Scene { .. } => {
+                    if let Some(prev) = scene_item {
+                        self.diags.push(
+                            Diagnostic::error("duplicate", "a program has exactly one `scene` block")
+                                .at(item.span, "second scene")
+                                .with(prev.span, "first scene"),
+                        );
+                    } else {
+                        scene_item = Some(item);
+                    }
+                }
+                _ => {}
+            }
+        }
+        if self.scene.lights.is_empty() {
+            self.scene.lights.push(Light::default());
+        }
+        // Every let is evaluated (and checked) even when the scene does not use it.
+        // In source order, so that diagnostics come out the same on every run.
+        let mut lets: Vec<(&'a str, &'a ast::Item)> =
+            self.globals.iter().filter(|(_, g)| matches!(g.kind, GlobalKind::Let)).map(|(n, g)| (*n, g.item)).collect();
+        lets.sort_by_key(|(_, item)| (item.span.file, item.span.start));
+        for (name, item) in lets {
+            self.global_let(name, item);
+        }
+        match scene_item {
+            Some(item) => {
+                let ItemKind::Scene { body } = &item.kind else { unreachable!() };
+                let children = self.block_shapes(body);
+                let root = self.union_of(children, item.span);
+                self.root = Some(root);
+            }
+            None if self.quiet_cascades => {}
+            None => {
+                let end = main.items.last().map_or(Span::new(self.files[0].0, 0..0), |i| i.span);
+                self.diags.push(
+                    Diagnostic::error("no-scene", "the program has no `scene` block")
+                        .at(Span { start: end.end, ..end }, "expected a `scene { … }` block in this file")
+                        .note("help: add `scene { sphere(1) }`"),
+                );
+            }
+        }
+        self.unused_warnings();
+    }
+
+    fn finish(mut self) -> Option<Scene> {
+        let root = self.root?;
+        self.bound_warnings();
+        // Keep the root last (scene invariant): it is, since it was built last.
+        debug_assert_eq!(root.0 as usize, self.scene.nodes.len() - 1);
+        self.scene.root = root;
+        Some(self.scene)
+    }
+
+}

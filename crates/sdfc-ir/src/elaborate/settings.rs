@@ -1,0 +1,294 @@
+//! The settings items: `material`, `param`, `camera`, `light` and `render` blocks, whose values
+//! are compile-time constants checked against their ranges.
+
+use super::{Elaborator, Value};
+use crate::builtins;
+use crate::scene::*;
+use sdfc_syntax::ast;
+use sdfc_syntax::diagnostic::did_you_mean;
+use sdfc_syntax::{Diagnostic, Span};
+use std::collections::HashMap;
+
+impl<'a, 'd> Elaborator<'a, 'd> {
+    pub(super) fn const_num(&mut self, v: &Value, span: Span, what: &str) -> Option<f64> {
+        match v {
+            Value::Num(e) => match self.scene.exprs.as_const(*e) {
+                Some(c) => Some(c),
+                None => {
+                    self.runtime_error(span, what);
+                    None
+                }
+            },
+            Value::Error => None,
+            other => {
+                let t = other.type_name();
+                self.error(Diagnostic::error("type", format!("{what} must be a number, found {t}")).at(span, format!("this is {t}")));
+                None
+            }
+        }
+    }
+
+    pub(super) fn runtime_error(&mut self, span: Span, what: &str) {
+        self.diags.push(
+            Diagnostic::error("not-constant", format!("{what} must be known at compile time"))
+                .at(span, "this depends on `time`, a `param` or `p`")
+                .note("note: only shape sizes and transforms may vary at run time"),
+        );
+    }
+
+    pub(super) fn const_vec3(&mut self, v: &Value, span: Span, what: &str) -> Option<[f64; 3]> {
+        let comps = self.to_vec3(v, span)?;
+        let mut out = [0.0; 3];
+        for (i, c) in comps.iter().enumerate() {
+            match self.scene.exprs.as_const(*c) {
+                Some(x) => out[i] = x,
+                None => {
+                    self.runtime_error(span, what);
+                    return None;
+                }
+            }
+        }
+        Some(out)
+    }
+
+    pub(super) fn fields<'f>(&mut self, fields: &'f [ast::Field], keys: &[&str], block: &str) -> Vec<(&'f ast::Field, Value)> {
+        let mut seen: HashMap<&str, Span> = HashMap::new();
+        let mut out = vec![];
+        for f in fields {
+            if !keys.contains(&f.key.node.as_str()) {
+                let mut d = Diagnostic::error("unknown-name", format!("`{}` is not a setting of `{block}`", f.key.node))
+                    .at(f.key.span, "unknown setting");
+                if let Some(s) = did_you_mean(&f.key.node, keys.iter().copied()) {
+                    d = d.note(format!("help: did you mean `{s}`?"));
+                } else {
+                    d = d.note(format!("note: `{block}` takes {}", keys.join(", ")));
+                }
+                self.diags.push(d);
+                continue;
+            }
+            if let Some(prev) = seen.insert(&f.key.node, f.key.span) {
+                self.diags.push(
+                    Diagnostic::error("duplicate", format!("`{}` is set twice", f.key.node))
+                        .at(f.key.span, "second setting")
+                        .with(prev, "first setting"),
+                );
+                continue;
+            }
+            let v = self.expr(&f.value);
+            out.push((f, v));
+        }
+        out
+    }
+
+    pub(super) fn material_item(&mut self, name: &'a ast::Ident, fields: &[ast::Field]) {
+        let mut m = Material { name: Some(name.node.clone()), ..Material::default() };
+        for (f, v) in self.fields(fields, builtins::MATERIAL_KEYS, "material") {
+            let span = f.value.span;
+            match f.key.node.as_str() {
+                "color" => m.color = self.const_vec3(&v, span, "a material colour").unwrap_or(m.color),
+                "emission" => m.emission = self.const_vec3(&v, span, "a material emission").unwrap_or(m.emission),
+                "roughness" => m.roughness = self.unit_interval(&v, span, "roughness").unwrap_or(m.roughness),
+                "metallic" => m.metallic = self.unit_interval(&v, span, "metallic").unwrap_or(m.metallic),
+                _ => {}
+            }
+        }
+        let id = MaterialId(self.scene.materials.len() as u32);
+        self.scene.materials.push(m);
+        self.materials_by_name.insert(&name.node, id);
+    }
+
+    pub(super) fn unit_interval(&mut self, v: &Value, span: Span, what: &str) -> Option<f64> {
+        let x = self.const_num(v, span, what)?;
+        if !(0.0..=1.0).contains(&x) {
+            self.diags.push(Diagnostic::error("range", format!("{what} must be between 0 and 1, found {x}")).at(span, "out of range"));
+            return None;
+        }
+        Some(x)
+    }
+
+    pub(super) fn param_item(&mut self, name: &'a ast::Ident, default: &ast::Expr, min: &ast::Expr, max: &ast::Expr) {
+        let dv = self.expr(default);
+        let lo = self.expr(min);
+        let hi = self.expr(max);
+        let (Some(d), Some(lo), Some(hi)) = (
+            self.const_num(&dv, default.span, "a param's default"),
+            self.const_num(&lo, min.span, "a param's range"),
+            self.const_num(&hi, max.span, "a param's range"),
+        ) else {
+            return;
+        };
+        if lo > hi {
+            self.diags.push(
+                Diagnostic::error("range", format!("the range {lo}..{hi} of `{}` is empty", name.node)).at(min.span.to(max.span), "lower end above upper end"),
+            );
+            return;
+        }
+        if d < lo || d > hi {
+            self.diags.push(
+                Diagnostic::error("range", format!("the default {d} of `{}` is outside its range {lo}..{hi}", name.node))
+                    .at(default.span, "outside the range")
+                    .with(min.span.to(max.span), "the range"),
+            );
+            return;
+        }
+        let index = self.scene.params.len() as u32;
+        self.scene.params.push(Param { name: name.node.clone(), default: d, min: lo, max: hi, span: name.span });
+        self.params.insert(&name.node, index);
+    }
+
+    pub(super) fn camera_item(&mut self, fields: &[ast::Field]) {
+        for (f, v) in self.fields(fields, builtins::CAMERA_KEYS, "camera") {
+            let span = f.value.span;
+            let cam = self.scene.camera.clone();
+            match f.key.node.as_str() {
+                "position" => self.scene.camera.position = self.const_vec3(&v, span, "the camera position").unwrap_or(cam.position),
+                "target" => self.scene.camera.target = self.const_vec3(&v, span, "the camera target").unwrap_or(cam.target),
+                "up" => self.scene.camera.up = self.const_vec3(&v, span, "the camera's up").unwrap_or(cam.up),
+                "fov" => {
+                    if let Some(x) = self.const_num(&v, span, "the field of view") {
+                        if x <= 0.0 || x >= 180.0 {
+                            self.diags.push(Diagnostic::error("range", format!("fov must be between 0 and 180 degrees, found {x}")).at(span, "out of range"));
+                        } else {
+                            self.scene.camera.fov = x;
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+        let c = &self.scene.camera;
+        let fwd = sub3(c.target, c.position);
+        if len3(fwd) < 1e-9 || len3(cross3(fwd, c.up)) < 1e-9 * len3(fwd) * len3(c.up).max(1e-300) {
+            self.diags.push(
+                Diagnostic::error("camera", "the camera's position, target and up do not define a view")
+                    .at(fields.first().map_or(Span::default(), |f| f.key.span), "in this camera")
+                    .note("note: target must differ from position, and up must not be parallel to the view direction"),
+            );
+        }
+    }
+
+    pub(super) fn light_item(&mut self, fields: &[ast::Field], span: Span) {
+        let mut light = Light::default();
+        let mut kind = None;
+        for (f, v) in self.fields(fields, builtins::LIGHT_KEYS, "light") {
+            let vs = f.value.span;
+            match f.key.node.as_str() {
+                "direction" | "position" => {
+                    if kind.is_some() {
+                        self.diags.push(
+                            Diagnostic::error("light", "a light has either a `direction` or a `position`, not both").at(f.key.span, "second one"),
+                        );
+                        continue;
+                    }
+                    if let Some(x) = self.const_vec3(&v, vs, "a light's direction or position") {
+                        if f.key.node == "direction" {
+                            if len3(x) < 1e-12 {
+                                self.diags.push(Diagnostic::error("light", "a light's direction must not be zero").at(vs, "zero vector"));
+                            }
+                            kind = Some(LightKind::Directional(x));
+                        } else {
+                            kind = Some(LightKind::Point(x));
+                        }
+                    }
+                }
+                "color" => light.color = self.const_vec3(&v, vs, "a light's colour").unwrap_or(light.color),
+                "intensity" => light.intensity = self.const_num(&v, vs, "a light's intensity").unwrap_or(light.intensity),
+                "shadow" => {
+                    if let Some(x) = self.const_num(&v, vs, "a light's shadow sharpness") {
+                        if x < 0.0 {
+                            self.diags.push(Diagnostic::error("range", "shadow must be 0 (off) or positive").at(vs, "negative"));
+                        } else {
+                            light.shadow = x;
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+        match kind {
+            Some(k) => light.kind = k,
+            None => {
+                self.diags.push(
+                    Diagnostic::error("light", "a light needs a `direction` (directional) or a `position` (point light)")
+                        .at(span, "this light has neither"),
+                );
+            }
+        }
+        self.scene.lights.push(light);
+    }
+
+    pub(super) fn render_item(&mut self, fields: &[ast::Field]) {
+        for (f, v) in self.fields(fields, builtins::RENDER_KEYS, "render") {
+            let vs = f.value.span;
+            let key = f.key.node.as_str();
+            match key {
+                "width" | "height" | "samples" | "max_steps" => {
+                    let Some(x) = self.const_num(&v, vs, key) else { continue };
+                    let max = match key {
+                        "samples" => crate::limits::MAX_SAMPLES,
+                        "max_steps" => crate::limits::MAX_STEPS,
+                        _ => crate::limits::MAX_IMAGE_SIDE,
+                    } as f64;
+                    if x.fract() != 0.0 || x < 1.0 || x > max {
+                        self.diags.push(
+                            Diagnostic::error("range", format!("{key} must be a whole number from 1 to {max}, found {x}")).at(vs, "out of range"),
+                        );
+                        continue;
+                    }
+                    let r = &mut self.scene.render;
+                    let x = x as u32;
+                    match key {
+                        "width" => r.width = x,
+                        "height" => r.height = x,
+                        "samples" => r.samples = x,
+                        _ => r.max_steps = x,
+                    }
+                }
+                "max_distance" | "epsilon" => {
+                    let Some(x) = self.const_num(&v, vs, key) else { continue };
+                    if x <= 0.0 {
+                        self.diags.push(Diagnostic::error("range", format!("{key} must be positive, found {x}")).at(vs, "out of range"));
+                        continue;
+                    }
+                    if key == "epsilon" {
+                        self.scene.render.epsilon = x
+                    } else {
+                        self.scene.render.max_distance = x
+                    }
+                }
+                "fog" => {
+                    let Some(x) = self.const_num(&v, vs, key) else { continue };
+                    if x < 0.0 {
+                        self.diags.push(Diagnostic::error("range", "fog must not be negative").at(vs, "negative"));
+                        continue;
+                    }
+                    self.scene.render.fog = x;
+                }
+                "background" => {
+                    if let Some(c) = self.const_vec3(&v, vs, "the background colour") {
+                        self.scene.render.background = c;
+                    }
+                }
+                "ao" => match v {
+                    Value::Bool(b) => self.scene.render.ao = b,
+                    Value::Error => {}
+                    other => {
+                        let t = other.type_name();
+                        self.diags.push(Diagnostic::error("type", format!("ao must be `true` or `false`, found {t}")).at(vs, "not a boolean"));
+                    }
+                },
+                _ => {}
+            }
+        }
+    }
+}
+
+fn sub3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn len3(a: [f64; 3]) -> f64 {
+    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+}
+fn cross3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}

@@ -1,0 +1,33 @@
+//! `link(length, major, minor)`: a chain link in the XY plane.
+
+use super::*;
+use crate::builtins::{Domain, ParamSpec};
+
+pub static DEF: PrimDef = PrimDef {
+    name: "link",
+    summary: "A chain link: a tube of radius `minor` around two half-circles of radius `major` in the XY plane, centred at y = ±length/2 and joined by straight segments.",
+    params: &[
+        ParamSpec::num("length").domain(Domain::NonNegative),
+        ParamSpec::num("major").domain(Domain::NonNegative),
+        ParamSpec::num("minor").domain(Domain::NonNegative),
+    ],
+    exactness: Exactness::Exact,
+    lipschitz: 1.0,
+    symmetric: [true; 3],
+    bounds: |a| {
+        let (l, r, t) = (mag(&a[0]), mag(&a[1]), mag(&a[2]));
+        Aabb::symmetric([r + t, l / 2.0 + r + t, t])
+    },
+    eval: |a, p| {
+        let qy = (p[1].abs() - a[0] / 2.0).max(0.0);
+        math::len2(math::len2(p[0], qy) - a[1], p[2]) - a[2]
+    },
+    check: no_check,
+    wgsl: "fn sdfc_link(p: vec3<f32>, len: f32, major: f32, minor: f32) -> f32 {
+    // `length` would shadow the built-in.
+    let q = vec2<f32>(p.x, max(abs(p.y) - len * 0.5, 0.0));
+    return length(vec2<f32>(length(q) - major, p.z)) - minor;
+}
+",
+    cullable: false,
+};

@@ -1,0 +1,208 @@
+//! The primitives, one file each, and the registry that every other part of sdfc reads.
+//!
+//! A primitive is defined once, in its file here: its parameters (order, types, defaults and
+//! domains), whether its distance is exact, its Lipschitz bound, its mirror symmetries, its
+//! bounding box, its f64 formula, its WGSL helper and whether a culled union may hold it in its
+//! record table. The elaborator binds arguments from the parameters, the evaluator and the tape
+//! call the formula, `bounds`, `lipschitz`, `dump`, the optimizer's passes and the WGSL emitter read
+//! the rest; the TextMate grammar and the book's summary table are generated from [`ALL`] and
+//! checked by tests (`tests/sourcegen.rs`). To add a primitive, add a file and its name to the
+//! `primitives!` list below.
+//!
+//! Arguments reach a primitive flattened to scalars in parameter order: a number or whole number
+//! is one scalar, a vec3 three.
+
+use crate::bounds::Aabb;
+use crate::builtins::{ArgTy, ParamSpec};
+use crate::interval::Interval;
+
+pub type P3 = [f64; 3];
+
+/// Whether the formula gives the true Euclidean distance.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Exactness {
+    Exact,
+    /// Exact outside the shape; inside it never overestimates the depth.
+    ExactOutside,
+    /// Never overestimates the distance (divided by the Lipschitz bound).
+    Bound,
+}
+
+impl Exactness {
+    pub fn text(self) -> &'static str {
+        match self {
+            Exactness::Exact => "exact",
+            Exactness::ExactOutside => "exact outside",
+            Exactness::Bound => "a bound",
+        }
+    }
+}
+
+/// A constant argument outside what the formula accepts: the parameter and the message.
+pub struct ArgProblem {
+    pub param: usize,
+    pub message: String,
+}
+
+pub struct PrimDef {
+    pub name: &'static str,
+    /// One sentence: what the shape is (hover text, the book's table).
+    pub summary: &'static str,
+    pub params: &'static [ParamSpec],
+    pub exactness: Exactness,
+    /// `|d(p) - d(q)| ≤ lipschitz · |p - q|` for the formula.
+    pub lipschitz: f64,
+    /// Axes about whose plane through the origin the shape is mirror-symmetric.
+    pub symmetric: [bool; 3],
+    /// A box holding every point where the distance is ≤ 0, given intervals of the scalars.
+    pub bounds: fn(&[Interval]) -> Aabb,
+    /// The contract's formula in f64, at `p`, with the scalars in parameter order. Total: it
+    /// returns a number (or ±∞) for every input, never panics.
+    pub eval: fn(&[f64], P3) -> f64,
+    /// Checks of constant arguments beyond the parameters' domains.
+    pub check: fn(&[Option<f64>]) -> Result<(), ArgProblem>,
+    /// `fn sdfc_<name>(p: vec3<f32>, <params>) -> f32`, the parameters as the language has them
+    /// (numbers `f32`, vectors `vec3<f32>`, whole numbers `i32`).
+    pub wgsl: &'static str,
+    /// Whether a culled union may list it in its record table: exact, with at most
+    /// [`MAX_RECORD_SCALARS`] constant scalars.
+    pub cullable: bool,
+}
+
+/// Scalars a cull record has room for.
+pub const MAX_RECORD_SCALARS: usize = 4;
+/// Most scalars any primitive takes.
+pub const MAX_SCALARS: usize = 6;
+
+/// Handle of a primitive: its index in [`ALL`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct PrimKind(pub u16);
+
+impl PrimKind {
+    pub fn def(self) -> &'static PrimDef {
+        ALL[self.0 as usize]
+    }
+    pub fn name(self) -> &'static str {
+        self.def().name
+    }
+    pub fn by_name(name: &str) -> Option<PrimKind> {
+        ALL.iter().position(|d| d.name == name).map(|i| PrimKind(i as u16))
+    }
+}
+
+impl PrimDef {
+    /// Number of scalars the arguments flatten to.
+    pub fn scalars(&self) -> usize {
+        self.params.iter().map(|p| scalar_width(p.ty)).sum()
+    }
+
+    /// The WGSL helper's name.
+    pub fn helper(&self) -> String {
+        format!("sdfc_{}", self.name)
+    }
+
+    /// The WGSL types of the helper's parameters after `p`, in order.
+    pub fn wgsl_param_types(&self) -> Vec<&'static str> {
+        self.params
+            .iter()
+            .map(|p| match p.ty {
+                ArgTy::Vec3 => "vec3<f32>",
+                ArgTy::Int => "i32",
+                _ => "f32",
+            })
+            .collect()
+    }
+}
+
+/// Scalars one parameter of this type takes.
+pub fn scalar_width(ty: ArgTy) -> usize {
+    if ty == ArgTy::Vec3 { 3 } else { 1 }
+}
+
+macro_rules! primitives {
+    ($($m:ident),* $(,)?) => {
+        $(mod $m;)*
+        /// Every primitive, in the order of the book's table.
+        pub static ALL: &[&PrimDef] = &[$(&$m::DEF),*];
+    };
+}
+
+primitives!(
+    sphere, r#box, box_frame, torus, link, cylinder, cone, capsule, round_cone, plane, ellipsoid, octahedron, hex_prism,
+    tri_prism, pyramid, gyroid, mandelbulb, menger, sierpinski,
+);
+
+/// No checks beyond the parameters' domains.
+pub(crate) fn no_check(_: &[Option<f64>]) -> Result<(), ArgProblem> {
+    Ok(())
+}
+
+/// Helpers of the formulas. `clamp` is WGSL's (`min(max(x, lo), hi)`), total where Rust's
+/// `f64::clamp` panics on `lo > hi`, so the CPU and the GPU agree on every input.
+pub(crate) mod math {
+    use super::P3;
+
+    pub fn clamp(x: f64, lo: f64, hi: f64) -> f64 {
+        x.max(lo).min(hi)
+    }
+    pub fn len(p: P3) -> f64 {
+        (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt()
+    }
+    pub fn len2(x: f64, y: f64) -> f64 {
+        (x * x + y * y).sqrt()
+    }
+    pub fn sign(x: f64) -> f64 {
+        if x > 0.0 {
+            1.0
+        } else if x < 0.0 {
+            -1.0
+        } else {
+            0.0
+        }
+    }
+    /// `p` as a vec3 from scalars `a[i..i + 3]`.
+    pub fn v3(a: &[f64], i: usize) -> P3 {
+        [a[i], a[i + 1], a[i + 2]]
+    }
+    /// Box of half extents `b` with edges rounded by `r` (outer size kept).
+    pub fn sd_box(p: P3, b: P3, r: f64) -> f64 {
+        let q = [p[0].abs() - b[0] + r, p[1].abs() - b[1] + r, p[2].abs() - b[2] + r];
+        len(q.map(|c| c.max(0.0))) + q[0].max(q[1]).max(q[2]).min(0.0) - r
+    }
+}
+
+/// Bounds helpers: the largest magnitude of a scalar (∞ when unknown).
+pub(crate) fn mag(i: &Interval) -> f64 {
+    i.magnitude()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_helper_has_the_signature_its_parameters_give() {
+        for d in ALL {
+            // `fn sdfc_<name>(p: vec3<f32>, a: T, …) -> f32 {`, the types those of the parameters
+            // (the names may differ: a WGSL parameter must not shadow a built-in it calls).
+            let head = d.wgsl.lines().next().unwrap();
+            let open = format!("fn sdfc_{}(p: vec3<f32>, ", d.name);
+            let params = head.strip_prefix(&open).and_then(|r| r.strip_suffix(") -> f32 {")).unwrap_or_else(|| panic!("{}: the helper starts `{open}…) -> f32 {{`", d.name));
+            let types: Vec<&str> = params.split(", ").map(|a| a.split_once(": ").map_or("?", |(_, t)| t)).collect();
+            assert_eq!(types, d.wgsl_param_types(), "{}: the helper's parameter types", d.name);
+            assert!(d.scalars() <= MAX_SCALARS, "{}", d.name);
+            if d.cullable {
+                assert!(d.scalars() <= MAX_RECORD_SCALARS && d.exactness != Exactness::Bound, "{} cannot be culled", d.name);
+                assert!(!d.params.iter().any(|p| p.ty == ArgTy::Int), "{}", d.name);
+            }
+        }
+    }
+
+    #[test]
+    fn names_are_unique() {
+        let mut names: Vec<&str> = ALL.iter().map(|d| d.name).collect();
+        names.sort();
+        names.dedup();
+        assert_eq!(names.len(), ALL.len());
+    }
+}

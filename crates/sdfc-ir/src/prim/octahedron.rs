@@ -1,0 +1,51 @@
+//! `octahedron(radius)`: `|x| + |y| + |z| = radius`.
+
+use super::*;
+use crate::builtins::{Domain, ParamSpec};
+
+fn eval(a: &[f64], p: P3) -> f64 {
+    let s = a[0];
+    let p = p.map(f64::abs);
+    let m = p[0] + p[1] + p[2] - s;
+    let q = if 3.0 * p[0] < m {
+        p
+    } else if 3.0 * p[1] < m {
+        [p[1], p[2], p[0]]
+    } else if 3.0 * p[2] < m {
+        [p[2], p[0], p[1]]
+    } else {
+        return m * 0.577_350_269_189_625_8;
+    };
+    let k = math::clamp(0.5 * (q[2] - q[1] + s), 0.0, s);
+    math::len([q[0], q[1] - s + k, q[2] - k])
+}
+
+pub static DEF: PrimDef = PrimDef {
+    name: "octahedron",
+    summary: "The regular octahedron `|x| + |y| + |z| = radius`.",
+    params: &[ParamSpec::num("radius").domain(Domain::NonNegative)],
+    exactness: Exactness::Exact,
+    lipschitz: 1.0,
+    symmetric: [true; 3],
+    bounds: |a| Aabb::symmetric([mag(&a[0]); 3]),
+    eval,
+    check: no_check,
+    wgsl: "fn sdfc_octahedron(p: vec3<f32>, radius: f32) -> f32 {
+    let a = abs(p);
+    let m = a.x + a.y + a.z - radius;
+    var q: vec3<f32>;
+    if (3.0 * a.x < m) {
+        q = a;
+    } else if (3.0 * a.y < m) {
+        q = a.yzx;
+    } else if (3.0 * a.z < m) {
+        q = a.zxy;
+    } else {
+        return m * 0.57735027;
+    }
+    let k = clamp(0.5 * (q.z - q.y + radius), 0.0, radius);
+    return length(vec3<f32>(q.x, q.y - radius + k, q.z - k));
+}
+",
+    cullable: false,
+};

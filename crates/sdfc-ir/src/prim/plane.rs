@@ -1,0 +1,33 @@
+//! `plane(normal = [0, 1, 0], offset = 0)`: a half-space.
+
+use super::*;
+use crate::builtins::{ArgTy, Default, Domain, ParamSpec};
+
+/// The normal's length is never taken below this, so that a run-time zero normal gives the
+/// constant `-offset` instead of NaN.
+const MIN_NORMAL: f64 = 1e-12;
+
+pub static DEF: PrimDef = PrimDef {
+    name: "plane",
+    summary: "The half-space `dot(p, normalize(normal)) < offset`.",
+    params: &[
+        ParamSpec { name: "normal", ty: ArgTy::Vec3, default: Default::Vec3([0.0, 1.0, 0.0]), domain: Domain::Any },
+        ParamSpec::num("offset").default(0.0),
+    ],
+    exactness: Exactness::Exact,
+    lipschitz: 1.0,
+    symmetric: [false; 3],
+    bounds: |_| Aabb::INFINITE,
+    eval: |a, p| (p[0] * a[0] + p[1] * a[1] + p[2] * a[2]) / math::len(math::v3(a, 0)).max(MIN_NORMAL) - a[3],
+    check: |a| match (a[0], a[1], a[2]) {
+        (Some(x), Some(y), Some(z)) if x == 0.0 && y == 0.0 && z == 0.0 => {
+            Err(ArgProblem { param: 0, message: "a plane's normal must not be zero".into() })
+        }
+        _ => Ok(()),
+    },
+    wgsl: "fn sdfc_plane(p: vec3<f32>, normal: vec3<f32>, offset: f32) -> f32 {
+    return dot(p, normal) / max(length(normal), 1e-12) - offset;
+}
+",
+    cullable: false,
+};

@@ -1,0 +1,115 @@
+//! Generated text, checked against the compiler's own tables (as rust-analyzer's `sourcegen`
+//! does): the word lists of `grammar/sdf.tmLanguage.json` and the summary table of
+//! `book/src/reference/primitives.md`. A stale file fails the test with the command that
+//! regenerates it: `SDFC_UPDATE_GENERATED=1 cargo test -p sdfc-ir --test sourcegen`.
+
+use sdfc_ir::{blend, builtins, prim};
+use std::path::PathBuf;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// Compares `path`'s text with `want`; rewrites it when asked to, fails otherwise.
+fn ensure_file(path: &str, have: &str, want: &str) {
+    if have == want {
+        return;
+    }
+    if std::env::var_os("SDFC_UPDATE_GENERATED").is_some() {
+        std::fs::write(root().join(path), want).unwrap();
+        return;
+    }
+    let diff = similar::TextDiff::from_lines(have, want).unified_diff().header("in the repository", "generated").to_string();
+    panic!("{path} is stale; run `SDFC_UPDATE_GENERATED=1 cargo test -p sdfc-ir --test sourcegen`\n{diff}");
+}
+
+/// A word list for a TextMate regex: longest first, so no word shadows a longer one.
+fn words<'a>(names: impl IntoIterator<Item = &'a str>) -> String {
+    let mut v: Vec<&str> = names.into_iter().collect();
+    v.sort_by(|a, b| b.len().cmp(&a.len()).then(a.cmp(b)));
+    v.dedup();
+    v.join("|")
+}
+
+/// `text` with the word list of rule `rule`'s match (the `\\b(…)` group) replaced.
+fn with_words(text: &str, rule: &str, list: &str) -> String {
+    let at = text.find(&format!("\"{rule}\": {{")).unwrap_or_else(|| panic!("the grammar has a rule {rule}"));
+    let start = at + text[at..].find("\\\\b(").unwrap_or_else(|| panic!("rule {rule} has a word list")) + 4;
+    let end = start + text[start..].find(')').unwrap();
+    format!("{}{list}{}", &text[..start], &text[end..])
+}
+
+#[test]
+fn textmate_grammar_lists_the_compiler_names() {
+    let path = "grammar/sdf.tmLanguage.json";
+    let have = std::fs::read_to_string(root().join(path)).unwrap();
+    let mut keywords: Vec<&str> = sdfc_syntax::lexer::KEYWORDS.to_vec();
+    keywords.retain(|k| *k != "true" && *k != "false");
+    let mut constants: Vec<&str> = builtins::CONSTANTS.to_vec();
+    constants.push("p");
+    let mut want = have.clone();
+    for (rule, list) in [
+        ("primitives", words(builtins::primitive_names())),
+        ("blocks", words(builtins::BLOCK_SHAPES.iter().map(|s| s.name))),
+        ("methods", words(builtins::METHODS.iter().map(|s| s.name))),
+        ("functions", words(builtins::FUNCTIONS.iter().map(|(n, _)| *n))),
+        ("constants", words(constants)),
+        ("keywords", words(keywords)),
+    ] {
+        want = with_words(&want, rule, &list);
+    }
+    ensure_file(path, &have, &want);
+    // Valid JSON, and every rule included from the top level.
+    let g: serde_json::Value = serde_json::from_str(&have).expect("valid JSON");
+    assert_eq!(g["scopeName"], "source.sdf");
+    let included: std::collections::BTreeSet<String> =
+        g["patterns"].as_array().unwrap().iter().map(|p| p["include"].as_str().unwrap().trim_start_matches('#').to_string()).collect();
+    let defined: std::collections::BTreeSet<String> = g["repository"].as_object().unwrap().keys().cloned().collect();
+    assert_eq!(included, defined);
+}
+
+const TABLE_START: &str = "<!-- generated from crates/sdfc-ir/src/prim/ by crates/sdfc-ir/tests/sourcegen.rs: do not edit -->\n";
+const TABLE_END: &str = "<!-- end of generated table -->\n";
+
+/// Text for a Markdown table cell: a `|` (as in `|x|`) would end the cell.
+fn cell(s: &str) -> String {
+    s.replace('|', "\\|")
+}
+
+/// The book's table of every primitive and blend, from their definitions.
+fn reference_table() -> String {
+    let mut t = String::from(TABLE_START);
+    t.push_str("\n| call | shape | distance | Lipschitz bound |\n|---|---|---|---|\n");
+    for d in prim::ALL {
+        t.push_str(&format!(
+            "| `{}({})` | {} | {} | {} |\n",
+            d.name,
+            builtins::signature_text(d.params),
+            cell(d.summary),
+            d.exactness.text(),
+            if d.lipschitz == 1.0 { "1".to_string() } else { format!("{:.4}", d.lipschitz) }
+        ));
+    }
+    t.push_str("\nBlends, as the named argument of a `union`, `intersection` or `difference` block:\n\n| blend | effect | Lipschitz factor |\n|---|---|---|\n");
+    for b in blend::BLENDS {
+        let args = match b.second {
+            Some((s, v)) => format!("{}: k, {s}: n = {v}", b.name),
+            None => format!("{}: k", b.name),
+        };
+        let f = if b.lipschitz == 1.0 { "1".to_string() } else { format!("{:.4}", b.lipschitz) };
+        t.push_str(&format!("| `{args}` | {} | {f} |\n", cell(b.summary)));
+    }
+    t.push('\n');
+    t.push_str(TABLE_END);
+    t
+}
+
+#[test]
+fn the_books_primitive_table_lists_every_definition() {
+    let path = "book/src/reference/primitives.md";
+    let have = std::fs::read_to_string(root().join(path)).unwrap();
+    let start = have.find(TABLE_START).expect("the page has the generated table's start marker");
+    let end = have.find(TABLE_END).expect("the page has the generated table's end marker") + TABLE_END.len();
+    let want = format!("{}{}{}", &have[..start], reference_table(), &have[end..]);
+    ensure_file(path, &have, &want);
+}

@@ -1,0 +1,177 @@
+//! Culled unions on the GPU: the `sdfc_cull` storage buffer (every grid's cell starts, listed
+//! children, far distances and child records, in node order), the walk of one grid, and
+//! `sdfc_cull_prim`, the record evaluator, whose cases are generated from the primitives'
+//! definitions. [`decode_record`] reads a record back on the CPU, so tests can hold the buffer to
+//! the tree evaluator.
+
+use super::Mode;
+use super::expr::{lit, vec3_lit};
+use sdfc_ir::builtins::ArgTy;
+use sdfc_ir::prim::{MAX_RECORD_SCALARS, PrimKind};
+use sdfc_ir::*;
+use std::collections::BTreeSet;
+use std::fmt::Write as _;
+
+/// Words per child in a culled union's record table: the kind (bit 8 set when the record has a
+/// rotation), the translation, four scalars, the 3×3 map and the material.
+pub const RECORD_WORDS: usize = 18;
+/// The record's kind bit that says it has a rotation.
+const ROTATED: u32 = 256;
+
+/// The contents of the `sdfc_cull` buffer and where each culled union's tables start in it.
+pub(crate) struct CullLayout {
+    pub data: Vec<u32>,
+    /// By node id, in words: cell starts, listed children, far distances, child records.
+    pub offsets: Vec<Option<[usize; 4]>>,
+    /// The primitive kinds the records hold: the cases `sdfc_cull_prim` needs.
+    pub kinds: BTreeSet<PrimKind>,
+}
+
+impl CullLayout {
+    pub fn new(scene: &Scene) -> CullLayout {
+        let mut data = vec![];
+        let mut offsets = vec![None; scene.nodes.len()];
+        let mut kinds = BTreeSet::new();
+        for (i, n) in scene.nodes.iter().enumerate() {
+            let NodeKind::Culled { children, grid } = &n.kind else { continue };
+            let starts = data.len();
+            data.extend_from_slice(&grid.starts);
+            let items = data.len();
+            data.extend_from_slice(&grid.items);
+            let far = data.len();
+            data.extend(grid.far.iter().map(|&f| (f as f32).to_bits()));
+            let records = data.len();
+            for &c in children {
+                let r = sdfc_ir::opt::cull::prim_record(scene, c).expect("the cull pass culls only tabled primitives");
+                kinds.insert(r.kind);
+                data.extend(encode_record(&r));
+            }
+            offsets[i] = Some([starts, items, far, records]);
+        }
+        // A binding needs at least one word.
+        if data.is_empty() {
+            data.push(0);
+        }
+        CullLayout { data, offsets, kinds }
+    }
+}
+
+fn encode_record(r: &sdfc_ir::opt::cull::PrimRecord) -> Vec<u32> {
+    let rotated = r.m != [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+    let mut w = vec![r.kind.0 as u32 | if rotated { ROTATED } else { 0 }];
+    w.extend(r.t.iter().chain(&r.args).chain(&r.m).map(|&x| (x as f32).to_bits()));
+    w.push(r.material.0);
+    w
+}
+
+/// A record read back from the buffer: the primitive, its scalars, the map `m` (row-major) and
+/// translation `t` it is evaluated at (`m · (p - t)`), and its material.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DecodedRecord {
+    pub kind: PrimKind,
+    pub args: Vec<f64>,
+    pub m: [f64; 9],
+    pub t: [f64; 3],
+    pub material: MaterialId,
+}
+
+impl DecodedRecord {
+    /// The record's distance at `p`, with the primitive's f64 formula.
+    pub fn distance(&self, p: [f64; 3]) -> f64 {
+        let d = [p[0] - self.t[0], p[1] - self.t[1], p[2] - self.t[2]];
+        let m = &self.m;
+        let q = [0, 1, 2].map(|i| m[3 * i] * d[0] + m[3 * i + 1] * d[1] + m[3 * i + 2] * d[2]);
+        (self.kind.def().eval)(&self.args, q)
+    }
+}
+
+/// Reads the record at word `at` of a `sdfc_cull` buffer.
+pub fn decode_record(words: &[u32], at: usize) -> DecodedRecord {
+    let f = |i: usize| f32::from_bits(words[at + i]) as f64;
+    let kind = PrimKind((words[at] & (ROTATED - 1)) as u16);
+    let args = (0..kind.def().scalars()).map(|i| f(4 + i)).collect();
+    DecodedRecord { kind, args, t: [f(1), f(2), f(3)], m: std::array::from_fn(|i| f(8 + i)), material: MaterialId(words[at + RECORD_WORDS - 1]) }
+}
+
+/// Where each culled union's records start in the buffer, by node id.
+pub fn record_offsets(scene: &Scene) -> Vec<Option<usize>> {
+    CullLayout::new(scene).offsets.iter().map(|o| o.map(|o| o[3])).collect()
+}
+
+/// `sdfc_cull_prim`: the distance of the record at word `r` of `sdfc_cull` at `p`, with a case
+/// per kind the scene's records hold. Only the words a record needs are read: on lavapipe every
+/// read is a gather.
+pub(crate) fn cull_prim_wgsl(kinds: &BTreeSet<PrimKind>) -> String {
+    let word = |i: usize| format!("bitcast<f32>(sdfc_cull[r + {i}u])");
+    let mut s = String::from(
+        "fn sdfc_cull_prim(r: u32, p: vec3<f32>) -> f32 {\n    let head = sdfc_cull[r];\n",
+    );
+    let _ = writeln!(s, "    var q = p - vec3<f32>({}, {}, {});", word(1), word(2), word(3));
+    let _ = writeln!(s, "    if ((head & {ROTATED}u) != 0u) {{");
+    for row in 0..3 {
+        let _ = writeln!(s, "        let m{row} = vec3<f32>({}, {}, {});", word(8 + 3 * row), word(9 + 3 * row), word(10 + 3 * row));
+    }
+    s.push_str("        q = vec3<f32>(dot(m0, q), dot(m1, q), dot(m2, q));\n    }\n");
+    let _ = writeln!(s, "    switch head & {}u {{", ROTATED - 1);
+    for kind in kinds {
+        let def = kind.def();
+        let mut args = vec!["q".to_string()];
+        let mut at = 4;
+        for p in def.params {
+            args.push(if p.ty == ArgTy::Vec3 {
+                at += 3;
+                format!("vec3<f32>({}, {}, {})", word(at - 3), word(at - 2), word(at - 1))
+            } else {
+                at += 1;
+                word(at - 1)
+            });
+        }
+        debug_assert!(at - 4 <= MAX_RECORD_SCALARS);
+        let _ = writeln!(s, "        case {}u: {{\n            return {}({});\n        }}", kind.0, def.helper(), args.join(", "));
+    }
+    s.push_str("        default: {\n            return SDFC_FAR;\n        }\n    }\n}\n");
+    s
+}
+
+/// The body of culled union `n`'s distance function (or, with `hit`, of its hit function), its
+/// tables read from `sdfc_cull`: outside the grid, the distance to it plus the margin stands
+/// in; inside, the stand-in of the point's cell, lowered by each child the cell lists. The hit
+/// keeps the material of the nearest listed child.
+pub(crate) fn cull_walk(grid: &CullGrid, mode: &Mode, n: u32, hit: bool) -> String {
+    let layout = mode.cull.as_ref().expect("culled unions are walked only with a grid buffer");
+    let [starts, items, far, records] = layout.offsets[n as usize].expect("every culled union has tables");
+    let [dx, dy, dz] = grid.dims;
+    let margin = lit(grid.margin);
+    let mut s = String::new();
+    if hit {
+        s.push_str("    var h = SdfcHit(SDFC_FAR, 0u);\n");
+    }
+    let _ = writeln!(s, "    let lo = {};\n    let cell = {};\n    let dims = vec3<i32>({dx}, {dy}, {dz});", vec3_lit(grid.lo), vec3_lit(grid.cell));
+    let _ = writeln!(s, "    let outside = length(max(max(lo - p, p - (lo + cell * vec3<f32>(dims))), vec3<f32>(0.0)));");
+    let _ = writeln!(
+        s,
+        "    if (outside > 0.0) {{\n        return {};\n    }}",
+        if hit { format!("SdfcHit(outside + {margin}, 0u)") } else { format!("outside + {margin}") }
+    );
+    let _ = writeln!(s, "    let c = clamp(vec3<i32>(floor((p - lo) / cell)), vec3<i32>(0), dims - vec3<i32>(1));");
+    let _ = writeln!(s, "    let ci = u32(c.x + dims.x * (c.y + dims.y * c.z));");
+    let _ = writeln!(s, "    let cmin = lo + vec3<f32>(c) * cell;\n    let w = min(p - cmin, cmin + cell - p);");
+    let _ = writeln!(s, "    var d = max(bitcast<f32>(sdfc_cull[{far}u + ci]), {margin} + max(min(w.x, min(w.y, w.z)), 0.0));");
+    let _ = writeln!(s, "    let end = sdfc_cull[{starts}u + ci + 1u];\n    for (var k = sdfc_cull[{starts}u + ci]; k < end; k = k + 1u) {{");
+    let _ = writeln!(s, "        let r = {records}u + sdfc_cull[{items}u + k] * {RECORD_WORDS}u;");
+    let _ = writeln!(s, "        let dc = {};", if mode.count { "sdfc_counted(sdfc_cull_prim(r, p))" } else { "sdfc_cull_prim(r, p)" });
+    if hit {
+        let _ = writeln!(s, "        if (dc < d) {{\n            h.material = sdfc_cull[r + {}u];\n        }}", RECORD_WORDS - 1);
+    }
+    s.push_str("        d = min(d, dc);\n    }\n");
+    if hit {
+        s.push_str("    h.distance = d;\n");
+    }
+    s
+}
+
+/// The contents of the compute tracer's `sdfc_cull` buffer: every culled union's cell starts,
+/// listed children, far distances (f32 bits) and child records, in node order.
+pub fn cull_data(scene: &Scene) -> Vec<u32> {
+    CullLayout::new(scene).data
+}

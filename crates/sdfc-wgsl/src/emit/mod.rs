@@ -1,0 +1,209 @@
+//! The WGSL emitter: scene IR and its [`SceneInfo`] to WGSL source text. It only prints: every
+//! fact it needs (bounds, Lipschitz bounds, reachability, uniform materials) comes from the
+//! analysis, computed once before emission.
+//!
+//! The distance function is one small WGSL function per IR node (`sdfc_d<N>`, [`nodes`]), so
+//! that no function grows long (naga's front end is quadratic in statements per function); large
+//! combinations are split into chained chunks that keep the contract's left fold. A parallel set
+//! of `sdfc_h<N>` functions returns distance and material; they are used once per pixel, at the
+//! hit, never while marching. Nodes whose subtree has one material share the distance function.
+//!
+//! Modules: [`expr`] (expressions and helpers), [`transform`], [`nodes`] (distance and hit
+//! functions), [`cull`] (the grid buffer), [`settings`] (camera, lights, render settings); the
+//! tracer, shading and entry points are hand-written WGSL in `src/wgsl/`.
+
+pub mod cull;
+pub mod expr;
+pub mod nodes;
+pub mod settings;
+pub mod transform;
+
+pub use cull::{cull_data, decode_record};
+pub use expr::{lit, param_field, vec3_lit};
+pub use nodes::CHUNK;
+
+use cull::CullLayout;
+use expr::{Helper, Helpers, MOD_WGSL};
+use sdfc_ir::*;
+use std::fmt::Write as _;
+
+const SHADE_WGSL: &str = include_str!("../wgsl/shade.wgsl");
+const COMPUTE_WGSL: &str = include_str!("../wgsl/compute.wgsl");
+const POINTS_WGSL: &str = include_str!("../wgsl/points.wgsl");
+
+/// Version of the library ABI: the names, signatures and meaning of everything `emit_library`
+/// writes. Bump it with any change a caller could notice (`tests/abi.rs` enforces this).
+pub const ABI_VERSION: u32 = 1;
+
+/// Whether `name` is an internal helper function of the emitted code (a primitive's or blend's
+/// formula, `sdfc_mod`, `sdfc_cull_prim`), not part of the library ABI.
+pub fn is_helper(name: &str) -> bool {
+    name == "sdfc_mod"
+        || name == "sdfc_cull_prim"
+        || sdfc_ir::prim::ALL.iter().any(|d| d.helper() == name)
+        || sdfc_ir::blend::BLENDS.iter().any(|b| b.helper() == name)
+}
+
+/// The library part shared by every flavour: inputs struct, distance, hit and material functions.
+pub struct Library {
+    pub text: String,
+}
+
+pub fn emit_library(scene: &Scene, info: &SceneInfo) -> Library {
+    emit_library_in(scene, info, &Mode::default())
+}
+
+/// How the library is emitted: the plain library by default; the compute tracer may count
+/// primitive evaluations and read culled unions' grids from the `sdfc_cull` buffer.
+#[derive(Default)]
+pub(crate) struct Mode {
+    /// Every primitive and field evaluation counts itself in `sdfc_prim_evals`.
+    pub count: bool,
+    /// The layout of `sdfc_cull`; without it (the library has no bindings), a culled union is
+    /// emitted as the plain union it stands for.
+    pub cull: Option<CullLayout>,
+}
+
+fn helper_text(h: &Helper, mode: &Mode) -> String {
+    match h {
+        Helper::Mod => MOD_WGSL.to_string(),
+        Helper::Prim(k) => k.def().wgsl.to_string(),
+        Helper::Blend(b) => b.def().wgsl.to_string(),
+        Helper::CullPrim => cull::cull_prim_wgsl(&mode.cull.as_ref().expect("records only with a grid buffer").kinds),
+    }
+}
+
+fn emit_library_in(scene: &Scene, info: &SceneInfo, mode: &Mode) -> Library {
+    let mut used = Helpers::new();
+    let mut funcs = String::new();
+    let reachable = if mode.cull.is_some() { &info.reachable_past_grids } else { &info.reachable };
+    let needs = nodes::needs_function(scene, reachable);
+    for (i, node) in scene.nodes.iter().enumerate() {
+        if reachable[i] && needs[i] {
+            nodes::emit_distance_fn(scene, mode, NodeId(i as u32), node, &mut used, &mut funcs);
+        }
+    }
+    for (i, node) in scene.nodes.iter().enumerate() {
+        if reachable[i] && info.uniform_material[i].is_none() {
+            nodes::emit_hit_fn(scene, info, mode, NodeId(i as u32), node, &mut used, &mut funcs);
+        }
+    }
+    if used.contains(&Helper::CullPrim) {
+        used.extend(mode.cull.as_ref().into_iter().flat_map(|c| c.kinds.iter().map(|&k| Helper::Prim(k))));
+    }
+    let mut out = String::new();
+    let _ = writeln!(out, "const SDFC_ABI_VERSION: u32 = {ABI_VERSION}u;\n");
+    out.push_str("// ---- scene inputs --------------------------------------------------------------------------\n");
+    out.push_str("// Run-time inputs: `time` in seconds, then one field per `param`, in declaration order.\n");
+    out.push_str("struct SdfcInputs {\n    time: f32,\n");
+    for p in &scene.params {
+        let _ = writeln!(out, "    {}: f32,", param_field(&p.name));
+    }
+    out.push_str("}\n\n");
+    out.push_str("struct SdfcHit {\n    distance: f32,\n    material: u32,\n}\n\n");
+    out.push_str(
+        "struct SdfcMaterial {\n    color: vec3<f32>,\n    roughness: f32,\n    metallic: f32,\n    emission: vec3<f32>,\n}\n\n",
+    );
+    let _ = writeln!(out, "const SDFC_LIPSCHITZ: f32 = {};", lit(info.step_divisor(scene)));
+    let bounds = info.root_bounds(scene);
+    let _ = writeln!(out, "const SDFC_HAS_BOUNDS: bool = {};", bounds.is_some());
+    let (bmin, bmax) = bounds.map_or(([0.0; 3], [0.0; 3]), |b| (b.min, b.max));
+    let _ = writeln!(out, "const SDFC_BOUNDS_MIN: vec3<f32> = {};", vec3_lit(bmin));
+    let _ = writeln!(out, "const SDFC_BOUNDS_MAX: vec3<f32> = {};", vec3_lit(bmax));
+    out.push_str("const SDFC_FAR: f32 = 1e10;\n\n");
+    out.push_str("// ---- helpers ---------------------------------------------------------------------------------\n");
+    for h in &used {
+        out.push_str(&helper_text(h, mode));
+    }
+    out.push_str("\n// ---- distance and hit functions, one per IR node ----------------------------------------------\n");
+    out.push_str(&funcs);
+    let root = scene.root.0;
+    let _ = write!(
+        out,
+        "// The scene's distance at p (unscaled: divide by SDFC_LIPSCHITZ for a safe step).\n\
+         fn sdfc_distance(p: vec3<f32>, inp: SdfcInputs) -> f32 {{\n    return sdfc_d{root}(p, inp);\n}}\n\n"
+    );
+    let hit = match info.uniform_material[root as usize] {
+        Some(m) => format!("SdfcHit(sdfc_d{root}(p, inp), {}u)", m.0),
+        None => format!("sdfc_h{root}(p, inp)"),
+    };
+    let _ = write!(
+        out,
+        "// Distance and material id at p; evaluate once, at the hit.\n\
+         fn sdfc_hit(p: vec3<f32>, inp: SdfcInputs) -> SdfcHit {{\n    return {hit};\n}}\n\n"
+    );
+    out.push_str("// Material table: id to material (0 is the default).\nfn sdfc_material(id: u32) -> SdfcMaterial {\n    switch id {\n");
+    for (i, m) in scene.materials.iter().enumerate().skip(1) {
+        let _ = writeln!(out, "        case {i}u: {{\n            return {};\n        }}", material_lit(m));
+    }
+    let _ = writeln!(out, "        default: {{\n            return {};\n        }}\n    }}\n}}\n", material_lit(&scene.materials[0]));
+    settings::emit_scene_settings(scene, info, &mut out);
+    out.push_str(SHADE_WGSL);
+    Library { text: out }
+}
+
+fn material_lit(m: &Material) -> String {
+    format!("SdfcMaterial({}, {}, {}, {})", vec3_lit(m.color), lit(m.roughness), lit(m.metallic), vec3_lit(m.emission))
+}
+
+/// `SdfcInputs` built from an array of vec4 params in a uniform (`{uniform}.time`, `{uniform}.params`).
+pub(crate) fn inputs_from_uniform(scene: &Scene, uniform: &str) -> String {
+    let mut s = format!("SdfcInputs({uniform}.time");
+    for i in 0..scene.params.len() {
+        let _ = write!(s, ", {uniform}.params[{}].{}", i / 4, ["x", "y", "z", "w"][i % 4]);
+    }
+    s.push(')');
+    s
+}
+
+/// Length of the params array in uniforms, in vec4s (at least 1: WGSL has no empty arrays).
+pub fn param_vec4s(scene: &Scene) -> usize {
+    scene.params.len().div_ceil(4).max(1)
+}
+
+/// The compute tracer that `sdfc render` runs: the library plus frame uniforms and `sdfc_main`.
+/// Culled unions read their grids from the `sdfc_cull` buffer at binding 2, filled with
+/// [`cull_data`].
+pub fn emit_compute(scene: &Scene, info: &SceneInfo) -> String {
+    emit_render(scene, info).0
+}
+
+/// [`emit_compute`] and the contents of its `sdfc_cull` buffer, from one layout.
+pub fn emit_render(scene: &Scene, info: &SceneInfo) -> (String, Vec<u32>) {
+    let mode = Mode { count: false, cull: Some(CullLayout::new(scene)) };
+    let wgsl = emit_compute_in(scene, info, &mode);
+    (wgsl, mode.cull.map(|c| c.data).unwrap_or_default())
+}
+
+/// The compute tracer for embedders (`--emit compute`): the same, with culled unions written as
+/// plain unions, so that it needs no data beyond its uniforms (`sdfc_cull` is declared, unused).
+pub fn emit_compute_plain(scene: &Scene, info: &SceneInfo) -> String {
+    emit_compute_in(scene, info, &Mode::default())
+}
+
+/// The compute tracer with every primitive and field evaluation counted, for the benchmark:
+/// `Frame::aov` `PrimEvals` (sdfc-render's `Aov`) then gives the evaluations of each pixel's centre
+/// ray while marching.
+pub fn emit_compute_counting(scene: &Scene, info: &SceneInfo) -> String {
+    let mut out = emit_compute_in(scene, info, &Mode { count: true, cull: Some(CullLayout::new(scene)) });
+    out.push_str("\nfn sdfc_counted(d: f32) -> f32 {\n    sdfc_prim_evals = sdfc_prim_evals + 1u;\n    return d;\n}\n");
+    out
+}
+
+fn emit_compute_in(scene: &Scene, info: &SceneInfo, mode: &Mode) -> String {
+    let mut out = emit_library_in(scene, info, mode).text;
+    let _ = writeln!(out, "const SDFC_PARAM_VEC4S: u32 = {}u;\n", param_vec4s(scene));
+    let _ = writeln!(out, "fn sdfc_frame_inputs() -> SdfcInputs {{\n    return {};\n}}\n", inputs_from_uniform(scene, "sdfc_frame"));
+    out.push_str(COMPUTE_WGSL);
+    out
+}
+
+/// A compute shader that evaluates the distance at a list of points (`src/wgsl/points.wgsl`):
+/// the GPU side of `sdfc eval --gpu` and of the tests that compare it with the f64 evaluator.
+pub fn emit_points(scene: &Scene, info: &SceneInfo) -> String {
+    let mut out = emit_library(scene, info).text;
+    let _ = writeln!(out, "const SDFC_PARAM_VEC4S: u32 = {}u;\n", param_vec4s(scene));
+    let _ = writeln!(out, "fn sdfc_eval_inputs() -> SdfcInputs {{\n    return {};\n}}\n", inputs_from_uniform(scene, "sdfc_eval"));
+    out.push_str(POINTS_WGSL);
+    out
+}

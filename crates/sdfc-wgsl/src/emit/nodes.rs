@@ -1,0 +1,258 @@
+//! Distance and hit functions, one per IR node (`sdfc_d<N>`, `sdfc_h<N>`): primitives inlined into
+//! their parents where they have one, combinations chained in chunks of [`CHUNK`] children so
+//! that no function grows long (naga's front end is quadratic in statements per function).
+
+use super::Mode;
+use super::cull::cull_walk;
+use super::expr::{Body, Helper, Helpers};
+use super::transform::transform_code;
+use sdfc_ir::builtins::ArgTy;
+use sdfc_ir::*;
+use std::fmt::Write as _;
+
+/// Children per emitted function when a combination is split into chunks.
+pub const CHUNK: usize = 32;
+
+const SIG: &str = "(p: vec3<f32>, inp: SdfcInputs) -> f32";
+
+/// One step of a combination's left fold in WGSL: `a ∘ b`.
+fn combine_expr(op: CombineOp, blend: &Blend, a: &str, b: &str, body: &mut Body, used: &mut Helpers) -> String {
+    let (sa, sb, flip) = match op {
+        CombineOp::Union => (a.to_string(), b.to_string(), false),
+        CombineOp::Intersection => (format!("-{a}"), format!("-({b})"), true),
+        CombineOp::Difference => (format!("-{a}"), b.to_string(), true),
+    };
+    let u = match blend {
+        Blend::Hard => {
+            return match op {
+                CombineOp::Union => format!("min({sa}, {sb})"),
+                CombineOp::Intersection => format!("max({a}, {b})"),
+                CombineOp::Difference => format!("max({a}, -({b}))"),
+            };
+        }
+        Blend::Soft { kind, k, second } => {
+            used.insert(Helper::Blend(*kind));
+            let k = body.expr(*k, used);
+            match kind.def().second {
+                Some(_) => format!("{}({sa}, {sb}, {k}, {})", kind.def().helper(), body.expr(*second, used)),
+                None => format!("{}({sa}, {sb}, {k})", kind.def().helper()),
+            }
+        }
+    };
+    if flip { format!("-{u}") } else { u }
+}
+
+/// A primitive's helper called at the point `pt`, its arguments as the helper takes them.
+fn prim_code(prim: &Prim, b: &mut Body, used: &mut Helpers, pt: &str) -> String {
+    used.insert(Helper::Prim(prim.kind));
+    let def = prim.def();
+    let mut args = vec![pt.to_string()];
+    let mut at = 0;
+    for p in def.params {
+        args.push(match p.ty {
+            ArgTy::Vec3 => {
+                at += 3;
+                b.v3(&[prim.args[at - 3], prim.args[at - 2], prim.args[at - 1]], used)
+            }
+            ArgTy::Int => {
+                at += 1;
+                format!("{}", b.scene.exprs.as_const(prim.args[at - 1]).unwrap_or(0.0) as i32)
+            }
+            _ => {
+                at += 1;
+                b.expr(prim.args[at - 1], used)
+            }
+        });
+    }
+    b.counted(format!("{}({})", def.helper(), args.join(", ")))
+}
+
+/// The distance of `child` at the point `pt`: a call of its function, or a primitive inlined.
+fn child_distance(scene: &Scene, child: NodeId, pt: &str, b: &mut Body, used: &mut Helpers) -> String {
+    match &scene.node(child).kind {
+        NodeKind::Prim(prim) => prim_code(prim, b, used, pt),
+        _ => format!("sdfc_d{}({pt}, inp)", child.0),
+    }
+}
+
+/// Which reachable nodes need a distance function of their own: all but primitives that every
+/// parent inlines.
+pub(crate) fn needs_function(scene: &Scene, reachable: &[bool]) -> Vec<bool> {
+    let mut needs: Vec<bool> = scene.nodes.iter().map(|n| !matches!(n.kind, NodeKind::Prim(_))).collect();
+    needs[scene.root.0 as usize] = true;
+    for (i, node) in scene.nodes.iter().enumerate() {
+        if !reachable[i] {
+            continue;
+        }
+        // Parents that inline a primitive child; combinations call functions.
+        let inlines = matches!(
+            node.kind,
+            NodeKind::Transform { .. } | NodeKind::Round { .. } | NodeKind::Onion { .. } | NodeKind::Displace { .. } | NodeKind::Material { .. }
+        );
+        if !inlines {
+            for c in node.kind.children() {
+                needs[c.0 as usize] = true;
+            }
+        }
+    }
+    needs
+}
+
+/// A culled union as the plain hard union it stands for, where no grid buffer is bound.
+fn uncull(kind: &NodeKind, mode: &Mode) -> Option<NodeKind> {
+    match kind {
+        NodeKind::Culled { children, .. } if mode.cull.is_none() => {
+            Some(NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children: children.clone() })
+        }
+        _ => None,
+    }
+}
+
+pub(crate) fn emit_distance_fn(scene: &Scene, mode: &Mode, id: NodeId, node: &Node, used: &mut Helpers, out: &mut String) {
+    if let Some(kind) = uncull(&node.kind, mode) {
+        return emit_distance_fn(scene, mode, id, &Node { kind, span: node.span }, used, out);
+    }
+    let n = id.0;
+    let mut b = Body::new(scene, mode, "p");
+    let ret = match &node.kind {
+        NodeKind::Empty => "SDFC_FAR".to_string(),
+        NodeKind::Prim(prim) => prim_code(prim, &mut b, used, "p"),
+        NodeKind::Field { expr, .. } => {
+            let e = b.expr(*expr, used);
+            b.counted(e)
+        }
+        NodeKind::Round { radius, child } => {
+            let r = b.expr(*radius, used);
+            format!("{} - {r}", child_distance(scene, *child, "p", &mut b, used))
+        }
+        NodeKind::Onion { thickness, child } => {
+            let t = b.expr(*thickness, used);
+            format!("abs({}) - {t}", child_distance(scene, *child, "p", &mut b, used))
+        }
+        NodeKind::Displace { expr, child, .. } => {
+            let e = b.expr(*expr, used);
+            format!("{} + {e}", child_distance(scene, *child, "p", &mut b, used))
+        }
+        NodeKind::Material { child, .. } => child_distance(scene, *child, "p", &mut b, used),
+        NodeKind::Transform { transform, child } => {
+            let (q, scale, corr) = transform_code(transform, &mut b, used);
+            let _ = writeln!(b.lets, "    let q = {q};");
+            let d = child_distance(scene, *child, "q", &mut b, used);
+            if scale == "1.0" { format!("{d}{corr}") } else { format!("{scale} * {d}{corr}") }
+        }
+        NodeKind::Culled { grid, .. } => {
+            used.insert(Helper::CullPrim);
+            b.lets.push_str(&cull_walk(grid, mode, n, false));
+            "d".into()
+        }
+        NodeKind::Combine { op, blend, children } => {
+            // Chunks chain the fold: chunk i takes the running distance from chunk i - 1.
+            let chunks: Vec<&[NodeId]> = children[1..].chunks(CHUNK).collect();
+            for (ci, chunk) in chunks.iter().enumerate().skip(1) {
+                let mut cb = Body::new(scene, mode, "p");
+                let mut s = String::new();
+                for c in chunk.iter() {
+                    let e = combine_expr(*op, blend, "d", &format!("sdfc_d{}(p, inp)", c.0), &mut cb, used);
+                    let _ = writeln!(s, "    d = {e};");
+                }
+                let _ = write!(
+                    out,
+                    "fn sdfc_d{n}_{ci}(p: vec3<f32>, inp: SdfcInputs, d0: f32) -> f32 {{\n{}    var d = d0;\n{s}    return d;\n}}\n\n",
+                    cb.lets
+                );
+            }
+            let mut s = format!("    var d = sdfc_d{}(p, inp);\n", children[0].0);
+            if let Some(first) = chunks.first() {
+                for c in first.iter() {
+                    let e = combine_expr(*op, blend, "d", &format!("sdfc_d{}(p, inp)", c.0), &mut b, used);
+                    let _ = writeln!(s, "    d = {e};");
+                }
+            }
+            for ci in 1..chunks.len() {
+                let _ = writeln!(s, "    d = sdfc_d{n}_{ci}(p, inp, d);");
+            }
+            b.lets.push_str(&s);
+            "d".into()
+        }
+    };
+    let _ = write!(out, "fn sdfc_d{n}{SIG} {{\n{}    return {ret};\n}}\n\n", b.lets);
+}
+
+/// The hit (distance and material) of `c` at `pt`: a constant material where its subtree has
+/// one, its hit function otherwise.
+fn hit_of(scene: &Scene, info: &SceneInfo, c: NodeId, pt: &str, b: &mut Body, used: &mut Helpers) -> String {
+    match info.uniform_material[c.0 as usize] {
+        Some(m) => format!("SdfcHit({}, {}u)", child_distance(scene, c, pt, b, used), m.0),
+        None => format!("sdfc_h{}({pt}, inp)", c.0),
+    }
+}
+
+/// One child folded into the running hit `h` of a combination.
+fn fold_hit(scene: &Scene, info: &SceneInfo, op: CombineOp, blend: &Blend, c: NodeId, i: usize, b: &mut Body, used: &mut Helpers) -> String {
+    let hc = hit_of(scene, info, c, "p", b, used);
+    let d = combine_expr(op, blend, "h.distance", &format!("c{i}.distance"), b, used);
+    let m = match op {
+        CombineOp::Union => format!("select(h.material, c{i}.material, c{i}.distance < h.distance)"),
+        CombineOp::Intersection => format!("select(h.material, c{i}.material, c{i}.distance > h.distance)"),
+        CombineOp::Difference => "h.material".into(),
+    };
+    format!("    let c{i} = {hc};\n    h = SdfcHit({d}, {m});\n")
+}
+
+pub(crate) fn emit_hit_fn(scene: &Scene, info: &SceneInfo, mode: &Mode, id: NodeId, node: &Node, used: &mut Helpers, out: &mut String) {
+    if let Some(kind) = uncull(&node.kind, mode) {
+        return emit_hit_fn(scene, info, mode, id, &Node { kind, span: node.span }, used, out);
+    }
+    let n = id.0;
+    let mut b = Body::new(scene, mode, "p");
+    let ret = match &node.kind {
+        NodeKind::Transform { transform, child } => {
+            let (q, scale, corr) = transform_code(transform, &mut b, used);
+            let _ = writeln!(b.lets, "    let q = {q};");
+            let h = hit_of(scene, info, *child, "q", &mut b, used);
+            let _ = writeln!(b.lets, "    let h = {h};");
+            format!("SdfcHit({scale} * h.distance{corr}, h.material)")
+        }
+        NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } | NodeKind::Displace { child, .. } => {
+            let h = hit_of(scene, info, *child, "p", &mut b, used);
+            let _ = writeln!(b.lets, "    let h = {h};");
+            format!("SdfcHit(sdfc_d{n}(p, inp), h.material)")
+        }
+        NodeKind::Culled { grid, .. } => {
+            used.insert(Helper::CullPrim);
+            b.lets.push_str(&cull_walk(grid, mode, n, true));
+            "h".into()
+        }
+        NodeKind::Combine { op, blend, children } => {
+            // Chunked like the distance: chunk i folds its children into the hit of chunk i - 1.
+            let chunks: Vec<&[NodeId]> = children[1..].chunks(CHUNK).collect();
+            for (ci, chunk) in chunks.iter().enumerate().skip(1) {
+                let mut cb = Body::new(scene, mode, "p");
+                let mut s = String::new();
+                for (i, c) in chunk.iter().enumerate() {
+                    s.push_str(&fold_hit(scene, info, *op, blend, *c, i, &mut cb, used));
+                }
+                let _ = write!(
+                    out,
+                    "fn sdfc_h{n}_{ci}(p: vec3<f32>, inp: SdfcInputs, h0: SdfcHit) -> SdfcHit {{\n{}    var h = h0;\n{s}    return h;\n}}\n\n",
+                    cb.lets
+                );
+            }
+            let h0 = hit_of(scene, info, children[0], "p", &mut b, used);
+            let mut s = format!("    var h = {h0};\n");
+            if let Some(first) = chunks.first() {
+                for (i, c) in first.iter().enumerate() {
+                    s.push_str(&fold_hit(scene, info, *op, blend, *c, i, &mut b, used));
+                }
+            }
+            for ci in 1..chunks.len() {
+                let _ = writeln!(s, "    h = sdfc_h{n}_{ci}(p, inp, h);");
+            }
+            b.lets.push_str(&s);
+            "h".into()
+        }
+        // Material nodes, primitives and fields always have a uniform material.
+        _ => unreachable!("only combinations and wrappers can mix materials"),
+    };
+    let _ = write!(out, "fn sdfc_h{n}(p: vec3<f32>, inp: SdfcInputs) -> SdfcHit {{\n{}    return {ret};\n}}\n\n", b.lets);
+}

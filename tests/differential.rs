@@ -1,0 +1,315 @@
+//! The evaluators held to each other: the f64 tree evaluator (the contract's reference) against
+//! the emitted WGSL evaluated on the GPU (f32, lavapipe in CI), for every primitive, blend and
+//! method in the registries (table-driven: a new one joins automatically, or fails until it has
+//! an entry), and for generated programs at every optimization level; and the culled unions'
+//! record buffer decoded on the CPU against the children it stands for.
+//!
+//! Many scenes share one GPU pipeline: each scene's distance function is emitted with its own
+//! prefix into one module, and each point carries the index of its scene.
+
+mod support;
+#[path = "support/programs.rs"]
+mod programs;
+
+use proptest::strategy::{Strategy, ValueTree};
+use sdfc_ir::builtins::{ArgTy, Default as Given, Domain};
+use sdfc_ir::opt::{OptLevel, optimize};
+use sdfc_ir::{Evaluator, NoImports, Scene, SceneInfo, elaborate};
+use sdfc_syntax::FileId;
+
+/// A deterministic generator of numbers (the tests must be repeatable).
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next()
+    }
+}
+
+/// One scene to compare, with its run-time inputs and where to sample it.
+struct Case {
+    name: String,
+    scene: Scene,
+    time: f64,
+    /// Points may be off by this share of outliers: fractals and folding operations have points
+    /// where f32 and f64 take different branches of a discontinuous formula.
+    outliers: f64,
+}
+
+fn compile(name: &str, src: &str, time: f64, outliers: f64) -> Case {
+    let el = elaborate(FileId(0), src, &mut NoImports);
+    let scene = el.scene.unwrap_or_else(|| panic!("{name}: {src} does not compile: {:?}", el.diagnostics));
+    Case { name: name.to_string(), scene, time, outliers }
+}
+
+/// Sample points: half uniform in the scene's bounds (grown by a fifth, or a box of side 4 if
+/// unbounded), half pulled to the surface by Newton steps on the f64 distance.
+fn sample(case: &Case, rng: &mut Rng, n: usize) -> Vec<[f64; 3]> {
+    let info = SceneInfo::of(&case.scene);
+    let (lo, hi) = match info.root_bounds(&case.scene) {
+        Some(b) => {
+            let g: [f64; 3] = std::array::from_fn(|i| 0.2 * (b.max[i] - b.min[i]).max(0.5));
+            (std::array::from_fn(|i| b.min[i] - g[i]), std::array::from_fn(|i| b.max[i] + g[i]))
+        }
+        None => ([-2.0; 3], [2.0; 3]),
+    };
+    let ev = Evaluator::with_inputs(&case.scene, case.time, case.scene.default_params());
+    (0..n)
+        .map(|k| {
+            let mut p: [f64; 3] = std::array::from_fn(|i| rng.range(lo[i], hi[i]));
+            if k % 2 == 1 {
+                for _ in 0..4 {
+                    let d = ev.distance(p);
+                    let h = 1e-6;
+                    let g: [f64; 3] = std::array::from_fn(|i| {
+                        let mut q = p;
+                        q[i] += h;
+                        (ev.distance(q) - d) / h
+                    });
+                    let g2 = g.iter().map(|x| x * x).sum::<f64>();
+                    if !(g2 > 1e-12) || !d.is_finite() {
+                        break;
+                    }
+                    p = std::array::from_fn(|i| p[i] - d * g[i] / g2);
+                }
+            }
+            p
+        })
+        .collect()
+}
+
+/// The distance functions of `cases` in one WGSL module, the point-evaluation entry point
+/// choosing the scene by the point's fourth component.
+fn module(cases: &[Case]) -> String {
+    let mut wgsl = String::new();
+    let mut switch = String::new();
+    for (i, c) in cases.iter().enumerate() {
+        let info = SceneInfo::of(&c.scene);
+        let lib = sdfc_wgsl::emit_library(&c.scene, &info).text;
+        // The distance needs nothing from the settings and shading that follow.
+        let end = lib.find("// ---- the scene's render settings").unwrap();
+        let prefix = format!("c{i}");
+        wgsl.push_str(&sdfc_wgsl::flavour::apply_prefix(&lib[..end], &prefix));
+        let params: String = c.scene.default_params().iter().map(|p| format!(", {}", sdfc_wgsl::emit::lit(*p))).collect();
+        switch.push_str(&format!(
+            "        case {i}u: {{\n            d = c{i}_distance(q.xyz, C{i}Inputs({}{params}));\n        }}\n",
+            sdfc_wgsl::emit::lit(c.time)
+        ));
+    }
+    wgsl.push_str(&format!(
+        "struct SdfcEvalFrame {{\n    count: u32,\n    time: f32,\n    _pad0: u32,\n    _pad1: u32,\n    params: array<vec4<f32>, 1>,\n}}\n\
+         @group(0) @binding(0) var<uniform> sdfc_eval: SdfcEvalFrame;\n\
+         @group(0) @binding(1) var<storage, read> sdfc_points: array<vec4<f32>>;\n\
+         @group(0) @binding(2) var<storage, read_write> sdfc_out: array<f32>;\n\
+         @compute @workgroup_size(64, 1, 1)\n\
+         fn sdfc_eval_main(@builtin(global_invocation_id) gid: vec3<u32>) {{\n    if (gid.x >= sdfc_eval.count) {{\n        return;\n    }}\n    \
+         let q = sdfc_points[gid.x];\n    var d = 0.0;\n    switch u32(q.w) {{\n{switch}        default: {{}}\n    }}\n    sdfc_out[gid.x] = d;\n}}\n"
+    ));
+    wgsl
+}
+
+/// Evaluates every case on the CPU (f64) and on the GPU (f32) at its sample points; returns
+/// the cases whose share of points off by more than 1e-3 × max(1, |d|) exceeds their allowance.
+fn compare(cases: &[Case], points_per_case: usize, seed: u64) -> Vec<String> {
+    let gpu = sdfc_render::Gpu::new(&Default::default()).expect("a GPU adapter (lavapipe in CI)");
+    let mut rng = Rng(seed);
+    let mut pts4 = vec![];
+    let mut want = vec![];
+    for (i, c) in cases.iter().enumerate() {
+        let ev = Evaluator::with_inputs(&c.scene, c.time, c.scene.default_params());
+        for p in sample(c, &mut rng, points_per_case) {
+            pts4.push([p[0] as f32, p[1] as f32, p[2] as f32, i as f32]);
+            // The reference at the point the GPU sees, rounded to f32.
+            want.push(ev.distance([p[0] as f32 as f64, p[1] as f32 as f64, p[2] as f32 as f64]));
+        }
+    }
+    let wgsl = module(cases);
+    sdfc_wgsl::validate(&wgsl).unwrap_or_else(|e| panic!("the comparison module does not validate: {e}"));
+    let got = gpu.eval_points4(&wgsl, &[], 0.0, &pts4).unwrap();
+    let mut failures = vec![];
+    for (i, c) in cases.iter().enumerate() {
+        let range = i * points_per_case..(i + 1) * points_per_case;
+        let mut bad = vec![];
+        for k in range {
+            let (w, g) = (want[k], got[k] as f64);
+            let ok = if w.is_finite() { (g - w).abs() <= 1e-3 * w.abs().max(1.0) } else { g.abs() > 1e9 || g.is_infinite() };
+            if !ok {
+                bad.push(format!("({:.4}, {:.4}, {:.4}): f64 {w}, GPU {g}", pts4[k][0], pts4[k][1], pts4[k][2]));
+            }
+        }
+        if bad.len() as f64 > c.outliers * points_per_case as f64 {
+            failures.push(format!("{}: {} of {points_per_case} points differ, e.g. {}", c.name, bad.len(), bad[..bad.len().min(3)].join("; ")));
+        }
+    }
+    failures
+}
+
+/// Random valid arguments for a primitive: around each default, in each domain.
+fn random_call(def: &sdfc_ir::prim::PrimDef, rng: &mut Rng) -> String {
+    let args: Vec<String> = def
+        .params
+        .iter()
+        .map(|p| {
+            let num = |rng: &mut Rng| match (p.default, p.domain) {
+                (Given::Num(d), Domain::Any) => d + rng.range(-0.5, 0.5) * d.abs().max(0.5),
+                (_, Domain::Any) => rng.range(-0.5, 1.0),
+                (Given::Num(d), _) if d > 0.0 => d * rng.range(0.5, 1.5),
+                _ => rng.range(0.15, 1.0),
+            };
+            let value = match p.ty {
+                ArgTy::Int => {
+                    let max = match p.default {
+                        Given::Num(d) => d,
+                        _ => 4.0,
+                    };
+                    format!("{}", 1 + (rng.next() * max) as u32)
+                }
+                ArgTy::Vec3 if p.default == Given::Required => format!("[{:.3}, {:.3}, {:.3}]", rng.range(0.3, 1.4), rng.range(0.3, 1.4), rng.range(0.3, 1.4)),
+                ArgTy::Vec3 => format!("[{:.3}, {:.3}, {:.3}]", rng.range(-1.0, 1.0), rng.range(0.2, 1.0), rng.range(-1.0, 1.0)),
+                _ => format!("{:.3}", num(rng)),
+            };
+            format!("{}: {value}", p.name)
+        })
+        .collect();
+    format!("{}({})", def.name, args.join(", "))
+}
+
+#[test]
+fn every_registered_primitive_agrees_on_cpu_and_gpu() {
+    let mut rng = Rng(1);
+    let mut cases = vec![];
+    for def in sdfc_ir::prim::ALL {
+        let iterates = def.params.iter().any(|p| p.ty == ArgTy::Int);
+        for k in 0..3 {
+            let call = random_call(def, &mut rng);
+            // Infinite shapes are intersected with a ball, as scenes use them.
+            let alone = compile(def.name, &format!("scene {{ {call} }}"), 0.0, 0.0);
+            let bounded = SceneInfo::of(&alone.scene).root_bounds(&alone.scene).is_some();
+            let src = if bounded { format!("scene {{ {call} }}") } else { format!("scene {{ intersection {{ {call} sphere(1.5) }} }}") };
+            cases.push(compile(&format!("{} #{k}: {src}", def.name), &src, 0.0, if iterates { 0.03 } else { 0.0 }));
+        }
+    }
+    let failures = compare(&cases, 256, 7);
+    assert!(failures.is_empty(), "\n{}", failures.join("\n"));
+}
+
+/// Every method of `builtins::METHODS`, applied to a shape it can be tested on.
+const METHOD_CASES: &[(&str, &str)] = &[
+    ("translate", "box([0.6, 0.8, 0.5]).translate([0.3, -0.2, 0.1])"),
+    ("rotate", "box([0.6, 0.8, 0.5]).rotate([20, 35, -50])"),
+    ("rotate", "box([0.6, 0.8, 0.5]).rotate(40, axis: [1, 2, 0.5])"),
+    ("scale", "box([0.6, 0.8, 0.5]).scale(1.3)"),
+    ("scale", "box([0.6, 0.8, 0.5]).scale([1.3, 0.7, 1])"),
+    ("mirror", "box([0.6, 0.8, 0.5]).translate([0.5, 0.2, 0.3]).mirror([1, 0, 1])"),
+    ("repeat", "intersection { box([0.6, 0.8, 0.5]).repeat([1.5, 0, 1.2]) sphere(3) }"),
+    ("repeat", "box([0.6, 0.8, 0.5]).repeat([1.5, 1.4, 0], count: [3, 2, 1])"),
+    // Spacings that are ≤ 0 at run time do not repeat (`w` is 0.5).
+    ("repeat", "intersection { box([0.6, 0.8, 0.5]).repeat([w - 1, 1.4 * w + 0.8, 0]) sphere(3) }"),
+    ("repeat", "box([0.6, 0.8, 0.5]).repeat([w - 1, 1.4 * w + 0.8, 0], count: 3)"),
+    ("repeat_polar", "box([0.5, 0.8, 0.3]).translate([1.2, 0, 0]).repeat_polar(5)"),
+    ("twist", "box([0.6, 1.6, 0.5]).twist(40)"),
+    ("bend", "box([1.6, 0.3, 0.5]).bend(30)"),
+    ("elongate", "torus(0.5, 0.2).elongate([0.4, 0.2, 0.3])"),
+    ("round", "box([0.6, 0.8, 0.5]).round(0.1)"),
+    ("onion", "sphere(0.7).onion(0.05)"),
+    ("displace", "sphere(0.7).displace(0.05 * sin(7 * p.x) * cos(5 * p.z), lipschitz: 0.5)"),
+    ("material", "box([0.6, 0.8, 0.5]).material(red)"),
+    ("color", "box([0.6, 0.8, 0.5]).color(#40c0ff)"),
+];
+
+#[test]
+fn every_blend_and_method_agrees_on_cpu_and_gpu() {
+    for m in sdfc_ir::builtins::METHODS {
+        assert!(METHOD_CASES.iter().any(|(n, _)| *n == m.name), "method `.{}` has no case in METHOD_CASES", m.name);
+    }
+    let mut rng = Rng(2);
+    let mut cases = vec![];
+    for b in sdfc_ir::blend::BLENDS {
+        for op in ["union", "intersection", "difference"] {
+            let k = rng.range(0.05, 0.4);
+            let second = b.second.map_or(String::new(), |(name, _)| format!(", {name}: {}", 1 + (rng.next() * 5.0) as u32));
+            let src = format!("scene {{ {op}({}: {k:.3}{second}) {{ sphere(0.6) box([0.8, 0.5, 0.7]).translate([0.3, 0.1, 0]) }} }}", b.name);
+            cases.push(compile(&format!("{op}({}:)", b.name), &src, 0.0, 0.0));
+        }
+    }
+    for (name, shape) in METHOD_CASES {
+        let src = format!("material red {{ color: #ff2020 }}\nparam w = 0.5 in 0..1\nscene {{ {shape} }}");
+        cases.push(compile(&format!(".{name}: {shape}"), &src, 0.0, 0.0));
+    }
+    let failures = compare(&cases, 256, 11);
+    assert!(failures.is_empty(), "\n{}", failures.join("\n"));
+}
+
+/// Generated programs (the robustness test's generator): the f64 distance is the same at every
+/// optimization level (the contract's value; culled unions included), and the GPU agrees.
+#[test]
+fn generated_programs_agree_at_every_level_and_on_the_gpu() {
+    let mut runner = proptest::test_runner::TestRunner::deterministic();
+    let mut rng = Rng(3);
+    let mut cases = vec![];
+    let mut tried = 0;
+    while cases.len() < 48 && tried < 2000 {
+        tried += 1;
+        let body = programs::shape().new_tree(&mut runner).unwrap().current();
+        let src = format!("param w = 0.5 in 0..1\nscene {{ {body} }}");
+        let el = elaborate(FileId(0), &src, &mut NoImports);
+        let Some(scene) = el.scene else { continue };
+        let time = 0.7;
+        let levels: Vec<Scene> = [OptLevel::O0, OptLevel::O1, OptLevel::O2].iter().map(|&l| optimize(&scene, l)).collect();
+        let case = Case { name: src.clone(), scene: levels[0].clone(), time, outliers: 0.0 };
+        for p in sample(&case, &mut rng, 64) {
+            let d: Vec<f64> = levels.iter().map(|s| Evaluator::with_inputs(s, time, s.default_params()).distance(p)).collect();
+            for (l, dl) in d.iter().enumerate().skip(1) {
+                let same = (dl - d[0]).abs() <= 1e-9 * d[0].abs().max(1.0) || (dl.is_infinite() && d[0].is_infinite());
+                assert!(same, "-O{l} gives {dl}, -O0 {} at {p:?}:\n{src}", d[0]);
+            }
+        }
+        // Twist, bend and folding operations make discontinuous or fast-varying distances in
+        // generated programs: a few points may fall on different sides in f32.
+        cases.push(Case { name: src, scene: levels[2].clone(), time, outliers: 0.05 });
+    }
+    assert!(cases.len() >= 40, "only {} of {tried} generated programs compile", cases.len());
+    let failures = compare(&cases, 128, 13);
+    assert!(failures.is_empty(), "\n{}", failures.join("\n"));
+}
+
+/// The culled unions' records, read back from the buffer the GPU gets, evaluate like the
+/// children they stand for (to f32 rounding of the stored numbers), for every cullable
+/// primitive under random rigid motions.
+#[test]
+fn cull_records_decode_to_their_children() {
+    let mut rng = Rng(4);
+    let mut body = String::new();
+    for def in sdfc_ir::prim::ALL.iter().filter(|d| d.cullable) {
+        for _ in 0..40 {
+            let call = random_call(def, &mut rng);
+            let t: Vec<String> = (0..3).map(|_| format!("{:.3}", rng.range(-6.0, 6.0))).collect();
+            let r: Vec<String> = (0..3).map(|_| format!("{:.1}", rng.range(-180.0, 180.0))).collect();
+            body.push_str(&format!("{call}.rotate([{}]).translate([{}])\n", r.join(", "), t.join(", ")));
+        }
+    }
+    let src = format!("material a {{ color: #ff0000 }}\nscene {{ {body} }}");
+    let scene = optimize(&compile("records", &src, 0.0, 0.0).scene, OptLevel::O2);
+    let data = sdfc_wgsl::emit::cull_data(&scene);
+    let offsets = sdfc_wgsl::emit::cull::record_offsets(&scene);
+    let ev = Evaluator::new(&scene);
+    let mut checked = 0;
+    for (i, node) in scene.nodes.iter().enumerate() {
+        let sdfc_ir::NodeKind::Culled { children, .. } = &node.kind else { continue };
+        let start = offsets[i].expect("a culled union has records");
+        for (k, &child) in children.iter().enumerate() {
+            let rec = sdfc_wgsl::emit::decode_record(&data, start + k * sdfc_wgsl::emit::cull::RECORD_WORDS);
+            for _ in 0..16 {
+                let p = [rng.range(-8.0, 8.0), rng.range(-8.0, 8.0), rng.range(-8.0, 8.0)];
+                let (want, got) = (ev.node(child, p), rec.distance(p));
+                assert!((want - got).abs() <= 1e-5 * want.abs().max(1.0), "record {k} ({}) at {p:?}: {got}, child {want}", rec.kind.name());
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked >= 16 * 40 * 5, "only {checked} record evaluations: are all cullable primitives culled?");
+}
