@@ -625,3 +625,32 @@ fn eval_streams_large_point_files_with_either_separator() {
     let d: f64 = lines[1].parse().unwrap();
     assert!((d - ((0.001f64).powi(2) + 4.0).sqrt() + 1.0).abs() < 1e-9, "{d}");
 }
+
+/// `--aov depth` writes 16-bit samples as PNG stores them (big-endian): read back by the tests'
+/// own PNG reader, every pixel of a wall straight ahead is its distance along the ray over
+/// `max_distance`, on both backends (the bytes were swapped before, and PIL showed rings).
+#[test]
+fn depth_pngs_hold_the_distance_in_png_byte_order() {
+    let dir = scratch("depth-png");
+    let scene = dir.join("wall.sdf");
+    std::fs::write(&scene, "camera { position: [0, 0, 0], target: [0, 0, -1], fov: 60 }\nrender { max_distance: 20 }\nscene { plane([0, 0, 1], -5) }").unwrap();
+    for backend in ["gpu", "cpu"] {
+        let out = dir.join(format!("depth-{backend}.png"));
+        let run = sdfc(&["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--aov", "depth", "--width", "32", "--height", "24", "--backend", backend]);
+        assert_eq!(run.code, 0, "{}", run.stderr);
+        let (w, h, depth, samples) = read_grey_png(&std::fs::read(&out).unwrap());
+        assert_eq!((w, h, depth), (32, 24, 16));
+        let tan_half = (30f64).to_radians().tan();
+        for j in 0..h {
+            for i in 0..w {
+                let x = (2.0 * (i as f64 + 0.5) / w as f64 - 1.0) * (w as f64 / h as f64) * tan_half;
+                let y = (1.0 - 2.0 * (j as f64 + 0.5) / h as f64) * tan_half;
+                // The ray (x, y, -1) normalized reaches z = -5 after 5 · |(x, y, -1)|.
+                let t = 5.0 * (x * x + y * y + 1.0).sqrt();
+                let want = t / 20.0 * 65535.0;
+                let got = samples[(j * w + i) as usize] as f64;
+                assert!((got - want).abs() < 40.0, "{backend}: pixel ({i}, {j}) holds {got}, expected {want:.0}");
+            }
+        }
+    }
+}

@@ -129,3 +129,60 @@ pub fn example_scenes() -> Vec<PathBuf> {
     v.sort();
     v
 }
+
+/// A PNG reader written for the tests, independent of the `image`/`png` crates that write the
+/// files: 8- or 16-bit greyscale, not interlaced. Returns the size and the samples (16-bit ones
+/// read big-endian, as the PNG specification stores them).
+pub fn read_grey_png(bytes: &[u8]) -> (u32, u32, u8, Vec<u16>) {
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "not a PNG");
+    let (mut at, mut w, mut h, mut depth, mut idat) = (8, 0, 0, 0, vec![]);
+    while at < bytes.len() {
+        let len = u32::from_be_bytes(bytes[at..at + 4].try_into().unwrap()) as usize;
+        let kind = &bytes[at + 4..at + 8];
+        let data = &bytes[at + 8..at + 8 + len];
+        match kind {
+            b"IHDR" => {
+                w = u32::from_be_bytes(data[0..4].try_into().unwrap());
+                h = u32::from_be_bytes(data[4..8].try_into().unwrap());
+                depth = data[8];
+                assert_eq!(data[9], 0, "greyscale");
+                assert_eq!(data[12], 0, "not interlaced");
+            }
+            b"IDAT" => idat.extend_from_slice(data),
+            _ => {}
+        }
+        at += 12 + len;
+    }
+    let raw = miniz_oxide::inflate::decompress_to_vec_zlib(&idat).expect("zlib data");
+    let bpp = (depth as usize).div_ceil(8);
+    let stride = w as usize * bpp;
+    let mut prev = vec![0u8; stride];
+    let mut samples = vec![];
+    for row in 0..h as usize {
+        let line = &raw[row * (stride + 1)..(row + 1) * (stride + 1)];
+        let mut cur = line[1..].to_vec();
+        for i in 0..stride {
+            let a = if i >= bpp { cur[i - bpp] as i32 } else { 0 };
+            let b = prev[i] as i32;
+            let c = if i >= bpp { prev[i - bpp] as i32 } else { 0 };
+            let pred = match line[0] {
+                0 => 0,
+                1 => a,
+                2 => b,
+                3 => (a + b) / 2,
+                4 => {
+                    let p = a + b - c;
+                    let (pa, pb, pc) = ((p - a).abs(), (p - b).abs(), (p - c).abs());
+                    if pa <= pb && pa <= pc { a } else if pb <= pc { b } else { c }
+                }
+                f => panic!("filter type {f}"),
+            };
+            cur[i] = (cur[i] as i32 + pred) as u8;
+        }
+        for px in cur.chunks(bpp) {
+            samples.push(if bpp == 2 { u16::from_be_bytes([px[0], px[1]]) } else { px[0] as u16 });
+        }
+        prev = cur;
+    }
+    (w, h, depth, samples)
+}
