@@ -81,8 +81,8 @@ fn golden_images_match() {
 #[test]
 fn cpu_and_gpu_images_agree() {
     let dir = scratch("cpu-vs-gpu");
-    for name in ["snowman", "csg_blends", "twisted"] {
-        let ex = root().join("examples").join(format!("{name}.sdf"));
+    for ex in examples() {
+        let name = ex.file_stem().unwrap().to_string_lossy().into_owned();
         let mut imgs = vec![];
         for backend in ["cpu", "gpu"] {
             let out = dir.join(format!("{name}.{backend}.png"));
@@ -93,4 +93,27 @@ fn cpu_and_gpu_images_agree() {
         let off = imgs[0].pixels().zip(imgs[1].pixels()).filter(|(a, b)| (0..3).any(|c| (a.0[c] as i32 - b.0[c] as i32).abs() > 16)).count();
         assert!(off * 50 <= 96 * 54, "{name}: {off} pixels differ by more than 16 levels between CPU and GPU");
     }
+}
+
+/// With no Vulkan driver at all (the loader pointed at no ICD), the README's example renders on
+/// the CPU backend with one warning, and the picture is the golden one the GPU made.
+#[test]
+fn renders_the_showcase_without_a_vulkan_driver() {
+    let dir = scratch("no-driver");
+    let out = dir.join("showcase.png");
+    let ex = root().join("examples/showcase.sdf");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_sdfc"))
+        .args(["render", ex.to_str().unwrap(), "-o", out.to_str().unwrap(), "--width", "160", "--height", "90", "--samples", "1"])
+        .env("VK_ICD_FILENAMES", "/nonexistent.json")
+        .env("VK_DRIVER_FILES", "/nonexistent.json")
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{stderr}");
+    assert_eq!(stderr.lines().collect::<Vec<_>>(), ["warning: no GPU adapter found; rendering on the CPU (install mesa-vulkan-drivers for lavapipe, or pass --backend cpu)"]);
+    let want = image::open(root().join("tests/golden/showcase.png")).unwrap().to_rgb8();
+    let got = image::open(&out).unwrap().to_rgb8();
+    let off = want.pixels().zip(got.pixels()).filter(|(a, b)| (0..3).any(|c| (a.0[c] as i32 - b.0[c] as i32).abs() > 24)).count();
+    assert!(off * 100 <= 160 * 90, "{off} pixels differ from the golden image");
 }

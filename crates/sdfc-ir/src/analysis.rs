@@ -27,6 +27,13 @@ pub struct SceneInfo {
     pub uniform_material: Vec<Option<MaterialId>>,
     /// Whether the root's Lipschitz bound rests on one the user declared (`field`, `.displace`).
     pub declares_lipschitz: bool,
+    /// A box outside which the node's distance (the contract's value) is never less than the
+    /// distance to the box, where one is known: evaluators skip a union's child whose box is
+    /// farther than the union's value so far, which leaves the value unchanged.
+    pub value_boxes: Vec<Option<Aabb>>,
+    /// Whether the node's subtree holds a culled union (whose grid walk, when tracing, gives
+    /// stand-in distances that [`SceneInfo::value_boxes`] do not describe).
+    pub has_grid: Vec<bool>,
 }
 
 impl SceneInfo {
@@ -42,7 +49,13 @@ impl SceneInfo {
             .iter()
             .zip(&reachable)
             .any(|(n, &r)| r && matches!(n.kind, NodeKind::Field { .. } | NodeKind::Displace { .. }));
-        SceneInfo { bounds, lipschitz, exact, reachable, reachable_past_grids, uniform_material, declares_lipschitz }
+        let value_boxes = value_boxes(scene, &bounds);
+        let mut has_grid = Vec::with_capacity(scene.nodes.len());
+        for n in &scene.nodes {
+            let g = matches!(n.kind, NodeKind::Culled { .. }) || n.kind.children().iter().any(|c| has_grid[c.0 as usize]);
+            has_grid.push(g);
+        }
+        SceneInfo { bounds, lipschitz, exact, reachable, reachable_past_grids, uniform_material, declares_lipschitz, value_boxes, has_grid }
     }
 
     /// The root's bounds, where they are finite and not empty: what the tracer clips rays to.
@@ -63,6 +76,69 @@ impl SceneInfo {
     pub fn refines_near_misses(&self, scene: &Scene) -> bool {
         scene.render.refine && self.declares_lipschitz
     }
+}
+
+/// Value boxes, children first. For each kind of node, why its box holds: an exact (or
+/// box-dominated) primitive's distance is at least the distance to its bounds; a hard union's is
+/// its children's smallest, at least the distance to the union of their boxes; an intersection's
+/// or difference's is at least one child's; rigid motions, uniform scales, mirrors and
+/// repetitions keep distances, so the child's box moved likewise holds; twist and bend turn
+/// the point about an axis, which keeps its distance to the cylinder around that axis whose box
+/// the transform's bounds are, so those hold too; `.round(r)` and
+/// `.onion(t)` lower the distance by at most `|r|` (`|t|`), and a displacement by at most the
+/// largest magnitude of its expression, where the box grown by that much does.
+fn value_boxes(scene: &Scene, bounds: &[Aabb]) -> Vec<Option<Aabb>> {
+    let mut out: Vec<Option<Aabb>> = Vec::with_capacity(scene.nodes.len());
+    let b = |e: crate::ExprId| crate::bounds::abs_bound(&scene.exprs, &scene.params, e).unwrap_or(f64::INFINITY);
+    let b3 = |v: &V3| v.map(|e| crate::bounds::abs_bound(&scene.exprs, &scene.params, e).unwrap_or(f64::INFINITY));
+    for (i, node) in scene.nodes.iter().enumerate() {
+        let of = |c: &NodeId| out[c.0 as usize];
+        let vb = match &node.kind {
+            NodeKind::Empty => None,
+            NodeKind::Prim(p) => p.def().value_above_box().then_some(bounds[i]),
+            NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children } | NodeKind::Culled { children, .. } => {
+                children.iter().map(of).try_fold(Aabb::EMPTY, |acc, c| c.map(|c| acc.union(&c)))
+            }
+            // Every blended union is at most `min(a, b)` (`blend.rs`), so a blended intersection or
+            // difference, a negated union of negated operands, is at least what the hard one is.
+            NodeKind::Combine { op: CombineOp::Intersection, children, .. } => {
+                // The smallest box of a child that has one.
+                children.iter().filter_map(of).filter(Aabb::is_finite).min_by(|a, c| volume(a).total_cmp(&volume(c)))
+            }
+            NodeKind::Combine { op: CombineOp::Difference, children, .. } => of(&children[0]),
+            NodeKind::Combine { .. } => None,
+            NodeKind::Transform { transform, child } => match transform {
+                Transform::Translate(_)
+                | Transform::Rotate(_)
+                | Transform::Rigid { .. }
+                | Transform::Scale(_)
+                | Transform::Mirror(_)
+                | Transform::Repeat(_)
+                | Transform::RepeatCount { .. }
+                | Transform::RepeatPolar(_)
+                | Transform::Twist(_)
+                | Transform::Bend(_)
+                | Transform::Elongate(_) => of(child).map(|c| crate::bounds::transform_bounds(scene, transform, &c, &b, &b3)),
+                Transform::ScaleVec(_) => None,
+            },
+            NodeKind::Round { radius, child } => of(child).map(|c| c.grow(b(*radius))),
+            NodeKind::Onion { thickness, child } => of(child).map(|c| c.grow(b(*thickness))),
+            NodeKind::Material { child, .. } => of(child),
+            // `d + e` with `|e| ≤ E` over every point and input is at most `E` below `d`.
+            NodeKind::Displace { expr, child, .. } => {
+                let e = crate::interval::of(&scene.exprs, &scene.params, *expr).magnitude();
+                of(child).filter(|_| e.is_finite()).map(|c| c.grow(e))
+            }
+            NodeKind::Field { .. } => None,
+        };
+        // An empty or infinite box says nothing useful.
+        out.push(vb.filter(|v| v.is_finite() && !v.is_empty()));
+    }
+    out
+}
+
+fn volume(b: &Aabb) -> f64 {
+    (0..3).map(|i| (b.max[i] - b.min[i]).max(0.0)).product()
 }
 
 fn reach(scene: &Scene, stop_at_grids: bool) -> Vec<bool> {

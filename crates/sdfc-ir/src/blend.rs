@@ -4,6 +4,9 @@
 
 use crate::interval::Interval;
 
+/// Every blend's union is at most `min(a, b)` (a blend only adds material at the seam): the
+/// analysis relies on it for value boxes of blended intersections and differences, and a test
+/// checks it for each blend.
 pub struct BlendDef {
     /// The named argument that selects it: `union(smooth: k)`.
     pub name: &'static str,
@@ -39,6 +42,7 @@ impl BlendDef {
     }
 }
 
+#[inline]
 pub fn smooth_union(a: f64, b: f64, k: f64) -> f64 {
     if k <= 0.0 {
         return a.min(b);
@@ -47,16 +51,19 @@ pub fn smooth_union(a: f64, b: f64, k: f64) -> f64 {
     b + (a - b) * h - k * h * (1.0 - h)
 }
 
+#[inline]
 pub fn chamfer_union(a: f64, b: f64, k: f64) -> f64 {
     a.min(b).min((a + b - k) * 0.5f64.sqrt())
 }
 
+#[inline]
 pub fn round_union(a: f64, b: f64, k: f64) -> f64 {
     let u = [(k - a).max(0.0), (k - b).max(0.0)];
     k.max(a.min(b)) - (u[0] * u[0] + u[1] * u[1]).sqrt()
 }
 
 /// hg_sdf's `fOpUnionStairs`.
+#[inline]
 pub fn stairs_union(a: f64, b: f64, r: f64, n: f64) -> f64 {
     if r <= 0.0 || n < 1.0 {
         return a.min(b);
@@ -129,3 +136,44 @@ pub static BLENDS: &[BlendDef] = &[
         widen: |k| k.magnitude(),
     },
 ];
+
+/// A blended union at the first `m` of `N` lanes, `a` and `b` negated first and the result
+/// after as `flip` says (intersection and difference are unions of negated operands). The
+/// dispatch is static, so the formula is inlined into its loop.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn union_lanes<const N: usize>(kind: BlendKind, signs: (f64, f64, f64), k: f64, second: f64, m: usize, a: &[f64; N], b: &[f64; N], out: &mut [f64; N]) {
+    let (sa, sb, so) = signs;
+    macro_rules! lanes {
+        ($f:expr) => {
+            for i in 0..m.min(N) {
+                out[i] = so * $f(sa * a[i], sb * b[i]);
+            }
+        };
+    }
+    match BLENDS[kind.0 as usize].name {
+        "smooth" => lanes!(|x, y| smooth_union(x, y, k)),
+        "chamfer" => lanes!(|x, y| chamfer_union(x, y, k)),
+        "round" => lanes!(|x, y| round_union(x, y, k)),
+        "stairs" => lanes!(|x, y| stairs_union(x, y, k, second)),
+        _ => lanes!(|x, y| (BLENDS[kind.0 as usize].union)(x, y, k, second)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The property `BlendDef` documents: a blended union never exceeds the hard one.
+    #[test]
+    fn every_blended_union_is_at_most_the_hard_union() {
+        for b in BLENDS {
+            for i in 0..4000 {
+                let f = |j: u32| ((i * 7 + j * 13) as f64 * 0.618_033_988_7).fract();
+                let (a, c, k, n) = (f(1) * 4.0 - 2.0, f(2) * 4.0 - 2.0, f(3) * 0.8, (f(4) * 6.0).floor());
+                let u = (b.union)(a, c, k, n);
+                assert!(u <= a.min(c) + 1e-12, "{}: union({a}, {c}, k {k}, n {n}) = {u} > min", b.name);
+            }
+        }
+    }
+}

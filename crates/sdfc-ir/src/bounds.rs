@@ -104,7 +104,7 @@ pub fn node_bounds(scene: &Scene) -> Vec<Aabb> {
     out
 }
 
-fn transform_bounds(
+pub(crate) fn transform_bounds(
     scene: &Scene,
     t: &Transform,
     c: &Aabb,

@@ -249,6 +249,7 @@ pub struct EvalEnv<'a> {
     pub params: &'a [f64],
 }
 
+#[inline]
 pub fn apply_unary(op: Unary, x: f64) -> f64 {
     match op {
         Unary::Neg => -x,
@@ -281,6 +282,7 @@ pub fn apply_unary(op: Unary, x: f64) -> f64 {
     }
 }
 
+#[inline]
 pub fn apply_binary(op: Binary, a: f64, b: f64) -> f64 {
     match op {
         Binary::Add => a + b,
@@ -302,6 +304,7 @@ pub fn apply_binary(op: Binary, a: f64, b: f64) -> f64 {
     }
 }
 
+#[inline]
 pub fn apply_ternary(op: Ternary, a: f64, b: f64, c: f64) -> f64 {
     match op {
         Ternary::Clamp => a.max(b).min(c),

@@ -28,6 +28,6 @@ pub mod scene;
 
 pub use elaborate::{Elaborated, NoImports, SourceLoader, Value, elaborate};
 pub use analysis::SceneInfo;
-pub use eval::Evaluator;
+pub use eval::{Evaluator, Tape};
 pub use expr::{EvalEnv, Expr, ExprId, Exprs};
 pub use scene::*;

@@ -77,3 +77,50 @@ fn cpu_eval_matches_every_points_file() {
     assert!(checked > 1000, "only {checked} points checked");
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// The tape (the per-frame flat program the CPU renderer, `eval` and the mesher run) agrees
+/// with the tree evaluator within 1e-12 on every conformance scene at every `-O`, with culled
+/// unions as unions and read through their grids, at the suite's points and around them.
+#[test]
+fn tape_matches_the_tree_evaluator_on_every_scene() {
+    use sdfc_ir::opt::{OptLevel, optimize};
+    let mut entries: Vec<_> = std::fs::read_dir(conformance_dir()).unwrap().map(|e| e.unwrap().path()).collect();
+    entries.sort();
+    let mut checked = 0;
+    for path in entries.iter().filter(|p| p.extension().is_some_and(|e| e == "sdf")) {
+        let src = std::fs::read_to_string(path).unwrap();
+        let mut loader = DiskLoader { paths: vec![path.canonicalize().unwrap()] };
+        let scene = elaborate(FileId(0), &src, &mut loader).scene.unwrap();
+        let text = std::fs::read_to_string(path.with_extension("points")).unwrap();
+        let mut pts: Vec<[f64; 3]> = text
+            .lines()
+            .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+            .map(|l| {
+                let f: Vec<f64> = l.split_whitespace().skip(1).take(3).map(|s| s.parse().unwrap()).collect();
+                [f[0], f[1], f[2]]
+            })
+            .collect();
+        let shifted: Vec<[f64; 3]> = pts.iter().map(|p| [p[0] * 1.7 + 0.3, p[1] * 1.3 - 0.2, p[2] * 1.5 + 0.1]).collect();
+        pts.extend(shifted);
+        for level in [OptLevel::O0, OptLevel::O1, OptLevel::O2] {
+            let s = optimize(&scene, level);
+            for grids in [false, true] {
+                let tape = sdfc_ir::Tape::new(&s, &sdfc_ir::SceneInfo::of(&s), 0.0, &s.default_params(), grids).unwrap();
+                let mut scratch = tape.scratch();
+                let mut got = vec![0.0; pts.len()];
+                tape.eval(&mut scratch, &pts, &mut got);
+                let ev = Evaluator { grids, ..Evaluator::new(&s) };
+                for (p, g) in pts.iter().zip(&got) {
+                    let want = ev.distance(*p);
+                    assert!(
+                        (g - want).abs() <= 1e-12 * want.abs().max(1.0) || (g.is_infinite() && want.is_infinite()),
+                        "{} {level:?} grids {grids} at {p:?}: tape {g}, tree {want}",
+                        path.display()
+                    );
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert!(checked > 10_000, "only {checked} points");
+}

@@ -1,10 +1,19 @@
-//! The CPU backend: the same tracer and shading as the WGSL (`shade.wgsl`, `compute.wgsl`), on
-//! the scene IR's f64 evaluator, over all cores. It renders where no GPU adapter exists, and it is
-//! the oracle GPU images are compared against. Keep it in step with the WGSL.
+//! The CPU backend: the same tracer and shading as the WGSL (`shade.wgsl`, `compute.wgsl`), in
+//! f64, over all cores. It renders where no GPU adapter exists, and it is the oracle GPU images
+//! are compared against. Keep it in step with the WGSL.
+//!
+//! The scene is specialised per frame into tapes ([`sdfc_ir::Tape`]: one for distances, one for
+//! hits with materials), and the image is traced in tiles of 8×8 pixels: a tile's rays march
+//! together, each step evaluating the distance of every ray still marching in one batch, with
+//! finished rays left out. Normals, soft shadows and ambient occlusion are batched the same way.
+//! Each ray's steps are the scalar tracer's, one state machine per ray, so the batching changes
+//! nothing but speed. f64 keeps the CPU the reference the GPU's f32 is compared with.
 
 use crate::{Aov, Frame};
 use rayon::prelude::*;
-use sdfc_ir::{Evaluator, LightKind, MaterialId, Scene, SceneInfo};
+use sdfc_ir::eval::tape;
+use sdfc_ir::scene::{REFINE_DISTANCE_EPSILONS, REFINE_STEPS, RELAX_MIN_DISTANCE_EPSILONS};
+use sdfc_ir::{Evaluator, LightKind, MaterialId, Scene, SceneInfo, Tape};
 
 type V = [f64; 3];
 
@@ -34,8 +43,24 @@ fn mix(a: V, b: V, t: f64) -> V {
     add(mul(a, 1.0 - t), mul(b, t))
 }
 
+/// Side of the square tiles rays are traced in (two batches of the tape's lanes).
+const TILE_SIDE: usize = 8;
+
+/// Where distances come from: the per-frame tapes, or the tree evaluator where a scene has no
+/// tape (one over `tape::MAX_OPS`).
+enum Field<'s> {
+    Tapes { distance: Tape, hit: Tape },
+    Tree(Evaluator<'s>),
+}
+
+/// One thread's registers for the tapes.
+struct Scratch {
+    distance: Option<tape::Scratch>,
+    hit: Option<tape::Scratch>,
+}
+
 struct Tracer<'s> {
-    ev: Evaluator<'s>,
+    field: Field<'s>,
     lipschitz: f64,
     bounds: Option<(V, V)>,
     max_steps: u32,
@@ -46,118 +71,329 @@ struct Tracer<'s> {
     background: V,
 }
 
+#[derive(Clone, Copy)]
 struct March {
     t: f64,
     steps: u32,
     hit: bool,
 }
 
-impl Tracer<'_> {
-    fn d(&self, p: V) -> f64 {
-        self.ev.distance(p)
-    }
+/// One ray of `sdfc_march` (shade.wgsl), advanced one distance at a time: over-relaxed steps
+/// with the safe fallback, then the near-miss refinement.
+#[derive(Clone, Copy)]
+struct MarchState {
+    t: f64,
+    t1: f64,
+    omega: f64,
+    prev_r: f64,
+    step: f64,
+    best_r: f64,
+    best_t: f64,
+    i: u32,
+    phase: Phase,
+}
 
-    fn march(&self, ro: V, rd: V) -> March {
-        let (mut t0, mut t1) = (0.0f64, self.max_distance);
-        if let Some((lo, hi)) = self.bounds {
+#[derive(Clone, Copy)]
+enum Phase {
+    Marching,
+    Refining { j: u32, t: f64 },
+    Done(March),
+}
+
+impl MarchState {
+    fn new(tr: &Tracer, ro: V, rd: V) -> MarchState {
+        let (mut t0, mut t1) = (0.0f64, tr.max_distance);
+        let mut phase = Phase::Marching;
+        if let Some((lo, hi)) = tr.bounds {
             for i in 0..3 {
                 let inv = 1.0 / rd[i];
-                let a = (lo[i] - self.eps - ro[i]) * inv;
-                let b = (hi[i] + self.eps - ro[i]) * inv;
+                let a = (lo[i] - tr.eps - ro[i]) * inv;
+                let b = (hi[i] + tr.eps - ro[i]) * inv;
                 t0 = t0.max(a.min(b));
                 t1 = t1.min(a.max(b));
             }
             if t0 > t1 {
-                return March { t: self.max_distance, steps: 0, hit: false };
+                phase = Phase::Done(March { t: tr.max_distance, steps: 0, hit: false });
             }
         }
-        // Over-relaxed steps with the safe fallback, then the near-miss refinement: as in
-        // `sdfc_march` (shade.wgsl).
-        let (mut t, mut omega, mut prev_r, mut step) = (t0, self.relaxation, 0.0f64, 0.0f64);
-        let (mut best_r, mut best_t) = (f64::INFINITY, t0);
-        let mut i = 0;
-        let mut escaped = false;
-        while i < self.max_steps {
-            let d = self.d(add(ro, mul(rd, t)));
-            let r = d.abs() / self.lipschitz;
-            if omega > 1.0 && step > 0.0 && (d < 0.0 || r + prev_r < step) {
-                t = t - step + prev_r;
-                omega = 1.0;
-                step = 0.0;
-                i += 1;
-                continue;
-            }
-            if d < self.eps {
-                return March { t, steps: i + 1, hit: true };
-            }
-            if r < best_r {
-                (best_r, best_t) = (r, t - step);
-            }
-            step = r * if r > self.eps * sdfc_ir::scene::RELAX_MIN_DISTANCE_EPSILONS { omega } else { 1.0 };
-            prev_r = r;
-            t += step;
-            i += 1;
-            if t > t1 {
-                escaped = true;
-                break;
-            }
+        let mut s = MarchState { t: t0, t1, omega: tr.relaxation, prev_r: 0.0, step: 0.0, best_r: f64::INFINITY, best_t: t0, i: 0, phase };
+        if tr.max_steps == 0 && matches!(s.phase, Phase::Marching) {
+            s.end_marching(tr, false);
         }
-        if self.refine && escaped && best_r < self.eps * sdfc_ir::scene::REFINE_DISTANCE_EPSILONS {
-            let mut tr = best_t;
-            for j in 0..sdfc_ir::scene::REFINE_STEPS {
-                let d = self.d(add(ro, mul(rd, tr)));
-                if d < self.eps {
-                    return March { t: tr, steps: i + j + 1, hit: true };
-                }
-                tr += (0.5 * d / self.lipschitz).max(0.5 * self.eps);
-                if tr > t1 || d / self.lipschitz > 4.0 * self.eps * sdfc_ir::scene::REFINE_DISTANCE_EPSILONS {
-                    return March { t: self.max_distance, steps: i + j + 1, hit: false };
-                }
-            }
-            return March { t: self.max_distance, steps: i + sdfc_ir::scene::REFINE_STEPS, hit: false };
-        }
-        March { t: self.max_distance, steps: i, hit: false }
+        s
     }
 
-    fn normal(&self, p: V) -> V {
+    /// Where along the ray the next distance is needed, if anywhere.
+    fn query(&self) -> Option<f64> {
+        match self.phase {
+            Phase::Marching => Some(self.t),
+            Phase::Refining { t, .. } => Some(t),
+            Phase::Done(_) => None,
+        }
+    }
+
+    fn end_marching(&mut self, tr: &Tracer, escaped: bool) {
+        self.phase = if tr.refine && escaped && self.best_r < tr.eps * REFINE_DISTANCE_EPSILONS {
+            Phase::Refining { j: 0, t: self.best_t }
+        } else {
+            Phase::Done(March { t: tr.max_distance, steps: self.i, hit: false })
+        };
+    }
+
+    /// The distance `d` at [`MarchState::query`].
+    fn feed(&mut self, tr: &Tracer, d: f64) {
+        match self.phase {
+            Phase::Marching => {
+                let r = d.abs() / tr.lipschitz;
+                if self.omega > 1.0 && self.step > 0.0 && (d < 0.0 || r + self.prev_r < self.step) {
+                    self.t = self.t - self.step + self.prev_r;
+                    self.omega = 1.0;
+                    self.step = 0.0;
+                    self.i += 1;
+                } else {
+                    if d < tr.eps {
+                        self.phase = Phase::Done(March { t: self.t, steps: self.i + 1, hit: true });
+                        return;
+                    }
+                    if r < self.best_r {
+                        (self.best_r, self.best_t) = (r, self.t - self.step);
+                    }
+                    self.step = r * if r > tr.eps * RELAX_MIN_DISTANCE_EPSILONS { self.omega } else { 1.0 };
+                    self.prev_r = r;
+                    self.t += self.step;
+                    self.i += 1;
+                    if self.t > self.t1 {
+                        return self.end_marching(tr, true);
+                    }
+                }
+                if self.i >= tr.max_steps {
+                    self.end_marching(tr, false);
+                }
+            }
+            Phase::Refining { j, t } => {
+                let steps = self.i + j + 1;
+                if d < tr.eps {
+                    self.phase = Phase::Done(March { t, steps, hit: true });
+                    return;
+                }
+                let next = t + (0.5 * d / tr.lipschitz).max(0.5 * tr.eps);
+                self.phase = if next > self.t1 || d / tr.lipschitz > 4.0 * tr.eps * REFINE_DISTANCE_EPSILONS {
+                    Phase::Done(March { t: tr.max_distance, steps, hit: false })
+                } else if j + 1 >= REFINE_STEPS {
+                    Phase::Done(March { t: tr.max_distance, steps: self.i + REFINE_STEPS, hit: false })
+                } else {
+                    Phase::Refining { j: j + 1, t: next }
+                };
+            }
+            Phase::Done(_) => {}
+        }
+    }
+}
+
+/// One ray of `sdfc_shadow` (shade.wgsl), advanced one distance at a time.
+#[derive(Clone, Copy)]
+struct ShadowState {
+    res: f64,
+    t: f64,
+    ph: f64,
+    i: u32,
+    tmax: f64,
+    k: f64,
+    done: Option<f64>,
+}
+
+impl ShadowState {
+    fn new(tmax: f64, k: f64) -> ShadowState {
+        ShadowState { res: 1.0, t: 0.01, ph: 1e10, i: 0, tmax, k, done: None }
+    }
+
+    fn feed(&mut self, tr: &Tracer, d: f64) {
+        let h = d / tr.lipschitz;
+        if h < tr.eps * 0.5 {
+            self.done = Some(0.0);
+            return;
+        }
+        let y = h * h / (2.0 * self.ph);
+        let dd = (h * h - y * y).max(0.0).sqrt();
+        self.res = self.res.min(self.k * dd / (self.t - y).max(1e-6));
+        self.ph = h;
+        self.t += h.clamp(0.005, 0.5);
+        self.i += 1;
+        if self.res < 0.001 || self.t > self.tmax || self.i >= 128 {
+            let r = self.res.clamp(0.0, 1.0);
+            self.done = Some(r * r * (3.0 - 2.0 * r));
+        }
+    }
+}
+
+impl Tracer<'_> {
+    /// The distance at each point, into `out`.
+    fn distances(&self, s: &mut Scratch, pts: &[V], out: &mut [f64]) {
+        match &self.field {
+            Field::Tapes { distance, .. } => distance.eval(s.distance.as_mut().expect("tape registers"), pts, out),
+            Field::Tree(ev) => {
+                for (o, p) in out.iter_mut().zip(pts) {
+                    *o = ev.distance(*p);
+                }
+            }
+        }
+    }
+
+    /// The material of the nearest surface at each point.
+    fn materials(&self, s: &mut Scratch, pts: &[V]) -> Vec<MaterialId> {
+        match &self.field {
+            Field::Tapes { hit, .. } => {
+                let mut out = vec![(0.0, MaterialId(0)); pts.len()];
+                hit.eval_hit(s.hit.as_mut().expect("tape registers"), pts, &mut out);
+                out.into_iter().map(|(_, m)| m).collect()
+            }
+            Field::Tree(ev) => pts.iter().map(|p| ev.hit(*p).1).collect(),
+        }
+    }
+
+    /// Marches every ray from `ro` along `rds`, all of them a step at a time.
+    fn march(&self, s: &mut Scratch, ro: V, rds: &[V]) -> Vec<March> {
+        let mut states: Vec<MarchState> = rds.iter().map(|&rd| MarchState::new(self, ro, rd)).collect();
+        let mut active: Vec<usize> = (0..rds.len()).collect();
+        let (mut pts, mut ds) = (vec![], vec![]);
+        while !active.is_empty() {
+            active.retain(|&i| states[i].query().is_some());
+            pts.clear();
+            pts.extend(active.iter().map(|&i| add(ro, mul(rds[i], states[i].query().unwrap()))));
+            ds.resize(pts.len(), 0.0);
+            self.distances(s, &pts, &mut ds);
+            for (&i, &d) in active.iter().zip(&ds) {
+                states[i].feed(self, d);
+            }
+        }
+        states
+            .iter()
+            .map(|st| match st.phase {
+                Phase::Done(m) => m,
+                _ => unreachable!("every ray finishes"),
+            })
+            .collect()
+    }
+
+    /// Normals from four evaluations on a tetrahedron around each point.
+    fn normals(&self, s: &mut Scratch, ps: &[V]) -> Vec<V> {
         let h = (self.eps * 0.5).max(1e-5);
         let ks = [[1.0, -1.0, -1.0], [-1.0, -1.0, 1.0], [-1.0, 1.0, -1.0], [1.0, 1.0, 1.0]];
-        let mut n = [0.0; 3];
-        for k in ks {
-            n = add(n, mul(k, self.d(add(p, mul(k, h)))));
-        }
-        norm(n)
+        let pts: Vec<V> = ps.iter().flat_map(|&p| ks.map(|k| add(p, mul(k, h)))).collect();
+        let mut ds = vec![0.0; pts.len()];
+        self.distances(s, &pts, &mut ds);
+        ds.chunks(4)
+            .map(|d| {
+                let mut n = [0.0; 3];
+                for (k, dk) in ks.iter().zip(d) {
+                    n = add(n, mul(*k, *dk));
+                }
+                norm(n)
+            })
+            .collect()
     }
 
-    fn shadow(&self, ro: V, rd: V, tmax: f64, k: f64) -> f64 {
-        let (mut res, mut t, mut ph) = (1.0f64, 0.01f64, 1e10f64);
-        for _ in 0..128 {
-            let h = self.d(add(ro, mul(rd, t))) / self.lipschitz;
-            if h < self.eps * 0.5 {
-                return 0.0;
-            }
-            let y = h * h / (2.0 * ph);
-            let d = (h * h - y * y).max(0.0).sqrt();
-            res = res.min(k * d / (t - y).max(1e-6));
-            ph = h;
-            t += h.clamp(0.005, 0.5);
-            if res < 0.001 || t > tmax {
-                break;
+    /// Soft shadows from each origin towards each light direction, all marched together.
+    fn shadows(&self, s: &mut Scratch, origins: &[V], dirs: &[V], tmax: &[f64], k: f64) -> Vec<f64> {
+        let mut states: Vec<ShadowState> = tmax.iter().map(|&t| ShadowState::new(t, k)).collect();
+        let mut active: Vec<usize> = (0..origins.len()).collect();
+        let (mut pts, mut ds) = (vec![], vec![]);
+        while !active.is_empty() {
+            active.retain(|&i| states[i].done.is_none());
+            pts.clear();
+            pts.extend(active.iter().map(|&i| add(origins[i], mul(dirs[i], states[i].t))));
+            ds.resize(pts.len(), 0.0);
+            self.distances(s, &pts, &mut ds);
+            for (&i, &d) in active.iter().zip(&ds) {
+                states[i].feed(self, d);
             }
         }
-        let r = res.clamp(0.0, 1.0);
-        r * r * (3.0 - 2.0 * r)
+        states.iter().map(|st| st.done.unwrap_or(1.0)).collect()
     }
 
-    fn ao(&self, p: V, n: V) -> f64 {
-        let (mut occ, mut sca) = (0.0, 1.0);
-        for i in 0..5 {
-            let h = 0.01 + 0.12 * i as f64 / 4.0;
-            let d = self.d(add(p, mul(n, h))) / self.lipschitz;
-            occ += (h - d) * sca;
-            sca *= 0.95;
+    fn ambient_occlusion(&self, s: &mut Scratch, ps: &[V], ns: &[V]) -> Vec<f64> {
+        let pts: Vec<V> = ps.iter().zip(ns).flat_map(|(&p, &n)| (0..5).map(move |i| add(p, mul(n, 0.01 + 0.12 * i as f64 / 4.0)))).collect();
+        let mut ds = vec![0.0; pts.len()];
+        self.distances(s, &pts, &mut ds);
+        ds.chunks(5)
+            .map(|d| {
+                let (mut occ, mut sca) = (0.0, 1.0);
+                for (i, di) in d.iter().enumerate() {
+                    let h = 0.01 + 0.12 * i as f64 / 4.0;
+                    occ += (h - di / self.lipschitz) * sca;
+                    sca *= 0.95;
+                }
+                (1.0 - 3.0 * occ).clamp(0.0, 1.0)
+            })
+            .collect()
+    }
+
+    /// The shaded colour of each ray, as `sdfc_shade`.
+    fn shade(&self, s: &mut Scratch, scene: &Scene, ro: V, rds: &[V]) -> Vec<V> {
+        let marches = self.march(s, ro, rds);
+        let mut out = vec![self.background; rds.len()];
+        let hits: Vec<usize> = (0..rds.len()).filter(|&i| marches[i].hit).collect();
+        if hits.is_empty() {
+            return out;
         }
-        (1.0 - 3.0 * occ).clamp(0.0, 1.0)
+        let ps: Vec<V> = hits.iter().map(|&i| add(ro, mul(rds[i], marches[i].t))).collect();
+        let ns = self.normals(s, &ps);
+        let mats = self.materials(s, &ps);
+        let origins: Vec<V> = ps.iter().zip(&ns).map(|(&p, &n)| add(p, mul(n, self.eps * 4.0))).collect();
+        let mut cols: Vec<V> = mats.iter().map(|m| scene.materials[m.0 as usize].emission).collect();
+        for light in &scene.lights {
+            let mut lit = vec![];
+            let (mut ls, mut dists, mut falloffs) = (vec![], vec![], vec![]);
+            for (k, (&o, &n)) in origins.iter().zip(&ns).enumerate() {
+                let (l, dist, falloff) = match light.kind {
+                    LightKind::Directional(d) => (norm(d), self.max_distance, 1.0),
+                    LightKind::Point(pos) => {
+                        let to = sub(pos, o);
+                        let dist = dot(to, to).sqrt();
+                        (mul(to, 1.0 / dist), dist, 1.0 / (dist * dist).max(1e-4))
+                    }
+                };
+                if dot(n, l) > 0.0 {
+                    lit.push(k);
+                    ls.push(l);
+                    dists.push(dist);
+                    falloffs.push(falloff);
+                }
+            }
+            let shadows = if light.shadow > 0.0 {
+                let os: Vec<V> = lit.iter().map(|&k| origins[k]).collect();
+                self.shadows(s, &os, &ls, &dists, light.shadow)
+            } else {
+                vec![1.0; lit.len()]
+            };
+            for (j, &k) in lit.iter().enumerate() {
+                let mat = &scene.materials[mats[k].0 as usize];
+                let v = mul(rds[hits[k]], -1.0);
+                let radiance = mul(light.color, light.intensity * falloffs[j] * shadows[j]);
+                cols[k] = add(cols[k], hadamard(radiance, brdf(ns[k], v, ls[j], mat)));
+            }
+        }
+        let aos = if scene.render.ao { self.ambient_occlusion(s, &ps, &ns) } else { vec![1.0; ps.len()] };
+        for (k, &i) in hits.iter().enumerate() {
+            let (n, mat, ao, rd) = (ns[k], &scene.materials[mats[k].0 as usize], aos[k], rds[i]);
+            let v = mul(rd, -1.0);
+            let mut col = cols[k];
+            let bg = self.background;
+            let sky = add(mul(bg, 0.55 + 0.45 * n[1]), [0.04 * (0.5 - 0.5 * n[1]); 3]);
+            col = add(col, mul(hadamard(mul(mat.color, 1.0 - mat.metallic), sky), 0.35 * ao));
+            let refl = sub(rd, mul(n, 2.0 * dot(n, rd)));
+            let env = mul(add(mul(bg, 0.5), [0.5; 3]), 0.4 + 0.8 * refl[1].clamp(0.0, 1.0));
+            let f0 = mix([0.04; 3], mat.color, mat.metallic);
+            let ndv = dot(n, v).max(0.0);
+            let gloss = 1.0 - mat.roughness.clamp(0.0, 1.0);
+            let fenv: V = std::array::from_fn(|c| f0[c] + (gloss.max(f0[c]) - f0[c]) * (1.0 - ndv).powi(5));
+            col = add(col, mul(hadamard(env, fenv), ao * (0.25 + 0.75 * gloss)));
+            if scene.render.fog > 0.0 {
+                col = mix(bg, col, (-scene.render.fog * marches[i].t).exp());
+            }
+            out[i] = col;
+        }
+        out
     }
 }
 
@@ -195,58 +431,17 @@ fn heat(x: f64) -> V {
     [(1.5 * t).clamp(0.0, 1.0), (2.0 * t - 0.5).clamp(0.0, 1.0), (4.0 * t * (1.0 - t) + (3.0 * t - 2.0).max(0.0)).clamp(0.0, 1.0)]
 }
 
-impl Tracer<'_> {
-    fn shade(&self, scene: &Scene, ro: V, rd: V) -> V {
-        let m = self.march(ro, rd);
-        if !m.hit {
-            return self.background;
-        }
-        let p = add(ro, mul(rd, m.t));
-        let n = self.normal(p);
-        let mat = &scene.materials[self.ev.hit(p).1 .0 as usize];
-        let v = mul(rd, -1.0);
-        let origin = add(p, mul(n, self.eps * 4.0));
-        let mut col = mat.emission;
-        for light in &scene.lights {
-            let (l, dist, falloff) = match light.kind {
-                LightKind::Directional(d) => (norm(d), self.max_distance, 1.0),
-                LightKind::Point(pos) => {
-                    let to = sub(pos, origin);
-                    let dist = dot(to, to).sqrt();
-                    (mul(to, 1.0 / dist), dist, 1.0 / (dist * dist).max(1e-4))
-                }
-            };
-            if dot(n, l) > 0.0 {
-                let sh = if light.shadow > 0.0 { self.shadow(origin, l, dist, light.shadow) } else { 1.0 };
-                let radiance = mul(light.color, light.intensity * falloff * sh);
-                col = add(col, hadamard(radiance, brdf(n, v, l, mat)));
-            }
-        }
-        let ao = if scene.render.ao { self.ao(p, n) } else { 1.0 };
-        let bg = self.background;
-        let sky = add(mul(bg, 0.55 + 0.45 * n[1]), [0.04 * (0.5 - 0.5 * n[1]); 3]);
-        col = add(col, mul(hadamard(mul(mat.color, 1.0 - mat.metallic), sky), 0.35 * ao));
-        let refl = sub(rd, mul(n, 2.0 * dot(n, rd)));
-        let env = mul(add(mul(bg, 0.5), [0.5; 3]), 0.4 + 0.8 * refl[1].clamp(0.0, 1.0));
-        let f0 = mix([0.04; 3], mat.color, mat.metallic);
-        let ndv = dot(n, v).max(0.0);
-        let gloss = 1.0 - mat.roughness.clamp(0.0, 1.0);
-        let fenv: V = std::array::from_fn(|i| f0[i] + (gloss.max(f0[i]) - f0[i]) * (1.0 - ndv).powi(5));
-        col = add(col, mul(hadamard(env, fenv), ao * (0.25 + 0.75 * gloss)));
-        if scene.render.fog > 0.0 {
-            col = mix(bg, col, (-scene.render.fog * m.t).exp());
-        }
-        col
-    }
-}
-
 /// Renders a frame of `scene` on the CPU; same output format as [`crate::Gpu::render`].
 pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
     let r = &scene.render;
+    let (time, params) = (frame.time as f64, frame.params.iter().map(|&p| p as f64).collect::<Vec<_>>());
     // The tracer reads culled unions' grids, as the GPU's does.
-    let ev = Evaluator { grids: true, ..Evaluator::with_inputs(scene, frame.time as f64, frame.params.iter().map(|&p| p as f64).collect()) };
+    let field = match (Tape::new(scene, info, time, &params, true), Tape::new_hit(scene, info, time, &params, true)) {
+        (Ok(distance), Ok(hit)) => Field::Tapes { distance, hit },
+        _ => Field::Tree(Evaluator { grids: true, ..Evaluator::with_inputs(scene, time, params.clone()) }),
+    };
     let tracer = Tracer {
-        ev,
+        field,
         lipschitz: info.step_divisor(scene),
         bounds: info.root_bounds(scene).map(|b| (b.min, b.max)),
         max_steps: r.max_steps,
@@ -261,57 +456,90 @@ pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
     let right = norm(cross(fwd, c.up));
     let up = cross(right, fwd);
     let tan_half = (c.fov.to_radians() / 2.0).tan();
-    let (w, h) = (frame.width as f64, frame.height as f64);
+    let (w, h) = (frame.width as usize, frame.height as usize);
     let ray = |px: f64, py: f64| {
-        let x = (2.0 * px / w - 1.0) * (w / h) * tan_half;
-        let y = (1.0 - 2.0 * py / h) * tan_half;
+        let x = (2.0 * px / w as f64 - 1.0) * (w as f64 / h as f64) * tan_half;
+        let y = (1.0 - 2.0 * py / h as f64) * tan_half;
         let dc = norm([x, y, -1.0]);
         norm(add(add(mul(right, dc[0]), mul(up, dc[1])), mul(fwd, -dc[2])))
     };
     let ro = c.position;
-    (0..frame.width as usize * frame.height as usize)
-        .into_par_iter()
-        .map(|i| {
-            let (x, y) = ((i % frame.width as usize) as f64, (i / frame.width as usize) as f64);
-            if frame.aov != Aov::Color {
-                let rd = ray(x + 0.5, y + 0.5);
-                let m = tracer.march(ro, rd);
-                let p = add(ro, mul(rd, m.t));
-                return match frame.aov {
-                    Aov::Mask => if m.hit { 0xffff_ffff } else { 0 },
-                    Aov::Depth => ((m.t / tracer.max_distance).clamp(0.0, 1.0) * 65535.0 + 0.5) as u32,
-                    Aov::Steps => pack(heat(m.steps as f64 / tracer.max_steps as f64)),
-                    Aov::StepCount => m.steps,
-                    // The CPU has no counting build.
-                    Aov::PrimEvals => 0,
-                    _ if !m.hit => pack([0.0; 3]),
-                    Aov::Normal => pack(add(mul(tracer.normal(p), 0.5), [0.5; 3])),
-                    _ => {
-                        let MaterialId(id) = tracer.ev.hit(p).1;
-                        let f = id as f64;
-                        let hsh = [f * 12.9898 + 1.0, f * 78.233 + 2.0, f * 37.719 + 3.0].map(|a| {
-                            let s = a.sin() * 43758.5453;
-                            s - s.floor()
-                        });
-                        pack(if id == 0 { [0.5; 3] } else { add(mul(hsh, 0.8), [0.2; 3]) })
-                    }
-                };
-            }
-            let n = frame.samples.max(1);
-            let mut acc = [0.0; 3];
-            for s in 0..n {
-                let off = if n > 1 {
-                    let f = |a: f64| {
-                        let v = 0.5 + s as f64 * a;
-                        v - v.floor()
-                    };
-                    (f(0.7548776662), f(0.5698402910))
-                } else {
-                    (0.5, 0.5)
-                };
-                acc = add(acc, tonemap(tracer.shade(scene, ro, ray(x + off.0, y + off.1))));
-            }
-            pack(to_srgb(mul(acc, 1.0 / n as f64)))
+    let tiles: Vec<(usize, usize)> =
+        (0..h.div_ceil(TILE_SIDE)).flat_map(|ty| (0..w.div_ceil(TILE_SIDE)).map(move |tx| (tx * TILE_SIDE, ty * TILE_SIDE))).collect();
+    let scratch = || match &tracer.field {
+        Field::Tapes { distance, hit } => Scratch { distance: Some(distance.scratch()), hit: Some(hit.scratch()) },
+        Field::Tree(_) => Scratch { distance: None, hit: None },
+    };
+    let rendered: Vec<Vec<(usize, u32)>> = tiles
+        .par_iter()
+        .map_init(scratch, |s, &(x0, y0)| {
+            let pixels: Vec<(usize, usize)> =
+                (y0..(y0 + TILE_SIDE).min(h)).flat_map(|y| (x0..(x0 + TILE_SIDE).min(w)).map(move |x| (x, y))).collect();
+            let values = render_tile(&tracer, s, scene, frame, ro, &pixels, &ray);
+            pixels.iter().map(|&(x, y)| y * w + x).zip(values).collect()
         })
-        .collect()
+        .collect();
+    let mut image = vec![0u32; w * h];
+    for (i, v) in rendered.into_iter().flatten() {
+        image[i] = v;
+    }
+    image
+}
+
+/// The pixels of one tile.
+fn render_tile(tracer: &Tracer, s: &mut Scratch, scene: &Scene, frame: &Frame, ro: V, pixels: &[(usize, usize)], ray: &dyn Fn(f64, f64) -> V) -> Vec<u32> {
+    if frame.aov != Aov::Color {
+        let rds: Vec<V> = pixels.iter().map(|&(x, y)| ray(x as f64 + 0.5, y as f64 + 0.5)).collect();
+        let marches = tracer.march(s, ro, &rds);
+        let ps: Vec<V> = rds.iter().zip(&marches).map(|(&rd, m)| add(ro, mul(rd, m.t))).collect();
+        let hit_ps: Vec<V> = ps.iter().zip(&marches).filter(|(_, m)| m.hit).map(|(p, _)| *p).collect();
+        let mut normals = match frame.aov {
+            Aov::Normal => tracer.normals(s, &hit_ps).into_iter(),
+            _ => vec![].into_iter(),
+        };
+        let mut materials = match frame.aov {
+            Aov::Material => tracer.materials(s, &hit_ps).into_iter(),
+            _ => vec![].into_iter(),
+        };
+        return marches
+            .iter()
+            .map(|m| match frame.aov {
+                Aov::Mask => if m.hit { 0xffff_ffff } else { 0 },
+                Aov::Depth => ((m.t / tracer.max_distance).clamp(0.0, 1.0) * 65535.0 + 0.5) as u32,
+                Aov::Steps => pack(heat(m.steps as f64 / tracer.max_steps as f64)),
+                Aov::StepCount => m.steps,
+                // The CPU has no counting build.
+                Aov::PrimEvals => 0,
+                _ if !m.hit => pack([0.0; 3]),
+                Aov::Normal => pack(add(mul(normals.next().expect("a normal per hit"), 0.5), [0.5; 3])),
+                _ => {
+                    let MaterialId(id) = materials.next().expect("a material per hit");
+                    let f = id as f64;
+                    let hsh = [f * 12.9898 + 1.0, f * 78.233 + 2.0, f * 37.719 + 3.0].map(|a| {
+                        let s = a.sin() * 43758.5453;
+                        s - s.floor()
+                    });
+                    pack(if id == 0 { [0.5; 3] } else { add(mul(hsh, 0.8), [0.2; 3]) })
+                }
+            })
+            .collect();
+    }
+    let n = frame.samples.max(1);
+    let mut acc = vec![[0.0; 3]; pixels.len()];
+    for sample in 0..n {
+        let off = if n > 1 {
+            let f = |a: f64| {
+                let v = 0.5 + sample as f64 * a;
+                v - v.floor()
+            };
+            (f(0.7548776662), f(0.5698402910))
+        } else {
+            (0.5, 0.5)
+        };
+        let rds: Vec<V> = pixels.iter().map(|&(x, y)| ray(x as f64 + off.0, y as f64 + off.1)).collect();
+        for (a, c) in acc.iter_mut().zip(tracer.shade(s, scene, ro, &rds)) {
+            *a = add(*a, tonemap(c));
+        }
+    }
+    acc.iter().map(|a| pack(to_srgb(mul(*a, 1.0 / n as f64)))).collect()
 }

@@ -11,10 +11,13 @@ use crate::failure::{Failure, compile_failure, exit, internal_error};
 use crate::session::{Session, run_inputs};
 use rayon::prelude::*;
 use sdfc_ir::{Evaluator, SceneInfo};
+use std::fmt::Write as _;
 use std::io::{BufRead, Write};
 
 /// Points evaluated (and held in memory) at a time.
 const BATCH: usize = 1 << 16;
+/// Points per task of the parallel evaluation.
+const CHUNK: usize = 1024;
 
 /// One point of a points file: three finite numbers, separated by whitespace or commas.
 pub fn parse_point_line(line: &str) -> Option<[f64; 3]> {
@@ -40,6 +43,9 @@ pub fn run(session: &mut Session, args: EvalArgs) -> Result<(), Failure> {
     } else {
         None
     };
+    // The contract's distance: culled unions as the unions they stand for. The tape is the fast
+    // path; the tree evaluator serves a scene too large for one.
+    let tape = sdfc_ir::Tape::new(&scene, &info, time, &params, false).ok();
     let ev = Evaluator::with_inputs(&scene, time, params.clone());
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
@@ -50,13 +56,20 @@ pub fn run(session: &mut Session, args: EvalArgs) -> Result<(), Failure> {
                 let p32: Vec<f32> = params.iter().map(|&x| x as f32).collect();
                 let pts: Vec<[f32; 3]> = batch.iter().map(|p| p.map(|c| c as f32)).collect();
                 for d in device.eval_points(wgsl, &p32, time as f32, &pts).map_err(|e| gpu_failure(e, wgsl))? {
-                    text.push_str(&format!("{d}\n"));
+                    let _ = writeln!(text, "{d}");
                 }
             }
             None => {
-                let ds: Vec<f64> = batch.par_iter().map(|&p| ev.distance(p)).collect();
+                let mut ds = vec![0.0; batch.len()];
+                match &tape {
+                    Some(tape) => ds
+                        .par_chunks_mut(CHUNK)
+                        .zip(batch.par_chunks(CHUNK))
+                        .for_each_init(|| tape.scratch(), |scratch, (out, pts)| tape.eval(scratch, pts, out)),
+                    None => ds.par_iter_mut().zip(batch.par_iter()).for_each(|(d, &p)| *d = ev.distance(p)),
+                }
                 for d in ds {
-                    text.push_str(&format!("{d}\n"));
+                    let _ = writeln!(text, "{d}");
                 }
             }
         }
@@ -71,9 +84,14 @@ pub fn run(session: &mut Session, args: EvalArgs) -> Result<(), Failure> {
             let f = std::fs::File::open(file).map_err(|e| Failure::user(format!("cannot read {}: {e}", file.display())))?;
             Box::new(std::io::BufReader::new(f))
         };
-        for (n, line) in reader.lines().enumerate() {
-            let line = line.map_err(|e| Failure::user(format!("cannot read {}: {e}", file.display())))?;
-            let line = line.trim();
+        let mut reader = reader;
+        let mut buf = String::new();
+        for n in 0.. {
+            buf.clear();
+            if reader.read_line(&mut buf).map_err(|e| Failure::user(format!("cannot read {}: {e}", file.display())))? == 0 {
+                break;
+            }
+            let line = buf.trim();
             if line.is_empty() || line.starts_with('#') {
                 continue;
             }

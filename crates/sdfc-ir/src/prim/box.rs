@@ -3,7 +3,7 @@
 use super::*;
 use crate::builtins::{Domain, ParamSpec};
 
-pub static DEF: PrimDef = PrimDef {
+pub const DEF: PrimDef = PrimDef {
     name: "box",
     summary: "A box of full extents `size` (a vector, or a number for a cube); `radius` rounds the edges and keeps the outer size.",
     params: &[ParamSpec::vec3("size").domain(Domain::NonNegative), ParamSpec::num("radius").default(0.0).domain(Domain::NonNegative)],
@@ -19,4 +19,5 @@ pub static DEF: PrimDef = PrimDef {
 }
 ",
     cullable: true,
+    above_box_distance: false,
 };

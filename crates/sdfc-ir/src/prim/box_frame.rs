@@ -12,7 +12,7 @@ fn eval(a: &[f64], p: P3) -> f64 {
     part(p[0], q[1], q[2]).min(part(q[0], p[1], q[2])).min(part(q[0], q[1], p[2]))
 }
 
-pub static DEF: PrimDef = PrimDef {
+pub const DEF: PrimDef = PrimDef {
     name: "box_frame",
     summary: "The twelve edges of a box: bars of square cross-section `thickness`, flush with the outer `size`.",
     params: &[ParamSpec::vec3("size").domain(Domain::NonNegative), ParamSpec::num("thickness").domain(Domain::NonNegative)],
@@ -33,4 +33,5 @@ pub static DEF: PrimDef = PrimDef {
 }
 ",
     cullable: false,
+    above_box_distance: false,
 };

@@ -3,7 +3,7 @@
 use super::*;
 use crate::builtins::{Domain, ParamSpec};
 
-pub static DEF: PrimDef = PrimDef {
+pub const DEF: PrimDef = PrimDef {
     name: "capsule",
     summary: "The segment from y = −height/2 to y = +height/2, swept by a ball of `radius`.",
     params: &[ParamSpec::num("radius").domain(Domain::NonNegative), ParamSpec::num("height").domain(Domain::NonNegative)],
@@ -22,4 +22,5 @@ pub static DEF: PrimDef = PrimDef {
 }
 ",
     cullable: true,
+    above_box_distance: false,
 };

@@ -16,7 +16,7 @@ fn eval(a: &[f64], p: P3) -> f64 {
     s * dot2(ca).min(dot2(cb)).sqrt()
 }
 
-pub static DEF: PrimDef = PrimDef {
+pub const DEF: PrimDef = PrimDef {
     name: "cone",
     summary: "A capped cone on the Y axis: base radius `radius` at y = −height/2, radius `top` at y = +height/2.",
     params: &[
@@ -46,4 +46,5 @@ pub static DEF: PrimDef = PrimDef {
 }
 ",
     cullable: false,
+    above_box_distance: false,
 };

@@ -3,7 +3,7 @@
 use super::*;
 use crate::builtins::{Domain, ParamSpec};
 
-pub static DEF: PrimDef = PrimDef {
+pub const DEF: PrimDef = PrimDef {
     name: "cylinder",
     summary: "A capped cylinder on the Y axis.",
     params: &[ParamSpec::num("radius").domain(Domain::NonNegative), ParamSpec::num("height").domain(Domain::NonNegative)],
@@ -22,4 +22,5 @@ pub static DEF: PrimDef = PrimDef {
 }
 ",
     cullable: true,
+    above_box_distance: false,
 };

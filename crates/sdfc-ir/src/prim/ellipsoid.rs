@@ -3,7 +3,7 @@
 use super::*;
 use crate::builtins::{Domain, ParamSpec};
 
-pub static DEF: PrimDef = PrimDef {
+pub const DEF: PrimDef = PrimDef {
     name: "ellipsoid",
     summary: "An ellipsoid with semi-axes `radii`.",
     // The formula divides by each radius.
@@ -20,4 +20,5 @@ pub static DEF: PrimDef = PrimDef {
 }
 ",
     cullable: false,
+    above_box_distance: false,
 };

@@ -3,7 +3,7 @@
 use super::*;
 use crate::builtins::{Domain, ParamSpec};
 
-pub static DEF: PrimDef = PrimDef {
+pub const DEF: PrimDef = PrimDef {
     name: "gyroid",
     summary: "The infinite sheet `|g| ≤ thickness`, `g = sin x cos y + sin y cos z + sin z cos x` at `scale · p` (intersect it with a bounded shape).",
     // The distance is divided by the scale.
@@ -27,4 +27,5 @@ pub static DEF: PrimDef = PrimDef {
 }
 ",
     cullable: false,
+    above_box_distance: false,
 };

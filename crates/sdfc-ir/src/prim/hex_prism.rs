@@ -17,7 +17,7 @@ fn eval(a: &[f64], p: P3) -> f64 {
     dx.max(dy).min(0.0) + math::len2(dx.max(0.0), dy.max(0.0))
 }
 
-pub static DEF: PrimDef = PrimDef {
+pub const DEF: PrimDef = PrimDef {
     name: "hex_prism",
     summary: "A hexagonal prism on the Y axis; `radius` is from the centre to a flat side, two flat sides face ±Z.",
     params: &[ParamSpec::num("radius").domain(Domain::NonNegative), ParamSpec::num("height").domain(Domain::NonNegative)],
@@ -40,4 +40,5 @@ pub static DEF: PrimDef = PrimDef {
 }
 ",
     cullable: false,
+    above_box_distance: false,
 };

@@ -3,7 +3,7 @@
 use super::*;
 use crate::builtins::{Domain, ParamSpec};
 
-pub static DEF: PrimDef = PrimDef {
+pub const DEF: PrimDef = PrimDef {
     name: "link",
     summary: "A chain link: a tube of radius `minor` around two half-circles of radius `major` in the XY plane, centred at y = ±length/2 and joined by straight segments.",
     params: &[
@@ -30,4 +30,5 @@ pub static DEF: PrimDef = PrimDef {
 }
 ",
     cullable: false,
+    above_box_distance: false,
 };

@@ -44,7 +44,7 @@ pub fn radius(power: Interval) -> f64 {
     if n > 2.0 && n.is_finite() { (2f64.powf(1.0 / (n - 1.0))).max(1.0).min(2.0) } else { 2.0 }
 }
 
-pub static DEF: PrimDef = PrimDef {
+pub const DEF: PrimDef = PrimDef {
     name: "mandelbulb",
     summary: "The Mandelbulb distance estimate with bailout radius 2 and pole axis Y.",
     params: &[ParamSpec::num("power").default(8.0), ParamSpec::int("iterations").default(8.0)],
@@ -82,6 +82,7 @@ pub static DEF: PrimDef = PrimDef {
 }
 ",
     cullable: false,
+    above_box_distance: false,
 };
 
 #[cfg(test)]

@@ -4,6 +4,7 @@ use super::*;
 use crate::builtins::{Domain, ParamSpec};
 
 /// The sponge of half extent 1.
+#[inline(always)]
 fn unit(p: P3, iterations: u32) -> f64 {
     let mut d = math::sd_box(p, [1.0; 3], 0.0);
     let mut s = 1.0;
@@ -22,7 +23,7 @@ fn unit(p: P3, iterations: u32) -> f64 {
     d
 }
 
-pub static DEF: PrimDef = PrimDef {
+pub const DEF: PrimDef = PrimDef {
     name: "menger",
     summary: "The Menger sponge: the cube of full extent `size` with `iterations` levels of holes.",
     // The formula works on the sponge scaled to a half extent of 1.
@@ -56,4 +57,6 @@ pub static DEF: PrimDef = PrimDef {
 }
 ",
     cullable: false,
+    // The sponge is the box minus holes: `max(box, holes) ≥ box`, an exact box distance.
+    above_box_distance: true,
 };

@@ -67,6 +67,17 @@ pub struct PrimDef {
     /// Whether a culled union may list it in its record table: exact, with at most
     /// [`MAX_RECORD_SCALARS`] constant scalars.
     pub cullable: bool,
+    /// Whether, outside its bounding box, the formula is never less than the distance to the box
+    /// (true of every exact formula; a bound may have it too). Evaluators skip such a child of a
+    /// union where the box is farther than the union's value so far.
+    pub above_box_distance: bool,
+}
+
+impl PrimDef {
+    /// [`PrimDef::above_box_distance`], or exact (outside).
+    pub fn value_above_box(&self) -> bool {
+        self.above_box_distance || self.exactness != Exactness::Bound
+    }
 }
 
 /// Scalars a cull record has room for.
@@ -124,6 +135,25 @@ macro_rules! primitives {
         $(mod $m;)*
         /// Every primitive, in the order of the book's table.
         pub static ALL: &[&PrimDef] = &[$(&$m::DEF),*];
+
+        /// The formula of `kind` at the first `m` of `N` points (structure of arrays), `a` its
+        /// scalars. The dispatch is static, so each primitive's formula is inlined into its loop
+        /// (the batched evaluators spend most of their time here); it is inlined into its callers
+        /// so that it is compiled with their target features (wider vectors).
+        #[inline(always)]
+        pub fn eval_lanes<const N: usize>(kind: PrimKind, a: &[f64], m: usize, x: &[f64; N], y: &[f64; N], z: &[f64; N], out: &mut [f64; N]) {
+            let mut index = 0usize;
+            $(
+                if kind.0 as usize == index {
+                    for k in 0..m.min(N) {
+                        out[k] = ($m::DEF.eval)(a, [x[k], y[k], z[k]]);
+                    }
+                    return;
+                }
+                index += 1;
+            )*
+            unreachable!("primitive kind {index} is not in the registry");
+        }
     };
 }
 

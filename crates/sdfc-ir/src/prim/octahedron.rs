@@ -20,7 +20,7 @@ fn eval(a: &[f64], p: P3) -> f64 {
     math::len([q[0], q[1] - s + k, q[2] - k])
 }
 
-pub static DEF: PrimDef = PrimDef {
+pub const DEF: PrimDef = PrimDef {
     name: "octahedron",
     summary: "The regular octahedron `|x| + |y| + |z| = radius`.",
     params: &[ParamSpec::num("radius").domain(Domain::NonNegative)],
@@ -48,4 +48,5 @@ pub static DEF: PrimDef = PrimDef {
 }
 ",
     cullable: false,
+    above_box_distance: false,
 };

@@ -7,7 +7,7 @@ use crate::builtins::{ArgTy, Default, Domain, ParamSpec};
 /// constant `-offset` instead of NaN.
 const MIN_NORMAL: f64 = 1e-12;
 
-pub static DEF: PrimDef = PrimDef {
+pub const DEF: PrimDef = PrimDef {
     name: "plane",
     summary: "The half-space `dot(p, normalize(normal)) < offset`.",
     params: &[
@@ -30,4 +30,5 @@ pub static DEF: PrimDef = PrimDef {
 }
 ",
     cullable: false,
+    above_box_distance: false,
 };

@@ -5,6 +5,7 @@ use crate::builtins::{Domain, ParamSpec};
 
 /// Pyramid with a unit square base centred in y = 0 and its apex at (0, h, 0): IQ's formula for
 /// the slanted faces, plus the base face that IQ's version ignores.
+#[inline(always)]
 fn unit(p: P3, h: f64) -> f64 {
     if p[1] < 0.0 {
         // Below the base plane the nearest point of the solid is on the base square.
@@ -30,7 +31,7 @@ fn unit(p: P3, h: f64) -> f64 {
     if d < 0.0 { d.max(-py) } else { d }
 }
 
-pub static DEF: PrimDef = PrimDef {
+pub const DEF: PrimDef = PrimDef {
     name: "pyramid",
     summary: "A square base of side `base` centred in the plane y = 0, with its apex at (0, height, 0).",
     // The formula works on the pyramid scaled to a unit base.
@@ -70,4 +71,5 @@ pub static DEF: PrimDef = PrimDef {
 }
 ",
     cullable: false,
+    above_box_distance: false,
 };

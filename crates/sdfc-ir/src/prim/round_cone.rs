@@ -25,7 +25,7 @@ fn eval(a: &[f64], p: P3) -> f64 {
     }
 }
 
-pub static DEF: PrimDef = PrimDef {
+pub const DEF: PrimDef = PrimDef {
     name: "round_cone",
     summary: "The convex hull of a ball of `radius` centred at y = −height/2 and a ball of radius `top` centred at y = +height/2.",
     params: &[
@@ -63,4 +63,5 @@ pub static DEF: PrimDef = PrimDef {
 }
 ",
     cullable: true,
+    above_box_distance: false,
 };

@@ -5,6 +5,7 @@ use super::*;
 use crate::builtins::{Domain, ParamSpec};
 
 /// The tetrahedron of size 1.
+#[inline(always)]
 fn unit(p: P3, iterations: u32) -> f64 {
     let [mut x, mut y, mut z] = p;
     for _ in 0..iterations {
@@ -25,7 +26,7 @@ fn unit(p: P3, iterations: u32) -> f64 {
     (m - 1.0) / 3f64.sqrt() * 2f64.powi(-(iterations as i32))
 }
 
-pub static DEF: PrimDef = PrimDef {
+pub const DEF: PrimDef = PrimDef {
     name: "sierpinski",
     summary: "The folding tetrahedron fractal with vertices (1,1,1), (−1,−1,1), (1,−1,−1), (−1,1,−1) × `size`.",
     // The formula works on the fractal scaled to size 1.
@@ -55,4 +56,5 @@ pub static DEF: PrimDef = PrimDef {
 }
 ",
     cullable: false,
+    above_box_distance: false,
 };

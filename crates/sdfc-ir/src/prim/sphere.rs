@@ -3,7 +3,7 @@
 use super::*;
 use crate::builtins::{Domain, ParamSpec};
 
-pub static DEF: PrimDef = PrimDef {
+pub const DEF: PrimDef = PrimDef {
     name: "sphere",
     summary: "A ball of `radius`.",
     params: &[ParamSpec::num("radius").domain(Domain::NonNegative)],
@@ -18,4 +18,5 @@ pub static DEF: PrimDef = PrimDef {
 }
 ",
     cullable: true,
+    above_box_distance: false,
 };

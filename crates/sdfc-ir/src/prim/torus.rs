@@ -3,7 +3,7 @@
 use super::*;
 use crate::builtins::{Domain, ParamSpec};
 
-pub static DEF: PrimDef = PrimDef {
+pub const DEF: PrimDef = PrimDef {
     name: "torus",
     summary: "A ring in the XZ plane around the Y axis: a tube of radius `minor` around a circle of radius `major`.",
     params: &[ParamSpec::num("major").domain(Domain::NonNegative), ParamSpec::num("minor").domain(Domain::NonNegative)],
@@ -21,4 +21,5 @@ pub static DEF: PrimDef = PrimDef {
 }
 ",
     cullable: true,
+    above_box_distance: false,
 };

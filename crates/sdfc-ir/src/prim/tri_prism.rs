@@ -3,7 +3,7 @@
 use super::*;
 use crate::builtins::{Domain, ParamSpec};
 
-pub static DEF: PrimDef = PrimDef {
+pub const DEF: PrimDef = PrimDef {
     name: "tri_prism",
     summary: "A triangular prism on the Y axis: an equilateral triangle with `radius` from the centre to a side, one corner towards +Z.",
     params: &[ParamSpec::num("radius").domain(Domain::NonNegative), ParamSpec::num("height").domain(Domain::NonNegative)],
@@ -25,4 +25,5 @@ pub static DEF: PrimDef = PrimDef {
 }
 ",
     cullable: false,
+    above_box_distance: false,
 };

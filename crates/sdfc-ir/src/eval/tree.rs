@@ -215,6 +215,7 @@ impl<'s> Evaluator<'s> {
 /// Whether a combination's material comes from child `b` (distance `db`) rather than from what
 /// came before it (`da`): the nearer surface for a union, the farther for an intersection, and
 /// never for the subtracted shapes of a difference.
+#[inline]
 pub fn picks_child(op: CombineOp, da: f64, db: f64) -> bool {
     match op {
         CombineOp::Union => db < da,
@@ -225,6 +226,7 @@ pub fn picks_child(op: CombineOp, da: f64, db: f64) -> bool {
 
 /// One step of a combination's left fold: `a ∘ b`, hard or with a blend and its arguments.
 /// Intersection and difference are unions of negated operands (contract §6).
+#[inline]
 pub fn combine(op: CombineOp, blend: Option<(BlendKind, f64, f64)>, a: f64, b: f64) -> f64 {
     let (sa, sb, flip) = match op {
         CombineOp::Union => (a, b, false),
@@ -239,6 +241,7 @@ pub fn combine(op: CombineOp, blend: Option<(BlendKind, f64, f64)>, a: f64, b: f
 }
 
 /// `transpose(R) · p` for a row-major `R`.
+#[inline]
 pub fn rotate_transposed(m: &[f64; 9], p: P3) -> P3 {
     [
         m[0] * p[0] + m[3] * p[1] + m[6] * p[2],
@@ -248,11 +251,13 @@ pub fn rotate_transposed(m: &[f64; 9], p: P3) -> P3 {
 }
 
 /// Infinite repetition on one axis; a spacing ≤ 0 (possible at run time) does not repeat.
+#[inline]
 pub fn repeat(x: f64, s: f64) -> f64 {
     if s > 0.0 { x - s * (x / s).round_ties_even() } else { x }
 }
 
 /// `n` copies on one axis, centred on the origin; a spacing ≤ 0 does not repeat.
+#[inline]
 pub fn repeat_count(x: f64, s: f64, n: f64) -> f64 {
     if !(s > 0.0) {
         return x;
@@ -263,6 +268,7 @@ pub fn repeat_count(x: f64, s: f64, n: f64) -> f64 {
 }
 
 /// `n` copies around the Y axis.
+#[inline]
 pub fn repeat_polar(p: P3, n: f64) -> P3 {
     let s = std::f64::consts::TAU / n;
     let mut a = p[2].atan2(p[0]);
@@ -272,6 +278,7 @@ pub fn repeat_polar(p: P3, n: f64) -> P3 {
 }
 
 /// Elongation by `v`: the point the child is evaluated at, and the term added after.
+#[inline]
 pub fn elongate(p: P3, v: P3) -> (P3, f64) {
     let w: [f64; 3] = std::array::from_fn(|i| p[i].abs() - v[i] / 2.0);
     let q = std::array::from_fn(|i| math::sign(p[i]) * w[i].max(0.0));

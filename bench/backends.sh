@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# The CPU backend against lavapipe (or whatever GPU adapter wgpu finds), whole `sdfc`
+# processes, median of 3 runs each: the table of the book's Performance chapter, section "The
+# CPU backend". Run from anywhere: bench/backends.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo build --release -q -p sdfc-cli
+sdfc=target/release/sdfc
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+
+# Median wall time of three runs of a command, in seconds.
+median() {
+    local times=()
+    for _ in 1 2 3; do
+        local s e
+        s=$(date +%s.%N)
+        "$@" >/dev/null 2>&1
+        e=$(date +%s.%N)
+        times+=("$(echo "$e - $s" | bc)")
+    done
+    printf '%s\n' "${times[@]}" | sort -n | sed -n 2p
+}
+
+row() { # name, then the render arguments
+    local name=$1
+    shift
+    local c g
+    c=$(median "$sdfc" render "$@" -o "$tmp/c.png" --backend cpu)
+    g=$(median "$sdfc" render "$@" -o "$tmp/g.png" --backend gpu)
+    printf '| %s | %.2f | %.2f | %.2f |\n' "$name" "$c" "$g" "$(echo "$c / $g" | bc -l)"
+}
+
+echo "Machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs); $(date -u +%Y-%m-%d)"
+echo "GPU adapter: $("$sdfc" render examples/snowman.sdf -o "$tmp/a.png" --width 8 --height 8 --backend gpu --stats 2>&1 | sed -n 's/^adapter: *//p')"
+echo
+echo "| scene | CPU s | GPU s | CPU / GPU |"
+echo "|---|---:|---:|---:|"
+row "showcase 960×540, 4 samples" examples/showcase.sdf
+for ex in examples/*.sdf; do
+    row "$(basename "$ex" .sdf) 320×180, 1 sample" "$ex" --width 320 --height 180 --samples 1
+done
+for n in 100 1000 10000; do
+    cat > "$tmp/scattered$n.sdf" <<SDF
+camera { position: [14, 11, 16], target: [0, 0, 0], fov: 45 }
+scene { for i in 0..$n { sphere(0.15 + 0.1 * fract(i * 0.618)).translate([fract(i * 0.1234) * 10 - 5, fract(i * 0.3571) * 10 - 5, fract(i * 0.7719) * 10 - 5]) } }
+SDF
+    row "scattered $n spheres 512², mask" "$tmp/scattered$n.sdf" --aov mask --width 512 --height 512
+done
+
+python3 - "$tmp/points.txt" <<'PY'
+import random, sys
+random.seed(1)
+with open(sys.argv[1], "w") as f:
+    for _ in range(1_000_000):
+        f.write("%.6f %.6f %.6f\n" % (random.uniform(-4, 4), random.uniform(-0.5, 3), random.uniform(-3, 3)))
+PY
+echo
+printf '`sdfc eval` of 1 000 000 points of the showcase (CPU, f64): %.2f s\n' "$(median "$sdfc" eval examples/showcase.sdf --points "$tmp/points.txt")"

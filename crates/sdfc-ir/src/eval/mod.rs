@@ -1,0 +1,13 @@
+//! Evaluating a scene's distance on the CPU.
+//!
+//! - [`tree`]: the tree evaluator, the contract's formulas applied node by node in f64: the slow,
+//!   obvious reference (`sdfc eval` falls back to it, hits and materials use it).
+//! - [`tape`]: the scene specialised per frame into a flat program over registers, evaluated over
+//!   batches of points in structure-of-arrays form: what the CPU renderer, `sdfc eval` and the
+//!   mesher run. It is held to the tree evaluator (within 1e-12) by its tests.
+
+pub mod tape;
+pub mod tree;
+
+pub use tape::{Tape, TapeError};
+pub use tree::*;

@@ -1,0 +1,110 @@
+//! The tape against the tree evaluator on generated programs (the robustness test's generator:
+//! every kind of shape, transforms, blends, loops, `time` and a param), at every `-O`, with and
+//! without grids, at run-time inputs other than the defaults: within 1e-12.
+
+#[path = "../../../tests/support/programs.rs"]
+mod programs;
+
+use proptest::strategy::{Strategy, ValueTree};
+use sdfc_ir::opt::{OptLevel, optimize};
+use sdfc_ir::{Evaluator, NoImports, Tape, elaborate};
+use sdfc_syntax::FileId;
+
+#[test]
+fn tape_matches_the_tree_evaluator_on_generated_programs() {
+    let mut runner = proptest::test_runner::TestRunner::deterministic();
+    let mut compiled = 0;
+    let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+    let mut rand = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 8.0 - 4.0
+    };
+    for _ in 0..600 {
+        let body = programs::shape().new_tree(&mut runner).unwrap().current();
+        let src = format!("param w = 0.5 in 0..1\nscene {{ {body} }}");
+        let Some(scene) = elaborate(FileId(0), &src, &mut NoImports).scene else { continue };
+        compiled += 1;
+        let pts: Vec<[f64; 3]> = (0..96).map(|_| [rand(), rand(), rand()]).collect();
+        for level in [OptLevel::O0, OptLevel::O1, OptLevel::O2] {
+            let s = optimize(&scene, level);
+            for grids in [false, true] {
+                let (time, params) = (1.3, vec![0.8]);
+                let tape = Tape::new(&s, &sdfc_ir::SceneInfo::of(&s), time, &params, grids).unwrap();
+                let mut scratch = tape.scratch();
+                let mut got = vec![0.0; pts.len()];
+                tape.eval(&mut scratch, &pts, &mut got);
+                let ev = Evaluator { grids, ..Evaluator::with_inputs(&s, time, params.clone()) };
+                let hit_tape = Tape::new_hit(&s, &sdfc_ir::SceneInfo::of(&s), time, &params, grids).unwrap();
+                let mut hits = vec![(0.0, sdfc_ir::MaterialId(0)); pts.len()];
+                hit_tape.eval_hit(&mut hit_tape.scratch(), &pts, &mut hits);
+                let same = |g: f64, want: f64| (g - want).abs() <= 1e-12 * want.abs().max(1.0) || (g.is_infinite() && want.is_infinite()) || (g.is_nan() && want.is_nan());
+                for ((p, g), (hd, hm)) in pts.iter().zip(&got).zip(&hits) {
+                    let want = ev.distance(*p);
+                    assert!(same(*g, want), "{level:?} grids {grids} at {p:?}: tape {g}, tree {want}\n{src}");
+                    let (wd, wm) = ev.hit(*p);
+                    assert!(same(*hd, wd) && *hm == wm, "{level:?} grids {grids} at {p:?}: hit tape ({hd}, {hm:?}), tree ({wd}, {wm:?})\n{src}");
+                }
+            }
+        }
+    }
+    assert!(compiled >= 200, "only {compiled} programs compiled");
+}
+
+/// A big culled union: the tape reads the grid from records, and agrees with the tree's grid walk.
+#[test]
+fn tape_reads_culled_unions_like_the_tree() {
+    let src = "material a { color: #f00 }\nscene { plane() for i in 0..2000 { sphere(0.05 + 0.1 * fract(i * 0.618)).rotate([i, 2 * i, 0]).translate([fract(i * 0.1234) * 8 - 4, fract(i * 0.3571) * 8 - 4, fract(i * 0.7719) * 8 - 4]) box(0.1).translate([fract(i * 0.5)* 8 - 4, 1, fract(i * 0.25) * 8 - 4]).material(a) } }";
+    let scene = optimize(&elaborate(FileId(0), src, &mut NoImports).scene.unwrap(), OptLevel::O2);
+    assert!(scene.nodes.iter().any(|n| matches!(n.kind, sdfc_ir::NodeKind::Culled { .. })));
+    let pts: Vec<[f64; 3]> = (0..5000).map(|k| [(k as f64 * 0.37) % 9.0 - 4.5, (k as f64 * 0.73) % 9.0 - 4.5, (k as f64 * 0.11) % 9.0 - 4.5]).collect();
+    for grids in [false, true] {
+        let tape = Tape::new(&scene, &sdfc_ir::SceneInfo::of(&scene), 0.0, &[], grids).unwrap();
+        let mut got = vec![0.0; pts.len()];
+        tape.eval(&mut tape.scratch(), &pts, &mut got);
+        let ev = Evaluator { grids, ..Evaluator::new(&scene) };
+        let hit_tape = Tape::new_hit(&scene, &sdfc_ir::SceneInfo::of(&scene), 0.0, &[], grids).unwrap();
+        let mut hits = vec![(0.0, sdfc_ir::MaterialId(0)); pts.len()];
+        hit_tape.eval_hit(&mut hit_tape.scratch(), &pts, &mut hits);
+        for ((p, g), h) in pts.iter().zip(&got).zip(&hits) {
+            let want = ev.distance(*p);
+            assert!((g - want).abs() <= 1e-12 * want.abs().max(1.0), "grids {grids} at {p:?}: tape {g}, tree {want}");
+            let (wd, wm) = ev.hit(*p);
+            assert!((h.0 - wd).abs() <= 1e-12 * wd.abs().max(1.0) && h.1 == wm, "grids {grids} at {p:?}: hit tape {h:?}, tree ({wd}, {wm:?})");
+        }
+    }
+}
+
+/// The value boxes the tapes skip union children by hold: at points outside a node's box, its
+/// distance is at least the distance to the box (generated programs, every node, every level).
+#[test]
+fn value_boxes_bound_the_distance_from_below() {
+    let mut runner = proptest::test_runner::TestRunner::deterministic();
+    let mut checked = 0;
+    for _ in 0..300 {
+        let body = programs::shape().new_tree(&mut runner).unwrap().current();
+        let src = format!("param w = 0.5 in 0..1\nscene {{ {body} }}");
+        let Some(scene) = elaborate(FileId(0), &src, &mut NoImports).scene else { continue };
+        for level in [OptLevel::O0, OptLevel::O2] {
+            let s = optimize(&scene, level);
+            let info = sdfc_ir::SceneInfo::of(&s);
+            let ev = Evaluator::with_inputs(&s, 1.3, vec![0.8]);
+            for (i, vb) in info.value_boxes.iter().enumerate() {
+                let Some(b) = vb else { continue };
+                for k in 0..24 {
+                    let f = |j: usize| ((k * 7 + j * 13) as f64 * 0.618_033_988_7).fract();
+                    let p: [f64; 3] = std::array::from_fn(|j| b.min[j] - 1.0 + (b.max[j] - b.min[j] + 2.0) * f(j));
+                    let d2: f64 = (0..3).map(|j| (b.min[j] - p[j]).max(p[j] - b.max[j]).max(0.0).powi(2)).sum();
+                    if d2 == 0.0 {
+                        continue;
+                    }
+                    let d = ev.node(sdfc_ir::NodeId(i as u32), p);
+                    assert!(d >= d2.sqrt() - 1e-9, "node {i} at {p:?}: distance {d} below its box's {} ({b:?})\n{src}", d2.sqrt());
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert!(checked > 10_000, "only {checked} points");
+}
