@@ -3,6 +3,7 @@
 use super::*;
 use crate::builtins::{Domain, ParamSpec};
 
+#[inline]
 fn eval(a: &[f64], p: P3) -> f64 {
     let b = [a[0] / 2.0, a[1] / 2.0, a[2] / 2.0];
     let e = a[3] / 2.0;

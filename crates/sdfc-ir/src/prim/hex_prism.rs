@@ -3,6 +3,7 @@
 use super::*;
 use crate::builtins::{Domain, ParamSpec};
 
+#[inline]
 fn eval(a: &[f64], p: P3) -> f64 {
     let (r, h) = (a[0], a[1] / 2.0);
     // The hexagon in IQ's xy plane is our xz plane; IQ's z axis is our y.

@@ -4,6 +4,7 @@
 use super::*;
 use crate::builtins::ParamSpec;
 
+#[inline]
 fn eval(a: &[f64], p: P3) -> f64 {
     let (power, iterations) = (a[0], a[1] as u32);
     let mut z = p;

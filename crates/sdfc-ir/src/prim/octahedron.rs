@@ -3,6 +3,7 @@
 use super::*;
 use crate::builtins::{Domain, ParamSpec};
 
+#[inline]
 fn eval(a: &[f64], p: P3) -> f64 {
     let s = a[0];
     let p = p.map(f64::abs);

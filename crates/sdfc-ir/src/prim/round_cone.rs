@@ -4,6 +4,7 @@
 use super::*;
 use crate::builtins::{Domain, ParamSpec};
 
+#[inline]
 fn eval(a: &[f64], p: P3) -> f64 {
     let (r1, h, r2) = (a[0], a[1], a[2]);
     let q = [math::len2(p[0], p[2]), p[1] + h / 2.0];
