@@ -44,6 +44,9 @@ pub enum Command {
     Watch(RenderArgs),
     /// Evaluate the scene's distance at points on the CPU; one distance per line.
     Eval(EvalArgs),
+    /// Export the scene's surface as a closed, manifold triangle mesh (STL, OBJ, PLY or GLB by
+    /// the output's extension).
+    Mesh(MeshArgs),
 }
 
 #[derive(Clone, Copy, ValueEnum, PartialEq)]
@@ -234,4 +237,53 @@ pub struct EvalArgs {
     pub adapter: Option<String>,
     #[command(flatten)]
     pub inputs: InputArgs,
+}
+
+#[derive(Args, Clone)]
+pub struct MeshArgs {
+    pub input: PathBuf,
+    /// The mesh to write: `.stl` (binary), `.obj` (with a `.mtl` beside it), `.ply` (binary, with
+    /// normals and colours) or `.glb` (glTF 2.0 binary).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Cells along the longest side of the bounds.
+    #[arg(long, allow_hyphen_values = true, conflicts_with = "cell")]
+    pub resolution: Option<i64>,
+    /// The size of a cell instead (scene units).
+    #[arg(long, allow_hyphen_values = true)]
+    pub cell: Option<f64>,
+    /// The region to mesh, `xmin,ymin,zmin,xmax,ymax,zmax` (needed for unbounded scenes; the
+    /// surface is closed where the shape reaches it).
+    #[arg(long, value_parser = parse_bounds, allow_hyphen_values = true)]
+    pub bounds: Option<[f64; 6]>,
+    /// Keep edges and corners sharp (the default).
+    #[arg(long, conflicts_with = "smooth")]
+    pub sharp: bool,
+    /// Place vertices for smooth, organic surfaces instead.
+    #[arg(long)]
+    pub smooth: bool,
+    /// Keep every triangle of flat regions.
+    #[arg(long)]
+    pub no_simplify: bool,
+    /// Print cells visited and pruned, vertices, triangles and time per stage (`--stats json`
+    /// for one JSON object).
+    #[arg(long, num_args = 0..=1, default_missing_value = "text", value_enum)]
+    pub stats: Option<StatsFormat>,
+    #[command(flatten)]
+    pub inputs: InputArgs,
+}
+
+pub fn parse_bounds(s: &str) -> Result<[f64; 6], String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 6 {
+        return Err(format!("expected `xmin,ymin,zmin,xmax,ymax,zmax`, found `{s}`"));
+    }
+    let mut b = [0.0; 6];
+    for (i, part) in parts.iter().enumerate() {
+        b[i] = part.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| format!("`{part}` is not a finite number"))?;
+    }
+    if (0..3).any(|i| b[i] >= b[i + 3]) {
+        return Err(format!("each minimum must be below its maximum, found `{s}`"));
+    }
+    Ok(b)
 }

@@ -40,6 +40,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Eval(args) => cmd::eval::run(&mut session, args),
         Command::Render(args) => cmd::render::run(&mut session, args),
         Command::Watch(args) => cmd::watch::run(session, args),
+        Command::Mesh(args) => cmd::mesh::run(&mut session, args),
     }
 }
 

@@ -4,5 +4,6 @@
 pub mod check;
 pub mod compile;
 pub mod eval;
+pub mod mesh;
 pub mod render;
 pub mod watch;

@@ -1,0 +1,156 @@
+//! `sdfc mesh`: the scene's surface as a closed, manifold triangle mesh in the format the output's
+//! extension names, written atomically (an OBJ with its `.mtl`).
+
+use crate::args::{MeshArgs, StatsFormat};
+use crate::failure::Failure;
+use crate::output;
+use crate::session::{Session, run_inputs};
+use sdfc_ir::bounds::Aabb;
+use sdfc_ir::{NodeKind, SceneInfo};
+use sdfc_mesh::write::Format;
+use sdfc_mesh::{DEFAULT_RESOLUTION, MAX_RESOLUTION, Options, Placement};
+use sdfc_syntax::Diagnostic;
+use std::io::IsTerminal;
+use std::time::Instant;
+
+/// Cells of margin around the compiler's bounds, so that the surface never touches the grid's
+/// faces.
+const MARGIN_CELLS: f64 = 2.0;
+
+pub fn run(session: &mut Session, args: MeshArgs) -> Result<(), Failure> {
+    let t0 = Instant::now();
+    let ext = args.output.extension().and_then(|e| e.to_str()).unwrap_or("");
+    let Some(format) = Format::from_extension(ext) else {
+        return Err(Failure::user(format!(
+            "cannot tell the mesh format of {}: use an output ending in .stl, .obj, .ply or .glb",
+            args.output.display()
+        )));
+    };
+    let mtl = args.output.with_extension("mtl");
+    output::check_writable(&args.output, &[]).map_err(Failure::user)?;
+    let resolution = match (args.resolution, args.cell) {
+        (Some(r), _) if r < 1 => return Err(Failure::user(format!("--resolution must be at least 1, found {r}"))),
+        (Some(r), _) if r > MAX_RESOLUTION as i64 => {
+            return Err(Failure::user(format!("--resolution {r} is over the limit of {MAX_RESOLUTION} cells along a side")));
+        }
+        (_, Some(c)) if !(c.is_finite() && c > 0.0) => return Err(Failure::user(format!("--cell must be a positive size, found {c}"))),
+        (r, _) => r.unwrap_or(DEFAULT_RESOLUTION as i64) as f64,
+    };
+    let scene = session.scene(&args.input)?;
+    for p in session.input_paths().iter() {
+        if format == Format::Obj {
+            output::check_writable(&mtl, std::slice::from_ref(p)).map_err(Failure::user)?;
+        }
+    }
+    output::check_writable(&args.output, &session.input_paths()).map_err(Failure::user)?;
+    let (time, params) = run_inputs(&scene, &args.inputs)?;
+    let info = SceneInfo::of(&scene);
+    let bounds = match args.bounds {
+        Some(b) => Aabb { min: [b[0], b[1], b[2]], max: [b[3], b[4], b[5]] },
+        None => match info.root_bounds(&scene) {
+            Some(b) => b,
+            None => {
+                session.report(&[unbounded_diagnostic(&scene, &info)]);
+                return Err(Failure::errors());
+            }
+        },
+    };
+    let longest = (0..3).map(|i| bounds.max[i] - bounds.min[i]).fold(0.0, f64::max);
+    let cell = args.cell.unwrap_or(longest / resolution);
+    // The compiler's bounds get a margin; bounds the user gave are meshed as given.
+    let bounds = if args.bounds.is_some() { bounds } else { bounds.grow(MARGIN_CELLS * cell) };
+    let cells_per_side = sdfc_mesh::grid_dims(&bounds, cell).into_iter().max().unwrap_or(1);
+    if cells_per_side > MAX_RESOLUTION as u64 {
+        return Err(Failure::user(format!("--cell {cell} gives {cells_per_side} cells along a side, over the limit of {MAX_RESOLUTION}")));
+    }
+    let placement = if args.smooth { Placement::Smooth } else { Placement::Sharp };
+    let opts = Options { bounds, cell, placement, simplify: !args.no_simplify, time, params };
+    let progress = if std::io::stderr().is_terminal() && args.stats.is_none() {
+        let bar = indicatif::ProgressBar::new_spinner();
+        bar.enable_steady_tick(std::time::Duration::from_millis(120));
+        Some(bar)
+    } else {
+        None
+    };
+    let mut stage = |name: &str| match &progress {
+        Some(bar) => bar.set_message(format!("meshing: {name}")),
+        None if args.stats.is_none() => eprintln!("mesh: {name}"),
+        None => {}
+    };
+    let (mesh, stats) = sdfc_mesh::mesh(&scene, &info, &opts, &mut stage).map_err(|e| Failure::user(e.to_string()))?;
+    if let Some(bar) = &progress {
+        bar.finish_and_clear();
+    }
+    let t = Instant::now();
+    let materials = &scene.materials;
+    match format {
+        Format::Stl => output::write_atomic(&args.output, &sdfc_mesh::write::stl(&mesh)).map_err(Failure::user)?,
+        Format::Ply => output::write_atomic(&args.output, &sdfc_mesh::write::ply(&mesh, materials)).map_err(Failure::user)?,
+        Format::Glb => output::write_atomic(&args.output, &sdfc_mesh::write::glb(&mesh, materials)).map_err(Failure::user)?,
+        Format::Obj => {
+            let mtl_name = mtl.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+            let (obj, mtl_text) = sdfc_mesh::write::obj(&mesh, materials, &mtl_name);
+            output::write_atomic(&mtl, mtl_text.as_bytes()).map_err(Failure::user)?;
+            output::write_atomic(&args.output, obj.as_bytes()).map_err(Failure::user)?;
+        }
+    }
+    let t_write = t.elapsed();
+    if let Some(fmt) = args.stats {
+        let report = sdfc_mesh::check::check(&mesh, 0.0);
+        let ms = |d: std::time::Duration| d.as_secs_f64() * 1000.0;
+        let fields: Vec<(&str, String)> = vec![
+            ("grid", format!("{}x{}x{}", stats.grid[0], stats.grid[1], stats.grid[2])),
+            ("cell", format!("{cell}")),
+            ("cells_visited", stats.cells_visited.to_string()),
+            ("cells_pruned", stats.cells_pruned.to_string()),
+            ("cells_active", stats.cells_active.to_string()),
+            ("vertices", mesh.positions.len().to_string()),
+            ("triangles", mesh.triangles.len().to_string()),
+            ("triangles_before_simplify", stats.triangles_before_simplify.to_string()),
+            ("watertight_manifold", report.is_watertight_manifold().to_string()),
+            ("euler", report.euler.to_string()),
+            ("octree_ms", format!("{:.2}", ms(stats.octree))),
+            ("extract_ms", format!("{:.2}", ms(stats.extract))),
+            ("simplify_ms", format!("{:.2}", ms(stats.simplify))),
+            ("attributes_ms", format!("{:.2}", ms(stats.attributes))),
+            ("write_ms", format!("{:.2}", ms(t_write))),
+            ("total_ms", format!("{:.2}", ms(t0.elapsed()))),
+        ];
+        match fmt {
+            StatsFormat::Text => {
+                for (k, v) in &fields {
+                    eprintln!("{:<26} {v}", format!("{k}:"));
+                }
+            }
+            StatsFormat::Json => {
+                let body: Vec<String> = fields
+                    .iter()
+                    .map(|(k, v)| if v.parse::<f64>().is_ok() || v == "true" || v == "false" { format!("\"{k}\":{v}") } else { format!("\"{k}\":\"{v}\"") })
+                    .collect();
+                eprintln!("{{{}}}", body.join(","));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Which shape makes the scene unbounded: the first reachable node with infinite bounds whose
+/// children are all bounded (the shape itself, not the union around it).
+fn unbounded_diagnostic(scene: &sdfc_ir::Scene, info: &SceneInfo) -> Diagnostic {
+    let infinite = |i: usize| !info.bounds[i].is_finite();
+    let culprit = (0..scene.nodes.len()).find(|&i| {
+        info.reachable[i] && infinite(i) && scene.nodes[i].kind.children().iter().all(|c| !infinite(c.0 as usize))
+    });
+    let what = |k: &NodeKind| match k {
+        NodeKind::Prim(p) => format!("`{}` is infinite", p.name()),
+        NodeKind::Field { .. } => "a `field` has no bounds".to_string(),
+        NodeKind::Displace { .. } => "a displacement whose size is not known has no bounds".to_string(),
+        NodeKind::Transform { .. } => "an infinite repetition (or a transform with run-time values) has no bounds".to_string(),
+        _ => "this shape has no bounds".to_string(),
+    };
+    let mut d = Diagnostic::error("unbounded", "the scene is unbounded, so sdfc cannot choose the region to mesh");
+    if let Some(i) = culprit {
+        d = d.at(scene.nodes[i].span, what(&scene.nodes[i].kind));
+    }
+    d.note("help: give the region with `--bounds xmin,ymin,zmin,xmax,ymax,zmax` (the surface is closed at its faces)")
+}

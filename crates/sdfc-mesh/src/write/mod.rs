@@ -1,0 +1,57 @@
+//! Mesh file formats, chosen by the output's extension: binary STL, OBJ (with its `.mtl`, one
+//! group per material), binary PLY (per-vertex normals and colours) and GLB (glTF 2.0 binary, one
+//! primitive per material with PBR materials, normals included). Each returns bytes; the
+//! command line writes them atomically.
+//!
+//! Crates do the containers where one is well kept: `stl_io` (STL), `ply-rs-bw` (PLY, the
+//! maintained fork of `ply-rs`), `gltf-json` and `gltf` (glTF's JSON and the GLB container). OBJ
+//! and MTL are a few lines of text each, written here.
+
+mod glb;
+mod obj;
+mod ply;
+mod stl;
+
+pub use glb::glb;
+pub use obj::obj;
+pub use ply::ply;
+pub use stl::stl;
+
+use sdfc_ir::Material;
+
+/// The formats, by extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    Stl,
+    Obj,
+    Ply,
+    Glb,
+}
+
+impl Format {
+    pub fn from_extension(ext: &str) -> Option<Format> {
+        match ext.to_ascii_lowercase().as_str() {
+            "stl" => Some(Format::Stl),
+            "obj" => Some(Format::Obj),
+            "ply" => Some(Format::Ply),
+            "glb" => Some(Format::Glb),
+            _ => None,
+        }
+    }
+}
+
+/// A material's name in files: its own, or `color_<id>` for anonymous ones.
+pub(crate) fn material_name(materials: &[Material], id: u32) -> String {
+    match materials.get(id as usize).and_then(|m| m.name.clone()) {
+        Some(n) => n,
+        None if id == 0 => "default".into(),
+        None => format!("color_{id}"),
+    }
+}
+
+/// Linear to sRGB, 8 bits.
+pub(crate) fn srgb8(c: f64) -> u8 {
+    let c = c.clamp(0.0, 1.0);
+    let s = if c <= 0.0031308 { c * 12.92 } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
+    (s * 255.0).round() as u8
+}

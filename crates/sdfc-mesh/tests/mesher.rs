@@ -1,0 +1,94 @@
+//! The mesher's guarantees, through one `check` helper: closed and manifold (the checker),
+//! the expected topology (Euler characteristic), accuracy (vertices near the surface, enclosed
+//! volumes near the exact ones, sharp corners where the shape has them).
+
+use sdfc_ir::bounds::Aabb;
+use sdfc_ir::{Evaluator, NoImports, SceneInfo, elaborate};
+use sdfc_mesh::{Mesh, Options, Placement, check::check as check_mesh};
+use sdfc_syntax::FileId;
+
+/// Meshes `src` at `resolution` cells along the longest side of its bounds (grown by two cells),
+/// checks that the mesh is closed and manifold with Euler characteristic `euler` and every
+/// vertex within half a cell of the surface; returns the mesh and the cell size.
+fn check(src: &str, resolution: u32, placement: Placement, euler: i64) -> (Mesh, f64) {
+    let scene = elaborate(FileId(0), src, &mut NoImports).scene.unwrap_or_else(|| panic!("{src} does not compile"));
+    let scene = sdfc_ir::opt::optimize(&scene, sdfc_ir::opt::OptLevel::O2);
+    let info = SceneInfo::of(&scene);
+    let b = info.root_bounds(&scene).expect("a bounded scene");
+    let longest = (0..3).map(|i| b.max[i] - b.min[i]).fold(0.0, f64::max);
+    let cell = longest / resolution as f64;
+    let bounds = Aabb { min: b.min.map(|c| c - 2.0 * cell), max: b.max.map(|c| c + 2.0 * cell) };
+    let opts = Options { bounds, cell, placement, simplify: true, time: 0.0, params: scene.default_params() };
+    let (mesh, _) = sdfc_mesh::mesh(&scene, &info, &opts, &mut |_| {}).unwrap();
+    let report = check_mesh(&mesh, 1e-14 * cell * cell);
+    assert!(report.is_watertight_manifold(), "{src}: {report:?}");
+    assert_eq!(report.unused_vertices, 0, "{src}: {report:?}");
+    assert_eq!(report.euler, euler, "{src}: {report:?}");
+    let ev = Evaluator::new(&scene);
+    for p in &mesh.positions {
+        let d = ev.distance(*p);
+        assert!(d.abs() <= cell / 2.0, "{src}: vertex {p:?} is {d} from the surface (cell {cell})");
+    }
+    (mesh, cell)
+}
+
+fn volume(mesh: &Mesh) -> f64 {
+    check_mesh(mesh, 0.0).volume
+}
+
+#[test]
+fn a_sphere_is_a_closed_sphere_of_the_right_volume() {
+    for placement in [Placement::Sharp, Placement::Smooth] {
+        let (mesh, _) = check("scene { sphere(1) }", 256, placement, 2);
+        let exact = 4.0 / 3.0 * std::f64::consts::PI;
+        let v = volume(&mesh);
+        assert!((v - exact).abs() < 0.01 * exact, "{placement:?}: volume {v}, exact {exact}");
+    }
+}
+
+#[test]
+fn a_torus_and_a_box_with_a_hole_have_genus_one() {
+    check("scene { torus(0.8, 0.3) }", 96, Placement::Sharp, 0);
+    check("scene { box([2, 1, 2]) - cylinder(0.4, 2) }", 96, Placement::Sharp, 0);
+}
+
+#[test]
+fn boxes_keep_their_corners_and_volume() {
+    // Corners off the grid: the sharp vertex lands on the true corner.
+    let (mesh, cell) = check("scene { box([1.3, 0.9, 1.1]).translate([0.013, -0.021, 0.007]) }", 256, Placement::Sharp, 2);
+    let v = volume(&mesh);
+    let exact = 1.3 * 0.9 * 1.1;
+    assert!((v - exact).abs() < 0.01 * exact, "volume {v}, exact {exact}");
+    for sx in [-1.0, 1.0] {
+        for sy in [-1.0, 1.0] {
+            for sz in [-1.0, 1.0] {
+                let corner = [0.013 + sx * 0.65, -0.021 + sy * 0.45, 0.007 + sz * 0.55];
+                let nearest = mesh.positions.iter().map(|p| (0..3).map(|i| (p[i] - corner[i]).powi(2)).sum::<f64>().sqrt()).fold(f64::INFINITY, f64::min);
+                assert!(nearest <= 1e-3 * cell, "corner {corner:?}: nearest vertex {nearest} away (cell {cell})");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_box_minus_a_sphere_has_the_right_volume() {
+    // The ball pokes out of all six faces: a shell with six holes, genus 5.
+    let (mesh, _) = check("scene { box(1.6) - sphere(1) }", 256, Placement::Sharp, -8);
+    // The cube of side 1.6 minus the ball of radius 1 clipped to it: six caps stick out.
+    let cap = |h: f64| std::f64::consts::PI * h * h * (3.0 - h) / 3.0;
+    let ball_in_cube = 4.0 / 3.0 * std::f64::consts::PI - 6.0 * cap(1.0 - 0.8);
+    let exact = 1.6f64.powi(3) - ball_in_cube;
+    let v = volume(&mesh);
+    assert!((v - exact).abs() < 0.01 * exact, "volume {v}, exact {exact}");
+}
+
+
+/// Flat faces are not over-tessellated: a box at 128 cells a side meshes to a few thousand
+/// triangles (the flat faces' interiors simplified), still closed, manifold and sharp.
+#[test]
+fn flat_faces_are_simplified() {
+    let (mesh, _) = check("scene { box([1.3, 0.9, 1.1]).translate([0.013, -0.021, 0.007]) }", 128, Placement::Sharp, 2);
+    assert!(mesh.triangles.len() < 20_000, "{} triangles for a box", mesh.triangles.len());
+    let v = volume(&mesh);
+    assert!((v - 1.3 * 0.9 * 1.1).abs() < 0.005, "{v}");
+}
