@@ -47,6 +47,9 @@ pub enum Command {
     /// Export the scene's surface as a closed, manifold triangle mesh (STL, OBJ, PLY or GLB by
     /// the output's extension).
     Mesh(MeshArgs),
+    /// Preview the scene live in the browser (WebGPU): orbit, slide its params, scrub its time;
+    /// it reloads on every save. Runs until Ctrl-C.
+    Preview(PreviewArgs),
 }
 
 #[derive(Clone, Copy, ValueEnum, PartialEq)]
@@ -133,6 +136,18 @@ pub struct RenderArgs {
     /// Do not march near misses again with half steps.
     #[arg(long)]
     pub no_refine: bool,
+    /// The camera's position `x,y,z`, instead of the scene's.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub camera_position: Option<[f64; 3]>,
+    /// The point the camera looks at, `x,y,z`.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub camera_target: Option<[f64; 3]>,
+    /// The camera's up direction, `x,y,z`.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub camera_up: Option<[f64; 3]>,
+    /// The vertical field of view, in degrees.
+    #[arg(long)]
+    pub fov: Option<f64>,
     #[command(flatten)]
     pub inputs: InputArgs,
 }
@@ -286,4 +301,23 @@ pub fn parse_bounds(s: &str) -> Result<[f64; 6], String> {
         return Err(format!("each minimum must be below its maximum, found `{s}`"));
     }
     Ok(b)
+}
+
+#[derive(Args, Clone)]
+pub struct PreviewArgs {
+    pub input: PathBuf,
+    /// The port (0: any free one).
+    #[arg(long, default_value_t = 7701)]
+    pub port: u16,
+    /// Listen on this address instead of loopback (127.0.0.1 and ::1): other machines can then
+    /// reach the preview, with its token.
+    #[arg(long)]
+    pub host: Option<String>,
+    /// Open the page in the default browser.
+    #[arg(long)]
+    pub open: bool,
+}
+
+pub fn parse_vec3(s: &str) -> Result<[f64; 3], String> {
+    parse_point(s)
 }

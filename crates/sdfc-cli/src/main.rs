@@ -41,6 +41,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Render(args) => cmd::render::run(&mut session, args),
         Command::Watch(args) => cmd::watch::run(session, args),
         Command::Mesh(args) => cmd::mesh::run(&mut session, args),
+        Command::Preview(args) => cmd::preview::run(&mut session, args),
     }
 }
 

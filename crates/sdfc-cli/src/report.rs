@@ -59,6 +59,14 @@ impl Reporter {
         }
     }
 
+    /// One diagnostic as a JSON value for the preview page: where (file, line, column), how bad,
+    /// the message and the notes.
+    pub fn to_json_value(&self, files: &Files, d: &Diagnostic) -> serde_json::Value {
+        let sev = if d.severity == Severity::Error { "error" } else { "warning" };
+        let (file, line, column) = d.primary_span().map_or((String::new(), 0, 0), |s| self.location(files, s));
+        serde_json::json!({ "file": file, "line": line, "column": column, "severity": sev, "message": d.message, "notes": d.notes })
+    }
+
     fn location(&self, files: &Files, span: Span) -> (String, usize, usize) {
         let f = files.get(span.file);
         let (l, c) = line_col(&f.text, span.start as usize);

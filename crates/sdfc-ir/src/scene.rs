@@ -228,6 +228,18 @@ pub struct Camera {
     pub fov: f64,
 }
 
+impl Camera {
+    /// Whether position, target and up fail to define a view (target at the position, or up
+    /// along the view direction).
+    pub fn view_is_degenerate(&self) -> bool {
+        let f = [self.target[0] - self.position[0], self.target[1] - self.position[1], self.target[2] - self.position[2]];
+        let u = self.up;
+        let len = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        let c = [f[1] * u[2] - f[2] * u[1], f[2] * u[0] - f[0] * u[2], f[0] * u[1] - f[1] * u[0]];
+        len(f) < 1e-9 || len(c) < 1e-9 * len(f) * len(u).max(1e-300)
+    }
+}
+
 impl Default for Camera {
     fn default() -> Self {
         Camera { position: [0.0, 2.0, 6.0], target: [0.0; 3], up: [0.0, 1.0, 0.0], fov: 45.0 }

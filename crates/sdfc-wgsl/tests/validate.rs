@@ -73,3 +73,19 @@ fn hit_functions_are_chunked() {
         assert!(statements <= 4 * sdfc_wgsl::emit::CHUNK + 8, "a function of {statements} lines:\n{}", &f[..f.len().min(200)]);
     }
 }
+
+/// The preview's shader validates for every example.
+#[test]
+fn the_preview_shader_validates() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+    for e in std::fs::read_dir(dir).unwrap() {
+        let path = e.unwrap().path();
+        if path.extension().is_none_or(|x| x != "sdf") || path.to_string_lossy().contains("imports") {
+            continue;
+        }
+        let src = std::fs::read_to_string(&path).unwrap();
+        let scene = elaborate(FileId(0), &src, &mut NoImports).scene.unwrap_or_else(|| panic!("{path:?}"));
+        let scene = sdfc_ir::opt::optimize(&scene, sdfc_ir::opt::OptLevel::O2);
+        sdfc_wgsl::check(sdfc_wgsl::emit::emit_preview(&scene, &sdfc_ir::SceneInfo::of(&scene))).unwrap_or_else(|e| panic!("{path:?}: {e:?}"));
+    }
+}

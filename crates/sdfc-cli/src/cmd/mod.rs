@@ -5,5 +5,6 @@ pub mod check;
 pub mod compile;
 pub mod eval;
 pub mod mesh;
+pub mod preview;
 pub mod render;
 pub mod watch;

@@ -57,6 +57,19 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
     }
     r.relaxation = args.relaxation;
     r.refine = !args.no_refine;
+    let c = &mut scene.camera;
+    c.position = args.camera_position.unwrap_or(c.position);
+    c.target = args.camera_target.unwrap_or(c.target);
+    c.up = args.camera_up.unwrap_or(c.up);
+    if let Some(fov) = args.fov {
+        if !(fov > 0.0 && fov < 180.0) {
+            return Err(Failure::usage(format!("--fov must be between 0 and 180 degrees, found {fov}")));
+        }
+        c.fov = fov;
+    }
+    if sdfc_ir::Camera::view_is_degenerate(c) {
+        return Err(Failure::usage("the camera's position, target and up do not define a view: target must differ from position, and up must not be parallel to the view direction"));
+    }
     let (w, h) = (r.width, r.height);
     if w == 0 || h == 0 || w > MAX_IMAGE_SIDE || h > MAX_IMAGE_SIDE {
         return Err(Failure::usage(format!("image size {w}x{h} is outside 1..={MAX_IMAGE_SIDE} pixels per side")));

@@ -156,9 +156,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 _ => {}
             }
         }
-        let c = &self.scene.camera;
-        let fwd = sub3(c.target, c.position);
-        if len3(fwd) < 1e-9 || len3(cross3(fwd, c.up)) < 1e-9 * len3(fwd) * len3(c.up).max(1e-300) {
+        if self.scene.camera.view_is_degenerate() {
             self.diags.push(
                 Diagnostic::error("camera", "the camera's position, target and up do not define a view")
                     .at(fields.first().map_or(Span::default(), |f| f.key.span), "in this camera")
@@ -283,12 +281,6 @@ impl<'a, 'd> Elaborator<'a, 'd> {
     }
 }
 
-fn sub3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
 fn len3(a: [f64; 3]) -> f64 {
     (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
-}
-fn cross3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }

@@ -30,6 +30,7 @@ use std::fmt::Write as _;
 const SHADE_WGSL: &str = include_str!("../wgsl/shade.wgsl");
 const COMPUTE_WGSL: &str = include_str!("../wgsl/compute.wgsl");
 const POINTS_WGSL: &str = include_str!("../wgsl/points.wgsl");
+const PREVIEW_WGSL: &str = include_str!("../wgsl/preview.wgsl");
 
 /// Version of the library ABI: the names, signatures and meaning of everything `emit_library`
 /// writes. Bump it with any change a caller could notice (`tests/abi.rs` enforces this).
@@ -205,5 +206,17 @@ pub fn emit_points(scene: &Scene, info: &SceneInfo) -> String {
     let _ = writeln!(out, "const SDFC_PARAM_VEC4S: u32 = {}u;\n", param_vec4s(scene));
     let _ = writeln!(out, "fn sdfc_eval_inputs() -> SdfcInputs {{\n    return {};\n}}\n", inputs_from_uniform(scene, "sdfc_eval"));
     out.push_str(POINTS_WGSL);
+    out
+}
+
+/// The shader `sdfc preview` draws with (`src/wgsl/preview.wgsl`): the library plus a full-screen
+/// triangle whose fragment shader traces from the camera, time and params in the `SdfcView`
+/// uniform (group 0, binding 0), and writes colour or a geometric output (`aov`: 0 colour,
+/// 1 mask, 2 depth, 3 normal, 4 steps).
+pub fn emit_preview(scene: &Scene, info: &SceneInfo) -> String {
+    let mut out = emit_library(scene, info).text;
+    let _ = writeln!(out, "const SDFC_PARAM_VEC4S: u32 = {}u;\n", param_vec4s(scene));
+    let _ = writeln!(out, "fn sdfc_preview_inputs() -> SdfcInputs {{\n    return {};\n}}\n", inputs_from_uniform(scene, "sdfc_view"));
+    out.push_str(PREVIEW_WGSL);
     out
 }

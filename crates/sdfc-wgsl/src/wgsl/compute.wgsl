@@ -52,12 +52,40 @@ fn sdfc_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let index = gid.y * sdfc_frame.tile_width + gid.x;
     let centre = vec2<f32>(f32(x) + 0.5, f32(y) + 0.5);
     let aov = sdfc_frame.aov;
-    if (aov != SDFC_AOV_COLOR) {
-        // Geometric outputs take one sample at the pixel centre.
-        let rd = sdfc_camera_ray(centre, size);
+    // Colour takes stratified sub-pixel samples from the R2 low-discrepancy sequence
+    // (deterministic); the other outputs one sample at the pixel centre. Every output comes
+    // from the one march and the one normal below, so that each is compiled once.
+    let n = select(1u, max(sdfc_frame.samples, 1u), aov == SDFC_AOV_COLOR);
+    var acc = vec3<f32>(0.0);
+    var out = 0u;
+    for (var s = 0u; s < n; s = s + 1u) {
+        var off = vec2<f32>(0.5);
+        if (n > 1u) {
+            off = fract(vec2<f32>(0.5) + f32(s) * vec2<f32>(0.7548776662, 0.5698402910));
+        }
+        let rd = sdfc_camera_ray(vec2<f32>(f32(x), f32(y)) + off, size);
         sdfc_prim_evals = 0u;
         let m = sdfc_march(ro, rd, inp);
-        var out = 0u;
+        var colour = SDFC_BACKGROUND;
+        if (m.hit && (aov == SDFC_AOV_COLOR || aov == SDFC_AOV_NORMAL || aov == SDFC_AOV_MATERIAL)) {
+            let p = ro + rd * m.t;
+            var normal = vec3<f32>(0.0);
+            if (aov != SDFC_AOV_MATERIAL) {
+                normal = sdfc_normal(p, inp);
+            }
+            var id = 0u;
+            if (aov != SDFC_AOV_NORMAL) {
+                id = sdfc_hit(p, inp).material;
+            }
+            if (aov == SDFC_AOV_COLOR) {
+                colour = sdfc_shade_surface(p, normal, rd, m.t, sdfc_material(id), inp);
+            } else if (aov == SDFC_AOV_NORMAL) {
+                out = sdfc_pack(normal * 0.5 + vec3<f32>(0.5));
+            } else {
+                let h = fract(sin(vec3<f32>(f32(id) * 12.9898 + 1.0, f32(id) * 78.233 + 2.0, f32(id) * 37.719 + 3.0)) * 43758.5453);
+                out = sdfc_pack(select(h * 0.8 + vec3<f32>(0.2), vec3<f32>(0.5), id == 0u));
+            }
+        }
         if (aov == SDFC_AOV_PRIM_EVALS) {
             out = sdfc_prim_evals;
         } else if (aov == SDFC_AOV_MASK) {
@@ -68,28 +96,13 @@ fn sdfc_main(@builtin(global_invocation_id) gid: vec3<u32>) {
             out = m.steps;
         } else if (aov == SDFC_AOV_STEPS) {
             out = sdfc_pack(sdfc_heat(f32(m.steps) / f32(SDFC_MAX_STEPS)));
-        } else if (!m.hit) {
+        } else if (!m.hit && (aov == SDFC_AOV_NORMAL || aov == SDFC_AOV_MATERIAL)) {
             out = sdfc_pack(vec3<f32>(0.0));
-        } else if (aov == SDFC_AOV_NORMAL) {
-            out = sdfc_pack(sdfc_normal(ro + rd * m.t, inp) * 0.5 + vec3<f32>(0.5));
-        } else {
-            let id = sdfc_hit(ro + rd * m.t, inp).material;
-            let h = fract(sin(vec3<f32>(f32(id) * 12.9898 + 1.0, f32(id) * 78.233 + 2.0, f32(id) * 37.719 + 3.0)) * 43758.5453);
-            out = sdfc_pack(select(h * 0.8 + vec3<f32>(0.2), vec3<f32>(0.5), id == 0u));
         }
-        sdfc_pixels[index] = out;
-        return;
+        acc = acc + sdfc_tonemap(colour);
     }
-    // Colour: stratified sub-pixel samples from the R2 low-discrepancy sequence, deterministic.
-    var acc = vec3<f32>(0.0);
-    let n = max(sdfc_frame.samples, 1u);
-    for (var s = 0u; s < n; s = s + 1u) {
-        var off = vec2<f32>(0.5);
-        if (n > 1u) {
-            off = fract(vec2<f32>(0.5) + f32(s) * vec2<f32>(0.7548776662, 0.5698402910));
-        }
-        let rd = sdfc_camera_ray(vec2<f32>(f32(x), f32(y)) + off, size);
-        acc = acc + sdfc_tonemap(sdfc_shade(ro, rd, inp));
+    if (aov == SDFC_AOV_COLOR) {
+        out = sdfc_pack(sdfc_linear_to_srgb(acc / f32(n)));
     }
-    sdfc_pixels[index] = sdfc_pack(sdfc_linear_to_srgb(acc / f32(n)));
+    sdfc_pixels[index] = out;
 }

@@ -37,14 +37,36 @@ fn sdfc_march(ro: vec3<f32>, rd: vec3<f32>, inp: SdfcInputs) -> SdfcMarch {
     var best_r = 3.4e38;
     var best_t = t0;
     var i = 0u;
-    var escaped = false;
-    for (; i < SDFC_MAX_STEPS; i = i + 1u) {
+    // The refinement runs in the same loop (after the main march has escaped, `j` counts its
+    // steps), so that the distance function is called from one place: drivers that inline
+    // every call (SwiftShader, lavapipe) compile it once here.
+    var refining = false;
+    var j = 0u;
+    loop {
         let d = sdfc_distance(ro + rd * t, inp);
+        if (refining) {
+            if (d < SDFC_EPSILON) {
+                return SdfcMarch(t, i + j + 1u, true);
+            }
+            t = t + max(0.5 * d / SDFC_LIPSCHITZ, 0.5 * SDFC_EPSILON);
+            if (t > t1 || d / SDFC_LIPSCHITZ > 4.0 * SDFC_REFINE_DISTANCE) {
+                return SdfcMarch(SDFC_MAX_DISTANCE, i + j + 1u, false);
+            }
+            j = j + 1u;
+            if (j >= SDFC_REFINE_STEPS) {
+                return SdfcMarch(SDFC_MAX_DISTANCE, i + SDFC_REFINE_STEPS, false);
+            }
+            continue;
+        }
         let r = abs(d) / SDFC_LIPSCHITZ;
         if (omega > 1.0 && step > 0.0 && (d < 0.0 || r + prev_r < step)) {
             t = t - step + prev_r;
             omega = 1.0;
             step = 0.0;
+            i = i + 1u;
+            if (i >= SDFC_MAX_STEPS) {
+                break;
+            }
             continue;
         }
         if (d < SDFC_EPSILON) {
@@ -59,38 +81,33 @@ fn sdfc_march(ro: vec3<f32>, rd: vec3<f32>, inp: SdfcInputs) -> SdfcMarch {
         step = r * select(1.0, omega, r > SDFC_RELAX_MIN_DISTANCE);
         prev_r = r;
         t = t + step;
+        i = i + 1u;
         if (t > t1) {
-            i = i + 1u;
-            escaped = true;
+            if (SDFC_REFINE && best_r < SDFC_REFINE_DISTANCE && SDFC_REFINE_STEPS > 0u) {
+                refining = true;
+                t = best_t;
+                continue;
+            }
             break;
         }
-    }
-    if (SDFC_REFINE && escaped && best_r < SDFC_REFINE_DISTANCE) {
-        var tr = best_t;
-        for (var j = 0u; j < SDFC_REFINE_STEPS; j = j + 1u) {
-            let d = sdfc_distance(ro + rd * tr, inp);
-            if (d < SDFC_EPSILON) {
-                return SdfcMarch(tr, i + j + 1u, true);
-            }
-            tr = tr + max(0.5 * d / SDFC_LIPSCHITZ, 0.5 * SDFC_EPSILON);
-            if (tr > t1 || d / SDFC_LIPSCHITZ > 4.0 * SDFC_REFINE_DISTANCE) {
-                return SdfcMarch(SDFC_MAX_DISTANCE, i + j + 1u, false);
-            }
+        if (i >= SDFC_MAX_STEPS) {
+            break;
         }
-        return SdfcMarch(SDFC_MAX_DISTANCE, i + SDFC_REFINE_STEPS, false);
     }
     return SdfcMarch(SDFC_MAX_DISTANCE, i, false);
 }
 
-// Normal from four evaluations on a tetrahedron.
+// Normal from four evaluations on a tetrahedron. The corners come from the loop index, so the
+// distance function is called from one place: drivers that inline every call (SwiftShader,
+// lavapipe) compile it once here instead of four times.
 fn sdfc_normal(p: vec3<f32>, inp: SdfcInputs) -> vec3<f32> {
     let h = SDFC_NORMAL_STEP;
-    let k0 = vec3<f32>(1.0, -1.0, -1.0);
-    let k1 = vec3<f32>(-1.0, -1.0, 1.0);
-    let k2 = vec3<f32>(-1.0, 1.0, -1.0);
-    let k3 = vec3<f32>(1.0, 1.0, 1.0);
-    let n = k0 * sdfc_distance(p + k0 * h, inp) + k1 * sdfc_distance(p + k1 * h, inp)
-        + k2 * sdfc_distance(p + k2 * h, inp) + k3 * sdfc_distance(p + k3 * h, inp);
+    var n = vec3<f32>(0.0);
+    for (var i = 0u; i < 4u; i = i + 1u) {
+        // (1,-1,-1), (-1,-1,1), (-1,1,-1), (1,1,1)
+        let k = 2.0 * vec3<f32>(f32(((i + 3u) >> 1u) & 1u), f32((i >> 1u) & 1u), f32(i & 1u)) - vec3<f32>(1.0);
+        n = n + k * sdfc_distance(p + k * h, inp);
+    }
     let l = length(n);
     if (l < 1e-20) {
         return vec3<f32>(0.0, 1.0, 0.0);
@@ -169,14 +186,20 @@ fn sdfc_camera_ray(px: vec2<f32>, size: vec2<f32>) -> vec3<f32> {
     return normalize(dc.x * SDFC_CAMERA_RIGHT + dc.y * SDFC_CAMERA_UP - dc.z * SDFC_CAMERA_FORWARD);
 }
 
+// The linear HDR colour of a ray: the background, or its hit shaded.
 fn sdfc_shade(ro: vec3<f32>, rd: vec3<f32>, inp: SdfcInputs) -> vec3<f32> {
     let m = sdfc_march(ro, rd, inp);
     if (!m.hit) {
         return SDFC_BACKGROUND;
     }
     let p = ro + rd * m.t;
-    let n = sdfc_normal(p, inp);
-    let mat = sdfc_material(sdfc_hit(p, inp).material);
+    return sdfc_shade_surface(p, sdfc_normal(p, inp), rd, m.t, sdfc_material(sdfc_hit(p, inp).material), inp);
+}
+
+// The linear HDR colour of the surface point p, with normal n and material mat, seen along rd
+// from distance t: for tracers that march and take the normal themselves (for other outputs
+// of the same ray), so that each is compiled once.
+fn sdfc_shade_surface(p: vec3<f32>, n: vec3<f32>, rd: vec3<f32>, t: f32, mat: SdfcMaterial, inp: SdfcInputs) -> vec3<f32> {
     let v = -rd;
     let origin = p + n * (SDFC_EPSILON * 4.0);
     var col = mat.emission;
@@ -199,8 +222,7 @@ fn sdfc_shade(ro: vec3<f32>, rd: vec3<f32>, inp: SdfcInputs) -> vec3<f32> {
     let fenv = f0 + (max(vec3<f32>(gloss), f0) - f0) * pow(1.0 - ndv, 5.0);
     col = col + env * fenv * ao * (0.25 + 0.75 * gloss);
     if (SDFC_FOG > 0.0) {
-        col = mix(SDFC_BACKGROUND, col, exp(-SDFC_FOG * m.t));
+        col = mix(SDFC_BACKGROUND, col, exp(-SDFC_FOG * t));
     }
     return col;
 }
-
