@@ -42,10 +42,8 @@ fn free_port() -> u16 {
 
 /// Headless Chromium with WebGPU on SwiftShader, its DevTools on `debug_port`, at `url`.
 fn browser(url: &str, debug_port: u16, profile: &std::path::Path) -> Killed {
-    let child = Command::new(chromium())
-        .args([
-            "--headless=new",
-            "--no-sandbox",
+    chromium_with(
+        &[
             "--enable-unsafe-webgpu",
             "--enable-features=Vulkan",
             "--use-vulkan=swiftshader",
@@ -53,6 +51,18 @@ fn browser(url: &str, debug_port: u16, profile: &std::path::Path) -> Killed {
             "--use-angle=swiftshader",
             "--enable-unsafe-swiftshader",
             "--disable-vulkan-surface",
+        ],
+        url,
+        debug_port,
+        profile,
+    )
+}
+
+fn chromium_with(webgpu: &[&str], url: &str, debug_port: u16, profile: &std::path::Path) -> Killed {
+    let child = Command::new(chromium())
+        .args(["--headless=new", "--no-sandbox"])
+        .args(webgpu)
+        .args([
             "--disable-background-networking",
             "--disable-component-update",
             "--disable-sync",
@@ -131,14 +141,19 @@ fn http(port: u16, method: &str, path: &str) -> (u16, String) {
 
 /// Waits for the page to post a report of at least `version`.
 fn report(p: &Preview, version: u64) -> serde_json::Value {
+    let v = any_report(p, version);
+    assert_ne!(v["kind"], "unsupported", "the browser has no WebGPU adapter");
+    assert_ne!(v["kind"], "error", "the page failed: {}", v["message"]);
+    v
+}
+
+fn any_report(p: &Preview, version: u64) -> serde_json::Value {
     let start = Instant::now();
     loop {
         let (code, body) = http(p.port, "GET", &format!("/frame?token={}", p.token));
         if code == 200 {
             let v: serde_json::Value = serde_json::from_str(&body).unwrap();
             if v["version"].as_u64().unwrap_or(0) >= version {
-                assert_ne!(v["kind"], "unsupported", "the browser has no WebGPU adapter");
-                assert_ne!(v["kind"], "error", "the page failed: {}", v["message"]);
                 return v;
             }
         }
@@ -260,4 +275,20 @@ fn every_example_passes_the_browsers_wgsl_compiler() {
         checked += 1;
     }
     assert!(checked >= 15);
+}
+
+#[test]
+fn without_webgpu_the_page_says_so_and_offers_sdfc_watch() {
+    let dir = scratch("browser-no-webgpu");
+    let scene = dir.join("plain.sdf");
+    std::fs::write(&scene, SCENE).unwrap();
+    let p = preview(&scene);
+    let url = format!("http://127.0.0.1:{}/?token={}&selftest=1", p.port, p.token);
+    let _chromium = chromium_with(&["--disable-features=WebGPU"], &url, free_port(), &dir.join("profile"));
+    let r = any_report(&p, 1);
+    assert_eq!(r["kind"], "unsupported", "{r}");
+    assert_eq!(r["shown"], true, "{r}");
+    let text = r["text"].as_str().unwrap();
+    assert!(text.contains("WebGPU"), "{text}");
+    assert!(text.contains(&format!("sdfc watch {} -o ", scene.display())), "{text}");
 }

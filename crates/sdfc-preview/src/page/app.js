@@ -377,7 +377,9 @@ async function unsupported() {
   const body = await (await fetch('scene')).json().catch(() => ({}));
   const file = body.scene?.file || 'scene.sdf';
   $('watch-command').textContent = `sdfc watch ${file} -o ${file.replace(/\.sdf$/, '')}.png`;
-  if (selftest || check) await post({ version: body.version || 0, kind: 'unsupported' });
+  if (selftest || check) {
+    await post({ version: body.version || 0, kind: 'unsupported', shown: !$('unsupported').hidden, text: $('unsupported').textContent });
+  }
 }
 
 main().catch((e) => {
