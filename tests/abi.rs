@@ -1,9 +1,10 @@
 //! The library ABI is a contract: the public names and signatures of `--emit library` are
-//! recorded per ABI version in `tests/abi/v<N>.txt`. If a recorded one changes or disappears
-//! while `SDFC_ABI_VERSION` stays the same, this test fails: bump `sdfc_wgsl::ABI_VERSION` and
-//! record the new surface. Additions keep code written against the version working, so they
-//! keep the version, but they must be recorded too (`SDFC_BLESS=1`), so that the file stays the
-//! whole surface.
+//! recorded per version and minor version in `tests/abi/v<N>.<M>.txt`. If a name of an earlier
+//! minor version of the same version changes or disappears, this test fails: bump
+//! `sdfc_wgsl::ABI_VERSION`. Additions keep code written against the version working, so they
+//! keep the version but bump `sdfc_wgsl::ABI_MINOR` (a host can test `SDFC_ABI_MINOR` for
+//! them), and the new surface is recorded (`SDFC_BLESS=1`), so that each file is the whole
+//! surface of its minor version.
 
 mod support;
 use support::*;
@@ -62,17 +63,25 @@ fn abi_changes_bump_the_version() {
     let run = sdfc(&["compile", scene.to_str().unwrap(), "--emit", "library"]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     let got = surface(&run.stdout);
-    let version = sdfc_wgsl::ABI_VERSION;
+    let (version, minor) = (sdfc_wgsl::ABI_VERSION, sdfc_wgsl::ABI_MINOR);
     assert!(run.stdout.contains(&format!("const SDFC_ABI_VERSION: u32 = {version}u;")));
-    let path = root().join(format!("tests/abi/v{version}.txt"));
+    assert!(run.stdout.contains(&format!("const SDFC_ABI_MINOR: u32 = {minor}u;")));
+    let have: std::collections::BTreeSet<&str> = got.lines().collect();
+    // Every earlier minor version's names are still there, unchanged.
+    for m in 0..minor {
+        let path = root().join(format!("tests/abi/v{version}.{m}.txt"));
+        let Ok(want) = std::fs::read_to_string(&path) else { continue };
+        let gone: Vec<&str> = want.lines().filter(|l| !have.contains(l)).collect();
+        assert!(gone.is_empty(), "names of ABI v{version}.{m} changed or were removed: bump SDFC_ABI_VERSION to {}\n{}", version + 1, gone.join("\n"));
+    }
+    let path = root().join(format!("tests/abi/v{version}.{minor}.txt"));
     if std::env::var_os("SDFC_BLESS").is_some() {
         std::fs::write(&path, &got).unwrap();
     }
-    let want = std::fs::read_to_string(&path).unwrap_or_else(|_| panic!("no recorded surface for ABI v{version}: {}", path.display()));
-    let have: std::collections::BTreeSet<&str> = got.lines().collect();
+    let want = std::fs::read_to_string(&path).unwrap_or_else(|_| panic!("no recorded surface for ABI v{version}.{minor}: {} (SDFC_BLESS=1)", path.display()));
     let gone: Vec<&str> = want.lines().filter(|l| !have.contains(l)).collect();
-    assert!(gone.is_empty(), "the library ABI changed but SDFC_ABI_VERSION is still {version}: bump it and record tests/abi/v{}.txt\nchanged or removed:\n{}", version + 1, gone.join("\n"));
+    assert!(gone.is_empty(), "the library ABI changed but SDFC_ABI_VERSION is still {version}: bump it and record tests/abi/v{}.0.txt\nchanged or removed:\n{}", version + 1, gone.join("\n"));
     let recorded: std::collections::BTreeSet<&str> = want.lines().collect();
     let added: Vec<&str> = got.lines().filter(|l| !recorded.contains(l)).collect();
-    assert!(added.is_empty(), "the library ABI gained names; record them in {} (SDFC_BLESS=1):\n{}", path.display(), added.join("\n"));
+    assert!(added.is_empty(), "the library ABI gained names after v{version}.{minor} was recorded: bump SDFC_ABI_MINOR to {} and record them (SDFC_BLESS=1):\n{}", minor + 1, added.join("\n"));
 }

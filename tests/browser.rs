@@ -190,20 +190,13 @@ fn differing(frame: &serde_json::Value, png: &std::path::Path) -> usize {
 }
 
 fn cpu_render(scene: &std::path::Path, out: &std::path::Path) {
-    let run = sdfc(&[
-        "render",
-        scene.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "--backend",
-        "cpu",
-        "--width",
-        "96",
-        "--height",
-        "54",
-        "--samples",
-        "1",
-    ]);
+    cpu_render_at(scene, out, 0.0);
+}
+
+fn cpu_render_at(scene: &std::path::Path, out: &std::path::Path, time: f64) {
+    let t = time.to_string();
+    let args = ["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--backend", "cpu", "--width", "96", "--height", "54", "--samples", "1", "--time", &t];
+    let run = sdfc(&args);
     assert_eq!(run.code, 0, "{}", run.stderr);
 }
 
@@ -291,4 +284,35 @@ fn without_webgpu_the_page_says_so_and_offers_sdfc_watch() {
     let text = r["text"].as_str().unwrap();
     assert!(text.contains("WebGPU"), "{text}");
     assert!(text.contains(&format!("sdfc watch {} -o ", scene.display())), "{text}");
+}
+
+/// A camera that orbits with time and a textured floor: the page follows the scene's camera in
+/// the shader, reads it back for orbiting, and draws the texture as the CPU backend does.
+const MOVING: &str = "param radius = 4 in 2..8\n\
+camera { position: [radius * sin(radians(time * 40)), 1.8, radius * cos(radians(time * 40))], target: [0, 0.5, 0], fov: 40 }\n\
+light { direction: [-0.5, 1, 0.4], intensity: 1 + 0.2 * time, shadow: 12 }\n\
+material checker { color: mix(#202020, #d0d0d0, step(0, sin(pi * p.x) * sin(pi * p.z))), roughness: 0.8 }\n\
+scene { plane().material(checker) box(0.8).translate([0, 0.4, 0]).color([0.3 + 0.3 * step(0, p.y), 0.3, 0.8]).translate([0.6, 0, 0]) }\n";
+
+#[test]
+fn a_moving_camera_and_textures_in_the_page_match_the_cpu_backend() {
+    let dir = scratch("browser-moving");
+    let scene = dir.join("moving.sdf");
+    std::fs::write(&scene, MOVING).unwrap();
+    let p = preview(&scene);
+    let url = format!("http://127.0.0.1:{}/?token={}&selftest=1&w=96&h=54&t=1.5", p.port, p.token);
+    let _chromium = browser(&url, free_port(), &dir.join("profile"));
+    let frame = report(&p, 1);
+    assert_eq!(frame["kind"], "frame", "{frame}");
+    cpu_render_at(&scene, &dir.join("cpu.png"), 1.5);
+    let off = differing(&frame, &dir.join("cpu.png"));
+    assert!(off * 50 <= 96 * 54, "{off} pixels of the browser's frame at time 1.5 differ from the CPU backend's");
+    cpu_render_at(&scene, &dir.join("cpu0.png"), 0.0);
+    assert!(differing(&frame, &dir.join("cpu0.png")) > 300, "the camera did not move between time 0 and 1.5");
+    // The camera the page starts orbiting from is the scene's at that time.
+    let a = (1.5f64 * 40.0).to_radians();
+    let want = [4.0 * a.sin(), 1.8, 4.0 * a.cos()];
+    let got: Vec<f64> = frame["camera"]["position"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    assert!(got.iter().zip(want).all(|(g, w)| (g - w).abs() < 1e-4), "camera read back at {got:?}, expected {want:?}");
+    assert!((frame["camera"]["fov"].as_f64().unwrap() - 40.0).abs() < 1e-3, "{}", frame["camera"]);
 }

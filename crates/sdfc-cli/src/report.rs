@@ -78,9 +78,21 @@ impl Reporter {
         match d.primary_span() {
             Some(s) => {
                 let (f, l, c) = self.location(files, s);
-                writeln!(w, "{f}:{l}:{c}: {sev}: {}", d.message)
+                writeln!(w, "{f}:{l}:{c}: {sev}: {}", d.message)?;
+                // The help and notes follow on lines of their own at the same place, as
+                // compilers' one-line formats print them, so that editors attach them.
+                for n in &d.notes {
+                    writeln!(w, "{f}:{l}:{c}: {}", note_line(n))?;
+                }
+                Ok(())
             }
-            None => writeln!(w, "{sev}: {}", d.message),
+            None => {
+                writeln!(w, "{sev}: {}", d.message)?;
+                for n in &d.notes {
+                    writeln!(w, "{}", note_line(n))?;
+                }
+                Ok(())
+            }
         }
     }
 
@@ -134,6 +146,17 @@ impl Reporter {
                 report = report.with_note(n.strip_prefix("note: ").unwrap_or(n));
             }
         }
-        report.finish().write(cache, w)
+        let mut out = vec![];
+        report.finish().write(cache, &mut out)?;
+        // The header's kind in lower case, as the short format, rustc and the book write it
+        // (ariadne's own kinds are capitalised, and its custom kinds ignore the colour setting).
+        let text = String::from_utf8_lossy(&out);
+        let text = if d.severity == Severity::Error { text.replacen("Error:", "error:", 1) } else { text.replacen("Warning:", "warning:", 1) };
+        w.write_all(text.as_bytes())
     }
+}
+
+/// A note as the short format prints it: `help: …` and `note: …` as they are, others as notes.
+fn note_line(n: &str) -> String {
+    if n.starts_with("help: ") || n.starts_with("note: ") { n.to_string() } else { format!("note: {n}") }
 }

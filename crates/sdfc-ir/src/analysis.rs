@@ -155,7 +155,11 @@ fn reach(scene: &Scene, stop_at_grids: bool) -> Vec<bool> {
     seen
 }
 
+/// The one material each node's surface has, where it has one. A textured material (one that
+/// reads `p`) is not uniform above a transform: its point is the one in the coordinates of the
+/// shape it was given to, which only the hit functions below the transform know.
 fn uniform_materials(scene: &Scene) -> Vec<Option<MaterialId>> {
+    let textured: Vec<bool> = scene.materials.iter().map(|m| m.uses_point(&scene.exprs)).collect();
     let mut out: Vec<Option<MaterialId>> = Vec::with_capacity(scene.nodes.len());
     for node in &scene.nodes {
         let m = match &node.kind {
@@ -165,9 +169,8 @@ fn uniform_materials(scene: &Scene) -> Vec<Option<MaterialId>> {
                 let first = out[children[0].0 as usize];
                 if children.iter().all(|c| out[c.0 as usize] == first) { first } else { None }
             }
-            NodeKind::Transform { child, .. } | NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } | NodeKind::Displace { child, .. } => {
-                out[child.0 as usize]
-            }
+            NodeKind::Transform { child, .. } => out[child.0 as usize].filter(|m| !textured[m.0 as usize]),
+            NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } | NodeKind::Displace { child, .. } => out[child.0 as usize],
             NodeKind::Empty | NodeKind::Prim(_) | NodeKind::Field { .. } => Some(MaterialId(0)),
         };
         out.push(m);

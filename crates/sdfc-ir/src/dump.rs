@@ -147,16 +147,13 @@ pub fn dump(scene: &Scene) -> String {
     }
     let _ = writeln!(out, "root = n{}", scene.root.0);
     for (i, m) in scene.materials.iter().enumerate() {
-        let c = m.color.map(num);
         let _ = writeln!(
             out,
-            "material #{i} {}: color [{}, {}, {}] roughness {} metallic {}",
+            "material #{i} {}: color {} roughness {} metallic {}",
             m.name.as_deref().unwrap_or("-"),
-            c[0],
-            c[1],
-            c[2],
-            num(m.roughness),
-            num(m.metallic)
+            v3(scene, &m.color),
+            expr(scene, m.roughness),
+            expr(scene, m.metallic)
         );
     }
     for p in &scene.params {

@@ -2,7 +2,8 @@
 //!
 //! - [`elaborate()`]: parse + resolve + evaluate compile-time values → [`Scene`].
 //! - [`expr`]: folded scalar expressions in an arena.
-//! - [`scene`]: shape nodes, materials, camera, lights, render settings.
+//! - [`scene`]: shape nodes, materials, camera, lights, render settings; [`camera`] and
+//!   [`shading`]: the camera, lights and materials, whose fields may vary at run time.
 //! - [`eval`]: the CPU distance evaluator (what `sdfc eval` prints; the oracle of GPU tests).
 //! - [`prim`]: one file per primitive, and the registry everything else reads; [`blend`]: the blends.
 //! - [`analysis`]: the facts back ends need (bounds, Lipschitz bounds, exactness, reachability,
@@ -15,6 +16,7 @@ pub mod analysis;
 pub mod blend;
 pub mod bounds;
 pub mod builtins;
+pub mod camera;
 pub mod dump;
 pub mod elaborate;
 pub mod eval;
@@ -25,6 +27,7 @@ pub mod lipschitz;
 pub mod opt;
 pub mod prim;
 pub mod scene;
+pub mod shading;
 
 pub use elaborate::{Elaborated, NoImports, SourceLoader, Value, elaborate};
 pub use analysis::SceneInfo;

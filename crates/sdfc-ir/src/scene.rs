@@ -197,76 +197,8 @@ pub struct Node {
     pub span: Span,
 }
 
-#[derive(Clone, Debug, PartialEq)]
-pub struct Material {
-    /// `None` for anonymous materials made by `.color(c)` and for the default.
-    pub name: Option<String>,
-    /// Linear RGB.
-    pub color: [f64; 3],
-    pub roughness: f64,
-    pub metallic: f64,
-    pub emission: [f64; 3],
-}
-
-impl Default for Material {
-    fn default() -> Self {
-        let c = srgb_to_linear(0xcc as f64 / 255.0);
-        Material { name: None, color: [c, c, c], roughness: 0.5, metallic: 0.0, emission: [0.0; 3] }
-    }
-}
-
-pub fn srgb_to_linear(c: f64) -> f64 {
-    if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
-}
-
-#[derive(Clone, Debug, PartialEq)]
-pub struct Camera {
-    pub position: [f64; 3],
-    pub target: [f64; 3],
-    pub up: [f64; 3],
-    /// Vertical field of view, degrees.
-    pub fov: f64,
-}
-
-impl Camera {
-    /// Whether position, target and up fail to define a view (target at the position, or up
-    /// along the view direction).
-    pub fn view_is_degenerate(&self) -> bool {
-        let f = [self.target[0] - self.position[0], self.target[1] - self.position[1], self.target[2] - self.position[2]];
-        let u = self.up;
-        let len = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-        let c = [f[1] * u[2] - f[2] * u[1], f[2] * u[0] - f[0] * u[2], f[0] * u[1] - f[1] * u[0]];
-        len(f) < 1e-9 || len(c) < 1e-9 * len(f) * len(u).max(1e-300)
-    }
-}
-
-impl Default for Camera {
-    fn default() -> Self {
-        Camera { position: [0.0, 2.0, 6.0], target: [0.0; 3], up: [0.0, 1.0, 0.0], fov: 45.0 }
-    }
-}
-
-#[derive(Clone, Debug, PartialEq)]
-pub enum LightKind {
-    /// Pointing from the surface towards the light (not normalized).
-    Directional([f64; 3]),
-    Point([f64; 3]),
-}
-
-#[derive(Clone, Debug, PartialEq)]
-pub struct Light {
-    pub kind: LightKind,
-    pub color: [f64; 3],
-    pub intensity: f64,
-    /// Soft-shadow sharpness k; 0 turns shadows off.
-    pub shadow: f64,
-}
-
-impl Default for Light {
-    fn default() -> Self {
-        Light { kind: LightKind::Directional([-0.5, 1.0, 0.3]), color: [1.0; 3], intensity: 1.0, shadow: 16.0 }
-    }
-}
+pub use crate::camera::{Camera, View};
+pub use crate::shading::{Light, LightAt, LightKind, Material, MaterialAt, srgb_to_linear};
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct RenderSettings {
@@ -350,5 +282,31 @@ impl Scene {
     /// Default values of the params, in order.
     pub fn default_params(&self) -> Vec<f64> {
         self.params.iter().map(|p| p.default).collect()
+    }
+
+    /// The camera at `time` with these param values.
+    pub fn view_at(&self, time: f64, params: &[f64]) -> View {
+        self.camera.at(&self.exprs, time, params)
+    }
+
+    /// The camera at time 0 with the params' defaults: what the library's `SDFC_CAMERA_*`
+    /// constants hold.
+    pub fn default_view(&self) -> View {
+        self.view_at(0.0, &self.default_params())
+    }
+
+    pub fn lights_at(&self, time: f64, params: &[f64]) -> Vec<LightAt> {
+        self.lights.iter().map(|l| l.at(&self.exprs, time, params)).collect()
+    }
+
+    /// Material `id` at `point` (in the coordinates of the shape it was given to).
+    pub fn material_at(&self, id: MaterialId, point: [f64; 3], time: f64, params: &[f64]) -> MaterialAt {
+        self.materials[id.0 as usize].at(&self.exprs, &crate::expr::EvalEnv { point, time, params })
+    }
+
+    /// Whether any material reads the point `p`: then hits report the point in the material's
+    /// own coordinates.
+    pub fn has_textures(&self) -> bool {
+        self.materials.iter().any(|m| m.uses_point(&self.exprs))
     }
 }

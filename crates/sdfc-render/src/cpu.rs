@@ -13,7 +13,7 @@ use crate::{Aov, Frame};
 use rayon::prelude::*;
 use sdfc_ir::eval::tape;
 use sdfc_ir::scene::{REFINE_DISTANCE_EPSILONS, REFINE_STEPS, RELAX_MIN_DISTANCE_EPSILONS};
-use sdfc_ir::{Evaluator, LightKind, MaterialId, Scene, SceneInfo, Tape};
+use sdfc_ir::{Evaluator, LightAt, MaterialAt, MaterialId, Scene, SceneInfo, Tape};
 
 type V = [f64; 3];
 
@@ -61,6 +61,13 @@ struct Scratch {
 
 struct Tracer<'s> {
     field: Field<'s>,
+    /// The lights at the frame's instant.
+    lights: Vec<LightAt>,
+    /// Each material at the frame's instant (at p = 0 for a textured one).
+    materials: Vec<MaterialAt>,
+    /// For scenes with textured materials: the tree evaluator, whose hits report the point in
+    /// the material's own coordinates, and the frame's inputs.
+    textures: Option<(Evaluator<'s>, f64, Vec<f64>)>,
     lipschitz: f64,
     bounds: Option<(V, V)>,
     max_steps: u32,
@@ -239,6 +246,20 @@ impl Tracer<'_> {
         }
     }
 
+    /// The material of the nearest surface at each point, with its values there.
+    fn surface_materials(&self, s: &mut Scratch, scene: &Scene, pts: &[V]) -> Vec<MaterialAt> {
+        match &self.textures {
+            Some((ev, time, params)) => pts
+                .iter()
+                .map(|p| {
+                    let (_, id, at) = ev.hit_at(*p);
+                    scene.material_at(id, at, *time, params)
+                })
+                .collect(),
+            None => self.materials(s, pts).into_iter().map(|m| self.materials[m.0 as usize]).collect(),
+        }
+    }
+
     /// The material of the nearest surface at each point.
     fn materials(&self, s: &mut Scratch, pts: &[V]) -> Vec<MaterialId> {
         match &self.field {
@@ -338,20 +359,19 @@ impl Tracer<'_> {
         }
         let ps: Vec<V> = hits.iter().map(|&i| add(ro, mul(rds[i], marches[i].t))).collect();
         let ns = self.normals(s, &ps);
-        let mats = self.materials(s, &ps);
+        let mats = self.surface_materials(s, scene, &ps);
         let origins: Vec<V> = ps.iter().zip(&ns).map(|(&p, &n)| add(p, mul(n, self.eps * 4.0))).collect();
-        let mut cols: Vec<V> = mats.iter().map(|m| scene.materials[m.0 as usize].emission).collect();
-        for light in &scene.lights {
+        let mut cols: Vec<V> = mats.iter().map(|m| m.emission).collect();
+        for light in &self.lights {
             let mut lit = vec![];
             let (mut ls, mut dists, mut falloffs) = (vec![], vec![], vec![]);
             for (k, (&o, &n)) in origins.iter().zip(&ns).enumerate() {
-                let (l, dist, falloff) = match light.kind {
-                    LightKind::Directional(d) => (norm(d), self.max_distance, 1.0),
-                    LightKind::Point(pos) => {
-                        let to = sub(pos, o);
-                        let dist = dot(to, to).sqrt();
-                        (mul(to, 1.0 / dist), dist, 1.0 / (dist * dist).max(1e-4))
-                    }
+                let (l, dist, falloff) = if light.directional {
+                    (light.vector, self.max_distance, 1.0)
+                } else {
+                    let to = sub(light.vector, o);
+                    let dist = dot(to, to).sqrt();
+                    (mul(to, 1.0 / dist), dist, 1.0 / (dist * dist).max(1e-4))
                 };
                 if dot(n, l) > 0.0 {
                     lit.push(k);
@@ -367,15 +387,14 @@ impl Tracer<'_> {
                 vec![1.0; lit.len()]
             };
             for (j, &k) in lit.iter().enumerate() {
-                let mat = &scene.materials[mats[k].0 as usize];
                 let v = mul(rds[hits[k]], -1.0);
-                let radiance = mul(light.color, light.intensity * falloffs[j] * shadows[j]);
-                cols[k] = add(cols[k], hadamard(radiance, brdf(ns[k], v, ls[j], mat)));
+                let radiance = mul(light.radiance, falloffs[j] * shadows[j]);
+                cols[k] = add(cols[k], hadamard(radiance, brdf(ns[k], v, ls[j], &mats[k])));
             }
         }
         let aos = if scene.render.ao { self.ambient_occlusion(s, &ps, &ns) } else { vec![1.0; ps.len()] };
         for (k, &i) in hits.iter().enumerate() {
-            let (n, mat, ao, rd) = (ns[k], &scene.materials[mats[k].0 as usize], aos[k], rds[i]);
+            let (n, mat, ao, rd) = (ns[k], &mats[k], aos[k], rds[i]);
             let v = mul(rd, -1.0);
             let mut col = cols[k];
             let bg = self.background;
@@ -397,7 +416,7 @@ impl Tracer<'_> {
     }
 }
 
-fn brdf(n: V, v: V, l: V, m: &sdfc_ir::Material) -> V {
+fn brdf(n: V, v: V, l: V, m: &MaterialAt) -> V {
     let ndl = dot(n, l).max(0.0);
     let hv = norm(add(l, v));
     let ndh = dot(n, hv).max(0.0);
@@ -440,8 +459,12 @@ pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
         (Ok(distance), Ok(hit)) => Field::Tapes { distance, hit },
         _ => Field::Tree(Evaluator { grids: true, ..Evaluator::with_inputs(scene, time, params.clone()) }),
     };
+    let textures = scene.has_textures().then(|| (Evaluator { grids: true, ..Evaluator::with_inputs(scene, time, params.clone()) }, time, params.clone()));
     let tracer = Tracer {
         field,
+        lights: scene.lights_at(time, &params),
+        materials: (0..scene.materials.len()).map(|i| scene.material_at(MaterialId(i as u32), [0.0; 3], time, &params)).collect(),
+        textures,
         lipschitz: info.step_divisor(scene),
         bounds: info.root_bounds(scene).map(|b| (b.min, b.max)),
         max_steps: r.max_steps,
@@ -451,11 +474,9 @@ pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
         refine: info.refines_near_misses(scene),
         background: r.background,
     };
-    let c = &scene.camera;
-    let fwd = norm(sub(c.target, c.position));
-    let right = norm(cross(fwd, c.up));
-    let up = cross(right, fwd);
-    let tan_half = (c.fov.to_radians() / 2.0).tan();
+    let c = &frame.view;
+    let (fwd, right, up) = c.basis();
+    let tan_half = c.tan_half_fov();
     let (w, h) = (frame.width as usize, frame.height as usize);
     let ray = |px: f64, py: f64| {
         let x = (2.0 * px / w as f64 - 1.0) * (w as f64 / h as f64) * tan_half;

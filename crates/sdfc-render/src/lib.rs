@@ -139,6 +139,8 @@ pub struct Frame {
     pub aov: Aov,
     pub samples: u32,
     pub params: Vec<f32>,
+    /// The camera of this frame (`Scene::view_at` the frame's time and params, or an override).
+    pub view: sdfc_ir::View,
 }
 
 /// Time spent per stage, for `--stats`.
@@ -161,6 +163,14 @@ struct FrameHeader {
     aov: u32,
     samples: u32,
     tile_width: u32,
+    camera_position: [f32; 3],
+    tan_half_fov: f32,
+    camera_forward: [f32; 3],
+    _pad0: f32,
+    camera_right: [f32; 3],
+    _pad1: f32,
+    camera_up: [f32; 3],
+    _pad2: f32,
 }
 
 const NO_ADAPTER_HELP: &str = "no GPU adapter found: sdfc renders with wgpu on a GPU or on lavapipe (software Vulkan).\n\
@@ -356,6 +366,8 @@ impl Gpu {
         });
         let mut params = frame.params.clone();
         params.resize(tracer.param_vec4s * 4, 0.0);
+        let (forward, right, up) = frame.view.basis();
+        let f32s = |v: [f64; 3]| v.map(|x| x as f32);
         let mut image = vec![0u32; frame.width as usize * frame.height as usize];
         for ty in (0..frame.height).step_by(TILE as usize) {
             for tx in (0..frame.width).step_by(TILE as usize) {
@@ -370,6 +382,14 @@ impl Gpu {
                     aov: frame.aov.code(),
                     samples: frame.samples,
                     tile_width: tw,
+                    camera_position: f32s(frame.view.position),
+                    tan_half_fov: frame.view.tan_half_fov() as f32,
+                    camera_forward: f32s(forward),
+                    _pad0: 0.0,
+                    camera_right: f32s(right),
+                    _pad1: 0.0,
+                    camera_up: f32s(up),
+                    _pad2: 0.0,
                 };
                 let mut bytes = bytemuck::bytes_of(&header).to_vec();
                 bytes.extend_from_slice(bytemuck::cast_slice(&params));

@@ -133,8 +133,10 @@ fn standalone_entry(scene: &Scene, group: u32, binding: u32) -> String {
     let _ = write!(
         s,
         "\n// ---- standalone flavour: full-screen triangle ----------------------------------------------\n\
-         // One uniform struct, at the group and binding given to `sdfc compile`.\n\
-         struct SdfcUniforms {{\n    resolution: vec2<f32>,\n    time: f32,\n    tan_half_fov: f32,\n    camera_position: vec3<f32>,\n    _pad0: f32,\n    camera_target: vec3<f32>,\n    _pad1: f32,\n    camera_up: vec3<f32>,\n    _pad2: f32,\n    params: array<vec4<f32>, {}>,\n}}\n\n\
+         // One uniform struct, at the group and binding given to `sdfc compile`. With\n\
+         // `use_scene_camera` not 0 the scene's own camera (which may move with time and params) is\n\
+         // used, and the camera fields are ignored.\n\
+         struct SdfcUniforms {{\n    resolution: vec2<f32>,\n    time: f32,\n    tan_half_fov: f32,\n    camera_position: vec3<f32>,\n    use_scene_camera: u32,\n    camera_target: vec3<f32>,\n    _pad1: f32,\n    camera_up: vec3<f32>,\n    _pad2: f32,\n    params: array<vec4<f32>, {}>,\n}}\n\n\
          @group({group}) @binding({binding}) var<uniform> sdfc_uniforms: SdfcUniforms;\n\n\
          @vertex\nfn sdfc_vs_main(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {{\n    \
              let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));\n    return vec4<f32>(uv * 2.0 - vec2<f32>(1.0), 0.0, 1.0);\n}}\n\n\
@@ -142,12 +144,11 @@ fn standalone_entry(scene: &Scene, group: u32, binding: u32) -> String {
          @fragment\nfn sdfc_fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {{\n    \
              let u = sdfc_uniforms;\n    let inp = {};\n    \
              let fwd = normalize(u.camera_target - u.camera_position);\n    \
-             let right = normalize(cross(fwd, u.camera_up));\n    let up = cross(right, fwd);\n    \
-             let x = (2.0 * frag.x / u.resolution.x - 1.0) * (u.resolution.x / u.resolution.y) * u.tan_half_fov;\n    \
-             let y = (1.0 - 2.0 * frag.y / u.resolution.y) * u.tan_half_fov;\n    \
-             let dc = normalize(vec3<f32>(x, y, -1.0));\n    \
-             let rd = normalize(dc.x * right + dc.y * up - dc.z * fwd);\n    \
-             return vec4<f32>(sdfc_tonemap(sdfc_shade(u.camera_position, rd, inp)), 1.0);\n}}\n",
+             let right = normalize(cross(fwd, u.camera_up));\n    \
+             var cam = SdfcCamera(u.camera_position, fwd, right, cross(right, fwd), u.tan_half_fov);\n    \
+             if (u.use_scene_camera != 0u) {{\n        cam = sdfc_camera(inp);\n    }}\n    \
+             let rd = sdfc_ray(cam, frag.xy, u.resolution);\n    \
+             return vec4<f32>(sdfc_tonemap(sdfc_shade(cam.position, rd, inp)), 1.0);\n}}\n",
         param_vec4s(scene),
         emit::inputs_from_uniform(scene, "u")
     );
@@ -167,8 +168,9 @@ fn wgsl_module(scene: &Scene, info: &SceneInfo, flavour: Flavour) -> String {
                    @fragment\nfn main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {\n    \
                    let size = sdfc_shadertoy.resolution.xy;\n    \
                    let px = vec2<f32>(frag.x, size.y - frag.y);\n    \
-                   let rd = sdfc_camera_ray(px, size);\n    \
-                   let c = sdfc_tonemap(sdfc_shade(SDFC_CAMERA_POSITION, rd, SdfcInputs(sdfc_shadertoy.time" + &shadertoy_params(scene) + ")));\n    \
+                   let inp = SdfcInputs(sdfc_shadertoy.time" + &shadertoy_params(scene) + ");\n    \
+                   let cam = sdfc_camera(inp);\n    \
+                   let c = sdfc_tonemap(sdfc_shade(cam.position, sdfc_ray(cam, px, size), inp));\n    \
                    return vec4<f32>(sdfc_linear_to_srgb(c), 1.0);\n}\n"
         }
     }

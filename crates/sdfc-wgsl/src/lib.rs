@@ -8,7 +8,7 @@ pub mod emit;
 pub mod flavour;
 pub mod targets;
 
-pub use emit::{ABI_VERSION, emit_compute, emit_compute_counting, emit_library, emit_points};
+pub use emit::{ABI_MINOR, ABI_VERSION, emit_compute, emit_compute_counting, emit_library, emit_points};
 pub use sdfc_ir::limits::MAX_SHADER_BYTES;
 pub use flavour::{Flavour, Options, Output, Target, compile};
 

@@ -82,7 +82,7 @@ pub fn run(session: &mut Session, args: MeshArgs) -> Result<(), Failure> {
         bar.finish_and_clear();
     }
     let t = Instant::now();
-    let materials = &scene.materials;
+    let materials = &sdfc_mesh::write::file_materials(&scene, opts.time, &opts.params);
     match format {
         Format::Stl => output::write_atomic(&args.output, &sdfc_mesh::write::stl(&mesh)).map_err(Failure::user)?,
         Format::Ply => output::write_atomic(&args.output, &sdfc_mesh::write::ply(&mesh, materials)).map_err(Failure::user)?,

@@ -55,7 +55,9 @@ impl Compiler for SceneCompiler {
                 return Compiled { result: Err(d), inputs };
             }
         };
-        let c = &scene.camera;
+        // The page starts at the camera of time 0 with the params' defaults; a moving camera is
+        // followed in the shader (`sdfc_camera`) until the user takes over.
+        let c = scene.default_view();
         let name = self.input.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         let params: Vec<serde_json::Value> =
             scene.params.iter().map(|p| serde_json::json!({ "name": p.name, "default": p.default, "min": p.min, "max": p.max })).collect();
@@ -66,6 +68,7 @@ impl Compiler for SceneCompiler {
             "params": params,
             "paramVec4s": sdfc_wgsl::emit::param_vec4s(&scene),
             "camera": { "position": c.position, "target": c.target, "up": c.up, "fov": c.fov },
+            "cameraMoves": scene.camera.moves(&scene.exprs),
             "render": { "width": scene.render.width, "height": scene.render.height },
             "usesTime": scene.uses_time,
         });

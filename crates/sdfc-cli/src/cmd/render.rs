@@ -57,19 +57,12 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
     }
     r.relaxation = args.relaxation;
     r.refine = !args.no_refine;
-    let c = &mut scene.camera;
-    c.position = args.camera_position.unwrap_or(c.position);
-    c.target = args.camera_target.unwrap_or(c.target);
-    c.up = args.camera_up.unwrap_or(c.up);
-    if let Some(fov) = args.fov {
-        if !(fov > 0.0 && fov < 180.0) {
-            return Err(Failure::usage(format!("--fov must be between 0 and 180 degrees, found {fov}")));
-        }
-        c.fov = fov;
+    if let Some(fov) = args.fov
+        && !(fov > 0.0 && fov < 180.0)
+    {
+        return Err(Failure::usage(format!("--fov must be between 0 and 180 degrees, found {fov}")));
     }
-    if sdfc_ir::Camera::view_is_degenerate(c) {
-        return Err(Failure::usage("the camera's position, target and up do not define a view: target must differ from position, and up must not be parallel to the view direction"));
-    }
+    let camera = CameraOverride { position: args.camera_position, target: args.camera_target, up: args.camera_up, fov: args.fov };
     let (w, h) = (r.width, r.height);
     if w == 0 || h == 0 || w > MAX_IMAGE_SIDE || h > MAX_IMAGE_SIDE {
         return Err(Failure::usage(format!("image size {w}x{h} is outside 1..={MAX_IMAGE_SIDE} pixels per side")));
@@ -93,7 +86,12 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
         aov: args.aov.aov(),
         samples: scene.render.samples,
         params: params.iter().map(|&p| p as f32).collect(),
+        view: camera.view(&scene, time, &params)?,
     };
+    // A moving camera is checked at every frame before any is drawn.
+    for i in 1..outputs.len() {
+        camera.view(&scene, time + i as f64 / args.fps, &params)?;
+    }
     let t = Instant::now();
     let gpu = match args.backend {
         Backend::Cpu => None,
@@ -136,7 +134,9 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
     let mut timings = sdfc_render::Timings::default();
     let mut t_png = Duration::ZERO;
     for (i, out) in outputs.iter().enumerate() {
-        frame.time = (time + i as f64 / args.fps) as f32;
+        let t = time + i as f64 / args.fps;
+        frame.time = t as f32;
+        frame.view = camera.view(&scene, t, &params)?;
         let (pixels, tm) = match (&gpu, &tracer) {
             (Some(g), Some(tr)) => g.render(tr, &frame).map_err(gpu_fail)?,
             _ => {
@@ -211,4 +211,30 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
 
 fn ms(d: Duration) -> f64 {
     d.as_secs_f64() * 1000.0
+}
+
+/// The command line's `--camera-*` and `--fov`, which replace the scene camera's fields.
+pub(crate) struct CameraOverride {
+    pub position: Option<[f64; 3]>,
+    pub target: Option<[f64; 3]>,
+    pub up: Option<[f64; 3]>,
+    pub fov: Option<f64>,
+}
+
+impl CameraOverride {
+    /// The camera at `time`: the scene's, with the overridden fields replaced.
+    pub fn view(&self, scene: &sdfc_ir::Scene, time: f64, params: &[f64]) -> Result<sdfc_ir::View, Failure> {
+        let mut v = scene.view_at(time, params);
+        v.position = self.position.unwrap_or(v.position);
+        v.target = self.target.unwrap_or(v.target);
+        v.up = self.up.unwrap_or(v.up);
+        v.fov = self.fov.unwrap_or(v.fov);
+        if v.is_degenerate() {
+            let when = if scene.camera.moves(&scene.exprs) { format!(" at time {time}") } else { String::new() };
+            return Err(Failure::user(format!(
+                "the camera's position, target and up do not define a view{when}: target must differ from position, and up must not be parallel to the view direction"
+            )));
+        }
+        Ok(v)
+    }
 }

@@ -27,6 +27,8 @@ pub(super) struct Callee<'n> {
     pub signature: Option<String>,
     /// Block shapes with a choice of blends take named arguments only.
     pub positional: bool,
+    /// Whether the first parameter is a vector (so that `(1, 2, 3)` was likely meant as one).
+    pub vector_first: bool,
 }
 
 impl<'n> Callee<'n> {
@@ -38,6 +40,7 @@ impl<'n> Callee<'n> {
             decl: None,
             signature: Some(builtins::signature_text(params)),
             positional: true,
+            vector_first: params.first().is_some_and(|p| matches!(p.ty, builtins::ArgTy::Vec3 | builtins::ArgTy::NumOrVec3)),
         }
     }
 
@@ -65,6 +68,24 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         let mut ok = true;
         let mut positional = 0;
         let mut seen_named = false;
+        // Too many positional arguments are one mistake, reported once over all the extra ones.
+        let positional_args: Vec<&ast::Arg> = args.iter().filter(|a| a.name.is_none()).collect();
+        if callee.positional && positional_args.len() > formals.len() {
+            let extra = &positional_args[formals.len()..];
+            let span = extra[0].value.span.to(extra[extra.len() - 1].value.span);
+            let n = formals.len();
+            let at_most = if formals.iter().any(|f| !f.required) { "at most " } else { "" };
+            let label = if extra.len() == 1 { "extra argument" } else { "extra arguments" };
+            let mut d = Diagnostic::error("arguments", format!("`{what}` takes {at_most}{n} argument{}, found {}", plural(n), positional_args.len()))
+                .at(span, label);
+            // `.translate(1, 2, 3)`: numbers meant as one vector.
+            let all_numbers = args.iter().zip(&values).filter(|(a, _)| a.name.is_none()).all(|(_, v)| matches!(v, Value::Num(_)));
+            if callee.vector_first && all_numbers && positional_args.len() == 3 {
+                d = d.note(format!("help: a vector is written in brackets: `{what}([{}])`", vec!["…"; positional_args.len()].join(", ")));
+            }
+            self.diags.push(callee.explain(d));
+            ok = false;
+        }
         for (arg, v) in args.iter().zip(values) {
             let index = match &arg.name {
                 None if !callee.positional => {
@@ -84,15 +105,8 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                     ok = false;
                     continue;
                 }
-                None if positional >= formals.len() => {
-                    let n = formals.len();
-                    let at_most = if formals.iter().any(|f| !f.required) { "at most " } else { "" };
-                    let d = Diagnostic::error("arguments", format!("`{what}` takes {at_most}{n} argument{}, found {}", plural(n), args.len()))
-                        .at(arg.value.span, "extra argument");
-                    self.diags.push(callee.explain(d));
-                    ok = false;
-                    continue;
-                }
+                // Reported above, once for all of them.
+                None if positional >= formals.len() => continue,
                 None => {
                     positional += 1;
                     positional - 1

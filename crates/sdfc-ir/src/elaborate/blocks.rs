@@ -108,6 +108,11 @@ impl<'a, 'd> Elaborator<'a, 'd> {
     }
 
     pub(super) fn with_point(&mut self, f: impl FnOnce(&mut Self) -> Value) -> Value {
+        self.with_point_values(f)
+    }
+
+    /// Runs `f` with the point `p` in scope (fields, displacements, materials).
+    pub(super) fn with_point_values<T>(&mut self, f: impl FnOnce(&mut Self) -> T) -> T {
         let p: Vec<ExprId> = (0..3).map(|i| self.scene.exprs.point(i)).collect();
         self.locals.push(("p".into(), Value::Vec(p)));
         let v = f(self);

@@ -92,6 +92,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             decl: Some(name.span),
             signature: None,
             positional: true,
+            vector_first: false,
         };
         let Some(mut bound) = self.bind(&callee, args, values, span) else { return Value::Error };
         // Defaults are evaluated in the function's own scope: globals and the earlier parameters.

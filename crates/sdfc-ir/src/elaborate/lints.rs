@@ -34,6 +34,8 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             let (name, what) = match &item.kind {
                 ItemKind::Let { name, .. } => (name, "let"),
                 ItemKind::Fn { name, .. } => (name, "fn"),
+                ItemKind::Param { name, .. } => (name, "param"),
+                ItemKind::Material { name, .. } => (name, "material"),
                 _ => continue,
             };
             if !self.used.contains(name.node.as_str()) && !name.node.starts_with('_') {

@@ -17,7 +17,10 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             }
             return self.error(d);
         };
-        let values = if sig.name == "displace" {
+        // A colour may be a texture: it sees `p`, in the coordinates of the shape it colours.
+        let values = if sig.name == "color" {
+            self.with_point_values(|el| el.eval_args(args))
+        } else if sig.name == "displace" {
             let mut vs = vec![];
             for (i, a) in args.iter().enumerate() {
                 let is_expr = a.name.as_ref().map_or(i == 0, |n| n.node == "expr");
@@ -195,14 +198,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             }
             "color" => {
                 let (v, s) = arg(0).unwrap();
-                let Some(c) = self.const_vec3(&v, s, "a colour") else { return Value::Error };
-                let id = match self.scene.materials.iter().position(|m| m.name.is_none() && m.color == c && m == &Material { color: c, ..Material::default() }) {
-                    Some(i) if i > 0 => MaterialId(i as u32),
-                    _ => {
-                        self.scene.materials.push(Material { color: c, ..Material::default() });
-                        MaterialId(self.scene.materials.len() as u32 - 1)
-                    }
-                };
+                let Some(id) = self.color_material(&v, s) else { return Value::Error };
                 Value::Shape(self.push_node(NodeKind::Material { material: id, child }, span))
             }
             _ => unreachable!("every method in the table is handled"),

@@ -149,13 +149,16 @@ struct Elaborator<'a, 'd> {
 
 impl<'a, 'd> Elaborator<'a, 'd> {
     fn new(files: &'a [(FileId, ast::File)], diags: &'d mut Vec<Diagnostic>) -> Self {
+        let mut exprs = crate::expr::Exprs::default();
+        let materials = vec![Material::constant(&mut exprs, None, &MaterialAt::default())];
+        let camera = Camera::constant(&mut exprs, &View::default());
         let scene = Scene {
-            exprs: Default::default(),
+            exprs,
             nodes: vec![],
             root: NodeId(0),
-            materials: vec![Material::default()],
+            materials,
             params: vec![],
-            camera: Camera::default(),
+            camera,
             lights: vec![],
             render: RenderSettings::default(),
             uses_time: false,
@@ -279,7 +282,8 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             }
         }
         if self.scene.lights.is_empty() {
-            self.scene.lights.push(Light::default());
+            let light = Light::default_light(&mut self.scene.exprs);
+            self.scene.lights.push(light);
         }
         // Every let is evaluated (and checked) even when the scene does not use it.
         // In source order, so that diagnostics come out the same on every run.

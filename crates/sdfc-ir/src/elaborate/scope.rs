@@ -73,8 +73,8 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         }
         if name == "p" {
             return self.error(
-                Diagnostic::error("unknown-name", "`p` is only defined inside `field { … }` and `.displace(…)`")
-                    .at(span, "not inside a field or displacement"),
+                Diagnostic::error("unknown-name", "`p` is only defined inside `field { … }`, `.displace(…)`, `.color(…)` and `material` blocks")
+                    .at(span, "not inside a field, displacement or material"),
             );
         }
         let mut candidates: Vec<String> = self.locals.iter().map(|(n, _)| n.clone()).collect();

@@ -1,8 +1,12 @@
-//! The settings items: `material`, `param`, `camera`, `light` and `render` blocks, whose values
-//! are compile-time constants checked against their ranges.
+//! The settings items: `material`, `param`, `camera`, `light` and `render` blocks. Params and
+//! render settings are compile-time constants checked against their ranges. Camera, light and
+//! material fields may also depend on `time` and params (materials on the point `p` too): a
+//! constant is checked against its range, a run-time value is taken into it inside its
+//! expression (`max(x, 0)`, `clamp(x, 0, 1)`), so every back end computes the same value.
 
 use super::{Elaborator, Value};
 use crate::builtins;
+use crate::expr::{Binary, ExprId, Ternary};
 use crate::scene::*;
 use sdfc_syntax::ast;
 use sdfc_syntax::diagnostic::did_you_mean;
@@ -32,7 +36,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         self.diags.push(
             Diagnostic::error("not-constant", format!("{what} must be known at compile time"))
                 .at(span, "this depends on `time`, a `param` or `p`")
-                .note("note: only shape sizes and transforms may vary at run time"),
+                .note("note: shape sizes, transforms, the camera, lights and materials may vary at run time; this may not"),
         );
     }
 
@@ -47,6 +51,67 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                     return None;
                 }
             }
+        }
+        Some(out)
+    }
+
+    /// A number that may depend on `time` and params (and on `p` where it is bound), taken into
+    /// `lo..=hi` (`None`: unbounded): a constant outside is an error, a run-time value is clamped.
+    fn runtime_num(&mut self, v: &Value, span: Span, what: &str, lo: Option<f64>, hi: Option<f64>) -> Option<ExprId> {
+        let e = match v {
+            Value::Num(e) => *e,
+            Value::Error => return None,
+            other => {
+                let t = other.type_name();
+                self.error(Diagnostic::error("type", format!("{what} must be a number, found {t}")).at(span, format!("this is {t}")));
+                return None;
+            }
+        };
+        self.into_range(e, span, what, lo, hi)
+    }
+
+    fn into_range(&mut self, e: ExprId, span: Span, what: &str, lo: Option<f64>, hi: Option<f64>) -> Option<ExprId> {
+        if let Some(x) = self.scene.exprs.as_const(e) {
+            let below = lo.is_some_and(|lo| x < lo);
+            let above = hi.is_some_and(|hi| x > hi);
+            if below || above || x.is_nan() {
+                let must = match (lo, hi) {
+                    (Some(lo), Some(hi)) => format!("between {lo} and {hi}"),
+                    (Some(0.0), None) => "0 or more".to_string(),
+                    (Some(lo), None) => format!("at least {lo}"),
+                    (None, Some(hi)) => format!("at most {hi}"),
+                    (None, None) => "a number".to_string(),
+                };
+                self.diags.push(Diagnostic::error("range", format!("{what} must be {must}, found {x}")).at(span, "out of range"));
+                return None;
+            }
+            return Some(e);
+        }
+        let ex = &mut self.scene.exprs;
+        Some(match (lo, hi) {
+            (Some(lo), Some(hi)) => {
+                let (l, h) = (ex.constant(lo), ex.constant(hi));
+                ex.ternary(Ternary::Clamp, e, l, h)
+            }
+            (Some(lo), None) => {
+                let l = ex.constant(lo);
+                ex.binary(Binary::Max, e, l)
+            }
+            (None, Some(hi)) => {
+                let h = ex.constant(hi);
+                ex.binary(Binary::Min, e, h)
+            }
+            (None, None) => e,
+        })
+    }
+
+    /// A vec3 (or a number, broadcast) that may depend on `time` and params, each component
+    /// taken into `lo..` like [`Self::runtime_num`].
+    fn runtime_vec3(&mut self, v: &Value, span: Span, what: &str, lo: Option<f64>) -> Option<V3> {
+        let comps = self.to_vec3(v, span)?;
+        let mut out = comps;
+        for (i, c) in comps.iter().enumerate() {
+            out[i] = self.into_range(*c, span, what, lo, None)?;
         }
         Some(out)
     }
@@ -81,14 +146,17 @@ impl<'a, 'd> Elaborator<'a, 'd> {
     }
 
     pub(super) fn material_item(&mut self, name: &'a ast::Ident, fields: &[ast::Field]) {
-        let mut m = Material { name: Some(name.node.clone()), ..Material::default() };
-        for (f, v) in self.fields(fields, builtins::MATERIAL_KEYS, "material") {
+        let mut m = Material::constant(&mut self.scene.exprs, Some(name.node.clone()), &MaterialAt::default());
+        // Material fields see the point `p`, in the coordinates of the shape the material is
+        // given to: a texture.
+        let values = self.with_point_values(|el| el.fields(fields, builtins::MATERIAL_KEYS, "material"));
+        for (f, v) in values {
             let span = f.value.span;
             match f.key.node.as_str() {
-                "color" => m.color = self.const_vec3(&v, span, "a material colour").unwrap_or(m.color),
-                "emission" => m.emission = self.const_vec3(&v, span, "a material emission").unwrap_or(m.emission),
-                "roughness" => m.roughness = self.unit_interval(&v, span, "roughness").unwrap_or(m.roughness),
-                "metallic" => m.metallic = self.unit_interval(&v, span, "metallic").unwrap_or(m.metallic),
+                "color" => m.color = self.runtime_vec3(&v, span, "a material colour", Some(0.0)).unwrap_or(m.color),
+                "emission" => m.emission = self.runtime_vec3(&v, span, "a material emission", Some(0.0)).unwrap_or(m.emission),
+                "roughness" => m.roughness = self.runtime_num(&v, span, "roughness", Some(0.0), Some(1.0)).unwrap_or(m.roughness),
+                "metallic" => m.metallic = self.runtime_num(&v, span, "metallic", Some(0.0), Some(1.0)).unwrap_or(m.metallic),
                 _ => {}
             }
         }
@@ -97,13 +165,17 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         self.materials_by_name.insert(&name.node, id);
     }
 
-    pub(super) fn unit_interval(&mut self, v: &Value, span: Span, what: &str) -> Option<f64> {
-        let x = self.const_num(v, span, what)?;
-        if !(0.0..=1.0).contains(&x) {
-            self.diags.push(Diagnostic::error("range", format!("{what} must be between 0 and 1, found {x}")).at(span, "out of range"));
-            return None;
-        }
-        Some(x)
+    /// A colour given by `.color(c)`: an anonymous material, one per distinct colour.
+    pub(super) fn color_material(&mut self, v: &Value, span: Span) -> Option<MaterialId> {
+        let c = self.runtime_vec3(v, span, "a colour", Some(0.0))?;
+        let wanted = Material { color: c, ..Material::constant(&mut self.scene.exprs, None, &MaterialAt::default()) };
+        Some(match self.scene.materials.iter().skip(1).position(|m| *m == wanted) {
+            Some(i) => MaterialId(i as u32 + 1),
+            None => {
+                self.scene.materials.push(wanted);
+                MaterialId(self.scene.materials.len() as u32 - 1)
+            }
+        })
     }
 
     pub(super) fn param_item(&mut self, name: &'a ast::Ident, default: &ast::Expr, min: &ast::Expr, max: &ast::Expr) {
@@ -141,22 +213,18 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             let span = f.value.span;
             let cam = self.scene.camera.clone();
             match f.key.node.as_str() {
-                "position" => self.scene.camera.position = self.const_vec3(&v, span, "the camera position").unwrap_or(cam.position),
-                "target" => self.scene.camera.target = self.const_vec3(&v, span, "the camera target").unwrap_or(cam.target),
-                "up" => self.scene.camera.up = self.const_vec3(&v, span, "the camera's up").unwrap_or(cam.up),
+                "position" => self.scene.camera.position = self.runtime_vec3(&v, span, "the camera position", None).unwrap_or(cam.position),
+                "target" => self.scene.camera.target = self.runtime_vec3(&v, span, "the camera target", None).unwrap_or(cam.target),
+                "up" => self.scene.camera.up = self.runtime_vec3(&v, span, "the camera's up", None).unwrap_or(cam.up),
                 "fov" => {
-                    if let Some(x) = self.const_num(&v, span, "the field of view") {
-                        if x <= 0.0 || x >= 180.0 {
-                            self.diags.push(Diagnostic::error("range", format!("fov must be between 0 and 180 degrees, found {x}")).at(span, "out of range"));
-                        } else {
-                            self.scene.camera.fov = x;
-                        }
-                    }
+                    let (lo, hi) = (crate::camera::FOV_MIN, crate::camera::FOV_MAX);
+                    self.scene.camera.fov = self.runtime_num(&v, span, "fov (degrees)", Some(lo), Some(hi)).unwrap_or(cam.fov)
                 }
                 _ => {}
             }
         }
-        if self.scene.camera.view_is_degenerate() {
+        // A moving camera is checked at every frame it is drawn at.
+        if !self.scene.camera.moves(&self.scene.exprs) && self.scene.view_at(0.0, &[]).is_degenerate() {
             self.diags.push(
                 Diagnostic::error("camera", "the camera's position, target and up do not define a view")
                     .at(fields.first().map_or(Span::default(), |f| f.key.span), "in this camera")
@@ -166,7 +234,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
     }
 
     pub(super) fn light_item(&mut self, fields: &[ast::Field], span: Span) {
-        let mut light = Light::default();
+        let mut light = Light::default_light(&mut self.scene.exprs);
         let mut kind = None;
         for (f, v) in self.fields(fields, builtins::LIGHT_KEYS, "light") {
             let vs = f.value.span;
@@ -178,9 +246,13 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                         );
                         continue;
                     }
-                    if let Some(x) = self.const_vec3(&v, vs, "a light's direction or position") {
+                    let what = if f.key.node == "direction" { "a light's direction" } else { "a light's position" };
+                    if let Some(x) = self.runtime_vec3(&v, vs, what, None) {
                         if f.key.node == "direction" {
-                            if len3(x) < 1e-12 {
+                            let c = x.map(|e| self.scene.exprs.as_const(e));
+                            if let [Some(a), Some(b), Some(c)] = c
+                                && (a * a + b * b + c * c).sqrt() <= crate::shading::DIRECTION_MIN
+                            {
                                 self.diags.push(Diagnostic::error("light", "a light's direction must not be zero").at(vs, "zero vector"));
                             }
                             kind = Some(LightKind::Directional(x));
@@ -189,8 +261,8 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                         }
                     }
                 }
-                "color" => light.color = self.const_vec3(&v, vs, "a light's colour").unwrap_or(light.color),
-                "intensity" => light.intensity = self.const_num(&v, vs, "a light's intensity").unwrap_or(light.intensity),
+                "color" => light.color = self.runtime_vec3(&v, vs, "a light's colour", Some(0.0)).unwrap_or(light.color),
+                "intensity" => light.intensity = self.runtime_num(&v, vs, "a light's intensity", Some(0.0), None).unwrap_or(light.intensity),
                 "shadow" => {
                     if let Some(x) = self.const_num(&v, vs, "a light's shadow sharpness") {
                         if x < 0.0 {
@@ -203,8 +275,11 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 _ => {}
             }
         }
+        // A direction or position that failed is reported already.
+        let placed = fields.iter().any(|f| f.key.node == "direction" || f.key.node == "position");
         match kind {
             Some(k) => light.kind = k,
+            None if placed => {}
             None => {
                 self.diags.push(
                     Diagnostic::error("light", "a light needs a `direction` (directional) or a `position` (point light)")
@@ -281,6 +356,4 @@ impl<'a, 'd> Elaborator<'a, 'd> {
     }
 }
 
-fn len3(a: [f64; 3]) -> f64 {
-    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
-}
+

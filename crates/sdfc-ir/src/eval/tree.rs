@@ -49,6 +49,13 @@ impl<'s> Evaluator<'s> {
 
     /// The distance at `p` and the material of the surface nearest to it.
     pub fn hit(&self, p: P3) -> (f64, MaterialId) {
+        let (d, m, _) = self.node_hit(self.scene.root, p);
+        (d, m)
+    }
+
+    /// [`Self::hit`], and `p` in the coordinates of the shape the material was given to (where
+    /// a textured material is evaluated).
+    pub fn hit_at(&self, p: P3) -> (f64, MaterialId, P3) {
         self.node_hit(self.scene.root, p)
     }
 
@@ -82,43 +89,44 @@ impl<'s> Evaluator<'s> {
         }
     }
 
-    fn node_hit(&self, id: NodeId, p: P3) -> (f64, MaterialId) {
+    fn node_hit(&self, id: NodeId, p: P3) -> (f64, MaterialId, P3) {
         match &self.scene.node(id).kind {
-            NodeKind::Material { material, child } => (self.node(*child, p), *material),
+            NodeKind::Material { material, child } => (self.node(*child, p), *material, p),
             NodeKind::Combine { op, blend, children } => {
-                let (mut d, mut m) = self.node_hit(children[0], p);
+                let (mut d, mut m, mut at) = self.node_hit(children[0], p);
                 for &c in &children[1..] {
-                    let (dc, mc) = self.node_hit(c, p);
+                    let (dc, mc, atc) = self.node_hit(c, p);
                     if picks_child(*op, d, dc) {
                         m = mc;
+                        at = atc;
                     }
                     d = self.combine(*op, blend, d, dc, p);
                 }
-                (d, m)
+                (d, m, at)
             }
             // The nearest listed child closer than the stand-in gives the material (as on the
             // GPU); with none, the point is far from every surface and any material will do.
             NodeKind::Culled { children, grid } if self.grids => match grid.locate(p) {
-                Err(d) => (d, MaterialId(0)),
-                Ok((cell, stand_in)) => grid.listed(cell).iter().fold((stand_in, MaterialId(0)), |(d, m), &i| {
-                    let (dc, mc) = self.node_hit(children[i as usize], p);
-                    if dc < d { (dc, mc) } else { (d, m) }
+                Err(d) => (d, MaterialId(0), p),
+                Ok((cell, stand_in)) => grid.listed(cell).iter().fold((stand_in, MaterialId(0), p), |best, &i| {
+                    let h = self.node_hit(children[i as usize], p);
+                    if h.0 < best.0 { h } else { best }
                 }),
             },
-            NodeKind::Culled { children, .. } => children.iter().fold((f64::INFINITY, MaterialId(0)), |(d, m), &c| {
-                let (dc, mc) = self.node_hit(c, p);
-                if dc < d { (dc, mc) } else { (d, m) }
+            NodeKind::Culled { children, .. } => children.iter().fold((f64::INFINITY, MaterialId(0), p), |best, &c| {
+                let h = self.node_hit(c, p);
+                if h.0 < best.0 { h } else { best }
             }),
             NodeKind::Transform { transform, child } => {
                 let (q, scale) = self.transform_point(transform, p);
-                let (d, m) = self.node_hit(*child, q);
-                (scale * d + self.elongate_correction(transform, p), m)
+                let (d, m, at) = self.node_hit(*child, q);
+                (scale * d + self.elongate_correction(transform, p), m, at)
             }
             NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } | NodeKind::Displace { child, .. } => {
-                let (_, m) = self.node_hit(*child, p);
-                (self.node(id, p), m)
+                let (_, m, at) = self.node_hit(*child, p);
+                (self.node(id, p), m, at)
             }
-            _ => (self.node(id, p), MaterialId(0)),
+            _ => (self.node(id, p), MaterialId(0), p),
         }
     }
 

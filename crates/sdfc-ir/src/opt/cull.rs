@@ -89,7 +89,8 @@ pub struct PrimRecord {
 }
 
 /// The table record of node `id`, if it is a cullable primitive ([`crate::prim::PrimDef`]) with
-/// constant arguments, under constant translations and rotations (and at most one `.material`).
+/// constant arguments, under constant translations and rotations (and at most one `.material`,
+/// not a textured one).
 pub fn prim_record(scene: &Scene, mut id: NodeId) -> Option<PrimRecord> {
     let c = |e: crate::ExprId| scene.exprs.as_const(e);
     let consts9 = |r: &[crate::ExprId; 9]| -> Option<[f64; 9]> {
@@ -118,6 +119,9 @@ pub fn prim_record(scene: &Scene, mut id: NodeId) -> Option<PrimRecord> {
     };
     for _ in 0..8 {
         match &scene.node(id).kind {
+            // A textured material needs its point in its own coordinates, which a record's hit
+            // does not report: such children stay in the plain union.
+            NodeKind::Material { material: mat, .. } if scene.materials[mat.0 as usize].uses_point(&scene.exprs) => return None,
             NodeKind::Material { material: mat, child } => {
                 material.get_or_insert(*mat);
                 id = *child;

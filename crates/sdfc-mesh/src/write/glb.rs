@@ -7,11 +7,11 @@ use crate::Mesh;
 use gltf_json as json;
 use json::validation::Checked::Valid;
 use json::validation::USize64;
-use sdfc_ir::Material;
+use super::FileMaterial;
 use std::borrow::Cow;
 use std::collections::BTreeMap;
 
-pub fn glb(mesh: &Mesh, materials: &[Material]) -> Vec<u8> {
+pub fn glb(mesh: &Mesh, materials: &[FileMaterial]) -> Vec<u8> {
     let mut root = json::Root { asset: json::Asset { generator: Some(format!("sdfc {}", env!("CARGO_PKG_VERSION"))), ..Default::default() }, ..Default::default() };
     let mut bin: Vec<u8> = vec![];
     let buffer = json::Index::<json::Buffer>::new(0);
@@ -69,12 +69,12 @@ pub fn glb(mesh: &Mesh, materials: &[Material]) -> Vec<u8> {
         let material = root.push(json::Material {
             name: Some(material_name(materials, m)),
             pbr_metallic_roughness: json::material::PbrMetallicRoughness {
-                base_color_factor: json::material::PbrBaseColorFactor([mat.color[0] as f32, mat.color[1] as f32, mat.color[2] as f32, 1.0]),
-                metallic_factor: json::material::StrengthFactor(mat.metallic as f32),
-                roughness_factor: json::material::StrengthFactor(mat.roughness as f32),
+                base_color_factor: json::material::PbrBaseColorFactor([mat.values.color[0] as f32, mat.values.color[1] as f32, mat.values.color[2] as f32, 1.0]),
+                metallic_factor: json::material::StrengthFactor(mat.values.metallic as f32),
+                roughness_factor: json::material::StrengthFactor(mat.values.roughness as f32),
                 ..Default::default()
             },
-            emissive_factor: json::material::EmissiveFactor(mat.emission.map(|x| x.clamp(0.0, 1.0) as f32)),
+            emissive_factor: json::material::EmissiveFactor(mat.values.emission.map(|x| x.clamp(0.0, 1.0) as f32)),
             ..Default::default()
         });
         let mut attributes = BTreeMap::new();

@@ -17,7 +17,22 @@ pub use obj::obj;
 pub use ply::ply;
 pub use stl::stl;
 
-use sdfc_ir::Material;
+use sdfc_ir::{MaterialAt, MaterialId, Scene};
+
+/// A material as the files carry it: its name and its values (a moving or textured material
+/// at the mesh's time and params, and at p = 0).
+#[derive(Clone, Debug, Default)]
+pub struct FileMaterial {
+    pub name: Option<String>,
+    pub values: MaterialAt,
+}
+
+/// Every material of `scene`, by id, at `time` with these params.
+pub fn file_materials(scene: &Scene, time: f64, params: &[f64]) -> Vec<FileMaterial> {
+    (0..scene.materials.len())
+        .map(|i| FileMaterial { name: scene.materials[i].name.clone(), values: scene.material_at(MaterialId(i as u32), [0.0; 3], time, params) })
+        .collect()
+}
 
 /// The formats, by extension.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -41,7 +56,7 @@ impl Format {
 }
 
 /// A material's name in files: its own, or `color_<id>` for anonymous ones.
-pub(crate) fn material_name(materials: &[Material], id: u32) -> String {
+pub(crate) fn material_name(materials: &[FileMaterial], id: u32) -> String {
     match materials.get(id as usize).and_then(|m| m.name.clone()) {
         Some(n) => n,
         None if id == 0 => "default".into(),

@@ -2,11 +2,11 @@
 
 use super::{material_name, srgb8};
 use crate::Mesh;
-use sdfc_ir::Material;
+use super::FileMaterial;
 use std::fmt::Write as _;
 
 /// The OBJ text and the MTL text it refers to as `mtl_name`.
-pub fn obj(mesh: &Mesh, materials: &[Material], mtl_name: &str) -> (String, String) {
+pub fn obj(mesh: &Mesh, materials: &[FileMaterial], mtl_name: &str) -> (String, String) {
     let mut o = String::with_capacity(mesh.positions.len() * 60 + mesh.triangles.len() * 30);
     let _ = writeln!(o, "# sdfc mesh: {} vertices, {} triangles\nmtllib {mtl_name}", mesh.positions.len(), mesh.triangles.len());
     for p in &mesh.positions {
@@ -31,8 +31,8 @@ pub fn obj(mesh: &Mesh, materials: &[Material], mtl_name: &str) -> (String, Stri
     let mut mtl = String::from("# sdfc materials: base colour (Kd, sRGB), roughness (Pr), metallic (Pm), emission (Ke)\n");
     for &m in &used {
         let mat = materials.get(m as usize).cloned().unwrap_or_default();
-        let c = mat.color.map(|x| srgb8(x) as f64 / 255.0);
-        let e = mat.emission.map(|x| srgb8(x) as f64 / 255.0);
+        let c = mat.values.color.map(|x| srgb8(x) as f64 / 255.0);
+        let e = mat.values.emission.map(|x| srgb8(x) as f64 / 255.0);
         let _ = writeln!(
             mtl,
             "newmtl {}\nKd {:.4} {:.4} {:.4}\nKe {:.4} {:.4} {:.4}\nPr {:.4}\nPm {:.4}\nillum 2\n",
@@ -43,8 +43,8 @@ pub fn obj(mesh: &Mesh, materials: &[Material], mtl_name: &str) -> (String, Stri
             e[0],
             e[1],
             e[2],
-            mat.roughness,
-            mat.metallic
+            mat.values.roughness,
+            mat.values.metallic
         );
     }
     (o, mtl)

@@ -5,7 +5,7 @@ use super::srgb8;
 use crate::Mesh;
 use ply_rs_bw::ply::{Addable, DefaultElement, ElementDef, Encoding, Ply, Property, PropertyDef, PropertyType, ScalarType};
 
-pub fn ply(mesh: &Mesh, materials: &[sdfc_ir::Material]) -> Vec<u8> {
+pub fn ply(mesh: &Mesh, materials: &[super::FileMaterial]) -> Vec<u8> {
     let mut ply = Ply::<DefaultElement>::new();
     ply.header.encoding = Encoding::BinaryLittleEndian;
     ply.header.comments.push("sdfc mesh".into());
@@ -22,7 +22,7 @@ pub fn ply(mesh: &Mesh, materials: &[sdfc_ir::Material]) -> Vec<u8> {
     ply.header.elements.add(face);
     let mut colour = vec![[204u8; 3]; mesh.positions.len()];
     for (t, m) in mesh.triangles.iter().zip(&mesh.materials) {
-        let c = materials.get(m.0 as usize).map_or([204; 3], |mat| mat.color.map(srgb8));
+        let c = materials.get(m.0 as usize).map_or([204; 3], |mat| mat.values.color.map(srgb8));
         for &i in t {
             colour[i as usize] = c;
         }

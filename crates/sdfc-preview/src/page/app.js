@@ -3,9 +3,10 @@
 // swaps the pipeline when the server says the scene changed (keeping the camera), or shows the
 // diagnostics over the last good image.
 //
-// Self-test modes (for the browser test): `?selftest=1&w=W&h=H` renders each new version at the
-// scene's own camera into a W×H texture and posts its pixels to /frame (or the diagnostics of a
-// broken version); `?check=1` posts the WGSL compiler's messages for the scene.
+// Self-test modes (for the browser test): `?selftest=1&w=W&h=H&t=T` renders each new version at
+// the scene's own camera at time T into a W×H texture and posts its pixels (and a moving camera
+// as read back for orbiting) to /frame, or the diagnostics of a broken version; `?check=1` posts
+// the WGSL compiler's messages for the scene.
 
 import { Camera } from './camera.js';
 
@@ -65,6 +66,7 @@ function writeUniforms(buffer, camera, w, h, aov, time, params, vec4s) {
   u[11] = aov;
   f[12] = w;
   f[13] = h;
+  u[14] = camera.follow ? 1 : 0;
   params.forEach((p, i) => (f[16 + i] = p));
   state.device.queue.writeBuffer(buffer, 0, data);
 }
@@ -98,7 +100,49 @@ async function build(scene) {
   if (failure) throw new Error(`the pipeline did not build: ${failure.message}`);
   const uniforms = device.createBuffer({ size: uniformSize(scene), usage: GPUBufferUsage.UNIFORM | GPUBufferUsage.COPY_DST });
   const bindGroup = device.createBindGroup({ layout: pipeline.getBindGroupLayout(0), entries: [{ binding: 0, resource: { buffer: uniforms } }] });
-  return { pipeline, uniforms, bindGroup };
+  return { pipeline, uniforms, bindGroup, module, cameraPipeline: null };
+}
+
+// The scene's camera at the current time and params, computed by the shader's own
+// `sdfc_camera` (`sdfc_preview_camera`), so that orbiting a moving camera starts where it is.
+async function sceneCameraNow() {
+  const device = state.device;
+  if (!state.cameraPipeline) {
+    state.cameraPipeline = await device.createComputePipelineAsync({ layout: 'auto', compute: { module: state.module, entryPoint: 'sdfc_preview_camera' } });
+  }
+  const out = device.createBuffer({ size: 48, usage: GPUBufferUsage.STORAGE | GPUBufferUsage.COPY_SRC });
+  const read = device.createBuffer({ size: 48, usage: GPUBufferUsage.COPY_DST | GPUBufferUsage.MAP_READ });
+  const canvas = $('canvas');
+  writeUniforms(state.uniforms, state.camera, canvas.width, canvas.height, 0, state.time, state.params, state.scene.paramVec4s);
+  const bind = device.createBindGroup({
+    layout: state.cameraPipeline.getBindGroupLayout(0),
+    entries: [{ binding: 0, resource: { buffer: state.uniforms } }, { binding: 1, resource: { buffer: out } }],
+  });
+  const encoder = device.createCommandEncoder();
+  const pass = encoder.beginComputePass();
+  pass.setPipeline(state.cameraPipeline);
+  pass.setBindGroup(0, bind);
+  pass.dispatchWorkgroups(1);
+  pass.end();
+  encoder.copyBufferToBuffer(out, 0, read, 0, 48);
+  device.queue.submit([encoder.finish()]);
+  await read.mapAsync(GPUMapMode.READ);
+  const v = Array.from(new Float32Array(read.getMappedRange()));
+  read.unmap();
+  return { position: v.slice(0, 3), target: v.slice(3, 6), up: v.slice(6, 9), fov: v[9] };
+}
+
+// Before the user moves a followed camera: take it over from where the scene's is now.
+async function takeOver() {
+  if (!state.camera.follow || state.takingOver) return;
+  state.takingOver = true;
+  try {
+    state.camera.takeOver(await sceneCameraNow());
+  } finally {
+    state.takingOver = false;
+  }
+  state.dirty = true;
+  updateCommand();
 }
 
 function draw(view, w, h, camera, aov, time, params) {
@@ -180,9 +224,11 @@ function updateCommand() {
   if (!state.scene) return;
   const c = state.camera;
   const sets = state.scene.params.map((p, i) => ` --set ${p.name}=${+state.params[i].toFixed(4)}`).join('');
-  $('command').textContent =
-    `sdfc render ${state.scene.file} -o preview.png --camera-position ${fmt(c.position)} --camera-target ${fmt(c.target)}` +
-    ` --camera-up ${fmt(c.up)} --fov ${+c.fov.toFixed(3)} --time ${+state.time.toFixed(3)}${sets}`;
+  // A followed camera is the scene's own: no camera flags.
+  const camera = c.follow
+    ? ''
+    : ` --camera-position ${fmt(c.position)} --camera-target ${fmt(c.target)} --camera-up ${fmt(c.up)} --fov ${+c.fov.toFixed(3)}`;
+  $('command').textContent = `sdfc render ${state.scene.file} -o preview.png${camera} --time ${+state.time.toFixed(3)}${sets}`;
 }
 
 async function load() {
@@ -211,10 +257,13 @@ async function load() {
   const first = !state.scene;
   state.scene = scene;
   if (first) {
-    state.camera = new Camera(scene.camera);
+    state.camera = new Camera(scene.camera, scene.cameraMoves);
   } else {
-    // A new camera item in the file moves the reset point; the current view stays.
-    state.camera.home = { ...scene.camera };
+    // A new camera item in the file moves the reset point; the current view stays (a followed
+    // camera follows the new one).
+    state.camera.home = { ...scene.camera, moves: scene.cameraMoves };
+    if (state.camera.follow && !scene.cameraMoves) state.camera.reset();
+    if (!state.camera.follow && scene.cameraMoves && !state.touched) state.camera.reset();
   }
   $('title').textContent = scene.name;
   buildParams(scene);
@@ -237,15 +286,23 @@ async function load() {
   if (selftest) {
     const w = parseInt(query.get('w') || '96', 10);
     const h = parseInt(query.get('h') || '54', 10);
-    const home = new Camera(scene.camera);
-    const pixels = await readPixels(w, h, home, 0, 0, scene.params.map((p) => p.default));
+    const t = parseFloat(query.get('t') || '0');
+    const defaults = scene.params.map((p) => p.default);
+    const home = new Camera(scene.camera, scene.cameraMoves);
+    const pixels = await readPixels(w, h, home, 0, t, defaults);
     // Where the time went, for bench/preview.sh: fetching the scene, building the pipeline
     // (the browser's shader compiler), the first frame (with any compiling the driver defers),
     // and a second frame (drawing alone).
     const t3 = performance.now();
-    await readPixels(w, h, home, 0, 0, scene.params.map((p) => p.default));
+    await readPixels(w, h, home, 0, t, defaults);
     const ms = { scene: t1 - t0, build: t2 - t1, frame: t3 - t2, again: performance.now() - t3 };
-    await post({ version: body.version, kind: 'frame', width: w, height: h, rgba: base64(pixels), ms });
+    // A moving camera as the page reads it back to start orbiting from.
+    let camera = null;
+    if (scene.cameraMoves) {
+      Object.assign(state, { time: t, params: defaults });
+      camera = await sceneCameraNow();
+    }
+    await post({ version: body.version, kind: 'frame', width: w, height: h, rgba: base64(pixels), ms, camera });
   }
 }
 
@@ -294,9 +351,13 @@ function controls() {
   canvas.addEventListener('pointerdown', (e) => {
     canvas.setPointerCapture(e.pointerId);
     drag = { x: e.clientX, y: e.clientY, pan: e.button === 2 || e.shiftKey };
+    if (state.camera) {
+      state.touched = true;
+      takeOver();
+    }
   });
   canvas.addEventListener('pointermove', (e) => {
-    if (!drag || !state.camera) return;
+    if (!drag || !state.camera || state.camera.follow) return;
     const dx = (e.clientX - drag.x) / canvas.clientHeight;
     const dy = (e.clientY - drag.y) / canvas.clientHeight;
     drag.x = e.clientX;
@@ -307,15 +368,18 @@ function controls() {
     updateCommand();
   });
   canvas.addEventListener('pointerup', () => (drag = null));
-  canvas.addEventListener('wheel', (e) => {
+  canvas.addEventListener('wheel', async (e) => {
     e.preventDefault();
     if (!state.camera) return;
+    state.touched = true;
+    await takeOver();
     state.camera.zoom(Math.exp(e.deltaY * 0.001));
     state.dirty = true;
     updateCommand();
   }, { passive: false });
   const reset = () => {
     if (!state.camera) return;
+    state.touched = false;
     state.camera.reset();
     state.dirty = true;
     updateCommand();

@@ -1,5 +1,7 @@
 // The preview's camera: position, target and up as the scene's `camera` item has them, turned by
-// orbiting about the target, panned, and zoomed, without recompiling (it is a uniform).
+// orbiting about the target, panned, and zoomed, without recompiling (it is a uniform). A scene
+// whose camera moves (with time or params) is followed (`follow`: the shader computes the
+// scene's camera) until the user takes the camera over.
 
 const sub = (a, b) => [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
 const add = (a, b) => [a[0] + b[0], a[1] + b[1], a[2] + b[2]];
@@ -9,8 +11,8 @@ const cross = (a, b) => [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a
 const norm = (a) => mul(a, 1 / Math.hypot(a[0], a[1], a[2]));
 
 export class Camera {
-  constructor(scene) {
-    this.home = { position: [...scene.position], target: [...scene.target], up: [...scene.up], fov: scene.fov };
+  constructor(scene, moves = false) {
+    this.home = { position: [...scene.position], target: [...scene.target], up: [...scene.up], fov: scene.fov, moves };
     this.reset();
   }
 
@@ -19,6 +21,16 @@ export class Camera {
     this.target = [...this.home.target];
     this.up = [...this.home.up];
     this.fov = this.home.fov;
+    this.follow = this.home.moves;
+  }
+
+  // Stops following the scene's camera, from where it is now (`c`: position, target, up, fov).
+  takeOver(c) {
+    this.position = c.position;
+    this.target = c.target;
+    this.up = c.up;
+    this.fov = c.fov;
+    this.follow = false;
   }
 
   // Orbit about the target: `dx` turns about the up axis, `dy` tilts, in radians.

@@ -137,21 +137,21 @@ pub(crate) fn cull_prim_wgsl(kinds: &BTreeSet<PrimKind>) -> String {
 /// tables read from `sdfc_cull`: outside the grid, the distance to it plus the margin stands
 /// in; inside, the stand-in of the point's cell, lowered by each child the cell lists. The hit
 /// keeps the material of the nearest listed child.
-pub(crate) fn cull_walk(grid: &CullGrid, mode: &Mode, n: u32, hit: bool) -> String {
+pub(crate) fn cull_walk(scene: &Scene, grid: &CullGrid, mode: &Mode, n: u32, hit: bool) -> String {
     let layout = mode.cull.as_ref().expect("culled unions are walked only with a grid buffer");
     let [starts, items, far, records] = layout.offsets[n as usize].expect("every culled union has tables");
     let [dx, dy, dz] = grid.dims;
     let margin = lit(grid.margin);
     let mut s = String::new();
     if hit {
-        s.push_str("    var h = SdfcHit(SDFC_FAR, 0u);\n");
+        let _ = writeln!(s, "    var h = {};", super::nodes::hit_value(scene, "SDFC_FAR", "0u", "p"));
     }
     let _ = writeln!(s, "    let lo = {};\n    let cell = {};\n    let dims = vec3<i32>({dx}, {dy}, {dz});", vec3_lit(grid.lo), vec3_lit(grid.cell));
     let _ = writeln!(s, "    let outside = length(max(max(lo - p, p - (lo + cell * vec3<f32>(dims))), vec3<f32>(0.0)));");
     let _ = writeln!(
         s,
         "    if (outside > 0.0) {{\n        return {};\n    }}",
-        if hit { format!("SdfcHit(outside + {margin}, 0u)") } else { format!("outside + {margin}") }
+        if hit { super::nodes::hit_value(scene, &format!("outside + {margin}"), "0u", "p") } else { format!("outside + {margin}") }
     );
     let _ = writeln!(s, "    let c = clamp(vec3<i32>(floor((p - lo) / cell)), vec3<i32>(0), dims - vec3<i32>(1));");
     let _ = writeln!(s, "    let ci = u32(c.x + dims.x * (c.y + dims.y * c.z));");

@@ -23,7 +23,7 @@ pub use expr::{lit, param_field, vec3_lit};
 pub use nodes::CHUNK;
 
 use cull::CullLayout;
-use expr::{Helper, Helpers, MOD_WGSL};
+use expr::{Body, Helper, Helpers, MOD_WGSL};
 use sdfc_ir::*;
 use std::fmt::Write as _;
 
@@ -35,6 +35,11 @@ const PREVIEW_WGSL: &str = include_str!("../wgsl/preview.wgsl");
 /// Version of the library ABI: the names, signatures and meaning of everything `emit_library`
 /// writes. Bump it with any change a caller could notice (`tests/abi.rs` enforces this).
 pub const ABI_VERSION: u32 = 1;
+/// Additions within [`ABI_VERSION`] (names added, none changed or removed), so that a host can
+/// detect them: 1 added the run-time camera (`SdfcCamera`, `sdfc_camera`, `sdfc_ray`), textured
+/// materials (`SdfcHitAt`, `sdfc_hit_at`, `sdfc_material_at`, `sdfc_surface_material`) and
+/// `sdfc_shade_surface`.
+pub const ABI_MINOR: u32 = 1;
 
 /// Whether `name` is an internal helper function of the emitted code (a primitive's or blend's
 /// formula, `sdfc_mod`, `sdfc_cull_prim`), not part of the library ABI.
@@ -89,11 +94,17 @@ fn emit_library_in(scene: &Scene, info: &SceneInfo, mode: &Mode) -> Library {
             nodes::emit_hit_fn(scene, info, mode, NodeId(i as u32), node, &mut used, &mut funcs);
         }
     }
+    // Materials, camera and lights are printed before the helpers, whose list they add to.
+    let mut materials = String::new();
+    emit_materials(scene, &mut used, &mut materials);
+    let mut settings_text = String::new();
+    settings::emit_scene_settings(scene, info, &mut used, &mut settings_text);
     if used.contains(&Helper::CullPrim) {
         used.extend(mode.cull.as_ref().into_iter().flat_map(|c| c.kinds.iter().map(|&k| Helper::Prim(k))));
     }
     let mut out = String::new();
-    let _ = writeln!(out, "const SDFC_ABI_VERSION: u32 = {ABI_VERSION}u;\n");
+    let _ = writeln!(out, "const SDFC_ABI_VERSION: u32 = {ABI_VERSION}u;");
+    let _ = writeln!(out, "// Additions within the version (names added, none changed): 1 = run-time camera, lights and\n// textured materials.\nconst SDFC_ABI_MINOR: u32 = {ABI_MINOR}u;\n");
     out.push_str("// ---- scene inputs --------------------------------------------------------------------------\n");
     out.push_str("// Run-time inputs: `time` in seconds, then one field per `param`, in declaration order.\n");
     out.push_str("struct SdfcInputs {\n    time: f32,\n");
@@ -102,6 +113,7 @@ fn emit_library_in(scene: &Scene, info: &SceneInfo, mode: &Mode) -> Library {
     }
     out.push_str("}\n\n");
     out.push_str("struct SdfcHit {\n    distance: f32,\n    material: u32,\n}\n\n");
+    out.push_str("// A hit with the point in the coordinates of the shape its material was given to (where a\n// textured material is evaluated).\nstruct SdfcHitAt {\n    distance: f32,\n    material: u32,\n    point: vec3<f32>,\n}\n\n");
     out.push_str(
         "struct SdfcMaterial {\n    color: vec3<f32>,\n    roughness: f32,\n    metallic: f32,\n    emission: vec3<f32>,\n}\n\n",
     );
@@ -124,27 +136,67 @@ fn emit_library_in(scene: &Scene, info: &SceneInfo, mode: &Mode) -> Library {
         "// The scene's distance at p (unscaled: divide by SDFC_LIPSCHITZ for a safe step).\n\
          fn sdfc_distance(p: vec3<f32>, inp: SdfcInputs) -> f32 {{\n    return sdfc_d{root}(p, inp);\n}}\n\n"
     );
-    let hit = match info.uniform_material[root as usize] {
-        Some(m) => format!("SdfcHit(sdfc_d{root}(p, inp), {}u)", m.0),
+    let at = match info.uniform_material[root as usize] {
+        Some(m) => nodes::hit_value(scene, &format!("sdfc_d{root}(p, inp)"), &format!("{}u", m.0), "p"),
         None => format!("sdfc_h{root}(p, inp)"),
+    };
+    let (hit, hit_at) = if scene.has_textures() {
+        ("    let h = sdfc_hit_at(p, inp);\n    return SdfcHit(h.distance, h.material);".to_string(), format!("    return {at};"))
+    } else {
+        (format!("    return {at};"), "    let h = sdfc_hit(p, inp);\n    return SdfcHitAt(h.distance, h.material, p);".to_string())
     };
     let _ = write!(
         out,
         "// Distance and material id at p; evaluate once, at the hit.\n\
-         fn sdfc_hit(p: vec3<f32>, inp: SdfcInputs) -> SdfcHit {{\n    return {hit};\n}}\n\n"
+         fn sdfc_hit(p: vec3<f32>, inp: SdfcInputs) -> SdfcHit {{\n{hit}\n}}\n\n\
+         // The same, with the point a textured material is evaluated at.\n\
+         fn sdfc_hit_at(p: vec3<f32>, inp: SdfcInputs) -> SdfcHitAt {{\n{hit_at}\n}}\n\n"
     );
-    out.push_str("// Material table: id to material (0 is the default).\nfn sdfc_material(id: u32) -> SdfcMaterial {\n    switch id {\n");
-    for (i, m) in scene.materials.iter().enumerate().skip(1) {
-        let _ = writeln!(out, "        case {i}u: {{\n            return {};\n        }}", material_lit(m));
-    }
-    let _ = writeln!(out, "        default: {{\n            return {};\n        }}\n    }}\n}}\n", material_lit(&scene.materials[0]));
-    settings::emit_scene_settings(scene, info, &mut out);
+    out.push_str(&materials);
+    out.push_str(&settings_text);
     out.push_str(SHADE_WGSL);
     Library { text: out }
 }
 
-fn material_lit(m: &Material) -> String {
+fn material_lit(m: &MaterialAt) -> String {
     format!("SdfcMaterial({}, {}, {}, {})", vec3_lit(m.color), lit(m.roughness), lit(m.metallic), vec3_lit(m.emission))
+}
+
+/// The material table (`sdfc_material`, constant values: a varying material at time 0, the
+/// params' defaults and p = 0), the materials at a point and instant (`sdfc_material_at`) and at
+/// a hit (`sdfc_surface_material`).
+fn emit_materials(scene: &Scene, used: &mut Helpers, out: &mut String) {
+    let defaults = scene.default_params();
+    let at_rest = |m: &Material| m.at(&scene.exprs, &EvalEnv { point: [0.0; 3], time: 0.0, params: &defaults });
+    out.push_str("// Material table: id to material (0 is the default).\nfn sdfc_material(id: u32) -> SdfcMaterial {\n    switch id {\n");
+    for (i, m) in scene.materials.iter().enumerate().skip(1) {
+        let _ = writeln!(out, "        case {i}u: {{\n            return {};\n        }}", material_lit(&at_rest(m)));
+    }
+    let _ = writeln!(out, "        default: {{\n            return {};\n        }}\n    }}\n}}\n", material_lit(&at_rest(&scene.materials[0])));
+    let varying: Vec<usize> = (1..scene.materials.len()).filter(|&i| scene.materials[i].as_constant(&scene.exprs).is_none()).collect();
+    out.push_str("// Material `id` at the point q (in the coordinates of the shape it was given to) and the inputs.\n");
+    if varying.is_empty() {
+        out.push_str("fn sdfc_material_at(id: u32, q: vec3<f32>, inp: SdfcInputs) -> SdfcMaterial {\n    return sdfc_material(id);\n}\n\n");
+    } else {
+        out.push_str("fn sdfc_material_at(id: u32, q: vec3<f32>, inp: SdfcInputs) -> SdfcMaterial {\n    switch id {\n");
+        let mode = Mode::default();
+        for i in varying {
+            let m = &scene.materials[i];
+            let mut b = Body::new(scene, &mode, "q");
+            let color = b.v3(&m.color, used);
+            let roughness = b.expr(m.roughness, used);
+            let metallic = b.expr(m.metallic, used);
+            let emission = b.v3(&m.emission, used);
+            let lets = b.lets.replace("\n    ", "\n            ");
+            let lets = lets.strip_prefix("    ").map(|l| format!("            {l}")).unwrap_or(lets);
+            let _ = writeln!(out, "        case {i}u: {{\n{lets}            return SdfcMaterial({color}, {roughness}, {metallic}, {emission});\n        }}");
+        }
+        out.push_str("        default: {\n            return sdfc_material(id);\n        }\n    }\n}\n\n");
+    }
+    out.push_str(
+        "// The material of the surface nearest to p (call at a hit).\n\
+         fn sdfc_surface_material(p: vec3<f32>, inp: SdfcInputs) -> SdfcMaterial {\n    let h = sdfc_hit_at(p, inp);\n    return sdfc_material_at(h.material, h.point, inp);\n}\n\n",
+    );
 }
 
 /// `SdfcInputs` built from an array of vec4 params in a uniform (`{uniform}.time`, `{uniform}.params`).

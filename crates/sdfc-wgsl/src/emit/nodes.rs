@@ -142,7 +142,7 @@ pub(crate) fn emit_distance_fn(scene: &Scene, mode: &Mode, id: NodeId, node: &No
         }
         NodeKind::Culled { grid, .. } => {
             used.insert(Helper::CullPrim);
-            b.lets.push_str(&cull_walk(grid, mode, n, false));
+            b.lets.push_str(&cull_walk(scene, grid, mode, n, false));
             "d".into()
         }
         NodeKind::Combine { op, blend, children } => {
@@ -178,11 +178,23 @@ pub(crate) fn emit_distance_fn(scene: &Scene, mode: &Mode, id: NodeId, node: &No
     let _ = write!(out, "fn sdfc_d{n}{SIG} {{\n{}    return {ret};\n}}\n\n", b.lets);
 }
 
+/// The type the hit functions return: `SdfcHit` (distance and material), or in a scene with
+/// textured materials `SdfcHitAt`, which also carries the point in the coordinates of the shape
+/// the material was given to.
+pub(crate) fn hit_type(scene: &Scene) -> &'static str {
+    if scene.has_textures() { "SdfcHitAt" } else { "SdfcHit" }
+}
+
+/// A hit value of [`hit_type`] from its distance, material and point.
+pub(crate) fn hit_value(scene: &Scene, d: &str, m: &str, point: &str) -> String {
+    if scene.has_textures() { format!("SdfcHitAt({d}, {m}, {point})") } else { format!("SdfcHit({d}, {m})") }
+}
+
 /// The hit (distance and material) of `c` at `pt`: a constant material where its subtree has
 /// one, its hit function otherwise.
-fn hit_of(scene: &Scene, info: &SceneInfo, c: NodeId, pt: &str, b: &mut Body, used: &mut Helpers) -> String {
+pub(crate) fn hit_of(scene: &Scene, info: &SceneInfo, c: NodeId, pt: &str, b: &mut Body, used: &mut Helpers) -> String {
     match info.uniform_material[c.0 as usize] {
-        Some(m) => format!("SdfcHit({}, {}u)", child_distance(scene, c, pt, b, used), m.0),
+        Some(m) => hit_value(scene, &child_distance(scene, c, pt, b, used), &format!("{}u", m.0), pt),
         None => format!("sdfc_h{}({pt}, inp)", c.0),
     }
 }
@@ -191,12 +203,16 @@ fn hit_of(scene: &Scene, info: &SceneInfo, c: NodeId, pt: &str, b: &mut Body, us
 fn fold_hit(scene: &Scene, info: &SceneInfo, op: CombineOp, blend: &Blend, c: NodeId, i: usize, b: &mut Body, used: &mut Helpers) -> String {
     let hc = hit_of(scene, info, c, "p", b, used);
     let d = combine_expr(op, blend, "h.distance", &format!("c{i}.distance"), b, used);
-    let m = match op {
-        CombineOp::Union => format!("select(h.material, c{i}.material, c{i}.distance < h.distance)"),
-        CombineOp::Intersection => format!("select(h.material, c{i}.material, c{i}.distance > h.distance)"),
-        CombineOp::Difference => "h.material".into(),
+    let pick = match op {
+        CombineOp::Union => Some(format!("c{i}.distance < h.distance")),
+        CombineOp::Intersection => Some(format!("c{i}.distance > h.distance")),
+        CombineOp::Difference => None,
     };
-    format!("    let c{i} = {hc};\n    h = SdfcHit({d}, {m});\n")
+    let (m, at) = match &pick {
+        Some(pick) => (format!("select(h.material, c{i}.material, {pick})"), format!("select(h.point, c{i}.point, {pick})")),
+        None => ("h.material".into(), "h.point".into()),
+    };
+    format!("    let c{i} = {hc};\n    h = {};\n", hit_value(scene, &d, &m, &at))
 }
 
 pub(crate) fn emit_hit_fn(scene: &Scene, info: &SceneInfo, mode: &Mode, id: NodeId, node: &Node, used: &mut Helpers, out: &mut String) {
@@ -211,16 +227,16 @@ pub(crate) fn emit_hit_fn(scene: &Scene, info: &SceneInfo, mode: &Mode, id: Node
             let _ = writeln!(b.lets, "    let q = {q};");
             let h = hit_of(scene, info, *child, "q", &mut b, used);
             let _ = writeln!(b.lets, "    let h = {h};");
-            format!("SdfcHit({scale} * h.distance{corr}, h.material)")
+            hit_value(scene, &format!("{scale} * h.distance{corr}"), "h.material", "h.point")
         }
         NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } | NodeKind::Displace { child, .. } => {
             let h = hit_of(scene, info, *child, "p", &mut b, used);
             let _ = writeln!(b.lets, "    let h = {h};");
-            format!("SdfcHit(sdfc_d{n}(p, inp), h.material)")
+            hit_value(scene, &format!("sdfc_d{n}(p, inp)"), "h.material", "h.point")
         }
         NodeKind::Culled { grid, .. } => {
             used.insert(Helper::CullPrim);
-            b.lets.push_str(&cull_walk(grid, mode, n, true));
+            b.lets.push_str(&cull_walk(scene, grid, mode, n, true));
             "h".into()
         }
         NodeKind::Combine { op, blend, children } => {
@@ -234,8 +250,9 @@ pub(crate) fn emit_hit_fn(scene: &Scene, info: &SceneInfo, mode: &Mode, id: Node
                 }
                 let _ = write!(
                     out,
-                    "fn sdfc_h{n}_{ci}(p: vec3<f32>, inp: SdfcInputs, h0: SdfcHit) -> SdfcHit {{\n{}    var h = h0;\n{s}    return h;\n}}\n\n",
-                    cb.lets
+                    "fn sdfc_h{n}_{ci}(p: vec3<f32>, inp: SdfcInputs, h0: {ty}) -> {ty} {{\n{}    var h = h0;\n{s}    return h;\n}}\n\n",
+                    cb.lets,
+                    ty = hit_type(scene)
                 );
             }
             let h0 = hit_of(scene, info, children[0], "p", &mut b, used);
@@ -254,5 +271,5 @@ pub(crate) fn emit_hit_fn(scene: &Scene, info: &SceneInfo, mode: &Mode, id: Node
         // Material nodes, primitives and fields always have a uniform material.
         _ => unreachable!("only combinations and wrappers can mix materials"),
     };
-    let _ = write!(out, "fn sdfc_h{n}(p: vec3<f32>, inp: SdfcInputs) -> SdfcHit {{\n{}    return {ret};\n}}\n\n", b.lets);
+    let _ = write!(out, "fn sdfc_h{n}(p: vec3<f32>, inp: SdfcInputs) -> {} {{\n{}    return {ret};\n}}\n\n", hit_type(scene), b.lets);
 }

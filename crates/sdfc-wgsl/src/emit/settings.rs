@@ -1,15 +1,17 @@
-//! The scene's render settings, camera and lights as library constants and `sdfc_lights`.
+//! The scene's render settings and camera as library constants, the camera as a function of
+//! the inputs (`sdfc_camera`), and `sdfc_lights`. Camera and light fields that depend on `time`
+//! or a param are printed as expressions of `inp`; constant ones fold to literals.
 
-use super::expr::{lit, vec3_lit};
+use super::Mode;
+use super::expr::{Body, Helpers, lit, vec3_lit};
 use sdfc_ir::*;
 use std::fmt::Write as _;
 
-pub(crate) fn emit_scene_settings(scene: &Scene, info: &SceneInfo, out: &mut String) {
+pub(crate) fn emit_scene_settings(scene: &Scene, info: &SceneInfo, used: &mut Helpers, out: &mut String) {
     let r = &scene.render;
-    let c = &scene.camera;
-    let fwd = normalize(sub(c.target, c.position));
-    let right = normalize(cross(fwd, c.up));
-    let up = cross(right, fwd);
+    // The constants hold the camera at time 0 with the params' defaults.
+    let c = scene.default_view();
+    let (fwd, right, up) = c.basis();
     out.push_str("// ---- the scene's render settings and camera ------------------------------------------------\n");
     let _ = writeln!(out, "const SDFC_MAX_STEPS: u32 = {}u;", r.max_steps);
     let _ = writeln!(out, "const SDFC_MAX_DISTANCE: f32 = {};", lit(r.max_distance));
@@ -30,25 +32,90 @@ pub(crate) fn emit_scene_settings(scene: &Scene, info: &SceneInfo, out: &mut Str
     let _ = writeln!(out, "const SDFC_CAMERA_FORWARD: vec3<f32> = {};", vec3_lit(fwd));
     let _ = writeln!(out, "const SDFC_CAMERA_RIGHT: vec3<f32> = {};", vec3_lit(right));
     let _ = writeln!(out, "const SDFC_CAMERA_UP: vec3<f32> = {};", vec3_lit(up));
-    let _ = writeln!(out, "const SDFC_TAN_HALF_FOV: f32 = {};\n", lit((c.fov.to_radians() / 2.0).tan()));
-    // Lights, baked.
+    let _ = writeln!(out, "const SDFC_TAN_HALF_FOV: f32 = {};", lit(c.tan_half_fov()));
+    let _ = writeln!(out, "// Whether the camera depends on `time` or a param (then use `sdfc_camera(inp)`).\nconst SDFC_CAMERA_MOVES: bool = {};\n", scene.camera.moves(&scene.exprs));
+    emit_camera(scene, used, out);
+    emit_lights(scene, used, out);
+}
+
+/// `SdfcCamera` and `sdfc_camera(inp)`: the camera at the inputs' time and params, with its
+/// basis as contract §8 defines it; `sdfc_ray`: the ray through a pixel of that camera.
+fn emit_camera(scene: &Scene, used: &mut Helpers, out: &mut String) {
+    out.push_str(
+        "// The camera at one instant: position, the unit basis of contract §8 and tan(fov / 2).\n\
+         struct SdfcCamera {\n    position: vec3<f32>,\n    forward: vec3<f32>,\n    right: vec3<f32>,\n    up: vec3<f32>,\n    tan_half_fov: f32,\n}\n\n",
+    );
+    out.push_str("// The scene's camera at the inputs' time and params.\nfn sdfc_camera(inp: SdfcInputs) -> SdfcCamera {\n");
+    if scene.camera.moves(&scene.exprs) {
+        let mode = Mode::default();
+        let mut b = Body::new(scene, &mode, "p");
+        let cam = &scene.camera;
+        let (position, target, up, fov) = (b.v3(&cam.position, used), b.v3(&cam.target, used), b.v3(&cam.up, used), b.expr(cam.fov, used));
+        out.push_str(&b.lets);
+        let _ = writeln!(
+            out,
+            "    let position = {position};\n    let forward = normalize({target} - position);\n    let right = normalize(cross(forward, {up}));\n    \
+             return SdfcCamera(position, forward, right, cross(right, forward), tan(radians({fov}) * 0.5));\n}}\n"
+        );
+    } else {
+        out.push_str(
+            "    return SdfcCamera(SDFC_CAMERA_POSITION, SDFC_CAMERA_FORWARD, SDFC_CAMERA_RIGHT, SDFC_CAMERA_UP, SDFC_TAN_HALF_FOV);\n}\n\n",
+        );
+    }
+    out.push_str(
+        "// The ray direction through a point of the image plane (pixel units, y down; pixel (i, j)'s\n\
+         // centre is (i + 0.5, j + 0.5)) of `cam`, for an image of `size` pixels (contract §8).\n\
+         fn sdfc_ray(cam: SdfcCamera, px: vec2<f32>, size: vec2<f32>) -> vec3<f32> {\n    \
+         let x = (2.0 * px.x / size.x - 1.0) * (size.x / size.y) * cam.tan_half_fov;\n    \
+         let y = (1.0 - 2.0 * px.y / size.y) * cam.tan_half_fov;\n    \
+         let dc = normalize(vec3<f32>(x, y, -1.0));\n    \
+         return normalize(dc.x * cam.right + dc.y * cam.up - dc.z * cam.forward);\n}\n\n",
+    );
+}
+
+/// `sdfc_lights`: the direct light of every light at p, shadows included.
+fn emit_lights(scene: &Scene, used: &mut Helpers, out: &mut String) {
+    let mode = Mode::default();
     out.push_str("// Direct light from the scene's lights at p (normal n, view direction v), shadows included.\n");
     out.push_str("fn sdfc_lights(p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: SdfcMaterial, inp: SdfcInputs) -> vec3<f32> {\n    var col = vec3<f32>(0.0);\n");
     for light in &scene.lights {
-        let radiance = vec3_lit(light.color.map(|x| x * light.intensity));
-        out.push_str("    {\n");
-        match light.kind {
+        let mut b = Body::new(scene, &mode, "p");
+        let color = b.v3(&light.color, used);
+        let intensity = b.expr(light.intensity, used);
+        let constant_radiance = light.color.iter().chain([&light.intensity]).all(|e| scene.exprs.as_const(*e).is_some());
+        let radiance = if constant_radiance {
+            let at = light.at(&scene.exprs, 0.0, &[]);
+            vec3_lit(at.radiance)
+        } else {
+            format!("{color} * {intensity}")
+        };
+        let mut code = String::new();
+        match &light.kind {
             LightKind::Directional(d) => {
-                let _ = writeln!(out, "        let l = {};\n        let dist = SDFC_MAX_DISTANCE;\n        let falloff = 1.0;", vec3_lit(normalize(d)));
+                if d.iter().all(|e| scene.exprs.as_const(*e).is_some()) {
+                    let at = light.at(&scene.exprs, 0.0, &[]);
+                    let _ = writeln!(code, "        let l = {};\n        let on = 1.0;", vec3_lit(at.vector));
+                } else {
+                    // A run-time direction of zero length turns the light off (as on the CPU).
+                    let d = b.v3(d, used);
+                    let _ = writeln!(
+                        code,
+                        "        let towards = {d};\n        let length_l = length(towards);\n        let l = towards / max(length_l, 1e-12);\n        let on = select(0.0, 1.0, length_l > 1e-12);"
+                    );
+                }
+                code.push_str("        let dist = SDFC_MAX_DISTANCE;\n        let falloff = on;\n");
             }
             LightKind::Point(pos) => {
+                let pos = b.v3(pos, used);
                 let _ = writeln!(
-                    out,
-                    "        let to = {} - p;\n        let dist = length(to);\n        let l = to / dist;\n        let falloff = 1.0 / max(dist * dist, 1e-4);",
-                    vec3_lit(pos)
+                    code,
+                    "        let to = {pos} - p;\n        let dist = length(to);\n        let l = to / dist;\n        let falloff = 1.0 / max(dist * dist, 1e-4);"
                 );
             }
         }
+        out.push_str("    {\n");
+        out.push_str(&b.lets.replace("\n    ", "\n        ").replacen("    ", "        ", if b.lets.is_empty() { 0 } else { 1 }));
+        out.push_str(&code);
         out.push_str("        let ndl = dot(n, l);\n        if (ndl > 0.0) {\n");
         if light.shadow > 0.0 {
             let _ = writeln!(out, "            let sh = sdfc_shadow(p, l, dist, {}, inp);", lit(light.shadow));
@@ -58,14 +125,4 @@ pub(crate) fn emit_scene_settings(scene: &Scene, info: &SceneInfo, out: &mut Str
         let _ = writeln!(out, "            col = col + {radiance} * falloff * sh * sdfc_brdf(n, v, l, m);\n        }}\n    }}");
     }
     out.push_str("    return col;\n}\n\n");
-}
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
-fn normalize(a: [f64; 3]) -> [f64; 3] {
-    let l = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
-    a.map(|x| x / l)
 }

@@ -1,5 +1,7 @@
 // ---- compute tracer: what `sdfc render` runs ------------------------------------------------
 // Frame uniforms: everything that changes between dispatches of one compiled scene.
+// The camera is the one of the frame's instant, computed by the host (`Scene::view_at`, or the
+// command line's override), so a moving camera needs no recompile.
 struct SdfcFrame {
     width: u32,
     height: u32,
@@ -9,6 +11,14 @@ struct SdfcFrame {
     aov: u32,
     samples: u32,
     tile_width: u32,
+    camera_position: vec3<f32>,
+    tan_half_fov: f32,
+    camera_forward: vec3<f32>,
+    _pad0: f32,
+    camera_right: vec3<f32>,
+    _pad1: f32,
+    camera_up: vec3<f32>,
+    _pad2: f32,
     params: array<vec4<f32>, SDFC_PARAM_VEC4S>,
 }
 
@@ -48,9 +58,10 @@ fn sdfc_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let inp = sdfc_frame_inputs();
     let size = vec2<f32>(f32(sdfc_frame.width), f32(sdfc_frame.height));
-    let ro = SDFC_CAMERA_POSITION;
+    let f = sdfc_frame;
+    let cam = SdfcCamera(f.camera_position, f.camera_forward, f.camera_right, f.camera_up, f.tan_half_fov);
+    let ro = cam.position;
     let index = gid.y * sdfc_frame.tile_width + gid.x;
-    let centre = vec2<f32>(f32(x) + 0.5, f32(y) + 0.5);
     let aov = sdfc_frame.aov;
     // Colour takes stratified sub-pixel samples from the R2 low-discrepancy sequence
     // (deterministic); the other outputs one sample at the pixel centre. Every output comes
@@ -63,7 +74,7 @@ fn sdfc_main(@builtin(global_invocation_id) gid: vec3<u32>) {
         if (n > 1u) {
             off = fract(vec2<f32>(0.5) + f32(s) * vec2<f32>(0.7548776662, 0.5698402910));
         }
-        let rd = sdfc_camera_ray(vec2<f32>(f32(x), f32(y)) + off, size);
+        let rd = sdfc_ray(cam, vec2<f32>(f32(x), f32(y)) + off, size);
         sdfc_prim_evals = 0u;
         let m = sdfc_march(ro, rd, inp);
         var colour = SDFC_BACKGROUND;
@@ -73,12 +84,13 @@ fn sdfc_main(@builtin(global_invocation_id) gid: vec3<u32>) {
             if (aov != SDFC_AOV_MATERIAL) {
                 normal = sdfc_normal(p, inp);
             }
-            var id = 0u;
+            var h = SdfcHitAt(0.0, 0u, p);
             if (aov != SDFC_AOV_NORMAL) {
-                id = sdfc_hit(p, inp).material;
+                h = sdfc_hit_at(p, inp);
             }
+            let id = h.material;
             if (aov == SDFC_AOV_COLOR) {
-                colour = sdfc_shade_surface(p, normal, rd, m.t, sdfc_material(id), inp);
+                colour = sdfc_shade_surface(p, normal, rd, m.t, sdfc_material_at(id, h.point, inp), inp);
             } else if (aov == SDFC_AOV_NORMAL) {
                 out = sdfc_pack(normal * 0.5 + vec3<f32>(0.5));
             } else {

@@ -1,7 +1,8 @@
 // ---- preview: what `sdfc preview` draws in the browser -----------------------------------
 // A full-screen triangle; the fragment shader traces the pixel's ray from a camera in a
-// uniform (so orbiting needs no recompile) and writes the chosen output, sRGB-encoded for an
-// `rgba8unorm` target, the same numbers the compute tracer packs.
+// uniform (so orbiting needs no recompile), or from the scene's own camera at the uniform's
+// time and params while `follow_scene` is set, and writes the chosen output, sRGB-encoded for
+// an `rgba8unorm` target, the same numbers the compute tracer packs.
 struct SdfcView {
     camera_position: vec3<f32>,
     tan_half_fov: f32,
@@ -10,11 +11,27 @@ struct SdfcView {
     camera_up: vec3<f32>,
     aov: u32,
     resolution: vec2<f32>,
-    _pad0: vec2<f32>,
+    follow_scene: u32,
+    _pad0: f32,
     params: array<vec4<f32>, SDFC_PARAM_VEC4S>,
 }
 
 @group(0) @binding(0) var<uniform> sdfc_view: SdfcView;
+
+// The scene's camera at the uniform's time and params, for the page to start orbiting from:
+// position, target (one unit ahead), up and the vertical fov in degrees.
+@group(0) @binding(1) var<storage, read_write> sdfc_view_camera: array<f32, 12>;
+
+@compute @workgroup_size(1)
+fn sdfc_preview_camera() {
+    let c = sdfc_camera(sdfc_preview_inputs());
+    let ahead = c.position + c.forward;
+    let values = array<f32, 12>(c.position.x, c.position.y, c.position.z, ahead.x, ahead.y, ahead.z, c.up.x, c.up.y, c.up.z,
+        degrees(2.0 * atan(c.tan_half_fov)), 0.0, 0.0);
+    for (var i = 0u; i < 12u; i = i + 1u) {
+        sdfc_view_camera[i] = values[i];
+    }
+}
 
 @vertex
 fn sdfc_preview_vs(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
@@ -22,17 +39,15 @@ fn sdfc_preview_vs(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32
     return vec4<f32>(uv * 2.0 - vec2<f32>(1.0), 0.0, 1.0);
 }
 
-// The ray through a point of the image plane (pixel units, y down) of the view's camera, as
-// `sdfc_camera_ray` does with the scene's.
-fn sdfc_view_ray(px: vec2<f32>) -> vec3<f32> {
+// The camera the page draws from: its own (orbited) one, or the scene's.
+fn sdfc_view_camera_now() -> SdfcCamera {
     let v = sdfc_view;
+    if (v.follow_scene != 0u) {
+        return sdfc_camera(sdfc_preview_inputs());
+    }
     let fwd = normalize(v.camera_target - v.camera_position);
     let right = normalize(cross(fwd, v.camera_up));
-    let up = cross(right, fwd);
-    let x = (2.0 * px.x / v.resolution.x - 1.0) * (v.resolution.x / v.resolution.y) * v.tan_half_fov;
-    let y = (1.0 - 2.0 * px.y / v.resolution.y) * v.tan_half_fov;
-    let dc = normalize(vec3<f32>(x, y, -1.0));
-    return normalize(dc.x * right + dc.y * up - dc.z * fwd);
+    return SdfcCamera(v.camera_position, fwd, right, cross(right, fwd), v.tan_half_fov);
 }
 
 fn sdfc_preview_heat(x: f32) -> vec3<f32> {
@@ -44,8 +59,9 @@ fn sdfc_preview_heat(x: f32) -> vec3<f32> {
 @fragment
 fn sdfc_preview_fs(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     let inp = sdfc_preview_inputs();
-    let ro = sdfc_view.camera_position;
-    let rd = sdfc_view_ray(frag.xy);
+    let cam = sdfc_view_camera_now();
+    let ro = cam.position;
+    let rd = sdfc_ray(cam, frag.xy, sdfc_view.resolution);
     let aov = sdfc_view.aov;
     let m = sdfc_march(ro, rd, inp);
     if (aov == 4u) {
@@ -66,6 +82,6 @@ fn sdfc_preview_fs(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32>
     if (aov == 3u) {
         return vec4<f32>(n * 0.5 + vec3<f32>(0.5), 1.0);
     }
-    let colour = sdfc_shade_surface(p, n, rd, m.t, sdfc_material(sdfc_hit(p, inp).material), inp);
+    let colour = sdfc_shade_surface(p, n, rd, m.t, sdfc_surface_material(p, inp), inp);
     return vec4<f32>(sdfc_linear_to_srgb(sdfc_tonemap(colour)), 1.0);
 }

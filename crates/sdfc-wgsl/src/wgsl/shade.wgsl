@@ -177,7 +177,8 @@ fn sdfc_linear_to_srgb(c: vec3<f32>) -> vec3<f32> {
     return select(hi, lo, c <= vec3<f32>(0.0031308));
 }
 
-// Camera ray through a point of the image plane (pixel units, y down), per contract §8.
+// Camera ray through a point of the image plane (pixel units, y down), per contract §8, of the
+// camera the SDFC_CAMERA_* constants hold (`sdfc_ray(sdfc_camera(inp), px, size)` for a moving one).
 fn sdfc_camera_ray(px: vec2<f32>, size: vec2<f32>) -> vec3<f32> {
     let tan_half = SDFC_TAN_HALF_FOV;
     let x = (2.0 * px.x / size.x - 1.0) * (size.x / size.y) * tan_half;
@@ -193,7 +194,7 @@ fn sdfc_shade(ro: vec3<f32>, rd: vec3<f32>, inp: SdfcInputs) -> vec3<f32> {
         return SDFC_BACKGROUND;
     }
     let p = ro + rd * m.t;
-    return sdfc_shade_surface(p, sdfc_normal(p, inp), rd, m.t, sdfc_material(sdfc_hit(p, inp).material), inp);
+    return sdfc_shade_surface(p, sdfc_normal(p, inp), rd, m.t, sdfc_surface_material(p, inp), inp);
 }
 
 // The linear HDR colour of the surface point p, with normal n and material mat, seen along rd
