@@ -32,9 +32,6 @@ fn hadamard(a: V, b: V) -> V {
 fn dot(a: V, b: V) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
-fn cross(a: V, b: V) -> V {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
 fn norm(a: V) -> V {
     let l = dot(a, a).sqrt();
     if l < 1e-300 { [0.0, 1.0, 0.0] } else { mul(a, 1.0 / l) }

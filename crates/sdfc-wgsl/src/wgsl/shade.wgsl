@@ -5,6 +5,13 @@ struct SdfcMarch {
     hit: bool,
 }
 
+// 0, in a way no shader compiler can see through (it is 1 only for a NaN time): added to a loop's
+// bound, it keeps drivers from unrolling loops whose bodies hold the whole distance function
+// (the `ZERO` of Shadertoy shaders), which would multiply their compile time.
+fn sdfc_zero(inp: SdfcInputs) -> u32 {
+    return select(0u, 1u, inp.time != inp.time);
+}
+
 // The ray is clipped to the scene's bounds, then marched with steps divided by the scene's
 // Lipschitz bound; a hit is an absolute distance below the render block's epsilon.
 // Steps are over-relaxed by SDFC_RELAXATION (Keinert et al. 2014): when a relaxed step leaves
@@ -37,6 +44,7 @@ fn sdfc_march(ro: vec3<f32>, rd: vec3<f32>, inp: SdfcInputs) -> SdfcMarch {
     var best_r = 3.4e38;
     var best_t = t0;
     var i = 0u;
+    let max_steps = SDFC_MAX_STEPS + sdfc_zero(inp);
     // The refinement runs in the same loop (after the main march has escaped, `j` counts its
     // steps), so that the distance function is called from one place: drivers that inline
     // every call (SwiftShader, lavapipe) compile it once here.
@@ -64,7 +72,7 @@ fn sdfc_march(ro: vec3<f32>, rd: vec3<f32>, inp: SdfcInputs) -> SdfcMarch {
             omega = 1.0;
             step = 0.0;
             i = i + 1u;
-            if (i >= SDFC_MAX_STEPS) {
+            if (i >= max_steps) {
                 break;
             }
             continue;
@@ -90,7 +98,7 @@ fn sdfc_march(ro: vec3<f32>, rd: vec3<f32>, inp: SdfcInputs) -> SdfcMarch {
             }
             break;
         }
-        if (i >= SDFC_MAX_STEPS) {
+        if (i >= max_steps) {
             break;
         }
     }
@@ -103,7 +111,7 @@ fn sdfc_march(ro: vec3<f32>, rd: vec3<f32>, inp: SdfcInputs) -> SdfcMarch {
 fn sdfc_normal(p: vec3<f32>, inp: SdfcInputs) -> vec3<f32> {
     let h = SDFC_NORMAL_STEP;
     var n = vec3<f32>(0.0);
-    for (var i = 0u; i < 4u; i = i + 1u) {
+    for (var i = sdfc_zero(inp); i < 4u; i = i + 1u) {
         // (1,-1,-1), (-1,-1,1), (-1,1,-1), (1,1,1)
         let k = 2.0 * vec3<f32>(f32(((i + 3u) >> 1u) & 1u), f32((i >> 1u) & 1u), f32(i & 1u)) - vec3<f32>(1.0);
         n = n + k * sdfc_distance(p + k * h, inp);
@@ -120,7 +128,7 @@ fn sdfc_shadow(ro: vec3<f32>, rd: vec3<f32>, tmax: f32, k: f32, inp: SdfcInputs)
     var res = 1.0;
     var t = 0.01;
     var ph = 1e10;
-    for (var i = 0; i < 128; i = i + 1) {
+    for (var i = sdfc_zero(inp); i < 128u; i = i + 1u) {
         let h = sdfc_distance(ro + rd * t, inp) / SDFC_LIPSCHITZ;
         if (h < SDFC_EPSILON * 0.5) {
             return 0.0;
@@ -141,7 +149,7 @@ fn sdfc_shadow(ro: vec3<f32>, rd: vec3<f32>, tmax: f32, k: f32, inp: SdfcInputs)
 fn sdfc_ambient_occlusion(p: vec3<f32>, n: vec3<f32>, inp: SdfcInputs) -> f32 {
     var occ = 0.0;
     var sca = 1.0;
-    for (var i = 0; i < 5; i = i + 1) {
+    for (var i = sdfc_zero(inp); i < 5u; i = i + 1u) {
         let h = 0.01 + 0.12 * f32(i) / 4.0;
         let d = sdfc_distance(p + n * h, inp) / SDFC_LIPSCHITZ;
         occ = occ + (h - d) * sca;
