@@ -1,7 +1,201 @@
-//! Images out: PNG encoding of every AOV, and frame-numbered file names.
+//! Images out: the formats `sdfc render` writes, chosen by the output's extension. Stills and
+//! numbered frames as PNG (every AOV; depth in 16 bits) or JPEG (8-bit AOVs); animations as one
+//! file: GIF, animated PNG (`.apng`), or a video (`.mp4`, `.webm`, `.mov`, `.mkv`) encoded by
+//! ffmpeg when it is installed. Animation writers take frames one at a time and write to a
+//! temporary file that is renamed at the end, so a failed run leaves no partial file.
 
 use sdfc_render::Aov;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
+
+/// How a still image (or each numbered frame) is encoded.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StillFormat {
+    Png,
+    Jpeg,
+}
+
+/// How an animation is written as one file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AnimationFormat {
+    Gif,
+    Apng,
+    /// Through ffmpeg: H.264 in MP4 or MOV and MKV, VP9 in WebM.
+    Video,
+}
+
+/// What an output path asks for, by its extension.
+pub enum Kind {
+    Still(StillFormat),
+    Animation(AnimationFormat),
+}
+
+pub const FORMATS_HELP: &str = ".png or .jpg for an image or numbered frames (out_%04d.png); .gif, .apng, .mp4, .webm, .mov or .mkv for an animation in one file";
+
+pub fn kind_of(path: &Path) -> Result<Kind, String> {
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
+    Ok(match ext.as_str() {
+        "png" => Kind::Still(StillFormat::Png),
+        "jpg" | "jpeg" => Kind::Still(StillFormat::Jpeg),
+        "gif" => Kind::Animation(AnimationFormat::Gif),
+        "apng" => Kind::Animation(AnimationFormat::Apng),
+        "mp4" | "webm" | "mov" | "mkv" => Kind::Animation(AnimationFormat::Video),
+        "" => return Err(format!("{} has no extension: name the format with one ({FORMATS_HELP})", path.display())),
+        other => return Err(format!("sdfc cannot write .{other} files: use {FORMATS_HELP}")),
+    })
+}
+
+/// A still in `format`. JPEG holds 8-bit outputs only.
+pub fn encode_still(pixels: &[u32], w: u32, h: u32, aov: Aov, format: StillFormat) -> Result<Vec<u8>, String> {
+    match format {
+        StillFormat::Png => encode_png(pixels, w, h, aov),
+        StillFormat::Jpeg => {
+            if aov == Aov::Depth {
+                return Err("depth is written in 16 bits, which JPEG cannot hold: write it as .png".into());
+            }
+            let mut out = Vec::new();
+            let enc = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, 92);
+            use image::ImageEncoder;
+            let r = if aov == Aov::Mask {
+                let data: Vec<u8> = pixels.iter().map(|&p| if p != 0 { 255 } else { 0 }).collect();
+                enc.write_image(&data, w, h, image::ExtendedColorType::L8)
+            } else {
+                enc.write_image(&rgb8(pixels), w, h, image::ExtendedColorType::Rgb8)
+            };
+            r.map_err(|e| format!("cannot encode the JPEG: {e}"))?;
+            Ok(out)
+        }
+    }
+}
+
+/// Packed RGBA8 pixels (a mask as white on black) as RGB8 bytes.
+fn rgb8(pixels: &[u32]) -> Vec<u8> {
+    pixels.iter().flat_map(|&p| [p as u8, (p >> 8) as u8, (p >> 16) as u8]).collect()
+}
+
+/// An animation being written, one frame at a time.
+pub struct AnimationWriter {
+    path: PathBuf,
+    tmp: tempfile::NamedTempFile,
+    w: u32,
+    h: u32,
+    aov: Aov,
+    encoder: Encoder,
+}
+
+enum Encoder {
+    Gif(image::codecs::gif::GifEncoder<std::fs::File>, u32),
+    Apng(png::Writer<std::fs::File>),
+    Video(std::process::Child),
+}
+
+/// The ffmpeg program: `SDFC_FFMPEG`, or `ffmpeg` from the path.
+fn ffmpeg_program() -> String {
+    std::env::var("SDFC_FFMPEG").unwrap_or_else(|_| "ffmpeg".into())
+}
+
+impl AnimationWriter {
+    /// Starts writing `frames` frames of `w`×`h` at `fps` to `path` (a temporary file beside it
+    /// until [`Self::finish`]).
+    pub fn new(path: &Path, format: AnimationFormat, w: u32, h: u32, frames: u32, fps: f64, aov: Aov) -> Result<AnimationWriter, String> {
+        if aov == Aov::Depth {
+            return Err("depth is written in 16 bits: write its frames as numbered PNGs (-o depth_%04d.png)".into());
+        }
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        let cannot = |e: &dyn std::fmt::Display| format!("cannot write {}: {e}", path.display());
+        let tmp = tempfile::Builder::new().prefix(".sdfc-").suffix(&format!(".{}", path.extension().and_then(|e| e.to_str()).unwrap_or("tmp"))).tempfile_in(&dir).map_err(|e| cannot(&e))?;
+        let file = || tmp.reopen().map_err(|e| cannot(&e));
+        let encoder = match format {
+            AnimationFormat::Gif => {
+                let mut enc = image::codecs::gif::GifEncoder::new_with_speed(file()?, 10);
+                enc.set_repeat(image::codecs::gif::Repeat::Infinite).map_err(|e| cannot(&e))?;
+                // GIF counts delays in hundredths of a second.
+                Encoder::Gif(enc, ((100.0 / fps).round() as u32).max(1))
+            }
+            AnimationFormat::Apng => {
+                let mut enc = png::Encoder::new(file()?, w, h);
+                enc.set_color(png::ColorType::Rgb);
+                enc.set_depth(png::BitDepth::Eight);
+                enc.set_animated(frames, 0).map_err(|e| cannot(&e))?;
+                let (num, den) = fps_fraction(fps);
+                enc.set_frame_delay(den, num).map_err(|e| cannot(&e))?;
+                Encoder::Apng(enc.write_header().map_err(|e| cannot(&e))?)
+            }
+            AnimationFormat::Video => {
+                let webm = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("webm"));
+                let codec: &[&str] = if webm { &["-c:v", "libvpx-vp9", "-b:v", "0", "-crf", "32"] } else { &["-c:v", "libx264", "-crf", "18", "-preset", "medium"] };
+                let program = ffmpeg_program();
+                let child = std::process::Command::new(&program)
+                    .args(["-hide_banner", "-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", &format!("{w}x{h}"), "-r", &fps.to_string(), "-i", "-"])
+                    .args(codec)
+                    // Even sizes, as yuv420p needs.
+                    .args(["-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-pix_fmt", "yuv420p", "-f", if webm { "webm" } else { "mp4" }])
+                    .arg(tmp.path())
+                    .stdin(std::process::Stdio::piped())
+                    .stdout(std::process::Stdio::null())
+                    .stderr(std::process::Stdio::piped())
+                    .spawn()
+                    .map_err(|e| match e.kind() {
+                        std::io::ErrorKind::NotFound => format!(
+                            "writing {} needs ffmpeg, which is not installed (or not on PATH; SDFC_FFMPEG names another program)\n\
+                             help: install it (`apt-get install ffmpeg`), or write .gif, .apng or numbered frames (out_%04d.png) instead",
+                            path.display()
+                        ),
+                        _ => format!("cannot start {program}: {e}"),
+                    })?;
+                Encoder::Video(child)
+            }
+        };
+        Ok(AnimationWriter { path: path.to_path_buf(), tmp, w, h, aov, encoder })
+    }
+
+    pub fn add(&mut self, pixels: &[u32]) -> Result<(), String> {
+        let cannot = |e: &dyn std::fmt::Display| format!("cannot write {}: {e}", self.path.display());
+        let rgb = if self.aov == Aov::Mask { pixels.iter().flat_map(|&p| if p != 0 { [255; 3] } else { [0; 3] }).collect() } else { rgb8(pixels) };
+        match &mut self.encoder {
+            Encoder::Gif(enc, delay) => {
+                let rgba: Vec<u8> = rgb.chunks(3).flat_map(|c| [c[0], c[1], c[2], 255]).collect();
+                let buffer = image::RgbaImage::from_raw(self.w, self.h, rgba).ok_or("a frame of the wrong size")?;
+                let frame = image::Frame::from_parts(buffer, 0, 0, image::Delay::from_numer_denom_ms(*delay * 10, 1));
+                enc.encode_frame(frame).map_err(|e| cannot(&e))
+            }
+            Encoder::Apng(writer) => writer.write_image_data(&rgb).map_err(|e| cannot(&e)),
+            Encoder::Video(child) => child.stdin.as_mut().expect("ffmpeg's stdin").write_all(&rgb).map_err(|e| format!("ffmpeg stopped while writing {}: {e}", self.path.display())),
+        }
+    }
+
+    /// Finishes the file and moves it into place.
+    pub fn finish(self) -> Result<(), String> {
+        let cannot = |e: &dyn std::fmt::Display| format!("cannot write {}: {e}", self.path.display());
+        match self.encoder {
+            Encoder::Gif(enc, _) => drop(enc),
+            Encoder::Apng(writer) => writer.finish().map_err(|e| cannot(&e))?,
+            Encoder::Video(mut child) => {
+                drop(child.stdin.take());
+                let out = child.wait_with_output().map_err(|e| cannot(&e))?;
+                if !out.status.success() {
+                    return Err(format!("ffmpeg could not write {}: {}", self.path.display(), String::from_utf8_lossy(&out.stderr).trim()));
+                }
+            }
+        }
+        self.tmp.persist(&self.path).map_err(|e| cannot(&e.error))?;
+        Ok(())
+    }
+}
+
+/// `fps` as a fraction num/den (frames per second), for APNG's per-frame delay den/num.
+fn fps_fraction(fps: f64) -> (u16, u16) {
+    for den in [1u16, 2, 4, 5, 10, 100, 1000] {
+        let num = fps * den as f64;
+        if (num - num.round()).abs() < 1e-6 && num.round() >= 1.0 && num.round() <= u16::MAX as f64 {
+            return (num.round() as u16, den);
+        }
+    }
+    ((fps * 100.0).round().clamp(1.0, u16::MAX as f64) as u16, 100)
+}
 
 /// The file name of frame `i` from a pattern with `%d` or `%0Nd`.
 pub fn frame_path(pattern: &Path, i: u32) -> Option<PathBuf> {
@@ -33,8 +227,7 @@ pub fn encode_png(pixels: &[u32], w: u32, h: u32, aov: Aov) -> Result<Vec<u8>, S
             enc.write_image(&data, w, h, ExtendedColorType::L16)
         }
         _ => {
-            let data: Vec<u8> = pixels.iter().flat_map(|&p| [p as u8, (p >> 8) as u8, (p >> 16) as u8]).collect();
-            enc.write_image(&data, w, h, ExtendedColorType::Rgb8)
+            enc.write_image(&rgb8(pixels), w, h, ExtendedColorType::Rgb8)
         }
     };
     r.map_err(|e| format!("cannot encode the PNG: {e}"))?;

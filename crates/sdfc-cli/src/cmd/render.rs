@@ -3,7 +3,7 @@
 
 use crate::args::{Backend, RenderArgs, StatsFormat};
 use crate::failure::{Failure, exit, internal_error};
-use crate::image::{encode_png, frame_path};
+use crate::image::{AnimationFormat, AnimationWriter, FORMATS_HELP, Kind, StillFormat, encode_png, encode_still, frame_path, kind_of};
 use crate::output;
 use crate::session::{Session, compile_wgsl, run_inputs};
 use sdfc_ir::SceneInfo;
@@ -15,24 +15,21 @@ use std::time::{Duration, Instant};
 
 pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
     let t0 = Instant::now();
-    if args.output.as_os_str() == "-" {
-        return Err(Failure::usage("render writes a PNG file; give it a path with -o"));
-    }
     if args.frames == 0 || args.frames > MAX_FRAMES {
         return Err(Failure::usage(format!("--frames must be from 1 to {MAX_FRAMES}")));
     }
     if !(args.fps.is_finite() && args.fps > 0.0) {
         return Err(Failure::usage("--fps must be a positive number"));
     }
-    let outputs: Vec<PathBuf> = if args.frames > 1 {
-        if frame_path(&args.output, 0).is_none() {
-            return Err(Failure::usage(format!("with --frames, -o needs a frame-number pattern such as out_%04d.png, found {}", args.output.display())));
-        }
-        (0..args.frames).map(|i| frame_path(&args.output, i).unwrap()).collect()
-    } else {
-        vec![args.output.clone()]
+    let sink = plan_output(&args)?;
+    let outputs: Vec<PathBuf> = match &sink {
+        Sink::Stdout => vec![],
+        Sink::Files(files, _) => files.clone(),
+        Sink::Animation(path, _) => vec![path.clone()],
     };
-    output::check_writable(&outputs[0], &[]).map_err(Failure::user)?;
+    if let Some(first) = outputs.first() {
+        output::check_writable(first, &[]).map_err(Failure::user)?;
+    }
     let elaborated = session.elaborate(&args.input)?;
     let t_front = t0.elapsed();
     let t = Instant::now();
@@ -133,7 +130,11 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
     };
     let mut timings = sdfc_render::Timings::default();
     let mut t_png = Duration::ZERO;
-    for (i, out) in outputs.iter().enumerate() {
+    let mut animation = match &sink {
+        Sink::Animation(path, format) => Some(AnimationWriter::new(path, *format, w, h, args.frames, args.fps, frame.aov).map_err(Failure::user)?),
+        _ => None,
+    };
+    for i in 0..args.frames as usize {
         let t = time + i as f64 / args.fps;
         frame.time = t as f32;
         frame.view = camera.view(&scene, t, &params)?;
@@ -148,15 +149,34 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
         timings.render += tm.render;
         timings.readback += tm.readback;
         let t = Instant::now();
-        let png = encode_png(&pixels, w, h, frame.aov).map_err(Failure::user)?;
+        match (&sink, &mut animation) {
+            (Sink::Stdout, _) => {
+                let png = encode_png(&pixels, w, h, frame.aov).map_err(Failure::user)?;
+                output::write(&output::Target::Stdout, &png).map_err(Failure::user)?;
+            }
+            (Sink::Files(files, format), _) => {
+                let bytes = encode_still(&pixels, w, h, frame.aov, *format).map_err(Failure::user)?;
+                output::write_atomic(&files[i], &bytes).map_err(Failure::user)?;
+            }
+            (Sink::Animation(..), Some(writer)) => writer.add(&pixels).map_err(Failure::user)?,
+            (Sink::Animation(..), None) => unreachable!("an animation sink has its writer"),
+        }
         t_png += t.elapsed();
-        output::write_atomic(out, &png).map_err(Failure::user)?;
         if args.frames > 1 {
             if progress.is_hidden() {
-                eprintln!("frame {}/{}: {}", i + 1, args.frames, out.display());
+                let to = match &sink {
+                    Sink::Files(files, _) => files[i].display().to_string(),
+                    _ => args.output.display().to_string(),
+                };
+                eprintln!("frame {}/{}: {to}", i + 1, args.frames);
             }
             progress.inc(1);
         }
+    }
+    if let Some(writer) = animation {
+        let t = Instant::now();
+        writer.finish().map_err(Failure::user)?;
+        t_png += t.elapsed();
     }
     progress.finish_and_clear();
     // Steps per pixel of the last frame, from one more pass that returns raw step counts.
@@ -236,5 +256,42 @@ impl CameraOverride {
             )));
         }
         Ok(v)
+    }
+}
+
+/// Where the frames go.
+enum Sink {
+    /// `-o -`: one PNG on standard output.
+    Stdout,
+    /// One file per frame: a still, or numbered frames from a `%04d` pattern.
+    Files(Vec<PathBuf>, StillFormat),
+    /// One animation file.
+    Animation(PathBuf, AnimationFormat),
+}
+
+fn plan_output(args: &RenderArgs) -> Result<Sink, Failure> {
+    if args.output.as_os_str() == "-" {
+        if args.frames > 1 {
+            return Err(Failure::usage("an animation cannot go to standard output: give -o a frame pattern (out_%04d.png) or an animation file (.gif, .apng, .mp4, .webm)"));
+        }
+        return Ok(Sink::Stdout);
+    }
+    match kind_of(&args.output).map_err(Failure::usage)? {
+        Kind::Animation(format) => Ok(Sink::Animation(args.output.clone(), format)),
+        Kind::Still(format) if args.frames == 1 => Ok(Sink::Files(vec![args.output.clone()], format)),
+        Kind::Still(format) => {
+            if frame_path(&args.output, 0).is_none() {
+                return Err(Failure::usage(format!(
+                    "with --frames, -o needs a frame-number pattern such as out_%04d.png, or an animation file (.gif, .apng, .mp4, .webm), found {}",
+                    args.output.display()
+                )));
+            }
+            // A render farm's shot folder: made if missing, before any frame is drawn.
+            let first = frame_path(&args.output, 0).unwrap();
+            if let Some(dir) = first.parent().filter(|d| !d.as_os_str().is_empty() && !d.exists()) {
+                std::fs::create_dir_all(dir).map_err(|e| Failure::user(format!("cannot create the folder {} for the frames: {e}", dir.display())))?;
+            }
+            Ok(Sink::Files((0..args.frames).map(|i| frame_path(&args.output, i).unwrap()).collect(), format))
+        }
     }
 }
