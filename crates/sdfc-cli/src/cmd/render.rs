@@ -3,7 +3,7 @@
 
 use crate::args::{Backend, RenderArgs, StatsFormat};
 use crate::failure::{Failure, exit, internal_error};
-use crate::image::{AnimationFormat, AnimationWriter, FORMATS_HELP, Kind, StillFormat, encode_png, encode_still, frame_path, kind_of};
+use crate::image::{AnimationFormat, AnimationWriter, Kind, StillFormat, encode_png, encode_still, frame_path, kind_of};
 use crate::output;
 use crate::session::{Session, compile_wgsl, run_inputs};
 use sdfc_ir::SceneInfo;
