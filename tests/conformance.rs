@@ -5,16 +5,23 @@
 mod support;
 use support::*;
 
+/// Every scene, as its path without the extension: the suite's, and `next/`'s (contract additions
+/// that sdfc implements: §5b profiles).
 fn scenes() -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(conformance_dir())
-        .expect("../shared/conformance exists beside the checkout")
-        .filter_map(|e| {
-            let p = e.unwrap().path();
-            (p.extension()? == "sdf").then(|| p.file_stem().unwrap().to_string_lossy().into_owned())
-        })
-        .collect();
-    names.sort();
-    assert!(names.len() >= 15, "expected the 15 conformance scenes, found {}", names.len());
+    let mut names = vec![];
+    for dir in [conformance_dir(), conformance_dir().join("next")] {
+        let mut here: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap_or_else(|e| panic!("{} beside the checkout: {e}", dir.display()))
+            .filter_map(|e| {
+                let p = e.unwrap().path();
+                (p.extension()? == "sdf").then(|| p.with_extension("").strip_prefix(conformance_dir()).unwrap().to_string_lossy().into_owned())
+            })
+            .collect();
+        here.sort();
+        names.extend(here);
+    }
+    assert!(names.len() >= 16, "expected the 15 conformance scenes and next/16_profiles, found {}", names.len());
+    assert!(names.iter().any(|n| n == "next/16_profiles"), "next/16_profiles is read");
     names
 }
 
@@ -25,7 +32,7 @@ fn check_points(name: &str, dir: &std::path::Path, gpu: bool, level: &str) -> Ve
     let rows: Vec<Vec<&str>> =
         text.lines().filter(|l| !l.starts_with('#') && !l.trim().is_empty()).map(|l| l.split_whitespace().collect()).collect();
     let pts: String = rows.iter().map(|r| format!("{} {} {}\n", r[1], r[2], r[3])).collect();
-    let pts_file = dir.join(format!("{name}.xyz"));
+    let pts_file = dir.join(format!("{}.xyz", name.replace('/', "_")));
     std::fs::write(&pts_file, pts).unwrap();
     let mut args = vec![level, "eval", scene.to_str().unwrap(), "--points", pts_file.to_str().unwrap()];
     if gpu {
@@ -86,7 +93,7 @@ fn gpu_masks_match() {
     let mut failures = vec![];
     for (level, name) in ["-O0", "-O2"].iter().flat_map(|l| scenes().into_iter().map(move |n| (*l, n))) {
         let scene = conformance_dir().join(format!("{name}.sdf"));
-        let out = dir.join(format!("{name}{level}.mask.png"));
+        let out = dir.join(format!("{}{level}.mask.png", name.replace('/', "_")));
         let run = sdfc(&[level, "render", scene.to_str().unwrap(), "--aov", "mask", "-o", out.to_str().unwrap(), "--backend", "gpu"]);
         if run.code != 0 {
             failures.push(format!("{name}: render exited {}: {}", run.code, run.stderr));

@@ -168,6 +168,8 @@ fn random_call(def: &sdfc_ir::prim::PrimDef, rng: &mut Rng) -> String {
                     };
                     format!("{}", 1 + (rng.next() * max) as u32)
                 }
+                ArgTy::Vec2 if p.domain == Domain::Any => format!("[{:.3}, {:.3}]", rng.range(-0.8, 0.8), rng.range(-0.8, 0.8)),
+                ArgTy::Vec2 => format!("[{:.3}, {:.3}]", rng.range(0.3, 1.4), rng.range(0.3, 1.4)),
                 ArgTy::Vec3 if p.default == Given::Required => format!("[{:.3}, {:.3}, {:.3}]", rng.range(0.3, 1.4), rng.range(0.3, 1.4), rng.range(0.3, 1.4)),
                 ArgTy::Vec3 => format!("[{:.3}, {:.3}, {:.3}]", rng.range(-1.0, 1.0), rng.range(0.2, 1.0), rng.range(-1.0, 1.0)),
                 _ => format!("{:.3}", num(rng)),
@@ -185,7 +187,18 @@ fn every_registered_primitive_agrees_on_cpu_and_gpu() {
     for def in sdfc_ir::prim::ALL {
         let iterates = def.params.iter().any(|p| p.ty == ArgTy::Int);
         for k in 0..3 {
-            let call = random_call(def, &mut rng);
+            // Random arguments may break a check beyond the domains (a rectangle's radius).
+            let mut call = random_call(def, &mut rng);
+            while elaborate(FileId(0), &format!("scene {{ {call}{} }}", if def.profile { ".extrude(1)" } else { "" }), &mut NoImports).scene.is_none() {
+                call = random_call(def, &mut rng);
+            }
+            // A profile is lifted, both ways (contract §5b).
+            if def.profile {
+                let lift = if k == 1 { ".revolve(0.6)" } else { ".extrude(0.8)" };
+                let src = format!("scene {{ {call}{lift} }}");
+                cases.push(compile(&format!("{} #{k}: {src}", def.name), &src, 0.0, 0.0));
+                continue;
+            }
             // Infinite shapes are intersected with a ball, as scenes use them.
             let alone = compile(def.name, &format!("scene {{ {call} }}"), 0.0, 0.0);
             let bounded = SceneInfo::of(&alone.scene).root_bounds(&alone.scene).is_some();
@@ -217,6 +230,15 @@ const METHOD_CASES: &[(&str, &str)] = &[
     ("round", "box([0.6, 0.8, 0.5]).round(0.1)"),
     ("onion", "sphere(0.7).onion(0.05)"),
     ("displace", "sphere(0.7).displace(0.05 * sin(7 * p.x) * cos(5 * p.z), lipschitz: 0.5)"),
+    ("extrude", "(rectangle([0.9, 0.6], radius: 0.1) - circle(0.15)).extrude(w + 0.3)"),
+    ("revolve", "rectangle([0.4, 0.7]).onion(0.05).revolve(w)"),
+    // The 2D methods on profiles (contract §5b).
+    ("translate", "circle(0.3).translate([0.4, -0.2]).extrude(0.5)"),
+    ("rotate", "segment([-0.4, 0], [0.4, 0.1], 0.2).rotate(35 * w).extrude(0.5)"),
+    ("scale", "rectangle([0.5, 0.3]).scale(1.4).revolve(0.5)"),
+    ("mirror", "circle(0.25).translate([0.4, 0.3]).mirror([1, 1]).extrude(0.4)"),
+    ("round", "rectangle([0.5, 0.3]).round(0.1).extrude(0.4)"),
+    ("onion", "circle(0.5).onion(0.05).extrude(0.4)"),
     ("material", "box([0.6, 0.8, 0.5]).material(red)"),
     ("color", "box([0.6, 0.8, 0.5]).color(#40c0ff)"),
 ];

@@ -40,6 +40,24 @@ pub fn expr() -> impl Strategy<Value = String> {
 }
 
 /// Mostly well-formed shapes, so that the compile-and-validate path is exercised.
+/// A profile (contract §5b): 2D leaves, their methods and combinations.
+pub fn profile() -> impl Strategy<Value = String> {
+    let n = || (0.1f64..1.2).prop_map(|v| format!("{v:.2}"));
+    let leaf = prop_oneof![
+        n().prop_map(|r| format!("circle({r})")),
+        (n(), n()).prop_map(|(a, b)| format!("rectangle([{a}, {b}], radius: 0.05)")),
+        (n(), n()).prop_map(|(a, b)| format!("segment([-{a}, 0], [{b}, 0.3], 0.1)")),
+    ];
+    leaf.prop_recursive(2, 6, 3, move |inner| {
+        prop_oneof![
+            (inner.clone(), prop::sample::select(vec![".translate([0.3, w])", ".rotate(30)", ".scale(1.3)", ".mirror([1, 0])", ".round(0.05)", ".onion(0.03)"]))
+                .prop_map(|(s, m)| format!("{s}{m}")),
+            (inner.clone(), inner.clone(), prop::sample::select(vec!["|", "&", "-"])).prop_map(|(a, b, o)| format!("({a} {o} {b})")),
+            prop::collection::vec(inner.clone(), 1..3).prop_map(|v| format!("union(smooth: 0.1) {{ {} }}", v.join(" "))),
+        ]
+    })
+}
+
 pub fn shape() -> impl Strategy<Value = String> {
     let n = || (0.1f64..1.5).prop_map(|v| format!("{v:.2}"));
     let prim = prop_oneof![
@@ -52,6 +70,8 @@ pub fn shape() -> impl Strategy<Value = String> {
         Just("intersection { gyroid(3, 0.2) sphere(1) }".to_string()),
         n().prop_map(|r| format!("field(lipschitz: 2) {{ length(p) - {r} + 0.1 * sin(5 * p.x + time) }}")),
         n().prop_map(|r| format!("sphere({r}).displace(0.05 * sin(9 * p.y), lipschitz: 0.5)")),
+        (profile(), n()).prop_map(|(f, h)| format!("{f}.extrude({h})")),
+        (profile(), n()).prop_map(|(f, o)| format!("{f}.revolve({o})")),
     ];
     prim.prop_recursive(3, 12, 3, move |inner| {
         prop_oneof![

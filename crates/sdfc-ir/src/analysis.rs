@@ -119,10 +119,18 @@ fn value_boxes(scene: &Scene, bounds: &[Aabb]) -> Vec<Option<Aabb>> {
                 | Transform::Twist(_)
                 | Transform::Bend(_)
                 | Transform::Elongate(_) => of(child).map(|c| crate::bounds::transform_bounds(scene, transform, &c, &b, &b3)),
+                // Each point of the profile's box is a meridian's point at its radius, as long as
+                // no part of the box is at a negative radius.
+                Transform::Revolve(offset) => match scene.exprs.as_const(*offset) {
+                    Some(o) if o >= 0.0 => of(child).filter(|c| c.min[0] >= -o).map(|c| crate::bounds::transform_bounds(scene, transform, &c, &b, &b3)),
+                    _ => None,
+                },
                 Transform::ScaleVec(_) => None,
             },
             NodeKind::Round { radius, child } => of(child).map(|c| c.grow(b(*radius))),
             NodeKind::Onion { thickness, child } => of(child).map(|c| c.grow(b(*thickness))),
+            // Never below the larger of the profile's value and the cut's, each above its box.
+            NodeKind::Extrude { height, child } => of(child).map(|c| crate::bounds::extrude_bounds(&c, b(*height))),
             NodeKind::Material { child, .. } => of(child),
             // `d + e` with `|e| ≤ E` over every point and input is at most `E` below `d`.
             NodeKind::Displace { expr, child, .. } => {
@@ -131,10 +139,11 @@ fn value_boxes(scene: &Scene, bounds: &[Aabb]) -> Vec<Option<Aabb>> {
             }
             NodeKind::Field { .. } => None,
         };
-        // An empty or infinite box says nothing useful.
-        out.push(vb.filter(|v| v.is_finite() && !v.is_empty()));
+        out.push(vb);
     }
-    out
+    // An empty or infinite box says nothing useful to a skip (a profile's, infinite along Z,
+    // was needed above for its extrusion's).
+    out.into_iter().map(|vb| vb.filter(|v| v.is_finite() && !v.is_empty())).collect()
 }
 
 fn volume(b: &Aabb) -> f64 {
@@ -170,7 +179,9 @@ fn uniform_materials(scene: &Scene) -> Vec<Option<MaterialId>> {
                 if children.iter().all(|c| out[c.0 as usize] == first) { first } else { None }
             }
             NodeKind::Transform { child, .. } => out[child.0 as usize].filter(|m| !textured[m.0 as usize]),
-            NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } | NodeKind::Displace { child, .. } => out[child.0 as usize],
+            NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } | NodeKind::Extrude { child, .. } | NodeKind::Displace { child, .. } => {
+                out[child.0 as usize]
+            }
             NodeKind::Empty | NodeKind::Prim(_) | NodeKind::Field { .. } => Some(MaterialId(0)),
         };
         out.push(m);

@@ -17,6 +17,11 @@ impl Aabb {
     pub const INFINITE: Aabb = Aabb { min: [f64::NEG_INFINITY; 3], max: [f64::INFINITY; 3] };
     pub const EMPTY: Aabb = Aabb { min: [f64::INFINITY; 3], max: [f64::NEG_INFINITY; 3] };
 
+    /// A profile's box: `min..max` in the plane, every `z`.
+    pub fn profile(min: [f64; 2], max: [f64; 2]) -> Aabb {
+        Aabb { min: [min[0], min[1], f64::NEG_INFINITY], max: [max[0], max[1], f64::INFINITY] }
+    }
+
     pub fn symmetric(h: [f64; 3]) -> Aabb {
         Aabb { min: h.map(|c| -c.abs()), max: h.map(f64::abs) }
     }
@@ -96,12 +101,21 @@ pub fn node_bounds(scene: &Scene) -> Vec<Aabb> {
             NodeKind::Transform { transform, child } => transform_bounds(scene, transform, &out[child.0 as usize], &b, &b3),
             NodeKind::Round { radius, child } => out[child.0 as usize].grow(b(*radius)),
             NodeKind::Onion { thickness, child } => out[child.0 as usize].grow(b(*thickness)),
+            NodeKind::Extrude { height, child } => extrude_bounds(&out[child.0 as usize], b(*height)),
             NodeKind::Displace { .. } | NodeKind::Field { .. } => Aabb::INFINITE,
             NodeKind::Material { child, .. } => out[child.0 as usize],
         };
         out.push(bb);
     }
     out
+}
+
+/// The box of a profile of box `c` extruded to height `h` (at most): its XY, `|z| ≤ h / 2`.
+pub(crate) fn extrude_bounds(c: &Aabb, h: f64) -> Aabb {
+    if c.is_empty() {
+        return *c;
+    }
+    Aabb { min: [c.min[0], c.min[1], -h / 2.0], max: [c.max[0], c.max[1], h / 2.0] }
 }
 
 pub(crate) fn transform_bounds(
@@ -137,6 +151,13 @@ pub(crate) fn transform_bounds(
                     Some(x) => mm[i] = x,
                     None => return Aabb::symmetric([c.radius(); 3]),
                 }
+            }
+            // A profile (every z) turned in its plane keeps a box in the plane.
+            let about_z = mm[2] == 0.0 && mm[5] == 0.0 && mm[6] == 0.0 && mm[7] == 0.0 && mm[8] == 1.0;
+            if about_z && (0..2).all(|i| c.min[i].is_finite() && c.max[i].is_finite()) && !c.min[2].is_finite() {
+                let flat = Aabb { min: [c.min[0], c.min[1], 0.0], max: [c.max[0], c.max[1], 0.0] };
+                let turned = transform_bounds(scene, t, &flat, b, b3);
+                return Aabb { min: [turned.min[0], turned.min[1], c.min[2]], max: [turned.max[0], turned.max[1], c.max[2]] };
             }
             if !c.is_finite() {
                 return Aabb::INFINITE;
@@ -197,6 +218,11 @@ pub(crate) fn transform_bounds(
         }
         Transform::RepeatPolar(_) | Transform::Twist(_) => {
             let r = c.radius_xz();
+            Aabb { min: [-r, c.min[1], -r], max: [r, c.max[1], r] }
+        }
+        // The profile's x is the distance from a circle of radius `offset` (at most `o`).
+        Transform::Revolve(offset) => {
+            let r = (c.max[0] + b(*offset)).max(0.0);
             Aabb { min: [-r, c.min[1], -r], max: [r, c.max[1], r] }
         }
         Transform::Bend(_) => {

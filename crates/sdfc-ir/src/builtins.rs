@@ -13,6 +13,8 @@ pub enum ArgTy {
     Num,
     /// A vec3; a number broadcasts.
     Vec3,
+    /// A vec2 (profiles, contract §5b); a number broadcasts.
+    Vec2,
     /// A compile-time whole number.
     Int,
     /// A number or a vec3, kept as given.
@@ -58,6 +60,9 @@ impl ParamSpec {
     }
     pub const fn vec3(name: &'static str) -> ParamSpec {
         ParamSpec { name, ty: ArgTy::Vec3, default: Default::Required, domain: Domain::Any }
+    }
+    pub const fn vec2(name: &'static str) -> ParamSpec {
+        ParamSpec { name, ty: ArgTy::Vec2, default: Default::Required, domain: Domain::Any }
     }
     pub const fn int(name: &'static str) -> ParamSpec {
         ParamSpec { name, ty: ArgTy::Int, default: Default::Required, domain: Domain::Any }
@@ -138,41 +143,71 @@ pub const METHODS: &[Signature] = &[
         summary: "Adds `expr` (an expression of the local point `p`) to the distance; `lipschitz` bounds its gradient.",
         params: &[req("expr", Num), num("lipschitz", 1.0)],
     },
+    Signature {
+        name: "extrude",
+        summary: "Lifts a profile into a solid: the profile in the XY plane swept along Z from `-height / 2` to `height / 2` (exact when the profile is).",
+        params: &[req("height", Num)],
+    },
+    Signature {
+        name: "revolve",
+        summary: "Lifts a profile into a solid: the profile turned about the Y axis, its x measured from a circle of radius `offset` (exact when the profile is).",
+        params: &[num("offset", 0.0)],
+    },
     Signature { name: "material", summary: "Gives the shape a declared material.", params: &[req("name", Any)] },
     Signature { name: "color", summary: "Gives the shape an anonymous material of colour `c`.", params: &[req("c", Vec3)] },
 ];
 
-/// Built-in functions on numbers and vectors, with their arity.
-pub const FUNCTIONS: &[(&str, usize)] = &[
-    ("abs", 1),
-    ("sign", 1),
-    ("floor", 1),
-    ("ceil", 1),
-    ("fract", 1),
-    ("min", 2),
-    ("max", 2),
-    ("clamp", 3),
-    ("mix", 3),
-    ("step", 2),
-    ("smoothstep", 3),
-    ("sqrt", 1),
-    ("pow", 2),
-    ("exp", 1),
-    ("log", 1),
-    ("sin", 1),
-    ("cos", 1),
-    ("tan", 1),
-    ("asin", 1),
-    ("acos", 1),
-    ("atan", 1),
-    ("atan2", 2),
-    ("length", 1),
-    ("distance", 2),
-    ("dot", 2),
-    ("cross", 2),
-    ("normalize", 1),
-    ("radians", 1),
-    ("degrees", 1),
+/// The methods a profile takes (contract §5b); `extrude` and `revolve` make it a solid and are
+/// not shape methods.
+pub const PROFILE_METHODS: &[&str] = &["translate", "rotate", "scale", "mirror", "round", "onion", "extrude", "revolve"];
+
+/// A built-in function on numbers and vectors: numbers broadcast and vectors go component-wise,
+/// except where the summary says otherwise.
+pub struct Function {
+    pub name: &'static str,
+    /// The parameters as the book and hover show them: `x, lo, hi`.
+    pub params: &'static str,
+    pub summary: &'static str,
+}
+
+impl Function {
+    pub fn arity(&self) -> usize {
+        self.params.split(", ").count()
+    }
+}
+
+/// Every built-in function, in the order of the book's table.
+pub const FUNCTIONS: &[Function] = &[
+    Function { name: "abs", params: "x", summary: "The absolute value." },
+    Function { name: "sign", params: "x", summary: "-1, 0 or 1, as `x` is negative, zero or positive." },
+    Function { name: "floor", params: "x", summary: "The largest whole number not above `x`." },
+    Function { name: "ceil", params: "x", summary: "The smallest whole number not below `x`." },
+    Function { name: "fract", params: "x", summary: "`x - floor(x)`." },
+    Function { name: "mod", params: "x, y", summary: "The floored remainder `x - y · floor(x / y)`, the same as `x % y`." },
+    Function { name: "min", params: "a, b", summary: "The smaller of the two." },
+    Function { name: "max", params: "a, b", summary: "The larger of the two." },
+    Function { name: "clamp", params: "x, lo, hi", summary: "`min(max(x, lo), hi)`." },
+    Function { name: "mix", params: "a, b, t", summary: "`a + (b - a) · t`." },
+    Function { name: "step", params: "edge, x", summary: "0 where `x < edge`, else 1." },
+    Function { name: "smoothstep", params: "lo, hi, x", summary: "The cubic Hermite step from 0 at `lo` to 1 at `hi`: `t · t · (3 - 2t)` with `t = clamp((x - lo) / (hi - lo), 0, 1)`." },
+    Function { name: "sqrt", params: "x", summary: "The square root." },
+    Function { name: "pow", params: "x, y", summary: "`x` to the power `y`." },
+    Function { name: "exp", params: "x", summary: "e to the power `x`." },
+    Function { name: "log", params: "x", summary: "The natural logarithm." },
+    Function { name: "sin", params: "x", summary: "The sine of `x` in radians." },
+    Function { name: "cos", params: "x", summary: "The cosine of `x` in radians." },
+    Function { name: "tan", params: "x", summary: "The tangent of `x` in radians." },
+    Function { name: "asin", params: "x", summary: "The arcsine, in radians." },
+    Function { name: "acos", params: "x", summary: "The arccosine, in radians." },
+    Function { name: "atan", params: "x", summary: "The arctangent, in radians." },
+    Function { name: "atan2", params: "y, x", summary: "The angle of the point `(x, y)` from the +x axis, in radians, from -π to π." },
+    Function { name: "length", params: "v", summary: "The Euclidean length of a vector (of a number: its absolute value)." },
+    Function { name: "distance", params: "a, b", summary: "`length(a - b)`." },
+    Function { name: "dot", params: "a, b", summary: "The dot product." },
+    Function { name: "cross", params: "a, b", summary: "The cross product of two vec3s." },
+    Function { name: "normalize", params: "v", summary: "`v / length(v)`." },
+    Function { name: "radians", params: "degrees", summary: "Degrees to radians." },
+    Function { name: "degrees", params: "radians", summary: "Radians to degrees." },
 ];
 
 /// Built-in constants and run-time values.
@@ -199,7 +234,7 @@ pub fn method(name: &str) -> Option<&'static Signature> {
     METHODS.iter().find(|s| s.name == name)
 }
 pub fn function(name: &str) -> Option<usize> {
-    FUNCTIONS.iter().find(|(n, _)| *n == name).map(|(_, a)| *a)
+    FUNCTIONS.iter().find(|f| f.name == name).map(Function::arity)
 }
 
 /// Parameters as a signature shows them: `size, radius = 0`.

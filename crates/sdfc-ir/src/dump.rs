@@ -109,6 +109,7 @@ fn node_text(scene: &Scene, kind: &NodeKind) -> String {
                 Transform::RepeatPolar(n) => format!("repeat_polar {}", e(n)),
                 Transform::Twist(k) => format!("twist {}", e(k)),
                 Transform::Bend(k) => format!("bend {}", e(k)),
+                Transform::Revolve(o) => format!("revolve {}", e(o)),
                 Transform::Elongate(v) => format!("elongate {}", v3(scene, v)),
                 Transform::Rigid { rotation, translation } => format!(
                     "rigid [{}] + {}",
@@ -120,6 +121,7 @@ fn node_text(scene: &Scene, kind: &NodeKind) -> String {
         }
         NodeKind::Round { radius, child } => format!("round {} n{}", e(radius), child.0),
         NodeKind::Onion { thickness, child } => format!("onion {} n{}", e(thickness), child.0),
+        NodeKind::Extrude { height, child } => format!("extrude {} n{}", e(height), child.0),
         NodeKind::Displace { expr: x, lipschitz, child } => format!("displace {} lipschitz {lipschitz} n{}", e(x), child.0),
         NodeKind::Field { expr: x, lipschitz } => format!("field lipschitz {lipschitz} {{ {} }}", e(x)),
         NodeKind::Material { material, child } => {

@@ -43,6 +43,9 @@ pub fn node_lipschitz(scene: &Scene, bounds: &[Aabb]) -> Vec<f64> {
                 }
             }
             NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } | NodeKind::Material { child, .. } => out[child.0 as usize],
+            // The profile's gradient lies in the XY plane and the cut's along Z: orthogonal, so
+            // the combination's gradient is at most the larger of the two (the cut's is 1).
+            NodeKind::Extrude { child, .. } => out[child.0 as usize].max(1.0),
             NodeKind::Displace { lipschitz, child, .. } => out[child.0 as usize] + lipschitz,
             NodeKind::Field { lipschitz, .. } => *lipschitz,
         };
@@ -62,7 +65,9 @@ pub fn node_exact(scene: &Scene) -> Vec<bool> {
             NodeKind::Transform { transform, child } => {
                 out[child.0 as usize] && !matches!(transform, Transform::ScaleVec(_) | Transform::Twist(_) | Transform::Bend(_))
             }
-            NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } | NodeKind::Material { child, .. } => out[child.0 as usize],
+            NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } | NodeKind::Extrude { child, .. } | NodeKind::Material { child, .. } => {
+                out[child.0 as usize]
+            }
             NodeKind::Displace { .. } => false,
             NodeKind::Field { lipschitz, .. } => *lipschitz <= 1.0,
         };

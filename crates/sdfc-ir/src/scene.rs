@@ -85,6 +85,9 @@ pub enum Transform {
     /// Degrees per unit of x.
     Bend(ExprId),
     Elongate(V3),
+    /// `.revolve(offset)` of a profile (contract §5b): evaluate the child at
+    /// `[length(p.xz) - offset, p.y, 0]`.
+    Revolve(ExprId),
     /// Made by the optimizer from chains of translations and rotations: evaluate the child at
     /// `transpose(R) · (p - t)`; `R` is row-major.
     Rigid { rotation: [ExprId; 9], translation: V3 },
@@ -101,6 +104,9 @@ pub enum NodeKind {
     Round { radius: ExprId, child: NodeId },
     /// `abs(d) - t`.
     Onion { thickness: ExprId, child: NodeId },
+    /// `.extrude(height)` of a profile (contract §5b): with `w = [d, abs(p.z) - height / 2]`,
+    /// `min(max(w.x, w.y), 0) + length(max(w, 0))`.
+    Extrude { height: ExprId, child: NodeId },
     /// `d + expr(p)`; `lipschitz` bounds the gradient of `expr`.
     Displace { expr: ExprId, lipschitz: f64, child: NodeId },
     /// A distance written as an expression of the point.
@@ -168,6 +174,7 @@ impl NodeKind {
             NodeKind::Transform { child, .. }
             | NodeKind::Round { child, .. }
             | NodeKind::Onion { child, .. }
+            | NodeKind::Extrude { child, .. }
             | NodeKind::Displace { child, .. }
             | NodeKind::Material { child, .. } => vec![*child],
             NodeKind::Empty | NodeKind::Prim(_) | NodeKind::Field { .. } => vec![],
@@ -182,6 +189,7 @@ impl NodeKind {
             NodeKind::Transform { child, .. }
             | NodeKind::Round { child, .. }
             | NodeKind::Onion { child, .. }
+            | NodeKind::Extrude { child, .. }
             | NodeKind::Displace { child, .. }
             | NodeKind::Material { child, .. } => *child = f(*child),
             NodeKind::Empty | NodeKind::Prim(_) | NodeKind::Field { .. } => {}

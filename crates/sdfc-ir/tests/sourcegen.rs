@@ -52,7 +52,7 @@ fn textmate_grammar_lists_the_compiler_names() {
         ("primitives", words(builtins::primitive_names())),
         ("blocks", words(builtins::BLOCK_SHAPES.iter().map(|s| s.name))),
         ("methods", words(builtins::METHODS.iter().map(|s| s.name))),
-        ("functions", words(builtins::FUNCTIONS.iter().map(|(n, _)| *n))),
+        ("functions", words(builtins::FUNCTIONS.iter().map(|f| f.name))),
         ("constants", words(constants)),
         ("keywords", words(keywords)),
     ] {
@@ -80,15 +80,22 @@ fn cell(s: &str) -> String {
 fn reference_table() -> String {
     let mut t = String::from(TABLE_START);
     t.push_str("\n| call | shape | distance | Lipschitz bound |\n|---|---|---|---|\n");
-    for d in prim::ALL {
-        t.push_str(&format!(
+    let row = |d: &prim::PrimDef| {
+        format!(
             "| `{}({})` | {} | {} | {} |\n",
             d.name,
             builtins::signature_text(d.params),
             cell(d.summary),
             d.exactness.text(),
             if d.lipschitz == 1.0 { "1".to_string() } else { format!("{:.4}", d.lipschitz) }
-        ));
+        )
+    };
+    for d in prim::ALL.iter().filter(|d| !d.profile) {
+        t.push_str(&row(d));
+    }
+    t.push_str("\nProfiles, 2D shapes that [`.extrude` and `.revolve`](profiles.md) make into solids:\n\n| call | profile | distance | Lipschitz bound |\n|---|---|---|---|\n");
+    for d in prim::ALL.iter().filter(|d| d.profile) {
+        t.push_str(&row(d));
     }
     t.push_str("\nBlends, as the named argument of a `union`, `intersection` or `difference` block:\n\n| blend | effect | Lipschitz factor |\n|---|---|---|\n");
     for b in blend::BLENDS {
@@ -102,6 +109,30 @@ fn reference_table() -> String {
     t.push('\n');
     t.push_str(TABLE_END);
     t
+}
+
+const FUNCTIONS_START: &str = "<!-- generated from crates/sdfc-ir/src/builtins.rs by crates/sdfc-ir/tests/sourcegen.rs: do not edit -->\n";
+
+/// The book's table of every built-in function, from `builtins::FUNCTIONS`.
+fn functions_table() -> String {
+    let mut t = String::from(FUNCTIONS_START);
+    t.push_str("\n| call | value |\n|---|---|\n");
+    for f in builtins::FUNCTIONS {
+        t.push_str(&format!("| `{}({})` | {} |\n", f.name, f.params, cell(f.summary)));
+    }
+    t.push('\n');
+    t.push_str(TABLE_END);
+    t
+}
+
+#[test]
+fn the_books_function_table_lists_every_function() {
+    let path = "book/src/reference/expressions.md";
+    let have = std::fs::read_to_string(root().join(path)).unwrap();
+    let start = have.find(FUNCTIONS_START).expect("the page has the generated table's start marker");
+    let end = start + have[start..].find(TABLE_END).expect("the page has the generated table's end marker") + TABLE_END.len();
+    let want = format!("{}{}{}", &have[..start], functions_table(), &have[end..]);
+    ensure_file(path, &have, &want);
 }
 
 #[test]

@@ -33,9 +33,14 @@ fn every_registered_primitive_and_blend_passes_naga() {
             .params
             .iter()
             .filter(|p| p.default == Default::Required)
-            .map(|p| if p.ty == ArgTy::Vec3 { "[0.5, 0.6, 0.7]".to_string() } else { "0.4".to_string() })
+            .map(|p| match p.ty {
+                ArgTy::Vec3 => "[0.5, 0.6, 0.7]".to_string(),
+                ArgTy::Vec2 => "[0.5, 0.6]".to_string(),
+                _ => "0.4".to_string(),
+            })
             .collect();
-        let call = format!("{}({})", def.name, args.join(", "));
+        let lift = if def.profile { ".extrude(0.5)" } else { "" };
+        let call = format!("{}({}){lift}", def.name, args.join(", "));
         let many = if def.cullable { format!("for i in 0..80 {{ {call}.translate([i, 0, 0]).rotate([0, i, 0]) }}") } else { String::new() };
         let src = format!("scene {{ {call} {many} }}");
         let scene = elaborate(FileId(0), &src, &mut NoImports).scene.unwrap_or_else(|| panic!("{src} does not compile"));

@@ -9,6 +9,13 @@ use crate::scene::*;
 use sdfc_syntax::ast::{self, BlockItem};
 use sdfc_syntax::{Diagnostic, Span};
 
+/// One shape of a block, and whether it is a profile (contract §5b).
+pub(super) struct Member {
+    pub node: NodeId,
+    pub profile: bool,
+    pub span: Span,
+}
+
 impl<'a, 'd> Elaborator<'a, 'd> {
     pub(super) fn block_shape(
         &mut self,
@@ -95,7 +102,20 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 return self.error(Diagnostic::error("arguments", format!("`{second}` goes with `{}: k`", b.name)).at(s, format!("no `{}` blend", b.name)));
             }
         }
-        let children = self.block_shapes(block);
+        let members = self.block_shapes(block);
+        let profiles = members.iter().filter(|m| m.profile).count();
+        if profiles > 0 && profiles < members.len() {
+            let p = members.iter().find(|m| m.profile).expect("counted");
+            let s = members.iter().find(|m| !m.profile).expect("counted");
+            return self.error(
+                Diagnostic::error("type", format!("`{name}` mixes a profile with a shape"))
+                    .at(p.span, "a 2D profile")
+                    .with(s.span, "a 3D shape")
+                    .note("help: lift the profile into a solid first, with `.extrude(height)` or `.revolve(offset)`"),
+            );
+        }
+        let profile = profiles > 0;
+        let children: Vec<NodeId> = members.into_iter().map(|m| m.node).collect();
         let node = match (op, children.len()) {
             (CombineOp::Union, 0) => self.push_node(NodeKind::Empty, span),
             (_, 0) => {
@@ -104,7 +124,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             (_, 1) => children[0],
             _ => self.push_node(NodeKind::Combine { op, blend, children }, span),
         };
-        Value::Shape(node)
+        if profile { Value::Profile(node) } else { Value::Shape(node) }
     }
 
     pub(super) fn with_point(&mut self, f: impl FnOnce(&mut Self) -> Value) -> Value {
@@ -120,8 +140,8 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         v
     }
 
-    /// The shapes of a block, loops unrolled and lets scoped to the block.
-    pub(super) fn block_shapes(&mut self, block: &ast::Block) -> Vec<NodeId> {
+    /// The shapes (or profiles) of a block, loops unrolled and lets scoped to the block.
+    pub(super) fn block_shapes(&mut self, block: &ast::Block) -> Vec<Member> {
         let mark = self.locals.len();
         let mut out = vec![];
         self.block_items(&block.items, &mut out);
@@ -129,7 +149,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         out
     }
 
-    pub(super) fn block_items(&mut self, items: &[BlockItem], out: &mut Vec<NodeId>) {
+    pub(super) fn block_items(&mut self, items: &[BlockItem], out: &mut Vec<Member>) {
         for item in items {
             match item {
                 BlockItem::Let { name, value } => {
@@ -137,8 +157,13 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                     self.locals.push((name.node.clone(), v));
                 }
                 BlockItem::Expr(e) => match self.expr(e) {
-                    Value::Shape(s) => {
-                        out.push(s);
+                    v @ (Value::Shape(_) | Value::Profile(_)) => {
+                        let (node, profile) = match v {
+                            Value::Shape(s) => (s, false),
+                            Value::Profile(s) => (s, true),
+                            _ => unreachable!(),
+                        };
+                        out.push(Member { node, profile, span: e.span });
                         if self.loop_depth > 0 {
                             self.unrolled += 1;
                         }

@@ -68,7 +68,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         let mut candidates: Vec<&str> = self.globals.keys().copied().collect();
         candidates.extend(builtins::primitive_names().map(|n| -> &str { n }));
         candidates.extend(builtins::BLOCK_SHAPES.iter().map(|s| s.name));
-        candidates.extend(builtins::FUNCTIONS.iter().map(|(n, _)| *n));
+        candidates.extend(builtins::FUNCTIONS.iter().map(|f| f.name));
         let mut d = Diagnostic::error("unknown-name", format!("unknown function or shape `{name}`")).at(callee.span, "not defined");
         if let Some(s) = did_you_mean(name, candidates) {
             d = d.note(format!("help: did you mean `{s}`?"));
@@ -139,6 +139,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             param_spans.push(s);
             let scalars: Option<Vec<ExprId>> = match p.ty {
                 ArgTy::Vec3 => self.to_vec3(&v, s).map(|x| x.to_vec()),
+                ArgTy::Vec2 => self.to_vec2(&v, s).map(|x| x.to_vec()),
                 ArgTy::Int => match self.const_num(&v, s, "an iteration count") {
                     Some(n) if n.fract() == 0.0 && (0.0..=limits::MAX_ITERATIONS as f64).contains(&n) => Some(vec![self.scene.exprs.constant(n)]),
                     Some(n) => {
@@ -193,6 +194,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             return self.error(Diagnostic::error("limit", format!("the scene has more than {} shapes", limits::MAX_NODES)).at(span, "too many shapes"));
         }
         let kind = PrimKind::by_name(def.name).expect("every definition is in the registry");
-        Value::Shape(self.push_node(NodeKind::Prim(Prim { kind, args }), span))
+        let node = self.push_node(NodeKind::Prim(Prim { kind, args }), span);
+        if def.profile { Value::Profile(node) } else { Value::Shape(node) }
     }
 }

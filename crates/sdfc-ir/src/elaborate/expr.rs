@@ -93,7 +93,16 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             _ => None,
         };
         match (&a, &b) {
-            (Shape(x), Shape(y)) => {
+            (Shape(_), Profile(_)) | (Profile(_), Shape(_)) => {
+                let (ps, which) = if matches!(a, Profile(_)) { (sa, "this is a profile") } else { (sb, "this is a profile") };
+                self.error(
+                    Diagnostic::error("type", format!("`{}` cannot combine a profile with a shape", op.symbol()))
+                        .at(span, "a 2D profile and a 3D shape")
+                        .with(ps, which)
+                        .note("help: lift the profile into a solid first, with `.extrude(height)` or `.revolve(offset)`"),
+                )
+            }
+            (Shape(x), Shape(y)) | (Profile(x), Profile(y)) => {
                 let cop = match op {
                     BinOp::Union => CombineOp::Union,
                     BinOp::Intersect => CombineOp::Intersection,
@@ -105,8 +114,9 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                         );
                     }
                 };
+                let profile = matches!(a, Profile(_));
                 let id = self.push_node(NodeKind::Combine { op: cop, blend: Blend::Hard, children: vec![*x, *y] }, span);
-                Shape(id)
+                if profile { Profile(id) } else { Shape(id) }
             }
             _ if arith.is_some() => {
                 let bop = arith.unwrap();
@@ -208,6 +218,19 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             other => {
                 let t = other.type_name();
                 self.error(Diagnostic::error("type", format!("expected a number, found {t}")).at(span, format!("this is {t}")));
+                None
+            }
+        }
+    }
+
+    pub(super) fn to_vec2(&mut self, v: &Value, span: Span) -> Option<[ExprId; 2]> {
+        match v {
+            Value::Num(x) => Some([*x; 2]),
+            Value::Vec(xs) if xs.len() == 2 => Some([xs[0], xs[1]]),
+            Value::Error => None,
+            other => {
+                let t = other.type_name();
+                self.error(Diagnostic::error("type", format!("expected a vec2 or a number, found {t}")).at(span, format!("this is {t}")));
                 None
             }
         }

@@ -38,6 +38,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             "max" => Some(Binary::Max),
             "pow" => Some(Binary::Pow),
             "atan2" => Some(Binary::Atan2),
+            "mod" => Some(Binary::Mod),
             "step" => Some(Binary::Step),
             _ => None,
         };

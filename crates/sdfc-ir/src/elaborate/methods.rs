@@ -31,9 +31,23 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             self.eval_args(args)
         };
         match recv {
+            Value::Shape(_) if matches!(sig.name, "extrude" | "revolve") => self.error(
+                Diagnostic::error("type", format!("`.{}` lifts a profile into a solid, but this is already a shape", sig.name))
+                    .at(name.span, "profile method")
+                    .with(recv_span, "this is a 3D shape")
+                    .note("help: profiles are `circle`, `rectangle` and `segment` and their combinations"),
+            ),
             Value::Shape(child) => self.method_on(sig, child, args, values, span),
+            Value::Profile(_) if !builtins::PROFILE_METHODS.contains(&sig.name) => self.error(
+                Diagnostic::error("type", format!("`.{}` does not apply to a profile", sig.name))
+                    .at(name.span, "not a profile method")
+                    .with(recv_span, "this is a 2D profile")
+                    .note("help: a profile takes `.translate`, `.rotate`, `.scale`, `.mirror`, `.round` and `.onion`; lift it into a solid with `.extrude(height)` or `.revolve(offset)` first"),
+            ),
+            Value::Profile(child) => self.profile_method(sig, child, args, values, span),
             // The receiver's error is reported; the arguments' own mistakes are independent
             // ones, checked on a stand-in receiver.
+            Value::Error if matches!(sig.name, "extrude" | "revolve") => Value::Error,
             Value::Error => {
                 let stand_in = self.push_node(NodeKind::Empty, span);
                 self.method_on(sig, stand_in, args, values, span);
@@ -201,7 +215,96 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 let Some(id) = self.color_material(&v, s) else { return Value::Error };
                 Value::Shape(self.push_node(NodeKind::Material { material: id, child }, span))
             }
+            "extrude" | "revolve" => unreachable!("profile methods are refused on shapes before binding"),
             _ => unreachable!("every method in the table is handled"),
+        }
+    }
+}
+
+impl<'a, 'd> Elaborator<'a, 'd> {
+    /// A method on a profile (contract §5b): the 2D transforms, as the 3D ones in the XY plane
+    /// (a profile is the same at every `z`), and `.extrude` and `.revolve`, which make solids.
+    fn profile_method(&mut self, sig: &'static builtins::Signature, child: NodeId, args: &[ast::Arg], values: Vec<Value>, span: Span) -> Value {
+        let what = format!(".{}", sig.name);
+        let Some(b) = self.bind_builtin(&what, sig.params, true, args, values, span) else { return Value::Error };
+        let (v, s) = b[0].clone().expect("every profile method's first parameter is required or has a default");
+        let zero = self.scene.exprs.constant(0.0);
+        let profile = |el: &mut Self, kind: NodeKind| Value::Profile(el.push_node(kind, span));
+        let transform = |el: &mut Self, t: Transform| profile(el, NodeKind::Transform { transform: t, child });
+        match sig.name {
+            "translate" => {
+                let Some([x, y]) = self.to_vec2(&v, s) else { return Value::Error };
+                transform(self, Transform::Translate([x, y, zero]))
+            }
+            "rotate" => {
+                if let Some((_, axs)) = b[1].clone() {
+                    return self.error(
+                        Diagnostic::error("arguments", "a profile turns in its plane: `.rotate(angle)` takes no axis").at(axs, "no axis for a profile"),
+                    );
+                }
+                let angle = match v {
+                    Value::Num(a) => a,
+                    Value::Error => return Value::Error,
+                    other => {
+                        let t = other.type_name();
+                        return self.error(
+                            Diagnostic::error("type", format!("a profile's `.rotate` takes one angle in degrees, found {t}"))
+                                .at(s, format!("this is {t}"))
+                                .note("help: `.rotate(30)` turns a profile counter-clockwise by 30 degrees"),
+                        );
+                    }
+                };
+                let m = euler(&mut self.scene.exprs, [zero, zero, angle]);
+                transform(self, Transform::Rotate(m))
+            }
+            "scale" => match v {
+                Value::Num(x) => {
+                    if let Some(c) = self.scene.exprs.as_const(x)
+                        && c <= 0.0
+                    {
+                        return self.error(Diagnostic::error("range", format!("a scale must be positive, found {c}")).at(s, "not positive"));
+                    }
+                    transform(self, Transform::Scale(x))
+                }
+                Value::Error => Value::Error,
+                other => {
+                    let t = other.type_name();
+                    self.error(Diagnostic::error("type", format!("a profile's `.scale` takes a number, found {t}")).at(s, format!("this is {t}")))
+                }
+            },
+            "mirror" => {
+                let Some([x, y]) = self.to_vec2(&v, s) else { return Value::Error };
+                let (Some(x), Some(y)) = (self.scene.exprs.as_const(x), self.scene.exprs.as_const(y)) else {
+                    self.runtime_error(s, "a mirror's axes");
+                    return Value::Error;
+                };
+                transform(self, Transform::Mirror([x != 0.0, y != 0.0, false]))
+            }
+            "round" | "onion" => {
+                let Some(k) = self.to_num(&v, s) else { return Value::Error };
+                if sig.name == "round" {
+                    profile(self, NodeKind::Round { radius: k, child })
+                } else {
+                    profile(self, NodeKind::Onion { thickness: k, child })
+                }
+            }
+            "extrude" => {
+                let Some(h) = self.to_num(&v, s) else { return Value::Error };
+                let h = match self.scene.exprs.as_const(h) {
+                    Some(c) if c < 0.0 => {
+                        return self.error(Diagnostic::error("range", format!("an extrusion's height must not be negative, found {c}")).at(s, "negative"));
+                    }
+                    Some(_) => h,
+                    // A run-time height is taken to 0 where it is negative, as every length is.
+                    None => self.scene.exprs.binary(crate::expr::Binary::Max, h, zero),
+                };
+                Value::Shape(self.push_node(NodeKind::Extrude { height: h, child }, span))
+            }
+            "revolve" => {
+                let Some(offset) = self.to_num(&v, s) else { return Value::Error };
+                Value::Shape(self.push_node(NodeKind::Transform { transform: Transform::Revolve(offset), child }, span))
+            }
+            _ => unreachable!("PROFILE_METHODS lists the methods handled here"),
         }
     }
 }

@@ -89,6 +89,8 @@ pub enum Value {
     Vec(Vec<ExprId>),
     Bool(bool),
     Shape(NodeId),
+    /// A 2D shape (contract §5b): a node whose distance is the same at every `z`, until lifted.
+    Profile(NodeId),
     Material(MaterialId),
     /// An expression that failed; its error is already reported.
     Error,
@@ -103,6 +105,7 @@ impl Value {
             Value::Vec(_) => "a vec4",
             Value::Bool(_) => "a boolean",
             Value::Shape(_) => "a shape",
+            Value::Profile(_) => "a profile",
             Value::Material(_) => "a material",
             Value::Error => "an error",
         }
@@ -296,7 +299,19 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         match scene_item {
             Some(item) => {
                 let ItemKind::Scene { body } = &item.kind else { unreachable!() };
-                let children = self.block_shapes(body);
+                let members = self.block_shapes(body);
+                let mut children = vec![];
+                for m in members {
+                    if m.profile {
+                        self.diags.push(
+                            Diagnostic::error("type", "a profile is 2D: a scene holds solids")
+                                .at(m.span, "this is a profile")
+                                .note("help: lift it into a solid with `.extrude(height)` or `.revolve(offset)`"),
+                        );
+                    } else {
+                        children.push(m.node);
+                    }
+                }
                 let root = self.union_of(children, item.span);
                 self.root = Some(root);
             }

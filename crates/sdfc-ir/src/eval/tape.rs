@@ -15,7 +15,7 @@
 //! Culled unions read their grids when the tape is built for tracing, as the tree evaluator does
 //! with [`super::Evaluator::grids`].
 
-use super::tree::{combine, elongate, picks_child, repeat, repeat_count, repeat_polar, rotate_transposed};
+use super::tree::{combine, elongate, extrude, picks_child, repeat, repeat_count, repeat_polar, revolve, rotate_transposed};
 use crate::blend::BlendKind;
 use crate::expr::{Expr, ExprId, apply_binary, apply_ternary, apply_unary};
 use crate::expr::{Binary, Ternary, Unary};
@@ -57,6 +57,8 @@ enum Op {
     Polar { p: P, n: f64, out: P },
     Twist { p: P, k: f64, out: P },
     Bend { p: P, k: f64, out: P },
+    /// `[length(p.xz) - offset, p.y, 0]`.
+    Revolve { p: P, offset: f64, out: P },
     /// The point the child is evaluated at, and the correction term added after.
     Elongate { p: P, v: [f64; 3], out: P, corr: Reg },
     Prim { kind: PrimKind, args: [f64; MAX_SCALARS], n: u8, p: P, out: Reg },
@@ -68,6 +70,8 @@ enum Op {
     SubConst { a: Reg, c: f64, out: Reg },
     /// `|a| - t`.
     Onion { a: Reg, t: f64, out: Reg },
+    /// The profile's distance `a` cut to `|z| ≤ h / 2`.
+    Extrude { a: Reg, z: Reg, h: f64, out: Reg },
     Unary { op: Unary, a: Reg, out: Reg },
     Binary { op: Binary, a: Reg, b: Reg, out: Reg },
     Ternary { op: Ternary, a: Reg, b: Reg, c: Reg, out: Reg },
@@ -370,6 +374,16 @@ impl Tape {
                         oz[k] = s * x[k] + c * z[k];
                     }
                 }
+                Op::Revolve { p, offset, out } => {
+                    let (x, y, z) = (r(p[0]), r(p[1]), r(p[2]));
+                    let (ox, oy, oz) = (w(out[0]), w(out[1]), w(out[2]));
+                    for k in 0..m {
+                        let q = revolve([x[k], y[k], z[k]], *offset);
+                        ox[k] = q[0];
+                        oy[k] = q[1];
+                        oz[k] = q[2];
+                    }
+                }
                 Op::Bend { p, k: rate, out } => {
                     let (x, y, z) = (r(p[0]), r(p[1]), r(p[2]));
                     let (ox, oy, oz) = (w(out[0]), w(out[1]), w(out[2]));
@@ -444,6 +458,12 @@ impl Tape {
                     let (a, o) = (r(*a), w(*out));
                     for k in 0..m {
                         o[k] = a[k].abs() - t;
+                    }
+                }
+                Op::Extrude { a, z, h, out } => {
+                    let (a, z, o) = (r(*a), r(*z), w(*out));
+                    for k in 0..m {
+                        o[k] = extrude(a[k], z[k], *h);
                     }
                 }
                 Op::Unary { op, a, out } => {
@@ -624,7 +644,7 @@ impl Builder<'_> {
             }
             NodeKind::Culled { children, .. } => self.fold(CombineOp::Union, None, children, p)?,
             NodeKind::Transform { transform, child } => self.transform(transform, *child, p, false)?.0,
-            kind @ (NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } | NodeKind::Displace { child, .. }) => {
+            kind @ (NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } | NodeKind::Extrude { child, .. } | NodeKind::Displace { child, .. }) => {
                 let d = self.node(*child, p)?;
                 self.modify(kind, d, p)?
             }
@@ -713,7 +733,7 @@ impl Builder<'_> {
                 let (d, m) = self.transform(transform, *child, p, true)?;
                 (d, m.expect("a hit transform gives a material"))
             }
-            kind @ (NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } | NodeKind::Displace { child, .. }) => {
+            kind @ (NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } | NodeKind::Extrude { child, .. } | NodeKind::Displace { child, .. }) => {
                 let (d, m) = self.node_hit(*child, p)?;
                 (self.modify(kind, d, p)?, m)
             }
@@ -852,6 +872,7 @@ impl Builder<'_> {
             Transform::RepeatPolar(n) => self.push(Op::Polar { p, n: self.v(*n), out: q })?,
             Transform::Twist(k) => self.push(Op::Twist { p, k: self.v(*k), out: q })?,
             Transform::Bend(k) => self.push(Op::Bend { p, k: self.v(*k), out: q })?,
+            Transform::Revolve(o) => self.push(Op::Revolve { p, offset: self.v(*o), out: q })?,
             Transform::Elongate(v) => {
                 let c = self.alloc();
                 corr = Some(c);
@@ -907,6 +928,11 @@ impl Builder<'_> {
             NodeKind::Onion { thickness, .. } => {
                 let out = self.alloc();
                 self.push(Op::Onion { a: d, t: self.v(*thickness), out })?;
+                out
+            }
+            NodeKind::Extrude { height, .. } => {
+                let out = self.alloc();
+                self.push(Op::Extrude { a: d, z: p[2], h: self.v(*height), out })?;
                 out
             }
             NodeKind::Displace { expr, .. } => {

@@ -83,6 +83,7 @@ impl<'s> Evaluator<'s> {
             }
             NodeKind::Round { radius, child } => self.node(*child, p) - self.x(*radius, p),
             NodeKind::Onion { thickness, child } => self.node(*child, p).abs() - self.x(*thickness, p),
+            NodeKind::Extrude { height, child } => extrude(self.node(*child, p), p[2], self.x(*height, p)),
             NodeKind::Displace { expr, child, .. } => self.node(*child, p) + self.x(*expr, p),
             NodeKind::Field { expr, .. } => self.x(*expr, p),
             NodeKind::Material { child, .. } => self.node(*child, p),
@@ -122,7 +123,7 @@ impl<'s> Evaluator<'s> {
                 let (d, m, at) = self.node_hit(*child, q);
                 (scale * d + self.elongate_correction(transform, p), m, at)
             }
-            NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } | NodeKind::Displace { child, .. } => {
+            NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } | NodeKind::Extrude { child, .. } | NodeKind::Displace { child, .. } => {
                 let (_, m, at) = self.node_hit(*child, p);
                 (self.node(id, p), m, at)
             }
@@ -189,6 +190,7 @@ impl<'s> Evaluator<'s> {
                 let (s, c) = th.sin_cos();
                 ([c * p[0] - s * p[2], p[1], s * p[0] + c * p[2]], 1.0)
             }
+            Transform::Revolve(offset) => (revolve(p, self.x(*offset, p)), 1.0),
             Transform::Bend(k) => {
                 let th = (self.x(*k, p) * p[0]).to_radians();
                 let (s, c) = th.sin_cos();
@@ -273,6 +275,19 @@ pub fn repeat_count(x: f64, s: f64, n: f64) -> f64 {
     let h = (n - 1.0) / 2.0;
     let cell = math::clamp((x / s + h).round_ties_even(), 0.0, n - 1.0) - h;
     x - s * cell
+}
+
+#[inline]
+/// `.extrude(h)` (contract §5b): the profile's distance `d` at `p.xy`, cut to `|z| ≤ h / 2`.
+pub fn extrude(d: f64, z: f64, h: f64) -> f64 {
+    let w = [d, z.abs() - h / 2.0];
+    w[0].max(w[1]).min(0.0) + (w[0].max(0.0).powi(2) + w[1].max(0.0).powi(2)).sqrt()
+}
+
+#[inline]
+/// `.revolve(offset)` (contract §5b): the point in the profile's plane.
+pub fn revolve(p: P3, offset: f64) -> P3 {
+    [(p[0] * p[0] + p[2] * p[2]).sqrt() - offset, p[1], 0.0]
 }
 
 /// `n` copies around the Y axis.

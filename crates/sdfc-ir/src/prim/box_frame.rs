@@ -35,4 +35,5 @@ pub const DEF: PrimDef = PrimDef {
 ",
     cullable: false,
     above_box_distance: false,
+    profile: false,
 };

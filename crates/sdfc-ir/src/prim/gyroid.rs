@@ -28,4 +28,5 @@ pub const DEF: PrimDef = PrimDef {
 ",
     cullable: false,
     above_box_distance: false,
+    profile: false,
 };

@@ -84,6 +84,7 @@ pub const DEF: PrimDef = PrimDef {
 ",
     cullable: false,
     above_box_distance: false,
+    profile: false,
 };
 
 #[cfg(test)]

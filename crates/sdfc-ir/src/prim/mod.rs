@@ -71,6 +71,9 @@ pub struct PrimDef {
     /// (true of every exact formula; a bound may have it too). Evaluators skip such a child of a
     /// union where the box is farther than the union's value so far.
     pub above_box_distance: bool,
+    /// A profile (contract §5b): a 2D distance of `p.xy`, the same at every `z`, that only
+    /// combines with profiles and becomes a solid by `.extrude` or `.revolve`.
+    pub profile: bool,
 }
 
 impl PrimDef {
@@ -118,6 +121,7 @@ impl PrimDef {
             .iter()
             .map(|p| match p.ty {
                 ArgTy::Vec3 => "vec3<f32>",
+                ArgTy::Vec2 => "vec2<f32>",
                 ArgTy::Int => "i32",
                 _ => "f32",
             })
@@ -127,7 +131,11 @@ impl PrimDef {
 
 /// Scalars one parameter of this type takes.
 pub fn scalar_width(ty: ArgTy) -> usize {
-    if ty == ArgTy::Vec3 { 3 } else { 1 }
+    match ty {
+        ArgTy::Vec3 => 3,
+        ArgTy::Vec2 => 2,
+        _ => 1,
+    }
 }
 
 macro_rules! primitives {
@@ -159,7 +167,7 @@ macro_rules! primitives {
 
 primitives!(
     sphere, r#box, box_frame, torus, link, cylinder, cone, capsule, round_cone, plane, ellipsoid, octahedron, hex_prism,
-    tri_prism, pyramid, gyroid, mandelbulb, menger, sierpinski,
+    tri_prism, pyramid, gyroid, mandelbulb, menger, sierpinski, circle, rectangle, segment,
 );
 
 /// No checks beyond the parameters' domains.

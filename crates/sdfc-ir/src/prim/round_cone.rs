@@ -65,4 +65,5 @@ pub const DEF: PrimDef = PrimDef {
 ",
     cullable: true,
     above_box_distance: false,
+    profile: false,
 };

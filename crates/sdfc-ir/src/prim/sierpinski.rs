@@ -57,4 +57,5 @@ pub const DEF: PrimDef = PrimDef {
 ",
     cullable: false,
     above_box_distance: false,
+    profile: false,
 };

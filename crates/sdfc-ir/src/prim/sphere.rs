@@ -19,4 +19,5 @@ pub const DEF: PrimDef = PrimDef {
 ",
     cullable: true,
     above_box_distance: false,
+    profile: false,
 };

@@ -54,6 +54,11 @@ fn prim_code(prim: &Prim, b: &mut Body, used: &mut Helpers, pt: &str) -> String 
                 at += 3;
                 b.v3(&[prim.args[at - 3], prim.args[at - 2], prim.args[at - 1]], used)
             }
+            ArgTy::Vec2 => {
+                at += 2;
+                let (x, y) = (b.expr(prim.args[at - 2], used), b.expr(prim.args[at - 1], used));
+                format!("vec2<f32>({x}, {y})")
+            }
             ArgTy::Int => {
                 at += 1;
                 format!("{}", b.scene.exprs.as_const(prim.args[at - 1]).unwrap_or(0.0) as i32)
@@ -87,7 +92,12 @@ pub(crate) fn needs_function(scene: &Scene, reachable: &[bool]) -> Vec<bool> {
         // Parents that inline a primitive child; combinations call functions.
         let inlines = matches!(
             node.kind,
-            NodeKind::Transform { .. } | NodeKind::Round { .. } | NodeKind::Onion { .. } | NodeKind::Displace { .. } | NodeKind::Material { .. }
+            NodeKind::Transform { .. }
+                | NodeKind::Round { .. }
+                | NodeKind::Onion { .. }
+                | NodeKind::Extrude { .. }
+                | NodeKind::Displace { .. }
+                | NodeKind::Material { .. }
         );
         if !inlines {
             for c in node.kind.children() {
@@ -128,6 +138,12 @@ pub(crate) fn emit_distance_fn(scene: &Scene, mode: &Mode, id: NodeId, node: &No
         NodeKind::Onion { thickness, child } => {
             let t = b.expr(*thickness, used);
             format!("abs({}) - {t}", child_distance(scene, *child, "p", &mut b, used))
+        }
+        NodeKind::Extrude { height, child } => {
+            let h = b.expr(*height, used);
+            let d = child_distance(scene, *child, "p", &mut b, used);
+            let _ = writeln!(b.lets, "    let w = vec2<f32>({d}, abs(p.z) - {h} * 0.5);");
+            "min(max(w.x, w.y), 0.0) + length(max(w, vec2<f32>(0.0)))".into()
         }
         NodeKind::Displace { expr, child, .. } => {
             let e = b.expr(*expr, used);
@@ -229,7 +245,7 @@ pub(crate) fn emit_hit_fn(scene: &Scene, info: &SceneInfo, mode: &Mode, id: Node
             let _ = writeln!(b.lets, "    let h = {h};");
             hit_value(scene, &format!("{scale} * h.distance{corr}"), "h.material", "h.point")
         }
-        NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } | NodeKind::Displace { child, .. } => {
+        NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } | NodeKind::Extrude { child, .. } | NodeKind::Displace { child, .. } => {
             let h = hit_of(scene, info, *child, "p", &mut b, used);
             let _ = writeln!(b.lets, "    let h = {h};");
             hit_value(scene, &format!("sdfc_d{n}(p, inp)"), "h.material", "h.point")

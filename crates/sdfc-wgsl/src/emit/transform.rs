@@ -82,6 +82,10 @@ pub(crate) fn transform_code(t: &Transform, b: &mut Body, used: &mut Helpers) ->
             let _ = writeln!(b.lets, "    let c = cos(th);\n    let s = sin(th);");
             ("vec3<f32>(c * p.x - s * p.z, p.y, s * p.x + c * p.z)".into(), one, none)
         }
+        Transform::Revolve(o) => {
+            let o = b.expr(*o, used);
+            (format!("vec3<f32>(length(p.xz) - {o}, p.y, 0.0)"), one, none)
+        }
         Transform::Bend(k) => {
             let k = b.expr(*k, used);
             let _ = writeln!(b.lets, "    let th = radians({k} * p.x);");
