@@ -68,6 +68,9 @@ pub enum Emit {
     Wesl,
     /// GLSL `mainImage` for Shadertoy.
     Shadertoy,
+    /// JSON for hosts: the ABI version, params (defaults, ranges, packing), materials, lights,
+    /// camera, bounds and the standalone flavour's uniform layout.
+    Manifest,
     /// The parsed syntax tree.
     Ast,
     /// The scene IR as elaborated.

@@ -133,22 +133,39 @@ fn standalone_entry(scene: &Scene, group: u32, binding: u32) -> String {
     let _ = write!(
         s,
         "\n// ---- standalone flavour: full-screen triangle ----------------------------------------------\n\
-         // One uniform struct, at the group and binding given to `sdfc compile`. With\n\
-         // `use_scene_camera` not 0 the scene's own camera (which may move with time and params) is\n\
-         // used, and the camera fields are ignored.\n\
-         struct SdfcUniforms {{\n    resolution: vec2<f32>,\n    time: f32,\n    tan_half_fov: f32,\n    camera_position: vec3<f32>,\n    use_scene_camera: u32,\n    camera_target: vec3<f32>,\n    _pad1: f32,\n    camera_up: vec3<f32>,\n    _pad2: f32,\n    params: array<vec4<f32>, {}>,\n}}\n\n\
+         // One uniform struct, at the group and binding given to `sdfc compile`; its Rust twin is\n\
+         // `sdfc_wgsl::abi::StandaloneUniforms`. With `use_scene_camera` not 0 the scene's own camera\n\
+         // (which may move with time and params) is used, and the camera fields are ignored.\n\
+         struct SdfcUniforms {{\n    resolution: vec2<f32>,\n    time: f32,\n    tan_half_fov: f32,\n    camera_position: vec3<f32>,\n    use_scene_camera: u32,\n    camera_target: vec3<f32>,\n    depth_near: f32,\n    camera_up: vec3<f32>,\n    depth_far: f32,\n    params: array<vec4<f32>, {}>,\n}}\n\n\
          @group({group}) @binding({binding}) var<uniform> sdfc_uniforms: SdfcUniforms;\n\n\
+         struct SdfcFragment {{\n    @location(0) color: vec4<f32>,\n    @builtin(frag_depth) depth: f32,\n}}\n\n\
          @vertex\nfn sdfc_vs_main(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {{\n    \
              let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));\n    return vec4<f32>(uv * 2.0 - vec2<f32>(1.0), 0.0, 1.0);\n}}\n\n\
-         // Tonemapped linear colour: render into an sRGB target format (e.g. Rgba8UnormSrgb).\n\
-         @fragment\nfn sdfc_fs_main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {{\n    \
+         // The depth a rasterised point at view distance `z` (along the camera's forward axis) gets\n\
+         // from the host's projection: with 0 < near < far, wgpu's and glam's `perspective_rh`; with\n\
+         // far = 0, the infinite reversed-Z projection (`perspective_infinite_reverse_rh`, Bevy's);\n\
+         // otherwise `z / SDFC_MAX_DISTANCE`. A ray that hits nothing is at the far plane.\n\
+         fn sdfc_depth(z: f32, hit: bool, near: f32, far: f32) -> f32 {{\n    \
+             let reversed = near > 0.0 && far == 0.0;\n    \
+             if (!hit) {{\n        return select(1.0, 0.0, reversed);\n    }}\n    \
+             if (near > 0.0 && far > near) {{\n        return clamp(far * (z - near) / ((far - near) * z), 0.0, 1.0);\n    }}\n    \
+             if (reversed) {{\n        return clamp(near / z, 0.0, 1.0);\n    }}\n    \
+             return clamp(z / SDFC_MAX_DISTANCE, 0.0, 1.0);\n}}\n\n\
+         // Tonemapped linear colour (render into an sRGB format, e.g. Rgba8UnormSrgb) and the hit's\n\
+         // depth, so the scene composites with rasterised geometry under a depth test.\n\
+         @fragment\nfn sdfc_fs_main(@builtin(position) frag: vec4<f32>) -> SdfcFragment {{\n    \
              let u = sdfc_uniforms;\n    let inp = {};\n    \
              let fwd = normalize(u.camera_target - u.camera_position);\n    \
              let right = normalize(cross(fwd, u.camera_up));\n    \
              var cam = SdfcCamera(u.camera_position, fwd, right, cross(right, fwd), u.tan_half_fov);\n    \
              if (u.use_scene_camera != 0u) {{\n        cam = sdfc_camera(inp);\n    }}\n    \
              let rd = sdfc_ray(cam, frag.xy, u.resolution);\n    \
-             return vec4<f32>(sdfc_tonemap(sdfc_shade(cam.position, rd, inp)), 1.0);\n}}\n",
+             let m = sdfc_march(cam.position, rd, inp);\n    \
+             var c = SDFC_BACKGROUND;\n    \
+             if (m.hit) {{\n        let p = cam.position + rd * m.t;\n        \
+                 c = sdfc_shade_surface(p, sdfc_normal(p, inp), rd, m.t, sdfc_surface_material(p, inp), inp);\n    }}\n    \
+             let depth = sdfc_depth(m.t * dot(rd, cam.forward), m.hit, u.depth_near, u.depth_far);\n    \
+             return SdfcFragment(vec4<f32>(sdfc_tonemap(c), 1.0), depth);\n}}\n",
         param_vec4s(scene),
         emit::inputs_from_uniform(scene, "u")
     );
@@ -156,7 +173,7 @@ fn standalone_entry(scene: &Scene, group: u32, binding: u32) -> String {
 }
 
 /// The WGSL module a flavour is built from and validated as.
-fn wgsl_module(scene: &Scene, info: &SceneInfo, flavour: Flavour) -> String {
+pub(crate) fn wgsl_module(scene: &Scene, info: &SceneInfo, flavour: Flavour) -> String {
     match flavour {
         Flavour::Library | Flavour::NagaOil | Flavour::Wesl => emit_library(scene, info).text,
         Flavour::Compute => emit::emit_compute_plain(scene, info),

@@ -4,8 +4,10 @@
 //! module that naga rejects is a bug of this compiler, never of the user's program: it comes back
 //! as an [`InternalError`] holding the WGSL for the bug report.
 
+pub mod abi;
 pub mod emit;
 pub mod flavour;
+pub mod manifest;
 pub mod targets;
 
 pub use emit::{ABI_MINOR, ABI_VERSION, emit_compute, emit_compute_counting, emit_library, emit_points};

@@ -27,6 +27,20 @@ pub fn run(session: &mut Session, args: CompileArgs) -> Result<(), Failure> {
         }
         Emit::Ir => sdfc_ir::dump::dump(&session.elaborate(&input)?).into_bytes(),
         Emit::IrOpt => sdfc_ir::dump::dump(&session.scene(&input)?).into_bytes(),
+        Emit::Manifest => {
+            if target != TargetArg::Wgsl {
+                return Err(Failure::usage("--emit manifest is JSON; leave out --target"));
+            }
+            if !sdfc_wgsl::flavour::is_valid_prefix(&prefix) {
+                unreachable!("checked above");
+            }
+            let scene = session.scene(&input)?;
+            let info = SceneInfo::of(&scene);
+            let m = sdfc_wgsl::manifest::manifest(&scene, &info, &prefix, group, binding).map_err(compile_failure)?;
+            let mut text = serde_json::to_string_pretty(&m).expect("a JSON value prints");
+            text.push('\n');
+            text.into_bytes()
+        }
         flavour => {
             let scene = session.scene(&input)?;
             let flavour = match flavour {
