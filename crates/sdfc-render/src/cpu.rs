@@ -203,12 +203,28 @@ struct ShadowState {
     i: u32,
     tmax: f64,
     k: f64,
+    /// The ray's step factor, from [`shadow_jitter`].
+    stride: f64,
     done: Option<f64>,
 }
 
+/// `sdfc_shadow_jitter`: a hash of the shadow ray's origin, in 1/1024 cells, to [0, 1). It
+/// scales the ray's steps by `1 - 0.3 j`, so that neighbouring rays sample a thin near-miss at
+/// different places: its penumbra shows as fine grain (averaged by samples), not as contours.
+fn shadow_jitter(o: V) -> f64 {
+    let cell = |c: f64| ((c * 1024.0).floor() as i64) as u32;
+    let mut h = cell(o[0]).wrapping_mul(0x8da6_b343) ^ cell(o[1]).wrapping_mul(0xd816_3841) ^ cell(o[2]).wrapping_mul(0xcb1a_b31f);
+    h ^= h >> 16;
+    h = h.wrapping_mul(0x7feb_352d);
+    h ^= h >> 15;
+    h = h.wrapping_mul(0x846c_a68b);
+    h ^= h >> 16;
+    (h >> 8) as f64 / 16_777_216.0
+}
+
 impl ShadowState {
-    fn new(tmax: f64, k: f64) -> ShadowState {
-        ShadowState { res: 1.0, t: 0.01, ph: 1e10, i: 0, tmax, k, done: None }
+    fn new(tmax: f64, k: f64, origin: V) -> ShadowState {
+        ShadowState { res: 1.0, t: 0.01, ph: 1e10, i: 0, tmax, k, stride: 1.0 - 0.3 * shadow_jitter(origin), done: None }
     }
 
     fn feed(&mut self, tr: &Tracer, d: f64) {
@@ -217,11 +233,11 @@ impl ShadowState {
             self.done = Some(0.0);
             return;
         }
-        let y = h * h / (2.0 * self.ph);
+        let y = if h < self.ph { h * h / (2.0 * self.ph) } else { 0.0 };
         let dd = (h * h - y * y).max(0.0).sqrt();
         self.res = self.res.min(self.k * dd / (self.t - y).max(1e-6));
         self.ph = h;
-        self.t += h.clamp(0.005, 0.5);
+        self.t += h.clamp(0.005, 0.5) * self.stride;
         self.i += 1;
         if self.res < 0.001 || self.t > self.tmax || self.i >= 128 {
             let r = self.res.clamp(0.0, 1.0);
@@ -313,7 +329,7 @@ impl Tracer<'_> {
 
     /// Soft shadows from each origin towards each light direction, all marched together.
     fn shadows(&self, s: &mut Scratch, origins: &[V], dirs: &[V], tmax: &[f64], k: f64) -> Vec<f64> {
-        let mut states: Vec<ShadowState> = tmax.iter().map(|&t| ShadowState::new(t, k)).collect();
+        let mut states: Vec<ShadowState> = tmax.iter().zip(origins).map(|(&t, &o)| ShadowState::new(t, k, o)).collect();
         let mut active: Vec<usize> = (0..origins.len()).collect();
         let (mut pts, mut ds) = (vec![], vec![]);
         while !active.is_empty() {

@@ -123,21 +123,39 @@ fn sdfc_normal(p: vec3<f32>, inp: SdfcInputs) -> vec3<f32> {
     return n / l;
 }
 
-// Soft shadow with sharpness k (IQ's improved penumbra estimate).
+// A hash of the shadow ray's origin, in 1/1024 cells, to [0, 1) (the CPU backend's
+// `shadow_jitter`, bit for bit).
+fn sdfc_shadow_jitter(o: vec3<f32>) -> f32 {
+    let c = bitcast<vec3<u32>>(vec3<i32>(floor(o * 1024.0)));
+    var h = (c.x * 0x8da6b343u) ^ (c.y * 0xd8163841u) ^ (c.z * 0xcb1ab31fu);
+    h = h ^ (h >> 16u);
+    h = h * 0x7feb352du;
+    h = h ^ (h >> 15u);
+    h = h * 0x846ca68bu;
+    h = h ^ (h >> 16u);
+    return f32(h >> 8u) / 16777216.0;
+}
+
+// Soft shadow towards a light at distance tmax, with sharpness k (Inigo Quilez's estimator with
+// the closest approach triangulated from the previous step, while the distance is falling).
+// Each ray's steps are scaled by `1 - 0.3 j`, j a hash of its origin, so that neighbouring rays
+// sample a thin near-miss (a difference's cutter just past an opening, say) at different
+// places: what would band into contours shows as fine grain, which samples average away.
 fn sdfc_shadow(ro: vec3<f32>, rd: vec3<f32>, tmax: f32, k: f32, inp: SdfcInputs) -> f32 {
     var res = 1.0;
     var t = 0.01;
     var ph = 1e10;
+    let stride = 1.0 - 0.3 * sdfc_shadow_jitter(ro);
     for (var i = sdfc_zero(inp); i < 128u; i = i + 1u) {
         let h = sdfc_distance(ro + rd * t, inp) / SDFC_LIPSCHITZ;
         if (h < SDFC_EPSILON * 0.5) {
             return 0.0;
         }
-        let y = h * h / (2.0 * ph);
+        let y = select(0.0, h * h / (2.0 * ph), h < ph);
         let d = sqrt(max(h * h - y * y, 0.0));
         res = min(res, k * d / max(t - y, 1e-6));
         ph = h;
-        t = t + clamp(h, 0.005, 0.5);
+        t = t + clamp(h, 0.005, 0.5) * stride;
         if (res < 0.001 || t > tmax) {
             break;
         }
