@@ -217,6 +217,7 @@ pub const CONSTANTS: &[&str] = &["pi", "tau", "time"];
 pub const CAMERA_KEYS: &[&str] = &["position", "target", "up", "fov"];
 pub const LIGHT_KEYS: &[&str] = &["direction", "position", "color", "intensity", "shadow"];
 pub const MATERIAL_KEYS: &[&str] = &["color", "roughness", "metallic", "emission"];
+pub const SKY_KEYS: &[&str] = &["zenith", "horizon", "ground", "color"];
 pub const RENDER_KEYS: &[&str] =
     &["width", "height", "samples", "max_steps", "max_distance", "epsilon", "background", "ao", "fog"];
 

@@ -206,6 +206,11 @@ pub struct Node {
 }
 
 pub use crate::camera::{Camera, View};
+
+/// Steps of a reflection ray (`sdfc_reflection`).
+pub const REFLECT_STEPS: u32 = 64;
+/// Surfaces this rough or rougher reflect the sky alone, without a reflection ray.
+pub const REFLECT_ROUGHNESS: f64 = 0.6;
 pub use crate::shading::{Light, LightAt, LightKind, Material, MaterialAt, srgb_to_linear};
 
 #[derive(Clone, Debug, PartialEq)]
@@ -280,6 +285,9 @@ pub struct Scene {
     pub render: RenderSettings,
     /// Whether anything depends on `time`.
     pub uses_time: bool,
+    /// The `sky`: a linear colour, an expression of the unit direction `d` (as the point), and of
+    /// `time` and params. `None`: the environment follows the background (`sky_at`).
+    pub sky: Option<V3>,
 }
 
 impl Scene {
@@ -314,6 +322,27 @@ impl Scene {
 
     /// Whether any material reads the point `p`: then hits report the point in the material's
     /// own coordinates.
+    /// The sky's colour in the unit direction `d`: the `sky` item's, or, without one, the studio
+    /// environment made from the background `b`: `(0.5 b + 0.5) · (0.4 + 0.8 · clamp(d.y, 0, 1))`.
+    pub fn sky_at(&self, d: [f64; 3], time: f64, params: &[f64]) -> [f64; 3] {
+        match &self.sky {
+            Some(c) => {
+                let env = crate::expr::EvalEnv { point: d, time, params };
+                c.map(|e| self.exprs.eval(e, &env).max(0.0))
+            }
+            None => self.render.background.map(|b| (0.5 * b + 0.5) * (0.4 + 0.8 * d[1].clamp(0.0, 1.0))),
+        }
+    }
+
+    /// The sky light on a surface of normal `n`: the sky in the normal's direction, or, without
+    /// a `sky` item, `b · (0.55 + 0.45 n.y) + 0.04 · (0.5 - 0.5 n.y)` from the background `b`.
+    pub fn sky_ambient_at(&self, n: [f64; 3], time: f64, params: &[f64]) -> [f64; 3] {
+        match &self.sky {
+            Some(_) => self.sky_at(n, time, params),
+            None => self.render.background.map(|b| b * (0.55 + 0.45 * n[1]) + 0.04 * (0.5 - 0.5 * n[1])),
+        }
+    }
+
     pub fn has_textures(&self) -> bool {
         self.materials.iter().any(|m| m.uses_point(&self.exprs))
     }

@@ -12,7 +12,7 @@
 use crate::{Aov, Frame};
 use rayon::prelude::*;
 use sdfc_ir::eval::tape;
-use sdfc_ir::scene::{REFINE_DISTANCE_EPSILONS, REFINE_STEPS, RELAX_MIN_DISTANCE_EPSILONS};
+use sdfc_ir::scene::{REFINE_DISTANCE_EPSILONS, REFINE_STEPS, REFLECT_ROUGHNESS, REFLECT_STEPS, RELAX_MIN_DISTANCE_EPSILONS};
 use sdfc_ir::{Evaluator, LightAt, MaterialAt, MaterialId, Scene, SceneInfo, Tape};
 
 type V = [f64; 3];
@@ -38,6 +38,9 @@ fn norm(a: V) -> V {
 }
 fn mix(a: V, b: V, t: f64) -> V {
     add(mul(a, 1.0 - t), mul(b, t))
+}
+fn cross(a: V, b: V) -> V {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 
 /// Side of the square tiles rays are traced in (two batches of the tape's lanes).
@@ -73,6 +76,9 @@ struct Tracer<'s> {
     relaxation: f64,
     refine: bool,
     background: V,
+    /// The frame's `time` and params (the sky is evaluated per direction).
+    time: f64,
+    params: Vec<f64>,
 }
 
 #[derive(Clone, Copy)]
@@ -362,10 +368,75 @@ impl Tracer<'_> {
             .collect()
     }
 
+    /// What a ray that misses shows in direction `d`, as `sdfc_background`.
+    fn background(&self, scene: &Scene, d: V) -> V {
+        if scene.sky.is_some() { scene.sky_at(d, self.time, &self.params) } else { self.background }
+    }
+
+    /// What each surface reflects, as `sdfc_reflection`: the sky blurred by roughness, and
+    /// for glossy surfaces what one ray along the mirror direction hits.
+    fn reflections(&self, s: &mut Scratch, scene: &Scene, origins: &[V], ns: &[V], rs: &[V], roughness: &[f64]) -> Vec<V> {
+        let sky = |d: V| scene.sky_at(d, self.time, &self.params);
+        let mut out: Vec<V> = (0..origins.len())
+            .map(|k| {
+                let (r, n) = (rs[k], ns[k]);
+                let rough = roughness[k].clamp(0.0, 1.0);
+                let spread = 0.5 * rough * rough;
+                let helper = if r[0].abs() > 0.9 { [0.0, 1.0, 0.0] } else { [1.0, 0.0, 0.0] };
+                let t1 = norm(cross(helper, r));
+                let t2 = cross(r, t1);
+                let mut env = sky(r);
+                let turn = std::f64::consts::TAU * shadow_jitter(origins[k]);
+                for i in 0..4 {
+                    let a = turn + std::f64::consts::FRAC_PI_2 * i as f64;
+                    let mut dk = norm(add(r, mul(add(mul(t1, a.cos()), mul(t2, a.sin())), spread)));
+                    if dot(dk, n) < 0.0 {
+                        dk = sub(dk, mul(n, 2.0 * dot(dk, n)));
+                    }
+                    env = add(env, sky(dk));
+                }
+                mul(env, 0.2)
+            })
+            .collect();
+        // One ray each for the glossy ones, all marched a step at a time.
+        let mut active: Vec<usize> = (0..origins.len()).filter(|&k| roughness[k].clamp(0.0, 1.0) < REFLECT_ROUGHNESS).collect();
+        let mut ts = vec![self.eps * 4.0; origins.len()];
+        let (mut pts, mut ds, mut hit_at) = (vec![], vec![], vec![]);
+        for _ in 0..REFLECT_STEPS {
+            if active.is_empty() {
+                break;
+            }
+            pts.clear();
+            pts.extend(active.iter().map(|&k| add(origins[k], mul(rs[k], ts[k]))));
+            ds.resize(pts.len(), 0.0);
+            self.distances(s, &pts, &mut ds);
+            let mut next = vec![];
+            for (j, &k) in active.iter().enumerate() {
+                let h = ds[j] / self.lipschitz;
+                if h < self.eps {
+                    hit_at.push((k, pts[j]));
+                    continue;
+                }
+                ts[k] += h;
+                if ts[k] <= self.max_distance {
+                    next.push(k);
+                }
+            }
+            active = next;
+        }
+        let qs: Vec<V> = hit_at.iter().map(|&(_, q)| q).collect();
+        let mats = self.surface_materials(s, scene, &qs);
+        for (&(k, _), m) in hit_at.iter().zip(&mats) {
+            let seen = add(m.emission, mul(hadamard(m.color, scene.sky_ambient_at(mul(rs[k], -1.0), self.time, &self.params)), 0.6));
+            out[k] = mix(seen, out[k], roughness[k].clamp(0.0, 1.0) / REFLECT_ROUGHNESS);
+        }
+        out
+    }
+
     /// The shaded colour of each ray, as `sdfc_shade`.
     fn shade(&self, s: &mut Scratch, scene: &Scene, ro: V, rds: &[V]) -> Vec<V> {
         let marches = self.march(s, ro, rds);
-        let mut out = vec![self.background; rds.len()];
+        let mut out: Vec<V> = rds.iter().map(|&d| self.background(scene, d)).collect();
         let hits: Vec<usize> = (0..rds.len()).filter(|&i| marches[i].hit).collect();
         if hits.is_empty() {
             return out;
@@ -406,22 +477,23 @@ impl Tracer<'_> {
             }
         }
         let aos = if scene.render.ao { self.ambient_occlusion(s, &ps, &ns) } else { vec![1.0; ps.len()] };
+        let rs: Vec<V> = hits.iter().zip(&ns).map(|(&i, &n)| sub(rds[i], mul(n, 2.0 * dot(n, rds[i])))).collect();
+        let roughness: Vec<f64> = mats.iter().map(|m| m.roughness).collect();
+        let envs = self.reflections(s, scene, &origins, &ns, &rs, &roughness);
         for (k, &i) in hits.iter().enumerate() {
             let (n, mat, ao, rd) = (ns[k], &mats[k], aos[k], rds[i]);
             let v = mul(rd, -1.0);
             let mut col = cols[k];
-            let bg = self.background;
-            let sky = add(mul(bg, 0.55 + 0.45 * n[1]), [0.04 * (0.5 - 0.5 * n[1]); 3]);
+            let sky = scene.sky_ambient_at(n, self.time, &self.params);
             col = add(col, mul(hadamard(mul(mat.color, 1.0 - mat.metallic), sky), 0.35 * ao));
-            let refl = sub(rd, mul(n, 2.0 * dot(n, rd)));
-            let env = mul(add(mul(bg, 0.5), [0.5; 3]), 0.4 + 0.8 * refl[1].clamp(0.0, 1.0));
+            let env = envs[k];
             let f0 = mix([0.04; 3], mat.color, mat.metallic);
             let ndv = dot(n, v).max(0.0);
             let gloss = 1.0 - mat.roughness.clamp(0.0, 1.0);
             let fenv: V = std::array::from_fn(|c| f0[c] + (gloss.max(f0[c]) - f0[c]) * (1.0 - ndv).powi(5));
             col = add(col, mul(hadamard(env, fenv), ao * (0.25 + 0.75 * gloss)));
             if scene.render.fog > 0.0 {
-                col = mix(bg, col, (-scene.render.fog * marches[i].t).exp());
+                col = mix(self.background(scene, rd), col, (-scene.render.fog * marches[i].t).exp());
             }
             out[i] = col;
         }
@@ -486,6 +558,8 @@ pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
         relaxation: r.relaxation,
         refine: info.refines_near_misses(scene),
         background: r.background,
+        time,
+        params: params.clone(),
     };
     let c = &frame.view;
     let (fwd, right, up) = c.basis();

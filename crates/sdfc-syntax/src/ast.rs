@@ -28,6 +28,8 @@ pub enum ItemKind {
     Camera { fields: Vec<Field> },
     Light { fields: Vec<Field> },
     Render { fields: Vec<Field> },
+    /// `sky { … }`: `sky` is a name, not a keyword, so it is an item only at the top level.
+    Sky { fields: Vec<Field> },
     Scene { body: Block },
 }
 

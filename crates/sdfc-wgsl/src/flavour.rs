@@ -161,7 +161,7 @@ fn standalone_entry(scene: &Scene, group: u32, binding: u32) -> String {
              if (u.use_scene_camera != 0u) {{\n        cam = sdfc_camera(inp);\n    }}\n    \
              let rd = sdfc_ray(cam, frag.xy, u.resolution);\n    \
              let m = sdfc_march(cam.position, rd, inp);\n    \
-             var c = SDFC_BACKGROUND;\n    \
+             var c = sdfc_background(rd, inp);\n    \
              if (m.hit) {{\n        let p = cam.position + rd * m.t;\n        \
                  c = sdfc_shade_surface(p, sdfc_normal(p, inp), rd, m.t, sdfc_surface_material(p, inp), inp);\n    }}\n    \
              let depth = sdfc_depth(m.t * dot(rd, cam.forward), m.hit, u.depth_near, u.depth_far);\n    \

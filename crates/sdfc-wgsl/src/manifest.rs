@@ -98,6 +98,7 @@ pub fn manifest(scene: &Scene, info: &SceneInfo, prefix: &str, group: u32, bindi
         "bounds": bounds,
         "lipschitz": info.step_divisor(scene),
         "uses_time": scene.uses_time,
+        "sky": scene.sky.is_some(),
         "render": render,
         "uniforms": { "standalone": standalone_layout(scene, info, prefix, &camel, group, binding)? },
     }))

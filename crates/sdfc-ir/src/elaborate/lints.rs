@@ -1,4 +1,5 @@
-//! Warnings about programs that compile: unused names, and `.round`/`.onion` on bounds.
+//! Warnings about programs that compile: unused names, `.round`/`.onion` on bounds, and
+//! declared Lipschitz bounds that the expression's measured gradient exceeds.
 
 use super::Elaborator;
 use crate::scene::*;
@@ -20,6 +21,61 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                     Diagnostic::warning("bound", format!("`.{what}` applied to a shape whose distance is only a bound"))
                         .at(node.span, "the result is not an offset surface of this shape")
                         .note("note: twist, bend, non-uniform scale, displace, fields and some primitives give bounds, not exact distances"),
+                );
+            }
+        }
+    }
+
+    /// A `field` or `.displace` whose declared `lipschitz` is below its expression's gradient:
+    /// the tracer divides its steps by the bound, so a low one steps through the surface (a dark,
+    /// muddy render). The gradient is measured by central differences at 216 points of a grid
+    /// over the shape's box (the displaced shape's, or `[-2, 2]³` for a field or an unbounded
+    /// shape), at time 0 with the params at their defaults; a bound is reported when the largest
+    /// gradient measured is over 1.2 times it. Reported once per place in the source.
+    pub(super) fn lipschitz_warnings(&mut self) {
+        let bounds = crate::bounds::node_bounds(&self.scene);
+        let params = self.scene.default_params();
+        let mut seen = std::collections::HashSet::new();
+        for node in &self.scene.nodes {
+            let (expr, declared, what, b) = match &node.kind {
+                NodeKind::Displace { expr, lipschitz, child } => (*expr, *lipschitz, "displacement", bounds[child.0 as usize]),
+                NodeKind::Field { expr, lipschitz } => (*expr, *lipschitz, "field", crate::bounds::Aabb::INFINITE),
+                _ => continue,
+            };
+            if !self.scene.exprs.uses_point(expr) || !seen.insert((node.span.file, node.span.start, node.span.end)) {
+                continue;
+            }
+            let b = if b.is_finite() && !b.is_empty() { b } else { crate::bounds::Aabb::symmetric([2.0; 3]) };
+            let ex = &self.scene.exprs;
+            let f = |p: [f64; 3]| ex.eval(expr, &crate::expr::EvalEnv { point: p, time: 0.0, params: &params });
+            let size = (0..3).map(|i| b.max[i] - b.min[i]).fold(0.0f64, f64::max).max(1e-6);
+            let h = 1e-4 * size;
+            let mut measured = 0.0f64;
+            const N: usize = 6;
+            for k in 0..N * N * N {
+                let (i, j, l) = (k % N, (k / N) % N, k / (N * N));
+                // Cell centres, nudged off the grid's symmetry planes (where many gradients vanish).
+                let t = |c: usize, a: usize| (c as f64 + 0.5 + 0.3 * ((k * 7 + a * 3) as f64 * 0.618_034).fract() - 0.15) / N as f64;
+                let p: [f64; 3] = std::array::from_fn(|a| b.min[a] + (b.max[a] - b.min[a]) * t([i, j, l][a], a));
+                let g: Vec<f64> = (0..3)
+                    .map(|a| {
+                        let (mut hi, mut lo) = (p, p);
+                        hi[a] += h;
+                        lo[a] -= h;
+                        (f(hi) - f(lo)) / (2.0 * h)
+                    })
+                    .collect();
+                let m = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+                if m.is_finite() {
+                    measured = measured.max(m);
+                }
+            }
+            if measured > 1.2 * declared {
+                let suggest = (measured * 1.1 * 10.0).ceil() / 10.0;
+                self.diags.push(
+                    Diagnostic::warning("lipschitz", format!("this {what}'s gradient reaches {measured:.2}, above its declared lipschitz bound {declared}"))
+                        .at(node.span, format!("measured at {} points of its box", N * N * N))
+                        .note(format!("help: declare `lipschitz: {suggest}`; the tracer divides its steps by the bound, so one that is too low steps through the surface and the render comes out dark and muddy")),
                 );
             }
         }

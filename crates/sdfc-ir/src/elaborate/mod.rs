@@ -165,6 +165,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             lights: vec![],
             render: RenderSettings::default(),
             uses_time: false,
+            sky: None,
         };
         Elaborator {
             files,
@@ -244,6 +245,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         let main = &self.files[0].1;
         let mut scene_item: Option<&ast::Item> = None;
         let mut camera_seen: Option<Span> = None;
+        let mut sky_seen: Option<Span> = None;
         let mut render_seen: Option<Span> = None;
         for item in &main.items {
             match &item.kind {
@@ -259,6 +261,15 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                     self.camera_item(fields);
                 }
                 ItemKind::Light { fields } => self.light_item(fields, item.span),
+                ItemKind::Sky { fields } => {
+                    if let Some(prev) = sky_seen {
+                        self.diags.push(
+                            Diagnostic::error("duplicate", "a program has at most one `sky` block").at(item.span, "second sky").with(prev, "first sky"),
+                        );
+                    }
+                    sky_seen = Some(item.span);
+                    self.sky_item(fields, item.span);
+                }
                 ItemKind::Render { fields } => {
                     if let Some(prev) = render_seen {
                         self.diags.push(
@@ -331,6 +342,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
     fn finish(mut self) -> Option<Scene> {
         let root = self.root?;
         self.bound_warnings();
+        self.lipschitz_warnings();
         // Keep the root last (scene invariant): it is, since it was built last.
         debug_assert_eq!(root.0 as usize, self.scene.nodes.len() - 1);
         self.scene.root = root;

@@ -1,4 +1,4 @@
-//! The settings items: `material`, `param`, `camera`, `light` and `render` blocks. Params and
+//! The settings items: `material`, `param`, `camera`, `light`, `sky` and `render` blocks. Params and
 //! render settings are compile-time constants checked against their ranges. Camera, light and
 //! material fields may also depend on `time` and params (materials on the point `p` too): a
 //! constant is checked against its range, a run-time value is taken into it inside its
@@ -6,7 +6,7 @@
 
 use super::{Elaborator, Value};
 use crate::builtins;
-use crate::expr::{Binary, ExprId, Ternary};
+use crate::expr::{Binary, ExprId, Exprs, Ternary};
 use crate::scene::*;
 use sdfc_syntax::ast;
 use sdfc_syntax::diagnostic::did_you_mean;
@@ -231,6 +231,64 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                     .note("note: target must differ from position, and up must not be parallel to the view direction"),
             );
         }
+    }
+
+    /// `sky { zenith, horizon, ground }` (a gradient) or `sky { color }` (any colour expression of
+    /// the unit direction `d`), lowered to one colour expression of `d`:
+    /// `horizon + (zenith - horizon) · max(d.y, 0) + (ground - horizon) · max(-d.y, 0)`.
+    pub(super) fn sky_item(&mut self, fields: &[ast::Field], span: Span) {
+        let d: Vec<ExprId> = (0..3).map(|i| self.scene.exprs.point(i)).collect();
+        self.locals.push(("d".into(), Value::Vec(d)));
+        let values = self.fields(fields, builtins::SKY_KEYS, "sky");
+        self.locals.pop();
+        let linear = |ex: &mut Exprs, c: [f64; 3]| c.map(|x| ex.constant(crate::shading::srgb_to_linear(x)));
+        let mut zenith = linear(&mut self.scene.exprs, [0.36, 0.55, 0.85]);
+        let mut horizon = linear(&mut self.scene.exprs, [0.82, 0.86, 0.9]);
+        let mut ground = linear(&mut self.scene.exprs, [0.3, 0.28, 0.26]);
+        let (mut gradient, mut color) = (None, None);
+        for (f, v) in values {
+            let vs = f.value.span;
+            let Some(c) = self.runtime_vec3(&v, vs, "a sky colour", Some(0.0)) else { continue };
+            match f.key.node.as_str() {
+                "zenith" => zenith = c,
+                "horizon" => horizon = c,
+                "ground" => ground = c,
+                _ => {
+                    color = Some((c, f.key.span));
+                    continue;
+                }
+            }
+            gradient.get_or_insert(f.key.span);
+        }
+        let sky = match (color, gradient) {
+            (Some((_, cs)), Some(gs)) => {
+                self.diags.push(
+                    Diagnostic::error("sky", "a sky is a gradient (`zenith`, `horizon`, `ground`) or a `color` of the direction `d`, not both")
+                        .at(cs, "a colour")
+                        .with(gs, "a gradient"),
+                );
+                return;
+            }
+            (Some((c, _)), None) => c,
+            _ => {
+                let ex = &mut self.scene.exprs;
+                let zero = ex.constant(0.0);
+                let y = ex.point(1);
+                let up = ex.binary(Binary::Max, y, zero);
+                let ny = ex.neg(y);
+                let down = ex.binary(Binary::Max, ny, zero);
+                std::array::from_fn(|i| {
+                    let dz = ex.sub(zenith[i], horizon[i]);
+                    let dg = ex.sub(ground[i], horizon[i]);
+                    let a = ex.mul(dz, up);
+                    let b = ex.mul(dg, down);
+                    let s = ex.add(horizon[i], a);
+                    ex.add(s, b)
+                })
+            }
+        };
+        let _ = span;
+        self.scene.sky = Some(sky);
     }
 
     pub(super) fn light_item(&mut self, fields: &[ast::Field], span: Span) {

@@ -26,6 +26,8 @@ pub(crate) fn emit_scene_settings(scene: &Scene, info: &SceneInfo, used: &mut He
     let _ = writeln!(out, "const SDFC_REFINE_DISTANCE: f32 = {};", lit(r.epsilon * sdfc_ir::scene::REFINE_DISTANCE_EPSILONS));
     let _ = writeln!(out, "const SDFC_REFINE_STEPS: u32 = {}u;", sdfc_ir::scene::REFINE_STEPS);
     let _ = writeln!(out, "const SDFC_SAMPLES: u32 = {}u;", r.samples);
+    let _ = writeln!(out, "const SDFC_REFLECT_STEPS: u32 = {}u;", sdfc_ir::scene::REFLECT_STEPS);
+    let _ = writeln!(out, "const SDFC_REFLECT_ROUGHNESS: f32 = {};", lit(sdfc_ir::scene::REFLECT_ROUGHNESS));
     let _ = writeln!(out, "const SDFC_IMAGE_SIZE: vec2<u32> = vec2<u32>({}u, {}u);", r.width, r.height);
     let _ = writeln!(out, "const SDFC_CAMERA_POSITION: vec3<f32> = {};", vec3_lit(c.position));
     let _ = writeln!(out, "const SDFC_CAMERA_TARGET: vec3<f32> = {};", vec3_lit(c.target));
@@ -35,7 +37,38 @@ pub(crate) fn emit_scene_settings(scene: &Scene, info: &SceneInfo, used: &mut He
     let _ = writeln!(out, "const SDFC_TAN_HALF_FOV: f32 = {};", lit(c.tan_half_fov()));
     let _ = writeln!(out, "// Whether the camera depends on `time` or a param (then use `sdfc_camera(inp)`).\nconst SDFC_CAMERA_MOVES: bool = {};\n", scene.camera.moves(&scene.exprs));
     emit_camera(scene, used, out);
+    emit_sky(scene, used, out);
     emit_lights(scene, used, out);
+}
+
+/// `sdfc_sky`, `sdfc_sky_ambient` and `sdfc_background` (`Scene::sky_at`, `sky_ambient_at`).
+fn emit_sky(scene: &Scene, used: &mut Helpers, out: &mut String) {
+    let _ = writeln!(out, "// Whether the scene has a `sky` (then rays that miss show it).\nconst SDFC_HAS_SKY: bool = {};", scene.sky.is_some());
+    let mode = Mode::default();
+    match &scene.sky {
+        Some(c) => {
+            let mut b = Body::new(scene, &mode, "d");
+            let col = b.v3(c, used);
+            let _ = write!(
+                out,
+                "// The sky's linear colour in the unit direction d.\nfn sdfc_sky(d: vec3<f32>, inp: SdfcInputs) -> vec3<f32> {{\n{}    return max({col}, vec3<f32>(0.0));\n}}\n\n\
+                 // The sky light on a surface of normal n: the sky in the normal's direction.\nfn sdfc_sky_ambient(n: vec3<f32>, inp: SdfcInputs) -> vec3<f32> {{\n    return sdfc_sky(n, inp);\n}}\n\n",
+                b.lets
+            );
+        }
+        None => out.push_str(
+            "// Without a `sky`: a studio environment made from the background.\n\
+             fn sdfc_sky(d: vec3<f32>, inp: SdfcInputs) -> vec3<f32> {\n    \
+             return (SDFC_BACKGROUND * 0.5 + vec3<f32>(0.5)) * (0.4 + 0.8 * clamp(d.y, 0.0, 1.0));\n}\n\n\
+             fn sdfc_sky_ambient(n: vec3<f32>, inp: SdfcInputs) -> vec3<f32> {\n    \
+             return SDFC_BACKGROUND * (0.55 + 0.45 * n.y) + vec3<f32>(0.04) * (0.5 - 0.5 * n.y);\n}\n\n",
+        ),
+    }
+    out.push_str(
+        "// What a ray that hits nothing in direction d shows: the sky, or the background colour.\n\
+         fn sdfc_background(d: vec3<f32>, inp: SdfcInputs) -> vec3<f32> {\n    \
+         if (SDFC_HAS_SKY) {\n        return sdfc_sky(d, inp);\n    }\n    return SDFC_BACKGROUND;\n}\n\n",
+    );
 }
 
 /// `SdfcCamera` and `sdfc_camera(inp)`: the camera at the inputs' time and params, with its

@@ -77,7 +77,7 @@ fn sdfc_main(@builtin(global_invocation_id) gid: vec3<u32>) {
         let rd = sdfc_ray(cam, vec2<f32>(f32(x), f32(y)) + off, size);
         sdfc_prim_evals = 0u;
         let m = sdfc_march(ro, rd, inp);
-        var colour = SDFC_BACKGROUND;
+        var colour = sdfc_background(rd, inp);
         if (m.hit && (aov == SDFC_AOV_COLOR || aov == SDFC_AOV_NORMAL || aov == SDFC_AOV_MATERIAL)) {
             let p = ro + rd * m.t;
             var normal = vec3<f32>(0.0);

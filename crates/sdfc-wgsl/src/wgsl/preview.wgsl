@@ -74,7 +74,7 @@ fn sdfc_preview_fs(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32>
         return vec4<f32>(vec3<f32>(clamp(m.t / SDFC_MAX_DISTANCE, 0.0, 1.0)), 1.0);
     }
     if (!m.hit) {
-        let background = select(vec3<f32>(0.0), sdfc_linear_to_srgb(sdfc_tonemap(SDFC_BACKGROUND)), aov == 0u);
+        let background = select(vec3<f32>(0.0), sdfc_linear_to_srgb(sdfc_tonemap(sdfc_background(rd, inp))), aov == 0u);
         return vec4<f32>(background, 1.0);
     }
     let p = ro + rd * m.t;

@@ -217,10 +217,53 @@ fn sdfc_camera_ray(px: vec2<f32>, size: vec2<f32>) -> vec3<f32> {
 fn sdfc_shade(ro: vec3<f32>, rd: vec3<f32>, inp: SdfcInputs) -> vec3<f32> {
     let m = sdfc_march(ro, rd, inp);
     if (!m.hit) {
-        return SDFC_BACKGROUND;
+        return sdfc_background(rd, inp);
     }
     let p = ro + rd * m.t;
     return sdfc_shade_surface(p, sdfc_normal(p, inp), rd, m.t, sdfc_surface_material(p, inp), inp);
+}
+
+// What a surface at p (just off it along its normal n) reflects in the mirror direction r: the
+// sky averaged over five directions spread by the roughness (the mirror direction and four
+// about it, at angles turned by the shadow jitter's hash), and, on surfaces with roughness
+// below SDFC_REFLECT_ROUGHNESS, what one ray along r hits within SDFC_REFLECT_STEPS steps (its
+// albedo in the sky light facing back along the ray, plus its emission), blended towards the
+// sky as the roughness grows.
+fn sdfc_reflection(p: vec3<f32>, n: vec3<f32>, r: vec3<f32>, roughness: f32, inp: SdfcInputs) -> vec3<f32> {
+    let rough = clamp(roughness, 0.0, 1.0);
+    let spread = 0.5 * rough * rough;
+    let helper = select(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0), abs(r.x) > 0.9);
+    let t1 = normalize(cross(helper, r));
+    let t2 = cross(r, t1);
+    var env = sdfc_sky(r, inp);
+    let turn = 6.2831853 * sdfc_shadow_jitter(p);
+    for (var k = 0u; k < 4u; k = k + 1u) {
+        let a = turn + 1.5707963 * f32(k);
+        var dk = normalize(r + spread * (cos(a) * t1 + sin(a) * t2));
+        if (dot(dk, n) < 0.0) {
+            dk = dk - 2.0 * dot(dk, n) * n;
+        }
+        env = env + sdfc_sky(dk, inp);
+    }
+    env = env * 0.2;
+    if (rough >= SDFC_REFLECT_ROUGHNESS) {
+        return env;
+    }
+    var t = SDFC_EPSILON * 4.0;
+    for (var i = sdfc_zero(inp); i < SDFC_REFLECT_STEPS; i = i + 1u) {
+        let q = p + r * t;
+        let h = sdfc_distance(q, inp) / SDFC_LIPSCHITZ;
+        if (h < SDFC_EPSILON) {
+            let m = sdfc_surface_material(q, inp);
+            let seen = m.emission + m.color * sdfc_sky_ambient(-r, inp) * 0.6;
+            return mix(seen, env, rough / SDFC_REFLECT_ROUGHNESS);
+        }
+        t = t + h;
+        if (t > SDFC_MAX_DISTANCE) {
+            break;
+        }
+    }
+    return env;
 }
 
 // The linear HDR colour of the surface point p, with normal n and material mat, seen along rd
@@ -235,21 +278,18 @@ fn sdfc_shade_surface(p: vec3<f32>, n: vec3<f32>, rd: vec3<f32>, t: f32, mat: Sd
     if (SDFC_AO) {
         ao = sdfc_ambient_occlusion(p, n, inp);
     }
-    // Sky light: the background colour from above, a little bounce from below; metals and
-    // glossy surfaces also reflect it.
-    let sky = SDFC_BACKGROUND * (0.55 + 0.45 * n.y) + vec3<f32>(0.04) * (0.5 - 0.5 * n.y);
-    col = col + mat.color * (1.0 - mat.metallic) * sky * 0.35 * ao;
+    // Sky light from the sky in the normal's direction; metals and glossy surfaces also reflect
+    // the environment.
+    col = col + mat.color * (1.0 - mat.metallic) * sdfc_sky_ambient(n, inp) * 0.35 * ao;
     let refl = reflect(rd, n);
-    // A studio-like environment: the background plus a neutral overhead light, so that metals
-    // read as metal even in front of a dark background.
-    let env = (SDFC_BACKGROUND * 0.5 + vec3<f32>(0.5)) * (0.4 + 0.8 * clamp(refl.y, 0.0, 1.0));
+    let env = sdfc_reflection(origin, n, refl, mat.roughness, inp);
     let f0 = mix(vec3<f32>(0.04), mat.color, mat.metallic);
     let ndv = max(dot(n, v), 0.0);
     let gloss = 1.0 - clamp(mat.roughness, 0.0, 1.0);
     let fenv = f0 + (max(vec3<f32>(gloss), f0) - f0) * pow(1.0 - ndv, 5.0);
     col = col + env * fenv * ao * (0.25 + 0.75 * gloss);
     if (SDFC_FOG > 0.0) {
-        col = mix(SDFC_BACKGROUND, col, exp(-SDFC_FOG * t));
+        col = mix(sdfc_background(rd, inp), col, exp(-SDFC_FOG * t));
     }
     return col;
 }
