@@ -119,7 +119,68 @@ fn tracer_table(size: u32, filter: &str) {
     println!("| **all** | {} | {} | {} |", mean.join(" | "), fmt(&lost), fmt(&gained));
 }
 
+/// The plane split (`PlaneSplit`): steps per pixel, mean and 99th percentile, with the scene's
+/// planes intersected exactly and without (the old march of the whole union), on every example
+/// and conformance scene that has a plane, and the hit masks compared.
+fn horizon_table(size: u32) {
+    let gpu = sdfc_render::Gpu::new(&Default::default()).expect("a GPU adapter (or lavapipe)");
+    println!("Adapter: {}; image {size}x{size}, centre ray per pixel.\n", gpu.describe());
+    let here = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let mut files = vec![];
+    for dir in [here.join("examples"), here.join("../shared/conformance")] {
+        let mut v: Vec<_> = std::fs::read_dir(&dir).unwrap().flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|e| e == "sdf")).collect();
+        v.sort();
+        files.extend(v);
+    }
+    println!("| scene | steps/px, whole union | with planes split off | p99, whole union | split | hits gained / lost |");
+    println!("|---|---:|---:|---:|---:|---:|");
+    let (mut before, mut after, mut pixels) = (0.0, 0.0, 0usize);
+    for file in files {
+        let src = std::fs::read_to_string(&file).unwrap();
+        let mut loader = DirLoader { dirs: vec![file.parent().unwrap().to_path_buf()] };
+        let Some(scene) = elaborate(FileId(0), &src, &mut loader).scene else { continue };
+        let scene = optimize(&scene, OptLevel::O2);
+        let info = sdfc_ir::SceneInfo::of(&scene);
+        if info.planes.is_none() {
+            continue;
+        }
+        let mut runs = vec![];
+        for split in [false, true] {
+            let mut info = info.clone();
+            if !split {
+                info.planes = None;
+            }
+            let (wgsl, cull) = sdfc_wgsl::emit::emit_render(&scene, &info);
+            let (tracer, _) = gpu.tracer(&wgsl, scene.params.len(), &cull).unwrap();
+            let mut frame = sdfc_render::Frame { width: size, height: size, time: 0.0, aov: Aov::StepCount, samples: 1, params: scene.default_params().iter().map(|&p| p as f32).collect(), view: scene.default_view() };
+            let (steps, _) = gpu.render(&tracer, &frame).unwrap();
+            frame.aov = Aov::Mask;
+            let (mask, _) = gpu.render(&tracer, &frame).unwrap();
+            runs.push((steps, mask));
+        }
+        let stats = |steps: &[u32]| {
+            let mut v: Vec<u32> = steps.to_vec();
+            v.sort();
+            (v.iter().map(|&s| s as f64).sum::<f64>() / v.len() as f64, v[(v.len() * 99 / 100).min(v.len() - 1)])
+        };
+        let (m0, p0) = stats(&runs[0].0);
+        let (m1, p1) = stats(&runs[1].0);
+        let gained = runs[0].1.iter().zip(&runs[1].1).filter(|(a, b)| **a == 0 && **b != 0).count();
+        let lost = runs[0].1.iter().zip(&runs[1].1).filter(|(a, b)| **a != 0 && **b == 0).count();
+        before += m0 * runs[0].0.len() as f64;
+        after += m1 * runs[1].0.len() as f64;
+        pixels += runs[0].0.len();
+        let name = file.strip_prefix(&here).unwrap_or(&file).display().to_string();
+        println!("| {name} | {m0:.1} | {m1:.1} | {p0} | {p1} | {gained} / {lost} |");
+    }
+    println!("| **all** | {:.1} | {:.1} | | | |", before / pixels as f64, after / pixels as f64);
+}
+
 fn main() {
+    if std::env::args().nth(1).as_deref() == Some("horizon") {
+        horizon_table(256);
+        return;
+    }
     if std::env::args().nth(1).as_deref() == Some("tracer") {
         tracer_table(std::env::args().nth(2).and_then(|s| s.parse().ok()).unwrap_or(256), &std::env::args().nth(3).unwrap_or_default());
         return;

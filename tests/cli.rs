@@ -344,6 +344,51 @@ fn refinement_recovers_thin_parts_and_relaxation_keeps_silhouettes() {
     assert!(bad.stderr.contains("--relaxation must be from 1 to 1.9"), "{}", bad.stderr);
 }
 
+/// A floor (a plane of the scene's top union) is hit wherever the ray meets it within
+/// `max_distance`, grazing rays towards the horizon included: the tracer intersects it exactly
+/// instead of crawling towards it until its steps run out (the old tracer missed a band of floor
+/// below the horizon, the "jagged arc"). Both backends, every optimization level.
+#[test]
+fn floors_are_hit_up_to_max_distance() {
+    let dir = scratch("cli-floor");
+    let scene = dir.join("floor.sdf");
+    std::fs::write(
+        &scene,
+        "camera { position: [0, 1, 0], target: [0, 1, -10], fov: 40 }\n\
+         render { max_distance: 60, max_steps: 64 }\n\
+         scene { plane() sphere(0.5).translate([0.8, 0.5, -4]) }\n",
+    )
+    .unwrap();
+    let (w, h) = (64u32, 48u32);
+    let tan_half = (20f64).to_radians().tan();
+    for (level, backend) in [("-O0", "gpu"), ("-O2", "gpu"), ("-O2", "cpu")] {
+        let out = dir.join(format!("floor{level}{backend}.png"));
+        let run = sdfc(&[level, "render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--aov", "mask", "--width", "64", "--height", "48", "--backend", backend]);
+        assert_eq!(run.code, 0, "{}", run.stderr);
+        let mask = load_mask(&out).2;
+        let mut wrong = vec![];
+        for j in 0..h {
+            for i in 0..w {
+                // The contract's ray: y = (1 - 2 (j + 0.5) / H) tan(fov / 2), forward -Z.
+                let x = (2.0 * (i as f64 + 0.5) / w as f64 - 1.0) * (w as f64 / h as f64) * tan_half;
+                let y = (1.0 - 2.0 * (j as f64 + 0.5) / h as f64) * tan_half;
+                let len = (x * x + y * y + 1.0).sqrt();
+                let t_floor = if y < 0.0 { len / -y } else { f64::INFINITY };
+                // Away from the sphere's silhouette and from the cut at max_distance itself.
+                let (sx, sy) = (0.8 / 4.0 / tan_half * (h as f64 / w as f64), -0.5 / 4.0 / tan_half);
+                let (u, v) = (2.0 * (i as f64 + 0.5) / w as f64 - 1.0, 1.0 - 2.0 * (j as f64 + 0.5) / h as f64);
+                if ((u - sx).powi(2) + (v - sy).powi(2)).sqrt() < 0.45 || (t_floor - 60.0).abs() < 6.0 {
+                    continue;
+                }
+                if mask[(j * w + i) as usize] != (t_floor <= 60.0) {
+                    wrong.push((i, j, t_floor));
+                }
+            }
+        }
+        assert!(wrong.is_empty(), "{level} {backend}: {} floor pixels wrong, e.g. {:?}", wrong.len(), &wrong[..wrong.len().min(4)]);
+    }
+}
+
 /// A scattered set of 400 shapes is culled at -O2 (`opt/cull.rs`): the GPU tracer reads the
 /// grid and the shapes' records from a storage buffer. Its silhouettes match -O0's and the CPU
 /// backend's, and the shaded images agree with -O0's within a per-channel tolerance.

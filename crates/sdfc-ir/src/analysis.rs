@@ -34,6 +34,70 @@ pub struct SceneInfo {
     /// Whether the node's subtree holds a culled union (whose grid walk, when tracing, gives
     /// stand-in distances that [`SceneInfo::value_boxes`] do not describe).
     pub has_grid: Vec<bool>,
+    /// The scene's floors and walls, split off for the tracer: see [`PlaneSplit`].
+    pub planes: Option<PlaneSplit>,
+}
+
+/// The planes among the root union's children, which the tracer intersects analytically: it
+/// marches only the other children (`rest`, clipped to their bounds and to the nearest plane
+/// along the ray) and takes the plane's exact hit where they miss. A grazing ray towards a floor
+/// otherwise takes up to the whole step budget to crawl towards it; now a ray that misses the
+/// rest's box takes none.
+///
+/// Invariant: the root is a hard union, `planes` are its children that are constant `plane`
+/// primitives (alone or under `.material`), `rest` the others in order, so
+/// `min(rest, planes)` is the root's distance.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlaneSplit {
+    /// Unit normal and offset: the plane's distance is `dot(p, normal) - offset`.
+    pub planes: Vec<([f64; 3], f64)>,
+    pub rest: Vec<NodeId>,
+    /// The rest's bounds, where finite and not empty.
+    pub rest_bounds: Option<Aabb>,
+}
+
+/// Most children the rest may have: the tracer's rest distance is one expression over them.
+pub const MAX_REST_CHILDREN: usize = 64;
+
+fn plane_split(scene: &Scene, bounds: &[Aabb]) -> Option<PlaneSplit> {
+    let NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children } = &scene.node(scene.root).kind else { return None };
+    let (mut planes, mut rest) = (vec![], vec![]);
+    for &c in children {
+        let prim = match &scene.node(c).kind {
+            NodeKind::Prim(p) => Some(p),
+            NodeKind::Material { child, .. } => match &scene.node(*child).kind {
+                NodeKind::Prim(p) => Some(p),
+                _ => None,
+            },
+            _ => None,
+        };
+        let plane = prim.filter(|p| p.name() == "plane").and_then(|p| p.args.iter().map(|&e| scene.exprs.as_const(e)).collect::<Option<Vec<f64>>>());
+        match plane {
+            Some(a) => {
+                let l = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+                planes.push(([a[0] / l, a[1] / l, a[2] / l], a[3]));
+            }
+            None => rest.push(c),
+        }
+    }
+    if planes.is_empty() || rest.len() > MAX_REST_CHILDREN {
+        return None;
+    }
+    let rb = rest.iter().fold(Aabb::EMPTY, |a, c| a.union(&bounds[c.0 as usize]));
+    Some(PlaneSplit { planes, rest, rest_bounds: (rb.is_finite() && !rb.is_empty()).then_some(rb) })
+}
+
+impl PlaneSplit {
+    /// Where the ray `ro + t rd` meets the nearest plane (0 from inside one; ∞ for none).
+    pub fn hit(&self, ro: [f64; 3], rd: [f64; 3]) -> f64 {
+        let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        self.planes.iter().fold(f64::INFINITY, |best, &(n, o)| {
+            let s = dot(ro, n) - o;
+            let v = dot(rd, n);
+            let t = if s <= 0.0 { 0.0 } else if v < 0.0 { s / -v } else { f64::INFINITY };
+            best.min(t)
+        })
+    }
 }
 
 impl SceneInfo {
@@ -55,7 +119,8 @@ impl SceneInfo {
             let g = matches!(n.kind, NodeKind::Culled { .. }) || n.kind.children().iter().any(|c| has_grid[c.0 as usize]);
             has_grid.push(g);
         }
-        SceneInfo { bounds, lipschitz, exact, reachable, reachable_past_grids, uniform_material, declares_lipschitz, value_boxes, has_grid }
+        let planes = plane_split(scene, &bounds);
+        SceneInfo { bounds, lipschitz, exact, reachable, reachable_past_grids, uniform_material, declares_lipschitz, value_boxes, has_grid, planes }
     }
 
     /// The root's bounds, where they are finite and not empty: what the tracer clips rays to.

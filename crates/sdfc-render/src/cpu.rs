@@ -13,6 +13,7 @@ use crate::{Aov, Frame};
 use rayon::prelude::*;
 use sdfc_ir::eval::tape;
 use sdfc_ir::scene::{REFINE_DISTANCE_EPSILONS, REFINE_STEPS, REFLECT_ROUGHNESS, REFLECT_STEPS, RELAX_MIN_DISTANCE_EPSILONS};
+use sdfc_ir::analysis::PlaneSplit;
 use sdfc_ir::{Evaluator, LightAt, MaterialAt, MaterialId, Scene, SceneInfo, Tape};
 
 type V = [f64; 3];
@@ -57,10 +58,22 @@ enum Field<'s> {
 struct Scratch {
     distance: Option<tape::Scratch>,
     hit: Option<tape::Scratch>,
+    /// The registers of the rest's tape, where the scene has planes split off.
+    rest: Option<tape::Scratch>,
+}
+
+/// What the camera rays march: the scene, or, where its planes are split off
+/// ([`PlaneSplit`]), the rest of it, clipped to the nearest plane.
+enum MarchField {
+    Scene,
+    Rest { tape: Option<Tape>, split: PlaneSplit },
 }
 
 struct Tracer<'s> {
     field: Field<'s>,
+    march_field: MarchField,
+    /// The box camera rays are clipped to: the scene's, or the rest's.
+    march_bounds: Option<(V, V)>,
     /// The lights at the frame's instant.
     lights: Vec<LightAt>,
     /// Each material at the frame's instant (at p = 0 for a textured one).
@@ -69,7 +82,6 @@ struct Tracer<'s> {
     /// the material's own coordinates, and the frame's inputs.
     textures: Option<(Evaluator<'s>, f64, Vec<f64>)>,
     lipschitz: f64,
-    bounds: Option<(V, V)>,
     max_steps: u32,
     max_distance: f64,
     eps: f64,
@@ -111,10 +123,10 @@ enum Phase {
 }
 
 impl MarchState {
-    fn new(tr: &Tracer, ro: V, rd: V) -> MarchState {
-        let (mut t0, mut t1) = (0.0f64, tr.max_distance);
+    fn new(tr: &Tracer, ro: V, rd: V, tmax: f64) -> MarchState {
+        let (mut t0, mut t1) = (0.0f64, tmax);
         let mut phase = Phase::Marching;
-        if let Some((lo, hi)) = tr.bounds {
+        if let Some((lo, hi)) = tr.march_bounds {
             for i in 0..3 {
                 let inv = 1.0 / rd[i];
                 let a = (lo[i] - tr.eps - ro[i]) * inv;
@@ -293,7 +305,13 @@ impl Tracer<'_> {
 
     /// Marches every ray from `ro` along `rds`, all of them a step at a time.
     fn march(&self, s: &mut Scratch, ro: V, rds: &[V]) -> Vec<March> {
-        let mut states: Vec<MarchState> = rds.iter().map(|&rd| MarchState::new(self, ro, rd)).collect();
+        // As `sdfc_march`: the rest marched up to the nearest plane, the plane's exact hit where
+        // the rest misses.
+        let planes: Vec<f64> = match &self.march_field {
+            MarchField::Scene => vec![f64::INFINITY; rds.len()],
+            MarchField::Rest { split, .. } => rds.iter().map(|&rd| split.hit(ro, rd)).collect(),
+        };
+        let mut states: Vec<MarchState> = rds.iter().zip(&planes).map(|(&rd, &tp)| MarchState::new(self, ro, rd, self.max_distance.min(tp))).collect();
         let mut active: Vec<usize> = (0..rds.len()).collect();
         let (mut pts, mut ds) = (vec![], vec![]);
         while !active.is_empty() {
@@ -301,18 +319,34 @@ impl Tracer<'_> {
             pts.clear();
             pts.extend(active.iter().map(|&i| add(ro, mul(rds[i], states[i].query().unwrap()))));
             ds.resize(pts.len(), 0.0);
-            self.distances(s, &pts, &mut ds);
+            self.march_distances(s, &pts, &mut ds);
             for (&i, &d) in active.iter().zip(&ds) {
                 states[i].feed(self, d);
             }
         }
         states
             .iter()
-            .map(|st| match st.phase {
+            .zip(&planes)
+            .map(|(st, &tp)| match st.phase {
+                Phase::Done(m) if !m.hit && tp <= self.max_distance => March { t: tp, steps: m.steps, hit: true },
                 Phase::Done(m) => m,
                 _ => unreachable!("every ray finishes"),
             })
             .collect()
+    }
+
+    /// The distances camera rays march by: the scene's, or the rest's.
+    fn march_distances(&self, s: &mut Scratch, pts: &[V], out: &mut [f64]) {
+        match (&self.march_field, &self.field) {
+            (MarchField::Scene, _) => self.distances(s, pts, out),
+            (MarchField::Rest { tape: Some(t), .. }, _) => t.eval(s.rest.as_mut().expect("rest registers"), pts, out),
+            (MarchField::Rest { split, .. }, Field::Tree(ev)) => {
+                for (o, p) in out.iter_mut().zip(pts) {
+                    *o = split.rest.iter().fold(f64::INFINITY, |d, &c| d.min(ev.node(c, *p)));
+                }
+            }
+            (MarchField::Rest { tape: None, .. }, Field::Tapes { .. }) => unreachable!("a scene with tapes has a rest tape"),
+        }
     }
 
     /// Normals from four evaluations on a tetrahedron around each point.
@@ -495,6 +529,8 @@ impl Tracer<'_> {
             if scene.render.fog > 0.0 {
                 col = mix(self.background(scene, rd), col, (-scene.render.fog * marches[i].t).exp());
             }
+            let far = ((marches[i].t - 0.5 * self.max_distance) / (0.5 * self.max_distance)).clamp(0.0, 1.0);
+            col = mix(col, self.background(scene, rd), far * far * (3.0 - 2.0 * far));
             out[i] = col;
         }
         out
@@ -545,13 +581,31 @@ pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
         _ => Field::Tree(Evaluator { grids: true, ..Evaluator::with_inputs(scene, time, params.clone()) }),
     };
     let textures = scene.has_textures().then(|| (Evaluator { grids: true, ..Evaluator::with_inputs(scene, time, params.clone()) }, time, params.clone()));
+    let march_field = match &info.planes {
+        None => MarchField::Scene,
+        Some(split) => {
+            let tape = match &field {
+                Field::Tapes { .. } => Tape::new_union(scene, info, time, &params, true, &split.rest).ok(),
+                Field::Tree(_) => None,
+            };
+            match (tape, &field) {
+                (None, Field::Tapes { .. }) => MarchField::Scene,
+                (tape, _) => MarchField::Rest { tape, split: split.clone() },
+            }
+        }
+    };
+    let march_bounds = match &march_field {
+        MarchField::Scene => info.root_bounds(scene).map(|b| (b.min, b.max)),
+        MarchField::Rest { split, .. } => split.rest_bounds.map(|b| (b.min, b.max)),
+    };
     let tracer = Tracer {
         field,
+        march_field,
+        march_bounds,
         lights: scene.lights_at(time, &params),
         materials: (0..scene.materials.len()).map(|i| scene.material_at(MaterialId(i as u32), [0.0; 3], time, &params)).collect(),
         textures,
         lipschitz: info.step_divisor(scene),
-        bounds: info.root_bounds(scene).map(|b| (b.min, b.max)),
         max_steps: r.max_steps,
         max_distance: r.max_distance,
         eps: r.epsilon,
@@ -575,8 +629,15 @@ pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
     let tiles: Vec<(usize, usize)> =
         (0..h.div_ceil(TILE_SIDE)).flat_map(|ty| (0..w.div_ceil(TILE_SIDE)).map(move |tx| (tx * TILE_SIDE, ty * TILE_SIDE))).collect();
     let scratch = || match &tracer.field {
-        Field::Tapes { distance, hit } => Scratch { distance: Some(distance.scratch()), hit: Some(hit.scratch()) },
-        Field::Tree(_) => Scratch { distance: None, hit: None },
+        Field::Tapes { distance, hit } => Scratch {
+            distance: Some(distance.scratch()),
+            hit: Some(hit.scratch()),
+            rest: match &tracer.march_field {
+                MarchField::Rest { tape: Some(t), .. } => Some(t.scratch()),
+                _ => None,
+            },
+        },
+        Field::Tree(_) => Scratch { distance: None, hit: None, rest: None },
     };
     let rendered: Vec<Vec<(usize, u32)>> = tiles
         .par_iter()

@@ -147,16 +147,22 @@ impl Tape {
     /// grids (for tracing: the value is then a lower bound away from surfaces); without, they are
     /// the unions they stand for, and the tape computes the contract's distance.
     pub fn new(scene: &Scene, info: &SceneInfo, time: f64, params: &[f64], grids: bool) -> Result<Tape, TapeError> {
-        Tape::build(scene, info, time, params, grids, false)
+        Tape::build(scene, info, time, params, grids, false, None)
+    }
+
+    /// The hard union of some nodes only (the tracer's rest, [`crate::analysis::PlaneSplit`]);
+    /// `+∞` for none.
+    pub fn new_union(scene: &Scene, info: &SceneInfo, time: f64, params: &[f64], grids: bool, children: &[NodeId]) -> Result<Tape, TapeError> {
+        Tape::build(scene, info, time, params, grids, false, Some(children))
     }
 
     /// A tape that also computes the material of the nearest surface, as the tree evaluator's
     /// [`super::Evaluator::hit`] does: for shading, once per pixel.
     pub fn new_hit(scene: &Scene, info: &SceneInfo, time: f64, params: &[f64], grids: bool) -> Result<Tape, TapeError> {
-        Tape::build(scene, info, time, params, grids, true)
+        Tape::build(scene, info, time, params, grids, true, None)
     }
 
-    fn build(scene: &Scene, info: &SceneInfo, time: f64, params: &[f64], grids: bool, hit: bool) -> Result<Tape, TapeError> {
+    fn build(scene: &Scene, info: &SceneInfo, time: f64, params: &[f64], grids: bool, hit: bool, union: Option<&[NodeId]>) -> Result<Tape, TapeError> {
         let n = scene.exprs.len();
         let mut values = vec![0.0; n];
         let mut uses_point = vec![false; n];
@@ -180,11 +186,18 @@ impl Tape {
             uses_point[i] = u;
         }
         let mut b = Builder { scene, info, values, uses_point, grids_on: grids, ops: vec![], free: vec![], registers: 3, boxes: 0, grids: vec![] };
-        let (result, material) = if hit {
-            let (d, m) = b.node_hit(scene.root, [0, 1, 2])?;
-            (d, Some(m))
-        } else {
-            (b.node(scene.root, [0, 1, 2])?, None)
+        let (result, material) = match union {
+            Some([]) => {
+                let out = b.alloc();
+                b.push(Op::Const { c: f64::INFINITY, out })?;
+                (out, None)
+            }
+            Some(children) => (b.fold(CombineOp::Union, None, children, [0, 1, 2])?, None),
+            None if hit => {
+                let (d, m) = b.node_hit(scene.root, [0, 1, 2])?;
+                (d, Some(m))
+            }
+            None => (b.node(scene.root, [0, 1, 2])?, None),
         };
         Ok(Tape { ops: b.ops, registers: b.registers, boxes: b.boxes, result, material, grids: b.grids })
     }

@@ -124,6 +124,16 @@ fn emit_library_in(scene: &Scene, info: &SceneInfo, mode: &Mode) -> Library {
     let _ = writeln!(out, "const SDFC_BOUNDS_MIN: vec3<f32> = {};", vec3_lit(bmin));
     let _ = writeln!(out, "const SDFC_BOUNDS_MAX: vec3<f32> = {};", vec3_lit(bmax));
     out.push_str("const SDFC_FAR: f32 = 1e10;\n\n");
+    // The planes split off for the tracer (`PlaneSplit`), and the box it marches the rest in.
+    let _ = writeln!(out, "// Whether the scene's floors and walls (planes in its top union) are intersected exactly by\n// sdfc_march, which marches only the rest of the scene, in its own box.\nconst SDFC_PLANES: bool = {};", info.planes.is_some());
+    let march_bounds = match &info.planes {
+        Some(split) => split.rest_bounds,
+        None => bounds,
+    };
+    let _ = writeln!(out, "const SDFC_MARCH_HAS_BOUNDS: bool = {};", march_bounds.is_some());
+    let (mmin, mmax) = march_bounds.map_or(([0.0; 3], [0.0; 3]), |b| (b.min, b.max));
+    let _ = writeln!(out, "const SDFC_MARCH_BOUNDS_MIN: vec3<f32> = {};", vec3_lit(mmin));
+    let _ = writeln!(out, "const SDFC_MARCH_BOUNDS_MAX: vec3<f32> = {};\n", vec3_lit(mmax));
     out.push_str("// ---- helpers ---------------------------------------------------------------------------------\n");
     for h in &used {
         out.push_str(&helper_text(h, mode));
@@ -136,6 +146,25 @@ fn emit_library_in(scene: &Scene, info: &SceneInfo, mode: &Mode) -> Library {
         "// The scene's distance at p (unscaled: divide by SDFC_LIPSCHITZ for a safe step).\n\
          fn sdfc_distance(p: vec3<f32>, inp: SdfcInputs) -> f32 {{\n    return sdfc_d{root}(p, inp);\n}}\n\n"
     );
+    // The planes' exact hit, and the distance the march follows.
+    out.push_str("// Where the ray meets the nearest of the scene's planes (0 from inside one, 3.4e38 for none).\nfn sdfc_planes_hit(ro: vec3<f32>, rd: vec3<f32>) -> f32 {\n    var t = 3.4e38;\n");
+    let mut march_distance = format!("sdfc_d{root}(p, inp)");
+    if let Some(split) = &info.planes {
+        for (n, o) in &split.planes {
+            let _ = writeln!(
+                out,
+                "    {{\n        let s = dot(ro, {nv}) - {o};\n        let v = dot(rd, {nv});\n        if (s <= 0.0) {{\n            t = 0.0;\n        }} else if (v < 0.0) {{\n            t = min(t, s / -v);\n        }}\n    }}",
+                nv = vec3_lit(*n),
+                o = lit(*o)
+            );
+        }
+        march_distance = split.rest.iter().fold(String::new(), |acc, c| if acc.is_empty() { format!("sdfc_d{}(p, inp)", c.0) } else { format!("min({acc}, sdfc_d{}(p, inp))", c.0) });
+        if march_distance.is_empty() {
+            march_distance = "SDFC_FAR".into();
+        }
+    }
+    out.push_str("    return t;\n}\n\n");
+    let _ = write!(out, "// The distance sdfc_march follows: the scene's, without the planes sdfc_planes_hit intersects.\nfn sdfc_march_distance(p: vec3<f32>, inp: SdfcInputs) -> f32 {{\n    return {march_distance};\n}}\n\n");
     let at = match info.uniform_material[root as usize] {
         Some(m) => nodes::hit_value(scene, &format!("sdfc_d{root}(p, inp)"), &format!("{}u", m.0), "p"),
         None => format!("sdfc_h{root}(p, inp)"),

@@ -22,17 +22,29 @@ fn sdfc_zero(inp: SdfcInputs) -> u32 {
 // A ray that leaves the bounds without a hit but came within SDFC_REFINE_DISTANCE of a surface is marched
 // again from its closest point with half steps: that finds thin parts a step that trusted an
 // underestimated Lipschitz bound jumped over.
+// The march: the scene without its planes (SDFC_PLANES), up to the nearest plane along the
+// ray, and the plane's exact hit where the rest misses: a ray that misses the rest's box takes
+// no steps, however it grazes the floor.
 fn sdfc_march(ro: vec3<f32>, rd: vec3<f32>, inp: SdfcInputs) -> SdfcMarch {
+    let tp = sdfc_planes_hit(ro, rd);
+    let m = sdfc_march_within(ro, rd, min(SDFC_MAX_DISTANCE, tp), inp);
+    if (!m.hit && tp <= SDFC_MAX_DISTANCE) {
+        return SdfcMarch(tp, m.steps, true);
+    }
+    return m;
+}
+
+fn sdfc_march_within(ro: vec3<f32>, rd: vec3<f32>, tmax: f32, inp: SdfcInputs) -> SdfcMarch {
     var t0 = 0.0;
-    var t1 = SDFC_MAX_DISTANCE;
-    if (SDFC_HAS_BOUNDS) {
+    var t1 = tmax;
+    if (SDFC_MARCH_HAS_BOUNDS) {
         let inv = 1.0 / rd;
-        let a = (SDFC_BOUNDS_MIN - vec3<f32>(SDFC_EPSILON) - ro) * inv;
-        let b = (SDFC_BOUNDS_MAX + vec3<f32>(SDFC_EPSILON) - ro) * inv;
+        let a = (SDFC_MARCH_BOUNDS_MIN - vec3<f32>(SDFC_EPSILON) - ro) * inv;
+        let b = (SDFC_MARCH_BOUNDS_MAX + vec3<f32>(SDFC_EPSILON) - ro) * inv;
         let lo = min(a, b);
         let hi = max(a, b);
         t0 = max(max(max(lo.x, lo.y), lo.z), 0.0);
-        t1 = min(min(min(hi.x, hi.y), hi.z), SDFC_MAX_DISTANCE);
+        t1 = min(min(min(hi.x, hi.y), hi.z), tmax);
         if (t0 > t1) {
             return SdfcMarch(SDFC_MAX_DISTANCE, 0u, false);
         }
@@ -51,7 +63,7 @@ fn sdfc_march(ro: vec3<f32>, rd: vec3<f32>, inp: SdfcInputs) -> SdfcMarch {
     var refining = false;
     var j = 0u;
     loop {
-        let d = sdfc_distance(ro + rd * t, inp);
+        let d = sdfc_march_distance(ro + rd * t, inp);
         if (refining) {
             if (d < SDFC_EPSILON) {
                 return SdfcMarch(t, i + j + 1u, true);
@@ -291,5 +303,7 @@ fn sdfc_shade_surface(p: vec3<f32>, n: vec3<f32>, rd: vec3<f32>, t: f32, mat: Sd
     if (SDFC_FOG > 0.0) {
         col = mix(sdfc_background(rd, inp), col, exp(-SDFC_FOG * t));
     }
-    return col;
+    // Distant surfaces fade into what a miss shows, so that a floor ends in the sky, not in a
+    // jagged arc at max_distance.
+    return mix(col, sdfc_background(rd, inp), smoothstep(0.5 * SDFC_MAX_DISTANCE, SDFC_MAX_DISTANCE, t));
 }
