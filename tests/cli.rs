@@ -344,6 +344,36 @@ fn refinement_recovers_thin_parts_and_relaxation_keeps_silhouettes() {
     assert!(bad.stderr.contains("--relaxation must be from 1 to 1.9"), "{}", bad.stderr);
 }
 
+/// The tour's `--set radius=0.8` render had one dark pixel on the GPU and none on the CPU: where
+/// the light is along the surface normal, a shadow ray's distance doubles after its first step,
+/// so the closest-approach triangulation gave `y = h` and a zero penumbra, on whichever side of
+/// that the f32 rounding fell. It triangulates only while the distance falls now. No pixel of
+/// the sphere is much darker than all its neighbours, on either backend.
+#[test]
+fn no_shadow_acne_where_the_light_is_along_the_normal() {
+    let dir = scratch("cli-acne");
+    let scene = dir.join("tour.sdf");
+    std::fs::write(&scene, "param radius = 0.5 in 0.1..1\nscene { sphere(radius + 0.1 * sin(time)) }\n").unwrap();
+    for backend in ["gpu", "cpu"] {
+        let out = dir.join(format!("tour.{backend}.png"));
+        let run = sdfc(&["render", scene.to_str().unwrap(), "--time", "2", "--set", "radius=0.8", "-o", out.to_str().unwrap(), "--width", "480", "--height", "270", "--backend", backend]);
+        assert_eq!(run.code, 0, "{}", run.stderr);
+        let img = image::open(&out).unwrap().to_rgb8();
+        let lum = |x: u32, y: u32| img.get_pixel(x, y).0.iter().map(|&c| c as i32).sum::<i32>();
+        let mut dark = vec![];
+        for y in 1..img.height() - 1 {
+            for x in 1..img.width() - 1 {
+                let around = (-1..=1).flat_map(|dy| (-1..=1).map(move |dx| (dx, dy))).filter(|&d| d != (0, 0));
+                let least = around.map(|(dx, dy)| lum((x as i32 + dx) as u32, (y as i32 + dy) as u32)).min().unwrap();
+                if lum(x, y) < least - 40 {
+                    dark.push((x, y));
+                }
+            }
+        }
+        assert!(dark.is_empty(), "{backend}: isolated dark pixels at {dark:?}");
+    }
+}
+
 /// A floor (a plane of the scene's top union) is hit wherever the ray meets it within
 /// `max_distance`, grazing rays towards the horizon included: the tracer intersects it exactly
 /// instead of crawling towards it until its steps run out (the old tracer missed a band of floor

@@ -90,17 +90,26 @@ async function build(scene) {
     await device.popErrorScope();
     throw new Error(`the browser's WGSL compiler rejected the shader (a bug in sdfc): ${errors[0].lineNum}: ${errors[0].message}`);
   }
-  const pipeline = device.createRenderPipeline({
-    layout: 'auto',
+  // One layout for both pipelines, so that one bind group serves the draft and the full one.
+  const bindGroupLayout = device.createBindGroupLayout({
+    entries: [{ binding: 0, visibility: GPUShaderStage.VERTEX | GPUShaderStage.FRAGMENT, buffer: { type: 'uniform' } }],
+  });
+  const layout = device.createPipelineLayout({ bindGroupLayouts: [bindGroupLayout] });
+  const descriptor = (entryPoint) => ({
+    layout,
     vertex: { module, entryPoint: 'sdfc_preview_vs' },
-    fragment: { module, entryPoint: 'sdfc_preview_fs', targets: [{ format: 'rgba8unorm' }] },
+    fragment: { module, entryPoint, targets: [{ format: 'rgba8unorm' }] },
     primitive: { topology: 'triangle-list' },
   });
+  // The draft (no shadows, occlusion or reflections) draws first; the full pipeline builds in
+  // the background and replaces it when ready (`state.full`).
+  const pipeline = device.createRenderPipeline(descriptor('sdfc_preview_draft_fs'));
   const failure = await device.popErrorScope();
   if (failure) throw new Error(`the pipeline did not build: ${failure.message}`);
+  const full = device.createRenderPipelineAsync(descriptor('sdfc_preview_fs'));
   const uniforms = device.createBuffer({ size: uniformSize(scene), usage: GPUBufferUsage.UNIFORM | GPUBufferUsage.COPY_DST });
-  const bindGroup = device.createBindGroup({ layout: pipeline.getBindGroupLayout(0), entries: [{ binding: 0, resource: { buffer: uniforms } }] });
-  return { pipeline, uniforms, bindGroup, module, cameraPipeline: null };
+  const bindGroup = device.createBindGroup({ layout: bindGroupLayout, entries: [{ binding: 0, resource: { buffer: uniforms } }] });
+  return { pipeline, full, draft: true, uniforms, bindGroup, module, cameraPipeline: null };
 }
 
 // The scene's camera at the current time and params, computed by the shader's own
@@ -253,6 +262,17 @@ async function load() {
     return;
   }
   Object.assign(state, built);
+  // The full pipeline replaces the draft when it is ready, unless a newer scene came first.
+  built.full.then(
+    (p) => {
+      if (state.module === built.module) {
+        state.pipeline = p;
+        state.draft = false;
+        state.dirty = true;
+      }
+    },
+    (e) => showDiagnostics([{ file: scene.file, line: 0, column: 0, severity: 'internal error', message: `the pipeline did not build: ${e.message}` }]),
+  );
   const t2 = performance.now();
   const first = !state.scene;
   state.scene = scene;
@@ -271,6 +291,8 @@ async function load() {
   updateCommand();
   state.dirty = true;
   if (still && first) {
+    state.pipeline = await built.full;
+    state.draft = false;
     $('scale').value = '1';
     resize();
     const canvas = $('canvas');
@@ -289,13 +311,22 @@ async function load() {
     const t = parseFloat(query.get('t') || '0');
     const defaults = scene.params.map((p) => p.default);
     const home = new Camera(scene.camera, scene.cameraMoves);
+    // The draft first, as the page shows it after an edit; then the full pipeline's frame,
+    // which is the one posted.
+    await readPixels(w, h, home, 0, t, defaults);
+    const tDraft = performance.now();
+    state.pipeline = await built.full;
+    state.draft = false;
     const pixels = await readPixels(w, h, home, 0, t, defaults);
-    // Where the time went, for bench/preview.sh: fetching the scene, building the pipeline
-    // (the browser's shader compiler), the first frame (with any compiling the driver defers),
-    // and a second frame (drawing alone).
+    // Where the time went, for bench/preview.sh: fetching the scene, building the draft
+    // pipeline (the browser's shader compiler), the draft's first frame (with any compiling the
+    // driver defers), the full pipeline's first frame after it, and two more frames (SwiftShader
+    // still compiles during the second; the third is drawing alone).
     const t3 = performance.now();
     await readPixels(w, h, home, 0, t, defaults);
-    const ms = { scene: t1 - t0, build: t2 - t1, frame: t3 - t2, again: performance.now() - t3 };
+    const t4 = performance.now();
+    await readPixels(w, h, home, 0, t, defaults);
+    const ms = { scene: t1 - t0, build: t2 - t1, draft: tDraft - t2, frame: t3 - t2, again: t4 - t3, again2: performance.now() - t4 };
     // A moving camera as the page reads it back to start orbiting from.
     let camera = null;
     if (scene.cameraMoves) {
@@ -338,7 +369,8 @@ function frame(now) {
     state.device.queue.submit([encoder.finish()]);
     state.device.queue.onSubmittedWorkDone().then(() => {
       state.frameMs = performance.now() - t0;
-      if (!still) $('frame-time').textContent = `${state.frameMs.toFixed(1)} ms per frame at ${canvas.width}×${canvas.height}`;
+      const draft = state.draft ? ' (a draft: the full shader is still building)' : '';
+      if (!still) $('frame-time').textContent = `${state.frameMs.toFixed(1)} ms per frame at ${canvas.width}×${canvas.height}${draft}`;
     });
   }
   requestAnimationFrame(frame);

@@ -85,3 +85,25 @@ fn sdfc_preview_fs(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32>
     let colour = sdfc_shade_surface(p, n, rd, m.t, sdfc_surface_material(p, inp), inp);
     return vec4<f32>(sdfc_linear_to_srgb(sdfc_tonemap(colour)), 1.0);
 }
+
+// The draft the page shows first after an edit, while the browser builds the full pipeline in
+// the background: the same march, normal and materials, lit by the sky and a headlight, with no
+// shadows, occlusion or reflections (which are most of what the driver has to compile), so an
+// edit shows within a fraction of the full pipeline's build time.
+@fragment
+fn sdfc_preview_draft_fs(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
+    let inp = sdfc_preview_inputs();
+    let cam = sdfc_view_camera_now();
+    let ro = cam.position;
+    let rd = sdfc_ray(cam, frag.xy, sdfc_view.resolution);
+    let m = sdfc_march(ro, rd, inp);
+    if (!m.hit) {
+        return vec4<f32>(sdfc_linear_to_srgb(sdfc_tonemap(sdfc_background(rd, inp))), 1.0);
+    }
+    let p = ro + rd * m.t;
+    let n = sdfc_normal(p, inp);
+    let mat = sdfc_surface_material(p, inp);
+    let key = max(dot(n, normalize(cam.up - rd)), 0.0);
+    let colour = mat.emission + mat.color * (sdfc_sky_ambient(n, inp) * 0.35 + vec3<f32>(0.8 * key));
+    return vec4<f32>(sdfc_linear_to_srgb(sdfc_tonemap(colour)), 1.0);
+}
