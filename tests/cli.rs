@@ -344,6 +344,75 @@ fn refinement_recovers_thin_parts_and_relaxation_keeps_silhouettes() {
     assert!(bad.stderr.contains("--relaxation must be from 1 to 1.9"), "{}", bad.stderr);
 }
 
+/// The lens and the shutter, on both backends alike: an orthographic camera draws two equal
+/// spheres at different depths the same size (a perspective one does not); depth of field keeps
+/// the sphere in focus as the pinhole draws it and blurs the one out of focus; a shutter smears
+/// a moving sphere along its path.
+#[test]
+fn lens_and_shutter_render_alike_on_both_backends() {
+    let dir = scratch("cli-lens");
+    let render = |name: &str, src: &str, aov: &str, backend: &str| {
+        let scene = dir.join(format!("{name}.sdf"));
+        std::fs::write(&scene, src).unwrap();
+        let out = dir.join(format!("{name}.{aov}.{backend}.png"));
+        let run = sdfc(&["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--aov", aov, "--width", "160", "--height", "90", "--backend", backend, "--time", "0.5"]);
+        assert_eq!(run.code, 0, "{name}: {}", run.stderr);
+        image::open(&out).unwrap().to_rgb8()
+    };
+    // Widths of the two spheres' silhouettes along the row through their centres.
+    let widths = |camera: &str| {
+        let src = format!("camera {{ {camera} }}\nscene {{ sphere(0.5).translate([-1, 0, 0]) sphere(0.5).translate([1, 0, -3]) }}\n");
+        let m = render("widths", &src, "mask", "gpu");
+        let row: Vec<bool> = (0..m.width()).map(|x| (0..m.height()).any(|y| m.get_pixel(x, y).0[0] > 127)).collect();
+        let mut runs = vec![];
+        let mut x = 0;
+        while x < row.len() {
+            if row[x] {
+                let start = x;
+                while x < row.len() && row[x] {
+                    x += 1;
+                }
+                runs.push(x - start);
+            }
+            x += 1;
+        }
+        runs
+    };
+    let ortho = widths("position: [0, 0, 6], target: [0, 0, 0], orthographic: 4");
+    assert_eq!(ortho.len(), 2, "{ortho:?}");
+    assert!(ortho[0].abs_diff(ortho[1]) <= 1, "orthographic: equal spheres, equal widths: {ortho:?}");
+    let persp = widths("position: [0, 0, 6], target: [0, 0, 0], fov: 40");
+    assert!(persp.len() == 2 && persp[0] > persp[1] + 3, "perspective: the far sphere is smaller: {persp:?}");
+
+    let lens = |aperture: f64| {
+        format!(
+            "camera {{ position: [0, 0, 6], target: [0, 0, 0], fov: 40, aperture: {aperture}, focus: 6 }}\nrender {{ samples: 16, background: #000000 }}\n\
+             scene {{ sphere(0.6).translate([-0.9, 0, 0]).color(#ffffff) sphere(0.6).translate([3, 0, -6]).color(#ffffff) }}\n"
+        )
+    };
+    let sharp = render("pinhole", &lens(0.0), "color", "gpu");
+    let blurred = render("lens", &lens(0.4), "color", "gpu");
+    let differ = |x0: u32, x1: u32| {
+        (0..sharp.height()).flat_map(|y| (x0..x1).map(move |x| (x, y))).filter(|&(x, y)| (0..3).any(|c| sharp.get_pixel(x, y).0[c].abs_diff(blurred.get_pixel(x, y).0[c]) > 40)).count()
+    };
+    let (near, far) = (differ(45, 78), differ(95, 130));
+    assert!(near * 10 < far && far > 40, "depth of field: in focus {near} pixels changed, out of focus {far}");
+
+    let moving = |shutter: f64| {
+        format!("camera {{ position: [0, 0, 5], target: [0, 0, 0] }}\nrender {{ samples: 16, shutter: {shutter}, background: #000000 }}\nscene {{ sphere(0.4).translate([4 * time - 2, 0, 0]).color(#ffffff) }}\n")
+    };
+    let still = render("still", &moving(0.0), "color", "gpu");
+    let smear = render("smear", &moving(0.25), "color", "gpu");
+    let lit = |img: &image::RgbImage| (0..img.width()).filter(|&x| (0..img.height()).any(|y| img.get_pixel(x, y).0[0] > 20)).count();
+    assert!(lit(&smear) > lit(&still) + 10, "the shutter smears the sphere along x: {} columns, {} still", lit(&smear), lit(&still));
+
+    for (name, src) in [("lens", lens(0.4)), ("smear", moving(0.25)), ("ortho", "camera { position: [6, 5, 6], target: [0, 0, 0], orthographic: 5 }\nscene { plane() box(1).translate([0, 0.5, 0]) }\n".to_string())] {
+        let (g, c) = (render(name, &src, "color", "gpu"), render(name, &src, "color", "cpu"));
+        let off = g.pixels().zip(c.pixels()).filter(|(a, b)| (0..3).any(|k| a.0[k].abs_diff(b.0[k]) > 16)).count();
+        assert!(off * 50 <= (160 * 90), "{name}: {off} pixels differ between the GPU and the CPU");
+    }
+}
+
 /// The tour's `--set radius=0.8` render had one dark pixel on the GPU and none on the CPU: where
 /// the light is along the surface normal, a shadow ray's distance doubles after its first step,
 /// so the closest-approach triangulation gave `y = h` and a zero penumbra, on whichever side of

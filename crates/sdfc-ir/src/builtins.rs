@@ -214,12 +214,12 @@ pub const FUNCTIONS: &[Function] = &[
 pub const CONSTANTS: &[&str] = &["pi", "tau", "time"];
 
 /// Keys of the settings blocks.
-pub const CAMERA_KEYS: &[&str] = &["position", "target", "up", "fov"];
+pub const CAMERA_KEYS: &[&str] = &["position", "target", "up", "fov", "aperture", "focus", "orthographic"];
 pub const LIGHT_KEYS: &[&str] = &["direction", "position", "color", "intensity", "shadow"];
 pub const MATERIAL_KEYS: &[&str] = &["color", "roughness", "metallic", "emission"];
 pub const SKY_KEYS: &[&str] = &["zenith", "horizon", "ground", "color"];
 pub const RENDER_KEYS: &[&str] =
-    &["width", "height", "samples", "max_steps", "max_distance", "epsilon", "background", "ao", "fog"];
+    &["width", "height", "samples", "max_steps", "max_distance", "epsilon", "background", "ao", "fog", "shutter"];
 
 pub fn primitive(name: &str) -> Option<&'static PrimDef> {
     prim::ALL.iter().copied().find(|d| d.name == name)

@@ -13,6 +13,20 @@ pub struct Camera {
     pub up: V3,
     /// Vertical field of view, degrees.
     pub fov: ExprId,
+    /// Depth of field and projection: constants.
+    pub lens: Lens,
+}
+
+/// A camera's lens (compile-time constants): depth of field from a thin lens, and the choice of
+/// an orthographic projection.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Lens {
+    /// The lens's radius in scene units; 0 is a pinhole (everything sharp).
+    pub aperture: f64,
+    /// Distance along the view direction to the plane in focus; `None`: the target's.
+    pub focus: Option<f64>,
+    /// The height of the view in scene units for an orthographic camera; 0 is a perspective one.
+    pub ortho: f64,
 }
 
 /// The narrowest and widest field of view; a run-time fov is clamped into them, a constant one
@@ -25,7 +39,7 @@ impl Camera {
     pub fn constant(ex: &mut Exprs, v: &View) -> Camera {
         let mut v3 = |a: [f64; 3]| a.map(|x| ex.constant(x));
         let (position, target, up) = (v3(v.position), v3(v.target), v3(v.up));
-        Camera { position, target, up, fov: ex.constant(v.fov) }
+        Camera { position, target, up, fov: ex.constant(v.fov), lens: v.lens }
     }
 
     /// Whether the camera depends on `time` or a param.
@@ -41,7 +55,13 @@ impl Camera {
     pub fn at(&self, ex: &Exprs, time: f64, params: &[f64]) -> View {
         let env = EvalEnv { point: [0.0; 3], time, params };
         let v3 = |a: &V3| a.map(|e| ex.eval(e, &env));
-        View { position: v3(&self.position), target: v3(&self.target), up: v3(&self.up), fov: ex.eval(self.fov, &env).clamp(FOV_MIN, FOV_MAX) }
+        View {
+            position: v3(&self.position),
+            target: v3(&self.target),
+            up: v3(&self.up),
+            fov: ex.eval(self.fov, &env).clamp(FOV_MIN, FOV_MAX),
+            lens: self.lens,
+        }
     }
 }
 
@@ -53,12 +73,13 @@ pub struct View {
     pub up: [f64; 3],
     /// Vertical field of view, degrees.
     pub fov: f64,
+    pub lens: Lens,
 }
 
 impl Default for View {
     /// The contract's default camera.
     fn default() -> Self {
-        View { position: [0.0, 2.0, 6.0], target: [0.0; 3], up: [0.0, 1.0, 0.0], fov: 45.0 }
+        View { position: [0.0, 2.0, 6.0], target: [0.0; 3], up: [0.0, 1.0, 0.0], fov: 45.0, lens: Lens::default() }
     }
 }
 
@@ -77,6 +98,11 @@ impl View {
         let forward = normalize(sub(self.target, self.position));
         let right = normalize(cross(forward, self.up));
         (forward, right, cross(right, forward))
+    }
+
+    /// The distance to the plane in focus: the lens's, or the target's.
+    pub fn focus_distance(&self) -> f64 {
+        self.lens.focus.unwrap_or_else(|| len(sub(self.target, self.position)))
     }
 
     pub fn tan_half_fov(&self) -> f64 {

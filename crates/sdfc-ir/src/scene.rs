@@ -225,6 +225,9 @@ pub struct RenderSettings {
     pub background: [f64; 3],
     pub ao: bool,
     pub fog: f64,
+    /// Motion blur: seconds the exposure lasts; sample `s` of `n` is taken at
+    /// `time + shutter · s / n`.
+    pub shutter: f64,
     /// Tracer settings that are not part of the language (the command line sets them): the
     /// over-relaxation factor of sphere-tracing steps (1 turns it off) and whether near misses
     /// are marched again with half steps.
@@ -256,6 +259,7 @@ impl Default for RenderSettings {
             background: bg,
             ao: true,
             fog: 0.0,
+            shutter: 0.0,
             relaxation: DEFAULT_RELAXATION,
             refine: true,
         }

@@ -303,21 +303,22 @@ impl Tracer<'_> {
         }
     }
 
-    /// Marches every ray from `ro` along `rds`, all of them a step at a time.
-    fn march(&self, s: &mut Scratch, ro: V, rds: &[V]) -> Vec<March> {
+    /// Marches every ray from its origin in `ros` along `rds`, all of them a step at a time.
+    fn march(&self, s: &mut Scratch, ros: &[V], rds: &[V]) -> Vec<March> {
         // As `sdfc_march`: the rest marched up to the nearest plane, the plane's exact hit where
         // the rest misses.
         let planes: Vec<f64> = match &self.march_field {
             MarchField::Scene => vec![f64::INFINITY; rds.len()],
-            MarchField::Rest { split, .. } => rds.iter().map(|&rd| split.hit(ro, rd)).collect(),
+            MarchField::Rest { split, .. } => ros.iter().zip(rds).map(|(&ro, &rd)| split.hit(ro, rd)).collect(),
         };
-        let mut states: Vec<MarchState> = rds.iter().zip(&planes).map(|(&rd, &tp)| MarchState::new(self, ro, rd, self.max_distance.min(tp))).collect();
+        let mut states: Vec<MarchState> =
+            ros.iter().zip(rds).zip(&planes).map(|((&ro, &rd), &tp)| MarchState::new(self, ro, rd, self.max_distance.min(tp))).collect();
         let mut active: Vec<usize> = (0..rds.len()).collect();
         let (mut pts, mut ds) = (vec![], vec![]);
         while !active.is_empty() {
             active.retain(|&i| states[i].query().is_some());
             pts.clear();
-            pts.extend(active.iter().map(|&i| add(ro, mul(rds[i], states[i].query().unwrap()))));
+            pts.extend(active.iter().map(|&i| add(ros[i], mul(rds[i], states[i].query().unwrap()))));
             ds.resize(pts.len(), 0.0);
             self.march_distances(s, &pts, &mut ds);
             for (&i, &d) in active.iter().zip(&ds) {
@@ -468,14 +469,14 @@ impl Tracer<'_> {
     }
 
     /// The shaded colour of each ray, as `sdfc_shade`.
-    fn shade(&self, s: &mut Scratch, scene: &Scene, ro: V, rds: &[V]) -> Vec<V> {
-        let marches = self.march(s, ro, rds);
+    fn shade(&self, s: &mut Scratch, scene: &Scene, ros: &[V], rds: &[V]) -> Vec<V> {
+        let marches = self.march(s, ros, rds);
         let mut out: Vec<V> = rds.iter().map(|&d| self.background(scene, d)).collect();
         let hits: Vec<usize> = (0..rds.len()).filter(|&i| marches[i].hit).collect();
         if hits.is_empty() {
             return out;
         }
-        let ps: Vec<V> = hits.iter().map(|&i| add(ro, mul(rds[i], marches[i].t))).collect();
+        let ps: Vec<V> = hits.iter().map(|&i| add(ros[i], mul(rds[i], marches[i].t))).collect();
         let ns = self.normals(s, &ps);
         let mats = self.surface_materials(s, scene, &ps);
         let origins: Vec<V> = ps.iter().zip(&ns).map(|(&p, &n)| add(p, mul(n, self.eps * 4.0))).collect();
@@ -571,10 +572,10 @@ fn heat(x: f64) -> V {
     [(1.5 * t).clamp(0.0, 1.0), (2.0 * t - 0.5).clamp(0.0, 1.0), (4.0 * t * (1.0 - t) + (3.0 * t - 2.0).max(0.0)).clamp(0.0, 1.0)]
 }
 
-/// Renders a frame of `scene` on the CPU; same output format as [`crate::Gpu::render`].
-pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
+/// The tracer for one instant: tapes, lights and materials at `time`.
+fn tracer_at<'s>(scene: &'s Scene, info: &SceneInfo, time: f64, params: &[f64]) -> Tracer<'s> {
     let r = &scene.render;
-    let (time, params) = (frame.time as f64, frame.params.iter().map(|&p| p as f64).collect::<Vec<_>>());
+    let params = params.to_vec();
     // The tracer reads culled unions' grids, as the GPU's does.
     let field = match (Tape::new(scene, info, time, &params, true), Tape::new_hit(scene, info, time, &params, true)) {
         (Ok(distance), Ok(hit)) => Field::Tapes { distance, hit },
@@ -598,7 +599,7 @@ pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
         MarchField::Scene => info.root_bounds(scene).map(|b| (b.min, b.max)),
         MarchField::Rest { split, .. } => split.rest_bounds.map(|b| (b.min, b.max)),
     };
-    let tracer = Tracer {
+    Tracer {
         field,
         march_field,
         march_bounds,
@@ -614,37 +615,64 @@ pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
         background: r.background,
         time,
         params: params.clone(),
-    };
+    }
+}
+
+/// Renders a frame of `scene` on the CPU; same output format as [`crate::Gpu::render`].
+pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
+    let (time, params) = (frame.time as f64, frame.params.iter().map(|&p| p as f64).collect::<Vec<_>>());
+    // One tracer per instant of the exposure (motion blur: sample s of n at time + shutter s / n).
+    let n = if frame.aov == Aov::Color { frame.samples.max(1) } else { 1 };
+    let instants = if scene.render.shutter > 0.0 { n } else { 1 };
+    let tracers: Vec<Tracer> = (0..instants).map(|s| tracer_at(scene, info, time + scene.render.shutter * s as f64 / n as f64, &params)).collect();
     let c = &frame.view;
     let (fwd, right, up) = c.basis();
     let tan_half = c.tan_half_fov();
     let (w, h) = (frame.width as usize, frame.height as usize);
-    let ray = |px: f64, py: f64| {
-        let x = (2.0 * px / w as f64 - 1.0) * (w as f64 / h as f64) * tan_half;
-        let y = (1.0 - 2.0 * py / h as f64) * tan_half;
-        let dc = norm([x, y, -1.0]);
-        norm(add(add(mul(right, dc[0]), mul(up, dc[1])), mul(fwd, -dc[2])))
+    let (lens, focus) = (c.lens, c.focus_distance());
+    // `sdfc_lens_ray`: the pinhole (or orthographic) ray through pixel centre (px, py), bent
+    // through lens point (u, v).
+    let ray = |px: f64, py: f64, u: f64, v: f64| -> (V, V) {
+        let (nx, ny) = (2.0 * px / w as f64 - 1.0, 1.0 - 2.0 * py / h as f64);
+        let (mut origin, mut dir) = if lens.ortho > 0.0 {
+            let (x, y) = (nx * (w as f64 / h as f64) * 0.5 * lens.ortho, ny * 0.5 * lens.ortho);
+            (add(c.position, add(mul(right, x), mul(up, y))), fwd)
+        } else {
+            let dc = norm([nx * (w as f64 / h as f64) * tan_half, ny * tan_half, -1.0]);
+            (c.position, norm(add(add(mul(right, dc[0]), mul(up, dc[1])), mul(fwd, -dc[2]))))
+        };
+        if lens.aperture > 0.0 {
+            let through = add(origin, mul(dir, focus / dot(dir, fwd)));
+            let (r, a) = (lens.aperture * u.sqrt(), std::f64::consts::TAU * v);
+            origin = add(origin, mul(add(mul(right, a.cos()), mul(up, a.sin())), r));
+            dir = norm(sub(through, origin));
+        }
+        (origin, dir)
     };
-    let ro = c.position;
     let tiles: Vec<(usize, usize)> =
         (0..h.div_ceil(TILE_SIDE)).flat_map(|ty| (0..w.div_ceil(TILE_SIDE)).map(move |tx| (tx * TILE_SIDE, ty * TILE_SIDE))).collect();
-    let scratch = || match &tracer.field {
-        Field::Tapes { distance, hit } => Scratch {
-            distance: Some(distance.scratch()),
-            hit: Some(hit.scratch()),
-            rest: match &tracer.march_field {
-                MarchField::Rest { tape: Some(t), .. } => Some(t.scratch()),
-                _ => None,
-            },
-        },
-        Field::Tree(_) => Scratch { distance: None, hit: None, rest: None },
+    let scratch = || -> Vec<Scratch> {
+        tracers
+            .iter()
+            .map(|tracer| match &tracer.field {
+                Field::Tapes { distance, hit } => Scratch {
+                    distance: Some(distance.scratch()),
+                    hit: Some(hit.scratch()),
+                    rest: match &tracer.march_field {
+                        MarchField::Rest { tape: Some(t), .. } => Some(t.scratch()),
+                        _ => None,
+                    },
+                },
+                Field::Tree(_) => Scratch { distance: None, hit: None, rest: None },
+            })
+            .collect()
     };
     let rendered: Vec<Vec<(usize, u32)>> = tiles
         .par_iter()
         .map_init(scratch, |s, &(x0, y0)| {
             let pixels: Vec<(usize, usize)> =
                 (y0..(y0 + TILE_SIDE).min(h)).flat_map(|y| (x0..(x0 + TILE_SIDE).min(w)).map(move |x| (x, y))).collect();
-            let values = render_tile(&tracer, s, scene, frame, ro, &pixels, &ray);
+            let values = render_tile(&tracers, s, scene, frame, &pixels, &ray);
             pixels.iter().map(|&(x, y)| y * w + x).zip(values).collect()
         })
         .collect();
@@ -656,11 +684,12 @@ pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
 }
 
 /// The pixels of one tile.
-fn render_tile(tracer: &Tracer, s: &mut Scratch, scene: &Scene, frame: &Frame, ro: V, pixels: &[(usize, usize)], ray: &dyn Fn(f64, f64) -> V) -> Vec<u32> {
+fn render_tile(tracers: &[Tracer], scratch: &mut [Scratch], scene: &Scene, frame: &Frame, pixels: &[(usize, usize)], ray: &dyn Fn(f64, f64, f64, f64) -> (V, V)) -> Vec<u32> {
+    let (tracer, s) = (&tracers[0], &mut scratch[0]);
     if frame.aov != Aov::Color {
-        let rds: Vec<V> = pixels.iter().map(|&(x, y)| ray(x as f64 + 0.5, y as f64 + 0.5)).collect();
-        let marches = tracer.march(s, ro, &rds);
-        let ps: Vec<V> = rds.iter().zip(&marches).map(|(&rd, m)| add(ro, mul(rd, m.t))).collect();
+        let (ros, rds): (Vec<V>, Vec<V>) = pixels.iter().map(|&(x, y)| ray(x as f64 + 0.5, y as f64 + 0.5, 0.0, 0.0)).unzip();
+        let marches = tracer.march(s, &ros, &rds);
+        let ps: Vec<V> = ros.iter().zip(&rds).zip(&marches).map(|((&ro, &rd), m)| add(ro, mul(rd, m.t))).collect();
         let hit_ps: Vec<V> = ps.iter().zip(&marches).filter(|(_, m)| m.hit).map(|(p, _)| *p).collect();
         let mut normals = match frame.aov {
             Aov::Normal => tracer.normals(s, &hit_ps).into_iter(),
@@ -705,8 +734,19 @@ fn render_tile(tracer: &Tracer, s: &mut Scratch, scene: &Scene, frame: &Frame, r
         } else {
             (0.5, 0.5)
         };
-        let rds: Vec<V> = pixels.iter().map(|&(x, y)| ray(x as f64 + off.0, y as f64 + off.1)).collect();
-        for (a, c) in acc.iter_mut().zip(tracer.shade(s, scene, ro, &rds)) {
+        // The lens point (the compute tracer's), the lens's centre for one sample.
+        let lens = if n > 1 {
+            let f = |a: f64, b: f64| {
+                let v = a + sample as f64 * b;
+                v - v.floor()
+            };
+            (f(0.75, 0.5698402910), f(0.25, 0.7548776662))
+        } else {
+            (0.0, 0.0)
+        };
+        let (ros, rds): (Vec<V>, Vec<V>) = pixels.iter().map(|&(x, y)| ray(x as f64 + off.0, y as f64 + off.1, lens.0, lens.1)).unzip();
+        let k = (sample as usize).min(tracers.len() - 1);
+        for (a, c) in acc.iter_mut().zip(tracers[k].shade(&mut scratch[k], scene, &ros, &rds)) {
             *a = add(*a, tonemap(c));
         }
     }

@@ -166,11 +166,11 @@ struct FrameHeader {
     camera_position: [f32; 3],
     tan_half_fov: f32,
     camera_forward: [f32; 3],
-    _pad0: f32,
+    focus: f32,
     camera_right: [f32; 3],
-    _pad1: f32,
+    aperture: f32,
     camera_up: [f32; 3],
-    _pad2: f32,
+    ortho: f32,
 }
 
 const NO_ADAPTER_HELP: &str = "no GPU adapter found: sdfc renders with wgpu on a GPU or on lavapipe (software Vulkan).\n\
@@ -385,11 +385,11 @@ impl Gpu {
                     camera_position: f32s(frame.view.position),
                     tan_half_fov: frame.view.tan_half_fov() as f32,
                     camera_forward: f32s(forward),
-                    _pad0: 0.0,
+                    focus: frame.view.focus_distance() as f32,
                     camera_right: f32s(right),
-                    _pad1: 0.0,
+                    aperture: frame.view.lens.aperture as f32,
                     camera_up: f32s(up),
-                    _pad2: 0.0,
+                    ortho: frame.view.lens.ortho as f32,
                 };
                 let mut bytes = bytemuck::bytes_of(&header).to_vec();
                 bytes.extend_from_slice(bytemuck::cast_slice(&params));

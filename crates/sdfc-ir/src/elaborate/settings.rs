@@ -220,6 +220,26 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                     let (lo, hi) = (crate::camera::FOV_MIN, crate::camera::FOV_MAX);
                     self.scene.camera.fov = self.runtime_num(&v, span, "fov (degrees)", Some(lo), Some(hi)).unwrap_or(cam.fov)
                 }
+                key @ ("aperture" | "focus" | "orthographic") => {
+                    let what = match key {
+                        "aperture" => "a camera's aperture",
+                        "focus" => "a camera's focus distance",
+                        _ => "an orthographic camera's view height",
+                    };
+                    let Some(x) = self.const_num(&v, span, what) else { continue };
+                    let bad = if key == "aperture" { x < 0.0 } else { x <= 0.0 };
+                    if bad {
+                        let must = if key == "aperture" { "must not be negative" } else { "must be positive" };
+                        self.diags.push(Diagnostic::error("range", format!("{what} {must}, found {x}")).at(span, "out of range"));
+                        continue;
+                    }
+                    let lens = &mut self.scene.camera.lens;
+                    match key {
+                        "aperture" => lens.aperture = x,
+                        "focus" => lens.focus = Some(x),
+                        _ => lens.ortho = x,
+                    }
+                }
                 _ => {}
             }
         }
@@ -394,6 +414,14 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                         continue;
                     }
                     self.scene.render.fog = x;
+                }
+                "shutter" => {
+                    let Some(x) = self.const_num(&v, vs, "the shutter (seconds)") else { continue };
+                    if x < 0.0 {
+                        self.diags.push(Diagnostic::error("range", "the shutter must not be negative").at(vs, "negative"));
+                        continue;
+                    }
+                    self.scene.render.shutter = x;
                 }
                 "background" => {
                     if let Some(c) = self.const_vec3(&v, vs, "the background colour") {

@@ -20,6 +20,7 @@ pub(crate) fn emit_scene_settings(scene: &Scene, info: &SceneInfo, used: &mut He
     let _ = writeln!(out, "const SDFC_BACKGROUND: vec3<f32> = {};", vec3_lit(r.background));
     let _ = writeln!(out, "const SDFC_AO: bool = {};", r.ao);
     let _ = writeln!(out, "const SDFC_FOG: f32 = {};", lit(r.fog));
+    let _ = writeln!(out, "// Motion blur: sample s of n is taken at time + SDFC_SHUTTER * s / n.\nconst SDFC_SHUTTER: f32 = {};", lit(r.shutter));
     let _ = writeln!(out, "const SDFC_RELAXATION: f32 = {};", lit(r.relaxation));
     let _ = writeln!(out, "const SDFC_RELAX_MIN_DISTANCE: f32 = {};", lit(r.epsilon * sdfc_ir::scene::RELAX_MIN_DISTANCE_EPSILONS));
     let _ = writeln!(out, "const SDFC_REFINE: bool = {};", info.refines_near_misses(scene));

@@ -14,11 +14,13 @@ struct SdfcFrame {
     camera_position: vec3<f32>,
     tan_half_fov: f32,
     camera_forward: vec3<f32>,
-    _pad0: f32,
+    // The lens: the distance in focus, the aperture (a radius; 0 is a pinhole) and the height of
+    // an orthographic view (0: perspective).
+    focus: f32,
     camera_right: vec3<f32>,
-    _pad1: f32,
+    aperture: f32,
     camera_up: vec3<f32>,
-    _pad2: f32,
+    ortho: f32,
     params: array<vec4<f32>, SDFC_PARAM_VEC4S>,
 }
 
@@ -56,11 +58,10 @@ fn sdfc_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (x >= sdfc_frame.width || y >= sdfc_frame.height) {
         return;
     }
-    let inp = sdfc_frame_inputs();
+    let inp0 = sdfc_frame_inputs();
     let size = vec2<f32>(f32(sdfc_frame.width), f32(sdfc_frame.height));
     let f = sdfc_frame;
     let cam = SdfcCamera(f.camera_position, f.camera_forward, f.camera_right, f.camera_up, f.tan_half_fov);
-    let ro = cam.position;
     let index = gid.y * sdfc_frame.tile_width + gid.x;
     let aov = sdfc_frame.aov;
     // Colour takes stratified sub-pixel samples from the R2 low-discrepancy sequence
@@ -74,7 +75,16 @@ fn sdfc_main(@builtin(global_invocation_id) gid: vec3<u32>) {
         if (n > 1u) {
             off = fract(vec2<f32>(0.5) + f32(s) * vec2<f32>(0.7548776662, 0.5698402910));
         }
-        let rd = sdfc_ray(cam, vec2<f32>(f32(x), f32(y)) + off, size);
+        // The sample's ray through the lens (sdfc_lens_ray), at its instant of the exposure.
+        var lens = vec2<f32>(0.0);
+        if (n > 1u) {
+            lens = fract(vec2<f32>(0.75, 0.25) + f32(s) * vec2<f32>(0.5698402910, 0.7548776662));
+        }
+        let ray = sdfc_lens_ray(cam, vec2<f32>(f32(x), f32(y)) + off, size, f.ortho, f.aperture, f.focus, lens);
+        let ro = ray.origin;
+        let rd = ray.direction;
+        var inp = inp0;
+        inp.time = inp0.time + SDFC_SHUTTER * f32(s) / f32(n);
         sdfc_prim_evals = 0u;
         let m = sdfc_march(ro, rd, inp);
         var colour = sdfc_background(rd, inp);
@@ -117,4 +127,32 @@ fn sdfc_main(@builtin(global_invocation_id) gid: vec3<u32>) {
         out = sdfc_pack(sdfc_linear_to_srgb(acc / f32(n)));
     }
     sdfc_pixels[index] = out;
+}
+
+struct SdfcRay {
+    origin: vec3<f32>,
+    direction: vec3<f32>,
+}
+
+// The ray of a thin-lens camera through pixel centre px: the pinhole ray (or, with ortho > 0,
+// the orthographic one: from the pixel's point on a view ortho high, along forward) bent to
+// pass through its point in the plane at distance focus along forward from lens point
+// aperture * (sqrt(u) cos 2πv, sqrt(u) sin 2πv) in the right-up plane, for lens = (u, v).
+fn sdfc_lens_ray(cam: SdfcCamera, px: vec2<f32>, size: vec2<f32>, ortho: f32, aperture: f32, focus: f32, lens: vec2<f32>) -> SdfcRay {
+    var origin = cam.position;
+    var dir = sdfc_ray(cam, px, size);
+    if (ortho > 0.0) {
+        let x = (2.0 * px.x / size.x - 1.0) * (size.x / size.y) * 0.5 * ortho;
+        let y = (1.0 - 2.0 * px.y / size.y) * 0.5 * ortho;
+        origin = cam.position + x * cam.right + y * cam.up;
+        dir = cam.forward;
+    }
+    if (aperture > 0.0) {
+        let through = origin + dir * (focus / dot(dir, cam.forward));
+        let r = aperture * sqrt(lens.x);
+        let a = 6.2831853 * lens.y;
+        origin = origin + r * (cos(a) * cam.right + sin(a) * cam.up);
+        dir = normalize(through - origin);
+    }
+    return SdfcRay(origin, dir);
 }
