@@ -210,6 +210,19 @@ fn every_registered_primitive_agrees_on_cpu_and_gpu() {
     assert!(failures.is_empty(), "\n{}", failures.join("\n"));
 }
 
+/// `polygon` (lowered to an expression by the elaborator) agrees on the CPU and the GPU,
+/// extruded and revolved, with constant and run-time vertices.
+#[test]
+fn polygons_agree_on_cpu_and_gpu() {
+    let cases = vec![
+        compile("polygon extruded", "scene { polygon([0, 1], [0.3, 0.3], [1, 0.2], [0.4, -0.2], [0.6, -1], [0, -0.4], [-0.6, -1], [-0.4, -0.2], [-1, 0.2], [-0.3, 0.3]).extrude(0.4) }", 0.0, 0.0),
+        compile("polygon revolved", "scene { polygon([0, -0.5], [0.6, -0.5], [0.2, 0], [0.5, 0.6], [0, 0.6]).revolve(0.3) }", 0.0, 0.0),
+        compile("polygon at run time", "param w = 0.5 in 0..1\nscene { polygon([-w, -0.5], [w, -0.5], [0, 0.4 + w]).extrude(0.5) }", 0.0, 0.0),
+    ];
+    let failures = compare(&cases, 256, 17);
+    assert!(failures.is_empty(), "\n{}", failures.join("\n"));
+}
+
 /// Every method of `builtins::METHODS`, applied to a shape it can be tested on.
 const METHOD_CASES: &[(&str, &str)] = &[
     ("translate", "box([0.6, 0.8, 0.5]).translate([0.3, -0.2, 0.1])"),

@@ -226,8 +226,12 @@ pub fn primitive(name: &str) -> Option<&'static PrimDef> {
 }
 /// The names of every primitive.
 pub fn primitive_names() -> impl Iterator<Item = &'static str> {
-    prim::ALL.iter().map(|d| d.name)
+    prim::ALL.iter().map(|d| d.name).chain(SHAPES_NOT_IN_THE_REGISTRY.iter().copied())
 }
+
+/// Shapes called like primitives that the elaborator lowers itself: `polygon` takes any number
+/// of vertices (`elaborate/polygon.rs`).
+pub const SHAPES_NOT_IN_THE_REGISTRY: &[&str] = &["polygon"];
 pub fn block_shape(name: &str) -> Option<&'static Signature> {
     BLOCK_SHAPES.iter().find(|s| s.name == name)
 }

@@ -40,6 +40,9 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         if block.is_some() {
             unreachable!("the parser attaches blocks only to block shapes");
         }
+        if name == "polygon" {
+            return self.polygon(arg_list, span);
+        }
         if let Some(def) = builtins::primitive(name) {
             let values = self.eval_args(arg_list);
             let Some(bound) = self.bind_builtin(name, def.params, true, arg_list, values, span) else { return Value::Error };

@@ -21,6 +21,7 @@ mod functions;
 mod imports;
 mod lints;
 mod methods;
+mod polygon;
 mod scope;
 mod settings;
 
