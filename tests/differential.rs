@@ -312,6 +312,37 @@ fn generated_programs_agree_at_every_level_and_on_the_gpu() {
     assert!(failures.is_empty(), "\n{}", failures.join("\n"));
 }
 
+/// Every stage a user reaches: a generated program that compiles also renders a tiny image on
+/// the CPU backend, in every output, at -O0 and -O2, without a panic.
+#[test]
+fn generated_programs_render_a_tiny_image_on_the_cpu() {
+    let mut runner = proptest::test_runner::TestRunner::deterministic();
+    let mut rendered = 0;
+    for _ in 0..300 {
+        let src = programs::program().new_tree(&mut runner).unwrap().current();
+        let Some(scene) = elaborate(FileId(0), &src, &mut NoImports).scene else { continue };
+        for level in [OptLevel::O0, OptLevel::O2] {
+            let s = optimize(&scene, level);
+            let info = SceneInfo::of(&s);
+            for aov in sdfc_render::Aov::ALL {
+                let frame = sdfc_render::Frame {
+                    width: 8,
+                    height: 6,
+                    time: 0.4,
+                    aov,
+                    samples: 2,
+                    params: s.default_params().iter().map(|&p| p as f32).collect(),
+                    view: s.default_view(),
+                };
+                let pixels = std::panic::catch_unwind(|| sdfc_render::cpu::render(&s, &info, &frame)).unwrap_or_else(|_| panic!("the CPU backend panics ({aov:?}):\n{src}"));
+                assert_eq!(pixels.len(), 48);
+            }
+        }
+        rendered += 1;
+    }
+    assert!(rendered >= 30, "only {rendered} generated programs compiled");
+}
+
 /// The culled unions' records, read back from the buffer the GPU gets, evaluate like the
 /// children they stand for (to f32 rounding of the stored numbers), for every cullable
 /// primitive under random rigid motions.

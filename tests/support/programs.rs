@@ -101,6 +101,9 @@ pub fn program() -> impl Strategy<Value = String> {
             // An arbitrary (often ill-typed) expression as a child or a let.
             1 => format!("let x = {e}\n{base}"),
             2 => format!("param w = 0.5 in 0..1\nscene {{ {body} {e} }}"),
+            // The environment, the lens and the shutter around a valid body.
+            3 => format!("sky {{ color: [abs(d.x), 0.5 + 0.5 * d.y, w] }}\ncamera {{ aperture: 0.05, focus: 4 }}\nrender {{ shutter: 0.1 }}\n{base}"),
+            4 => format!("sky {{ zenith: [0.2, 0.3, w], ground: [0.1, 0.1, 0.1] }}\ncamera {{ position: [3, 3, 3], orthographic: 4 }}\n{base}"),
             _ => base,
         }
     })
