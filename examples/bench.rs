@@ -89,7 +89,7 @@ fn tracer_table(size: u32, filter: &str) {
             let info = sdfc_ir::SceneInfo::of(&scene);
             let (wgsl, cull) = sdfc_wgsl::emit::emit_render(&scene, &info);
             let (tracer, _) = gpu.tracer(&wgsl, scene.params.len(), &cull).unwrap();
-            let mut frame = sdfc_render::Frame { width: size, height: size, time: 0.0, aov: Aov::StepCount, samples: 1, params: scene.default_params().iter().map(|&p| p as f32).collect(), view: scene.default_view() };
+            let mut frame = sdfc_render::Frame { width: size, height: size, time: 0.0, aov: Aov::StepCount, samples: 1, params: scene.default_params().iter().map(|&p| p as f32).collect(), view: scene.default_view(), region: None };
             let (steps, _) = gpu.render(&tracer, &frame).unwrap();
             frame.aov = Aov::Mask;
             let (mask, _) = gpu.render(&tracer, &frame).unwrap();
@@ -152,7 +152,7 @@ fn horizon_table(size: u32) {
             }
             let (wgsl, cull) = sdfc_wgsl::emit::emit_render(&scene, &info);
             let (tracer, _) = gpu.tracer(&wgsl, scene.params.len(), &cull).unwrap();
-            let mut frame = sdfc_render::Frame { width: size, height: size, time: 0.0, aov: Aov::StepCount, samples: 1, params: scene.default_params().iter().map(|&p| p as f32).collect(), view: scene.default_view() };
+            let mut frame = sdfc_render::Frame { width: size, height: size, time: 0.0, aov: Aov::StepCount, samples: 1, params: scene.default_params().iter().map(|&p| p as f32).collect(), view: scene.default_view(), region: None };
             let (steps, _) = gpu.render(&tracer, &frame).unwrap();
             frame.aov = Aov::Mask;
             let (mask, _) = gpu.render(&tracer, &frame).unwrap();
@@ -219,7 +219,7 @@ fn main() {
             sdfc_wgsl::validate(&wgsl).expect("valid WGSL");
             let t_naga = t.elapsed();
             let params: Vec<f32> = scene.default_params().iter().map(|&p| p as f32).collect();
-            let mut frame = sdfc_render::Frame { width: size, height: size, time: 0.0, aov: Aov::Color, samples: 1, params, view: scene.default_view() };
+            let mut frame = sdfc_render::Frame { width: size, height: size, time: 0.0, aov: Aov::Color, samples: 1, params, view: scene.default_view(), region: None };
             let prims = scene.nodes.iter().filter(|n| matches!(n.kind, sdfc_ir::NodeKind::Prim(_))).count();
             // The -O0 tracer of 10 000 shapes takes minutes to build on lavapipe: its steps come
             // from the CPU backend, which traces the same -O0 distance, and its primitive

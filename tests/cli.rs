@@ -241,7 +241,7 @@ fn animation_frames_follow_the_pattern_and_time() {
     assert_eq!(run.code, 0, "{}", run.stderr);
     let frames: Vec<_> = (0..3).map(|i| image::open(dir.join(format!("f_{i:03}.png"))).unwrap().to_rgb8()).collect();
     assert_ne!(frames[0], frames[1], "time does not advance between frames");
-    assert!(run.stderr.contains("frame 3/3"), "{}", run.stderr);
+    assert!(run.stderr.contains("frame 2 (3/3)"), "the absolute frame number and the count: {}", run.stderr);
     let run = sdfc(&["render", ex.to_str().unwrap(), "-o", dir.join("plain.png").to_str().unwrap(), "--frames", "2"]);
     assert_eq!(run.code, 2);
     assert!(run.stderr.contains("pattern"), "{}", run.stderr);

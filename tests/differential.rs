@@ -333,6 +333,7 @@ fn generated_programs_render_a_tiny_image_on_the_cpu() {
                     samples: 2,
                     params: s.default_params().iter().map(|&p| p as f32).collect(),
                     view: s.default_view(),
+                    region: None,
                 };
                 let pixels = std::panic::catch_unwind(|| sdfc_render::cpu::render(&s, &info, &frame)).unwrap_or_else(|_| panic!("the CPU backend panics ({aov:?}):\n{src}"));
                 assert_eq!(pixels.len(), 48);

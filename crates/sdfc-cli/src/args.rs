@@ -50,6 +50,9 @@ pub enum Command {
     /// Preview the scene live in the browser (WebGPU): orbit, slide its params, scrub its time;
     /// it reloads on every save. Runs until Ctrl-C.
     Preview(PreviewArgs),
+    /// Join the region PNGs of one frame (`sdfc render --region`) into the full image, refusing
+    /// gaps, overlaps and parts of different frames.
+    Stitch(StitchArgs),
 }
 
 #[derive(Clone, Copy, ValueEnum, PartialEq)]
@@ -126,9 +129,34 @@ pub struct RenderArgs {
     /// Print time per stage and the adapter used (`--stats json` for one JSON object).
     #[arg(long, num_args = 0..=1, default_missing_value = "text", value_enum)]
     pub stats: Option<StatsFormat>,
-    /// Render an animation of this many frames; `-o` then holds a `%d` or `%04d` pattern.
-    #[arg(long, default_value_t = 1)]
-    pub frames: u32,
+    /// The frames to draw: a count (`48`: frames 0 to 47) or a spec of absolute frame numbers
+    /// (`1-100`, `1-100x2`, `3,5,10-20`); `-o` then holds a `%04d` (or `####`) pattern, filled
+    /// with the frame number, or names one animation file.
+    #[arg(long)]
+    pub frames: Option<String>,
+    /// The first frame of a range (with --frame-end; frame f is drawn at time + f / fps).
+    #[arg(long)]
+    pub frame_start: Option<u64>,
+    /// The last frame of a range (inclusive).
+    #[arg(long)]
+    pub frame_end: Option<u64>,
+    /// Every how many frames in the range.
+    #[arg(long)]
+    pub frame_step: Option<u64>,
+    /// Draw shard I of N: every N-th frame of the list, from the I-th (0 <= I < N).
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Leave out the frames whose file exists (files are written whole or not at all).
+    #[arg(long)]
+    pub skip_existing: bool,
+    /// Append one JSON line per finished frame to this file (frame, time, file, bytes, SHA-256
+    /// of the pixels, adapter, seconds).
+    #[arg(long)]
+    pub manifest: Option<PathBuf>,
+    /// Draw only the crop X,Y,W,H of the full frame (the same pixels as the full render's), as
+    /// a PNG that `sdfc stitch` joins with the others.
+    #[arg(long)]
+    pub region: Option<String>,
     /// Frames per second of an animation (`time` advances by 1/fps per frame).
     #[arg(long, default_value_t = 30.0)]
     pub fps: f64,
@@ -323,4 +351,14 @@ pub struct PreviewArgs {
 
 pub fn parse_vec3(s: &str) -> Result<[f64; 3], String> {
     parse_point(s)
+}
+
+#[derive(Args, Clone)]
+pub struct StitchArgs {
+    /// The full image to write (PNG).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// The region PNGs `sdfc render --region` wrote, in any order.
+    #[arg(required = true)]
+    pub parts: Vec<PathBuf>,
 }

@@ -197,18 +197,24 @@ fn fps_fraction(fps: f64) -> (u16, u16) {
     ((fps * 100.0).round().clamp(1.0, u16::MAX as f64) as u16, 100)
 }
 
-/// The file name of frame `i` from a pattern with `%d` or `%0Nd`.
-pub fn frame_path(pattern: &Path, i: u32) -> Option<PathBuf> {
+/// The file name of frame `i` from a pattern with `%d`, `%0Nd` or a run of `#` (as many digits
+/// as there are `#`s, Blender's way).
+pub fn frame_path(pattern: &Path, i: u64) -> Option<PathBuf> {
     let s = pattern.to_str()?;
-    let start = s.find('%')?;
-    let rest = &s[start + 1..];
-    let end = rest.find('d')?;
-    let spec = &rest[..end];
-    if !spec.chars().all(|c| c.is_ascii_digit()) {
-        return None;
+    if let Some(start) = s.find('%') {
+        let rest = &s[start + 1..];
+        let end = rest.find('d')?;
+        let spec = &rest[..end];
+        if !spec.chars().all(|c| c.is_ascii_digit()) {
+            return None;
+        }
+        let width: usize = spec.parse().unwrap_or(0);
+        return Some(PathBuf::from(format!("{}{:0width$}{}", &s[..start], i, &rest[end + 1..])));
     }
-    let width: usize = spec.parse().unwrap_or(0);
-    Some(PathBuf::from(format!("{}{:0width$}{}", &s[..start], i, &rest[end + 1..])))
+    let name_start = s.rfind('/').map_or(0, |k| k + 1);
+    let start = name_start + s[name_start..].find('#')?;
+    let width = s[start..].chars().take_while(|&c| c == '#').count();
+    Some(PathBuf::from(format!("{}{:0width$}{}", &s[..start], i, &s[start + width..])))
 }
 
 pub fn encode_png(pixels: &[u32], w: u32, h: u32, aov: Aov) -> Result<Vec<u8>, String> {

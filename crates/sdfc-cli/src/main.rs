@@ -7,6 +7,7 @@
 mod args;
 mod cmd;
 mod failure;
+mod frames;
 mod image;
 mod loader;
 mod output;
@@ -42,6 +43,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Watch(args) => cmd::watch::run(session, args),
         Command::Mesh(args) => cmd::mesh::run(&mut session, args),
         Command::Preview(args) => cmd::preview::run(&mut session, args),
+        Command::Stitch(args) => cmd::stitch::run(args),
     }
 }
 

@@ -649,8 +649,10 @@ pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
         }
         (origin, dir)
     };
-    let tiles: Vec<(usize, usize)> =
-        (0..h.div_ceil(TILE_SIDE)).flat_map(|ty| (0..w.div_ceil(TILE_SIDE)).map(move |tx| (tx * TILE_SIDE, ty * TILE_SIDE))).collect();
+    let [rx, ry, rw, rh] = frame.crop().map(|c| c as usize);
+    let tiles: Vec<(usize, usize)> = (0..rh.div_ceil(TILE_SIDE))
+        .flat_map(|ty| (0..rw.div_ceil(TILE_SIDE)).map(move |tx| (rx + tx * TILE_SIDE, ry + ty * TILE_SIDE)))
+        .collect();
     let scratch = || -> Vec<Scratch> {
         tracers
             .iter()
@@ -671,12 +673,12 @@ pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
         .par_iter()
         .map_init(scratch, |s, &(x0, y0)| {
             let pixels: Vec<(usize, usize)> =
-                (y0..(y0 + TILE_SIDE).min(h)).flat_map(|y| (x0..(x0 + TILE_SIDE).min(w)).map(move |x| (x, y))).collect();
+                (y0..(y0 + TILE_SIDE).min(ry + rh)).flat_map(|y| (x0..(x0 + TILE_SIDE).min(rx + rw)).map(move |x| (x, y))).collect();
             let values = render_tile(&tracers, s, scene, frame, &pixels, &ray);
-            pixels.iter().map(|&(x, y)| y * w + x).zip(values).collect()
+            pixels.iter().map(|&(x, y)| (y - ry) * rw + (x - rx)).zip(values).collect()
         })
         .collect();
-    let mut image = vec![0u32; w * h];
+    let mut image = vec![0u32; rw * rh];
     for (i, v) in rendered.into_iter().flatten() {
         image[i] = v;
     }

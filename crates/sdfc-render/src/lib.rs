@@ -141,6 +141,17 @@ pub struct Frame {
     pub params: Vec<f32>,
     /// The camera of this frame (`Scene::view_at` the frame's time and params, or an override).
     pub view: sdfc_ir::View,
+    /// Only this crop of the full frame, `[x, y, w, h]`: the same pixels as the full render's
+    /// (each pixel's samples depend only on its place in the full frame), returned as a `w × h`
+    /// image. `None`: the whole frame.
+    pub region: Option<[u32; 4]>,
+}
+
+impl Frame {
+    /// `[x, y, w, h]` of what is rendered.
+    pub fn crop(&self) -> [u32; 4] {
+        self.region.unwrap_or([0, 0, self.width, self.height])
+    }
 }
 
 /// Time spent per stage, for `--stats`.
@@ -368,11 +379,12 @@ impl Gpu {
         params.resize(tracer.param_vec4s * 4, 0.0);
         let (forward, right, up) = frame.view.basis();
         let f32s = |v: [f64; 3]| v.map(|x| x as f32);
-        let mut image = vec![0u32; frame.width as usize * frame.height as usize];
-        for ty in (0..frame.height).step_by(TILE as usize) {
-            for tx in (0..frame.width).step_by(TILE as usize) {
-                let tw = TILE.min(frame.width - tx);
-                let th = TILE.min(frame.height - ty);
+        let [rx, ry, rw, rh] = frame.crop();
+        let mut image = vec![0u32; rw as usize * rh as usize];
+        for ty in (ry..ry + rh).step_by(TILE as usize) {
+            for tx in (rx..rx + rw).step_by(TILE as usize) {
+                let tw = TILE.min(rx + rw - tx);
+                let th = TILE.min(ry + rh - ty);
                 let header = FrameHeader {
                     width: frame.width,
                     height: frame.height,
@@ -414,7 +426,7 @@ impl Gpu {
                 let start = Instant::now();
                 for row in 0..th {
                     let src = &data[(row * tw) as usize..((row + 1) * tw) as usize];
-                    let dst = ((ty + row) * frame.width + tx) as usize;
+                    let dst = ((ty - ry + row) * rw + (tx - rx)) as usize;
                     image[dst..dst + tw as usize].copy_from_slice(src);
                 }
                 timings.readback += start.elapsed();

@@ -7,4 +7,5 @@ pub mod eval;
 pub mod mesh;
 pub mod preview;
 pub mod render;
+pub mod stitch;
 pub mod watch;

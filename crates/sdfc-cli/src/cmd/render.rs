@@ -1,5 +1,6 @@
 //! `sdfc render`: a frame (or an animation) to PNG, on the GPU or on the CPU backend, with
-//! `--stats` for time per stage.
+//! `--stats` for time per stage; the frame lists, shards, regions and manifest a render farm
+//! drives it with (book, Rendering on a farm).
 
 use crate::args::{Backend, RenderArgs, StatsFormat};
 use crate::failure::{Failure, exit, internal_error};
@@ -13,15 +14,59 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+/// The frames to draw, in order: `--frames`, or `--frame-start/--frame-end/--frame-step`, then
+/// `--shard`; and whether they make an animation (more than one frame, or a range asked for).
+fn frame_list(args: &RenderArgs) -> Result<(Vec<u64>, bool), Failure> {
+    let range = args.frame_start.is_some() || args.frame_end.is_some() || args.frame_step.is_some();
+    let all = match (&args.frames, range) {
+        (Some(_), true) => return Err(Failure::usage("give --frames or --frame-start/--frame-end, not both")),
+        (Some(spec), false) => crate::frames::parse_spec(spec).map_err(Failure::usage)?,
+        (None, true) => {
+            let (Some(s), Some(e)) = (args.frame_start, args.frame_end) else {
+                return Err(Failure::usage("a frame range needs both --frame-start and --frame-end"));
+            };
+            crate::frames::range(s, e, args.frame_step.unwrap_or(1)).map_err(Failure::usage)?
+        }
+        (None, false) => vec![0],
+    };
+    let animation = all.len() > 1 || range || args.frames.as_deref().is_some_and(|s| s.contains(['-', ',', 'x']));
+    if all.len() as u64 > MAX_FRAMES as u64 {
+        return Err(Failure::usage(format!("--frames must be from 1 to {MAX_FRAMES} frames")));
+    }
+    let frames = match &args.shard {
+        Some(s) => {
+            let (i, n) = crate::frames::parse_shard(s).map_err(Failure::usage)?;
+            crate::frames::shard(&all, i, n)
+        }
+        None => all,
+    };
+    Ok((frames, animation || args.shard.is_some()))
+}
+
+/// `X,Y,W,H` inside a `w × h` frame.
+fn parse_region(s: &str, w: u32, h: u32) -> Result<[u32; 4], Failure> {
+    let bad = || Failure::usage(format!("--region takes X,Y,W,H in pixels inside the {w}x{h} frame, found `{s}`"));
+    let v: Vec<u32> = s.split(',').map(|c| c.trim().parse()).collect::<Result<_, _>>().map_err(|_| bad())?;
+    let [x, y, rw, rh] = <[u32; 4]>::try_from(v).map_err(|_| bad())?;
+    if rw == 0 || rh == 0 || x as u64 + rw as u64 > w as u64 || y as u64 + rh as u64 > h as u64 {
+        return Err(bad());
+    }
+    Ok([x, y, rw, rh])
+}
+
 pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
     let t0 = Instant::now();
-    if args.frames == 0 || args.frames > MAX_FRAMES {
-        return Err(Failure::usage(format!("--frames must be from 1 to {MAX_FRAMES}")));
-    }
     if !(args.fps.is_finite() && args.fps > 0.0) {
         return Err(Failure::usage("--fps must be a positive number"));
     }
-    let sink = plan_output(&args)?;
+    let (frame_numbers, is_animation) = frame_list(&args)?;
+    let sink = plan_output(&args, &frame_numbers, is_animation)?;
+    if (args.skip_existing || args.shard.is_some() || args.region.is_some()) && !matches!(sink, Sink::Files(..)) {
+        return Err(Failure::usage("--shard, --skip-existing and --region write files: give -o a file (or a frame pattern such as out_%04d.png), not an animation file or -"));
+    }
+    if args.region.is_some() && matches!(&sink, Sink::Files(_, f) if *f != StillFormat::Png) {
+        return Err(Failure::usage("--region writes PNGs (they carry their place in the frame for `sdfc stitch`)"));
+    }
     let outputs: Vec<PathBuf> = match &sink {
         Sink::Stdout => vec![],
         Sink::Files(files, _) => files.clone(),
@@ -60,10 +105,13 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
         return Err(Failure::usage(format!("--fov must be between 0 and 180 degrees, found {fov}")));
     }
     let camera = CameraOverride { position: args.camera_position, target: args.camera_target, up: args.camera_up, fov: args.fov };
-    let (w, h) = (r.width, r.height);
-    if w == 0 || h == 0 || w > MAX_IMAGE_SIDE || h > MAX_IMAGE_SIDE {
-        return Err(Failure::usage(format!("image size {w}x{h} is outside 1..={MAX_IMAGE_SIDE} pixels per side")));
+    let (full_w, full_h) = (r.width, r.height);
+    if full_w == 0 || full_h == 0 || full_w > MAX_IMAGE_SIDE || full_h > MAX_IMAGE_SIDE {
+        return Err(Failure::usage(format!("image size {full_w}x{full_h} is outside 1..={MAX_IMAGE_SIDE} pixels per side")));
     }
+    let region = args.region.as_deref().map(|s| parse_region(s, full_w, full_h)).transpose()?;
+    // What each file holds: the region, or the whole frame.
+    let (w, h) = region.map_or((full_w, full_h), |r| (r[2], r[3]));
     if r.samples == 0 || r.samples > MAX_SAMPLES {
         return Err(Failure::usage(format!("samples must be from 1 to {MAX_SAMPLES}, found {}", r.samples)));
     }
@@ -77,17 +125,29 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
         other => Failure { code: exit::GPU, message: Some(format!("error: {other}")) },
     };
     let mut frame = sdfc_render::Frame {
-        width: w,
-        height: h,
+        width: full_w,
+        height: full_h,
         time: time as f32,
         aov: args.aov.aov(),
         samples: scene.render.samples,
         params: params.iter().map(|&p| p as f32).collect(),
         view: camera.view(&scene, time, &params)?,
+        region,
     };
     // A moving camera is checked at every frame before any is drawn.
-    for i in 1..outputs.len() {
-        camera.view(&scene, time + i as f64 / args.fps, &params)?;
+    for &f in &frame_numbers {
+        camera.view(&scene, time + f as f64 / args.fps, &params)?;
+    }
+    // --skip-existing: a file that exists is whole (every file is written atomically).
+    let todo: Vec<usize> = (0..frame_numbers.len())
+        .filter(|&k| !(args.skip_existing && matches!(&sink, Sink::Files(files, _) if files[k].exists())))
+        .collect();
+    for k in 0..frame_numbers.len() {
+        if !todo.contains(&k)
+            && let Sink::Files(files, _) = &sink
+        {
+            eprintln!("frame {}: {} exists, skipped", frame_numbers[k], files[k].display());
+        }
     }
     let t = Instant::now();
     let gpu = match args.backend {
@@ -123,19 +183,28 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
         Some(g) => g.describe(),
         None => format!("CPU ({} threads)", std::thread::available_parallelism().map_or(1, |n| n.get())),
     };
-    let progress = if args.frames > 1 && std::io::stderr().is_terminal() {
-        indicatif::ProgressBar::new(args.frames as u64)
-    } else {
-        indicatif::ProgressBar::hidden()
+    let count = todo.len();
+    let progress = if count > 1 && std::io::stderr().is_terminal() { indicatif::ProgressBar::new(count as u64) } else { indicatif::ProgressBar::hidden() };
+    let mut manifest = match &args.manifest {
+        Some(path) => Some(
+            std::fs::OpenOptions::new()
+                .create(true)
+                .append(true)
+                .open(path)
+                .map_err(|e| Failure::user(format!("cannot open the manifest {}: {e}", path.display())))?,
+        ),
+        None => None,
     };
     let mut timings = sdfc_render::Timings::default();
     let mut t_png = Duration::ZERO;
     let mut animation = match &sink {
-        Sink::Animation(path, format) => Some(AnimationWriter::new(path, *format, w, h, args.frames, args.fps, frame.aov).map_err(Failure::user)?),
+        Sink::Animation(path, format) => Some(AnimationWriter::new(path, *format, w, h, count as u32, args.fps, frame.aov).map_err(Failure::user)?),
         _ => None,
     };
-    for i in 0..args.frames as usize {
-        let t = time + i as f64 / args.fps;
+    for (done, &i) in todo.iter().enumerate() {
+        let started = Instant::now();
+        let t = time + frame_numbers[i] as f64 / args.fps;
+        let frame_time = t;
         frame.time = t as f32;
         frame.view = camera.view(&scene, t, &params)?;
         let (pixels, tm) = match (&gpu, &tracer) {
@@ -155,20 +224,44 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
                 output::write(&output::Target::Stdout, &png).map_err(Failure::user)?;
             }
             (Sink::Files(files, format), _) => {
-                let bytes = encode_still(&pixels, w, h, frame.aov, *format).map_err(Failure::user)?;
+                let mut bytes = encode_still(&pixels, w, h, frame.aov, *format).map_err(Failure::user)?;
+                if let Some([x, y, rw, rh]) = region {
+                    let text = format!("{x},{y},{rw},{rh} of {full_w},{full_h}");
+                    bytes = crate::cmd::stitch::with_text_chunk(&bytes, crate::cmd::stitch::REGION_KEY, &text);
+                }
                 output::write_atomic(&files[i], &bytes).map_err(Failure::user)?;
+                if let Some(m) = &mut manifest {
+                    use sha2::Digest;
+                    let mut hash = sha2::Sha256::new();
+                    for p in &pixels {
+                        hash.update(p.to_le_bytes());
+                    }
+                    let line = serde_json::json!({
+                        "frame": frame_numbers[i],
+                        "time": frame_time,
+                        "file": files[i].display().to_string(),
+                        "bytes": bytes.len(),
+                        "sha256": hash.finalize().iter().map(|b| format!("{b:02x}")).collect::<String>(),
+                        "region": region,
+                        "adapter": adapter,
+                        "seconds": started.elapsed().as_secs_f64(),
+                    });
+                    // One write of one line: appends from several workers stay whole lines.
+                    std::io::Write::write_all(m, format!("{line}\n").as_bytes())
+                        .map_err(|e| Failure::user(format!("cannot write the manifest: {e}")))?;
+                }
             }
             (Sink::Animation(..), Some(writer)) => writer.add(&pixels).map_err(Failure::user)?,
             (Sink::Animation(..), None) => unreachable!("an animation sink has its writer"),
         }
         t_png += t.elapsed();
-        if args.frames > 1 {
+        if is_animation {
             if progress.is_hidden() {
                 let to = match &sink {
                     Sink::Files(files, _) => files[i].display().to_string(),
                     _ => args.output.display().to_string(),
                 };
-                eprintln!("frame {}/{}: {to}", i + 1, args.frames);
+                eprintln!("frame {} ({}/{count}): {to}", frame_numbers[i], done + 1);
             }
             progress.inc(1);
         }
@@ -222,7 +315,7 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
             if let Some((mean, p99, max)) = steps {
                 fields.push(format!("\"steps_mean\":{mean:.3},\"steps_p99\":{p99},\"steps_max\":{max}"));
             }
-            eprintln!("{{\"adapter\":\"{}\",\"frames\":{},{}}}", adapter.replace('"', "'"), args.frames, fields.join(","));
+            eprintln!("{{\"adapter\":\"{}\",\"frames\":{},{}}}", adapter.replace('"', "'"), count, fields.join(","));
         }
         None => {}
     }
@@ -269,16 +362,16 @@ enum Sink {
     Animation(PathBuf, AnimationFormat),
 }
 
-fn plan_output(args: &RenderArgs) -> Result<Sink, Failure> {
+fn plan_output(args: &RenderArgs, frames: &[u64], animation: bool) -> Result<Sink, Failure> {
     if args.output.as_os_str() == "-" {
-        if args.frames > 1 {
+        if animation {
             return Err(Failure::usage("an animation cannot go to standard output: give -o a frame pattern (out_%04d.png) or an animation file (.gif, .apng, .mp4, .webm)"));
         }
         return Ok(Sink::Stdout);
     }
     match kind_of(&args.output).map_err(Failure::usage)? {
         Kind::Animation(format) => Ok(Sink::Animation(args.output.clone(), format)),
-        Kind::Still(format) if args.frames == 1 => Ok(Sink::Files(vec![args.output.clone()], format)),
+        Kind::Still(format) if !animation => Ok(Sink::Files(vec![args.output.clone()], format)),
         Kind::Still(format) => {
             if frame_path(&args.output, 0).is_none() {
                 return Err(Failure::usage(format!(
@@ -291,7 +384,7 @@ fn plan_output(args: &RenderArgs) -> Result<Sink, Failure> {
             if let Some(dir) = first.parent().filter(|d| !d.as_os_str().is_empty() && !d.exists()) {
                 std::fs::create_dir_all(dir).map_err(|e| Failure::user(format!("cannot create the folder {} for the frames: {e}", dir.display())))?;
             }
-            Ok(Sink::Files((0..args.frames).map(|i| frame_path(&args.output, i).unwrap()).collect(), format))
+            Ok(Sink::Files(frames.iter().map(|&f| frame_path(&args.output, f).unwrap()).collect(), format))
         }
     }
 }

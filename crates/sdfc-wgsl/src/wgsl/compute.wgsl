@@ -55,7 +55,9 @@ fn sdfc_pack(c: vec3<f32>) -> u32 {
 fn sdfc_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let x = gid.x + sdfc_frame.tile_x;
     let y = gid.y + sdfc_frame.tile_y;
-    if (x >= sdfc_frame.width || y >= sdfc_frame.height) {
+    // Past the tile's right edge a thread's index would wrap into the next row (a region's tile
+    // can end before the frame does).
+    if (gid.x >= sdfc_frame.tile_width || x >= sdfc_frame.width || y >= sdfc_frame.height) {
         return;
     }
     let inp0 = sdfc_frame_inputs();
