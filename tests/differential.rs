@@ -223,6 +223,19 @@ fn polygons_agree_on_cpu_and_gpu() {
     assert!(failures.is_empty(), "\n{}", failures.join("\n"));
 }
 
+/// The noise functions (`sdfc_ir::noise`: the same integer hash and formulas in f64 and in
+/// WGSL) agree on the CPU and the GPU, in fields, displacements and under run-time inputs.
+#[test]
+fn noise_agrees_on_cpu_and_gpu() {
+    let cases = vec![
+        compile("noise field", "scene { field(lipschitz: 3) { length(p) - 1 + 0.3 * noise(p * 3) } }", 0.0, 0.0),
+        compile("fbm displace", "param w = 0.5 in 0..1\nscene { box(1.2).displace(0.1 * fbm(p * 2 + [time, 0, w], 5, 2.1, 0.45), lipschitz: 2) }", 0.7, 0.0),
+        compile("worley field", "scene { intersection { field(lipschitz: 2) { worley(p * 2.5) - 0.3 } sphere(1.3) } }", 0.0, 0.0),
+    ];
+    let failures = compare(&cases, 512, 19);
+    assert!(failures.is_empty(), "\n{}", failures.join("\n"));
+}
+
 /// Every method of `builtins::METHODS`, applied to a shape it can be tested on.
 const METHOD_CASES: &[(&str, &str)] = &[
     ("translate", "box([0.6, 0.8, 0.5]).translate([0.3, -0.2, 0.1])"),

@@ -26,7 +26,7 @@ pub fn expr() -> impl Strategy<Value = String> {
     atom().prop_recursive(3, 16, 3, |inner| {
         prop_oneof![
             (inner.clone(), prop::sample::select(vec!["+", "-", "*", "/", "%", "|", "&"]), inner.clone()).prop_map(|(a, o, b)| format!("{a} {o} {b}")),
-            (prop::sample::select(vec!["sin", "sqrt", "abs", "length", "normalize", "floor", "min", "clamp"]), prop::collection::vec(inner.clone(), 0..4))
+            (prop::sample::select(vec!["sin", "sqrt", "abs", "length", "normalize", "floor", "min", "clamp", "noise", "fbm", "worley", "mod"]), prop::collection::vec(inner.clone(), 0..4))
                 .prop_map(|(f, a)| format!("{f}({})", a.join(", "))),
             (prop::sample::select(vec!["sphere", "box", "torus", "cylinder", "cone", "gyroid", "menger", "plane", "field"]), prop::collection::vec(inner.clone(), 0..3))
                 .prop_map(|(f, a)| if f == "field" { format!("field {{ {} }}", a.join(" + ")) } else { format!("{f}({})", a.join(", ")) }),
@@ -70,6 +70,7 @@ pub fn shape() -> impl Strategy<Value = String> {
         Just("intersection { gyroid(3, 0.2) sphere(1) }".to_string()),
         n().prop_map(|r| format!("field(lipschitz: 2) {{ length(p) - {r} + 0.1 * sin(5 * p.x + time) }}")),
         n().prop_map(|r| format!("sphere({r}).displace(0.05 * sin(9 * p.y), lipschitz: 0.5)")),
+        n().prop_map(|r| format!("sphere({r}).displace(0.05 * fbm(p * 3, 3) + 0.02 * worley(p * 4), lipschitz: 1)")),
         (profile(), n()).prop_map(|(f, h)| format!("{f}.extrude({h})")),
         (profile(), n()).prop_map(|(f, o)| format!("{f}.revolve({o})")),
     ];

@@ -207,6 +207,9 @@ pub const FUNCTIONS: &[Function] = &[
     Function { name: "cross", params: "a, b", summary: "The cross product of two vec3s." },
     Function { name: "normalize", params: "v", summary: "`v / length(v)`." },
     Function { name: "radians", params: "degrees", summary: "Degrees to radians." },
+    Function { name: "noise", params: "p", summary: "Gradient noise of the vec3 `p`, from about -1 to 1, 0 at whole-number points (the formula is in the reference)." },
+    Function { name: "fbm", params: "p, octaves, lacunarity = 2, gain = 0.5", summary: "Fractal noise: the sum over `k < octaves` (a whole number from 1 to 16) of `gain^k · noise(lacunarity^k · p)`." },
+    Function { name: "worley", params: "p", summary: "Cellular noise: the distance from the vec3 `p` to the nearest of one feature point per unit cell, from 0 to about 1." },
     Function { name: "degrees", params: "radians", summary: "Radians to degrees." },
 ];
 

@@ -31,6 +31,8 @@ pub fn expr(scene: &Scene, e: ExprId) -> String {
                 Ternary::Clamp => "clamp",
                 Ternary::Mix => "mix",
                 Ternary::Smoothstep => "smoothstep",
+                Ternary::Noise => "noise",
+                Ternary::Worley => "worley",
             };
             format!("{f}({}, {}, {})", expr(scene, a), expr(scene, b), expr(scene, c))
         }

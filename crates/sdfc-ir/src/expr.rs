@@ -56,6 +56,10 @@ pub enum Ternary {
     Clamp,
     Mix,
     Smoothstep,
+    /// `noise([a, b, c])` (`noise.rs`).
+    Noise,
+    /// `worley([a, b, c])` (`noise.rs`).
+    Worley,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -313,6 +317,8 @@ pub fn apply_ternary(op: Ternary, a: f64, b: f64, c: f64) -> f64 {
             let t = ((c - a) / (b - a)).clamp(0.0, 1.0);
             t * t * (3.0 - 2.0 * t)
         }
+        Ternary::Noise => crate::noise::noise([a, b, c]),
+        Ternary::Worley => crate::noise::worley([a, b, c]),
     }
 }
 

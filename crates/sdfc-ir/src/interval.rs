@@ -97,6 +97,8 @@ pub fn of(exprs: &Exprs, params: &[Param], e: ExprId) -> Interval {
         }
         Expr::Ternary(Ternary::Smoothstep, ..) => Interval { lo: 0.0, hi: 1.0 },
         Expr::Ternary(Ternary::Mix, ..) => Interval::ANY,
+        Expr::Ternary(Ternary::Noise, ..) => Interval { lo: -crate::noise::NOISE_BOUND, hi: crate::noise::NOISE_BOUND },
+        Expr::Ternary(Ternary::Worley, ..) => Interval { lo: 0.0, hi: crate::noise::WORLEY_BOUND },
     }
 }
 

@@ -13,6 +13,7 @@
 //! Pure: files come through [`SourceLoader`]; nothing prints.
 
 pub mod analysis;
+pub mod noise;
 pub mod blend;
 pub mod bounds;
 pub mod builtins;

@@ -55,9 +55,10 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                     Diagnostic::error("arguments", format!("built-in `{name}` takes positional arguments only")).at(span, "named argument"),
                 );
             }
-            if values.len() != arity {
+            let optional = if name == "fbm" { 2 } else { 0 };
+            if values.len() > arity || values.len() + optional < arity {
                 return self.error(
-                    Diagnostic::error("arguments", format!("`{name}` takes {arity} argument{}, found {}", super::bind::plural(arity), values.len()))
+                    Diagnostic::error("arguments", if optional > 0 { format!("`{name}` takes {} to {arity} arguments, found {}", arity - optional, values.len()) } else { format!("`{name}` takes {arity} argument{}, found {}", super::bind::plural(arity), values.len()) })
                         .at(span, "wrong number of arguments"),
                 );
             }

@@ -7,6 +7,9 @@ use sdfc_syntax::{Diagnostic, Span};
 
 impl<'a, 'd> Elaborator<'a, 'd> {
     pub(super) fn builtin_fn(&mut self, name: &str, v: &[Value], spans: &[Span], span: Span) -> Value {
+        if matches!(name, "noise" | "worley" | "fbm") {
+            return self.noise_fn(name, v, spans, span);
+        }
         let unary = match name {
             "abs" => Some(Unary::Abs),
             "sign" => Some(Unary::Sign),
@@ -122,4 +125,51 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         self.error(Diagnostic::error("type", format!("`{name}` does not take {t}")).at(span, format!("this is {t}")))
     }
 
+}
+
+impl<'a, 'd> Elaborator<'a, 'd> {
+    /// `noise(p)`, `worley(p)` (`crate::noise`) and
+    /// `fbm(p, octaves, lacunarity = 2, gain = 0.5) = Σ_{k < octaves} gain^k · noise(lacunarity^k · p)`,
+    /// `octaves` a compile-time whole number from 1 to 16.
+    fn noise_fn(&mut self, name: &str, v: &[Value], spans: &[Span], span: Span) -> Value {
+        let p = match &v[0] {
+            Value::Vec(c) if c.len() == 3 => [c[0], c[1], c[2]],
+            other => {
+                let t = other.type_name();
+                return self.error(Diagnostic::error("type", format!("`{name}` takes a vec3 point first, found {t}")).at(spans[0], format!("this is {t}")));
+            }
+        };
+        let op = if name == "worley" { Ternary::Worley } else { Ternary::Noise };
+        if name != "fbm" {
+            return Value::Num(self.scene.exprs.ternary(op, p[0], p[1], p[2]));
+        }
+        let Some(octaves) = self.const_num(&v[1], spans[1], "fbm's octaves") else { return Value::Error };
+        if octaves.fract() != 0.0 || !(1.0..=16.0).contains(&octaves) {
+            return self.error(Diagnostic::error("range", format!("fbm's octaves must be a whole number from 1 to 16, found {octaves}")).at(spans[1], "out of range"));
+        }
+        let num = |el: &mut Self, i: usize, default: f64| -> Option<ExprId> {
+            match v.get(i) {
+                None => Some(el.scene.exprs.constant(default)),
+                Some(Value::Num(e)) => Some(*e),
+                Some(other) => {
+                    let t = other.type_name();
+                    el.error(Diagnostic::error("type", format!("fbm's {} must be a number, found {t}", ["", "", "lacunarity", "gain"][i])).at(spans[i], format!("this is {t}")));
+                    None
+                }
+            }
+        };
+        let (Some(lacunarity), Some(gain)) = (num(self, 2, 2.0), num(self, 3, 0.5)) else { return Value::Error };
+        let _ = span;
+        let ex = &mut self.scene.exprs;
+        let (mut scale, mut weight, mut sum) = (ex.constant(1.0), ex.constant(1.0), ex.constant(0.0));
+        for _ in 0..octaves as usize {
+            let q = p.map(|c| ex.mul(c, scale));
+            let n = ex.ternary(Ternary::Noise, q[0], q[1], q[2]);
+            let term = ex.mul(weight, n);
+            sum = ex.add(sum, term);
+            scale = ex.mul(scale, lacunarity);
+            weight = ex.mul(weight, gain);
+        }
+        Value::Num(sum)
+    }
 }

@@ -18,6 +18,8 @@ pub(crate) enum Helper {
     Blend(BlendKind),
     /// The record evaluator of culled unions; its cases are the kinds the scene's grids hold.
     CullPrim,
+    /// `sdfc_noise`, `sdfc_worley` and their hash (`sdfc_ir::noise`).
+    Noise,
 }
 
 pub(crate) type Helpers = BTreeSet<Helper>;
@@ -103,8 +105,12 @@ impl<'s> Body<'s> {
                     Ternary::Clamp => "clamp",
                     Ternary::Mix => "mix",
                     Ternary::Smoothstep => "smoothstep",
+                    Ternary::Noise | Ternary::Worley => {
+                        used.insert(Helper::Noise);
+                        if op == Ternary::Noise { "sdfc_noise" } else { "sdfc_worley" }
+                    }
                 };
-                format!("{f}({a}, {b}, {c})")
+                if matches!(op, Ternary::Noise | Ternary::Worley) { format!("{f}(vec3<f32>({a}, {b}, {c}))") } else { format!("{f}({a}, {b}, {c})") }
             }
         };
         let name = format!("e{}", e.0);

@@ -75,6 +75,7 @@ fn helper_text(h: &Helper, mode: &Mode) -> String {
         Helper::Mod => MOD_WGSL.to_string(),
         Helper::Prim(k) => k.def().wgsl.to_string(),
         Helper::Blend(b) => b.def().wgsl.to_string(),
+        Helper::Noise => sdfc_ir::noise::NOISE_WGSL.to_string(),
         Helper::CullPrim => cull::cull_prim_wgsl(&mode.cull.as_ref().expect("records only with a grid buffer").kinds),
     }
 }
