@@ -1,7 +1,9 @@
-//! Fuzz target: the whole compile path. Any program either gets diagnostics or compiles, at
-//! -O0 and -O2, to WGSL that naga accepts; never a panic.
+//! Fuzz target: every stage a program reaches. Any program either gets diagnostics or compiles,
+//! at -O0 and -O2, to WGSL that naga accepts, and evaluates and renders a tiny image on the CPU
+//! backend in every output; never a panic.
 #![no_main]
 
+use sdfc_ir::SceneInfo;
 use sdfc_ir::opt::{OptLevel, optimize};
 
 libfuzzer_sys::fuzz_target!(|data: &[u8]| {
@@ -13,9 +15,25 @@ libfuzzer_sys::fuzz_target!(|data: &[u8]| {
     };
     for level in [OptLevel::O0, OptLevel::O2] {
         let s = optimize(&scene, level);
-        let wgsl = sdfc_wgsl::emit_compute(&s);
+        let info = SceneInfo::of(&s);
+        let wgsl = sdfc_wgsl::emit_compute(&s, &info);
         if let Err(e) = sdfc_wgsl::validate(&wgsl) {
             panic!("accepted program gives invalid WGSL: {e}");
+        }
+        let ev = sdfc_ir::Evaluator::new(&s);
+        let _ = ev.distance([0.3, -0.2, 0.7]);
+        for aov in sdfc_render::Aov::ALL {
+            let frame = sdfc_render::Frame {
+                width: 4,
+                height: 3,
+                time: 0.5,
+                aov,
+                samples: 2,
+                params: s.default_params().iter().map(|&p| p as f32).collect(),
+                view: s.default_view(),
+                region: None,
+            };
+            let _ = sdfc_render::cpu::render(&s, &info, &frame);
         }
     }
 });
