@@ -79,8 +79,9 @@ pub fn worley(p: [f64; 3]) -> f64 {
     best.sqrt()
 }
 
-/// The same in WGSL (helpers of the emitted shader).
-pub const NOISE_WGSL: &str = "fn sdfc_hash3(c: vec3<i32>) -> u32 {
+/// `hash3` in WGSL: a helper of the noise functions and of the library's shadow jitter.
+pub const HASH_WGSL: &str = "// The integer hash of a cell (`sdfc_ir::noise::hash3`, bit for bit).
+fn sdfc_hash3(c: vec3<i32>) -> u32 {
     let u = bitcast<vec3<u32>>(c);
     var h = (u.x * 0x8da6b343u) ^ (u.y * 0xd8163841u) ^ (u.z * 0xcb1ab31fu);
     h = h ^ (h >> 16u);
@@ -90,8 +91,10 @@ pub const NOISE_WGSL: &str = "fn sdfc_hash3(c: vec3<i32>) -> u32 {
     h = h ^ (h >> 16u);
     return h;
 }
+";
 
-fn sdfc_gradient(h: u32) -> vec3<f32> {
+/// The noise functions in WGSL (helpers of the emitted shader; they call `sdfc_hash3`).
+pub const NOISE_WGSL: &str = "fn sdfc_gradient(h: u32) -> vec3<f32> {
     switch (h % 12u) {
         case 0u: { return vec3<f32>(1.0, 1.0, 0.0); }
         case 1u: { return vec3<f32>(-1.0, 1.0, 0.0); }

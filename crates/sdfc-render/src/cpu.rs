@@ -230,14 +230,8 @@ struct ShadowState {
 /// scales the ray's steps by `1 - 0.3 j`, so that neighbouring rays sample a thin near-miss at
 /// different places: its penumbra shows as fine grain (averaged by samples), not as contours.
 fn shadow_jitter(o: V) -> f64 {
-    let cell = |c: f64| ((c * 1024.0).floor() as i64) as u32;
-    let mut h = cell(o[0]).wrapping_mul(0x8da6_b343) ^ cell(o[1]).wrapping_mul(0xd816_3841) ^ cell(o[2]).wrapping_mul(0xcb1a_b31f);
-    h ^= h >> 16;
-    h = h.wrapping_mul(0x7feb_352d);
-    h ^= h >> 15;
-    h = h.wrapping_mul(0x846c_a68b);
-    h ^= h >> 16;
-    (h >> 8) as f64 / 16_777_216.0
+    let cell = |c: f64| (c * 1024.0).floor() as i64 as i32;
+    (sdfc_ir::noise::hash3(cell(o[0]), cell(o[1]), cell(o[2])) >> 8) as f64 / 16_777_216.0
 }
 
 impl ShadowState {

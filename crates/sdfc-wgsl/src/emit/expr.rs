@@ -18,7 +18,9 @@ pub(crate) enum Helper {
     Blend(BlendKind),
     /// The record evaluator of culled unions; its cases are the kinds the scene's grids hold.
     CullPrim,
-    /// `sdfc_noise`, `sdfc_worley` and their hash (`sdfc_ir::noise`).
+    /// The integer hash `sdfc_hash3` (`sdfc_ir::noise`).
+    Hash,
+    /// `sdfc_noise` and `sdfc_worley` (`sdfc_ir::noise`).
     Noise,
 }
 
@@ -107,6 +109,7 @@ impl<'s> Body<'s> {
                     Ternary::Smoothstep => "smoothstep",
                     Ternary::Noise | Ternary::Worley => {
                         used.insert(Helper::Noise);
+                        used.insert(Helper::Hash);
                         if op == Ternary::Noise { "sdfc_noise" } else { "sdfc_worley" }
                     }
                 };

@@ -75,6 +75,7 @@ fn helper_text(h: &Helper, mode: &Mode) -> String {
         Helper::Mod => MOD_WGSL.to_string(),
         Helper::Prim(k) => k.def().wgsl.to_string(),
         Helper::Blend(b) => b.def().wgsl.to_string(),
+        Helper::Hash => sdfc_ir::noise::HASH_WGSL.to_string(),
         Helper::Noise => sdfc_ir::noise::NOISE_WGSL.to_string(),
         Helper::CullPrim => cull::cull_prim_wgsl(&mode.cull.as_ref().expect("records only with a grid buffer").kinds),
     }
@@ -103,6 +104,8 @@ fn emit_library_in(scene: &Scene, info: &SceneInfo, mode: &Mode) -> Library {
     if used.contains(&Helper::CullPrim) {
         used.extend(mode.cull.as_ref().into_iter().flat_map(|c| c.kinds.iter().map(|&k| Helper::Prim(k))));
     }
+    // The shadow jitter of `shade.wgsl` hashes with it.
+    used.insert(Helper::Hash);
     let mut out = String::new();
     let _ = writeln!(out, "const SDFC_ABI_VERSION: u32 = {ABI_VERSION}u;");
     let _ = writeln!(out, "// Additions within the version (names added, none changed): 1 = run-time camera, lights and\n// textured materials.\nconst SDFC_ABI_MINOR: u32 = {ABI_MINOR}u;\n");

@@ -135,17 +135,10 @@ fn sdfc_normal(p: vec3<f32>, inp: SdfcInputs) -> vec3<f32> {
     return n / l;
 }
 
-// A hash of the shadow ray's origin, in 1/1024 cells, to [0, 1) (the CPU backend's
-// `shadow_jitter`, bit for bit).
+// A hash of the shadow ray's origin (`sdfc_hash3`), in 1/1024 cells, to [0, 1) (the CPU
+// backend's `shadow_jitter`, bit for bit).
 fn sdfc_shadow_jitter(o: vec3<f32>) -> f32 {
-    let c = bitcast<vec3<u32>>(vec3<i32>(floor(o * 1024.0)));
-    var h = (c.x * 0x8da6b343u) ^ (c.y * 0xd8163841u) ^ (c.z * 0xcb1ab31fu);
-    h = h ^ (h >> 16u);
-    h = h * 0x7feb352du;
-    h = h ^ (h >> 15u);
-    h = h * 0x846ca68bu;
-    h = h ^ (h >> 16u);
-    return f32(h >> 8u) / 16777216.0;
+    return f32(sdfc_hash3(vec3<i32>(floor(o * 1024.0))) >> 8u) / 16777216.0;
 }
 
 // Soft shadow towards a light at distance tmax, with sharpness k (Inigo Quilez's estimator with
