@@ -60,9 +60,8 @@ impl sdfc_ir::SourceLoader for DirLoader {
 
 /// Steps per pixel and hit masks of every example and conformance scene under each tracer
 /// setting, against the plain sphere tracer (no relaxation, no refinement).
-fn tracer_table(size: u32, filter: &str) {
-    let gpu = sdfc_render::Gpu::new(&Default::default()).expect("a GPU adapter (or lavapipe)");
-    println!("Adapter: {}; image {size}x{size}, centre ray per pixel.\n", gpu.describe());
+/// The repository root, and every example and conformance scene whose path contains `filter`.
+fn scene_files(filter: &str) -> (std::path::PathBuf, Vec<std::path::PathBuf>) {
     let here = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let mut files = vec![];
     for dir in [here.join("examples"), here.join("../shared/conformance")] {
@@ -70,6 +69,13 @@ fn tracer_table(size: u32, filter: &str) {
         v.sort();
         files.extend(v.into_iter().filter(|p| p.to_string_lossy().contains(filter)));
     }
+    (here, files)
+}
+
+fn tracer_table(size: u32, filter: &str) {
+    let gpu = sdfc_render::Gpu::new(&Default::default()).expect("a GPU adapter (or lavapipe)");
+    println!("Adapter: {}; image {size}x{size}, centre ray per pixel.\n", gpu.describe());
+    let (here, files) = scene_files(filter);
     let settings = [(1.0, false), (1.0, true), (1.2, false), (1.2, true)];
     let mut total_steps = vec![0.0; settings.len()];
     let (mut lost, mut gained) = (vec![0usize; settings.len()], vec![0usize; settings.len()]);
@@ -125,13 +131,7 @@ fn tracer_table(size: u32, filter: &str) {
 fn horizon_table(size: u32) {
     let gpu = sdfc_render::Gpu::new(&Default::default()).expect("a GPU adapter (or lavapipe)");
     println!("Adapter: {}; image {size}x{size}, centre ray per pixel.\n", gpu.describe());
-    let here = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let mut files = vec![];
-    for dir in [here.join("examples"), here.join("../shared/conformance")] {
-        let mut v: Vec<_> = std::fs::read_dir(&dir).unwrap().flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|e| e == "sdf")).collect();
-        v.sort();
-        files.extend(v);
-    }
+    let (here, files) = scene_files("");
     println!("| scene | steps/px, whole union | with planes split off | p99, whole union | split | hits gained / lost |");
     println!("|---|---:|---:|---:|---:|---:|");
     let (mut before, mut after, mut pixels) = (0.0, 0.0, 0usize);

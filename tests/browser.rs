@@ -82,26 +82,6 @@ fn chromium_with(webgpu: &[&str], url: &str, debug_port: u16, profile: &std::pat
     Killed(child)
 }
 
-struct Preview {
-    _child: Killed,
-    port: u16,
-    token: String,
-}
-
-fn preview(scene: &std::path::Path) -> Preview {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_sdfc"))
-        .args(["preview", scene.to_str().unwrap(), "--port", "0"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut line = String::new();
-    BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).unwrap();
-    let url = line.split_whitespace().last().unwrap().to_string();
-    let (port, token) = url.strip_prefix("http://127.0.0.1:").unwrap().split_once("/?token=").unwrap();
-    Preview { _child: Killed(child), port: port.parse().unwrap(), token: token.to_string() }
-}
-
 fn http(port: u16, method: &str, path: &str) -> (u16, String) {
     let Ok(mut s) = TcpStream::connect(("127.0.0.1", port)) else {
         return (0, String::new());
@@ -140,14 +120,14 @@ fn http(port: u16, method: &str, path: &str) -> (u16, String) {
 }
 
 /// Waits for the page to post a report of at least `version`.
-fn report(p: &Preview, version: u64) -> serde_json::Value {
+fn report(p: &PreviewServer, version: u64) -> serde_json::Value {
     let v = any_report(p, version);
     assert_ne!(v["kind"], "unsupported", "the browser has no WebGPU adapter");
     assert_ne!(v["kind"], "error", "the page failed: {}", v["message"]);
     v
 }
 
-fn any_report(p: &Preview, version: u64) -> serde_json::Value {
+fn any_report(p: &PreviewServer, version: u64) -> serde_json::Value {
     let start = Instant::now();
     loop {
         let (code, body) = http(p.port, "GET", &format!("/frame?token={}", p.token));
@@ -211,7 +191,7 @@ fn the_page_renders_like_the_cpu_backend_and_follows_edits() {
     let dir = scratch("browser-selftest");
     let scene = dir.join("scene.sdf");
     std::fs::write(&scene, SCENE).unwrap();
-    let p = preview(&scene);
+    let p = preview_server(&scene);
     let url = format!("http://127.0.0.1:{}/?token={}&selftest=1&w=96&h=54", p.port, p.token);
     let _chromium = browser(&url, free_port(), &dir.join("profile"));
 
@@ -247,7 +227,7 @@ fn every_example_passes_the_browsers_wgsl_compiler() {
     let _chromium = browser("about:blank", debug, &dir.join("profile"));
     let mut checked = 0;
     for ex in example_scenes() {
-        let p = preview(&ex);
+        let p = preview_server(&ex);
         // The DevTools endpoint decodes the URL and keeps it only up to a raw `&`: `%26`.
         let url = format!("http://127.0.0.1:{}/?check=1%26token={}", p.port, p.token);
         // A new tab through the DevTools HTTP endpoint.
@@ -275,7 +255,7 @@ fn without_webgpu_the_page_says_so_and_offers_sdfc_watch() {
     let dir = scratch("browser-no-webgpu");
     let scene = dir.join("plain.sdf");
     std::fs::write(&scene, SCENE).unwrap();
-    let p = preview(&scene);
+    let p = preview_server(&scene);
     let url = format!("http://127.0.0.1:{}/?token={}&selftest=1", p.port, p.token);
     let _chromium = chromium_with(&["--disable-features=WebGPU"], &url, free_port(), &dir.join("profile"));
     let r = any_report(&p, 1);
@@ -299,7 +279,7 @@ fn a_moving_camera_and_textures_in_the_page_match_the_cpu_backend() {
     let dir = scratch("browser-moving");
     let scene = dir.join("moving.sdf");
     std::fs::write(&scene, MOVING).unwrap();
-    let p = preview(&scene);
+    let p = preview_server(&scene);
     let url = format!("http://127.0.0.1:{}/?token={}&selftest=1&w=96&h=54&t=1.5", p.port, p.token);
     let _chromium = browser(&url, free_port(), &dir.join("profile"));
     let frame = report(&p, 1);

@@ -5,40 +5,10 @@
 mod support;
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;
-use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 use support::*;
 
 /// A running `sdfc preview`, stopped (by its PID) when dropped.
-struct Server {
-    child: Child,
-    port: u16,
-    token: String,
-}
-
-impl Drop for Server {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
-
-fn start(scene: &std::path::Path) -> Server {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_sdfc"))
-        .args(["preview", scene.to_str().unwrap(), "--port", "0"])
-        .env("NO_COLOR", "1")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut line = String::new();
-    BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).unwrap();
-    let url = line.split_whitespace().last().unwrap_or_else(|| panic!("no URL in {line:?}")).to_string();
-    let rest = url.strip_prefix("http://127.0.0.1:").unwrap_or_else(|| panic!("not a loopback URL: {url}"));
-    let (port, token) = rest.split_once("/?token=").unwrap();
-    Server { child, port: port.parse().unwrap(), token: token.to_string() }
-}
-
 /// One raw HTTP/1.1 request; returns the status and the body.
 fn request(port: u16, method: &str, path: &str, host: Option<&str>, extra: &str, body: &str) -> (u16, String) {
     let mut s = TcpStream::connect(("127.0.0.1", port)).unwrap();
@@ -52,7 +22,7 @@ fn request(port: u16, method: &str, path: &str, host: Option<&str>, extra: &str,
     (status, body)
 }
 
-fn get(s: &Server, path: &str) -> (u16, String) {
+fn get(s: &PreviewServer, path: &str) -> (u16, String) {
     let sep = if path.contains('?') { '&' } else { '?' };
     request(s.port, "GET", &format!("{path}{sep}token={}", s.token), Some(&format!("127.0.0.1:{}", s.port)), "", "")
 }
@@ -64,7 +34,7 @@ fn routes_answer_and_everything_else_is_refused() {
     let dir = scratch("preview-routes");
     let scene = dir.join("s.sdf");
     std::fs::write(&scene, SCENE).unwrap();
-    let s = start(&scene);
+    let s = preview_server(&scene);
     let host = format!("127.0.0.1:{}", s.port);
     for (path, needle) in [
         ("/", "<canvas"),
@@ -174,7 +144,7 @@ fn saves_reload_and_broken_edits_show_their_diagnostics() {
     let dir = scratch("preview-reload");
     let scene = dir.join("s.sdf");
     std::fs::write(&scene, SCENE).unwrap();
-    let s = start(&scene);
+    let s = preview_server(&scene);
     let mut stream = TcpStream::connect(("127.0.0.1", s.port)).unwrap();
     stream.set_read_timeout(Some(Duration::from_secs(15))).unwrap();
     write!(stream, "GET /events?token={} HTTP/1.1\r\nHost: 127.0.0.1:{}\r\n\r\n", s.token, s.port).unwrap();
@@ -211,7 +181,7 @@ fn saving_an_imported_file_reloads_and_a_new_import_is_watched_too() {
     std::fs::write(dir.join("lib/shapes.sdf"), "fn blob(r) = sphere(r)\n").unwrap();
     std::fs::write(dir.join("lib/more.sdf"), "fn slab() = box([1, 0.1, 1])\n").unwrap();
     std::fs::write(&scene, "import \"lib/shapes.sdf\"\nscene { blob(0.5) }\n").unwrap();
-    let s = start(&scene);
+    let s = preview_server(&scene);
     let mut stream = TcpStream::connect(("127.0.0.1", s.port)).unwrap();
     stream.set_read_timeout(Some(Duration::from_secs(15))).unwrap();
     write!(stream, "GET /events?token={} HTTP/1.1\r\nHost: 127.0.0.1:{}\r\n\r\n", s.token, s.port).unwrap();
@@ -236,7 +206,7 @@ fn event_streams_are_capped() {
     let dir = scratch("preview-streams");
     let scene = dir.join("s.sdf");
     std::fs::write(&scene, SCENE).unwrap();
-    let s = start(&scene);
+    let s = preview_server(&scene);
     let open: Vec<BufReader<TcpStream>> = (0..32)
         .map(|_| {
             let mut c = TcpStream::connect(("127.0.0.1", s.port)).unwrap();

@@ -186,3 +186,35 @@ pub fn read_grey_png(bytes: &[u8]) -> (u32, u32, u8, Vec<u16>) {
     }
     (w, h, depth, samples)
 }
+
+/// `sdfc preview SCENE --port 0`, started for a test: its port and token read from the URL it
+/// prints, and the process stopped (by its PID) when this is dropped.
+pub struct PreviewServer {
+    child: std::process::Child,
+    pub port: u16,
+    pub token: String,
+}
+
+impl Drop for PreviewServer {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+pub fn preview_server(scene: &Path) -> PreviewServer {
+    use std::io::BufRead;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_sdfc"))
+        .args(["preview", scene.to_str().unwrap(), "--port", "0"])
+        .env("NO_COLOR", "1")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    std::io::BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).unwrap();
+    let url = line.split_whitespace().last().unwrap_or_else(|| panic!("no URL in {line:?}")).to_string();
+    let rest = url.strip_prefix("http://127.0.0.1:").unwrap_or_else(|| panic!("not a loopback URL: {url}"));
+    let (port, token) = rest.split_once("/?token=").unwrap();
+    PreviewServer { child, port: port.parse().unwrap(), token: token.to_string() }
+}

@@ -26,6 +26,7 @@ pub fn parse_spec(spec: &str) -> Result<Vec<u64>, String> {
         return range(0, n - 1, 1);
     }
     let mut out: Vec<u64> = vec![];
+    let mut seen = std::collections::HashSet::new();
     for item in spec.split(',') {
         let item = item.trim();
         if item.is_empty() {
@@ -41,7 +42,7 @@ pub fn parse_spec(spec: &str) -> Result<Vec<u64>, String> {
             None => return Err(format!("`{item}`: a step (`x{step}`) needs a range such as 1-100x{step}")),
         };
         for f in frames {
-            if !out.contains(&f) {
+            if seen.insert(f) {
                 out.push(f);
             }
             if out.len() as u64 > MAX_FRAMES as u64 {

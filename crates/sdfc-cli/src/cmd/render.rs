@@ -139,14 +139,13 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
         camera.view(&scene, time + f as f64 / args.fps, &params)?;
     }
     // --skip-existing: a file that exists is whole (every file is written atomically).
-    let todo: Vec<usize> = (0..frame_numbers.len())
-        .filter(|&k| !(args.skip_existing && matches!(&sink, Sink::Files(files, _) if files[k].exists())))
-        .collect();
+    let mut todo: Vec<usize> = vec![];
     for k in 0..frame_numbers.len() {
-        if !todo.contains(&k)
-            && let Sink::Files(files, _) = &sink
-        {
-            eprintln!("frame {}: {} exists, skipped", frame_numbers[k], files[k].display());
+        match &sink {
+            Sink::Files(files, _) if args.skip_existing && files[k].exists() => {
+                eprintln!("frame {}: {} exists, skipped", frame_numbers[k], files[k].display());
+            }
+            _ => todo.push(k),
         }
     }
     let t = Instant::now();
