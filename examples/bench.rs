@@ -176,7 +176,91 @@ fn horizon_table(size: u32) {
     println!("| **all** | {:.1} | {:.1} | | | |", before / pixels as f64, after / pixels as f64);
 }
 
+/// The language server's work per keystroke: the whole re-check of each example (parse, imports,
+/// elaboration with every diagnostic, the index of names) and a completion on top, median of 21.
+fn lsp_table() {
+    println!("| scene | bytes | re-check ms (median) | re-check + completion ms (median) |");
+    println!("|---|---:|---:|---:|");
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples").canonicalize().unwrap();
+    let mut files: Vec<_> = std::fs::read_dir(&root).unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|x| x == "sdf")).collect();
+    files.sort();
+    for path in files {
+        let text = std::fs::read_to_string(&path).unwrap();
+        let mut docs = sdfc_lsp::documents::Documents::default();
+        docs.open.insert(path.clone(), text.clone());
+        let median = |f: &mut dyn FnMut()| {
+            let mut t: Vec<f64> = (0..21)
+                .map(|_| {
+                    let start = std::time::Instant::now();
+                    f();
+                    start.elapsed().as_secs_f64() * 1e3
+                })
+                .collect();
+            t.sort_by(f64::total_cmp);
+            t[10]
+        };
+        let check = median(&mut || {
+            std::hint::black_box(sdfc_lsp::analysis::analyze(&mut docs, &path));
+        });
+        let with_completion = median(&mut || {
+            let a = sdfc_lsp::analysis::analyze(&mut docs, &path);
+            std::hint::black_box(sdfc_lsp::features::completion(&a, a.main, text.len() / 2));
+        });
+        let name = path.file_name().unwrap().to_string_lossy();
+        println!("| {name} | {} | {check:.2} | {with_completion:.2} |", text.len());
+    }
+}
+
+/// The volume examples at 640×360, one sample: the time of a frame on the GPU (pipeline warm:
+/// the median of three) and on the CPU backend, and the samples per pixel (the surface march's
+/// steps and the volume's samples together, as the steps AOV counts them).
+fn volume_table() {
+    let gpu = sdfc_render::Gpu::new(&Default::default()).expect("a GPU adapter (or lavapipe)");
+    println!("Adapter: {}; 640x360, 1 sample.\n", gpu.describe());
+    println!("| scene | GPU frame ms | CPU frame ms | steps + volume samples per pixel |");
+    println!("|---|---:|---:|---:|");
+    let (here, files) = scene_files("");
+    for file in files {
+        let src = std::fs::read_to_string(&file).unwrap();
+        let mut loader = DirLoader { dirs: vec![file.parent().unwrap().to_path_buf()] };
+        let Some(scene) = elaborate(FileId(0), &src, &mut loader).scene else { continue };
+        if scene.volumes.is_empty() {
+            continue;
+        }
+        let scene = optimize(&scene, OptLevel::O2);
+        let info = sdfc_ir::SceneInfo::of(&scene);
+        let (wgsl, cull) = sdfc_wgsl::emit::emit_render(&scene, &info);
+        let (tracer, _) = gpu.tracer(&wgsl, scene.params.len(), &cull).unwrap();
+        let mut frame = sdfc_render::Frame { width: 640, height: 360, time: 0.0, aov: Aov::StepCount, samples: 1, params: scene.default_params().iter().map(|&p| p as f32).collect(), view: scene.default_view(), region: None };
+        let (steps, _) = gpu.render(&tracer, &frame).unwrap();
+        let mean = steps.iter().map(|&s| s as f64).sum::<f64>() / steps.len() as f64;
+        frame.aov = Aov::Color;
+        let _ = gpu.render(&tracer, &frame).unwrap();
+        let mut times: Vec<f64> = (0..3)
+            .map(|_| {
+                let t = std::time::Instant::now();
+                gpu.render(&tracer, &frame).unwrap();
+                t.elapsed().as_secs_f64() * 1e3
+            })
+            .collect();
+        times.sort_by(f64::total_cmp);
+        let t = std::time::Instant::now();
+        let _ = sdfc_render::cpu::render(&scene, &info, &frame);
+        let cpu = t.elapsed().as_secs_f64() * 1e3;
+        let name = file.strip_prefix(&here).unwrap_or(&file).display().to_string();
+        println!("| {name} | {:.0} | {cpu:.0} | {mean:.1} |", times[1]);
+    }
+}
+
 fn main() {
+    if std::env::args().nth(1).as_deref() == Some("volumes") {
+        volume_table();
+        return;
+    }
+    if std::env::args().nth(1).as_deref() == Some("lsp") {
+        lsp_table();
+        return;
+    }
     if std::env::args().nth(1).as_deref() == Some("horizon") {
         horizon_table(256);
         return;

@@ -48,7 +48,8 @@ fn book_code_blocks_compile_or_fail_as_stated() {
                 sdfc_with_stdin(&["check", "--diagnostic-format", "short", "-"], Some(code.as_bytes()))
             };
             match tag.trim() {
-                "" => assert_eq!(run.code, 0, "{page}: a block that should compile:\n{code}\n{}", run.stderr),
+                // `unformatted`: a scene shown before `sdfc fmt` (tests/format.rs checks the next block is its layout).
+                "" | ",unformatted" => assert_eq!(run.code, 0, "{page}: a block that should compile:\n{code}\n{}", run.stderr),
                 ",fails" => {
                     assert_eq!(run.code, 1, "{page}: a block marked `fails` compiles:\n{code}");
                     // The stated error: the `> error: …` line after the block.

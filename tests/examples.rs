@@ -42,7 +42,7 @@ fn golden_images_match() {
     let dir = scratch("golden");
     let bless = std::env::var_os("SDFC_BLESS").is_some();
     let mut failures = vec![];
-    for name in ["showcase", "csg_blends", "fractals", "snowman"] {
+    for name in ["showcase", "csg_blends", "fractals", "snowman", "fog_valley", "light_shafts"] {
         let ex = root().join("examples").join(format!("{name}.sdf"));
         let out = dir.join(format!("{name}.png"));
         let run = sdfc(&["render", ex.to_str().unwrap(), "-o", out.to_str().unwrap(), "--width", "160", "--height", "90", "--samples", "1", "--backend", "gpu"]);

@@ -53,6 +53,17 @@ pub enum Command {
     /// Join the region PNGs of one frame (`sdfc render --region`) into the full image, refusing
     /// gaps, overlaps and parts of different frames.
     Stitch(StitchArgs),
+    /// The language server, over stdio (for editors: see the book's Editor support chapter).
+    Lsp,
+    /// Rewrite scenes in the canonical layout (comments kept); directories stand for every
+    /// `.sdf` file under them.
+    Fmt {
+        /// Files or directories (`-` formats stdin to stdout).
+        inputs: Vec<PathBuf>,
+        /// Change nothing: list the files that are not formatted and exit 1 if there are any.
+        #[arg(long)]
+        check: bool,
+    },
 }
 
 #[derive(Clone, Copy, ValueEnum, PartialEq)]
@@ -210,6 +221,8 @@ pub enum AovArg {
     Steps,
     /// A flat colour per material id.
     Material,
+    /// The volumes' transmittance along the ray, 1 where nothing dims it (16-bit grey).
+    Transmittance,
 }
 
 impl AovArg {
@@ -221,6 +234,7 @@ impl AovArg {
             AovArg::Normal => sdfc_render::Aov::Normal,
             AovArg::Steps => sdfc_render::Aov::Steps,
             AovArg::Material => sdfc_render::Aov::Material,
+            AovArg::Transmittance => sdfc_render::Aov::Transmittance,
         }
     }
 }

@@ -50,8 +50,8 @@ pub fn encode_still(pixels: &[u32], w: u32, h: u32, aov: Aov, format: StillForma
     match format {
         StillFormat::Png => encode_png(pixels, w, h, aov),
         StillFormat::Jpeg => {
-            if aov == Aov::Depth {
-                return Err("depth is written in 16 bits, which JPEG cannot hold: write it as .png".into());
+            if aov.sixteen_bit() {
+                return Err("depth and transmittance are written in 16 bits, which JPEG cannot hold: write them as .png".into());
             }
             let mut out = Vec::new();
             let enc = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, 92);
@@ -98,8 +98,8 @@ impl AnimationWriter {
     /// Starts writing `frames` frames of `w`×`h` at `fps` to `path` (a temporary file beside it
     /// until [`Self::finish`]).
     pub fn new(path: &Path, format: AnimationFormat, w: u32, h: u32, frames: u32, fps: f64, aov: Aov) -> Result<AnimationWriter, String> {
-        if aov == Aov::Depth {
-            return Err("depth is written in 16 bits: write its frames as numbered PNGs (-o depth_%04d.png)".into());
+        if aov.sixteen_bit() {
+            return Err("depth and transmittance are written in 16 bits: write their frames as numbered PNGs (-o depth_%04d.png)".into());
         }
         let dir = match path.parent() {
             Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
@@ -226,7 +226,7 @@ pub fn encode_png(pixels: &[u32], w: u32, h: u32, aov: Aov) -> Result<Vec<u8>, S
             let data: Vec<u8> = pixels.iter().map(|&p| if p != 0 { 255 } else { 0 }).collect();
             enc.write_image(&data, w, h, ExtendedColorType::L8)
         }
-        Aov::Depth => {
+        Aov::Depth | Aov::Transmittance => {
             // `image` takes 16-bit samples in native byte order and writes them big-endian, as
             // PNG stores them.
             let data: Vec<u8> = pixels.iter().flat_map(|&p| (p.min(65535) as u16).to_ne_bytes()).collect();

@@ -216,11 +216,33 @@ pub const FUNCTIONS: &[Function] = &[
 /// Built-in constants and run-time values.
 pub const CONSTANTS: &[&str] = &["pi", "tau", "time"];
 
+/// Every built-in name that is not a call, with what it is (hover text): the constants, and the
+/// point and direction that fields, materials and skies are written in.
+pub const NAMES: &[(&str, &str)] = &[
+    ("pi", "π, 3.14159…"),
+    ("tau", "τ = 2π, 6.28318…"),
+    ("time", "The time of the frame in seconds (a run-time value: `sdfc render --time`, the preview's scrubber)."),
+    ("p", "The point, inside `field { … }`, `.displace(…)`, `.color(…)` and `material` blocks (in the local coordinates of the shape), and `volume` blocks (in the scene's)."),
+    ("d", "The unit view direction, inside `sky { color: … }`."),
+];
+
+/// What each settings block is, for the keys' hover and completion.
+pub const SETTINGS_BLOCKS: &[(&str, &[&str])] = &[
+    ("camera", CAMERA_KEYS),
+    ("light", LIGHT_KEYS),
+    ("material", MATERIAL_KEYS),
+    ("sky", SKY_KEYS),
+    ("volume", VOLUME_KEYS),
+    ("render", RENDER_KEYS),
+];
+
 /// Keys of the settings blocks.
 pub const CAMERA_KEYS: &[&str] = &["position", "target", "up", "fov", "aperture", "focus", "orthographic"];
 pub const LIGHT_KEYS: &[&str] = &["direction", "position", "color", "intensity", "shadow"];
 pub const MATERIAL_KEYS: &[&str] = &["color", "roughness", "metallic", "emission"];
 pub const SKY_KEYS: &[&str] = &["zenith", "horizon", "ground", "color"];
+pub const VOLUME_KEYS: &[&str] =
+    &["density", "absorption", "scattering", "color", "emission", "emission_strength", "anisotropy", "center", "size", "falloff", "step"];
 pub const RENDER_KEYS: &[&str] =
     &["width", "height", "samples", "max_steps", "max_distance", "epsilon", "background", "ao", "fog", "shutter"];
 

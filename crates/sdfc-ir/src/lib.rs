@@ -14,6 +14,7 @@
 
 pub mod analysis;
 pub mod noise;
+pub mod volume;
 pub mod blend;
 pub mod bounds;
 pub mod builtins;

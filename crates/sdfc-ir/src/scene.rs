@@ -292,6 +292,8 @@ pub struct Scene {
     /// The `sky`: a linear colour, an expression of the unit direction `d` (as the point), and of
     /// `time` and params. `None`: the environment follows the background (`sky_at`).
     pub sky: Option<V3>,
+    /// The `volume` items: participating media, their fields expressions of the point `p`.
+    pub volumes: Vec<crate::volume::Volume>,
 }
 
 impl Scene {

@@ -26,7 +26,10 @@ fn header(name: &str, value: &str) -> Header {
 }
 
 fn text(status: u16, body: &str, kind: &str) -> Response<std::io::Cursor<Vec<u8>>> {
+    // With its length, never chunked: every answer is whole in memory, and a length lets a
+    // client (or a test) read exactly the body.
     Response::from_string(body)
+        .with_chunked_threshold(usize::MAX)
         .with_status_code(StatusCode(status))
         .with_header(header("Content-Type", kind))
         .with_header(header("Cache-Control", "no-store"))
@@ -109,6 +112,7 @@ pub(crate) fn handle(state: &State, mut request: Request) {
         }
         ("/frame", Method::Get) => match state.shared.lock().unwrap_or_else(|p| p.into_inner()).frame.clone() {
             Some(f) => Response::from_data(f)
+                .with_chunked_threshold(usize::MAX)
                 .with_header(header("Content-Type", "application/json"))
                 .with_header(header("Cache-Control", "no-store")),
             None => text(404, "no frame yet\n", "text/plain"),

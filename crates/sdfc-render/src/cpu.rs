@@ -14,6 +14,7 @@ use rayon::prelude::*;
 use sdfc_ir::eval::tape;
 use sdfc_ir::scene::{REFINE_DISTANCE_EPSILONS, REFINE_STEPS, REFLECT_ROUGHNESS, REFLECT_STEPS, RELAX_MIN_DISTANCE_EPSILONS};
 use sdfc_ir::analysis::PlaneSplit;
+use sdfc_ir::volume;
 use sdfc_ir::{Evaluator, LightAt, MaterialAt, MaterialId, Scene, SceneInfo, Tape};
 
 type V = [f64; 3];
@@ -462,9 +463,130 @@ impl Tracer<'_> {
         out
     }
 
-    /// The shaded colour of each ray, as `sdfc_shade`.
-    fn shade(&self, s: &mut Scratch, scene: &Scene, ros: &[V], rds: &[V]) -> Vec<V> {
+    /// `sdfc_volume_transmittance`: through the volumes from `p` along `l`, up to `dist`.
+    fn volume_transmittance(&self, scene: &Scene, p: V, l: V, dist: f64) -> f64 {
+        let Some((lo, hi, _)) = volume::union_box(&scene.volumes) else { return 1.0 };
+        let Some((t0, t1)) = volume::ray_box(p, l, lo, hi) else { return 1.0 };
+        let t1 = t1.min(dist);
+        if t0 >= t1 {
+            return 1.0;
+        }
+        let dt = (t1 - t0) / volume::LIGHT_STEPS as f64;
+        let tau: f64 = (0..volume::LIGHT_STEPS)
+            .map(|k| {
+                let q = add(p, mul(l, t0 + (k as f64 + 0.5) * dt));
+                volume::medium_at(&scene.volumes, &scene.exprs, q, self.time, &self.params).extinction() * dt
+            })
+            .sum();
+        (-tau).exp()
+    }
+
+    /// `sdfc_volume_march` for each ray, the rays of the tile advanced together so that the
+    /// shadow rays of one sample go to the tape in one batch: the light gathered, the
+    /// transmittance and the number of samples.
+    fn volumes(&self, s: &mut Scratch, scene: &Scene, ros: &[V], rds: &[V], tmax: &[f64], jitters: &[f64]) -> Vec<(V, f64, u32)> {
+        let mut out = vec![([0.0; 3], 1.0, 0u32); ros.len()];
+        let Some((lo, hi, step)) = volume::union_box(&scene.volumes) else { return out };
+        // (ray, t0, t1, dt)
+        let mut active: Vec<(usize, f64, f64, f64)> = (0..ros.len())
+            .filter_map(|i| {
+                let (t0, t1) = volume::ray_box(ros[i], rds[i], lo, hi)?;
+                let t1 = t1.min(tmax[i]);
+                (t0 < t1).then(|| (i, t0, t1, volume::ray_step(t0, t1, step)))
+            })
+            .collect();
+        let ambient = mul(scene.sky_ambient_at([0.0, 1.0, 0.0], self.time, &self.params), volume::AMBIENT);
+        let mut k = 0u32;
+        while !active.is_empty() && k <= volume::MAX_STEPS {
+            // This sample of every ray still inside.
+            let mut samples = vec![];
+            for &(i, t0, t1, dt) in &active {
+                if let Some((t, len)) = volume::segment(t0, t1, dt, jitters[i], k) {
+                    let p = add(ros[i], mul(rds[i], t));
+                    samples.push((i, p, len, volume::medium_at(&scene.volumes, &scene.exprs, p, self.time, &self.params)));
+                }
+            }
+            // The lights' share at the samples that scatter.
+            let scattering: Vec<usize> = (0..samples.len()).filter(|&j| samples[j].3.sigma_s > 0.0).collect();
+            let mut lit = vec![[0.0; 3]; samples.len()];
+            for light in &self.lights {
+                let geometry: Vec<(V, f64, f64)> = scattering
+                    .iter()
+                    .map(|&j| {
+                        let p = samples[j].1;
+                        if light.directional {
+                            (light.vector, self.max_distance, 1.0)
+                        } else {
+                            let to = sub(light.vector, p);
+                            let dist = dot(to, to).sqrt();
+                            (mul(to, 1.0 / dist), dist, 1.0 / (dist * dist).max(1e-4))
+                        }
+                    })
+                    .collect();
+                let shadows = if light.shadow > 0.0 {
+                    let os: Vec<V> = scattering.iter().map(|&j| samples[j].1).collect();
+                    let ls: Vec<V> = geometry.iter().map(|g| g.0).collect();
+                    let ds: Vec<f64> = geometry.iter().map(|g| g.1).collect();
+                    self.shadows(s, &os, &ls, &ds, light.shadow)
+                } else {
+                    vec![1.0; scattering.len()]
+                };
+                for (n, &j) in scattering.iter().enumerate() {
+                    let (i, p, _, m) = samples[j];
+                    let (l, dist, falloff) = geometry[n];
+                    let through = self.volume_transmittance(scene, p, l, dist);
+                    let w = falloff * shadows[n] * volume::scatter_weight(through, m.g, dot(rds[i], l));
+                    lit[j] = add(lit[j], mul(light.radiance, w));
+                }
+            }
+            // The sky above each scattering sample, under the surfaces' soft shadow.
+            let open = {
+                let os: Vec<V> = scattering.iter().map(|&j| samples[j].1).collect();
+                let ups = vec![[0.0, 1.0, 0.0]; os.len()];
+                let ds: Vec<f64> = os.iter().map(|p| hi[1] - p[1] + volume::SKY_MARGIN).collect();
+                self.shadows(s, &os, &ups, &ds, volume::SKY_SOFTNESS)
+            };
+            let mut sky_open = vec![1.0; samples.len()];
+            for (n, &j) in scattering.iter().enumerate() {
+                sky_open[j] = open[n];
+            }
+            for (j, &(i, p, len, m)) in samples.iter().enumerate() {
+                let o = &mut out[i];
+                o.2 += 1;
+                let st = m.extinction();
+                let mut source = m.emission;
+                if m.sigma_s > 0.0 {
+                    let up = self.volume_transmittance(scene, p, [0.0, 1.0, 0.0], f64::INFINITY);
+                    let sky = mul(ambient, volume::ambient_weight(up) * sky_open[j]);
+                    source = add(source, mul(hadamard(m.albedo, add(lit[j], sky)), m.sigma_s));
+                }
+                let tr = (-st * len).exp();
+                let gain = if st > 1e-6 { (1.0 - tr) / st } else { len };
+                o.0 = add(o.0, mul(source, o.1 * gain));
+                o.1 *= tr;
+            }
+            let done: std::collections::HashSet<usize> = samples.iter().map(|x| x.0).collect();
+            active.retain(|&(i, ..)| done.contains(&i) && out[i].1 >= volume::MIN_TRANSMITTANCE);
+            k += 1;
+        }
+        out
+    }
+
+    /// The shaded colour of each ray, as `sdfc_shade`, the volumes in front of it composited
+    /// (their first samples jittered by `jitters`).
+    fn shade(&self, s: &mut Scratch, scene: &Scene, ros: &[V], rds: &[V], jitters: &[f64]) -> Vec<V> {
         let marches = self.march(s, ros, rds);
+        let out = self.shade_surfaces(s, scene, ros, rds, &marches);
+        if scene.volumes.is_empty() {
+            return out;
+        }
+        let tmax: Vec<f64> = marches.iter().map(|m| if m.hit { m.t } else { self.max_distance }).collect();
+        let vols = self.volumes(s, scene, ros, rds, &tmax, jitters);
+        out.iter().zip(vols).map(|(&c, (light, tr, _))| add(mul(c, tr), light)).collect()
+    }
+
+    /// The colour of each ray without the volumes in front.
+    fn shade_surfaces(&self, s: &mut Scratch, scene: &Scene, ros: &[V], rds: &[V], marches: &[March]) -> Vec<V> {
         let mut out: Vec<V> = rds.iter().map(|&d| self.background(scene, d)).collect();
         let hits: Vec<usize> = (0..rds.len()).filter(|&i| marches[i].hit).collect();
         if hits.is_empty() {
@@ -501,7 +623,9 @@ impl Tracer<'_> {
             };
             for (j, &k) in lit.iter().enumerate() {
                 let v = mul(rds[hits[k]], -1.0);
-                let radiance = mul(light.radiance, falloffs[j] * shadows[j]);
+                // Volumes between the surface and the light shade it too.
+                let through = if scene.volumes.is_empty() { 1.0 } else { self.volume_transmittance(scene, origins[k], ls[j], dists[j]) };
+                let radiance = mul(light.radiance, falloffs[j] * shadows[j] * through);
                 cols[k] = add(cols[k], hadamard(radiance, brdf(ns[k], v, ls[j], &mats[k])));
             }
         }
@@ -685,6 +809,13 @@ fn render_tile(tracers: &[Tracer], scratch: &mut [Scratch], scene: &Scene, frame
     if frame.aov != Aov::Color {
         let (ros, rds): (Vec<V>, Vec<V>) = pixels.iter().map(|&(x, y)| ray(x as f64 + 0.5, y as f64 + 0.5, 0.0, 0.0)).unzip();
         let marches = tracer.march(s, &ros, &rds);
+        let vols = if matches!(frame.aov, Aov::Transmittance | Aov::Steps | Aov::StepCount) {
+            let tmax: Vec<f64> = marches.iter().map(|m| if m.hit { m.t } else { tracer.max_distance }).collect();
+            let jitters: Vec<f64> = pixels.iter().map(|&(x, y)| volume::jitter(x as u32, y as u32, 0)).collect();
+            tracer.volumes(s, scene, &ros, &rds, &tmax, &jitters)
+        } else {
+            vec![([0.0; 3], 1.0, 0); pixels.len()]
+        };
         let ps: Vec<V> = ros.iter().zip(&rds).zip(&marches).map(|((&ro, &rd), m)| add(ro, mul(rd, m.t))).collect();
         let hit_ps: Vec<V> = ps.iter().zip(&marches).filter(|(_, m)| m.hit).map(|(p, _)| *p).collect();
         let mut normals = match frame.aov {
@@ -697,11 +828,13 @@ fn render_tile(tracers: &[Tracer], scratch: &mut [Scratch], scene: &Scene, frame
         };
         return marches
             .iter()
-            .map(|m| match frame.aov {
+            .zip(&vols)
+            .map(|(m, vol)| match frame.aov {
                 Aov::Mask => if m.hit { 0xffff_ffff } else { 0 },
                 Aov::Depth => ((m.t / tracer.max_distance).clamp(0.0, 1.0) * 65535.0 + 0.5) as u32,
-                Aov::Steps => pack(heat(m.steps as f64 / tracer.max_steps as f64)),
-                Aov::StepCount => m.steps,
+                Aov::Transmittance => (vol.1.clamp(0.0, 1.0) * 65535.0 + 0.5) as u32,
+                Aov::Steps => pack(heat((m.steps + vol.2) as f64 / tracer.max_steps as f64)),
+                Aov::StepCount => m.steps + vol.2,
                 // The CPU has no counting build.
                 Aov::PrimEvals => 0,
                 _ if !m.hit => pack([0.0; 3]),
@@ -742,7 +875,8 @@ fn render_tile(tracers: &[Tracer], scratch: &mut [Scratch], scene: &Scene, frame
         };
         let (ros, rds): (Vec<V>, Vec<V>) = pixels.iter().map(|&(x, y)| ray(x as f64 + off.0, y as f64 + off.1, lens.0, lens.1)).unzip();
         let k = (sample as usize).min(tracers.len() - 1);
-        for (a, c) in acc.iter_mut().zip(tracers[k].shade(&mut scratch[k], scene, &ros, &rds)) {
+        let jitters: Vec<f64> = pixels.iter().map(|&(x, y)| volume::jitter(x as u32, y as u32, sample)).collect();
+        for (a, c) in acc.iter_mut().zip(tracers[k].shade(&mut scratch[k], scene, &ros, &rds, &jitters)) {
             *a = add(*a, tonemap(c));
         }
     }

@@ -32,10 +32,18 @@ pub enum Aov {
     StepCount,
     /// Primitive evaluations while marching the centre ray (the counting tracer only).
     PrimEvals,
+    /// The volumes' transmittance along the centre ray, 0..=65535 (1 without volumes).
+    Transmittance,
 }
 
 impl Aov {
-    pub const ALL: [Aov; 8] = [Aov::Color, Aov::Mask, Aov::Depth, Aov::Normal, Aov::Steps, Aov::Material, Aov::StepCount, Aov::PrimEvals];
+    pub const ALL: [Aov; 9] =
+        [Aov::Color, Aov::Mask, Aov::Depth, Aov::Normal, Aov::Steps, Aov::Material, Aov::StepCount, Aov::PrimEvals, Aov::Transmittance];
+
+    /// Whether it is written as 16-bit grey (depth, transmittance).
+    pub fn sixteen_bit(self) -> bool {
+        matches!(self, Aov::Depth | Aov::Transmittance)
+    }
 
     /// The shader's code for it.
     pub fn code(self) -> u32 {
@@ -53,6 +61,7 @@ impl Aov {
             Aov::Material => "SDFC_AOV_MATERIAL",
             Aov::StepCount => "SDFC_AOV_STEP_COUNT",
             Aov::PrimEvals => "SDFC_AOV_PRIM_EVALS",
+            Aov::Transmittance => "SDFC_AOV_TRANSMITTANCE",
         }
     }
 }

@@ -30,6 +30,8 @@ pub enum ItemKind {
     Render { fields: Vec<Field> },
     /// `sky { … }`: `sky` is a name, not a keyword, so it is an item only at the top level.
     Sky { fields: Vec<Field> },
+    /// `volume { … }`: a participating medium (fog, cloud); like `sky`, a name elsewhere.
+    Volume { fields: Vec<Field> },
     Scene { body: Block },
 }
 

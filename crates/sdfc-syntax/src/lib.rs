@@ -4,9 +4,11 @@
 //! - [`diagnostic`]: the one diagnostic type ([`Diagnostic`]).
 //! - [`lexer`]: logos tokens.
 //! - [`parser`]: chumsky grammar with error recovery, producing [`ast::File`].
+//! - [`format`]: the canonical layout (`sdfc fmt`), comments kept.
 
 pub mod ast;
 pub mod diagnostic;
+pub mod format;
 pub mod lexer;
 pub mod parser;
 pub mod span;

@@ -367,16 +367,17 @@ where
     let light = just(Token::Light).ignore_then(fields.clone()).map(|fields| ItemKind::Light { fields });
     let render = just(Token::Render).ignore_then(fields.clone()).map(|fields| ItemKind::Render { fields });
     // `sky` is not reserved (programs may name things `sky`): a name `sky` followed by settings.
-    let sky = select! { Token::Ident(s) if s == "sky" => () }.ignore_then(fields).map(|fields| ItemKind::Sky { fields });
+    let sky = select! { Token::Ident(s) if s == "sky" => () }.ignore_then(fields.clone()).map(|fields| ItemKind::Sky { fields });
+    let volume = select! { Token::Ident(s) if s == "volume" => () }.ignore_then(fields).map(|fields| ItemKind::Volume { fields });
     let scene = just(Token::Scene).ignore_then(block).map(|body| ItemKind::Scene { body });
 
     let item_start = select! {
         Token::Import => (), Token::Let => (), Token::Param => (), Token::Fn => (), Token::Material => (),
         Token::Camera => (), Token::Light => (), Token::Render => (), Token::Scene => (),
     };
-    let item = choice((import, let_, param, fn_, material, camera, light, render, sky, scene))
+    let item = choice((import, let_, param, fn_, material, camera, light, render, sky, volume, scene))
         .map_with(|kind, e| Some(Item { kind, span: e.span() }))
-        .labelled("an item (`let`, `fn`, `param`, `import`, `material`, `camera`, `light`, `render`, `sky` or `scene`)")
+        .labelled("an item (`let`, `fn`, `param`, `import`, `material`, `camera`, `light`, `render`, `sky`, `volume` or `scene`)")
         // A broken item is skipped up to the next item keyword; its error is kept and parsing goes on.
         .recover_with(via_parser(any().then(any().and_is(item_start.not()).repeated()).to(None)));
     item.repeated()

@@ -54,6 +54,10 @@ pub struct Elaborated {
     pub diagnostics: Vec<Diagnostic>,
     /// The files that were read (the main file first), for watch mode and error rendering.
     pub files: Vec<FileId>,
+    /// What each top-level `let` evaluated to, by the span of its name: a constant as the
+    /// language writes it (`0.5`, `[1, 0, 0]`, `true`), else its type (`a shape`, `a number that
+    /// depends on time or params`). For the language server's hover.
+    pub values: Vec<(Span, String)>,
 }
 
 /// Parses `src` (file `main`) and everything it imports, and elaborates the program.
@@ -73,14 +77,20 @@ pub fn elaborate(main: FileId, src: &str, loader: &mut dyn SourceLoader) -> Elab
     let mut el = Elaborator::new(&files, &mut diags);
     el.quiet_cascades = syntax_errors;
     el.run();
+    let values = el.let_values();
     let scene = el.finish();
     // Reading order: by file, then position; diagnostics without a span keep their place at the end.
     diags.sort_by_key(|d| d.primary_span().map_or((u32::MAX, u32::MAX), |s| (s.file.0, s.start)));
     let ok = !sdfc_syntax::diagnostic::has_errors(&diags);
-    Elaborated { scene: if ok { scene } else { None }, diagnostics: diags, files: file_ids }
+    Elaborated { scene: if ok { scene } else { None }, diagnostics: diags, files: file_ids, values }
 }
 
 
+
+/// A folded constant as a scene would write it: the shortest text that reads back the same f64.
+fn format_number(v: f64) -> String {
+    if v == v.trunc() && v.abs() < 1e15 { format!("{}", v as i64) } else { format!("{v}") }
+}
 
 /// A value during elaboration.
 #[derive(Clone, Debug, PartialEq)]
@@ -167,6 +177,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             render: RenderSettings::default(),
             uses_time: false,
             sky: None,
+            volumes: vec![],
         };
         Elaborator {
             files,
@@ -262,6 +273,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                     self.camera_item(fields);
                 }
                 ItemKind::Light { fields } => self.light_item(fields, item.span),
+                ItemKind::Volume { fields } => self.volume_item(fields, item.span),
                 ItemKind::Sky { fields } => {
                     if let Some(prev) = sky_seen {
                         self.diags.push(
@@ -338,6 +350,30 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             }
         }
         self.unused_warnings();
+    }
+
+    fn let_values(&self) -> Vec<(Span, String)> {
+        let number = |id: ExprId| match self.scene.exprs.as_const(id) {
+            Some(v) => Ok(format_number(v)),
+            None => Err(()),
+        };
+        let mut out = Vec::new();
+        for (name, state) in &self.lets {
+            let (Some(g), LetState::Done(v)) = (self.globals.get(name), state) else { continue };
+            let text = match v {
+                Value::Num(id) => number(*id).unwrap_or_else(|()| "a number that depends on time or params".into()),
+                Value::Vec(ids) => match ids.iter().map(|id| number(*id)).collect::<Result<Vec<_>, ()>>() {
+                    Ok(parts) => format!("[{}]", parts.join(", ")),
+                    Err(()) => format!("{} that depends on time or params", v.type_name()),
+                },
+                Value::Bool(b) => b.to_string(),
+                Value::Error => continue,
+                other => other.type_name().to_string(),
+            };
+            out.push((item_name_span(g.item), text));
+        }
+        out.sort_by_key(|(s, _)| (s.file, s.start));
+        out
     }
 
     fn finish(mut self) -> Option<Scene> {

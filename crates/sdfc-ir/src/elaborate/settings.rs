@@ -311,6 +311,117 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         self.scene.sky = Some(sky);
     }
 
+    /// A `volume { … }` (book: Volumes): the box it fills is required, because its density is an
+    /// expression of `p` that nothing else bounds.
+    pub(super) fn volume_item(&mut self, fields: &[ast::Field], span: Span) {
+        use crate::volume::{G_LIMIT, MAX_VOLUMES, Volume};
+        let p: Vec<ExprId> = (0..3).map(|i| self.scene.exprs.point(i)).collect();
+        self.locals.push(("p".into(), Value::Vec(p)));
+        let values = self.fields(fields, builtins::VOLUME_KEYS, "volume");
+        self.locals.pop();
+        let ex = &mut self.scene.exprs;
+        let (one, zero) = (ex.constant(1.0), ex.constant(0.0));
+        let mut v = Volume {
+            density: one,
+            absorption: zero,
+            scattering: one,
+            albedo: [one; 3],
+            emission: [zero; 3],
+            anisotropy: zero,
+            center: [0.0; 3],
+            half: [0.0; 3],
+            falloff: 0.0,
+            step: 0.0,
+            span,
+        };
+        let (mut size, mut step, mut emission, mut strength) = (None, None, None, None);
+        let mut ok = true;
+        for (f, value) in values {
+            let vs = f.value.span;
+            let got = match f.key.node.as_str() {
+                "density" => self.runtime_num(&value, vs, "a volume's density", Some(0.0), None).map(|e| v.density = e),
+                "absorption" => self.runtime_num(&value, vs, "`absorption`", Some(0.0), None).map(|e| v.absorption = e),
+                "scattering" => self.runtime_num(&value, vs, "`scattering`", Some(0.0), None).map(|e| v.scattering = e),
+                "color" => self.runtime_vec3(&value, vs, "a volume's colour", Some(0.0)).map(|c| v.albedo = c),
+                "emission" => self.runtime_vec3(&value, vs, "a volume's emission", Some(0.0)).map(|c| emission = Some(c)),
+                "emission_strength" => {
+                    self.runtime_num(&value, vs, "`emission_strength`", Some(0.0), None).map(|e| strength = Some(e))
+                }
+                "anisotropy" => self.runtime_num(&value, vs, "`anisotropy`", Some(-G_LIMIT), Some(G_LIMIT)).map(|e| v.anisotropy = e),
+                "center" => self.const_vec3(&value, vs, "a volume's `center`").map(|c| v.center = c),
+                "size" => match self.const_vec3(&value, vs, "a volume's `size`") {
+                    Some(s) if s.iter().all(|&x| x > 0.0 && x.is_finite()) => {
+                        size = Some(s);
+                        Some(())
+                    }
+                    Some(s) => {
+                        self.diags.push(
+                            Diagnostic::error("range", format!("a volume's `size` must be more than 0 on every axis, found [{}, {}, {}]", s[0], s[1], s[2]))
+                                .at(vs, "the box the medium fills"),
+                        );
+                        None
+                    }
+                    None => None,
+                },
+                "falloff" => match self.const_num(&value, vs, "`falloff`") {
+                    Some(x) if x >= 0.0 => {
+                        v.falloff = x;
+                        Some(())
+                    }
+                    Some(x) => {
+                        self.diags.push(Diagnostic::error("range", format!("`falloff` must be 0 or more, found {x}")).at(vs, "out of range"));
+                        None
+                    }
+                    None => None,
+                },
+                _ => match self.const_num(&value, vs, "a volume's `step`") {
+                    Some(x) if x > 0.0 && x.is_finite() => {
+                        step = Some(x);
+                        Some(())
+                    }
+                    Some(x) => {
+                        self.diags.push(
+                            Diagnostic::error("range", format!("a volume's `step` must be more than 0, found {x}"))
+                                .at(vs, "the distance between samples")
+                                .note("help: leave it out for the default: the box's diagonal / 128"),
+                        );
+                        None
+                    }
+                    None => None,
+                },
+            };
+            ok &= got.is_some();
+        }
+        let Some(size) = size else {
+            if ok {
+                self.diags.push(
+                    Diagnostic::error("volume", "a volume needs a `size`: the box it fills")
+                        .at(span, "this volume has no bounds")
+                        .note("note: its density is an expression of `p` that may be everywhere above 0; the box bounds what the tracer marches")
+                        .note("help: add `center: [x, y, z], size: [w, h, d]`"),
+                );
+            }
+            return;
+        };
+        if !ok {
+            return;
+        }
+        v.half = size.map(|s| 0.5 * s);
+        v.step = step.unwrap_or_else(|| (size[0] * size[0] + size[1] * size[1] + size[2] * size[2]).sqrt() / 128.0);
+        let ex = &mut self.scene.exprs;
+        let strength = strength.unwrap_or(one);
+        v.emission = emission.map_or([zero; 3], |c| c.map(|x| ex.mul(x, strength)));
+        if self.scene.volumes.len() >= MAX_VOLUMES {
+            self.diags.push(
+                Diagnostic::error("limit", format!("a scene has at most {MAX_VOLUMES} volumes"))
+                    .at(span, "one too many")
+                    .note("help: add the densities of several media in one volume"),
+            );
+            return;
+        }
+        self.scene.volumes.push(v);
+    }
+
     pub(super) fn light_item(&mut self, fields: &[ast::Field], span: Span) {
         let mut light = Light::default_light(&mut self.scene.exprs);
         let mut kind = None;

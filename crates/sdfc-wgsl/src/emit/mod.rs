@@ -39,7 +39,7 @@ pub const ABI_VERSION: u32 = 1;
 /// detect them: 1 added the run-time camera (`SdfcCamera`, `sdfc_camera`, `sdfc_ray`), textured
 /// materials (`SdfcHitAt`, `sdfc_hit_at`, `sdfc_material_at`, `sdfc_surface_material`) and
 /// `sdfc_shade_surface`.
-pub const ABI_MINOR: u32 = 1;
+pub const ABI_MINOR: u32 = 2;
 
 /// Whether `name` is an internal helper function of the emitted code (a primitive's or blend's
 /// formula, `sdfc_mod`, `sdfc_cull_prim`), not part of the library ABI.
@@ -108,7 +108,7 @@ fn emit_library_in(scene: &Scene, info: &SceneInfo, mode: &Mode) -> Library {
     used.insert(Helper::Hash);
     let mut out = String::new();
     let _ = writeln!(out, "const SDFC_ABI_VERSION: u32 = {ABI_VERSION}u;");
-    let _ = writeln!(out, "// Additions within the version (names added, none changed): 1 = run-time camera, lights and\n// textured materials.\nconst SDFC_ABI_MINOR: u32 = {ABI_MINOR}u;\n");
+    let _ = writeln!(out, "// Additions within the version (names added, none changed): 1 = run-time camera, lights and\n// textured materials; 2 = volumes (sdfc_medium, sdfc_volume_march).\nconst SDFC_ABI_MINOR: u32 = {ABI_MINOR}u;\n");
     out.push_str("// ---- scene inputs --------------------------------------------------------------------------\n");
     out.push_str("// Run-time inputs: `time` in seconds, then one field per `param`, in declaration order.\n");
     out.push_str("struct SdfcInputs {\n    time: f32,\n");
@@ -188,6 +188,7 @@ fn emit_library_in(scene: &Scene, info: &SceneInfo, mode: &Mode) -> Library {
     out.push_str(&materials);
     out.push_str(&settings_text);
     out.push_str(SHADE_WGSL);
+    out.push_str(sdfc_ir::volume::MARCH_WGSL);
     Library { text: out }
 }
 

@@ -40,6 +40,7 @@ pub(crate) fn emit_scene_settings(scene: &Scene, info: &SceneInfo, used: &mut He
     emit_camera(scene, used, out);
     emit_sky(scene, used, out);
     emit_lights(scene, used, out);
+    emit_volumes(scene, used, out);
 }
 
 /// `sdfc_sky`, `sdfc_sky_ambient` and `sdfc_background` (`Scene::sky_at`, `sky_ambient_at`).
@@ -107,56 +108,137 @@ fn emit_camera(scene: &Scene, used: &mut Helpers, out: &mut String) {
     );
 }
 
-/// `sdfc_lights`: the direct light of every light at p, shadows included.
-fn emit_lights(scene: &Scene, used: &mut Helpers, out: &mut String) {
+/// The code that gives, for `light` at `p`: `l` (unit, towards the light), `dist`, `falloff`;
+/// and the light's radiance as an expression.
+fn light_preamble(scene: &Scene, light: &Light, used: &mut Helpers) -> (String, String) {
     let mode = Mode::default();
-    out.push_str("// Direct light from the scene's lights at p (normal n, view direction v), shadows included.\n");
-    out.push_str("fn sdfc_lights(p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: SdfcMaterial, inp: SdfcInputs) -> vec3<f32> {\n    var col = vec3<f32>(0.0);\n");
-    for light in &scene.lights {
-        let mut b = Body::new(scene, &mode, "p");
-        let color = b.v3(&light.color, used);
-        let intensity = b.expr(light.intensity, used);
-        let constant_radiance = light.color.iter().chain([&light.intensity]).all(|e| scene.exprs.as_const(*e).is_some());
-        let radiance = if constant_radiance {
-            let at = light.at(&scene.exprs, 0.0, &[]);
-            vec3_lit(at.radiance)
-        } else {
-            format!("{color} * {intensity}")
-        };
-        let mut code = String::new();
-        match &light.kind {
-            LightKind::Directional(d) => {
-                if d.iter().all(|e| scene.exprs.as_const(*e).is_some()) {
-                    let at = light.at(&scene.exprs, 0.0, &[]);
-                    let _ = writeln!(code, "        let l = {};\n        let on = 1.0;", vec3_lit(at.vector));
-                } else {
-                    // A run-time direction of zero length turns the light off (as on the CPU).
-                    let d = b.v3(d, used);
-                    let _ = writeln!(
-                        code,
-                        "        let towards = {d};\n        let length_l = length(towards);\n        let l = towards / max(length_l, 1e-12);\n        let on = select(0.0, 1.0, length_l > 1e-12);"
-                    );
-                }
-                code.push_str("        let dist = SDFC_MAX_DISTANCE;\n        let falloff = on;\n");
-            }
-            LightKind::Point(pos) => {
-                let pos = b.v3(pos, used);
+    let mut b = Body::new(scene, &mode, "p");
+    let color = b.v3(&light.color, used);
+    let intensity = b.expr(light.intensity, used);
+    let constant_radiance = light.color.iter().chain([&light.intensity]).all(|e| scene.exprs.as_const(*e).is_some());
+    let radiance = if constant_radiance {
+        let at = light.at(&scene.exprs, 0.0, &[]);
+        vec3_lit(at.radiance)
+    } else {
+        format!("{color} * {intensity}")
+    };
+    let mut code = String::new();
+    match &light.kind {
+        LightKind::Directional(d) => {
+            if d.iter().all(|e| scene.exprs.as_const(*e).is_some()) {
+                let at = light.at(&scene.exprs, 0.0, &[]);
+                let _ = writeln!(code, "        let l = {};\n        let on = 1.0;", vec3_lit(at.vector));
+            } else {
+                // A run-time direction of zero length turns the light off (as on the CPU).
+                let d = b.v3(d, used);
                 let _ = writeln!(
                     code,
-                    "        let to = {pos} - p;\n        let dist = length(to);\n        let l = to / dist;\n        let falloff = 1.0 / max(dist * dist, 1e-4);"
+                    "        let towards = {d};\n        let length_l = length(towards);\n        let l = towards / max(length_l, 1e-12);\n        let on = select(0.0, 1.0, length_l > 1e-12);"
                 );
             }
+            code.push_str("        let dist = SDFC_MAX_DISTANCE;\n        let falloff = on;\n");
         }
+        LightKind::Point(pos) => {
+            let pos = b.v3(pos, used);
+            let _ = writeln!(
+                code,
+                "        let to = {pos} - p;\n        let dist = length(to);\n        let l = to / dist;\n        let falloff = 1.0 / max(dist * dist, 1e-4);"
+            );
+        }
+    }
+    let lets = b.lets.replace("\n    ", "\n        ").replacen("    ", "        ", if b.lets.is_empty() { 0 } else { 1 });
+    (lets + &code, radiance)
+}
+
+/// `sdfc_lights`: the direct light of every light at p, shadows (of surfaces and of volumes)
+/// included.
+fn emit_lights(scene: &Scene, used: &mut Helpers, out: &mut String) {
+    out.push_str("// Direct light from the scene's lights at p (normal n, view direction v), shadows included.\n");
+    out.push_str("fn sdfc_lights(p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: SdfcMaterial, inp: SdfcInputs) -> vec3<f32> {\n    var col = vec3<f32>(0.0);\n");
+    let through = if scene.volumes.is_empty() { "" } else { " * sdfc_volume_transmittance(p, l, dist, inp)" };
+    for light in &scene.lights {
+        let (pre, radiance) = light_preamble(scene, light, used);
         out.push_str("    {\n");
-        out.push_str(&b.lets.replace("\n    ", "\n        ").replacen("    ", "        ", if b.lets.is_empty() { 0 } else { 1 }));
-        out.push_str(&code);
+        out.push_str(&pre);
         out.push_str("        let ndl = dot(n, l);\n        if (ndl > 0.0) {\n");
         if light.shadow > 0.0 {
-            let _ = writeln!(out, "            let sh = sdfc_shadow(p, l, dist, {}, inp);", lit(light.shadow));
+            let _ = writeln!(out, "            let sh = sdfc_shadow(p, l, dist, {}, inp){through};", lit(light.shadow));
         } else {
-            out.push_str("            let sh = 1.0;\n");
+            let _ = writeln!(out, "            let sh = 1.0{through};");
         }
         let _ = writeln!(out, "            col = col + {radiance} * falloff * sh * sdfc_brdf(n, v, l, m);\n        }}\n    }}");
+    }
+    out.push_str("    return col;\n}\n\n");
+}
+
+/// `sdfc_medium` (`sdfc_ir::volume::medium_at`), `sdfc_volume_lights` and the march's constants.
+fn emit_volumes(scene: &Scene, used: &mut Helpers, out: &mut String) {
+    use sdfc_ir::volume;
+    let union = volume::union_box(&scene.volumes);
+    let (lo, hi, step) = union.unwrap_or(([0.0; 3], [0.0; 3], 1.0));
+    let _ = writeln!(out, "// ---- volumes (`volume` items) ----\nconst SDFC_HAS_VOLUME: bool = {};", union.is_some());
+    let _ = writeln!(out, "const SDFC_VOLUME_MIN: vec3<f32> = {};\nconst SDFC_VOLUME_MAX: vec3<f32> = {};", vec3_lit(lo), vec3_lit(hi));
+    let _ = writeln!(out, "const SDFC_VOLUME_STEP: f32 = {};", lit(step));
+    let _ = writeln!(out, "const SDFC_VOLUME_MAX_STEPS: u32 = {}u;\nconst SDFC_VOLUME_LIGHT_STEPS: u32 = {}u;", volume::MAX_STEPS, volume::LIGHT_STEPS);
+    let _ = writeln!(
+        out,
+        "const SDFC_VOLUME_MIN_TRANSMITTANCE: f32 = {};\nconst SDFC_VOLUME_AMBIENT: f32 = {};\nconst SDFC_VOLUME_SKY_MARGIN: f32 = {};\nconst SDFC_VOLUME_SKY_SOFTNESS: f32 = {};\n",
+        lit(volume::MIN_TRANSMITTANCE),
+        lit(volume::AMBIENT),
+        lit(volume::SKY_MARGIN),
+        lit(volume::SKY_SOFTNESS)
+    );
+    out.push_str(concat!(
+        "// The medium at a point: absorption and scattering per unit length, the scattering colour and\n",
+        "// the phase asymmetry (weighted by scattering), the emitted radiance per unit length.\n",
+        "struct SdfcMedium {\n    sigma_a: f32,\n    sigma_s: f32,\n    albedo: vec3<f32>,\n    emission: vec3<f32>,\n    g: f32,\n}\n\n",
+        "// The scene's volumes at p (the scene's coordinates).\n",
+        "fn sdfc_medium(p: vec3<f32>, inp: SdfcInputs) -> SdfcMedium {\n",
+        "    var m = SdfcMedium(0.0, 0.0, vec3<f32>(0.0), vec3<f32>(0.0), 0.0);\n",
+        "    var albedo = vec3<f32>(0.0);\n",
+        "    var g = 0.0;\n",
+    ));
+    let mode = Mode::default();
+    for v in &scene.volumes {
+        let mut b = Body::new(scene, &mode, "p");
+        let density = b.expr(v.density, used);
+        let absorption = b.expr(v.absorption, used);
+        let scattering = b.expr(v.scattering, used);
+        let color = b.v3(&v.albedo, used);
+        let emission = b.v3(&v.emission, used);
+        let g = b.expr(v.anisotropy, used);
+        let fade = if v.falloff > 0.0 {
+            format!("            let s = clamp(edge / {}, 0.0, 1.0);\n            let fade = s * s * (3.0 - 2.0 * s);\n", lit(v.falloff))
+        } else {
+            "            let fade = 1.0;\n".to_string()
+        };
+        let lets: String = b.lets.lines().map(|l| format!("        {l}\n")).collect();
+        let _ = writeln!(out, "    {{\n        let q = {} - abs(p - {});\n        let edge = min(min(q.x, q.y), q.z);\n        if (edge >= 0.0) {{", vec3_lit(v.half), vec3_lit(v.center));
+        out.push_str(&fade);
+        out.push_str(&lets);
+        let _ = writeln!(out, "            let rho = max({density}, 0.0) * fade;");
+        let _ = writeln!(out, "            if (rho > 0.0) {{");
+        let _ = writeln!(out, "                let s = rho * {scattering};");
+        let _ = writeln!(out, "                m.sigma_a = m.sigma_a + rho * {absorption};");
+        let _ = writeln!(out, "                m.sigma_s = m.sigma_s + s;");
+        let _ = writeln!(out, "                albedo = albedo + s * {color};");
+        let _ = writeln!(out, "                m.emission = m.emission + rho * {emission};");
+        let _ = writeln!(out, "                g = g + s * {g};");
+        out.push_str("            }\n        }\n    }\n");
+    }
+    out.push_str("    if (m.sigma_s > 0.0) {\n        m.albedo = albedo / m.sigma_s;\n        m.g = g / m.sigma_s;\n    }\n    return m;\n}\n\n");
+    // The lights as a medium at p scatters them towards the eye (`volume::scatter_weight`).
+    out.push_str("// The light of the scene's lights that a medium at p scatters back along the ray rd (phase\n// asymmetry g), shadows from surfaces and the volumes' own transmittance included.\n");
+    out.push_str("fn sdfc_volume_lights(p: vec3<f32>, rd: vec3<f32>, g: f32, inp: SdfcInputs) -> vec3<f32> {\n    var col = vec3<f32>(0.0);\n");
+    if union.is_some() {
+        for light in &scene.lights {
+            let (pre, radiance) = light_preamble(scene, light, used);
+            out.push_str("    {\n");
+            out.push_str(&pre);
+            let sh = if light.shadow > 0.0 { format!("sdfc_shadow(p, l, dist, {}, inp)", lit(light.shadow)) } else { "1.0".into() };
+            let _ = writeln!(out, "        let sh = {sh};");
+            let _ = writeln!(out, "        col = col + {radiance} * (falloff * sh * sdfc_scatter_weight(sdfc_volume_transmittance(p, l, dist, inp), g, dot(rd, l)));\n    }}");
+        }
     }
     out.push_str("    return col;\n}\n\n");
 }

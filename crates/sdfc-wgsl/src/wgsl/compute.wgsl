@@ -40,6 +40,8 @@ const SDFC_AOV_STEP_COUNT: u32 = 6u;
 // Primitive evaluations while marching the centre ray; non-zero only in the counting tracer
 // (`emit_compute_counting`), which increments this counter.
 const SDFC_AOV_PRIM_EVALS: u32 = 7u;
+// The transmittance of the volumes along the centre ray, 0..=65535.
+const SDFC_AOV_TRANSMITTANCE: u32 = 8u;
 var<private> sdfc_prim_evals: u32;
 
 fn sdfc_heat(x: f32) -> vec3<f32> {
@@ -89,6 +91,10 @@ fn sdfc_main(@builtin(global_invocation_id) gid: vec3<u32>) {
         inp.time = inp0.time + SDFC_SHUTTER * f32(s) / f32(n);
         sdfc_prim_evals = 0u;
         let m = sdfc_march(ro, rd, inp);
+        var vol = SdfcVolume(vec3<f32>(0.0), 1.0, 0u);
+        if (SDFC_HAS_VOLUME && (aov == SDFC_AOV_COLOR || aov == SDFC_AOV_TRANSMITTANCE || aov == SDFC_AOV_STEPS || aov == SDFC_AOV_STEP_COUNT)) {
+            vol = sdfc_volume_march(ro, rd, select(SDFC_MAX_DISTANCE, m.t, m.hit), sdfc_volume_jitter(x, y, s), inp);
+        }
         var colour = sdfc_background(rd, inp);
         if (m.hit && (aov == SDFC_AOV_COLOR || aov == SDFC_AOV_NORMAL || aov == SDFC_AOV_MATERIAL)) {
             let p = ro + rd * m.t;
@@ -110,16 +116,19 @@ fn sdfc_main(@builtin(global_invocation_id) gid: vec3<u32>) {
                 out = sdfc_pack(select(h * 0.8 + vec3<f32>(0.2), vec3<f32>(0.5), id == 0u));
             }
         }
-        if (aov == SDFC_AOV_PRIM_EVALS) {
+        colour = colour * vol.transmittance + vol.light;
+        if (aov == SDFC_AOV_TRANSMITTANCE) {
+            out = u32(clamp(vol.transmittance, 0.0, 1.0) * 65535.0 + 0.5);
+        } else if (aov == SDFC_AOV_PRIM_EVALS) {
             out = sdfc_prim_evals;
         } else if (aov == SDFC_AOV_MASK) {
             out = select(0u, 0xffffffffu, m.hit);
         } else if (aov == SDFC_AOV_DEPTH) {
             out = u32(clamp(m.t / SDFC_MAX_DISTANCE, 0.0, 1.0) * 65535.0 + 0.5);
         } else if (aov == SDFC_AOV_STEP_COUNT) {
-            out = m.steps;
+            out = m.steps + vol.steps;
         } else if (aov == SDFC_AOV_STEPS) {
-            out = sdfc_pack(sdfc_heat(f32(m.steps) / f32(SDFC_MAX_STEPS)));
+            out = sdfc_pack(sdfc_heat(f32(m.steps + vol.steps) / f32(SDFC_MAX_STEPS)));
         } else if (!m.hit && (aov == SDFC_AOV_NORMAL || aov == SDFC_AOV_MATERIAL)) {
             out = sdfc_pack(vec3<f32>(0.0));
         }

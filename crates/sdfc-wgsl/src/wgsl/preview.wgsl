@@ -73,8 +73,12 @@ fn sdfc_preview_fs(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32>
     if (aov == 2u) {
         return vec4<f32>(vec3<f32>(clamp(m.t / SDFC_MAX_DISTANCE, 0.0, 1.0)), 1.0);
     }
+    // The volumes in front of the surface (or of the far plane), jittered per pixel.
+    let px = vec2<u32>(frag.xy);
+    let vol = sdfc_volume_march(ro, rd, select(SDFC_MAX_DISTANCE, m.t, m.hit), sdfc_volume_jitter(px.x, px.y, 0u), inp);
     if (!m.hit) {
-        let background = select(vec3<f32>(0.0), sdfc_linear_to_srgb(sdfc_tonemap(sdfc_background(rd, inp))), aov == 0u);
+        let seen = sdfc_background(rd, inp) * vol.transmittance + vol.light;
+        let background = select(vec3<f32>(0.0), sdfc_linear_to_srgb(sdfc_tonemap(seen)), aov == 0u);
         return vec4<f32>(background, 1.0);
     }
     let p = ro + rd * m.t;
@@ -82,7 +86,7 @@ fn sdfc_preview_fs(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32>
     if (aov == 3u) {
         return vec4<f32>(n * 0.5 + vec3<f32>(0.5), 1.0);
     }
-    let colour = sdfc_shade_surface(p, n, rd, m.t, sdfc_surface_material(p, inp), inp);
+    let colour = sdfc_shade_surface(p, n, rd, m.t, sdfc_surface_material(p, inp), inp) * vol.transmittance + vol.light;
     return vec4<f32>(sdfc_linear_to_srgb(sdfc_tonemap(colour)), 1.0);
 }
 

@@ -221,11 +221,14 @@ fn sdfc_camera_ray(px: vec2<f32>, size: vec2<f32>) -> vec3<f32> {
 // The linear HDR colour of a ray: the background, or its hit shaded.
 fn sdfc_shade(ro: vec3<f32>, rd: vec3<f32>, inp: SdfcInputs) -> vec3<f32> {
     let m = sdfc_march(ro, rd, inp);
+    // The volumes in front, their first sample jittered by the direction (a different value per
+    // pixel); a host that knows its pixel calls sdfc_volume_march with sdfc_volume_jitter.
+    let vol = sdfc_volume_march(ro, rd, select(SDFC_MAX_DISTANCE, m.t, m.hit), sdfc_shadow_jitter(rd * 1024.0), inp);
     if (!m.hit) {
-        return sdfc_background(rd, inp);
+        return sdfc_background(rd, inp) * vol.transmittance + vol.light;
     }
     let p = ro + rd * m.t;
-    return sdfc_shade_surface(p, sdfc_normal(p, inp), rd, m.t, sdfc_surface_material(p, inp), inp);
+    return sdfc_shade_surface(p, sdfc_normal(p, inp), rd, m.t, sdfc_surface_material(p, inp), inp) * vol.transmittance + vol.light;
 }
 
 // What a surface at p (just off it along its normal n) reflects in the mirror direction r: the
