@@ -49,6 +49,33 @@ fn a_slab_lets_through_exp_of_minus_sigma_t_d_on_both_backends() {
     }
 }
 
+/// A sphere filled with a homogeneous medium (`shape:`, its box from the shape's bounds): each
+/// orthographic ray lets through `exp(-σt · chord)`, the chord through the sphere at its offset.
+#[test]
+fn a_filled_sphere_lets_through_exp_of_minus_sigma_t_chord() {
+    let (w, h, ortho, r, sigma) = (48u32, 27u32, 3.0, 1.0, 1.0);
+    let src = format!(
+        "camera {{ position: [0, 0, 5], target: [0, 0, 0], orthographic: {ortho} }}\nrender {{ width: {w}, height: {h} }}\n\
+         volume {{ shape: sphere({r}).translate([0.2, 0, 0]), density: 1, absorption: {a}, scattering: {a}, step: 0.01 }}\n\
+         scene {{\n    box([4, 4, 0.2]).translate([0, 0, -2])\n}}\n",
+        a = sigma / 2.0
+    );
+    for backend in ["cpu", "gpu"] {
+        let (_, _, _, samples) = read_grey_png(&render("sphere", &src, backend, &["--aov", "transmittance"]));
+        for j in 0..h {
+            for i in 0..w {
+                let x = (2.0 * (i as f64 + 0.5) / w as f64 - 1.0) * (w as f64 / h as f64) * 0.5 * ortho - 0.2;
+                let y = (1.0 - 2.0 * (j as f64 + 0.5) / h as f64) * 0.5 * ortho;
+                let chord = 2.0 * (r * r - x * x - y * y).max(0.0).sqrt();
+                let want = (-sigma * chord).exp();
+                let got = samples[(j * w + i) as usize] as f64 / 65535.0;
+                // A boundary falls inside one step of 0.01 at each end.
+                assert!((got - want).abs() < 0.02 + 1e-3, "{backend}: pixel ({i}, {j}) lets through {got}, not {want}");
+            }
+        }
+    }
+}
+
 /// sRGB byte to linear, then the tonemap inverted by bisection.
 fn scene_linear(byte: u8) -> f64 {
     let c = byte as f64 / 255.0;

@@ -106,6 +106,7 @@ pub fn program() -> impl Strategy<Value = String> {
             3 => format!("sky {{ color: [abs(d.x), 0.5 + 0.5 * d.y, w] }}\ncamera {{ aperture: 0.05, focus: 4 }}\nrender {{ shutter: 0.1 }}\n{base}"),
             4 => format!("sky {{ zenith: [0.2, 0.3, w], ground: [0.1, 0.1, 0.1] }}\ncamera {{ position: [3, 3, 3], orthographic: 4 }}\n{base}"),
             // A volume (run-time density and colour) through the scene.
+            6 => format!("volume {{ shape: ({body}).translate([0, 1, 0]), falloff: 0.1, scattering: 3, step: 0.1 }}\n{base}"),
             5 => format!("volume {{ density: w * (0.5 + 0.5 * noise(p * 3)), scattering: 2, absorption: {e}, color: [1, w, 0.5], anisotropy: 0.3, center: [0, 0, 0], size: [3, 2, 3], falloff: 0.2, step: 0.1 }}\n{base}"),
             _ => base,
         }

@@ -218,6 +218,12 @@ fn volume(b: &Aabb) -> f64 {
 fn reach(scene: &Scene, stop_at_grids: bool) -> Vec<bool> {
     let mut seen = vec![false; scene.nodes.len()];
     seen[scene.root.0 as usize] = true;
+    // Volumes' shapes are evaluated too (by the medium).
+    for v in &scene.volumes {
+        if let Some(s) = v.shape {
+            seen[s.0 as usize] = true;
+        }
+    }
     // Parents come after children, so one backward sweep marks everything reachable.
     for i in (0..scene.nodes.len()).rev() {
         if seen[i] && !(stop_at_grids && matches!(scene.nodes[i].kind, NodeKind::Culled { .. })) {

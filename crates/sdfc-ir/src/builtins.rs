@@ -242,7 +242,7 @@ pub const LIGHT_KEYS: &[&str] = &["direction", "position", "color", "intensity",
 pub const MATERIAL_KEYS: &[&str] = &["color", "roughness", "metallic", "emission"];
 pub const SKY_KEYS: &[&str] = &["zenith", "horizon", "ground", "color"];
 pub const VOLUME_KEYS: &[&str] =
-    &["density", "absorption", "scattering", "color", "emission", "emission_strength", "anisotropy", "center", "size", "falloff", "step"];
+    &["density", "shape", "absorption", "scattering", "color", "emission", "emission_strength", "anisotropy", "center", "size", "falloff", "step"];
 pub const RENDER_KEYS: &[&str] =
     &["width", "height", "samples", "max_steps", "max_distance", "epsilon", "background", "ao", "fog", "shutter"];
 

@@ -52,6 +52,9 @@ pub struct Volume {
     pub emission: V3,
     /// The Henyey–Greenstein asymmetry `g`.
     pub anisotropy: ExprId,
+    /// A shape whose inside the medium fills (its `shape:`), a node outside the scene's root
+    /// DAG that the optimizer keeps and renumbers with the rest.
+    pub shape: Option<crate::scene::NodeId>,
     /// The box the medium fills: centre and half size.
     pub center: [f64; 3],
     pub half: [f64; 3],
@@ -92,16 +95,33 @@ pub fn box_fade(p: [f64; 3], center: [f64; 3], half: [f64; 3], falloff: f64) -> 
     s * s * (3.0 - 2.0 * s)
 }
 
-/// The medium of `volumes` at `p`.
-pub fn medium_at(volumes: &[Volume], exprs: &Exprs, p: [f64; 3], time: f64, params: &[f64]) -> MediumAt {
+/// The fade at a shape's boundary, from its distance `d`: `s² (3 − 2s)` of
+/// `s = clamp(−d / falloff, 0, 1)`, or 1 inside and 0 outside without a falloff.
+pub fn shape_fade(d: f64, falloff: f64) -> f64 {
+    if falloff <= 0.0 {
+        return if d <= 0.0 { 1.0 } else { 0.0 };
+    }
+    let s = (-d / falloff).clamp(0.0, 1.0);
+    s * s * (3.0 - 2.0 * s)
+}
+
+/// The medium of `volumes` at `p`; `shape` gives the distance of a volume's shape node.
+pub fn medium_at(volumes: &[Volume], exprs: &Exprs, p: [f64; 3], time: f64, params: &[f64], shape: &dyn Fn(crate::scene::NodeId, [f64; 3]) -> f64) -> MediumAt {
     let env = EvalEnv { point: p, time, params };
     let mut m = MediumAt::default();
     let mut weighted = [0.0; 3];
     let mut g = 0.0;
     for v in volumes {
-        let fade = box_fade(p, v.center, v.half, v.falloff);
+        // With a shape, the falloff is at the shape's boundary and the box cuts hard.
+        let mut fade = box_fade(p, v.center, v.half, if v.shape.is_some() { 0.0 } else { v.falloff });
         if fade <= 0.0 {
             continue;
+        }
+        if let Some(s) = v.shape {
+            fade *= shape_fade(shape(s, p), v.falloff);
+            if fade <= 0.0 {
+                continue;
+            }
         }
         let rho = exprs.eval(v.density, &env).max(0.0) * fade;
         if rho <= 0.0 {

@@ -42,6 +42,24 @@ fn sdfc_volume_jitter(x: u32, y: u32, sample: u32) -> f32 {
     return f32(sdfc_hash3(vec3<i32>(i32(x), i32(y), i32(sample) ^ 0x5bd1)) >> 8u) / 16777216.0;
 }
 
+// The surfaces' soft shadow at a medium sample p towards l (up to dist): the shadow ray stops
+// where it leaves the box the tracer marches (nothing beyond can shade it but the planes, which
+// are met exactly), so a sample far from the solids costs a few steps, not the whole distance.
+fn sdfc_volume_shadow(p: vec3<f32>, l: vec3<f32>, dist: f32, k: f32, inp: SdfcInputs) -> f32 {
+    if (SDFC_PLANES && sdfc_planes_hit(p, l) < dist) {
+        return 0.0;
+    }
+    var tmax = dist;
+    if (SDFC_MARCH_HAS_BOUNDS) {
+        let span = sdfc_ray_box(p, l, SDFC_MARCH_BOUNDS_MIN - vec3<f32>(SDFC_EPSILON), SDFC_MARCH_BOUNDS_MAX + vec3<f32>(SDFC_EPSILON));
+        tmax = select(min(tmax, span.y), 0.0, span.x > span.y);
+    }
+    if (tmax <= 0.01) {
+        return 1.0;
+    }
+    return sdfc_shadow(p, l, tmax, k, inp);
+}
+
 // The transmittance through the volumes from p along the unit direction l, up to dist.
 fn sdfc_volume_transmittance(p: vec3<f32>, l: vec3<f32>, dist: f32, inp: SdfcInputs) -> f32 {
     if (!SDFC_HAS_VOLUME) {
@@ -92,7 +110,7 @@ fn sdfc_volume_march(ro: vec3<f32>, rd: vec3<f32>, tmax: f32, jitter: f32, inp: 
         if (m.sigma_s > 0.0) {
             // The sky above: through the volumes, and not through a roof.
             let up = vec3<f32>(0.0, 1.0, 0.0);
-            let open = sdfc_shadow(p, up, SDFC_VOLUME_MAX.y - p.y + SDFC_VOLUME_SKY_MARGIN, SDFC_VOLUME_SKY_SOFTNESS, inp);
+            let open = sdfc_volume_shadow(p, up, SDFC_VOLUME_MAX.y - p.y + SDFC_VOLUME_SKY_MARGIN, SDFC_VOLUME_SKY_SOFTNESS, inp);
             let sky = ambient * (sdfc_ambient_weight(sdfc_volume_transmittance(p, up, 3.4e38, inp)) * open);
             source = source + m.sigma_s * m.albedo * (sdfc_volume_lights(p, rd, m.g, inp) + sky);
         }

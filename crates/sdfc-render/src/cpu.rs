@@ -82,6 +82,8 @@ struct Tracer<'s> {
     /// For scenes with textured materials: the tree evaluator, whose hits report the point in
     /// the material's own coordinates, and the frame's inputs.
     textures: Option<(Evaluator<'s>, f64, Vec<f64>)>,
+    /// For volumes that fill shapes: the tree evaluator of the frame's inputs.
+    volume_shapes: Option<Evaluator<'s>>,
     lipschitz: f64,
     max_steps: u32,
     max_distance: f64,
@@ -463,6 +465,59 @@ impl Tracer<'_> {
         out
     }
 
+    /// The medium at `p`: volumes' shapes by the tree evaluator.
+    fn medium(&self, scene: &Scene, p: V) -> volume::MediumAt {
+        match &self.volume_shapes {
+            Some(e) => volume::medium_at(&scene.volumes, &scene.exprs, p, self.time, &self.params, &|n, q| e.node(n, q)),
+            None => volume::medium_at(&scene.volumes, &scene.exprs, p, self.time, &self.params, &|_, _| f64::INFINITY),
+        }
+    }
+
+    /// `sdfc_volume_shadow` for each sample: occluded by a plane (0), clear past the march's box
+    /// (1), or the soft shadow up to where the ray leaves that box.
+    fn volume_shadows(&self, s: &mut Scratch, origins: &[V], dirs: &[V], dists: &[f64], k: f64) -> Vec<f64> {
+        let planes: &[([f64; 3], f64)] = match &self.march_field {
+            MarchField::Rest { split, .. } => &split.planes,
+            MarchField::Scene => &[],
+        };
+        let mut out = vec![1.0; origins.len()];
+        let (mut idx, mut os, mut ls, mut ts) = (vec![], vec![], vec![], vec![]);
+        for i in 0..origins.len() {
+            let (p, l) = (origins[i], dirs[i]);
+            let mut tp = 3.4e38f64;
+            for (n, o) in planes {
+                let (sd, v) = (dot(p, *n) - o, dot(l, *n));
+                if sd <= 0.0 {
+                    tp = 0.0;
+                } else if v < 0.0 {
+                    tp = tp.min(sd / -v);
+                }
+            }
+            if tp < dists[i] {
+                out[i] = 0.0;
+                continue;
+            }
+            let mut tmax = dists[i];
+            if let Some((lo, hi)) = self.march_bounds {
+                let (lo, hi) = (lo.map(|x| x - self.eps), hi.map(|x| x + self.eps));
+                tmax = match volume::ray_box(p, l, lo, hi) {
+                    Some((_, t1)) => tmax.min(t1),
+                    None => 0.0,
+                };
+            }
+            if tmax > 0.01 {
+                idx.push(i);
+                os.push(p);
+                ls.push(l);
+                ts.push(tmax);
+            }
+        }
+        for (i, sh) in idx.into_iter().zip(self.shadows(s, &os, &ls, &ts, k)) {
+            out[i] = sh;
+        }
+        out
+    }
+
     /// `sdfc_volume_transmittance`: through the volumes from `p` along `l`, up to `dist`.
     fn volume_transmittance(&self, scene: &Scene, p: V, l: V, dist: f64) -> f64 {
         let Some((lo, hi, _)) = volume::union_box(&scene.volumes) else { return 1.0 };
@@ -475,7 +530,7 @@ impl Tracer<'_> {
         let tau: f64 = (0..volume::LIGHT_STEPS)
             .map(|k| {
                 let q = add(p, mul(l, t0 + (k as f64 + 0.5) * dt));
-                volume::medium_at(&scene.volumes, &scene.exprs, q, self.time, &self.params).extinction() * dt
+                self.medium(scene, q).extinction() * dt
             })
             .sum();
         (-tau).exp()
@@ -503,7 +558,7 @@ impl Tracer<'_> {
             for &(i, t0, t1, dt) in &active {
                 if let Some((t, len)) = volume::segment(t0, t1, dt, jitters[i], k) {
                     let p = add(ros[i], mul(rds[i], t));
-                    samples.push((i, p, len, volume::medium_at(&scene.volumes, &scene.exprs, p, self.time, &self.params)));
+                    samples.push((i, p, len, self.medium(scene, p)));
                 }
             }
             // The lights' share at the samples that scatter.
@@ -527,7 +582,7 @@ impl Tracer<'_> {
                     let os: Vec<V> = scattering.iter().map(|&j| samples[j].1).collect();
                     let ls: Vec<V> = geometry.iter().map(|g| g.0).collect();
                     let ds: Vec<f64> = geometry.iter().map(|g| g.1).collect();
-                    self.shadows(s, &os, &ls, &ds, light.shadow)
+                    self.volume_shadows(s, &os, &ls, &ds, light.shadow)
                 } else {
                     vec![1.0; scattering.len()]
                 };
@@ -544,7 +599,7 @@ impl Tracer<'_> {
                 let os: Vec<V> = scattering.iter().map(|&j| samples[j].1).collect();
                 let ups = vec![[0.0, 1.0, 0.0]; os.len()];
                 let ds: Vec<f64> = os.iter().map(|p| hi[1] - p[1] + volume::SKY_MARGIN).collect();
-                self.shadows(s, &os, &ups, &ds, volume::SKY_SOFTNESS)
+                self.volume_shadows(s, &os, &ups, &ds, volume::SKY_SOFTNESS)
             };
             let mut sky_open = vec![1.0; samples.len()];
             for (n, &j) in scattering.iter().enumerate() {
@@ -724,6 +779,7 @@ fn tracer_at<'s>(scene: &'s Scene, info: &SceneInfo, time: f64, params: &[f64]) 
         lights: scene.lights_at(time, &params),
         materials: (0..scene.materials.len()).map(|i| scene.material_at(MaterialId(i as u32), [0.0; 3], time, &params)).collect(),
         textures,
+        volume_shapes: scene.volumes.iter().any(|v| v.shape.is_some()).then(|| Evaluator { grids: true, ..Evaluator::with_inputs(scene, time, params.clone()) }),
         lipschitz: info.step_divisor(scene),
         max_steps: r.max_steps,
         max_distance: r.max_distance,

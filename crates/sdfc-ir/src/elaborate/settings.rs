@@ -328,13 +328,14 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             albedo: [one; 3],
             emission: [zero; 3],
             anisotropy: zero,
+            shape: None,
             center: [0.0; 3],
             half: [0.0; 3],
             falloff: 0.0,
             step: 0.0,
             span,
         };
-        let (mut size, mut step, mut emission, mut strength) = (None, None, None, None);
+        let (mut size, mut step, mut emission, mut strength, mut center) = (None, None, None, None, None);
         let mut ok = true;
         for (f, value) in values {
             let vs = f.value.span;
@@ -348,7 +349,23 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                     self.runtime_num(&value, vs, "`emission_strength`", Some(0.0), None).map(|e| strength = Some(e))
                 }
                 "anisotropy" => self.runtime_num(&value, vs, "`anisotropy`", Some(-G_LIMIT), Some(G_LIMIT)).map(|e| v.anisotropy = e),
-                "center" => self.const_vec3(&value, vs, "a volume's `center`").map(|c| v.center = c),
+                "center" => self.const_vec3(&value, vs, "a volume's `center`").map(|c| center = Some(c)),
+                "shape" => match value {
+                    Value::Shape(n) => {
+                        v.shape = Some(n);
+                        Some(())
+                    }
+                    Value::Error => None,
+                    other => {
+                        let t = other.type_name();
+                        let mut d = Diagnostic::error("type", format!("a volume's `shape` must be a shape, found {t}")).at(vs, format!("this is {t}"));
+                        if matches!(other, Value::Profile(_)) {
+                            d = d.note("help: lift the profile into a solid with `.extrude(height)` or `.revolve(offset)`");
+                        }
+                        self.diags.push(d);
+                        None
+                    }
+                },
                 "size" => match self.const_vec3(&value, vs, "a volume's `size`") {
                     Some(s) if s.iter().all(|&x| x > 0.0 && x.is_finite()) => {
                         size = Some(s);
@@ -392,11 +409,31 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             };
             ok &= got.is_some();
         }
+        // A shape bounds the medium by its box, unless a box is given too.
+        if size.is_none()
+            && ok
+            && let Some(n) = v.shape
+        {
+            let b = crate::bounds::node_bounds(&self.scene)[n.0 as usize];
+            if b.is_finite() && !b.is_empty() {
+                center.get_or_insert([0, 1, 2].map(|i| 0.5 * (b.min[i] + b.max[i])));
+                size = Some([0, 1, 2].map(|i| (b.max[i] - b.min[i]).max(1e-6)));
+            } else {
+                self.diags.push(
+                    Diagnostic::error("volume", "this volume's shape is unbounded, so it cannot bound the medium")
+                        .at(span, "give it a box")
+                        .note("help: add `center: [x, y, z], size: [w, h, d]`"),
+                );
+                return;
+            }
+        }
+        v.center = center.unwrap_or([0.0; 3]);
         let Some(size) = size else {
             if ok {
                 self.diags.push(
                     Diagnostic::error("volume", "a volume needs a `size`: the box it fills")
                         .at(span, "this volume has no bounds")
+                        .note("help: or fill a shape: `shape: sphere(1).translate([0, 2, 0])`")
                         .note("note: its density is an expression of `p` that may be everywhere above 0; the box bounds what the tracer marches")
                         .note("help: add `center: [x, y, z], size: [w, h, d]`"),
                 );

@@ -1,4 +1,4 @@
-//! Drops the nodes the root does not reach and renumbers the rest.
+//! Drops the nodes the root (and no volume's shape) does not reach and renumbers the rest.
 //!
 //! Invariant: the distance function is unchanged; children still come before parents and the
 //! root is last.
@@ -8,6 +8,11 @@ use crate::scene::{NodeId, Scene};
 pub fn run(scene: &Scene) -> Scene {
     let mut reach = vec![false; scene.nodes.len()];
     reach[scene.root.0 as usize] = true;
+    for v in &scene.volumes {
+        if let Some(s) = v.shape {
+            reach[s.0 as usize] = true;
+        }
+    }
     // Parents come after children, so one backward sweep marks everything reachable.
     for i in (0..scene.nodes.len()).rev() {
         if reach[i] {
@@ -27,5 +32,8 @@ pub fn run(scene: &Scene) -> Scene {
         }
     }
     out.root = map[scene.root.0 as usize];
+    for v in &mut out.volumes {
+        v.shape = v.shape.map(|s| map[s.0 as usize]);
+    }
     out
 }

@@ -55,6 +55,10 @@ pub(crate) fn rewrite(scene: &Scene, mut f: impl FnMut(&mut Builder, &Node, Node
     let mut out = scene.clone();
     out.nodes = b.nodes;
     out.root = root;
+    // Volumes' shapes live outside the root's DAG and move with it.
+    for v in &mut out.volumes {
+        v.shape = v.shape.map(|s| b.map[s.0 as usize]);
+    }
     // Keep the root last.
     if out.root.0 as usize != out.nodes.len() - 1 {
         let r = out.nodes[out.root.0 as usize].clone();

@@ -89,7 +89,9 @@ pub fn print(doc: &Doc, width: usize) -> String {
             }
             Doc::Nest(d) => stack.push((indent + INDENT, mode, d)),
             Doc::Group(d) => {
-                let flat = fits(width.saturating_sub(column) as isize, (indent, Mode::Flat, d), &stack);
+                // A line comment anywhere inside breaks the group, even past a forced newline
+                // (where `fits` stops looking).
+                let flat = !must_break(d) && fits(width.saturating_sub(column) as isize, (indent, Mode::Flat, d), &stack);
                 stack.push((indent, if flat { Mode::Flat } else { Mode::Break }, d));
             }
             Doc::Concat(ds) => stack.extend(ds.iter().rev().map(|d| (indent, mode, d))),
@@ -101,6 +103,17 @@ pub fn print(doc: &Doc, width: usize) -> String {
     out.push('\n');
     // Blank lines carry no indentation.
     out.lines().map(str::trim_end).collect::<Vec<_>>().join("\n") + "\n"
+}
+
+/// Whether `doc` holds a [`Doc::BreakParent`] or a text of several lines.
+fn must_break(doc: &Doc) -> bool {
+    match doc {
+        Doc::BreakParent => true,
+        Doc::Text(s) => s.contains('\n'),
+        Doc::Nest(d) | Doc::Group(d) => must_break(d),
+        Doc::Concat(ds) => ds.iter().any(must_break),
+        _ => false,
+    }
 }
 
 /// Whether `first` printed flat, followed by the rest of the stack up to its first newline, fits in

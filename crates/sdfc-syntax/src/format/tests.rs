@@ -45,6 +45,11 @@ fn a_number_keeps_its_parentheses_before_a_method() {
 }
 
 #[test]
+fn a_line_comment_after_a_block_breaks_its_list() {
+    assert_eq!(check("volume { e: union { a }, // why\np: 1 }\n"), "volume {\n    e: union {\n        a\n    }, // why\n    p: 1,\n}\n");
+}
+
+#[test]
 fn syntax_errors_are_refused() {
     let err = format(FileId(0), "scene { sphere(1 }").unwrap_err();
     assert!(err.iter().any(|d| d.severity == crate::Severity::Error));

@@ -85,6 +85,12 @@ fn child_distance(scene: &Scene, child: NodeId, pt: &str, b: &mut Body, used: &m
 pub(crate) fn needs_function(scene: &Scene, reachable: &[bool]) -> Vec<bool> {
     let mut needs: Vec<bool> = scene.nodes.iter().map(|n| !matches!(n.kind, NodeKind::Prim(_))).collect();
     needs[scene.root.0 as usize] = true;
+    // The medium calls each volume's shape by its function.
+    for v in &scene.volumes {
+        if let Some(s) = v.shape {
+            needs[s.0 as usize] = true;
+        }
+    }
     for (i, node) in scene.nodes.iter().enumerate() {
         if !reachable[i] {
             continue;

@@ -207,10 +207,18 @@ fn emit_volumes(scene: &Scene, used: &mut Helpers, out: &mut String) {
         let color = b.v3(&v.albedo, used);
         let emission = b.v3(&v.emission, used);
         let g = b.expr(v.anisotropy, used);
-        let fade = if v.falloff > 0.0 {
-            format!("            let s = clamp(edge / {}, 0.0, 1.0);\n            let fade = s * s * (3.0 - 2.0 * s);\n", lit(v.falloff))
-        } else {
-            "            let fade = 1.0;\n".to_string()
+        // `volume::box_fade` and `volume::shape_fade`: with a shape, the falloff is at its boundary.
+        let fade = match v.shape {
+            Some(s) if v.falloff > 0.0 => format!(
+                "            let s = clamp(-sdfc_d{}(p, inp) / {}, 0.0, 1.0);\n            let fade = s * s * (3.0 - 2.0 * s);\n",
+                s.0,
+                lit(v.falloff)
+            ),
+            Some(s) => format!("            let fade = select(0.0, 1.0, sdfc_d{}(p, inp) <= 0.0);\n", s.0),
+            None if v.falloff > 0.0 => {
+                format!("            let s = clamp(edge / {}, 0.0, 1.0);\n            let fade = s * s * (3.0 - 2.0 * s);\n", lit(v.falloff))
+            }
+            None => "            let fade = 1.0;\n".to_string(),
         };
         let lets: String = b.lets.lines().map(|l| format!("        {l}\n")).collect();
         let _ = writeln!(out, "    {{\n        let q = {} - abs(p - {});\n        let edge = min(min(q.x, q.y), q.z);\n        if (edge >= 0.0) {{", vec3_lit(v.half), vec3_lit(v.center));
@@ -235,7 +243,7 @@ fn emit_volumes(scene: &Scene, used: &mut Helpers, out: &mut String) {
             let (pre, radiance) = light_preamble(scene, light, used);
             out.push_str("    {\n");
             out.push_str(&pre);
-            let sh = if light.shadow > 0.0 { format!("sdfc_shadow(p, l, dist, {}, inp)", lit(light.shadow)) } else { "1.0".into() };
+            let sh = if light.shadow > 0.0 { format!("sdfc_volume_shadow(p, l, dist, {}, inp)", lit(light.shadow)) } else { "1.0".into() };
             let _ = writeln!(out, "        let sh = {sh};");
             let _ = writeln!(out, "        col = col + {radiance} * (falloff * sh * sdfc_scatter_weight(sdfc_volume_transmittance(p, l, dist, inp), g, dot(rd, l)));\n    }}");
         }
