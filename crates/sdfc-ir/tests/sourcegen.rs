@@ -55,6 +55,7 @@ fn textmate_grammar_lists_the_compiler_names() {
         ("functions", words(builtins::FUNCTIONS.iter().map(|f| f.name))),
         ("constants", words(constants)),
         ("keywords", words(keywords)),
+        ("items", words(sdfc_syntax::parser::CONTEXTUAL_ITEMS.iter().copied())),
     ] {
         want = with_words(&want, rule, &list);
     }

@@ -15,6 +15,10 @@ use chumsky::prelude::*;
 /// stack of the recursive-descent parser or of the later tree walks.
 pub const MAX_NESTING: usize = 256;
 
+/// Names that start an item at the top level (`sky { … }`, `volume { … }`) and stay free as names
+/// everywhere else.
+pub const CONTEXTUAL_ITEMS: &[&str] = &["sky", "volume"];
+
 /// The names that take a `{ … }` block after them.
 pub const BLOCK_CALLS: &[&str] = &["union", "intersection", "difference", "field"];
 
@@ -384,4 +388,18 @@ where
         .collect::<Vec<_>>()
         .then_ignore(end())
         .map(|items| File { items: items.into_iter().flatten().collect() })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn contextual_items_start_items_and_stay_names() {
+        for word in CONTEXTUAL_ITEMS {
+            let (file, diags) = parse(FileId(0), &format!("{word} {{ color: 1 }}\nlet x = {word}\n"));
+            assert!(diags.is_empty(), "{word}: {diags:?}");
+            assert_eq!(file.items.len(), 2, "{word}");
+        }
+    }
 }

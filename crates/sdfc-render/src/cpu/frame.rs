@@ -1,0 +1,224 @@
+//! The CPU backend's frame: a tracer per instant of the exposure, the lens's rays, tiles of
+//! pixels over all cores (rayon), the samples of each pixel and the outputs (`compute.wgsl`'s
+//! `sdfc_main`), and the colour's tonemap and packing.
+
+use super::{Field, MarchField, Scratch, TILE_SIDE, Tracer, V, add, dot, mul, norm, sub};
+use crate::{Aov, Frame};
+use rayon::prelude::*;
+use sdfc_ir::volume;
+use sdfc_ir::{Evaluator, MaterialId, Scene, SceneInfo, Tape};
+
+fn tonemap(c: V) -> V {
+    c.map(|x| {
+        let x = x.max(0.0);
+        ((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14)).clamp(0.0, 1.0)
+    })
+}
+
+fn to_srgb(c: V) -> V {
+    c.map(|x| if x <= 0.0031308 { x * 12.92 } else { 1.055 * x.powf(1.0 / 2.4) - 0.055 })
+}
+
+fn pack(c: V) -> u32 {
+    let q = |x: f64| ((x.clamp(0.0, 1.0) * 255.0).round() as u32) & 0xff;
+    q(c[0]) | (q(c[1]) << 8) | (q(c[2]) << 16) | (255 << 24)
+}
+
+fn heat(x: f64) -> V {
+    let t = x.clamp(0.0, 1.0);
+    [(1.5 * t).clamp(0.0, 1.0), (2.0 * t - 0.5).clamp(0.0, 1.0), (4.0 * t * (1.0 - t) + (3.0 * t - 2.0).max(0.0)).clamp(0.0, 1.0)]
+}
+
+/// The tracer for one instant: tapes, lights and materials at `time`.
+fn tracer_at<'s>(scene: &'s Scene, info: &SceneInfo, time: f64, params: &[f64]) -> Tracer<'s> {
+    let r = &scene.render;
+    let params = params.to_vec();
+    // The tracer reads culled unions' grids, as the GPU's does.
+    let field = match (Tape::new(scene, info, time, &params, true), Tape::new_hit(scene, info, time, &params, true)) {
+        (Ok(distance), Ok(hit)) => Field::Tapes { distance, hit },
+        _ => Field::Tree(Evaluator { grids: true, ..Evaluator::with_inputs(scene, time, params.clone()) }),
+    };
+    let textures = scene.has_textures().then(|| (Evaluator { grids: true, ..Evaluator::with_inputs(scene, time, params.clone()) }, time, params.clone()));
+    let march_field = match &info.planes {
+        None => MarchField::Scene,
+        Some(split) => {
+            let tape = match &field {
+                Field::Tapes { .. } => Tape::new_union(scene, info, time, &params, true, &split.rest).ok(),
+                Field::Tree(_) => None,
+            };
+            match (tape, &field) {
+                (None, Field::Tapes { .. }) => MarchField::Scene,
+                (tape, _) => MarchField::Rest { tape, split: split.clone() },
+            }
+        }
+    };
+    let march_bounds = match &march_field {
+        MarchField::Scene => info.root_bounds(scene).map(|b| (b.min, b.max)),
+        MarchField::Rest { split, .. } => split.rest_bounds.map(|b| (b.min, b.max)),
+    };
+    Tracer {
+        field,
+        march_field,
+        march_bounds,
+        lights: scene.lights_at(time, &params),
+        materials: (0..scene.materials.len()).map(|i| scene.material_at(MaterialId(i as u32), [0.0; 3], time, &params)).collect(),
+        textures,
+        volume_shapes: scene.volumes.iter().any(|v| v.shape.is_some()).then(|| Evaluator { grids: true, ..Evaluator::with_inputs(scene, time, params.clone()) }),
+        lipschitz: info.step_divisor(scene),
+        max_steps: r.max_steps,
+        max_distance: r.max_distance,
+        eps: r.epsilon,
+        relaxation: r.relaxation,
+        refine: info.refines_near_misses(scene),
+        background: r.background,
+        time,
+        params: params.clone(),
+    }
+}
+
+/// Renders a frame of `scene` on the CPU; same output format as [`crate::Gpu::render`].
+pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
+    let (time, params) = (frame.time as f64, frame.params.iter().map(|&p| p as f64).collect::<Vec<_>>());
+    // One tracer per instant of the exposure (motion blur: sample s of n at time + shutter s / n).
+    let n = if frame.aov == Aov::Color { frame.samples.max(1) } else { 1 };
+    let instants = if scene.render.shutter > 0.0 { n } else { 1 };
+    let tracers: Vec<Tracer> = (0..instants).map(|s| tracer_at(scene, info, time + scene.render.shutter * s as f64 / n as f64, &params)).collect();
+    let c = &frame.view;
+    let (fwd, right, up) = c.basis();
+    let tan_half = c.tan_half_fov();
+    let (w, h) = (frame.width as usize, frame.height as usize);
+    let (lens, focus) = (c.lens, c.focus_distance());
+    // `sdfc_lens_ray`: the pinhole (or orthographic) ray through pixel centre (px, py), bent
+    // through lens point (u, v).
+    let ray = |px: f64, py: f64, u: f64, v: f64| -> (V, V) {
+        let (nx, ny) = (2.0 * px / w as f64 - 1.0, 1.0 - 2.0 * py / h as f64);
+        let (mut origin, mut dir) = if lens.ortho > 0.0 {
+            let (x, y) = (nx * (w as f64 / h as f64) * 0.5 * lens.ortho, ny * 0.5 * lens.ortho);
+            (add(c.position, add(mul(right, x), mul(up, y))), fwd)
+        } else {
+            let dc = norm([nx * (w as f64 / h as f64) * tan_half, ny * tan_half, -1.0]);
+            (c.position, norm(add(add(mul(right, dc[0]), mul(up, dc[1])), mul(fwd, -dc[2]))))
+        };
+        if lens.aperture > 0.0 {
+            let through = add(origin, mul(dir, focus / dot(dir, fwd)));
+            let (r, a) = (lens.aperture * u.sqrt(), std::f64::consts::TAU * v);
+            origin = add(origin, mul(add(mul(right, a.cos()), mul(up, a.sin())), r));
+            dir = norm(sub(through, origin));
+        }
+        (origin, dir)
+    };
+    let [rx, ry, rw, rh] = frame.crop().map(|c| c as usize);
+    let tiles: Vec<(usize, usize)> = (0..rh.div_ceil(TILE_SIDE))
+        .flat_map(|ty| (0..rw.div_ceil(TILE_SIDE)).map(move |tx| (rx + tx * TILE_SIDE, ry + ty * TILE_SIDE)))
+        .collect();
+    let scratch = || -> Vec<Scratch> {
+        tracers
+            .iter()
+            .map(|tracer| match &tracer.field {
+                Field::Tapes { distance, hit } => Scratch {
+                    distance: Some(distance.scratch()),
+                    hit: Some(hit.scratch()),
+                    rest: match &tracer.march_field {
+                        MarchField::Rest { tape: Some(t), .. } => Some(t.scratch()),
+                        _ => None,
+                    },
+                },
+                Field::Tree(_) => Scratch { distance: None, hit: None, rest: None },
+            })
+            .collect()
+    };
+    let rendered: Vec<Vec<(usize, u32)>> = tiles
+        .par_iter()
+        .map_init(scratch, |s, &(x0, y0)| {
+            let pixels: Vec<(usize, usize)> =
+                (y0..(y0 + TILE_SIDE).min(ry + rh)).flat_map(|y| (x0..(x0 + TILE_SIDE).min(rx + rw)).map(move |x| (x, y))).collect();
+            let values = render_tile(&tracers, s, scene, frame, &pixels, &ray);
+            pixels.iter().map(|&(x, y)| (y - ry) * rw + (x - rx)).zip(values).collect()
+        })
+        .collect();
+    let mut image = vec![0u32; rw * rh];
+    for (i, v) in rendered.into_iter().flatten() {
+        image[i] = v;
+    }
+    image
+}
+
+/// The pixels of one tile.
+fn render_tile(tracers: &[Tracer], scratch: &mut [Scratch], scene: &Scene, frame: &Frame, pixels: &[(usize, usize)], ray: &dyn Fn(f64, f64, f64, f64) -> (V, V)) -> Vec<u32> {
+    let (tracer, s) = (&tracers[0], &mut scratch[0]);
+    if frame.aov != Aov::Color {
+        let (ros, rds): (Vec<V>, Vec<V>) = pixels.iter().map(|&(x, y)| ray(x as f64 + 0.5, y as f64 + 0.5, 0.0, 0.0)).unzip();
+        let marches = tracer.march(s, &ros, &rds);
+        let vols = if matches!(frame.aov, Aov::Transmittance | Aov::Steps | Aov::StepCount) {
+            let tmax: Vec<f64> = marches.iter().map(|m| if m.hit { m.t } else { tracer.max_distance }).collect();
+            let jitters: Vec<f64> = pixels.iter().map(|&(x, y)| volume::jitter(x as u32, y as u32, 0)).collect();
+            tracer.volumes(s, scene, &ros, &rds, &tmax, &jitters)
+        } else {
+            vec![([0.0; 3], 1.0, 0); pixels.len()]
+        };
+        let ps: Vec<V> = ros.iter().zip(&rds).zip(&marches).map(|((&ro, &rd), m)| add(ro, mul(rd, m.t))).collect();
+        let hit_ps: Vec<V> = ps.iter().zip(&marches).filter(|(_, m)| m.hit).map(|(p, _)| *p).collect();
+        let mut normals = match frame.aov {
+            Aov::Normal => tracer.normals(s, &hit_ps).into_iter(),
+            _ => vec![].into_iter(),
+        };
+        let mut materials = match frame.aov {
+            Aov::Material => tracer.materials(s, &hit_ps).into_iter(),
+            _ => vec![].into_iter(),
+        };
+        return marches
+            .iter()
+            .zip(&vols)
+            .map(|(m, vol)| match frame.aov {
+                Aov::Mask => if m.hit { 0xffff_ffff } else { 0 },
+                Aov::Depth => ((m.t / tracer.max_distance).clamp(0.0, 1.0) * 65535.0 + 0.5) as u32,
+                Aov::Transmittance => (vol.1.clamp(0.0, 1.0) * 65535.0 + 0.5) as u32,
+                Aov::Steps => pack(heat((m.steps + vol.2) as f64 / tracer.max_steps as f64)),
+                Aov::StepCount => m.steps + vol.2,
+                // The CPU has no counting build.
+                Aov::PrimEvals => 0,
+                _ if !m.hit => pack([0.0; 3]),
+                Aov::Normal => pack(add(mul(normals.next().expect("a normal per hit"), 0.5), [0.5; 3])),
+                _ => {
+                    let MaterialId(id) = materials.next().expect("a material per hit");
+                    let f = id as f64;
+                    let hsh = [f * 12.9898 + 1.0, f * 78.233 + 2.0, f * 37.719 + 3.0].map(|a| {
+                        let s = a.sin() * 43758.5453;
+                        s - s.floor()
+                    });
+                    pack(if id == 0 { [0.5; 3] } else { add(mul(hsh, 0.8), [0.2; 3]) })
+                }
+            })
+            .collect();
+    }
+    let n = frame.samples.max(1);
+    let mut acc = vec![[0.0; 3]; pixels.len()];
+    for sample in 0..n {
+        let off = if n > 1 {
+            let f = |a: f64| {
+                let v = 0.5 + sample as f64 * a;
+                v - v.floor()
+            };
+            (f(0.7548776662), f(0.5698402910))
+        } else {
+            (0.5, 0.5)
+        };
+        // The lens point (the compute tracer's), the lens's centre for one sample.
+        let lens = if n > 1 {
+            let f = |a: f64, b: f64| {
+                let v = a + sample as f64 * b;
+                v - v.floor()
+            };
+            (f(0.75, 0.5698402910), f(0.25, 0.7548776662))
+        } else {
+            (0.0, 0.0)
+        };
+        let (ros, rds): (Vec<V>, Vec<V>) = pixels.iter().map(|&(x, y)| ray(x as f64 + off.0, y as f64 + off.1, lens.0, lens.1)).unzip();
+        let k = (sample as usize).min(tracers.len() - 1);
+        let jitters: Vec<f64> = pixels.iter().map(|&(x, y)| volume::jitter(x as u32, y as u32, sample)).collect();
+        for (a, c) in acc.iter_mut().zip(tracers[k].shade(&mut scratch[k], scene, &ros, &rds, &jitters)) {
+            *a = add(*a, tonemap(c));
+        }
+    }
+    acc.iter().map(|a| pack(to_srgb(mul(*a, 1.0 / n as f64)))).collect()
+}
