@@ -195,12 +195,20 @@ fn tool(name: &str) -> bool {
     found
 }
 
-fn wait_for(what: &str, timeout: Duration, mut ok: impl FnMut() -> bool) {
+/// Whether `ok` holds within `timeout`.
+fn wait_until(timeout: Duration, mut ok: impl FnMut() -> bool) -> bool {
     let start = Instant::now();
     while !ok() {
-        assert!(start.elapsed() < timeout, "{what} did not happen within {timeout:?}");
+        if start.elapsed() >= timeout {
+            return false;
+        }
         std::thread::sleep(Duration::from_millis(200));
     }
+    true
+}
+
+fn wait_for(what: &str, timeout: Duration, ok: impl FnMut() -> bool) {
+    assert!(wait_until(timeout, ok), "{what} did not happen within {timeout:?}");
 }
 
 /// A one-node Slurm cluster, really started (munged, slurmctld, slurmd in the foreground, as
@@ -231,7 +239,13 @@ fn a_slurm_array_renders_the_animation_like_one_process() {
         Daemon(Command::new("munged").args(["--foreground", "--force"]).uid(id("-u")).gid(id("-g")).stdout(Stdio::null()).stderr(Stdio::null()).spawn().expect("munged starts"))
     };
     wait_for("munged's socket", Duration::from_secs(20), || run_dir.join("munge.socket.2").exists());
-    let port = 36817 + (std::process::id() % 1000) as u16;
+    // Two ports the system says are free (a fixed or derived number once met another listener:
+    // slurmctld then died with "Address already in use").
+    let (port, slurmd_port) = {
+        let a = std::net::TcpListener::bind("0.0.0.0:0").unwrap();
+        let b = std::net::TcpListener::bind("0.0.0.0:0").unwrap();
+        (a.local_addr().unwrap().port(), b.local_addr().unwrap().port())
+    };
     let conf = dir.join("slurm.conf");
     let d = dir.display();
     std::fs::write(
@@ -243,7 +257,7 @@ fn a_slurm_array_renders_the_animation_like_one_process() {
              SlurmctldPort={port}\nSlurmdPort={}\nStateSaveLocation={d}/state\nSlurmdSpoolDir={d}/spool\n\
              SlurmctldPidFile={d}/slurmctld.pid\nSlurmdPidFile={d}/slurmd.pid\nSlurmctldLogFile={d}/slurmctld.log\nSlurmdLogFile={d}/slurmd.log\n\
              NodeName={host} CPUs={cpus} State=UNKNOWN\nPartitionName=farm Nodes={host} Default=YES MaxTime=INFINITE State=UP\n",
-            port + 1
+            slurmd_port
         ),
     )
     .unwrap();
@@ -257,9 +271,10 @@ fn a_slurm_array_renders_the_animation_like_one_process() {
     let logs = || {
         ["slurmctld.log", "slurmd.log"].iter().map(|l| format!("{l}:\n{}", std::fs::read_to_string(dir.join(l)).unwrap_or_default())).collect::<Vec<_>>().join("\n")
     };
-    wait_for("the node to come up", Duration::from_secs(60), || {
+    let up = wait_until(Duration::from_secs(60), || {
         slurm("sinfo").args(["-h", "-o", "%t"]).output().is_ok_and(|o| String::from_utf8_lossy(&o.stdout).trim() == "idle")
     });
+    assert!(up, "the node did not come up within 60 s\n{}", logs());
     let sdfc_bin = env!("CARGO_BIN_EXE_sdfc");
     let out = dir.join("frames/shot_%04d.png");
     let mut sbatch = slurm("sbatch");
