@@ -85,7 +85,11 @@ fn emit_library_in(scene: &Scene, info: &SceneInfo, mode: &Mode) -> Library {
     let mut used = Helpers::new();
     let mut funcs = String::new();
     let reachable = if mode.cull.is_some() { &info.reachable_past_grids } else { &info.reachable };
-    let needs = nodes::needs_function(scene, reachable);
+    let mut needs = nodes::needs_function(scene, reachable);
+    // `sdfc_march_distance` calls the children of the root the planes were split from.
+    for c in info.planes.iter().flat_map(|split| &split.rest) {
+        needs[c.0 as usize] = true;
+    }
     for (i, node) in scene.nodes.iter().enumerate() {
         if reachable[i] && needs[i] {
             nodes::emit_distance_fn(scene, mode, NodeId(i as u32), node, &mut used, &mut funcs);

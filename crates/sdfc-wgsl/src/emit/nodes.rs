@@ -72,18 +72,38 @@ fn prim_code(prim: &Prim, b: &mut Body, used: &mut Helpers, pt: &str) -> String 
     b.counted(format!("{}({})", def.helper(), args.join(", ")))
 }
 
-/// The distance of `child` at the point `pt`: a call of its function, or a primitive inlined.
+/// Whether `id` is a primitive under one transform: a leaf its parents inline at `p` rather than
+/// call. A union of thousands of moved primitives then has a function per chunk, not per child
+/// (naga's front end compacts its functions in time quadratic in their number).
+fn inlined_leaf(scene: &Scene, id: NodeId) -> bool {
+    matches!(&scene.node(id).kind, NodeKind::Transform { child, .. } if matches!(scene.node(*child).kind, NodeKind::Prim(_)))
+}
+
+/// The distance of `child` at the point `pt`: a call of its function, or a primitive (at `p`,
+/// also one under a transform) inlined.
 fn child_distance(scene: &Scene, child: NodeId, pt: &str, b: &mut Body, used: &mut Helpers) -> String {
     match &scene.node(child).kind {
         NodeKind::Prim(prim) => prim_code(prim, b, used, pt),
+        NodeKind::Transform { transform, child: leaf } if pt == "p" && inlined_leaf(scene, child) => {
+            let NodeKind::Prim(prim) = &scene.node(*leaf).kind else { unreachable!("an inlined leaf holds a primitive") };
+            let q = format!("q{}", child.0);
+            let (code, scale, corr) = transform_code(transform, b, used);
+            // A child listed twice in one body shares its point.
+            if !b.lets.contains(&format!("let {q} = ")) {
+                let _ = writeln!(b.lets, "    let {q} = {code};");
+            }
+            let d = prim_code(prim, b, used, &q);
+            if scale == "1.0" { format!("{d}{corr}") } else { format!("{scale} * {d}{corr}") }
+        }
         _ => format!("sdfc_d{}({pt}, inp)", child.0),
     }
 }
 
-/// Which reachable nodes need a distance function of their own: all but primitives that every
-/// parent inlines.
+/// Which reachable nodes need a distance function of their own: all but primitives, and
+/// primitives under one transform ([`inlined_leaf`]), where every parent inlines them.
 pub(crate) fn needs_function(scene: &Scene, reachable: &[bool]) -> Vec<bool> {
-    let mut needs: Vec<bool> = scene.nodes.iter().map(|n| !matches!(n.kind, NodeKind::Prim(_))).collect();
+    let leaf = |i: usize| matches!(scene.nodes[i].kind, NodeKind::Prim(_)) || inlined_leaf(scene, NodeId(i as u32));
+    let mut needs: Vec<bool> = (0..scene.nodes.len()).map(|i| !leaf(i)).collect();
     needs[scene.root.0 as usize] = true;
     // The medium calls each volume's shape by its function.
     for v in &scene.volumes {
@@ -95,18 +115,22 @@ pub(crate) fn needs_function(scene: &Scene, reachable: &[bool]) -> Vec<bool> {
         if !reachable[i] {
             continue;
         }
-        // Parents that inline a primitive child; combinations call functions.
-        let inlines = matches!(
-            node.kind,
-            NodeKind::Transform { .. }
+        for c in node.kind.children() {
+            let inlined = match node.kind {
+                // At `p`: a primitive, or one under a transform (a culled union's children are
+                // a plain union's where no grid buffer is bound).
+                NodeKind::Combine { .. }
+                | NodeKind::Culled { .. }
                 | NodeKind::Round { .. }
                 | NodeKind::Onion { .. }
                 | NodeKind::Extrude { .. }
                 | NodeKind::Displace { .. }
-                | NodeKind::Material { .. }
-        );
-        if !inlines {
-            for c in node.kind.children() {
+                | NodeKind::Material { .. } => leaf(c.0 as usize),
+                // At the moved point `q`: a primitive only.
+                NodeKind::Transform { .. } => matches!(scene.node(c).kind, NodeKind::Prim(_)),
+                _ => false,
+            };
+            if !inlined {
                 needs[c.0 as usize] = true;
             }
         }
@@ -174,7 +198,8 @@ pub(crate) fn emit_distance_fn(scene: &Scene, mode: &Mode, id: NodeId, node: &No
                 let mut cb = Body::new(scene, mode, "p");
                 let mut s = String::new();
                 for c in chunk.iter() {
-                    let e = combine_expr(*op, blend, "d", &format!("sdfc_d{}(p, inp)", c.0), &mut cb, used);
+                    let dc = child_distance(scene, *c, "p", &mut cb, used);
+                    let e = combine_expr(*op, blend, "d", &dc, &mut cb, used);
                     let _ = writeln!(s, "    d = {e};");
                 }
                 let _ = write!(
@@ -183,10 +208,12 @@ pub(crate) fn emit_distance_fn(scene: &Scene, mode: &Mode, id: NodeId, node: &No
                     cb.lets
                 );
             }
-            let mut s = format!("    var d = sdfc_d{}(p, inp);\n", children[0].0);
+            let d0 = child_distance(scene, children[0], "p", &mut b, used);
+            let mut s = format!("    var d = {d0};\n");
             if let Some(first) = chunks.first() {
                 for c in first.iter() {
-                    let e = combine_expr(*op, blend, "d", &format!("sdfc_d{}(p, inp)", c.0), &mut b, used);
+                    let dc = child_distance(scene, *c, "p", &mut b, used);
+                    let e = combine_expr(*op, blend, "d", &dc, &mut b, used);
                     let _ = writeln!(s, "    d = {e};");
                 }
             }

@@ -1,0 +1,52 @@
+#!/usr/bin/env bash
+# `sdfc compile` (the compute tracer's WGSL, validated by naga) of scattered scenes, whole
+# processes, median of 5 runs: the table of the book's Performance chapter, section "Compiling
+# big scenes". Scattered spheres, and scattered mixed primitives under rotations with a smooth
+# union among every eight. Run from anywhere: bench/compile.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo build --release -q -p sdfc-cli
+sdfc=target/release/sdfc
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+
+median() {
+    local times=()
+    for _ in 1 2 3 4 5; do
+        local s e
+        s=$(date +%s.%N)
+        "$@" >/dev/null 2>&1
+        e=$(date +%s.%N)
+        times+=("$(echo "$e - $s" | bc)")
+    done
+    printf '%s\n' "${times[@]}" | sort -n | sed -n 3p
+}
+
+echo "Machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs); $(date -u +%Y-%m-%d)"
+echo
+echo "| scene | N | compile s | WGSL KiB |"
+echo "|---|---:|---:|---:|"
+for n in 1000 10000 20000; do
+    cat > "$tmp/spheres$n.sdf" <<SDF
+scene { for i in 0..$n { sphere(0.15 + 0.1 * fract(i * 0.618)).translate([fract(i * 0.1234) * 40 - 20, fract(i * 0.3571) * 40 - 20, fract(i * 0.7719) * 40 - 20]) } }
+SDF
+    cat > "$tmp/mixed$n.sdf" <<SDF
+scene {
+    for j in 0..$((n / 8)) {
+        union(smooth: 0.05) {
+            for i in 0..4 {
+                box(0.2).rotate([i * 37 + j, j * 11, 0]).translate([fract((8 * j + i) * 0.1234) * 40 - 20, fract((8 * j + i) * 0.3571) * 40 - 20, fract((8 * j + i) * 0.7719) * 40 - 20])
+            }
+        }
+        for i in 4..8 {
+            torus(0.2, 0.05).rotate([0, i * 29 + j, 45]).translate([fract((8 * j + i) * 0.1234) * 40 - 20, fract((8 * j + i) * 0.3571) * 40 - 20, fract((8 * j + i) * 0.7719) * 40 - 20])
+        }
+    }
+}
+SDF
+    for kind in spheres mixed; do
+        t=$(median "$sdfc" compile "$tmp/$kind$n.sdf" -o "$tmp/out.wgsl")
+        "$sdfc" compile "$tmp/$kind$n.sdf" -o "$tmp/out.wgsl"
+        printf '| scattered %s | %d | %.2f | %d |\n' "$kind" "$n" "$t" "$(( $(stat -c %s "$tmp/out.wgsl") / 1024 ))"
+    done
+done
