@@ -9,25 +9,14 @@ sdfc=target/release/sdfc
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
-# Median wall time of three runs of a command, in seconds.
-median() {
-    local times=()
-    for _ in 1 2 3; do
-        local s e
-        s=$(date +%s.%N)
-        "$@" >/dev/null 2>&1
-        e=$(date +%s.%N)
-        times+=("$(echo "$e - $s" | bc)")
-    done
-    printf '%s\n' "${times[@]}" | sort -n | sed -n 2p
-}
+source bench/median.sh
 
 row() { # name, then the render arguments
     local name=$1
     shift
     local c g
-    c=$(median "$sdfc" render "$@" -o "$tmp/c.png" --backend cpu)
-    g=$(median "$sdfc" render "$@" -o "$tmp/g.png" --backend gpu)
+    c=$(median 3 "$sdfc" render "$@" -o "$tmp/c.png" --backend cpu)
+    g=$(median 3 "$sdfc" render "$@" -o "$tmp/g.png" --backend gpu)
     printf '| %s | %.2f | %.2f | %.2f |\n' "$name" "$c" "$g" "$(echo "$c / $g" | bc -l)"
 }
 
@@ -56,4 +45,4 @@ with open(sys.argv[1], "w") as f:
         f.write("%.6f %.6f %.6f\n" % (random.uniform(-4, 4), random.uniform(-0.5, 3), random.uniform(-3, 3)))
 PY
 echo
-printf '`sdfc eval` of 1 000 000 points of the showcase (CPU, f64): %.2f s\n' "$(median "$sdfc" eval examples/showcase.sdf --points "$tmp/points.txt")"
+printf '`sdfc eval` of 1 000 000 points of the showcase (CPU, f64): %.2f s\n' "$(median 3 "$sdfc" eval examples/showcase.sdf --points "$tmp/points.txt")"

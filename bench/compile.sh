@@ -10,17 +10,7 @@ sdfc=target/release/sdfc
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
-median() {
-    local times=()
-    for _ in 1 2 3 4 5; do
-        local s e
-        s=$(date +%s.%N)
-        "$@" >/dev/null 2>&1
-        e=$(date +%s.%N)
-        times+=("$(echo "$e - $s" | bc)")
-    done
-    printf '%s\n' "${times[@]}" | sort -n | sed -n 3p
-}
+source bench/median.sh
 
 echo "Machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs); $(date -u +%Y-%m-%d)"
 echo
@@ -45,7 +35,7 @@ scene {
 }
 SDF
     for kind in spheres mixed; do
-        t=$(median "$sdfc" compile "$tmp/$kind$n.sdf" -o "$tmp/out.wgsl")
+        t=$(median 5 "$sdfc" compile "$tmp/$kind$n.sdf" -o "$tmp/out.wgsl")
         "$sdfc" compile "$tmp/$kind$n.sdf" -o "$tmp/out.wgsl"
         printf '| scattered %s | %d | %.2f | %d |\n' "$kind" "$n" "$t" "$(( $(stat -c %s "$tmp/out.wgsl") / 1024 ))"
     done
