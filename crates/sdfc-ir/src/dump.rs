@@ -91,10 +91,12 @@ fn node_text(scene: &Scene, kind: &NodeKind) -> String {
             format!("{}{b} {{ {} }}", format!("{op:?}").to_lowercase(), ids(children))
         }
         NodeKind::Culled { children, grid } => format!(
-            "culled union {:?} cells, margin {}, {} listed {{ {} }}",
+            "culled union {:?} cells, margin {} (camera rays {}), {} listed ({} for camera rays) {{ {} }}",
             grid.dims,
             grid.margin,
+            grid.camera_margin,
             grid.items.len(),
+            grid.camera_ends.iter().zip(&grid.starts).map(|(e, s)| (e - s) as usize).sum::<usize>(),
             ids(children)
         ),
         NodeKind::Transform { transform, child } => {

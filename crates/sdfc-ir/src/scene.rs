@@ -122,15 +122,40 @@ pub enum NodeKind {
 /// every child's bounds widened by `margin`; cell `c` (x fastest) lists, in
 /// `items[starts[c] .. starts[c + 1]]`, the children whose bounds widened by `margin` meet it,
 /// and `far[c]` is a lower bound of the distance from the cell to any child's bounds.
+///
+/// Each cell's list holds two lists, one the first part of the other: camera rays read the
+/// first `camera_ends[c] - starts[c]`, the children whose bounds widened by the smaller
+/// `camera_margin` meet the cell; every other ray (shadows, occlusion, reflections, normals)
+/// reads the whole list, sized by `margin` for soft shadows. A camera ray needs exact
+/// distances only near the surface it stops at; a soft-shadow ray needs them up to about
+/// `t / k` from every surface it passes.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CullGrid {
     pub lo: [f64; 3],
     pub cell: [f64; 3],
     pub dims: [u32; 3],
     pub margin: f64,
+    pub camera_margin: f64,
     pub starts: Vec<u32>,
+    pub camera_ends: Vec<u32>,
     pub items: Vec<u32>,
     pub far: Vec<f64>,
+}
+
+/// Which of a culled union's lists a tracer reads ([`CullGrid`]): none (the union's own value,
+/// the contract's distance), the camera rays' lists or every other ray's.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Grids {
+    #[default]
+    Off,
+    Camera,
+    Shadow,
+}
+
+impl Grids {
+    pub fn on(self) -> bool {
+        self != Grids::Off
+    }
 }
 
 impl CullGrid {
@@ -139,19 +164,25 @@ impl CullGrid {
         std::array::from_fn(|i| self.lo[i] + self.cell[i] * self.dims[i] as f64)
     }
 
-    /// The children cell `cell` lists.
-    pub fn listed(&self, cell: usize) -> &[u32] {
-        &self.items[self.starts[cell] as usize..self.starts[cell + 1] as usize]
+    /// The children cell `cell` lists for rays of kind `lists` (not [`Grids::Off`]).
+    pub fn listed(&self, cell: usize, lists: Grids) -> &[u32] {
+        let end = if lists == Grids::Camera { self.camera_ends[cell] } else { self.starts[cell + 1] };
+        &self.items[self.starts[cell] as usize..end as usize]
+    }
+
+    /// The margin of the lists of kind `lists`.
+    pub fn margin_of(&self, lists: Grids) -> f64 {
+        if lists == Grids::Camera { self.camera_margin } else { self.margin }
     }
 
     /// Where `p` falls: `Err(d)` outside the grid, with `d` a lower bound of the union's
     /// distance; `Ok((cell, stand_in))` inside, where `stand_in` is a lower bound of the distance
-    /// to every child the cell does not list.
-    pub fn locate(&self, p: [f64; 3]) -> Result<(usize, f64), f64> {
+    /// to every child the cell does not list for rays of kind `lists`.
+    pub fn locate(&self, p: [f64; 3], lists: Grids) -> Result<(usize, f64), f64> {
         let hi = self.hi();
         let outside: f64 = (0..3).map(|i| (self.lo[i] - p[i]).max(p[i] - hi[i]).max(0.0).powi(2)).sum::<f64>().sqrt();
         if outside > 0.0 {
-            // Every child lies inside the grid shrunk by the margin.
+            // Every child lies inside the grid shrunk by the (larger) margin.
             return Err(outside + self.margin);
         }
         let mut index = 0usize;
@@ -162,7 +193,7 @@ impl CullGrid {
             inner = inner.min((p[i] - cmin).min(cmin + self.cell[i] - p[i]).max(0.0));
             index = index * self.dims[i] as usize + c as usize;
         }
-        Ok((index, self.far[index].max(self.margin + inner)))
+        Ok((index, self.far[index].max(self.margin_of(lists) + inner)))
     }
 }
 

@@ -1,7 +1,7 @@
 //! CPU evaluation against the conformance suite's `.points` files, read from
 //! `../shared/conformance/` (the source of truth; never copied).
 
-use sdfc_ir::{Evaluator, SourceLoader, elaborate};
+use sdfc_ir::{Evaluator, Grids, SourceLoader, elaborate};
 use sdfc_syntax::FileId;
 use std::path::{Path, PathBuf};
 
@@ -104,7 +104,7 @@ fn tape_matches_the_tree_evaluator_on_every_scene() {
         pts.extend(shifted);
         for level in [OptLevel::O0, OptLevel::O1, OptLevel::O2] {
             let s = optimize(&scene, level);
-            for grids in [false, true] {
+            for grids in [Grids::Off, Grids::Camera, Grids::Shadow] {
                 let tape = sdfc_ir::Tape::new(&s, &sdfc_ir::SceneInfo::of(&s), 0.0, &s.default_params(), grids).unwrap();
                 let mut scratch = tape.scratch();
                 let mut got = vec![0.0; pts.len()];
@@ -114,7 +114,7 @@ fn tape_matches_the_tree_evaluator_on_every_scene() {
                     let want = ev.distance(*p);
                     assert!(
                         (g - want).abs() <= 1e-12 * want.abs().max(1.0) || (g.is_infinite() && want.is_infinite()),
-                        "{} {level:?} grids {grids} at {p:?}: tape {g}, tree {want}",
+                        "{} {level:?} grids {grids:?} at {p:?}: tape {g}, tree {want}",
                         path.display()
                     );
                     checked += 1;

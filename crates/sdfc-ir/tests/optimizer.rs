@@ -4,7 +4,7 @@
 
 use proptest::prelude::*;
 use sdfc_ir::opt::{OptLevel, optimize};
-use sdfc_ir::{Evaluator, NoImports, elaborate};
+use sdfc_ir::{Evaluator, Grids, NoImports, elaborate};
 use sdfc_syntax::FileId;
 
 fn num(lo: f64, hi: f64) -> impl Strategy<Value = String> {
@@ -114,7 +114,8 @@ proptest! {
 
     /// Big unions are culled at -O2 (`opt/cull.rs`), and culling keeps the optimizer's promise:
     /// never larger, same sign, and equal near surfaces, probed both at random points and
-    /// within 0.01 of known spheres.
+    /// within 0.01 of known spheres; read through the grids (both lists), also equal wherever
+    /// the union is below the lists' margin.
     #[test]
     fn culled_unions_keep_the_distance(
         items in prop::collection::vec((tabled_primitive(), vec3(-4.0, 4.0), vec3(-90.0, 90.0)), 64..160),
@@ -132,22 +133,39 @@ proptest! {
         let scene = elaborate(FileId(0), &src, &mut NoImports).scene.unwrap();
         let o2 = optimize(&scene, OptLevel::O2);
         prop_assert!(sdfc_ir::dump::dump(&o2).contains("culled union"), "not culled:\n{src}");
-        let (e0, e2) = (Evaluator::new(&scene), Evaluator::new(&o2));
+        let e0 = Evaluator::new(&scene);
+        let margins: Vec<(f64, f64)> = o2
+            .nodes
+            .iter()
+            .filter_map(|n| match &n.kind {
+                sdfc_ir::NodeKind::Culled { grid, .. } => Some((grid.camera_margin, grid.margin)),
+                _ => None,
+            })
+            .collect();
+        let (camera_margin, margin) = margins.iter().fold((f64::INFINITY, f64::INFINITY), |a, m| (a.0.min(m.0), a.1.min(m.1)));
+        prop_assert!(camera_margin <= margin && camera_margin >= 0.01, "margins {margins:?}");
         let mut points: Vec<[f64; 3]> = pts.iter().map(|&(x, y, z)| [x, y, z]).collect();
         points.extend(probes.iter().map(|&(i, a, b, delta)| {
             let ((x, y, z), r) = spheres[i];
             near([x, y, z], r, a, b, delta)
         }));
-        let mut close = 0;
-        for p in points {
-            let (d0, d2) = (e0.distance(p), e2.distance(p));
-            prop_assert!(d2 <= d0 + 1e-5, "culled distance larger at {p:?}: {d2} > {d0}");
-            prop_assert!((d0 < 0.0) == (d2 < 0.0) || d0.abs() < 1e-9, "inside/outside differ at {p:?}: {d0} vs {d2}");
-            if d0.abs() < 0.01 {
-                close += 1;
-                prop_assert!((d0 - d2).abs() <= 1e-5, "near the surface at {p:?}: {d0} vs {d2}");
+        // The union's value, and each of the grids' lists as the tracers read them: never
+        // larger, the same sign, equal below their margin.
+        for (grids, margin) in [(Grids::Off, f64::INFINITY), (Grids::Camera, camera_margin), (Grids::Shadow, margin)] {
+            let e2 = Evaluator { grids, ..Evaluator::new(&o2) };
+            let mut close = 0;
+            for &p in &points {
+                let (d0, d2) = (e0.distance(p), e2.distance(p));
+                prop_assert!(d2 <= d0 + 1e-5, "{grids:?}: culled distance larger at {p:?}: {d2} > {d0}");
+                prop_assert!((d0 < 0.0) == (d2 < 0.0) || d0.abs() < 1e-9, "{grids:?}: inside/outside differ at {p:?}: {d0} vs {d2}");
+                if d0 < margin {
+                    prop_assert!((d0 - d2).abs() <= 1e-5, "{grids:?}: below the margin {margin} at {p:?}: {d0} vs {d2}");
+                }
+                if d0.abs() < 0.01 {
+                    close += 1;
+                }
             }
+            prop_assert!(close >= 10, "only {close} probes near a surface");
         }
-        prop_assert!(close >= 10, "only {close} probes near a surface");
     }
 }

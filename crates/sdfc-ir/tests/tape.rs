@@ -7,7 +7,7 @@ mod programs;
 
 use proptest::strategy::{Strategy, ValueTree};
 use sdfc_ir::opt::{OptLevel, optimize};
-use sdfc_ir::{Evaluator, NoImports, Tape, elaborate};
+use sdfc_ir::{Evaluator, Grids, NoImports, Tape, elaborate};
 use sdfc_syntax::FileId;
 
 #[test]
@@ -29,7 +29,7 @@ fn tape_matches_the_tree_evaluator_on_generated_programs() {
         let pts: Vec<[f64; 3]> = (0..96).map(|_| [rand(), rand(), rand()]).collect();
         for level in [OptLevel::O0, OptLevel::O1, OptLevel::O2] {
             let s = optimize(&scene, level);
-            for grids in [false, true] {
+            for grids in [Grids::Off, Grids::Camera, Grids::Shadow] {
                 let (time, params) = (1.3, vec![0.8]);
                 let tape = Tape::new(&s, &sdfc_ir::SceneInfo::of(&s), time, &params, grids).unwrap();
                 let mut scratch = tape.scratch();
@@ -42,9 +42,9 @@ fn tape_matches_the_tree_evaluator_on_generated_programs() {
                 let same = |g: f64, want: f64| (g - want).abs() <= 1e-12 * want.abs().max(1.0) || (g.is_infinite() && want.is_infinite()) || (g.is_nan() && want.is_nan());
                 for ((p, g), (hd, hm)) in pts.iter().zip(&got).zip(&hits) {
                     let want = ev.distance(*p);
-                    assert!(same(*g, want), "{level:?} grids {grids} at {p:?}: tape {g}, tree {want}\n{src}");
+                    assert!(same(*g, want), "{level:?} grids {grids:?} at {p:?}: tape {g}, tree {want}\n{src}");
                     let (wd, wm) = ev.hit(*p);
-                    assert!(same(*hd, wd) && *hm == wm, "{level:?} grids {grids} at {p:?}: hit tape ({hd}, {hm:?}), tree ({wd}, {wm:?})\n{src}");
+                    assert!(same(*hd, wd) && *hm == wm, "{level:?} grids {grids:?} at {p:?}: hit tape ({hd}, {hm:?}), tree ({wd}, {wm:?})\n{src}");
                 }
             }
         }
@@ -59,7 +59,7 @@ fn tape_reads_culled_unions_like_the_tree() {
     let scene = optimize(&elaborate(FileId(0), src, &mut NoImports).scene.unwrap(), OptLevel::O2);
     assert!(scene.nodes.iter().any(|n| matches!(n.kind, sdfc_ir::NodeKind::Culled { .. })));
     let pts: Vec<[f64; 3]> = (0..5000).map(|k| [(k as f64 * 0.37) % 9.0 - 4.5, (k as f64 * 0.73) % 9.0 - 4.5, (k as f64 * 0.11) % 9.0 - 4.5]).collect();
-    for grids in [false, true] {
+    for grids in [Grids::Off, Grids::Camera, Grids::Shadow] {
         let tape = Tape::new(&scene, &sdfc_ir::SceneInfo::of(&scene), 0.0, &[], grids).unwrap();
         let mut got = vec![0.0; pts.len()];
         tape.eval(&mut tape.scratch(), &pts, &mut got);
@@ -69,9 +69,9 @@ fn tape_reads_culled_unions_like_the_tree() {
         hit_tape.eval_hit(&mut hit_tape.scratch(), &pts, &mut hits);
         for ((p, g), h) in pts.iter().zip(&got).zip(&hits) {
             let want = ev.distance(*p);
-            assert!((g - want).abs() <= 1e-12 * want.abs().max(1.0), "grids {grids} at {p:?}: tape {g}, tree {want}");
+            assert!((g - want).abs() <= 1e-12 * want.abs().max(1.0), "grids {grids:?} at {p:?}: tape {g}, tree {want}");
             let (wd, wm) = ev.hit(*p);
-            assert!((h.0 - wd).abs() <= 1e-12 * wd.abs().max(1.0) && h.1 == wm, "grids {grids} at {p:?}: hit tape {h:?}, tree ({wd}, {wm:?})");
+            assert!((h.0 - wd).abs() <= 1e-12 * wd.abs().max(1.0) && h.1 == wm, "grids {grids:?} at {p:?}: hit tape {h:?}, tree ({wd}, {wm:?})");
         }
     }
 }

@@ -32,7 +32,7 @@ pub mod simplify;
 pub mod write;
 
 use sdfc_ir::bounds::Aabb;
-use sdfc_ir::{MaterialId, Scene, SceneInfo, Tape};
+use sdfc_ir::{Grids, MaterialId, Scene, SceneInfo, Tape};
 use std::time::{Duration, Instant};
 
 /// Cells along the longest side of the bounds by default.
@@ -130,8 +130,8 @@ pub struct Field {
 impl Field {
     fn new(scene: &Scene, info: &SceneInfo, opts: &Options) -> Result<Field, MeshError> {
         let too_large = |_| MeshError::TooLarge("the scene is too large to evaluate on the CPU for meshing".into());
-        let tape = Tape::new(scene, info, opts.time, &opts.params, false).map_err(too_large)?;
-        let hit = Tape::new_hit(scene, info, opts.time, &opts.params, false).map_err(too_large)?;
+        let tape = Tape::new(scene, info, opts.time, &opts.params, Grids::Off).map_err(too_large)?;
+        let hit = Tape::new_hit(scene, info, opts.time, &opts.params, Grids::Off).map_err(too_large)?;
         Ok(Field { tape, hit, bounds: opts.bounds, lipschitz: info.lipschitz[scene.root.0 as usize].max(1.0) })
     }
 

@@ -45,7 +45,7 @@ pub fn run(session: &mut Session, args: EvalArgs) -> Result<(), Failure> {
     };
     // The contract's distance: culled unions as the unions they stand for. The tape is the fast
     // path; the tree evaluator serves a scene too large for one.
-    let tape = sdfc_ir::Tape::new(&scene, &info, time, &params, false).ok();
+    let tape = sdfc_ir::Tape::new(&scene, &info, time, &params, sdfc_ir::Grids::Off).ok();
     let ev = Evaluator::with_inputs(&scene, time, params.clone());
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());

@@ -106,6 +106,8 @@ struct Record {
 #[derive(Clone, Debug)]
 struct Grid {
     grid: CullGrid,
+    /// The lists this tape reads.
+    lists: Grids,
     records: Vec<Record>,
 }
 
@@ -134,7 +136,7 @@ struct Builder<'s> {
     /// Every expression's value this frame (where it does not depend on the point).
     values: Vec<f64>,
     uses_point: Vec<bool>,
-    grids_on: bool,
+    grids_on: Grids,
     ops: Vec<Op>,
     free: Vec<Reg>,
     registers: usize,
@@ -143,26 +145,27 @@ struct Builder<'s> {
 }
 
 impl Tape {
-    /// The tape of `scene` at `time` with `params`. With `grids`, culled unions read their
-    /// grids (for tracing: the value is then a lower bound away from surfaces); without, they are
-    /// the unions they stand for, and the tape computes the contract's distance.
-    pub fn new(scene: &Scene, info: &SceneInfo, time: f64, params: &[f64], grids: bool) -> Result<Tape, TapeError> {
+    /// The tape of `scene` at `time` with `params`. With `grids` on, culled unions read those
+    /// lists of their grids (for tracing: the value is then a lower bound away from surfaces);
+    /// with [`Grids::Off`], they are the unions they stand for, and the tape computes the
+    /// contract's distance.
+    pub fn new(scene: &Scene, info: &SceneInfo, time: f64, params: &[f64], grids: Grids) -> Result<Tape, TapeError> {
         Tape::build(scene, info, time, params, grids, false, None)
     }
 
     /// The hard union of some nodes only (the tracer's rest, [`crate::analysis::PlaneSplit`]);
     /// `+∞` for none.
-    pub fn new_union(scene: &Scene, info: &SceneInfo, time: f64, params: &[f64], grids: bool, children: &[NodeId]) -> Result<Tape, TapeError> {
+    pub fn new_union(scene: &Scene, info: &SceneInfo, time: f64, params: &[f64], grids: Grids, children: &[NodeId]) -> Result<Tape, TapeError> {
         Tape::build(scene, info, time, params, grids, false, Some(children))
     }
 
     /// A tape that also computes the material of the nearest surface, as the tree evaluator's
     /// [`super::Evaluator::hit`] does: for shading, once per pixel.
-    pub fn new_hit(scene: &Scene, info: &SceneInfo, time: f64, params: &[f64], grids: bool) -> Result<Tape, TapeError> {
+    pub fn new_hit(scene: &Scene, info: &SceneInfo, time: f64, params: &[f64], grids: Grids) -> Result<Tape, TapeError> {
         Tape::build(scene, info, time, params, grids, true, None)
     }
 
-    fn build(scene: &Scene, info: &SceneInfo, time: f64, params: &[f64], grids: bool, hit: bool, union: Option<&[NodeId]>) -> Result<Tape, TapeError> {
+    fn build(scene: &Scene, info: &SceneInfo, time: f64, params: &[f64], grids: Grids, hit: bool, union: Option<&[NodeId]>) -> Result<Tape, TapeError> {
         let n = scene.exprs.len();
         let mut values = vec![0.0; n];
         let mut uses_point = vec![false; n];
@@ -578,9 +581,9 @@ impl Tape {
 /// A culled union at one point, as the tree evaluator computes it with grids: the distance, and
 /// the material of the nearest listed child closer than the stand-in (0 with none).
 fn culled_hit(g: &Grid, p: [f64; 3]) -> (f64, f64) {
-    match g.grid.locate(p) {
+    match g.grid.locate(p, g.lists) {
         Err(d) => (d, 0.0),
-        Ok((cell, stand_in)) => g.grid.listed(cell).iter().fold((stand_in, 0.0), |(d, m), &i| {
+        Ok((cell, stand_in)) => g.grid.listed(cell, g.lists).iter().fold((stand_in, 0.0), |(d, m), &i| {
             let rec = &g.records[i as usize];
             let q = [p[0] - rec.t[0], p[1] - rec.t[1], p[2] - rec.t[2]];
             let r = &rec.m;
@@ -649,7 +652,7 @@ impl Builder<'_> {
                 };
                 self.fold(*op, blend, children, p)?
             }
-            NodeKind::Culled { children, grid } if self.grids_on => {
+            NodeKind::Culled { children, grid } if self.grids_on.on() => {
                 let grid = self.grid(children, grid);
                 let out = self.alloc();
                 self.push(Op::Culled { grid, p, out })?;
@@ -677,7 +680,7 @@ impl Builder<'_> {
                 Record { eval: r.kind.def().eval, args, n: r.kind.def().scalars(), m: r.m, t: r.t, material: r.material.0 as f64 }
             })
             .collect();
-        self.grids.push(Grid { grid: grid.clone(), records });
+        self.grids.push(Grid { grid: grid.clone(), lists: self.grids_on, records });
         self.grids.len() as u32 - 1
     }
 
@@ -722,7 +725,7 @@ impl Builder<'_> {
                 }
                 (d, m)
             }
-            NodeKind::Culled { children, grid } if self.grids_on => {
+            NodeKind::Culled { children, grid } if self.grids_on.on() => {
                 let grid = self.grid(children, grid);
                 let (out, mout) = (self.alloc(), self.alloc());
                 self.push(Op::CulledHit { grid, p, out, mout })?;
@@ -758,7 +761,7 @@ impl Builder<'_> {
     /// not, when the tape reads grids: its stand-in distances are below its box's).
     fn skip_box(&self, c: NodeId) -> Option<Aabb> {
         let i = c.0 as usize;
-        if self.grids_on && self.info.has_grid[i] { None } else { self.info.value_boxes[i] }
+        if self.grids_on.on() && self.info.has_grid[i] { None } else { self.info.value_boxes[i] }
     }
 
     /// A box slot holding the box around the union's points, when some child can be skipped.

@@ -18,20 +18,20 @@ pub struct Evaluator<'s> {
     pub scene: &'s Scene,
     pub time: f64,
     pub params: Vec<f64>,
-    /// Culled unions use their grids (for tracing; the value is then a lower bound away from
-    /// surfaces, no longer the contract's distance).
-    pub grids: bool,
+    /// Which lists of culled unions' grids to read, if any (for tracing; the value is then a
+    /// lower bound away from surfaces, no longer the contract's distance).
+    pub grids: Grids,
 }
 
 impl<'s> Evaluator<'s> {
     /// An evaluator at `time = 0` with every param at its default.
     pub fn new(scene: &'s Scene) -> Self {
-        Evaluator { scene, time: 0.0, params: scene.default_params(), grids: false }
+        Evaluator { scene, time: 0.0, params: scene.default_params(), grids: Grids::Off }
     }
 
     /// An evaluator with the given run-time inputs.
     pub fn with_inputs(scene: &'s Scene, time: f64, params: Vec<f64>) -> Self {
-        Evaluator { scene, time, params, grids: false }
+        Evaluator { scene, time, params, grids: Grids::Off }
     }
 
     fn x(&self, e: ExprId, p: P3) -> f64 {
@@ -70,10 +70,10 @@ impl<'s> Evaluator<'s> {
                 }
                 d
             }
-            NodeKind::Culled { children, grid } if self.grids => match grid.locate(p) {
+            NodeKind::Culled { children, grid } if self.grids.on() => match grid.locate(p, self.grids) {
                 Err(d) => d,
                 Ok((cell, stand_in)) => {
-                    grid.listed(cell).iter().fold(stand_in, |d, &i| d.min(self.node(children[i as usize], p)))
+                    grid.listed(cell, self.grids).iter().fold(stand_in, |d, &i| d.min(self.node(children[i as usize], p)))
                 }
             },
             NodeKind::Culled { children, .. } => children.iter().fold(f64::INFINITY, |d, &c| d.min(self.node(c, p))),
@@ -107,9 +107,9 @@ impl<'s> Evaluator<'s> {
             }
             // The nearest listed child closer than the stand-in gives the material (as on the
             // GPU); with none, the point is far from every surface and any material will do.
-            NodeKind::Culled { children, grid } if self.grids => match grid.locate(p) {
+            NodeKind::Culled { children, grid } if self.grids.on() => match grid.locate(p, self.grids) {
                 Err(d) => (d, MaterialId(0), p),
-                Ok((cell, stand_in)) => grid.listed(cell).iter().fold((stand_in, MaterialId(0), p), |best, &i| {
+                Ok((cell, stand_in)) => grid.listed(cell, self.grids).iter().fold((stand_in, MaterialId(0), p), |best, &i| {
                     let h = self.node_hit(children[i as usize], p);
                     if h.0 < best.0 { h } else { best }
                 }),

@@ -7,7 +7,9 @@
 //! unchanged), and is still a lower bound of the distance to the surface everywhere, so that
 //! sphere tracing stays safe. This rests on every culled child's distance being at least the
 //! distance to its bounding box: an unlisted child is then at least the cell's stand-in
-//! distance away.
+//! distance away. Each cell holds two lists, one a prefix of the other ([`CullGrid`]): camera
+//! rays read the short one, with a quarter-cell margin; every other ray reads the whole one,
+//! whose margin is sized for soft shadows. The invariant holds for each with its own margin.
 //!
 //! The children culled are cullable primitives ([`crate::prim`]) with constant sizes under rigid
 //! motions ([`prim_record`]): the GPU evaluates them from a table, with no per-child code, because
@@ -30,6 +32,9 @@ const MAX_CELLS: f64 = 262_144.0;
 const MAX_DIM: u32 = 128;
 /// The smallest margin: below it, distances are exact (the optimizer tests compare there).
 const MIN_MARGIN: f64 = 0.01;
+/// The camera rays' margin, in cells: a point farther than this from every listed child
+/// steps at least this far, so a smaller margin lists fewer children but takes more steps.
+const CAMERA_MARGIN: f64 = 0.25;
 /// Past this many listed children per child on average, culling would not pay.
 const MAX_LISTINGS_PER_CHILD: usize = 216;
 
@@ -155,7 +160,10 @@ pub fn prim_record(scene: &Scene, mut id: NodeId) -> Option<PrimRecord> {
 /// `shadow_sharpness` is the largest soft-shadow k of the scene's lights: a soft shadow darkens
 /// by `k · d / t` where a shadow ray passes at distance `d` after travelling `t`, so distances up
 /// to about `t / k` must be exact for penumbrae to come out as without culling; the margin is
-/// sized for shadow rays as long as half the grid's diagonal, up to one cell.
+/// sized for shadow rays as long as half the grid's diagonal, up to one cell. Camera rays need
+/// exact distances only near the surface they stop at: their lists, the first part of each
+/// cell's list, use the smaller `CAMERA_MARGIN` (a quarter cell), which lists about half as
+/// many children per cell.
 pub fn build_grid(child_bounds: &[Aabb], shadow_sharpness: f64) -> Option<CullGrid> {
     let n = child_bounds.len();
     let all = child_bounds.iter().fold(Aabb::EMPTY, |a, c| a.union(c));
@@ -172,7 +180,7 @@ pub fn build_grid(child_bounds: &[Aabb], shadow_sharpness: f64) -> Option<CullGr
     let diagonal = extent.iter().map(|e| e * e).sum::<f64>().sqrt();
     let penumbra = if shadow_sharpness > 0.0 { 0.5 * diagonal / shadow_sharpness } else { 0.0 };
     // At most one cell: past that, dense sets list too many children per cell to pay.
-    let margin = (0.25 * side).max(penumbra.min(side)).max(MIN_MARGIN);
+    let margin = (CAMERA_MARGIN * side).max(penumbra.min(side)).max(MIN_MARGIN);
     let lo: [f64; 3] = std::array::from_fn(|i| all.min[i] - margin);
     let full: [f64; 3] = std::array::from_fn(|i| extent[i] + 2.0 * margin);
     let dims: [u32; 3] = std::array::from_fn(|i| ((full[i] / side).ceil() as u32).clamp(1, MAX_DIM));
@@ -183,16 +191,22 @@ pub fn build_grid(child_bounds: &[Aabb], shadow_sharpness: f64) -> Option<CullGr
         let f = |x: f64, i: usize| (((x - lo[i]) / cell[i]).floor().max(0.0) as u32).min(dims[i] - 1);
         (std::array::from_fn(|i| f(b.min[i] - grow, i)), std::array::from_fn(|i| f(b.max[i] + grow, i)))
     };
-    // Listings: each child in every cell its widened bounds meet.
+    // Listings: each child in every cell its widened bounds meet, first in the cells its
+    // bounds widened by the camera rays' margin meet.
+    let camera_margin = (CAMERA_MARGIN * side).max(MIN_MARGIN).min(margin);
+    let mut camera_lists: Vec<Vec<u32>> = vec![vec![]; count];
     let mut lists: Vec<Vec<u32>> = vec![vec![]; count];
     let mut listed = 0usize;
     let mut occupied = vec![false; count];
     for (k, b) in child_bounds.iter().enumerate() {
         let (a, z) = range(b, margin);
+        let (camera_lo, camera_hi) = range(b, camera_margin);
+        let camera = |c: [u32; 3]| (0..3).all(|i| (camera_lo[i]..=camera_hi[i]).contains(&c[i]));
         for cz in a[2]..=z[2] {
             for cy in a[1]..=z[1] {
                 for cx in a[0]..=z[0] {
-                    lists[index([cx, cy, cz])].push(k as u32);
+                    let list = if camera([cx, cy, cz]) { &mut camera_lists } else { &mut lists };
+                    list[index([cx, cy, cz])].push(k as u32);
                     listed += 1;
                 }
             }
@@ -240,11 +254,14 @@ pub fn build_grid(child_bounds: &[Aabb], shadow_sharpness: f64) -> Option<CullGr
     let step = cell.iter().cloned().fold(f64::INFINITY, f64::min);
     let far = layers.iter().map(|&k| k.saturating_sub(1) as f64 * step).collect();
     let mut starts = Vec::with_capacity(count + 1);
+    let mut camera_ends = Vec::with_capacity(count);
     let mut items = Vec::with_capacity(listed);
-    for l in &lists {
+    for (c, l) in camera_lists.iter().zip(&lists) {
         starts.push(items.len() as u32);
+        items.extend_from_slice(c);
+        camera_ends.push(items.len() as u32);
         items.extend_from_slice(l);
     }
     starts.push(items.len() as u32);
-    Some(CullGrid { lo, cell, dims, margin, starts, items, far })
+    Some(CullGrid { lo, cell, dims, margin, camera_margin, starts, camera_ends, items, far })
 }

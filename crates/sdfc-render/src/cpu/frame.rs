@@ -6,7 +6,7 @@ use super::{Field, MarchField, Scratch, TILE_SIDE, Tracer, V, add, dot, mul, nor
 use crate::{Aov, Frame};
 use rayon::prelude::*;
 use sdfc_ir::volume;
-use sdfc_ir::{Evaluator, MaterialId, Scene, SceneInfo, Tape};
+use sdfc_ir::{Evaluator, Grids, MaterialId, Scene, SceneInfo, Tape};
 
 fn tonemap(c: V) -> V {
     c.map(|x| {
@@ -33,18 +33,24 @@ fn heat(x: f64) -> V {
 fn tracer_at<'s>(scene: &'s Scene, info: &SceneInfo, time: f64, params: &[f64]) -> Tracer<'s> {
     let r = &scene.render;
     let params = params.to_vec();
-    // The tracer reads culled unions' grids, as the GPU's does.
-    let field = match (Tape::new(scene, info, time, &params, true), Tape::new_hit(scene, info, time, &params, true)) {
-        (Ok(distance), Ok(hit)) => Field::Tapes { distance, hit },
-        _ => Field::Tree(Evaluator { grids: true, ..Evaluator::with_inputs(scene, time, params.clone()) }),
+    // The tracer reads culled unions' grids, as the GPU's does: camera rays their shorter lists.
+    let tree = |grids: Grids| Evaluator { grids, ..Evaluator::with_inputs(scene, time, params.clone()) };
+    let tapes = (
+        Tape::new(scene, info, time, &params, Grids::Shadow),
+        Tape::new_hit(scene, info, time, &params, Grids::Shadow),
+        Tape::new(scene, info, time, &params, Grids::Camera),
+    );
+    let field = match tapes {
+        (Ok(distance), Ok(hit), Ok(camera)) => Field::Tapes { distance, hit, camera },
+        _ => Field::Tree { ev: tree(Grids::Shadow), camera: tree(Grids::Camera) },
     };
-    let textures = scene.has_textures().then(|| (Evaluator { grids: true, ..Evaluator::with_inputs(scene, time, params.clone()) }, time, params.clone()));
+    let textures = scene.has_textures().then(|| (tree(Grids::Shadow), time, params.clone()));
     let march_field = match &info.planes {
         None => MarchField::Scene,
         Some(split) => {
             let tape = match &field {
-                Field::Tapes { .. } => Tape::new_union(scene, info, time, &params, true, &split.rest).ok(),
-                Field::Tree(_) => None,
+                Field::Tapes { .. } => Tape::new_union(scene, info, time, &params, Grids::Camera, &split.rest).ok(),
+                Field::Tree { .. } => None,
             };
             match (tape, &field) {
                 (None, Field::Tapes { .. }) => MarchField::Scene,
@@ -63,7 +69,7 @@ fn tracer_at<'s>(scene: &'s Scene, info: &SceneInfo, time: f64, params: &[f64]) 
         lights: scene.lights_at(time, &params),
         materials: (0..scene.materials.len()).map(|i| scene.material_at(MaterialId(i as u32), [0.0; 3], time, &params)).collect(),
         textures,
-        volume_shapes: scene.volumes.iter().any(|v| v.shape.is_some()).then(|| Evaluator { grids: true, ..Evaluator::with_inputs(scene, time, params.clone()) }),
+        volume_shapes: scene.volumes.iter().any(|v| v.shape.is_some()).then(|| tree(Grids::Shadow)),
         lipschitz: info.step_divisor(scene),
         max_steps: r.max_steps,
         max_distance: r.max_distance,
@@ -115,15 +121,16 @@ pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
         tracers
             .iter()
             .map(|tracer| match &tracer.field {
-                Field::Tapes { distance, hit } => Scratch {
+                Field::Tapes { distance, hit, camera } => Scratch {
                     distance: Some(distance.scratch()),
                     hit: Some(hit.scratch()),
+                    camera: Some(camera.scratch()),
                     rest: match &tracer.march_field {
                         MarchField::Rest { tape: Some(t), .. } => Some(t.scratch()),
                         _ => None,
                     },
                 },
-                Field::Tree(_) => Scratch { distance: None, hit: None, rest: None },
+                Field::Tree { .. } => Scratch { distance: None, hit: None, camera: None, rest: None },
             })
             .collect()
     };

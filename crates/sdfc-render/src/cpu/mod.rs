@@ -55,16 +55,18 @@ fn cross(a: V, b: V) -> V {
 const TILE_SIDE: usize = 8;
 
 /// Where distances come from: the per-frame tapes, or the tree evaluator where a scene has no
-/// tape (one over `tape::MAX_OPS`).
+/// tape (one over `tape::MAX_OPS`). Both read culled unions' grids; `camera`, which camera rays
+/// march, reads the camera rays' shorter lists ([`sdfc_ir::CullGrid`]).
 enum Field<'s> {
-    Tapes { distance: Tape, hit: Tape },
-    Tree(Evaluator<'s>),
+    Tapes { distance: Tape, hit: Tape, camera: Tape },
+    Tree { ev: Evaluator<'s>, camera: Evaluator<'s> },
 }
 
 /// One thread's registers for the tapes.
 struct Scratch {
     distance: Option<tape::Scratch>,
     hit: Option<tape::Scratch>,
+    camera: Option<tape::Scratch>,
     /// The registers of the rest's tape, where the scene has planes split off.
     rest: Option<tape::Scratch>,
 }
@@ -272,7 +274,7 @@ impl Tracer<'_> {
     fn distances(&self, s: &mut Scratch, pts: &[V], out: &mut [f64]) {
         match &self.field {
             Field::Tapes { distance, .. } => distance.eval(s.distance.as_mut().expect("tape registers"), pts, out),
-            Field::Tree(ev) => {
+            Field::Tree { ev, .. } => {
                 for (o, p) in out.iter_mut().zip(pts) {
                     *o = ev.distance(*p);
                 }
@@ -302,7 +304,7 @@ impl Tracer<'_> {
                 hit.eval_hit(s.hit.as_mut().expect("tape registers"), pts, &mut out);
                 out.into_iter().map(|(_, m)| m).collect()
             }
-            Field::Tree(ev) => pts.iter().map(|p| ev.hit(*p).1).collect(),
+            Field::Tree { ev, .. } => pts.iter().map(|p| ev.hit(*p).1).collect(),
         }
     }
 
@@ -342,9 +344,14 @@ impl Tracer<'_> {
     /// The distances camera rays march by: the scene's, or the rest's.
     fn march_distances(&self, s: &mut Scratch, pts: &[V], out: &mut [f64]) {
         match (&self.march_field, &self.field) {
-            (MarchField::Scene, _) => self.distances(s, pts, out),
+            (MarchField::Scene, Field::Tapes { camera, .. }) => camera.eval(s.camera.as_mut().expect("tape registers"), pts, out),
+            (MarchField::Scene, Field::Tree { camera, .. }) => {
+                for (o, p) in out.iter_mut().zip(pts) {
+                    *o = camera.distance(*p);
+                }
+            }
             (MarchField::Rest { tape: Some(t), .. }, _) => t.eval(s.rest.as_mut().expect("rest registers"), pts, out),
-            (MarchField::Rest { split, .. }, Field::Tree(ev)) => {
+            (MarchField::Rest { split, .. }, Field::Tree { camera: ev, .. }) => {
                 for (o, p) in out.iter_mut().zip(pts) {
                     *o = split.rest.iter().fold(f64::INFINITY, |d, &c| d.min(ev.node(c, *p)));
                 }

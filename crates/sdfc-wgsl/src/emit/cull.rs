@@ -21,8 +21,9 @@ const ROTATED: u32 = 256;
 /// The contents of the `sdfc_cull` buffer and where each culled union's tables start in it.
 pub(crate) struct CullLayout {
     pub data: Vec<u32>,
-    /// By node id, in words: cell starts, listed children, far distances, child records.
-    pub offsets: Vec<Option<[usize; 4]>>,
+    /// By node id, in words: cell starts, the ends of the camera rays' lists, listed
+    /// children, far distances, child records.
+    pub offsets: Vec<Option<[usize; 5]>>,
     /// The primitive kinds the records hold: the cases `sdfc_cull_prim` needs.
     pub kinds: BTreeSet<PrimKind>,
 }
@@ -36,6 +37,8 @@ impl CullLayout {
             let NodeKind::Culled { children, grid } = &n.kind else { continue };
             let starts = data.len();
             data.extend_from_slice(&grid.starts);
+            let camera_ends = data.len();
+            data.extend_from_slice(&grid.camera_ends);
             let items = data.len();
             data.extend_from_slice(&grid.items);
             let far = data.len();
@@ -46,7 +49,7 @@ impl CullLayout {
                 kinds.insert(r.kind);
                 data.extend(encode_record(&r));
             }
-            offsets[i] = Some([starts, items, far, records]);
+            offsets[i] = Some([starts, camera_ends, items, far, records]);
         }
         // A binding needs at least one word.
         if data.is_empty() {
@@ -95,7 +98,7 @@ pub fn decode_record(words: &[u32], at: usize) -> DecodedRecord {
 
 /// Where each culled union's records start in the buffer, by node id.
 pub fn record_offsets(scene: &Scene) -> Vec<Option<usize>> {
-    CullLayout::new(scene).offsets.iter().map(|o| o.map(|o| o[3])).collect()
+    CullLayout::new(scene).offsets.iter().map(|o| o.map(|o| o[4])).collect()
 }
 
 /// `sdfc_cull_prim`: the distance of the record at word `r` of `sdfc_cull` at `p`, with a case
@@ -135,13 +138,15 @@ pub(crate) fn cull_prim_wgsl(kinds: &BTreeSet<PrimKind>) -> String {
 
 /// The body of culled union `n`'s distance function (or, with `hit`, of its hit function), its
 /// tables read from `sdfc_cull`: outside the grid, the distance to it plus the margin stands
-/// in; inside, the stand-in of the point's cell, lowered by each child the cell lists. The hit
-/// keeps the material of the nearest listed child.
+/// in; inside, the stand-in of the point's cell, lowered by each child the cell lists: the
+/// camera rays' list while `sdfc_cull_camera` is set (by `sdfc_march_distance`), the whole list
+/// otherwise. The hit keeps the material of the nearest listed child.
 pub(crate) fn cull_walk(scene: &Scene, grid: &CullGrid, mode: &Mode, n: u32, hit: bool) -> String {
     let layout = mode.cull.as_ref().expect("culled unions are walked only with a grid buffer");
-    let [starts, items, far, records] = layout.offsets[n as usize].expect("every culled union has tables");
+    let [starts, camera_ends, items, far, records] = layout.offsets[n as usize].expect("every culled union has tables");
     let [dx, dy, dz] = grid.dims;
     let margin = lit(grid.margin);
+    let camera_margin = lit(grid.camera_margin);
     let mut s = String::new();
     if hit {
         let _ = writeln!(s, "    var h = {};", super::nodes::hit_value(scene, "SDFC_FAR", "0u", "p"));
@@ -156,8 +161,10 @@ pub(crate) fn cull_walk(scene: &Scene, grid: &CullGrid, mode: &Mode, n: u32, hit
     let _ = writeln!(s, "    let c = clamp(vec3<i32>(floor((p - lo) / cell)), vec3<i32>(0), dims - vec3<i32>(1));");
     let _ = writeln!(s, "    let ci = u32(c.x + dims.x * (c.y + dims.y * c.z));");
     let _ = writeln!(s, "    let cmin = lo + vec3<f32>(c) * cell;\n    let w = min(p - cmin, cmin + cell - p);");
-    let _ = writeln!(s, "    var d = max(bitcast<f32>(sdfc_cull[{far}u + ci]), {margin} + max(min(w.x, min(w.y, w.z)), 0.0));");
-    let _ = writeln!(s, "    let end = sdfc_cull[{starts}u + ci + 1u];\n    for (var k = sdfc_cull[{starts}u + ci]; k < end; k = k + 1u) {{");
+    let _ = writeln!(s, "    let listed_margin = select({margin}, {camera_margin}, sdfc_cull_camera);");
+    let _ = writeln!(s, "    var d = max(bitcast<f32>(sdfc_cull[{far}u + ci]), listed_margin + max(min(w.x, min(w.y, w.z)), 0.0));");
+    let _ = writeln!(s, "    let end = select(sdfc_cull[{starts}u + ci + 1u], sdfc_cull[{camera_ends}u + ci], sdfc_cull_camera);");
+    let _ = writeln!(s, "    for (var k = sdfc_cull[{starts}u + ci]; k < end; k = k + 1u) {{");
     let _ = writeln!(s, "        let r = {records}u + sdfc_cull[{items}u + k] * {RECORD_WORDS}u;");
     let _ = writeln!(s, "        let dc = {};", if mode.count { "sdfc_counted(sdfc_cull_prim(r, p))" } else { "sdfc_cull_prim(r, p)" });
     if hit {
@@ -171,7 +178,8 @@ pub(crate) fn cull_walk(scene: &Scene, grid: &CullGrid, mode: &Mode, n: u32, hit
 }
 
 /// The contents of the compute tracer's `sdfc_cull` buffer: every culled union's cell starts,
-/// listed children, far distances (f32 bits) and child records, in node order.
+/// the ends of its camera rays' lists, listed children, far distances (f32 bits) and child
+/// records, in node order.
 pub fn cull_data(scene: &Scene) -> Vec<u32> {
     CullLayout::new(scene).data
 }

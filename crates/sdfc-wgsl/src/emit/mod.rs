@@ -172,7 +172,16 @@ fn emit_library_in(scene: &Scene, info: &SceneInfo, mode: &Mode) -> Library {
         }
     }
     out.push_str("    return t;\n}\n\n");
-    let _ = write!(out, "// The distance sdfc_march follows: the scene's, without the planes sdfc_planes_hit intersects.\nfn sdfc_march_distance(p: vec3<f32>, inp: SdfcInputs) -> f32 {{\n    return {march_distance};\n}}\n\n");
+    if mode.cull.is_some() {
+        // Culled unions read the camera rays' shorter lists while the march asks (`cull.rs`).
+        let _ = write!(
+            out,
+            "// Whether culled unions read their camera rays' lists (set only while sdfc_march asks).\nvar<private> sdfc_cull_camera: bool = false;\n\n\
+             // The distance sdfc_march follows: the scene's, without the planes sdfc_planes_hit intersects.\nfn sdfc_march_distance(p: vec3<f32>, inp: SdfcInputs) -> f32 {{\n    sdfc_cull_camera = true;\n    let d = {march_distance};\n    sdfc_cull_camera = false;\n    return d;\n}}\n\n"
+        );
+    } else {
+        let _ = write!(out, "// The distance sdfc_march follows: the scene's, without the planes sdfc_planes_hit intersects.\nfn sdfc_march_distance(p: vec3<f32>, inp: SdfcInputs) -> f32 {{\n    return {march_distance};\n}}\n\n");
+    }
     let at = match info.uniform_material[root as usize] {
         Some(m) => nodes::hit_value(scene, &format!("sdfc_d{root}(p, inp)"), &format!("{}u", m.0), "p"),
         None => format!("sdfc_h{root}(p, inp)"),
