@@ -95,6 +95,7 @@ fn tracer_table(size: u32, filter: &str) {
             let info = sdfc_ir::SceneInfo::of(&scene);
             let (wgsl, cull) = sdfc_wgsl::emit::emit_render(&scene, &info);
             let (tracer, _) = gpu.tracer(&wgsl, scene.params.len(), &cull).unwrap();
+        let tracer = tracer.with_screen(sdfc_ir::screen::Bodies::of(&scene, &info));
             let mut frame = sdfc_render::Frame { width: size, height: size, time: 0.0, aov: Aov::StepCount, samples: 1, params: scene.default_params().iter().map(|&p| p as f32).collect(), view: scene.default_view(), region: None };
             let (steps, _) = gpu.render(&tracer, &frame).unwrap();
             frame.aov = Aov::Mask;
@@ -152,6 +153,7 @@ fn horizon_table(size: u32) {
             }
             let (wgsl, cull) = sdfc_wgsl::emit::emit_render(&scene, &info);
             let (tracer, _) = gpu.tracer(&wgsl, scene.params.len(), &cull).unwrap();
+        let tracer = tracer.with_screen(sdfc_ir::screen::Bodies::of(&scene, &info));
             let mut frame = sdfc_render::Frame { width: size, height: size, time: 0.0, aov: Aov::StepCount, samples: 1, params: scene.default_params().iter().map(|&p| p as f32).collect(), view: scene.default_view(), region: None };
             let (steps, _) = gpu.render(&tracer, &frame).unwrap();
             frame.aov = Aov::Mask;
@@ -231,6 +233,7 @@ fn volume_table() {
         let info = sdfc_ir::SceneInfo::of(&scene);
         let (wgsl, cull) = sdfc_wgsl::emit::emit_render(&scene, &info);
         let (tracer, _) = gpu.tracer(&wgsl, scene.params.len(), &cull).unwrap();
+        let tracer = tracer.with_screen(sdfc_ir::screen::Bodies::of(&scene, &info));
         let mut frame = sdfc_render::Frame { width: 640, height: 360, time: 0.0, aov: Aov::StepCount, samples: 1, params: scene.default_params().iter().map(|&p| p as f32).collect(), view: scene.default_view(), region: None };
         let (steps, _) = gpu.render(&tracer, &frame).unwrap();
         let mean = steps.iter().map(|&s| s as f64).sum::<f64>() / steps.len() as f64;
@@ -325,6 +328,7 @@ fn main() {
                 continue;
             }
             let (tracer, t_pipe) = gpu.tracer(&wgsl, scene.params.len(), &cull).unwrap();
+            let tracer = tracer.with_screen(sdfc_ir::screen::Bodies::of(&scene, &info));
             // lavapipe compiles the shader at its first dispatch: time the second frame.
             let (_, first) = gpu.render(&tracer, &frame).unwrap();
             let t_pipe = t_pipe + first.render;
@@ -335,6 +339,7 @@ fn main() {
             drop(tracer);
             // Primitive evaluations, from the counting build of the same tracer.
             let (counting, _) = gpu.tracer(&sdfc_wgsl::emit_compute_counting(&scene, &info), scene.params.len(), &cull).unwrap();
+            let counting = counting.with_screen(sdfc_ir::screen::Bodies::of(&scene, &info));
             frame.aov = Aov::PrimEvals;
             let (evals, _) = gpu.render(&counting, &frame).unwrap();
             let evals = evals.iter().map(|&s| s as f64).sum::<f64>() / evals.len() as f64;

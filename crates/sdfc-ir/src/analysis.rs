@@ -36,6 +36,11 @@ pub struct SceneInfo {
     pub has_grid: Vec<bool>,
     /// The scene's floors and walls, split off for the tracer: see [`PlaneSplit`].
     pub planes: Option<PlaneSplit>,
+    /// The culled union that camera rays march directly, if there is one: the root, one of the
+    /// root's hard union's children, or one of the plane split's rest. Its children are in
+    /// world coordinates, so the host can find per frame which of them each tile of pixels sees
+    /// ([`crate::screen`]).
+    pub march_culled: Option<NodeId>,
 }
 
 /// The planes among the root union's children, which the tracer intersects analytically: it
@@ -120,7 +125,22 @@ impl SceneInfo {
             has_grid.push(g);
         }
         let planes = plane_split(scene, &bounds);
-        SceneInfo { bounds, lipschitz, exact, reachable, reachable_past_grids, uniform_material, declares_lipschitz, value_boxes, has_grid, planes }
+        // A culled union used more than once (a `let` shape placed twice) is also evaluated at
+        // moved points, where the lists do not hold.
+        let mut uses = vec![0u32; scene.nodes.len()];
+        for (n, &r) in scene.nodes.iter().zip(&reachable) {
+            for c in n.kind.children().iter().filter(|_| r) {
+                uses[c.0 as usize] += 1;
+            }
+        }
+        let culled = |id: &NodeId| matches!(scene.node(*id).kind, NodeKind::Culled { .. }) && uses[id.0 as usize] <= 1;
+        let march_culled = match (&planes, &scene.node(scene.root).kind) {
+            (Some(split), _) => split.rest.iter().copied().find(culled),
+            (None, NodeKind::Culled { .. }) => Some(scene.root),
+            (None, NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children }) => children.iter().copied().find(culled),
+            _ => None,
+        };
+        SceneInfo { bounds, lipschitz, exact, reachable, reachable_past_grids, uniform_material, declares_lipschitz, value_boxes, has_grid, planes, march_culled }
     }
 
     /// The root's bounds, where they are finite and not empty: what the tracer clips rays to.

@@ -29,6 +29,7 @@ pub mod lipschitz;
 pub mod opt;
 pub mod prim;
 pub mod scene;
+pub mod screen;
 pub mod shading;
 
 pub use elaborate::{Elaborated, NoImports, SourceLoader, Value, elaborate};

@@ -137,6 +137,18 @@ pub struct Tracer {
     cull: wgpu::Buffer,
     /// Length of the params array in the frame uniforms, in vec4s.
     param_vec4s: usize,
+    /// The children of the culled union camera rays march, whose per-frame tile lists the
+    /// tracer reads from binding 3 ([`Tracer::with_screen`]).
+    screen: Option<sdfc_ir::screen::Bodies>,
+}
+
+impl Tracer {
+    /// The tracer with screen-space work lists for `bodies` (`sdfc_ir::screen::Bodies::of` the
+    /// scene it was emitted from): each frame then lists, per tile of pixels, the children its
+    /// camera rays can meet. Without, every camera ray walks the grid.
+    pub fn with_screen(self, bodies: Option<sdfc_ir::screen::Bodies>) -> Tracer {
+        Tracer { screen: bodies, ..self }
+    }
 }
 
 /// What one frame asks for.
@@ -318,6 +330,16 @@ impl Gpu {
                     },
                     count: None,
                 },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Storage { read_only: true },
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
             ],
         });
         let words: &[u32] = if cull.is_empty() { &[0] } else { cull };
@@ -341,7 +363,7 @@ impl Gpu {
         if let Some(err) = pollster::block_on(scope.pop()) {
             return Err(RenderError::Pipeline(format!("the tracer did not build into a pipeline: {err}")));
         }
-        Ok((Tracer { pipeline, layout, cull: cull_buffer, param_vec4s: param_count.div_ceil(4).max(1) }, start.elapsed()))
+        Ok((Tracer { pipeline, layout, cull: cull_buffer, param_vec4s: param_count.div_ceil(4).max(1), screen: None }, start.elapsed()))
     }
 
     /// Renders a frame; returns one `u32` per pixel, row-major from the top-left (RGBA8 packed for
@@ -375,6 +397,16 @@ impl Gpu {
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        // Over-relaxation is the shader's constant there: the lists' flag for it is the CPU's.
+        let lists = tracer.screen.as_ref().and_then(|b| b.lists(&frame.view, frame.width, frame.height, 1.0, sdfc_ir::screen::MAX_LISTED_GPU));
+        let screen = wgpu::util::DeviceExt::create_buffer_init(
+            &self.device,
+            &wgpu::util::BufferInitDescriptor {
+                label: Some("sdfc screen"),
+                contents: bytemuck::cast_slice(&sdfc_ir::screen::gpu_words(lists.as_ref())),
+                usage: wgpu::BufferUsages::STORAGE,
+            },
+        );
         let bind = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("sdfc frame"),
             layout: &tracer.layout,
@@ -382,6 +414,7 @@ impl Gpu {
                 wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 1, resource: pixels.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 2, resource: tracer.cull.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 3, resource: screen.as_entire_binding() },
             ],
         });
         let mut params = frame.params.clone();

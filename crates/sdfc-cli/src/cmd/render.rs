@@ -171,7 +171,7 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
     let (tracer, t_pipeline) = match &gpu {
         Some(g) => {
             let (tr, d) = g.tracer(&wgsl, scene.params.len(), &cull).map_err(gpu_fail)?;
-            (Some(tr), d)
+            (Some(tr.with_screen(sdfc_ir::screen::Bodies::of(&scene, &info))), d)
         }
         None => (None, Duration::ZERO),
     };

@@ -103,11 +103,24 @@ struct Record {
     material: f64,
 }
 
+impl Record {
+    /// The record's distance at `p`: its primitive at `m · (p - t)`.
+    fn distance(&self, p: [f64; 3]) -> f64 {
+        let q = [p[0] - self.t[0], p[1] - self.t[1], p[2] - self.t[2]];
+        let r = &self.m;
+        let q = [0, 1, 2].map(|i| r[3 * i] * q[0] + r[3 * i + 1] * q[1] + r[3 * i + 2] * q[2]);
+        (self.eval)(&self.args[..self.n], q)
+    }
+}
+
 #[derive(Clone, Debug)]
 struct Grid {
     grid: CullGrid,
     /// The lists this tape reads.
     lists: Grids,
+    /// Whether this is the culled union camera rays march ([`SceneInfo::march_culled`]): in a
+    /// camera tape, it reads the tile's list ([`Scratch::set_listed`]) where one is set.
+    screen: bool,
     records: Vec<Record>,
 }
 
@@ -128,6 +141,17 @@ pub struct Tape {
 pub struct Scratch {
     regs: Vec<Lane>,
     boxes: Vec<([f64; 3], [f64; 3])>,
+    /// The children of the camera rays' culled union that the points' tile of pixels can meet
+    /// ([`crate::screen`]), in a camera tape.
+    listed: Option<crate::screen::TileList>,
+}
+
+impl Scratch {
+    /// From now on, the culled union camera rays march evaluates only these children (the
+    /// list of the tile of pixels whose rays the points are on), or its grid with `None`.
+    pub fn set_listed(&mut self, list: Option<crate::screen::TileList>) {
+        self.listed = list;
+    }
 }
 
 struct Builder<'s> {
@@ -215,7 +239,7 @@ impl Tape {
     }
 
     pub fn scratch(&self) -> Scratch {
-        Scratch { regs: vec![[0.0; LANES]; self.registers], boxes: vec![([0.0; 3], [0.0; 3]); self.boxes] }
+        Scratch { regs: vec![[0.0; LANES]; self.registers], boxes: vec![([0.0; 3], [0.0; 3]); self.boxes], listed: None }
     }
 
     /// The distance at each of `points` into `out` (the same length), [`LANES`] at a time.
@@ -292,6 +316,7 @@ impl Tape {
         let scratch_boxes = |base: *mut ([f64; 3], [f64; 3]), slot: u32| -> &mut [([f64; 3], [f64; 3])] {
             unsafe { std::slice::from_raw_parts_mut(base.add(slot as usize), 1) }
         };
+        let listed = scratch.listed.as_ref();
         let base = scratch.regs.as_mut_ptr();
         // SAFETY: every register index is below `self.registers` ≤ `scratch.regs.len()` (the
         // builder allocates them), and no instruction's output register is one of its inputs
@@ -514,8 +539,18 @@ impl Tape {
                 Op::Culled { grid, p, out } => {
                     let g = &self.grids[*grid as usize];
                     let (x, y, z, o) = (r(p[0]), r(p[1]), r(p[2]), w(*out));
-                    for k in 0..n {
-                        o[k] = culled_hit(g, [x[k], y[k], z[k]]).0;
+                    match listed.filter(|_| g.screen && g.lists == Grids::Camera) {
+                        Some(list) => {
+                            for k in 0..n {
+                                let p = [x[k], y[k], z[k]];
+                                o[k] = list.min_distance(p, |i| g.records[i as usize].distance(p));
+                            }
+                        }
+                        None => {
+                            for k in 0..n {
+                                o[k] = culled_hit(g, [x[k], y[k], z[k]]).0;
+                            }
+                        }
                     }
                 }
                 Op::CulledHit { grid, p, out, mout } => {
@@ -585,10 +620,7 @@ fn culled_hit(g: &Grid, p: [f64; 3]) -> (f64, f64) {
         Err(d) => (d, 0.0),
         Ok((cell, stand_in)) => g.grid.listed(cell, g.lists).iter().fold((stand_in, 0.0), |(d, m), &i| {
             let rec = &g.records[i as usize];
-            let q = [p[0] - rec.t[0], p[1] - rec.t[1], p[2] - rec.t[2]];
-            let r = &rec.m;
-            let q = [0, 1, 2].map(|i| r[3 * i] * q[0] + r[3 * i + 1] * q[1] + r[3 * i + 2] * q[2]);
-            let dc = (rec.eval)(&rec.args[..rec.n], q);
+            let dc = rec.distance(p);
             if dc < d { (dc, rec.material) } else { (d.min(dc), m) }
         }),
     }
@@ -653,7 +685,7 @@ impl Builder<'_> {
                 self.fold(*op, blend, children, p)?
             }
             NodeKind::Culled { children, grid } if self.grids_on.on() => {
-                let grid = self.grid(children, grid);
+                let grid = self.grid(id, p, children, grid);
                 let out = self.alloc();
                 self.push(Op::Culled { grid, p, out })?;
                 out
@@ -670,7 +702,7 @@ impl Builder<'_> {
     }
 
     /// A culled union's grid and records, for its instruction.
-    fn grid(&mut self, children: &[NodeId], grid: &CullGrid) -> u32 {
+    fn grid(&mut self, node: NodeId, p: P, children: &[NodeId], grid: &CullGrid) -> u32 {
         let records = children
             .iter()
             .map(|&c| {
@@ -680,7 +712,7 @@ impl Builder<'_> {
                 Record { eval: r.kind.def().eval, args, n: r.kind.def().scalars(), m: r.m, t: r.t, material: r.material.0 as f64 }
             })
             .collect();
-        self.grids.push(Grid { grid: grid.clone(), lists: self.grids_on, records });
+        self.grids.push(Grid { grid: grid.clone(), lists: self.grids_on, screen: self.info.march_culled == Some(node) && p == [0, 1, 2], records });
         self.grids.len() as u32 - 1
     }
 
@@ -726,7 +758,7 @@ impl Builder<'_> {
                 (d, m)
             }
             NodeKind::Culled { children, grid } if self.grids_on.on() => {
-                let grid = self.grid(children, grid);
+                let grid = self.grid(id, p, children, grid);
                 let (out, mout) = (self.alloc(), self.alloc());
                 self.push(Op::CulledHit { grid, p, out, mout })?;
                 (out, mout)

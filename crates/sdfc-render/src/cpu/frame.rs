@@ -114,6 +114,7 @@ pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
         (origin, dir)
     };
     let [rx, ry, rw, rh] = frame.crop().map(|c| c as usize);
+    let screen = sdfc_ir::screen::Bodies::of(scene, info).and_then(|b| b.lists(&frame.view, frame.width, frame.height, scene.render.relaxation, sdfc_ir::screen::MAX_LISTED_CPU));
     let tiles: Vec<(usize, usize)> = (0..rh.div_ceil(TILE_SIDE))
         .flat_map(|ty| (0..rw.div_ceil(TILE_SIDE)).map(move |tx| (rx + tx * TILE_SIDE, ry + ty * TILE_SIDE)))
         .collect();
@@ -139,6 +140,13 @@ pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
         .map_init(scratch, |s, &(x0, y0)| {
             let pixels: Vec<(usize, usize)> =
                 (y0..(y0 + TILE_SIDE).min(ry + rh)).flat_map(|y| (x0..(x0 + TILE_SIDE).min(rx + rw)).map(move |x| (x, y))).collect();
+            // Camera rays evaluate only the children their tile of pixels can meet.
+            let listed = screen.as_ref().and_then(|l| l.covering(x0 as u32, (x0 + TILE_SIDE).min(rx + rw) as u32, y0 as u32, (y0 + TILE_SIDE).min(ry + rh) as u32));
+            for scratch in s.iter_mut() {
+                for camera in [&mut scratch.camera, &mut scratch.rest].into_iter().flatten() {
+                    camera.set_listed(listed.clone());
+                }
+            }
             let values = render_tile(&tracers, s, scene, frame, &pixels, &ray);
             pixels.iter().map(|&(x, y)| (y - ry) * rw + (x - rx)).zip(values).collect()
         })

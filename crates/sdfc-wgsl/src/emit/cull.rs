@@ -8,6 +8,7 @@ use super::Mode;
 use super::expr::{lit, vec3_lit};
 use sdfc_ir::builtins::ArgTy;
 use sdfc_ir::prim::{MAX_RECORD_SCALARS, PrimKind};
+use sdfc_ir::screen::UNLISTED;
 use sdfc_ir::*;
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
@@ -151,6 +152,17 @@ pub(crate) fn cull_walk(scene: &Scene, grid: &CullGrid, mode: &Mode, n: u32, hit
     if hit {
         let _ = writeln!(s, "    var h = {};", super::nodes::hit_value(scene, "SDFC_FAR", "0u", "p"));
     }
+    if !hit && mode.screen == Some(NodeId(n)) {
+        // A camera ray evaluates its tile's list, by depth (`sdfc_ir::screen`).
+        let _ = writeln!(s, "    if (sdfc_cull_camera && sdfc_screen_count != {UNLISTED}u) {{");
+        s.push_str("        let z = dot(p - sdfc_frame.camera_position, sdfc_frame.camera_forward);\n        var d = SDFC_FAR;\n");
+        s.push_str("        for (var k = 0u; k < sdfc_screen_count; k = k + 1u) {\n            let at = sdfc_screen_start + 3u * k;\n");
+        s.push_str("            if (bitcast<f32>(sdfc_screen[at + 1u]) - z >= d) {\n                break;\n            }\n");
+        s.push_str("            if (SDFC_RELAXATION <= 1.0 && bitcast<f32>(sdfc_screen[at + 2u]) < z) {\n                continue;\n            }\n");
+        let eval = format!("sdfc_cull_prim({records}u + sdfc_screen[at] * {RECORD_WORDS}u, p)");
+        let _ = writeln!(s, "            d = min(d, {});", if mode.count { format!("sdfc_counted({eval})") } else { eval });
+        s.push_str("        }\n        return d;\n    }\n");
+    }
     let _ = writeln!(s, "    let lo = {};\n    let cell = {};\n    let dims = vec3<i32>({dx}, {dy}, {dz});", vec3_lit(grid.lo), vec3_lit(grid.cell));
     let _ = writeln!(s, "    let outside = length(max(max(lo - p, p - (lo + cell * vec3<f32>(dims))), vec3<f32>(0.0)));");
     let _ = writeln!(
@@ -174,6 +186,21 @@ pub(crate) fn cull_walk(scene: &Scene, grid: &CullGrid, mode: &Mode, n: u32, hit
     if hit {
         s.push_str("    h.distance = d;\n");
     }
+    s
+}
+
+/// `sdfc_screen_select(x, y)`, which `sdfc_main` calls per pixel: the pixel's tile list from
+/// `sdfc_screen`, where the scene has a culled union for camera rays and the frame lists.
+pub(crate) fn screen_select_wgsl(mode: &Mode) -> String {
+    let mut s = format!(
+        "// The tile list of pixel (x, y) camera rays read (sdfc_screen, binding 3).\nvar<private> sdfc_screen_start: u32;\nvar<private> sdfc_screen_count: u32;\n\nfn sdfc_screen_select(x: u32, y: u32) {{\n    sdfc_screen_count = {UNLISTED}u;\n"
+    );
+    if mode.screen.is_some() && mode.cull.is_some() {
+        let tile = sdfc_ir::screen::TILE;
+        let _ = writeln!(s, "    let across = sdfc_screen[0];\n    if (across != 0u) {{\n        let at = 1u + 2u * ((y / {tile}u) * across + x / {tile}u);");
+        s.push_str("        sdfc_screen_start = sdfc_screen[at];\n        sdfc_screen_count = sdfc_screen[at + 1u];\n    }\n");
+    }
+    s.push_str("}\n\n");
     s
 }
 

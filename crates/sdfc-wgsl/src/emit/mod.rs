@@ -68,6 +68,9 @@ pub(crate) struct Mode {
     /// The layout of `sdfc_cull`; without it (the library has no bindings), a culled union is
     /// emitted as the plain union it stands for.
     pub cull: Option<CullLayout>,
+    /// The culled union camera rays march ([`SceneInfo::march_culled`]), which then reads its
+    /// pixel's tile list from `sdfc_screen` ([`screen_data`]) where the frame has one.
+    pub screen: Option<NodeId>,
 }
 
 fn helper_text(h: &Helper, mode: &Mode) -> String {
@@ -270,7 +273,7 @@ pub fn emit_compute(scene: &Scene, info: &SceneInfo) -> String {
 
 /// [`emit_compute`] and the contents of its `sdfc_cull` buffer, from one layout.
 pub fn emit_render(scene: &Scene, info: &SceneInfo) -> (String, Vec<u32>) {
-    let mode = Mode { count: false, cull: Some(CullLayout::new(scene)) };
+    let mode = Mode { count: false, cull: Some(CullLayout::new(scene)), screen: info.march_culled };
     let wgsl = emit_compute_in(scene, info, &mode);
     (wgsl, mode.cull.map(|c| c.data).unwrap_or_default())
 }
@@ -285,7 +288,7 @@ pub fn emit_compute_plain(scene: &Scene, info: &SceneInfo) -> String {
 /// `Frame::aov` `PrimEvals` (sdfc-render's `Aov`) then gives the evaluations of each pixel's centre
 /// ray while marching.
 pub fn emit_compute_counting(scene: &Scene, info: &SceneInfo) -> String {
-    let mut out = emit_compute_in(scene, info, &Mode { count: true, cull: Some(CullLayout::new(scene)) });
+    let mut out = emit_compute_in(scene, info, &Mode { count: true, cull: Some(CullLayout::new(scene)), screen: info.march_culled });
     out.push_str("\nfn sdfc_counted(d: f32) -> f32 {\n    sdfc_prim_evals = sdfc_prim_evals + 1u;\n    return d;\n}\n");
     out
 }
@@ -294,6 +297,7 @@ fn emit_compute_in(scene: &Scene, info: &SceneInfo, mode: &Mode) -> String {
     let mut out = emit_library_in(scene, info, mode).text;
     let _ = writeln!(out, "const SDFC_PARAM_VEC4S: u32 = {}u;\n", param_vec4s(scene));
     let _ = writeln!(out, "fn sdfc_frame_inputs() -> SdfcInputs {{\n    return {};\n}}\n", inputs_from_uniform(scene, "sdfc_frame"));
+    out.push_str(&cull::screen_select_wgsl(mode));
     out.push_str(COMPUTE_WGSL);
     out
 }

@@ -28,6 +28,9 @@ struct SdfcFrame {
 @group(0) @binding(1) var<storage, read_write> sdfc_pixels: array<u32>;
 // The grids of culled unions (`emit::cull_data`).
 @group(0) @binding(2) var<storage, read> sdfc_cull: array<u32>;
+// The frame's screen-space work lists (`emit::screen_data`): which children of the culled union
+// camera rays march each 8x8 tile of pixels can meet.
+@group(0) @binding(3) var<storage, read> sdfc_screen: array<u32>;
 
 const SDFC_AOV_COLOR: u32 = 0u;
 const SDFC_AOV_MASK: u32 = 1u;
@@ -62,6 +65,7 @@ fn sdfc_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (gid.x >= sdfc_frame.tile_width || x >= sdfc_frame.width || y >= sdfc_frame.height) {
         return;
     }
+    sdfc_screen_select(x, y);
     let inp0 = sdfc_frame_inputs();
     let size = vec2<f32>(f32(sdfc_frame.width), f32(sdfc_frame.height));
     let f = sdfc_frame;

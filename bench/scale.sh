@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# Irregular scenes at scale, whole `sdfc render` processes at 512², `--aov mask` (camera rays
+# only), median of 3 runs, on the CPU backend and on the GPU adapter wgpu finds: the table of
+# the book's Performance chapter, section "Irregular scenes at scale". Scattered spheres (the
+# scenes of examples/bench.rs), and scattered rotated boxes and tori with a smooth union among
+# every eight; then the showcase at 640x360, 1 sample, with Mesa's shader cache off (a cold
+# start) and on (a second run). Run from anywhere: bench/scale.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo build --release -q -p sdfc-cli
+sdfc=target/release/sdfc
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+
+source bench/median.sh
+
+echo "Machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs); $(date -u +%Y-%m-%d)"
+echo "GPU adapter: $("$sdfc" render examples/snowman.sdf -o "$tmp/a.png" --width 8 --height 8 --backend gpu --stats 2>&1 | sed -n "s/^adapter: *//p" | head -1)"
+echo
+echo "| scene | N | CPU s | GPU s |"
+echo "|---|---:|---:|---:|"
+for n in 100 1000 10000; do
+    cat > "$tmp/spheres$n.sdf" <<SDF
+camera { position: [14, 11, 16], target: [0, 0, 0], fov: 45 }
+scene { for i in 0..$n { sphere(0.15 + 0.1 * fract(i * 0.618)).translate([fract(i * 0.1234) * 10 - 5, fract(i * 0.3571) * 10 - 5, fract(i * 0.7719) * 10 - 5]) } }
+SDF
+    cat > "$tmp/mixed$n.sdf" <<SDF
+camera { position: [14, 11, 16], target: [0, 0, 0], fov: 45 }
+scene {
+    for j in 0..$((n / 8)) {
+        union(smooth: 0.05) {
+            for i in 0..4 {
+                box(0.15).rotate([i * 37 + j, j * 11, 0]).translate([fract((8 * j + i) * 0.1234) * 10 - 5, fract((8 * j + i) * 0.3571) * 10 - 5, fract((8 * j + i) * 0.7719) * 10 - 5])
+            }
+        }
+        for i in 4..8 {
+            torus(0.15, 0.05).rotate([0, i * 29 + j, 45]).translate([fract((8 * j + i) * 0.1234) * 10 - 5, fract((8 * j + i) * 0.3571) * 10 - 5, fract((8 * j + i) * 0.7719) * 10 - 5])
+        }
+    }
+}
+SDF
+done
+for kind in spheres mixed; do
+    for n in 100 1000 10000; do
+        args=("$tmp/$kind$n.sdf" --aov mask --width 512 --height 512)
+        "$sdfc" render "${args[@]}" -o "$tmp/g.png" --backend gpu >/dev/null 2>&1 # Mesa's cache
+        c=$(median 3 "$sdfc" render "${args[@]}" -o "$tmp/c.png" --backend cpu)
+        g=$(median 3 "$sdfc" render "${args[@]}" -o "$tmp/g.png" --backend gpu)
+        printf '| scattered %s | %d | %.2f | %.2f |\n' "$kind" "$n" "$c" "$g"
+    done
+done
+echo
+show=(examples/showcase.sdf --width 640 --height 360 --samples 1)
+cold=$(MESA_SHADER_CACHE_DISABLE=true median 3 "$sdfc" render "${show[@]}" -o "$tmp/s.png" --backend gpu)
+"$sdfc" render "${show[@]}" -o "$tmp/s.png" --backend gpu >/dev/null 2>&1
+warm=$(median 3 "$sdfc" render "${show[@]}" -o "$tmp/s.png" --backend gpu)
+cpu=$(median 3 "$sdfc" render "${show[@]}" -o "$tmp/s.png" --backend cpu)
+printf 'showcase 640x360, 1 sample: GPU cold %.2f s, GPU second run %.2f s, CPU backend %.2f s\n' "$cold" "$warm" "$cpu"

@@ -1,0 +1,262 @@
+//! Screen-space work lists: for each 8×8 tile of a frame's pixels, the children of the culled
+//! union that camera rays march ([`SceneInfo::march_culled`]) whose bounds a ray through the
+//! tile can meet, found on the host per frame from the camera. A camera ray then evaluates only
+//! its tile's list, a few children, instead of walking the grid, and a ray whose tile lists none
+//! leaves the union at its first step. Shadow, occlusion and reflection rays leave the tile:
+//! they read the grid's lists sized for soft shadows, as before ([`crate::CullGrid`]).
+//!
+//! Invariant: a child missing from a tile's list has its bounds, widened by the grid's camera
+//! margin, wholly off every ray through the tile's pixels (a pinhole or orthographic camera, any
+//! sample offset inside a pixel, rays from the camera forwards). Along those rays the minimum
+//! over the list is then a safe sphere-tracing step (a ray cannot meet an unlisted child), and
+//! it equals the union's distance wherever that is below the camera margin, so hits do not
+//! change. A camera with an aperture (rays from anywhere on the lens) gets no lists.
+//!
+//! Each list is sorted by the depth (along the view direction) at which its children's bounding
+//! spheres begin. At a point of depth `z` a ray evaluates them in that order and stops at the
+//! first whose sphere begins at least the distance found so far beyond `z` (no later child can
+//! be nearer), and skips those whose sphere ends before `z` (rays only move deeper; not with
+//! over-relaxation, whose check of a long step looks back). So a ray evaluates the few
+//! children around its point, not the whole frustum's.
+//!
+//! Finding the lists costs one projection per child: a bounding sphere of centre `c` (relative
+//! to the camera, depth `c_f > R` along the view) and radius `R` projects, on the image plane at
+//! depth 1, within `R |c| / ((c_f - R) c_f)` of `c`'s own projection along each image axis.
+
+use crate::analysis::SceneInfo;
+use crate::camera::View;
+use crate::scene::*;
+
+/// Side of a tile in pixels: the compute tracer's workgroup and the CPU tracer's tile.
+pub const TILE: u32 = 8;
+/// A tile whose rays can meet more children than this reads the grid instead: on the CPU,
+/// where a list's entries cost little more than the distances they lead to ...
+pub const MAX_LISTED_CPU: usize = 64;
+/// ... and on the GPU, where on lavapipe every entry read is a gather as dear as a short
+/// distance: 1 000 scattered spheres at 512² render in about 0.75 s through the grid, 0.75 s
+/// with lists of up to 8 and 1.0 s with lists of up to 96 (100 spheres: 0.42, 0.26, 0.33 s).
+pub const MAX_LISTED_GPU: usize = 8;
+/// The distance a camera ray takes from the union where its tile lists no child (`SDFC_FAR`).
+pub const NONE_LISTED: f64 = 1e10;
+
+/// The children of the culled union camera rays march, as bounding spheres, in the union's
+/// order (the order of its records).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Bodies {
+    pub node: NodeId,
+    pub spheres: Vec<([f64; 3], f64)>,
+}
+
+/// The lists of one frame: `spans[tile]` is `(start, count)` into `items` (child indices of
+/// [`Bodies::node`], by `near`), tiles row by row from the top left; `None` where the tile
+/// reads the grid. `near[i]` and `far[i]` are the depths along `forward` from `eye` at which
+/// child `i`'s bounding sphere begins and ends.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScreenLists {
+    pub tiles_x: u32,
+    pub tiles_y: u32,
+    pub spans: Vec<Option<(u32, u32)>>,
+    pub items: Vec<u32>,
+    pub near: Vec<f64>,
+    pub far: Vec<f64>,
+    pub eye: [f64; 3],
+    pub forward: [f64; 3],
+    /// Whether a ray may skip the children behind its point (not with over-relaxation).
+    pub skip_behind: bool,
+}
+
+/// The list one batch of camera rays reads: children by `near`, each with its depths.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TileList {
+    pub items: Vec<u32>,
+    pub near: Vec<f64>,
+    pub far: Vec<f64>,
+    pub eye: [f64; 3],
+    pub forward: [f64; 3],
+    pub skip_behind: bool,
+}
+
+impl TileList {
+    /// The minimum over the listed children's distances at `p` (`distance(i)` of child `i`),
+    /// pruned by depth as the module says; [`NONE_LISTED`] where none is near.
+    #[inline]
+    pub fn min_distance(&self, p: [f64; 3], mut distance: impl FnMut(u32) -> f64) -> f64 {
+        let z = (p[0] - self.eye[0]) * self.forward[0] + (p[1] - self.eye[1]) * self.forward[1] + (p[2] - self.eye[2]) * self.forward[2];
+        let mut d = NONE_LISTED;
+        for (j, &i) in self.items.iter().enumerate() {
+            if self.near[j] - z >= d {
+                break;
+            }
+            if self.skip_behind && self.far[j] < z {
+                continue;
+            }
+            d = d.min(distance(i));
+        }
+        d
+    }
+}
+
+impl Bodies {
+    /// The bodies of `scene`'s culled union that camera rays march, if it has one.
+    pub fn of(scene: &Scene, info: &SceneInfo) -> Option<Bodies> {
+        let node = info.march_culled?;
+        let NodeKind::Culled { children, grid } = &scene.node(node).kind else { return None };
+        let spheres = children
+            .iter()
+            .map(|&c| {
+                let record = crate::opt::cull::prim_record(scene, c);
+                let (centre, radius) = match &record {
+                    // A sphere's own centre and radius: a third of its box's bounding sphere.
+                    Some(r) if r.kind.def().name == "sphere" => (r.t, r.args[0]),
+                    _ => {
+                        let b = info.bounds[c.0 as usize];
+                        let centre = std::array::from_fn(|i| 0.5 * (b.min[i] + b.max[i]));
+                        let half: f64 = (0..3).map(|i| (0.5 * (b.max[i] - b.min[i])).powi(2)).sum::<f64>().sqrt();
+                        (centre, half)
+                    }
+                };
+                (centre, radius + grid.camera_margin)
+            })
+            .collect();
+        Some(Bodies { node, spheres })
+    }
+
+    /// The lists of a `width × height` frame seen by `view`, of at most `max_listed` children
+    /// ([`MAX_LISTED_CPU`], [`MAX_LISTED_GPU`]); `None` for a camera with an aperture.
+    /// `relaxation` is the tracer's over-relaxation factor.
+    pub fn lists(&self, view: &View, width: u32, height: u32, relaxation: f64, max_listed: usize) -> Option<ScreenLists> {
+        if view.lens.aperture > 0.0 || width == 0 || height == 0 {
+            return None;
+        }
+        let (tiles_x, tiles_y) = (width.div_ceil(TILE), height.div_ceil(TILE));
+        let (fwd, right, up) = view.basis();
+        let (w, h) = (width as f64, height as f64);
+        let aspect = w / h;
+        let tan_half = view.tan_half_fov();
+        let ortho = view.lens.ortho;
+        let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        // Image-plane coordinates to pixels (`sdfc_camera_ray` and the CPU's ray, inverted).
+        let (sx, sy) = if ortho > 0.0 { (aspect * 0.5 * ortho, 0.5 * ortho) } else { (aspect * tan_half, tan_half) };
+        let to_px = |x: f64| (x / sx + 1.0) * 0.5 * w;
+        let to_py = |y: f64| (1.0 - y / sy) * 0.5 * h;
+        let mut per_tile: Vec<Vec<u32>> = vec![vec![]; (tiles_x * tiles_y) as usize];
+        let mut overflow = vec![false; per_tile.len()];
+        let (mut near, mut far) = (Vec::with_capacity(self.spheres.len()), Vec::with_capacity(self.spheres.len()));
+        for (k, &(centre, r)) in self.spheres.iter().enumerate() {
+            let c = [centre[0] - view.position[0], centre[1] - view.position[1], centre[2] - view.position[2]];
+            let (cf, cr, cu) = (dot(c, fwd), dot(c, right), dot(c, up));
+            near.push(cf - r);
+            far.push(cf + r);
+            // Rays go forwards from the camera's plane: a body wholly behind it is never met.
+            if cf + r <= 0.0 {
+                continue;
+            }
+            let rect = if ortho > 0.0 {
+                Some((cr - r, cr + r, cu - r, cu + r))
+            } else if cf - r > 1e-9 * r.max(1.0) {
+                let len = (cf * cf + cr * cr + cu * cu).sqrt();
+                let spread = r * len / ((cf - r) * cf);
+                let (x, y) = (cr / cf, cu / cf);
+                Some((x - spread, x + spread, y - spread, y + spread))
+            } else {
+                // The body reaches the camera's plane: every ray may meet it.
+                None
+            };
+            let (tx0, tx1, ty0, ty1) = match rect {
+                Some((x0, x1, y0, y1)) => {
+                    // A pixel of padding covers f32 rays; a pixel's samples stay inside it.
+                    let (px0, px1) = (to_px(x0).floor() - 1.0, to_px(x1).floor() + 1.0);
+                    let (py0, py1) = (to_py(y1).floor() - 1.0, to_py(y0).floor() + 1.0);
+                    if px1 < 0.0 || py1 < 0.0 || px0 >= w || py0 >= h || !(px0 <= px1 && py0 <= py1) {
+                        continue;
+                    }
+                    let tile = |p: f64, n: u32| ((p.max(0.0) as u64 / TILE as u64) as u32).min(n - 1);
+                    (tile(px0, tiles_x), tile(px1, tiles_x), tile(py0, tiles_y), tile(py1, tiles_y))
+                }
+                None => (0, tiles_x - 1, 0, tiles_y - 1),
+            };
+            for ty in ty0..=ty1 {
+                for tx in tx0..=tx1 {
+                    let t = (ty * tiles_x + tx) as usize;
+                    if overflow[t] {
+                        continue;
+                    }
+                    if per_tile[t].len() == max_listed {
+                        overflow[t] = true;
+                        per_tile[t] = vec![];
+                        continue;
+                    }
+                    per_tile[t].push(k as u32);
+                }
+            }
+        }
+        let mut spans = Vec::with_capacity(per_tile.len());
+        let mut items = vec![];
+        for (list, &over) in per_tile.iter_mut().zip(&overflow) {
+            list.sort_by(|&a, &b| near[a as usize].total_cmp(&near[b as usize]));
+            spans.push((!over).then(|| (items.len() as u32, list.len() as u32)));
+            items.extend_from_slice(list);
+        }
+        Some(ScreenLists { tiles_x, tiles_y, spans, items, near, far, eye: view.position, forward: fwd, skip_behind: relaxation <= 1.0 })
+    }
+}
+
+impl ScreenLists {
+    /// The list of tile `(tx, ty)`, or `None` where it reads the grid.
+    pub fn tile(&self, tx: u32, ty: u32) -> Option<&[u32]> {
+        let (start, count) = self.spans[(ty * self.tiles_x + tx) as usize]?;
+        Some(&self.items[start as usize..(start + count) as usize])
+    }
+
+    /// The children listed for any of the pixels `x0..x1 × y0..y1` (each once, by `near`), or
+    /// `None` where one of their tiles reads the grid.
+    pub fn covering(&self, x0: u32, x1: u32, y0: u32, y1: u32) -> Option<TileList> {
+        let mut items: Vec<u32> = vec![];
+        let mut tiles = 0;
+        for ty in y0 / TILE..=((y1.max(y0 + 1) - 1) / TILE).min(self.tiles_y - 1) {
+            for tx in x0 / TILE..=((x1.max(x0 + 1) - 1) / TILE).min(self.tiles_x - 1) {
+                items.extend_from_slice(self.tile(tx, ty)?);
+                tiles += 1;
+            }
+        }
+        if tiles > 1 {
+            items.sort_unstable();
+            items.dedup();
+            items.sort_by(|&a, &b| self.near[a as usize].total_cmp(&self.near[b as usize]));
+        }
+        Some(TileList {
+            near: items.iter().map(|&i| self.near[i as usize]).collect(),
+            far: items.iter().map(|&i| self.far[i as usize]).collect(),
+            items,
+            eye: self.eye,
+            forward: self.forward,
+            skip_behind: self.skip_behind,
+        })
+    }
+}
+
+/// `sdfc_screen` (binding 3) holding no lists: every tile reads the grid.
+pub const UNLISTED: u32 = u32::MAX;
+
+/// The contents of the compute tracer's `sdfc_screen` buffer for one frame (read by the WGSL
+/// of `sdfc_wgsl::emit::cull`): the number of tiles across (0 where the frame has no
+/// lists), then per tile its first word and count ([`UNLISTED`] where it reads the
+/// grid), then the items, three words each: the child, and the f32 depths where its bounding
+/// sphere begins and ends.
+pub fn gpu_words(lists: Option<&ScreenLists>) -> Vec<u32> {
+    let Some(l) = lists else { return vec![0] };
+    let base = 1 + 2 * l.spans.len();
+    let mut out = Vec::with_capacity(base + 3 * l.items.len());
+    out.push(l.tiles_x);
+    for span in &l.spans {
+        match span {
+            Some((start, count)) => out.extend([(base + 3 * *start as usize) as u32, *count]),
+            None => out.extend([0, UNLISTED]),
+        }
+    }
+    for &i in &l.items {
+        out.extend([i, (l.near[i as usize] as f32).to_bits(), (l.far[i as usize] as f32).to_bits()]);
+    }
+    out
+}
+
