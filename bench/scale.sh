@@ -5,10 +5,13 @@
 # scenes of examples/bench.rs), and scattered rotated boxes and tori with a smooth union among
 # every eight; then the showcase at 640x360, 1 sample, with Mesa's shader cache off (a cold
 # start) and on (a second run). Run from anywhere: bench/scale.sh
+# SDFC=path/to/sdfc bench/scale.sh measures another build (an older one, for a baseline).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build --release -q -p sdfc-cli
-sdfc=target/release/sdfc
+if [[ -z "${SDFC:-}" ]]; then
+    cargo build --release -q -p sdfc-cli
+fi
+sdfc=${SDFC:-target/release/sdfc}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
@@ -43,10 +46,20 @@ done
 for kind in spheres mixed; do
     for n in 100 1000 10000; do
         args=("$tmp/$kind$n.sdf" --aov mask --width 512 --height 512)
-        "$sdfc" render "${args[@]}" -o "$tmp/g.png" --backend gpu >/dev/null 2>&1 # Mesa's cache
         c=$(median 3 "$sdfc" render "${args[@]}" -o "$tmp/c.png" --backend cpu)
-        g=$(median 3 "$sdfc" render "${args[@]}" -o "$tmp/g.png" --backend gpu)
-        printf '| scattered %s | %d | %.2f | %.2f |\n' "$kind" "$n" "$c" "$g"
+        if [[ $kind == mixed && $n -gt 100 ]]; then
+            # Not culled on the GPU (smooth unions stay beside the grid): one run, and none at
+            # 10 000, which takes minutes a frame.
+            if [[ $n -gt 1000 ]]; then
+                g="—"
+            else
+                g=$(printf '%.2f' "$(median 1 "$sdfc" render "${args[@]}" -o "$tmp/g.png" --backend gpu)")
+            fi
+        else
+            "$sdfc" render "${args[@]}" -o "$tmp/g.png" --backend gpu >/dev/null 2>&1 # Mesa's cache
+            g=$(printf '%.2f' "$(median 3 "$sdfc" render "${args[@]}" -o "$tmp/g.png" --backend gpu)")
+        fi
+        printf '| scattered %s | %d | %.2f | %s |\n' "$kind" "$n" "$c" "$g"
     done
 done
 echo

@@ -798,3 +798,33 @@ fn depth_pngs_hold_the_distance_in_png_byte_order() {
         }
     }
 }
+
+/// The pipeline cache (`crates/sdfc-render/src/pipeline_cache.rs`): written after a GPU render
+/// (lavapipe has `PIPELINE_CACHE`); a damaged, truncated or foreign file in its place is
+/// ignored and replaced, never fatal, and the image does not change.
+#[test]
+fn a_damaged_pipeline_cache_is_ignored_and_replaced() {
+    let dir = scratch("cli-pipeline-cache");
+    let cache = dir.join("cache");
+    let _ = std::fs::remove_dir_all(&cache);
+    let env = [("SDFC_CACHE_DIR", cache.to_str().unwrap())];
+    let out = dir.join("a.png");
+    let args = ["render", "-", "-o", out.to_str().unwrap(), "--width", "24", "--height", "16", "--backend", "gpu"];
+    let render = || {
+        let run = sdfc_full(&args, Some(SPHERE.as_bytes()), &env);
+        assert_eq!(run.code, 0, "{}", run.stderr);
+        let files: Vec<std::path::PathBuf> = std::fs::read_dir(&cache).unwrap().map(|e| e.unwrap().path()).collect();
+        assert_eq!(files.len(), 1, "one cache file (no temporary left): {files:?}");
+        let bytes = std::fs::read(&files[0]).unwrap();
+        assert!(sdfc_render::pipeline_cache::decode(&bytes).is_some(), "{} is not a whole cache file", files[0].display());
+        (std::fs::read(&out).unwrap(), files[0].clone(), bytes)
+    };
+    let (first, file, good) = render();
+    let foreign = sdfc_render::pipeline_cache::encode(&(0..4096u32).map(|i| (i * 31 % 256) as u8).collect::<Vec<_>>());
+    for damaged in [b"not a pipeline cache".to_vec(), good[..good.len() / 2].to_vec(), foreign, vec![]] {
+        std::fs::write(&file, &damaged).unwrap();
+        let (image, again, _) = render();
+        assert_eq!(again, file);
+        assert_eq!(image, first, "the image changed with a damaged cache");
+    }
+}

@@ -35,7 +35,8 @@ pub fn sdfc_env(args: &[&str], env: &[(&str, &str)]) -> Run {
     sdfc_full(args, None, env)
 }
 
-fn sdfc_full(args: &[&str], stdin: Option<&[u8]>, env: &[(&str, &str)]) -> Run {
+/// `sdfc` with stdin and extra environment variables.
+pub fn sdfc_full(args: &[&str], stdin: Option<&[u8]>, env: &[(&str, &str)]) -> Run {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_sdfc"));
     cmd.args(args).env("NO_COLOR", "1").env_remove("CLICOLOR_FORCE");
     cmd.envs(env.iter().copied());

@@ -5,6 +5,7 @@
 //! dispatch runs long enough to trip a GPU watchdog, and GPU memory stays bounded by one tile.
 
 pub mod cpu;
+pub mod pipeline_cache;
 
 use std::time::{Duration, Instant};
 
@@ -104,6 +105,8 @@ pub struct Gpu {
     fault: FaultLog,
     /// Set by [`Gpu::simulate_fault`] with `pipeline`: the next tracer gets a broken shader.
     break_next_shader: std::cell::Cell<bool>,
+    /// The pipeline cache's file, where the device has `PIPELINE_CACHE` ([`pipeline_cache`]).
+    pipeline_cache: Option<std::path::PathBuf>,
 }
 
 /// The first GPU fault wgpu reported, as one line, shared with wgpu's callbacks.
@@ -237,8 +240,11 @@ impl Gpu {
         });
         let adapter = adapters.into_iter().next().ok_or_else(|| RenderError::NoAdapter(NO_ADAPTER_HELP.to_string()))?;
         let limits = adapter.limits();
+        let info = adapter.get_info();
+        let pipeline_cache = adapter.features().contains(wgpu::Features::PIPELINE_CACHE).then(|| pipeline_cache::path(&info)).flatten();
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("sdfc"),
+            required_features: if pipeline_cache.is_some() { wgpu::Features::PIPELINE_CACHE } else { wgpu::Features::empty() },
             required_limits: wgpu::Limits::downlevel_defaults().using_resolution(limits.clone()),
             ..Default::default()
         }))
@@ -257,7 +263,7 @@ impl Gpu {
             let why = if message.trim().is_empty() { String::new() } else { format!(": {message}") };
             keep(&f, format!("the GPU device was lost ({reason:?}){why}"))
         });
-        Ok(Gpu { device, queue, adapter: adapter.get_info(), limits, fault, break_next_shader: std::cell::Cell::new(false) })
+        Ok(Gpu { device, queue, adapter: info, limits, fault, break_next_shader: std::cell::Cell::new(false), pipeline_cache })
     }
 
     /// Causes a GPU fault on purpose (`SDFC_SIMULATE_GPU_FAULT`), for the tests of what users
@@ -352,16 +358,31 @@ impl Gpu {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
+        // SAFETY: the data is what `PipelineCache::get_data` returned on an adapter with the
+        // same key, or nothing: `pipeline_cache::load` checks our header and hash, and wgpu and
+        // the driver their own (with `fallback`, a foreign cache starts empty).
+        let cache = self.pipeline_cache.as_ref().map(|path| {
+            let data = pipeline_cache::load(path);
+            let cache = unsafe {
+                self.device.create_pipeline_cache(&wgpu::PipelineCacheDescriptor { label: Some("sdfc"), data: data.as_deref(), fallback: true })
+            };
+            (path, cache)
+        });
         let pipeline = self.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some("sdfc tracer"),
             layout: Some(&pipeline_layout),
             module: &module,
             entry_point: Some("sdfc_main"),
             compilation_options: Default::default(),
-            cache: None,
+            cache: cache.as_ref().map(|(_, c)| c),
         });
         if let Some(err) = pollster::block_on(scope.pop()) {
             return Err(RenderError::Pipeline(format!("the tracer did not build into a pipeline: {err}")));
+        }
+        if let Some((path, cache)) = &cache
+            && let Some(data) = cache.get_data()
+        {
+            pipeline_cache::save(path, &data);
         }
         Ok((Tracer { pipeline, layout, cull: cull_buffer, param_vec4s: param_count.div_ceil(4).max(1), screen: None }, start.elapsed()))
     }
