@@ -49,8 +49,8 @@ pub struct Bodies {
 
 /// The lists of one frame: `spans[tile]` is `(start, count)` into `items` (child indices of
 /// [`Bodies::node`], by `near`), tiles row by row from the top left; `None` where the tile
-/// reads the grid. `near[i]` and `far[i]` are the depths along `forward` from `eye` at which
-/// child `i`'s bounding sphere begins and ends.
+/// reads the grid. `near[i]` and `far[i]` are the depths ([`Depth`]) at which child `i`'s
+/// bounding sphere begins and ends.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ScreenLists {
     pub tiles_x: u32,
@@ -59,10 +59,22 @@ pub struct ScreenLists {
     pub items: Vec<u32>,
     pub near: Vec<f64>,
     pub far: Vec<f64>,
+    pub depth: Depth,
+}
+
+/// The depth the lists are ordered by: along `forward` from `eye`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Depth {
     pub eye: [f64; 3],
     pub forward: [f64; 3],
     /// Whether a ray may skip the children behind its point (not with over-relaxation).
     pub skip_behind: bool,
+}
+
+impl Depth {
+    pub fn of(&self, p: [f64; 3]) -> f64 {
+        (0..3).map(|i| (p[i] - self.eye[i]) * self.forward[i]).sum()
+    }
 }
 
 /// The list one batch of camera rays reads: children by `near`, each with its depths.
@@ -71,9 +83,7 @@ pub struct TileList {
     pub items: Vec<u32>,
     pub near: Vec<f64>,
     pub far: Vec<f64>,
-    pub eye: [f64; 3],
-    pub forward: [f64; 3],
-    pub skip_behind: bool,
+    pub depth: Depth,
 }
 
 impl TileList {
@@ -81,13 +91,13 @@ impl TileList {
     /// pruned by depth as the module says; [`NONE_LISTED`] where none is near.
     #[inline]
     pub fn min_distance(&self, p: [f64; 3], mut distance: impl FnMut(u32) -> f64) -> f64 {
-        let z = (p[0] - self.eye[0]) * self.forward[0] + (p[1] - self.eye[1]) * self.forward[1] + (p[2] - self.eye[2]) * self.forward[2];
+        let z = self.depth.of(p);
         let mut d = NONE_LISTED;
         for (j, &i) in self.items.iter().enumerate() {
             if self.near[j] - z >= d {
                 break;
             }
-            if self.skip_behind && self.far[j] < z {
+            if self.depth.skip_behind && self.far[j] < z {
                 continue;
             }
             d = d.min(distance(i));
@@ -197,7 +207,7 @@ impl Bodies {
             spans.push((!over).then(|| (items.len() as u32, list.len() as u32)));
             items.extend_from_slice(list);
         }
-        Some(ScreenLists { tiles_x, tiles_y, spans, items, near, far, eye: view.position, forward: fwd, skip_behind: relaxation <= 1.0 })
+        Some(ScreenLists { tiles_x, tiles_y, spans, items, near, far, depth: Depth { eye: view.position, forward: fwd, skip_behind: relaxation <= 1.0 } })
     }
 }
 
@@ -228,9 +238,7 @@ impl ScreenLists {
             near: items.iter().map(|&i| self.near[i as usize]).collect(),
             far: items.iter().map(|&i| self.far[i as usize]).collect(),
             items,
-            eye: self.eye,
-            forward: self.forward,
-            skip_behind: self.skip_behind,
+            depth: self.depth,
         })
     }
 }
