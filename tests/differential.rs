@@ -359,7 +359,7 @@ fn generated_programs_render_a_tiny_image_on_the_cpu() {
 
 /// The culled unions' records, read back from the buffer the GPU gets, evaluate like the
 /// children they stand for (to f32 rounding of the stored numbers), for every cullable
-/// primitive under random rigid motions.
+/// primitive under random rigid motions, and for groups of them with every blend, moved whole.
 #[test]
 fn cull_records_decode_to_their_children() {
     let mut rng = Rng(4);
@@ -372,24 +372,46 @@ fn cull_records_decode_to_their_children() {
             body.push_str(&format!("{call}.rotate([{}]).translate([{}])\n", r.join(", "), t.join(", ")));
         }
     }
+    let cullable: Vec<_> = sdfc_ir::prim::ALL.iter().filter(|d| d.cullable).collect();
+    let mut groups = 0;
+    for blend in sdfc_ir::blend::BLENDS {
+        for g in 0..8 {
+            let members: Vec<String> = (0..2 + g % 3)
+                .map(|m| {
+                    let t: Vec<String> = (0..3).map(|_| format!("{:.3}", rng.range(-0.8, 0.8))).collect();
+                    format!("{}.translate([{}])", random_call(cullable[(g + m) % cullable.len()], &mut rng), t.join(", "))
+                })
+                .collect();
+            let t: Vec<String> = (0..3).map(|_| format!("{:.3}", rng.range(-6.0, 6.0))).collect();
+            let r: Vec<String> = (0..3).map(|_| format!("{:.1}", rng.range(-180.0, 180.0))).collect();
+            let second = blend.second.map_or(String::new(), |(name, _)| format!(", {name}: {}", 1 + g % 5));
+            let k = rng.range(0.05, 0.5);
+            body.push_str(&format!("union({}: {k:.3}{second}) {{ {} }}.rotate([{}]).translate([{}])\n", blend.name, members.join(" "), r.join(", "), t.join(", ")));
+            groups += 1;
+        }
+    }
     let src = format!("material a {{ color: #ff0000 }}\nscene {{ {body} }}");
     let scene = optimize(&compile("records", &src, 0.0, 0.0).scene, OptLevel::O2);
     let data = sdfc_wgsl::emit::cull_data(&scene);
     let offsets = sdfc_wgsl::emit::cull::record_offsets(&scene);
     let ev = Evaluator::new(&scene);
-    let mut checked = 0;
+    let (mut checked, mut groups_checked) = (0, 0);
     for (i, node) in scene.nodes.iter().enumerate() {
         let sdfc_ir::NodeKind::Culled { children, .. } = &node.kind else { continue };
         let start = offsets[i].expect("a culled union has records");
         for (k, &child) in children.iter().enumerate() {
-            let rec = sdfc_wgsl::emit::decode_record(&data, start + k * sdfc_wgsl::emit::cull::RECORD_WORDS);
+            let rec = sdfc_wgsl::emit::decode_child(&data, start + k * sdfc_wgsl::emit::cull::RECORD_WORDS);
+            if matches!(rec, sdfc_wgsl::emit::cull::DecodedChild::Group { .. }) {
+                groups_checked += 1;
+            }
             for _ in 0..16 {
                 let p = [rng.range(-8.0, 8.0), rng.range(-8.0, 8.0), rng.range(-8.0, 8.0)];
                 let (want, got) = (ev.node(child, p), rec.distance(p));
-                assert!((want - got).abs() <= 1e-5 * want.abs().max(1.0), "record {k} ({}) at {p:?}: {got}, child {want}", rec.kind.name());
+                assert!((want - got).abs() <= 1e-5 * want.abs().max(1.0), "record {k} ({rec:?}) at {p:?}: {got}, child {want}");
                 checked += 1;
             }
         }
     }
     assert!(checked >= 16 * 40 * 5, "only {checked} record evaluations: are all cullable primitives culled?");
+    assert_eq!(groups_checked, groups, "every group is culled and has a group record");
 }

@@ -39,12 +39,16 @@ pub const MAX_LISTED_GPU: usize = 8;
 /// The distance a camera ray takes from the union where its tile lists no child (`SDFC_FAR`).
 pub const NONE_LISTED: f64 = 1e10;
 
-/// The children of the culled union camera rays march, as bounding spheres, in the union's
-/// order (the order of its records).
+/// The children of the culled union camera rays march, as bounding spheres (widened by the
+/// camera margin), in the union's order (the order of its records): `spheres[j]` bounds child
+/// `child[j]`, which has one sphere, or one per member for a group ([`crate::opt::cull`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Bodies {
     pub node: NodeId,
     pub spheres: Vec<([f64; 3], f64)>,
+    pub child: Vec<u32>,
+    /// The union's number of children.
+    pub children: usize,
 }
 
 /// The lists of one frame: `spans[tile]` is `(start, count)` into `items` (child indices of
@@ -111,24 +115,24 @@ impl Bodies {
     pub fn of(scene: &Scene, info: &SceneInfo) -> Option<Bodies> {
         let node = info.march_culled?;
         let NodeKind::Culled { children, grid } = &scene.node(node).kind else { return None };
-        let spheres = children
-            .iter()
-            .map(|&c| {
-                let record = crate::opt::cull::prim_record(scene, c);
-                let (centre, radius) = match &record {
-                    // A sphere's own centre and radius: a third of its box's bounding sphere.
-                    Some(r) if r.kind.def().name == "sphere" => (r.t, r.args[0]),
-                    _ => {
-                        let b = info.bounds[c.0 as usize];
-                        let centre = std::array::from_fn(|i| 0.5 * (b.min[i] + b.max[i]));
-                        let half: f64 = (0..3).map(|i| (0.5 * (b.max[i] - b.min[i])).powi(2)).sum::<f64>().sqrt();
-                        (centre, half)
-                    }
+        let (mut spheres, mut child) = (vec![], vec![]);
+        for (k, &c) in children.iter().enumerate() {
+            let record = crate::opt::cull::cull_record(scene, c).expect("the cull pass culls only tabled children");
+            let boxes = crate::opt::cull::cull_boxes(&record, info.bounds[c.0 as usize]);
+            for (r, b) in record.prims().iter().zip(&boxes) {
+                let (centre, radius) = if r.kind.def().name == "sphere" {
+                    // A sphere's own centre and radius (a third of its box's bounding sphere).
+                    (r.t, r.args[0] + record.widening())
+                } else {
+                    let centre = std::array::from_fn(|i| 0.5 * (b.min[i] + b.max[i]));
+                    let half: f64 = (0..3).map(|i| (0.5 * (b.max[i] - b.min[i])).powi(2)).sum::<f64>().sqrt();
+                    (centre, half)
                 };
-                (centre, radius + grid.camera_margin)
-            })
-            .collect();
-        Some(Bodies { node, spheres })
+                spheres.push((centre, radius + grid.camera_margin));
+                child.push(k as u32);
+            }
+        }
+        Some(Bodies { node, spheres, child, children: children.len() })
     }
 
     /// The lists of a `width × height` frame seen by `view`, of at most `max_listed` children
@@ -151,12 +155,13 @@ impl Bodies {
         let to_py = |y: f64| (1.0 - y / sy) * 0.5 * h;
         let mut per_tile: Vec<Vec<u32>> = vec![vec![]; (tiles_x * tiles_y) as usize];
         let mut overflow = vec![false; per_tile.len()];
-        let (mut near, mut far) = (Vec::with_capacity(self.spheres.len()), Vec::with_capacity(self.spheres.len()));
-        for (k, &(centre, r)) in self.spheres.iter().enumerate() {
+        // A child's depths span its spheres'.
+        let (mut near, mut far) = (vec![f64::INFINITY; self.children], vec![f64::NEG_INFINITY; self.children]);
+        for (&(centre, r), &k) in self.spheres.iter().zip(&self.child) {
             let c = [centre[0] - view.position[0], centre[1] - view.position[1], centre[2] - view.position[2]];
             let (cf, cr, cu) = (dot(c, fwd), dot(c, right), dot(c, up));
-            near.push(cf - r);
-            far.push(cf + r);
+            near[k as usize] = near[k as usize].min(cf - r);
+            far[k as usize] = far[k as usize].max(cf + r);
             // Rays go forwards from the camera's plane: a body wholly behind it is never met.
             if cf + r <= 0.0 {
                 continue;
@@ -191,12 +196,16 @@ impl Bodies {
                     if overflow[t] {
                         continue;
                     }
+                    // A group's spheres come together: list it once.
+                    if per_tile[t].last() == Some(&k) {
+                        continue;
+                    }
                     if per_tile[t].len() == max_listed {
                         overflow[t] = true;
                         per_tile[t] = vec![];
                         continue;
                     }
-                    per_tile[t].push(k as u32);
+                    per_tile[t].push(k);
                 }
             }
         }

@@ -112,27 +112,63 @@ fn near(c: [f64; 3], r: f64, a: f64, b: f64, delta: f64) -> [f64; 3] {
 proptest! {
     #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
 
-    /// Big unions are culled at -O2 (`opt/cull.rs`), and culling keeps the optimizer's promise:
+    /// Big unions are culled at -O2 (`opt/cull.rs`), groups of blended primitives among their
+    /// children, and culling keeps the optimizer's promise:
     /// never larger, same sign, and equal near surfaces, probed both at random points and
     /// within 0.01 of known spheres; read through the grids (both lists), also equal wherever
     /// the union is below the lists' margin.
     #[test]
     fn culled_unions_keep_the_distance(
         items in prop::collection::vec((tabled_primitive(), vec3(-4.0, 4.0), vec3(-90.0, 90.0)), 64..160),
+        groups in prop::collection::vec((
+            prop::collection::vec((tabled_primitive(), vec3(-0.7, 0.7)), 2..5),
+            prop_oneof![Just("smooth"), Just("chamfer"), Just("round"), Just("stairs")],
+            num(0.05, 0.5),
+            (-4.0f64..4.0, -4.0f64..4.0, -4.0f64..4.0),
+            vec3(-90.0, 90.0),
+        ), 4..12),
+        group_probes in prop::collection::vec((0usize..12, (-1.5f64..1.5, -1.5f64..1.5, -1.5f64..1.5)), 96),
         spheres in prop::collection::vec(((-4.0f64..4.0, -4.0f64..4.0, -4.0f64..4.0), 0.1f64..0.6), 8),
         pts in prop::collection::vec((-6.0f64..6.0, -6.0f64..6.0, -6.0f64..6.0), 64),
         probes in prop::collection::vec((0usize..8, 0.0f64..6.283, 0.0f64..3.141, -0.009f64..0.009), 48),
     ) {
         let mut body: Vec<String> = items.iter().map(|(p, t, r)| format!("{p}.rotate({r}).translate({t})")).collect();
         body.extend(spheres.iter().map(|((x, y, z), r)| format!("sphere({r}).translate([{x}, {y}, {z}])")));
-        // A plane, an octahedron and a smooth blend are not culled: they stay beside the grid.
+        // Blended unions of tabled primitives, moved as a whole, are culled as groups.
+        body.extend(groups.iter().map(|(members, blend, k, (x, y, z), r)| {
+            let members: Vec<String> = members.iter().map(|(p, t)| format!("{p}.translate({t})")).collect();
+            format!("union({blend}: {k}) {{ {} }}.rotate({r}).translate([{x}, {y}, {z}])", members.join(" "))
+        }));
+        // A plane, an octahedron and a blend with it are not culled: they stay beside the grid.
         let src = format!(
-            "scene {{ plane([0, 1, 0], -5) octahedron(0.5).translate([1, 2, 0]) union(smooth: 0.2) {{ sphere(0.3) box(0.4) }} {} }}",
+            "scene {{ plane([0, 1, 0], -5) octahedron(0.5).translate([1, 2, 0]) union(smooth: 0.2) {{ sphere(0.3) octahedron(0.4) }} {} }}",
             body.join("\n")
         );
         let scene = elaborate(FileId(0), &src, &mut NoImports).scene.unwrap();
         let o2 = optimize(&scene, OptLevel::O2);
         prop_assert!(sdfc_ir::dump::dump(&o2).contains("culled union"), "not culled:\n{src}");
+        let culled_groups = o2.nodes.iter().filter_map(|n| match &n.kind {
+            sdfc_ir::NodeKind::Culled { children, .. } => Some(children.iter().filter(|c| sdfc_ir::opt::cull::cull_record(&o2, **c).is_some_and(|r| r.prims().len() > 1)).count()),
+            _ => None,
+        }).sum::<usize>();
+        prop_assert_eq!(culled_groups, groups.len(), "every group is culled:\n{}", src);
+        // What the grid rests on: each culled child is at least as far as the nearest of its
+        // boxes (a group's widened by its blend), here around the groups.
+        let ev = Evaluator::new(&o2);
+        let info = sdfc_ir::SceneInfo::of(&o2);
+        for n in &o2.nodes {
+            let sdfc_ir::NodeKind::Culled { children, .. } = &n.kind else { continue };
+            for &c in children {
+                let record = sdfc_ir::opt::cull::cull_record(&o2, c).expect("a culled child has a record");
+                let boxes = sdfc_ir::opt::cull::cull_boxes(&record, info.bounds[c.0 as usize]);
+                for &(i, (dx, dy, dz)) in &group_probes {
+                    let (x, y, z) = groups[i % groups.len()].3;
+                    let p = [x + dx, y + dy, z + dz];
+                    let to_box = boxes.iter().map(|b| (0..3).map(|a| (b.min[a] - p[a]).max(p[a] - b.max[a]).max(0.0).powi(2)).sum::<f64>().sqrt()).fold(f64::INFINITY, f64::min);
+                    prop_assert!(to_box == 0.0 || ev.node(c, p) >= to_box - 1e-9, "child {c:?} at {p:?}: {} nearer than its boxes ({to_box})", ev.node(c, p));
+                }
+            }
+        }
         let e0 = Evaluator::new(&scene);
         let margins: Vec<(f64, f64)> = o2
             .nodes
@@ -148,6 +184,11 @@ proptest! {
         points.extend(probes.iter().map(|&(i, a, b, delta)| {
             let ((x, y, z), r) = spheres[i];
             near([x, y, z], r, a, b, delta)
+        }));
+        // Around the groups, where their blends lower the union below their members'.
+        points.extend(group_probes.iter().map(|&(i, (dx, dy, dz))| {
+            let (x, y, z) = groups[i % groups.len()].3;
+            [x + dx, y + dy, z + dz]
         }));
         // The union's value, and each of the grids' lists as the tracers read them: never
         // larger, the same sign, equal below their margin.

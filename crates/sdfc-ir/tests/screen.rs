@@ -1,5 +1,5 @@
 //! Screen-space work lists (`src/screen.rs`) against the rays they are for: random scattered
-//! spheres (with a floor split off, and rotated boxes among them), random pinhole and
+//! spheres (with a floor split off, and rotated boxes and smooth-blended groups among them), random pinhole and
 //! orthographic cameras, random pixels and sub-pixel offsets. Every child a ray can meet is in
 //! its tile's list; along the ray, the list's depth-pruned minimum never steps past the first
 //! surface and equals the union's distance wherever that is below the camera margin.
@@ -30,6 +30,9 @@ proptest! {
         let body: Vec<String> = spheres.iter().enumerate().map(|(i, ((x, y, z), r))| {
             if i % 5 == 0 {
                 format!("box({r}).rotate([{x}, {y}, 30]).translate([{x}, {y}, {z}])")
+            } else if i % 7 == 3 {
+                // A group whose members lie apart: one body each.
+                format!("union(smooth: 0.3) {{ sphere({r}).translate([{x}, {y}, {z}]) box({r}).translate([{z}, {x}, {y}]) }}")
             } else {
                 format!("sphere({r}).translate([{x}, {y}, {z}])")
             }
@@ -64,12 +67,12 @@ proptest! {
             };
             let list = lists.covering(px as u32, px as u32 + 1, py as u32, py as u32 + 1).expect("no tile overflows 1000");
             // Every child whose widened bounding sphere the ray meets is listed.
-            for (k, &(c, r)) in bodies.spheres.iter().enumerate() {
+            for (&(c, r), &k) in bodies.spheres.iter().zip(&bodies.child) {
                 let oc: [f64; 3] = std::array::from_fn(|i| c[i] - ro[i]);
                 let t = (oc[0] * rd[0] + oc[1] * rd[1] + oc[2] * rd[2]).max(0.0);
                 let gap: f64 = (0..3).map(|i| (ro[i] + rd[i] * t - c[i]).powi(2)).sum::<f64>().sqrt();
                 if gap <= r {
-                    prop_assert!(list.items.contains(&(k as u32)), "pixel ({px}, {py}) + ({ox}, {oy}): child {k} met by the ray, not listed");
+                    prop_assert!(list.items.contains(&k), "pixel ({px}, {py}) + ({ox}, {oy}): child {k} met by the ray, not listed");
                 }
             }
             // Along the ray: never past the first surface; equal below the camera margin.

@@ -113,6 +113,49 @@ impl Record {
     }
 }
 
+/// A culled union's child as its record holds it: a primitive, or a group's blended fold.
+#[derive(Clone, Debug)]
+enum Tabled {
+    Prim(Record),
+    Group { blend: (BlendKind, f64, f64), members: Vec<Record> },
+}
+
+impl Tabled {
+    fn new(r: &crate::opt::cull::CullRecord) -> Tabled {
+        use crate::opt::cull::CullRecord;
+        let record = |r: &crate::opt::cull::PrimRecord| {
+            let mut args = [0.0; MAX_SCALARS];
+            args[..r.args.len()].copy_from_slice(&r.args);
+            Record { eval: r.kind.def().eval, args, n: r.kind.def().scalars(), m: r.m, t: r.t, material: r.material.0 as f64 }
+        };
+        match r {
+            CullRecord::Prim(r) => Tabled::Prim(record(r)),
+            CullRecord::Group { blend, k, second, members } => Tabled::Group { blend: (*blend, *k, *second), members: members.iter().map(record).collect() },
+        }
+    }
+
+    #[inline]
+    fn distance(&self, p: [f64; 3]) -> f64 {
+        match self {
+            Tabled::Prim(r) => r.distance(p),
+            Tabled::Group { blend, members } => {
+                members[1..].iter().fold(members[0].distance(p), |d, m| super::tree::combine(CombineOp::Union, Some(*blend), d, m.distance(p)))
+            }
+        }
+    }
+
+    /// The distance and material, as the tree evaluator's hit folds them.
+    fn hit(&self, p: [f64; 3]) -> (f64, f64) {
+        match self {
+            Tabled::Prim(r) => (r.distance(p), r.material),
+            Tabled::Group { blend, members } => members[1..].iter().fold((members[0].distance(p), members[0].material), |(d, mat), m| {
+                let dm = m.distance(p);
+                (super::tree::combine(CombineOp::Union, Some(*blend), d, dm), if dm < d { m.material } else { mat })
+            }),
+        }
+    }
+}
+
 #[derive(Clone, Debug)]
 struct Grid {
     grid: CullGrid,
@@ -121,7 +164,7 @@ struct Grid {
     /// Whether this is the culled union camera rays march ([`SceneInfo::march_culled`]): in a
     /// camera tape, it reads the tile's list ([`Scratch::set_listed`]) where one is set.
     screen: bool,
-    records: Vec<Record>,
+    records: Vec<Tabled>,
 }
 
 /// A scene's distance for one frame, as a flat program.
@@ -619,9 +662,8 @@ fn culled_hit(g: &Grid, p: [f64; 3]) -> (f64, f64) {
     match g.grid.locate(p, g.lists) {
         Err(d) => (d, 0.0),
         Ok((cell, stand_in)) => g.grid.listed(cell, g.lists).iter().fold((stand_in, 0.0), |(d, m), &i| {
-            let rec = &g.records[i as usize];
-            let dc = rec.distance(p);
-            if dc < d { (dc, rec.material) } else { (d.min(dc), m) }
+            let (dc, mc) = g.records[i as usize].hit(p);
+            if dc < d { (dc, mc) } else { (d, m) }
         }),
     }
 }
@@ -705,12 +747,7 @@ impl Builder<'_> {
     fn grid(&mut self, node: NodeId, p: P, children: &[NodeId], grid: &CullGrid) -> u32 {
         let records = children
             .iter()
-            .map(|&c| {
-                let r = crate::opt::cull::prim_record(self.scene, c).expect("the cull pass culls only tabled primitives");
-                let mut args = [0.0; MAX_SCALARS];
-                args[..r.args.len()].copy_from_slice(&r.args);
-                Record { eval: r.kind.def().eval, args, n: r.kind.def().scalars(), m: r.m, t: r.t, material: r.material.0 as f64 }
-            })
+            .map(|&c| Tabled::new(&crate::opt::cull::cull_record(self.scene, c).expect("the cull pass culls only tabled children")))
             .collect();
         self.grids.push(Grid { grid: grid.clone(), lists: self.grids_on, screen: self.info.march_culled == Some(node) && p == [0, 1, 2], records });
         self.grids.len() as u32 - 1

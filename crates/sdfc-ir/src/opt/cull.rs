@@ -12,13 +12,18 @@
 //! whose margin is sized for soft shadows. The invariant holds for each with its own margin.
 //!
 //! The children culled are cullable primitives ([`crate::prim`]) with constant sizes under rigid
-//! motions ([`prim_record`]): the GPU evaluates them from a table, with no per-child code, because
-//! lavapipe runs a switch over thousands of child functions many times slower than the plain
-//! union (measured: 32 s against 1.5 s for 1 000 spheres at 256²). Other children (a floor
-//! plane, blends, fractals) stay in an ordinary union beside the culled one.
+//! motions ([`prim_record`]), and blended unions of a few of those with constant arguments
+//! ([`cull_record`]'s groups): the GPU evaluates them from a table, with no per-child code,
+//! because lavapipe runs a switch over thousands of child functions many times slower than the
+//! plain union (measured: 32 s against 1.5 s for 1 000 spheres at 256²). A group is listed in
+//! the cells its members' bounds meet, each widened by the blend's widening (a blend lowers a
+//! union by at most that much, [`crate::blend::BlendDef::widen`]), so a group whose members lie
+//! far apart is still listed only near them. Other children (a floor plane, fractals, blends of
+//! other shapes) stay in an ordinary union beside the culled one.
 
 use super::rewrite;
 use crate::bounds::{Aabb, node_bounds};
+use crate::blend::BlendKind;
 use crate::prim::{MAX_RECORD_SCALARS, PrimKind};
 use crate::scene::*;
 use std::collections::VecDeque;
@@ -37,24 +42,28 @@ const MIN_MARGIN: f64 = 0.01;
 const CAMERA_MARGIN: f64 = 0.25;
 /// Past this many listed children per child on average, culling would not pay.
 const MAX_LISTINGS_PER_CHILD: usize = 216;
+/// A blended union of more primitives than this stays beside the grid: a listed group is
+/// evaluated whole, and its members' boxes widen the lists of every cell near any of them.
+pub const MAX_GROUP_MEMBERS: usize = 16;
 
 pub fn run(scene: &Scene) -> Scene {
     let bounds = node_bounds(scene);
     let shadow_sharpness = scene.lights.iter().map(|l| l.shadow).fold(0.0, f64::max);
-    let tabled: Vec<bool> = (0..scene.nodes.len()).map(|i| prim_record(scene, NodeId(i as u32)).is_some()).collect();
+    // A tabled node's boxes; none for the others.
+    let boxes: Vec<Option<Vec<Aabb>>> = (0..scene.nodes.len()).map(|i| cull_record(scene, NodeId(i as u32)).map(|r| cull_boxes(&r, bounds[i]))).collect();
     // Decided on the old arena, applied on the new one (`rewrite` maps ids forward).
     let mut new_bounds: Vec<Aabb> = vec![];
-    let mut new_tabled: Vec<bool> = vec![];
+    let mut new_boxes: Vec<Option<Vec<Aabb>>> = vec![];
     rewrite(scene, |b, node, kind| {
         let old = b.map.len();
         let id = match &kind {
             NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children } if children.len() >= MIN_CHILDREN => {
                 let (cull, keep): (Vec<NodeId>, Vec<NodeId>) = children.iter().partition(|c| {
                     let i = c.0 as usize;
-                    new_tabled[i] && new_bounds[i].is_finite() && !new_bounds[i].is_empty()
+                    new_boxes[i].is_some() && new_bounds[i].is_finite() && !new_bounds[i].is_empty()
                 });
-                let child_bounds: Vec<Aabb> = cull.iter().map(|c| new_bounds[c.0 as usize]).collect();
-                match (cull.len() >= MIN_CHILDREN).then(|| build_grid(&child_bounds, shadow_sharpness)).flatten() {
+                let child_boxes: Vec<Vec<Aabb>> = cull.iter().map(|c| new_boxes[c.0 as usize].clone().unwrap_or_default()).collect();
+                match (cull.len() >= MIN_CHILDREN).then(|| build_grid(&child_boxes, shadow_sharpness)).flatten() {
                     Some(grid) => {
                         let culled = b.push(NodeKind::Culled { children: cull, grid: Box::new(grid) }, node.span);
                         if keep.is_empty() {
@@ -74,7 +83,7 @@ pub fn run(scene: &Scene) -> Scene {
         // child of another union here, since `flatten` ran before).
         while new_bounds.len() < b.nodes.len() {
             new_bounds.push(bounds[old]);
-            new_tabled.push(tabled[old]);
+            new_boxes.push(boxes[old].clone());
         }
         id
     })
@@ -93,10 +102,93 @@ pub struct PrimRecord {
     pub material: MaterialId,
 }
 
-/// The table record of node `id`, if it is a cullable primitive ([`crate::prim::PrimDef`]) with
-/// constant arguments, under constant translations and rotations (and at most one `.material`,
-/// not a textured one).
-pub fn prim_record(scene: &Scene, mut id: NodeId) -> Option<PrimRecord> {
+/// A culled child as the tables hold it: one primitive, or a group, the blended union (a left
+/// fold, as the contract's) of a few with constant blend arguments.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CullRecord {
+    Prim(PrimRecord),
+    Group { blend: BlendKind, k: f64, second: f64, members: Vec<PrimRecord> },
+}
+
+impl CullRecord {
+    /// How much lower than its members' minimum a group can be: the blend's widening.
+    pub fn widening(&self) -> f64 {
+        match self {
+            CullRecord::Prim(_) => 0.0,
+            CullRecord::Group { blend, k, .. } => (blend.def().widen)(crate::interval::Interval::point(*k)),
+        }
+    }
+
+    /// Its primitives.
+    pub fn prims(&self) -> &[PrimRecord] {
+        match self {
+            CullRecord::Prim(r) => std::slice::from_ref(r),
+            CullRecord::Group { members, .. } => members,
+        }
+    }
+}
+
+/// The record of node `id`, if the cull pass can table it: a primitive ([`prim_record`]), or
+/// a group, a blended union of 2 to [`MAX_GROUP_MEMBERS`] of them with constant `k` (and
+/// second argument), under the same constant rigid motions and materials a primitive may have
+/// (the outermost material, as everywhere, gives every member's).
+pub fn cull_record(scene: &Scene, id: NodeId) -> Option<CullRecord> {
+    let placed = place(scene, id)?;
+    match &scene.node(placed.node).kind {
+        NodeKind::Prim(_) => prim_record(scene, id).map(CullRecord::Prim),
+        NodeKind::Combine { op: CombineOp::Union, blend: Blend::Soft { kind, k, second }, children } if (2..=MAX_GROUP_MEMBERS).contains(&children.len()) => {
+            let (k, second) = (scene.exprs.as_const(*k)?, scene.exprs.as_const(*second)?);
+            let (mm, tt) = (placed.m, placed.t);
+            let members = children
+                .iter()
+                .map(|&c| {
+                    let mut r = prim_record(scene, c)?;
+                    // The member at m_i (M (p - T) - t_i) = (m_i M) (p - (T + Mᵀ t_i)).
+                    let t: [f64; 3] = std::array::from_fn(|i| tt[i] + (0..3).map(|j| mm[3 * j + i] * r.t[j]).sum::<f64>());
+                    let m: [f64; 9] = std::array::from_fn(|e| (0..3).map(|j| r.m[3 * (e / 3) + j] * mm[3 * j + e % 3]).sum());
+                    (r.m, r.t) = (m, t);
+                    if let Some(mat) = placed.material {
+                        r.material = mat;
+                    }
+                    Some(r)
+                })
+                .collect::<Option<Vec<_>>>()?;
+            Some(CullRecord::Group { blend: *kind, k, second, members })
+        }
+        _ => None,
+    }
+}
+
+/// The boxes a culled child with this record and `bounds` is at least the distance to the
+/// nearest of: its bounds, or a group's members' boxes grown by the blend's widening.
+pub fn cull_boxes(record: &CullRecord, bounds: Aabb) -> Vec<Aabb> {
+    match record {
+        CullRecord::Prim(_) => vec![bounds],
+        CullRecord::Group { members, .. } => members.iter().map(|r| record_box(r).grow(record.widening())).collect(),
+    }
+}
+
+/// The box of a record's primitive where it is placed: its own box, moved by `mᵀ q + t`.
+fn record_box(r: &PrimRecord) -> Aabb {
+    let args: Vec<crate::interval::Interval> = r.args[..r.kind.def().scalars()].iter().map(|&a| crate::interval::Interval::point(a)).collect();
+    let local = (r.kind.def().bounds)(&args);
+    let c: [f64; 3] = std::array::from_fn(|i| 0.5 * (local.min[i] + local.max[i]));
+    let h: [f64; 3] = std::array::from_fn(|i| 0.5 * (local.max[i] - local.min[i]));
+    let centre: [f64; 3] = std::array::from_fn(|i| r.t[i] + (0..3).map(|j| r.m[3 * j + i] * c[j]).sum::<f64>());
+    let half: [f64; 3] = std::array::from_fn(|i| (0..3).map(|j| r.m[3 * j + i].abs() * h[j]).sum::<f64>());
+    Aabb { min: std::array::from_fn(|i| centre[i] - half[i]), max: std::array::from_fn(|i| centre[i] + half[i]) }
+}
+
+/// Node `id` with its constant rigid motions and materials peeled off: the node below them,
+/// evaluated at `m · (p - t)`, and the outermost material.
+struct Placed {
+    node: NodeId,
+    m: [f64; 9],
+    t: [f64; 3],
+    material: Option<MaterialId>,
+}
+
+fn place(scene: &Scene, mut id: NodeId) -> Option<Placed> {
     let c = |e: crate::ExprId| scene.exprs.as_const(e);
     let consts9 = |r: &[crate::ExprId; 9]| -> Option<[f64; 9]> {
         let mut out = [0.0; 9];
@@ -143,20 +235,30 @@ pub fn prim_record(scene: &Scene, mut id: NodeId) -> Option<PrimRecord> {
                 }
                 id = *child;
             }
-            NodeKind::Prim(p) if p.def().cullable => {
-                let mut args = [0.0; MAX_RECORD_SCALARS];
-                for (a, &e) in args.iter_mut().zip(&p.args) {
-                    *a = c(e)?;
-                }
-                return Some(PrimRecord { kind: p.kind, args, m, t, material: material.unwrap_or(MaterialId(0)) });
-            }
-            _ => return None,
+            _ => return Some(Placed { node: id, m, t, material }),
         }
     }
     None
 }
 
-/// The grid over children with these (finite) bounds, or `None` where it would not pay.
+/// The table record of node `id`, if it is a cullable primitive ([`crate::prim::PrimDef`]) with
+/// constant arguments, under constant translations and rotations (and at most one `.material`,
+/// not a textured one).
+pub fn prim_record(scene: &Scene, id: NodeId) -> Option<PrimRecord> {
+    let Placed { node, m, t, material } = place(scene, id)?;
+    let NodeKind::Prim(p) = &scene.node(node).kind else { return None };
+    if !p.def().cullable {
+        return None;
+    }
+    let mut args = [0.0; MAX_RECORD_SCALARS];
+    for (a, &e) in args.iter_mut().zip(&p.args) {
+        *a = scene.exprs.as_const(e)?;
+    }
+    Some(PrimRecord { kind: p.kind, args, m, t, material: material.unwrap_or(MaterialId(0)) })
+}
+
+/// The grid over children with these (finite) boxes ([`cull_boxes`]: each child's distance is
+/// at least the distance to the nearest of its boxes), or `None` where it would not pay.
 /// `shadow_sharpness` is the largest soft-shadow k of the scene's lights: a soft shadow darkens
 /// by `k · d / t` where a shadow ray passes at distance `d` after travelling `t`, so distances up
 /// to about `t / k` must be exact for penumbrae to come out as without culling; the margin is
@@ -164,9 +266,10 @@ pub fn prim_record(scene: &Scene, mut id: NodeId) -> Option<PrimRecord> {
 /// exact distances only near the surface they stop at: their lists, the first part of each
 /// cell's list, use the smaller `CAMERA_MARGIN` (a quarter cell), which lists about half as
 /// many children per cell.
-pub fn build_grid(child_bounds: &[Aabb], shadow_sharpness: f64) -> Option<CullGrid> {
-    let n = child_bounds.len();
-    let all = child_bounds.iter().fold(Aabb::EMPTY, |a, c| a.union(c));
+pub fn build_grid(child_boxes: &[Vec<Aabb>], shadow_sharpness: f64) -> Option<CullGrid> {
+    // Cells and listings scale with the boxes (a group has one per member).
+    let n = child_boxes.iter().map(Vec::len).sum::<usize>();
+    let all = child_boxes.iter().flatten().fold(Aabb::EMPTY, |a, c| a.union(c));
     let extent: [f64; 3] = std::array::from_fn(|i| all.max[i] - all.min[i]);
     let cells = (n as f64 * CELLS_PER_CHILD).min(MAX_CELLS);
     // A first side from the volume; flat scenes get one cell across their thin axis.
@@ -198,29 +301,41 @@ pub fn build_grid(child_bounds: &[Aabb], shadow_sharpness: f64) -> Option<CullGr
     let mut lists: Vec<Vec<u32>> = vec![vec![]; count];
     let mut listed = 0usize;
     let mut occupied = vec![false; count];
-    for (k, b) in child_bounds.iter().enumerate() {
-        let (a, z) = range(b, margin);
-        let (camera_lo, camera_hi) = range(b, camera_margin);
-        let camera = |c: [u32; 3]| (0..3).all(|i| (camera_lo[i]..=camera_hi[i]).contains(&c[i]));
-        for cz in a[2]..=z[2] {
-            for cy in a[1]..=z[1] {
-                for cx in a[0]..=z[0] {
-                    let list = if camera([cx, cy, cz]) { &mut camera_lists } else { &mut lists };
-                    list[index([cx, cy, cz])].push(k as u32);
-                    listed += 1;
+    // A child's cells, and whether it is within the camera margin of each (over its boxes).
+    let mut child_cells: Vec<(usize, bool)> = vec![];
+    for (k, boxes) in child_boxes.iter().enumerate() {
+        child_cells.clear();
+        for b in boxes {
+            let (a, z) = range(b, margin);
+            let (camera_lo, camera_hi) = range(b, camera_margin);
+            let camera = |c: [u32; 3]| (0..3).all(|i| (camera_lo[i]..=camera_hi[i]).contains(&c[i]));
+            for cz in a[2]..=z[2] {
+                for cy in a[1]..=z[1] {
+                    for cx in a[0]..=z[0] {
+                        child_cells.push((index([cx, cy, cz]), camera([cx, cy, cz])));
+                    }
+                }
+            }
+            let (a, z) = range(b, 0.0);
+            for cz in a[2]..=z[2] {
+                for cy in a[1]..=z[1] {
+                    for cx in a[0]..=z[0] {
+                        occupied[index([cx, cy, cz])] = true;
+                    }
                 }
             }
         }
+        if boxes.len() > 1 {
+            // Camera first, so that a cell's first entry says whether any box is near.
+            child_cells.sort_unstable_by_key(|&(c, camera)| (c, !camera));
+            child_cells.dedup_by_key(|&mut (c, _)| c);
+        }
+        for &(c, camera) in &child_cells {
+            (if camera { &mut camera_lists } else { &mut lists })[c].push(k as u32);
+        }
+        listed += child_cells.len();
         if listed > MAX_LISTINGS_PER_CHILD * n {
             return None;
-        }
-        let (a, z) = range(b, 0.0);
-        for cz in a[2]..=z[2] {
-            for cy in a[1]..=z[1] {
-                for cx in a[0]..=z[0] {
-                    occupied[index([cx, cy, cz])] = true;
-                }
-            }
         }
     }
     // Far: k layers of cells (Chebyshev) from the nearest occupied cell put every child's

@@ -1,12 +1,17 @@
 //! Culled unions on the GPU: the `sdfc_cull` storage buffer (every grid's cell starts, listed
 //! children, far distances and child records, in node order), the walk of one grid, and
 //! `sdfc_cull_prim`, the record evaluator, whose cases are generated from the primitives'
-//! definitions. [`decode_record`] reads a record back on the CPU, so tests can hold the buffer to
-//! the tree evaluator.
+//! definitions. A group (a blended union of primitives, `sdfc_ir::opt::cull::CullRecord`) has a
+//! record of the same size that points at its members' records, stored after the union's
+//! records; `sdfc_cull_child` folds them with the blend, where the scene has groups.
+//! [`decode_record`] reads a record back on the CPU, so tests can hold the buffer to the tree
+//! evaluator.
 
 use super::Mode;
 use super::expr::{lit, vec3_lit};
+use sdfc_ir::blend::BlendKind;
 use sdfc_ir::builtins::ArgTy;
+use sdfc_ir::opt::cull::{CullRecord, PrimRecord};
 use sdfc_ir::prim::{MAX_RECORD_SCALARS, PrimKind};
 use sdfc_ir::screen::UNLISTED;
 use sdfc_ir::*;
@@ -18,6 +23,9 @@ use std::fmt::Write as _;
 pub const RECORD_WORDS: usize = 18;
 /// The record's kind bit that says it has a rotation.
 const ROTATED: u32 = 256;
+/// The kind word of a group's record, which then holds its member count, the word its members'
+/// records start at, `k`, the second argument and the blend.
+pub const GROUP: u32 = 255;
 
 /// The contents of the `sdfc_cull` buffer and where each culled union's tables start in it.
 pub(crate) struct CullLayout {
@@ -27,6 +35,8 @@ pub(crate) struct CullLayout {
     pub offsets: Vec<Option<[usize; 5]>>,
     /// The primitive kinds the records hold: the cases `sdfc_cull_prim` needs.
     pub kinds: BTreeSet<PrimKind>,
+    /// The blends of the groups: the cases `sdfc_cull_child` needs (none: no groups).
+    pub blends: BTreeSet<BlendKind>,
 }
 
 impl CullLayout {
@@ -34,6 +44,7 @@ impl CullLayout {
         let mut data = vec![];
         let mut offsets = vec![None; scene.nodes.len()];
         let mut kinds = BTreeSet::new();
+        let mut blends = BTreeSet::new();
         for (i, n) in scene.nodes.iter().enumerate() {
             let NodeKind::Culled { children, grid } = &n.kind else { continue };
             let starts = data.len();
@@ -45,22 +56,39 @@ impl CullLayout {
             let far = data.len();
             data.extend(grid.far.iter().map(|&f| (f as f32).to_bits()));
             let records = data.len();
-            for &c in children {
-                let r = sdfc_ir::opt::cull::prim_record(scene, c).expect("the cull pass culls only tabled primitives");
-                kinds.insert(r.kind);
-                data.extend(encode_record(&r));
+            let tabled: Vec<CullRecord> =
+                children.iter().map(|&c| sdfc_ir::opt::cull::cull_record(scene, c).expect("the cull pass culls only tabled children")).collect();
+            // Members go after the union's records, which stay one per child.
+            let mut members = records + RECORD_WORDS * tabled.len();
+            let mut member_words = vec![];
+            for r in &tabled {
+                kinds.extend(r.prims().iter().map(|p| p.kind));
+                match r {
+                    CullRecord::Prim(p) => data.extend(encode_record(p)),
+                    CullRecord::Group { blend, k, second, members: m } => {
+                        blends.insert(*blend);
+                        let mut w = vec![GROUP, m.len() as u32, members as u32, (*k as f32).to_bits(), (*second as f32).to_bits(), blend.0 as u32];
+                        w.resize(RECORD_WORDS, 0);
+                        data.extend(w);
+                        for p in m {
+                            member_words.extend(encode_record(p));
+                        }
+                        members += RECORD_WORDS * m.len();
+                    }
+                }
             }
+            data.extend(member_words);
             offsets[i] = Some([starts, camera_ends, items, far, records]);
         }
         // A binding needs at least one word.
         if data.is_empty() {
             data.push(0);
         }
-        CullLayout { data, offsets, kinds }
+        CullLayout { data, offsets, kinds, blends }
     }
 }
 
-fn encode_record(r: &sdfc_ir::opt::cull::PrimRecord) -> Vec<u32> {
+fn encode_record(r: &PrimRecord) -> Vec<u32> {
     let rotated = r.m != [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
     let mut w = vec![r.kind.0 as u32 | if rotated { ROTATED } else { 0 }];
     w.extend(r.t.iter().chain(&r.args).chain(&r.m).map(|&x| (x as f32).to_bits()));
@@ -89,7 +117,41 @@ impl DecodedRecord {
     }
 }
 
-/// Reads the record at word `at` of a `sdfc_cull` buffer.
+/// A culled child's record read back: a primitive's, or a group's blend and members.
+#[derive(Clone, Debug, PartialEq)]
+pub enum DecodedChild {
+    Prim(DecodedRecord),
+    Group { blend: BlendKind, k: f64, second: f64, members: Vec<DecodedRecord> },
+}
+
+impl DecodedChild {
+    /// The child's distance at `p`: a group's left fold with its blend's f64 formula.
+    pub fn distance(&self, p: [f64; 3]) -> f64 {
+        match self {
+            DecodedChild::Prim(r) => r.distance(p),
+            DecodedChild::Group { blend, k, second, members } => {
+                members[1..].iter().fold(members[0].distance(p), |d, m| (blend.def().union)(d, m.distance(p), *k, *second))
+            }
+        }
+    }
+}
+
+/// Reads the child record at word `at` of a `sdfc_cull` buffer (and a group's members).
+pub fn decode_child(words: &[u32], at: usize) -> DecodedChild {
+    if words[at] != GROUP {
+        return DecodedChild::Prim(decode_record(words, at));
+    }
+    let f = |i: usize| f32::from_bits(words[at + i]) as f64;
+    let (count, start) = (words[at + 1] as usize, words[at + 2] as usize);
+    DecodedChild::Group {
+        blend: BlendKind(words[at + 5] as u8),
+        k: f(3),
+        second: f(4),
+        members: (0..count).map(|i| decode_record(words, start + i * RECORD_WORDS)).collect(),
+    }
+}
+
+/// Reads the primitive's record at word `at` of a `sdfc_cull` buffer.
 pub fn decode_record(words: &[u32], at: usize) -> DecodedRecord {
     let f = |i: usize| f32::from_bits(words[at + i]) as f64;
     let kind = PrimKind((words[at] & (ROTATED - 1)) as u16);
@@ -105,7 +167,48 @@ pub fn record_offsets(scene: &Scene) -> Vec<Option<usize>> {
 /// `sdfc_cull_prim`: the distance of the record at word `r` of `sdfc_cull` at `p`, with a case
 /// per kind the scene's records hold. Only the words a record needs are read: on lavapipe every
 /// read is a gather.
-pub(crate) fn cull_prim_wgsl(kinds: &BTreeSet<PrimKind>) -> String {
+pub(crate) fn cull_prim_wgsl(layout: &CullLayout, count: bool) -> String {
+    let mut s = prim_cases_wgsl(&layout.kinds);
+    if !layout.blends.is_empty() {
+        s.push_str(&group_wgsl(&layout.blends, count));
+    }
+    s
+}
+
+/// `sdfc_cull_child(r, p)`, the distance of the child whose record is at word `r` (its
+/// primitive's, or a group's members' left fold with its blend), and `sdfc_cull_material(r, p)`,
+/// its material (a group's, as the fold picks it: the last member nearer than the fold so far).
+/// With `count`, each member's evaluation counts.
+fn group_wgsl(blends: &BTreeSet<BlendKind>, count: bool) -> String {
+    let counted = |e: &str| if count { format!("sdfc_counted({e})") } else { e.to_string() };
+    let mut fold = String::from("        switch blend {\n");
+    for b in blends {
+        let def = b.def();
+        let args = if def.second.is_some() { "d, dm, k, second" } else { "d, dm, k" };
+        let _ = writeln!(fold, "            case {}u: {{\n                d = {}({args});\n            }}", b.0, def.helper());
+    }
+    fold.push_str("            default: {\n                d = min(d, dm);\n            }\n        }\n");
+    let head = |first: String| {
+        format!(
+            "    let count = sdfc_cull[r + 1u];\n    let at = sdfc_cull[r + 2u];\n    let k = bitcast<f32>(sdfc_cull[r + 3u]);\n    let second = bitcast<f32>(sdfc_cull[r + 4u]);\n    let blend = sdfc_cull[r + 5u];\n    var d = {first};\n"
+        )
+    };
+    let mut s = format!("fn sdfc_cull_child(r: u32, p: vec3<f32>) -> f32 {{\n    if (sdfc_cull[r] != {GROUP}u) {{\n        return {};\n    }}\n", counted("sdfc_cull_prim(r, p)"));
+    s.push_str(&head(counted("sdfc_cull_prim(at, p)")));
+    let _ = writeln!(s, "    for (var i = 1u; i < count; i = i + 1u) {{\n        let dm = {};", counted(&format!("sdfc_cull_prim(at + i * {RECORD_WORDS}u, p)")));
+    s.push_str(&fold);
+    s.push_str("    }\n    return d;\n}\n\n");
+    let _ = writeln!(s, "fn sdfc_cull_material(r: u32, p: vec3<f32>) -> u32 {{\n    if (sdfc_cull[r] != {GROUP}u) {{\n        return sdfc_cull[r + {}u];\n    }}", RECORD_WORDS - 1);
+    s.push_str(&head("sdfc_cull_prim(at, p)".into()));
+    let _ = writeln!(s, "    var m = sdfc_cull[at + {}u];", RECORD_WORDS - 1);
+    let _ = writeln!(s, "    for (var i = 1u; i < count; i = i + 1u) {{\n        let dm = sdfc_cull_prim(at + i * {RECORD_WORDS}u, p);\n        if (dm < d) {{\n            m = sdfc_cull[at + i * {RECORD_WORDS}u + {}u];\n        }}", RECORD_WORDS - 1);
+    s.push_str(&fold);
+    s.push_str("    }\n    return m;\n}\n\n");
+    s
+}
+
+/// `sdfc_cull_prim`, with a case per primitive kind.
+fn prim_cases_wgsl(kinds: &BTreeSet<PrimKind>) -> String {
     let word = |i: usize| format!("bitcast<f32>(sdfc_cull[r + {i}u])");
     let mut s = String::from(
         "fn sdfc_cull_prim(r: u32, p: vec3<f32>) -> f32 {\n    let head = sdfc_cull[r];\n",
@@ -159,8 +262,8 @@ pub(crate) fn cull_walk(scene: &Scene, grid: &CullGrid, mode: &Mode, n: u32, hit
         s.push_str("        for (var k = 0u; k < sdfc_screen_count; k = k + 1u) {\n            let at = sdfc_screen_start + 3u * k;\n");
         s.push_str("            if (bitcast<f32>(sdfc_screen[at + 1u]) - z >= d) {\n                break;\n            }\n");
         s.push_str("            if (SDFC_RELAXATION <= 1.0 && bitcast<f32>(sdfc_screen[at + 2u]) < z) {\n                continue;\n            }\n");
-        let eval = format!("sdfc_cull_prim({records}u + sdfc_screen[at] * {RECORD_WORDS}u, p)");
-        let _ = writeln!(s, "            d = min(d, {});", if mode.count { format!("sdfc_counted({eval})") } else { eval });
+        let r = format!("{records}u + sdfc_screen[at] * {RECORD_WORDS}u");
+        let _ = writeln!(s, "            d = min(d, {});", child_eval(layout, mode, &r));
         s.push_str("        }\n        return d;\n    }\n");
     }
     let _ = writeln!(s, "    let lo = {};\n    let cell = {};\n    let dims = vec3<i32>({dx}, {dy}, {dz});", vec3_lit(grid.lo), vec3_lit(grid.cell));
@@ -178,15 +281,26 @@ pub(crate) fn cull_walk(scene: &Scene, grid: &CullGrid, mode: &Mode, n: u32, hit
     let _ = writeln!(s, "    let end = select(sdfc_cull[{starts}u + ci + 1u], sdfc_cull[{camera_ends}u + ci], sdfc_cull_camera);");
     let _ = writeln!(s, "    for (var k = sdfc_cull[{starts}u + ci]; k < end; k = k + 1u) {{");
     let _ = writeln!(s, "        let r = {records}u + sdfc_cull[{items}u + k] * {RECORD_WORDS}u;");
-    let _ = writeln!(s, "        let dc = {};", if mode.count { "sdfc_counted(sdfc_cull_prim(r, p))" } else { "sdfc_cull_prim(r, p)" });
+    let _ = writeln!(s, "        let dc = {};", child_eval(layout, mode, "r"));
     if hit {
-        let _ = writeln!(s, "        if (dc < d) {{\n            h.material = sdfc_cull[r + {}u];\n        }}", RECORD_WORDS - 1);
+        let material = if layout.blends.is_empty() { format!("sdfc_cull[r + {}u]", RECORD_WORDS - 1) } else { "sdfc_cull_material(r, p)".into() };
+        let _ = writeln!(s, "        if (dc < d) {{\n            h.material = {material};\n        }}");
     }
     s.push_str("        d = min(d, dc);\n    }\n");
     if hit {
         s.push_str("    h.distance = d;\n");
     }
     s
+}
+
+/// The distance of the child whose record is at word `r`: a primitive's, or where the scene has
+/// groups, `sdfc_cull_child`'s (which counts its members itself).
+fn child_eval(layout: &CullLayout, mode: &Mode, r: &str) -> String {
+    match (layout.blends.is_empty(), mode.count) {
+        (false, _) => format!("sdfc_cull_child({r}, p)"),
+        (true, true) => format!("sdfc_counted(sdfc_cull_prim({r}, p))"),
+        (true, false) => format!("sdfc_cull_prim({r}, p)"),
+    }
 }
 
 /// `sdfc_screen_select(x, y)`, which `sdfc_main` calls per pixel: the pixel's tile list from

@@ -18,7 +18,7 @@ pub mod nodes;
 pub mod settings;
 pub mod transform;
 
-pub use cull::{cull_data, decode_record};
+pub use cull::{cull_data, decode_child, decode_record};
 pub use expr::{lit, param_field, vec3_lit};
 pub use nodes::CHUNK;
 
@@ -42,10 +42,12 @@ pub const ABI_VERSION: u32 = 1;
 pub const ABI_MINOR: u32 = 2;
 
 /// Whether `name` is an internal helper function of the emitted code (a primitive's or blend's
-/// formula, `sdfc_mod`, `sdfc_cull_prim`), not part of the library ABI.
+/// formula, `sdfc_mod`, the culled unions' record evaluators), not part of the library ABI.
 pub fn is_helper(name: &str) -> bool {
     name == "sdfc_mod"
         || name == "sdfc_cull_prim"
+        || name == "sdfc_cull_child"
+        || name == "sdfc_cull_material"
         || sdfc_ir::prim::ALL.iter().any(|d| d.helper() == name)
         || sdfc_ir::blend::BLENDS.iter().any(|b| b.helper() == name)
 }
@@ -80,7 +82,7 @@ fn helper_text(h: &Helper, mode: &Mode) -> String {
         Helper::Blend(b) => b.def().wgsl.to_string(),
         Helper::Hash => sdfc_ir::noise::HASH_WGSL.to_string(),
         Helper::Noise => sdfc_ir::noise::NOISE_WGSL.to_string(),
-        Helper::CullPrim => cull::cull_prim_wgsl(&mode.cull.as_ref().expect("records only with a grid buffer").kinds),
+        Helper::CullPrim => cull::cull_prim_wgsl(mode.cull.as_ref().expect("records only with a grid buffer"), mode.count),
     }
 }
 
@@ -110,6 +112,7 @@ fn emit_library_in(scene: &Scene, info: &SceneInfo, mode: &Mode) -> Library {
     settings::emit_scene_settings(scene, info, &mut used, &mut settings_text);
     if used.contains(&Helper::CullPrim) {
         used.extend(mode.cull.as_ref().into_iter().flat_map(|c| c.kinds.iter().map(|&k| Helper::Prim(k))));
+        used.extend(mode.cull.as_ref().into_iter().flat_map(|c| c.blends.iter().map(|&b| Helper::Blend(b))));
     }
     // The shadow jitter of `shade.wgsl` hashes with it.
     used.insert(Helper::Hash);
