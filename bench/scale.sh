@@ -47,18 +47,8 @@ for kind in spheres mixed; do
     for n in 100 1000 10000; do
         args=("$tmp/$kind$n.sdf" --aov mask --width 512 --height 512)
         c=$(median 3 "$sdfc" render "${args[@]}" -o "$tmp/c.png" --backend cpu)
-        if [[ $kind == mixed && $n -gt 100 ]]; then
-            # Not culled on the GPU (smooth unions stay beside the grid): one run, and none at
-            # 10 000, which takes minutes a frame.
-            if [[ $n -gt 1000 ]]; then
-                g="—"
-            else
-                g=$(printf '%.2f' "$(median 1 "$sdfc" render "${args[@]}" -o "$tmp/g.png" --backend gpu)")
-            fi
-        else
-            "$sdfc" render "${args[@]}" -o "$tmp/g.png" --backend gpu >/dev/null 2>&1 # Mesa's cache
-            g=$(printf '%.2f' "$(median 3 "$sdfc" render "${args[@]}" -o "$tmp/g.png" --backend gpu)")
-        fi
+        "$sdfc" render "${args[@]}" -o "$tmp/g.png" --backend gpu >/dev/null 2>&1 # Mesa's cache
+        g=$(printf '%.2f' "$(median 3 "$sdfc" render "${args[@]}" -o "$tmp/g.png" --backend gpu)")
         printf '| scattered %s | %d | %.2f | %s |\n' "$kind" "$n" "$c" "$g"
     done
 done

@@ -1,0 +1,95 @@
+//! A culled union in a tape: its grid, the lists the tape reads, and its children's records
+//! (a primitive at `m · (p - t)`, or a group's blended fold of several), evaluated per point as
+//! the tree evaluator walks the grid, with the same functions in the same order.
+
+use super::super::tree::combine;
+use crate::blend::BlendKind;
+use crate::prim::MAX_SCALARS;
+use crate::scene::*;
+
+/// A culled union's child as a record: a primitive with constant scalars at `m · (p - t)`.
+#[derive(Clone, Debug)]
+pub(super) struct Record {
+    eval: fn(&[f64], [f64; 3]) -> f64,
+    args: [f64; MAX_SCALARS],
+    n: usize,
+    m: [f64; 9],
+    t: [f64; 3],
+    material: f64,
+}
+
+impl Record {
+    /// The record's distance at `p`: its primitive at `m · (p - t)`.
+    fn distance(&self, p: [f64; 3]) -> f64 {
+        let q = [p[0] - self.t[0], p[1] - self.t[1], p[2] - self.t[2]];
+        let r = &self.m;
+        let q = [0, 1, 2].map(|i| r[3 * i] * q[0] + r[3 * i + 1] * q[1] + r[3 * i + 2] * q[2]);
+        (self.eval)(&self.args[..self.n], q)
+    }
+}
+
+/// A culled union's child as its record holds it: a primitive, or a group's blended fold.
+#[derive(Clone, Debug)]
+pub(super) enum Tabled {
+    Prim(Record),
+    Group { blend: (BlendKind, f64, f64), members: Vec<Record> },
+}
+
+impl Tabled {
+    pub(super) fn new(r: &crate::opt::cull::CullRecord) -> Tabled {
+        use crate::opt::cull::CullRecord;
+        let record = |r: &crate::opt::cull::PrimRecord| {
+            let mut args = [0.0; MAX_SCALARS];
+            args[..r.args.len()].copy_from_slice(&r.args);
+            Record { eval: r.kind.def().eval, args, n: r.kind.def().scalars(), m: r.m, t: r.t, material: r.material.0 as f64 }
+        };
+        match r {
+            CullRecord::Prim(r) => Tabled::Prim(record(r)),
+            CullRecord::Group { blend, k, second, members } => Tabled::Group { blend: (*blend, *k, *second), members: members.iter().map(record).collect() },
+        }
+    }
+
+    #[inline]
+    pub(super) fn distance(&self, p: [f64; 3]) -> f64 {
+        match self {
+            Tabled::Prim(r) => r.distance(p),
+            Tabled::Group { blend, members } => {
+                members[1..].iter().fold(members[0].distance(p), |d, m| combine(CombineOp::Union, Some(*blend), d, m.distance(p)))
+            }
+        }
+    }
+
+    /// The distance and material, as the tree evaluator's hit folds them.
+    pub(super) fn hit(&self, p: [f64; 3]) -> (f64, f64) {
+        match self {
+            Tabled::Prim(r) => (r.distance(p), r.material),
+            Tabled::Group { blend, members } => members[1..].iter().fold((members[0].distance(p), members[0].material), |(d, mat), m| {
+                let dm = m.distance(p);
+                (combine(CombineOp::Union, Some(*blend), d, dm), if dm < d { m.material } else { mat })
+            }),
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub(super) struct Grid {
+    pub(super) grid: CullGrid,
+    /// The lists this tape reads.
+    pub(super) lists: Grids,
+    /// Whether this is the culled union camera rays march ([`SceneInfo::march_culled`]): in a
+    /// camera tape, it reads the tile's list ([`Scratch::set_listed`]) where one is set.
+    pub(super) screen: bool,
+    pub(super) records: Vec<Tabled>,
+}
+
+/// A culled union at one point, as the tree evaluator computes it with grids: the distance, and
+/// the material of the nearest listed child closer than the stand-in (0 with none).
+pub(super) fn culled_hit(g: &Grid, p: [f64; 3]) -> (f64, f64) {
+    match g.grid.locate(p, g.lists) {
+        Err(d) => (d, 0.0),
+        Ok((cell, stand_in)) => g.grid.listed(cell, g.lists).iter().fold((stand_in, 0.0), |(d, m), &i| {
+            let (dc, mc) = g.records[i as usize].hit(p);
+            if dc < d { (dc, mc) } else { (d, m) }
+        }),
+    }
+}
