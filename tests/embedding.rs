@@ -105,14 +105,12 @@ fn output_is_deterministic_and_prefixed() {
 }
 
 /// `examples/embed_wgpu.rs` renders the library output with its own entry point and camera; its
-/// image matches `sdfc render` of the same scene and view.
+/// image matches `sdfc render` of the same scene and view: the snowman as plain functions, and
+/// the scattered molecules with their culled union read from the `.cull` file's buffer, bound
+/// where `--cull-binding` put it.
 #[test]
 fn the_embedding_example_matches_sdfc_render() {
     let dir = scratch("embed-wgpu");
-    let scene = root().join("examples/snowman.sdf");
-    let lib = dir.join("snowman.wgsl");
-    let run = sdfc(&["compile", scene.to_str().unwrap(), "--emit", "library", "-o", lib.to_str().unwrap()]);
-    assert_eq!(run.code, 0, "{}", run.stderr);
     // cargo builds examples with the tests; the binary sits beside the test binaries' folder.
     let exe = std::env::current_exe().unwrap().parent().unwrap().parent().unwrap().join("examples/embed_wgpu");
     if !exe.exists() {
@@ -121,17 +119,107 @@ fn the_embedding_example_matches_sdfc_render() {
         let st = Command::new(cargo).args(["build", "-p", "sdfc-cli", "--example", "embed_wgpu"]).status().unwrap();
         assert!(st.success(), "cannot build the embed_wgpu example");
     }
-    let ours = dir.join("embedded.png");
-    let out = Command::new(&exe)
-        .args([lib.to_str().unwrap(), ours.to_str().unwrap(), "160", "90", "--camera", "2.2,2.2,5.2", "--target", "0,1.25,0", "--fov", "40"])
-        .output()
-        .unwrap_or_else(|e| panic!("{}: {e}", exe.display()));
-    assert!(out.status.success(), "embed_wgpu failed: {}", String::from_utf8_lossy(&out.stderr));
-    let reference = dir.join("reference.png");
-    let run = sdfc(&["render", scene.to_str().unwrap(), "-o", reference.to_str().unwrap(), "--width", "160", "--height", "90", "--samples", "1", "--backend", "gpu"]);
-    assert_eq!(run.code, 0, "{}", run.stderr);
-    let a = image::open(&ours).unwrap().to_rgb8();
-    let b = image::open(&reference).unwrap().to_rgb8();
-    let off = a.pixels().zip(b.pixels()).filter(|(x, y)| (0..3).any(|c| (x.0[c] as i32 - y.0[c] as i32).abs() > 8)).count();
-    assert!(off * 100 <= (160 * 90), "{off} pixels differ by more than 8 levels");
+    let cases: &[(&str, &[&str], Option<&str>)] = &[
+        ("snowman", &["--camera", "2.2,2.2,5.2", "--target", "0,1.25,0", "--fov", "40"], None),
+        ("molecules", &["--camera", "8.5,6,10", "--target", "0,0.6,0", "--fov", "42"], Some("1:0")),
+    ];
+    for (name, view, cull) in cases {
+        let scene = root().join(format!("examples/{name}.sdf"));
+        let lib = dir.join(format!("{name}.wgsl"));
+        let mut args = vec!["compile", scene.to_str().unwrap(), "--emit", "library", "-o", lib.to_str().unwrap()];
+        if let Some(c) = cull {
+            args.extend(["--cull-binding", c]);
+        }
+        let run = sdfc(&args);
+        assert_eq!(run.code, 0, "{}", run.stderr);
+        let ours = dir.join(format!("{name}.embedded.png"));
+        let data = dir.join(format!("{name}.cull"));
+        let mut args = vec![lib.to_str().unwrap(), ours.to_str().unwrap(), "160", "90"];
+        args.extend(view.iter());
+        if cull.is_some() {
+            // The file says where the module reads it, and holds as many words as the module says.
+            let file = sdfc_wgsl::emit::cull::read_cull_file(&std::fs::read(&data).unwrap()).unwrap();
+            assert_eq!((file.group, file.binding, file.abi_version), (1, 0, sdfc_wgsl::ABI_VERSION));
+            let text = std::fs::read_to_string(&lib).unwrap();
+            assert!(text.contains(&format!("const SDFC_CULL_WORDS: u32 = {}u;", file.words.len())), "{name}: word count");
+            assert!(file.words.len() > 1000, "{name}: no culled union in the data");
+            args.extend(["--cull", data.to_str().unwrap()]);
+        } else {
+            assert!(!data.exists(), "{name}: a .cull file without --cull-binding");
+        }
+        let out = Command::new(&exe).args(&args).output().unwrap_or_else(|e| panic!("{}: {e}", exe.display()));
+        assert!(out.status.success(), "embed_wgpu failed on {name}: {}", String::from_utf8_lossy(&out.stderr));
+        let reference = dir.join(format!("{name}.reference.png"));
+        let run = sdfc(&["render", scene.to_str().unwrap(), "-o", reference.to_str().unwrap(), "--width", "160", "--height", "90", "--samples", "1", "--backend", "gpu"]);
+        assert_eq!(run.code, 0, "{}", run.stderr);
+        let a = image::open(&ours).unwrap().to_rgb8();
+        let b = image::open(&reference).unwrap().to_rgb8();
+        let off = a.pixels().zip(b.pixels()).filter(|(x, y)| (0..3).any(|c| (x.0[c] as i32 - y.0[c] as i32).abs() > 8)).count();
+        assert!(off * 100 <= (160 * 90), "{name}: {off} pixels differ by more than 8 levels");
+    }
+}
+
+/// `--cull-binding` in every library flavour and target naga translates to (a storage buffer
+/// beside the standalone flavour's uniforms), for a scene with a culled union and one without;
+/// and the uses it refuses, each with its reason and no file written.
+#[test]
+fn cull_bindings_validate_in_every_library_flavour() {
+    let dir = scratch("embedding-cull");
+    // (The GLSL of a module with a storage buffer is ES 3.10.)
+    let combos: &[(&str, &str)] = &[
+        ("library", "wgsl"),
+        ("library", "msl"),
+        ("library", "hlsl"),
+        ("library", "spirv"),
+        ("standalone", "wgsl"),
+        ("standalone", "spirv"),
+        ("standalone", "glsl"),
+        ("standalone", "msl"),
+        ("standalone", "hlsl"),
+        ("naga-oil", "wgsl"),
+        ("wesl", "wgsl"),
+    ];
+    for name in ["molecules", "snowman"] {
+        let scene = root().join(format!("examples/{name}.sdf"));
+        for (flavour, target) in combos {
+            let out = dir.join(format!("{name}.{flavour}.{target}"));
+            let run = sdfc(&["compile", scene.to_str().unwrap(), "--emit", flavour, "--target", target, "--cull-binding", "0:3", "-o", out.to_str().unwrap()]);
+            assert_eq!(run.code, 0, "{name} --emit {flavour} --target {target}: {}", run.stderr);
+            let file = sdfc_wgsl::emit::cull::read_cull_file(&std::fs::read(out.with_extension("cull")).unwrap()).unwrap();
+            assert_eq!((file.group, file.binding), (0, 3));
+            match (*target, tool("spirv-val"), tool("glslangValidator")) {
+                ("spirv", Some(t), _) => run_tool(t, &[out.to_str().unwrap()], &out),
+                ("glsl", _, Some(t)) => run_tool(t, &["-S", "frag", out.to_str().unwrap()], &out),
+                _ => {}
+            }
+        }
+    }
+    // A damaged file is refused, not read short.
+    let whole = std::fs::read(dir.join("molecules.library.wgsl").with_extension("cull")).unwrap();
+    let mut other_version = whole.clone();
+    other_version[8] = 2;
+    for (bad, why) in [(&whole[..whole.len() - 4], "header says"), (&whole[..20], "not a .cull"), (&other_version[..], "version 2")] {
+        let err = sdfc_wgsl::emit::cull::read_cull_file(bad).unwrap_err();
+        assert!(err.contains(why), "{err}");
+    }
+    let scene = root().join("examples/molecules.sdf");
+    let s = scene.to_str().unwrap();
+    let out = dir.join("refused.wgsl");
+    let o = out.to_str().unwrap();
+    let data_as_output = dir.join("x.cull");
+    let refused: &[(&[&str], &str)] = &[
+        (&["compile", s, "--emit", "library", "--cull-binding", "1:0"], "give -o FILE"),
+        (&["compile", s, "--emit", "shadertoy", "--cull-binding", "1:0", "-o", o], "library flavours"),
+        (&["compile", s, "--emit", "compute", "--cull-binding", "1:0", "-o", o], "library flavours"),
+        (&["compile", s, "--emit", "manifest", "--cull-binding", "1:0", "-o", o], "library flavours"),
+        (&["compile", s, "--emit", "standalone", "--cull-binding", "0:0", "-o", o], "standalone flavour's uniforms"),
+        (&["compile", s, "--emit", "library", "--cull-binding", "1", "-o", o], "GROUP:BINDING"),
+        (&["compile", s, "--emit", "library", "--cull-binding", "1:0", "-o", data_as_output.to_str().unwrap()], "cannot be a .cull file"),
+    ];
+    for (args, why) in refused {
+        let run = sdfc(args);
+        assert_eq!(run.code, 2, "{args:?}: {}", run.stderr);
+        assert!(run.stderr.contains(why), "{args:?}: {}", run.stderr);
+    }
+    assert!(!out.exists() && !out.with_extension("cull").exists(), "a refused compile wrote a file");
 }

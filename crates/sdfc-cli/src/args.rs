@@ -278,6 +278,17 @@ pub struct CompileArgs {
     /// Binding of the standalone flavour's uniforms.
     #[arg(long, default_value_t = 0)]
     pub binding: u32,
+    /// `GROUP:BINDING`: the library flavours read culled unions' grids (big unions at -O2) from
+    /// a read-only storage buffer there, whose data goes beside the output (`-o scene.wgsl`
+    /// writes `scene.cull`; see the book's Embedding chapter). Without it they are plain unions.
+    #[arg(long, value_parser = parse_binding, value_name = "GROUP:BINDING")]
+    pub cull_binding: Option<(u32, u32)>,
+}
+
+fn parse_binding(s: &str) -> Result<(u32, u32), String> {
+    let (g, b) = s.split_once(':').ok_or_else(|| format!("expected `GROUP:BINDING`, found `{s}`"))?;
+    let n = |x: &str| x.trim().parse::<u32>().map_err(|_| format!("`{x}` is not a group or binding number"));
+    Ok((n(g)?, n(b)?))
 }
 
 #[derive(Args, Clone)]

@@ -43,11 +43,15 @@ pub struct Options {
     pub prefix: String,
     /// Shown in the header: identifies the source the output came from.
     pub source_hash: u64,
+    /// For the library flavours (library, standalone, naga-oil, wesl): culled unions read their
+    /// grids from a storage buffer at this group and binding, whose data is
+    /// [`crate::emit::cull::cull_file`]; without it they are written as plain unions.
+    pub cull_binding: Option<(u32, u32)>,
 }
 
 impl Default for Options {
     fn default() -> Self {
-        Options { flavour: Flavour::Compute, target: Target::Wgsl, prefix: "sdfc".into(), source_hash: 0 }
+        Options { flavour: Flavour::Compute, target: Target::Wgsl, prefix: "sdfc".into(), source_hash: 0, cull_binding: None }
     }
 }
 
@@ -172,12 +176,22 @@ fn standalone_entry(scene: &Scene, group: u32, binding: u32) -> String {
     s
 }
 
-/// The WGSL module a flavour is built from and validated as.
-pub(crate) fn wgsl_module(scene: &Scene, info: &SceneInfo, flavour: Flavour) -> String {
+/// Whether a flavour can read culled unions' grids from a buffer the embedder binds.
+pub fn takes_cull_binding(flavour: Flavour) -> bool {
+    matches!(flavour, Flavour::Library | Flavour::Standalone { .. } | Flavour::NagaOil | Flavour::Wesl)
+}
+
+/// The WGSL module a flavour is built from and validated as (`cull_binding` for the flavours
+/// that [`takes_cull_binding`]).
+pub(crate) fn wgsl_module(scene: &Scene, info: &SceneInfo, flavour: Flavour, cull_binding: Option<(u32, u32)>) -> String {
+    let library = || match cull_binding {
+        Some((group, binding)) => emit::emit_library_culled(scene, info, group, binding).text,
+        None => emit_library(scene, info).text,
+    };
     match flavour {
-        Flavour::Library | Flavour::NagaOil | Flavour::Wesl => emit_library(scene, info).text,
+        Flavour::Library | Flavour::NagaOil | Flavour::Wesl => library(),
         Flavour::Compute => emit::emit_compute_plain(scene, info),
-        Flavour::Standalone { group, binding } => emit_library(scene, info).text + &standalone_entry(scene, group, binding),
+        Flavour::Standalone { group, binding } => library() + &standalone_entry(scene, group, binding),
         Flavour::Shadertoy => {
             emit_library(scene, info).text
                 + "\nstruct SdfcShadertoy {\n    resolution: vec3<f32>,\n    time: f32,\n}\n\n\
@@ -200,7 +214,7 @@ fn shadertoy_params(scene: &Scene) -> String {
 /// Compiles a scene in a flavour and target. The WGSL is validated by naga before anything is
 /// translated or returned; a rejection is an internal error.
 pub fn compile(scene: &Scene, info: &SceneInfo, opts: &Options) -> Result<Output, CompileError> {
-    let (wgsl, module) = crate::check(apply_prefix(&wgsl_module(scene, info, opts.flavour), &opts.prefix))?;
+    let (wgsl, module) = crate::check(apply_prefix(&wgsl_module(scene, info, opts.flavour, opts.cull_binding), &opts.prefix))?;
     let fail = |message: String| CompileError::Internal(InternalError { message, wgsl: wgsl.clone() });
     if opts.flavour == Flavour::Shadertoy {
         let glsl = crate::targets::to_glsl(&module, naga::ShaderStage::Fragment, "main").map_err(fail)?;

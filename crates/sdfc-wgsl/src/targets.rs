@@ -15,8 +15,12 @@ pub fn to_spirv(module: &naga::Module) -> Result<Vec<u8>, String> {
 /// GLSL ES 3.10 (compute needs 3.10) for one entry point.
 pub fn to_glsl(module: &naga::Module, stage: naga::ShaderStage, entry: &str) -> Result<String, String> {
     let info = info(module)?;
+    // GLSL ES 3.00 has no storage buffers: a module that reads one (the compute tracer, a
+    // library compiled with a cull binding) needs 3.10.
+    let storage = module.global_variables.iter().any(|(_, g)| matches!(g.space, naga::AddressSpace::Storage { .. }));
     let version = match stage {
         naga::ShaderStage::Compute => naga::back::glsl::Version::Embedded { version: 310, is_webgl: false },
+        _ if storage => naga::back::glsl::Version::Embedded { version: 310, is_webgl: false },
         _ => naga::back::glsl::Version::Embedded { version: 300, is_webgl: false },
     };
     let options = naga::back::glsl::Options { version, ..Default::default() };

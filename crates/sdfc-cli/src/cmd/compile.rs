@@ -7,7 +7,7 @@ use crate::session::Session;
 use sdfc_ir::SceneInfo;
 
 pub fn run(session: &mut Session, args: CompileArgs) -> Result<(), Failure> {
-    let CompileArgs { input, output, emit, target, prefix, group, binding } = args;
+    let CompileArgs { input, output, emit, target, prefix, group, binding, cull_binding } = args;
     if !sdfc_wgsl::flavour::is_valid_prefix(&prefix) {
         return Err(Failure::usage(format!("--prefix must be lower-case letters and digits, starting with a letter; found `{prefix}`")));
     }
@@ -15,6 +15,23 @@ pub fn run(session: &mut Session, args: CompileArgs) -> Result<(), Failure> {
     if let Target::File(p) = &target_out {
         output::check_writable(p, &[]).map_err(Failure::user)?;
     }
+    if cull_binding.is_some() && !matches!(emit, Emit::Library | Emit::Standalone | Emit::NagaOil | Emit::Wesl) {
+        return Err(Failure::usage("--cull-binding is for the library flavours: --emit library, standalone, naga-oil or wesl"));
+    }
+    // The culled unions' data goes beside the module.
+    let cull_path = match (cull_binding, &target_out) {
+        (None, _) => None,
+        (Some(_), Target::Stdout) => return Err(Failure::usage("--cull-binding writes the grids' data beside the output: give -o FILE")),
+        (Some(_), Target::File(p)) => {
+            let data = p.with_extension("cull");
+            if data == *p {
+                return Err(Failure::usage("with --cull-binding the output cannot be a .cull file: the grids' data goes there"));
+            }
+            output::check_writable(&data, &[]).map_err(Failure::user)?;
+            Some(data)
+        }
+    };
+    let mut cull_data = None;
     let bytes: Vec<u8> = match emit {
         Emit::Ast => {
             let main = session.read_main(&input)?;
@@ -69,14 +86,26 @@ pub fn run(session: &mut Session, args: CompileArgs) -> Result<(), Failure> {
             if matches!(flavour, sdfc_wgsl::Flavour::NagaOil | sdfc_wgsl::Flavour::Wesl) && target_lang != sdfc_wgsl::Target::Wgsl {
                 return Err(Failure::usage("naga-oil and wesl modules are WGSL; leave out --target"));
             }
+            if let Some((g, b)) = cull_binding
+                && matches!(flavour, sdfc_wgsl::Flavour::Standalone { .. })
+                && (g, b) == (group, binding)
+            {
+                return Err(Failure::usage(format!("--cull-binding {g}:{b} is where the standalone flavour's uniforms are (--group, --binding)")));
+            }
             let hash = sdfc_wgsl::flavour::source_hash(session.files.files.iter().map(|f| f.text.as_str()));
-            let opts = sdfc_wgsl::Options { flavour, target: target_lang, prefix, source_hash: hash };
+            let opts = sdfc_wgsl::Options { flavour, target: target_lang, prefix, source_hash: hash, cull_binding };
             let info = SceneInfo::of(&scene);
-            sdfc_wgsl::compile(&scene, &info, &opts).map_err(compile_failure)?.bytes().to_vec()
+            let bytes = sdfc_wgsl::compile(&scene, &info, &opts).map_err(compile_failure)?.bytes().to_vec();
+            cull_data = cull_binding.map(|(g, b)| sdfc_wgsl::emit::cull::cull_file(&scene, hash, g, b));
+            bytes
         }
     };
     if let Target::File(p) = &target_out {
         output::check_writable(p, &session.input_paths()).map_err(Failure::user)?;
+    }
+    if let (Some(path), Some(data)) = (&cull_path, &cull_data) {
+        output::check_writable(path, &session.input_paths()).map_err(Failure::user)?;
+        output::write_atomic(path, data).map_err(Failure::user)?;
     }
     output::write(&target_out, &bytes).map_err(Failure::user)
 }

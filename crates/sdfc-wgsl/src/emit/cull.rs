@@ -318,6 +318,71 @@ pub(crate) fn screen_select_wgsl(mode: &Mode) -> String {
     s
 }
 
+/// The first bytes of a `.cull` file.
+pub const CULL_FILE_MAGIC: [u8; 8] = *b"SDFCCULL";
+/// The version of the `.cull` file's layout (header and words); a change of either is a new one.
+pub const CULL_FILE_VERSION: u32 = 1;
+/// The bytes before the words.
+pub const CULL_FILE_HEADER: usize = 40;
+
+/// A `.cull` file: the data of the library flavours' `sdfc_cull` buffer
+/// ([`super::emit_library_culled`]), written beside the module. Little-endian: the magic
+/// `SDFCCULL`, then as u32 the file's version ([`CULL_FILE_VERSION`]) and the library ABI
+/// version, as u64 the source hash the module's header names, as u32 the group and binding the
+/// module declares the buffer at, the number of words and a zero; then the words, which are the
+/// buffer's contents as they are.
+pub fn cull_file(scene: &Scene, source_hash: u64, group: u32, binding: u32) -> Vec<u8> {
+    let words = CullLayout::new(scene).data;
+    let mut out = Vec::with_capacity(CULL_FILE_HEADER + 4 * words.len());
+    out.extend_from_slice(&CULL_FILE_MAGIC);
+    for w in [CULL_FILE_VERSION, super::ABI_VERSION] {
+        out.extend_from_slice(&w.to_le_bytes());
+    }
+    out.extend_from_slice(&source_hash.to_le_bytes());
+    for w in [group, binding, words.len() as u32, 0] {
+        out.extend_from_slice(&w.to_le_bytes());
+    }
+    for w in words {
+        out.extend_from_slice(&w.to_le_bytes());
+    }
+    out
+}
+
+/// A `.cull` file read back: what its header says, and its words.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CullFile {
+    pub version: u32,
+    pub abi_version: u32,
+    pub source_hash: u64,
+    pub group: u32,
+    pub binding: u32,
+    pub words: Vec<u32>,
+}
+
+/// Reads a `.cull` file, refusing anything but a whole one of this version.
+pub fn read_cull_file(bytes: &[u8]) -> Result<CullFile, String> {
+    if bytes.len() < CULL_FILE_HEADER || bytes[..8] != CULL_FILE_MAGIC {
+        return Err("not a .cull file (no SDFCCULL header)".into());
+    }
+    let u = |at: usize| u32::from_le_bytes(bytes[at..at + 4].try_into().expect("4 bytes"));
+    let version = u(8);
+    if version != CULL_FILE_VERSION {
+        return Err(format!(".cull file version {version}; this build reads version {CULL_FILE_VERSION}"));
+    }
+    let count = u(32) as usize;
+    if bytes.len() != CULL_FILE_HEADER + 4 * count {
+        return Err(format!(".cull file of {} bytes, its header says {count} words", bytes.len()));
+    }
+    Ok(CullFile {
+        version,
+        abi_version: u(12),
+        source_hash: u64::from_le_bytes(bytes[16..24].try_into().expect("8 bytes")),
+        group: u(24),
+        binding: u(28),
+        words: (0..count).map(|i| u(CULL_FILE_HEADER + 4 * i)).collect(),
+    })
+}
+
 /// The contents of the compute tracer's `sdfc_cull` buffer: every culled union's cell starts,
 /// the ends of its camera rays' lists, listed children, far distances (f32 bits) and child
 /// records, in node order.

@@ -267,6 +267,25 @@ pub fn param_vec4s(scene: &Scene) -> usize {
     scene.params.len().div_ceil(4).max(1)
 }
 
+/// The library whose culled unions read their grids from a storage buffer the embedder binds at
+/// `group` and `binding` (`sdfc compile --cull-binding`), filled with the words of
+/// [`cull::cull_file`] (their number is `SDFC_CULL_WORDS`). A scene without culled unions
+/// declares the buffer and leaves it unused.
+pub fn emit_library_culled(scene: &Scene, info: &SceneInfo, group: u32, binding: u32) -> Library {
+    let mode = Mode { count: false, cull: Some(CullLayout::new(scene)), screen: None };
+    let mut text = emit_library_in(scene, info, &mode).text;
+    let words = mode.cull.as_ref().map_or(0, |c| c.data.len());
+    let _ = write!(
+        text,
+        "\n// ---- culled unions' grids ------------------------------------------------------------------\n\
+         // Bind the words of the `.cull` file written beside this module (after its header; see the\n\
+         // book, chapter Embedding) as a read-only storage buffer here.\n\
+         @group({group}) @binding({binding}) var<storage, read> sdfc_cull: array<u32>;\n\
+         const SDFC_CULL_WORDS: u32 = {words}u;\n"
+    );
+    Library { text }
+}
+
 /// The compute tracer that `sdfc render` runs: the library plus frame uniforms and `sdfc_main`.
 /// Culled unions read their grids from the `sdfc_cull` buffer at binding 2, filled with
 /// [`cull_data`].
