@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# `sdfc compile` (the compute tracer's WGSL, validated by naga) of scattered scenes, whole
-# processes, median of 5 runs: the table of the book's Performance chapter, section "Compiling
+# `sdfc compile` of scattered scenes, whole processes, median of 5 runs: the compute tracer's
+# WGSL (validated by naga; culled unions as plain unions), and the library with its culled
+# unions' grids in a storage buffer (`--emit library --cull-binding 1:0`, which also writes the
+# `.cull` file): the table of the book's Performance chapter, section "Compiling
 # big scenes". Scattered spheres, and scattered mixed primitives under rotations with a smooth
 # union among every eight. Run from anywhere: bench/compile.sh
 set -euo pipefail
@@ -14,8 +16,8 @@ source bench/median.sh
 
 echo "Machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs); $(date -u +%Y-%m-%d)"
 echo
-echo "| scene | N | compile s | WGSL KiB |"
-echo "|---|---:|---:|---:|"
+echo "| scene | N | compute tracer s | WGSL KiB | culled library s | WGSL KiB | .cull KiB |"
+echo "|---|---:|---:|---:|---:|---:|---:|"
 for n in 1000 10000 20000; do
     cat > "$tmp/spheres$n.sdf" <<SDF
 scene { for i in 0..$n { sphere(0.15 + 0.1 * fract(i * 0.618)).translate([fract(i * 0.1234) * 40 - 20, fract(i * 0.3571) * 40 - 20, fract(i * 0.7719) * 40 - 20]) } }
@@ -37,6 +39,9 @@ SDF
     for kind in spheres mixed; do
         t=$(median 5 "$sdfc" compile "$tmp/$kind$n.sdf" -o "$tmp/out.wgsl")
         "$sdfc" compile "$tmp/$kind$n.sdf" -o "$tmp/out.wgsl"
-        printf '| scattered %s | %d | %.2f | %d |\n' "$kind" "$n" "$t" "$(( $(stat -c %s "$tmp/out.wgsl") / 1024 ))"
+        culled=(compile "$tmp/$kind$n.sdf" --emit library --cull-binding 1:0 -o "$tmp/lib.wgsl")
+        c=$(median 5 "$sdfc" "${culled[@]}")
+        printf '| scattered %s | %d | %.2f | %d | %.2f | %d | %d |\n' "$kind" "$n" "$t" "$(( $(stat -c %s "$tmp/out.wgsl") / 1024 ))" \
+            "$c" "$(( $(stat -c %s "$tmp/lib.wgsl") / 1024 ))" "$(( $(stat -c %s "$tmp/lib.cull") / 1024 ))"
     done
 done

@@ -8,7 +8,7 @@
 //!
 //! Invariant: no `Unary`/`Binary`/`Ternary` node has only `Const` operands.
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 
 /// Handle of an expression in [`Exprs`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]

@@ -5,7 +5,7 @@
 
 use crate::scene::{NodeId, Scene};
 
-pub fn run(scene: &Scene) -> Scene {
+pub fn run(mut scene: Scene) -> Scene {
     let mut reach = vec![false; scene.nodes.len()];
     reach[scene.root.0 as usize] = true;
     for v in &scene.volumes {
@@ -22,16 +22,16 @@ pub fn run(scene: &Scene) -> Scene {
         }
     }
     let mut map = vec![NodeId(u32::MAX); scene.nodes.len()];
-    let mut out = scene.clone();
-    out.nodes.clear();
-    for (i, node) in scene.nodes.iter().enumerate() {
+    let old = std::mem::take(&mut scene.nodes);
+    let mut out = scene;
+    for (i, node) in old.into_iter().enumerate() {
         if reach[i] {
             let kind = node.kind.map_children(|c| map[c.0 as usize]);
             map[i] = NodeId(out.nodes.len() as u32);
             out.nodes.push(crate::scene::Node { kind, span: node.span });
         }
     }
-    out.root = map[scene.root.0 as usize];
+    out.root = map[out.root.0 as usize];
     for v in &mut out.volumes {
         v.shape = v.shape.map(|s| map[s.0 as usize]);
     }

@@ -46,7 +46,8 @@ const MAX_LISTINGS_PER_CHILD: usize = 216;
 /// evaluated whole, and its members' boxes widen the lists of every cell near any of them.
 pub const MAX_GROUP_MEMBERS: usize = 16;
 
-pub fn run(scene: &Scene) -> Scene {
+pub fn run(owned: Scene) -> Scene {
+    let scene = &owned;
     let bounds = node_bounds(scene);
     let shadow_sharpness = scene.lights.iter().map(|l| l.shadow).fold(0.0, f64::max);
     // A tabled node's boxes; none for the others.
@@ -54,7 +55,7 @@ pub fn run(scene: &Scene) -> Scene {
     // Decided on the old arena, applied on the new one (`rewrite` maps ids forward).
     let mut new_bounds: Vec<Aabb> = vec![];
     let mut new_boxes: Vec<Option<Vec<Aabb>>> = vec![];
-    rewrite(scene, |b, node, kind| {
+    let rewritten = rewrite(scene, |b, node, kind| {
         let old = b.map.len();
         let id = match &kind {
             NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children } if children.len() >= MIN_CHILDREN => {
@@ -86,7 +87,8 @@ pub fn run(scene: &Scene) -> Scene {
             new_boxes.push(boxes[old].clone());
         }
         id
-    })
+    });
+    rewritten.into_scene(owned)
 }
 
 /// A culled child as the GPU's table holds it: an exact primitive evaluated at `m · (p - t)`
@@ -297,8 +299,8 @@ pub fn build_grid(child_boxes: &[Vec<Aabb>], shadow_sharpness: f64) -> Option<Cu
     // Listings: each child in every cell its widened bounds meet, first in the cells its
     // bounds widened by the camera rays' margin meet.
     let camera_margin = (CAMERA_MARGIN * side).max(MIN_MARGIN).min(margin);
-    let mut camera_lists: Vec<Vec<u32>> = vec![vec![]; count];
-    let mut lists: Vec<Vec<u32>> = vec![vec![]; count];
+    // Each listing as (2 × cell, + 1 past the camera rays' part; child), sorted into place below.
+    let mut listings: Vec<(u32, u32)> = vec![];
     let mut listed = 0usize;
     let mut occupied = vec![false; count];
     // A child's cells, and whether it is within the camera margin of each (over its boxes).
@@ -330,9 +332,7 @@ pub fn build_grid(child_boxes: &[Vec<Aabb>], shadow_sharpness: f64) -> Option<Cu
             child_cells.sort_unstable_by_key(|&(c, camera)| (c, !camera));
             child_cells.dedup_by_key(|&mut (c, _)| c);
         }
-        for &(c, camera) in &child_cells {
-            (if camera { &mut camera_lists } else { &mut lists })[c].push(k as u32);
-        }
+        listings.extend(child_cells.iter().map(|&(c, camera)| ((2 * c + usize::from(!camera)) as u32, k as u32)));
         listed += child_cells.len();
         if listed > MAX_LISTINGS_PER_CHILD * n {
             return None;
@@ -368,15 +368,20 @@ pub fn build_grid(child_boxes: &[Vec<Aabb>], shadow_sharpness: f64) -> Option<Cu
     }
     let step = cell.iter().cloned().fold(f64::INFINITY, f64::min);
     let far = layers.iter().map(|&k| k.saturating_sub(1) as f64 * step).collect();
-    let mut starts = Vec::with_capacity(count + 1);
-    let mut camera_ends = Vec::with_capacity(count);
-    let mut items = Vec::with_capacity(listed);
-    for (c, l) in camera_lists.iter().zip(&lists) {
-        starts.push(items.len() as u32);
-        items.extend_from_slice(c);
-        camera_ends.push(items.len() as u32);
-        items.extend_from_slice(l);
+    // A counting sort by cell, camera rays' part first, children in order within each part.
+    let mut at = vec![0u32; 2 * count + 1];
+    for &(key, _) in &listings {
+        at[key as usize + 1] += 1;
     }
-    starts.push(items.len() as u32);
+    for i in 1..at.len() {
+        at[i] += at[i - 1];
+    }
+    let starts: Vec<u32> = (0..=count).map(|c| at[2 * c]).collect();
+    let camera_ends: Vec<u32> = (0..count).map(|c| at[2 * c + 1]).collect();
+    let mut items = vec![0u32; listings.len()];
+    for &(key, k) in &listings {
+        items[at[key as usize] as usize] = k;
+        at[key as usize] += 1;
+    }
     Some(CullGrid { lo, cell, dims, margin, camera_margin, starts, camera_ends, items, far })
 }

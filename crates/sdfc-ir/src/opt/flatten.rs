@@ -10,10 +10,10 @@ use super::{Builder, rewrite};
 use crate::expr::Exprs;
 use crate::scene::*;
 
-pub fn run(scene: &Scene) -> Scene {
-    let exprs = scene.exprs.clone();
-    let merged = merged_into_parent(scene);
-    rewrite(scene, |b, node, kind| match kind {
+pub fn run(scene: Scene) -> Scene {
+    let exprs = &scene.exprs;
+    let merged = merged_into_parent(&scene);
+    let rewritten = rewrite(&scene, |b, node, kind| match kind {
         NodeKind::Combine { op, blend: Blend::Hard, children } if op != CombineOp::Difference => {
             let me = b.map.len();
             if merged[me] {
@@ -43,7 +43,7 @@ pub fn run(scene: &Scene) -> Scene {
                 _ => b.push(NodeKind::Combine { op, blend: Blend::Hard, children: flat }, node.span),
             }
         }
-        NodeKind::Transform { transform, child } if is_identity(&exprs, &transform) => child,
+        NodeKind::Transform { transform, child } if is_identity(exprs, &transform) => child,
         NodeKind::Material { material, child } => {
             // The outermost material wins, so an inner one is dead.
             let inner = match b.kind(child) {
@@ -53,7 +53,8 @@ pub fn run(scene: &Scene) -> Scene {
             b.push(NodeKind::Material { material, child: inner }, node.span)
         }
         other => push(b, other, node),
-    })
+    });
+    rewritten.into_scene(scene)
 }
 
 /// Hard unions (intersections) used once, by a hard union (intersection): their parent merges

@@ -28,44 +28,56 @@ pub enum OptLevel {
 }
 
 pub fn optimize(scene: &Scene, level: OptLevel) -> Scene {
+    // Each pass takes the scene and gives it back rebuilt, so the expression arena (with its
+    // table of shared expressions) and the settings are moved along, not copied per pass.
     let mut s = scene.clone();
     if level >= OptLevel::O1 {
-        s = flatten::run(&s);
-        s = rigid::run(&s);
-        s = compact::run(&s);
+        s = flatten::run(s);
+        s = rigid::run(s);
+        s = compact::run(s);
     }
     if level >= OptLevel::O2 {
-        s = repetition::run(&s);
-        s = compact::run(&s);
-        s = cull::run(&s);
+        s = repetition::run(s);
+        s = compact::run(s);
+        s = cull::run(s);
     }
     s
 }
 
 /// Rebuilds the node arena in one forward walk: `f` gets each old node with its children already
 /// mapped to new ids, and pushes whatever replaces it through the builder, returning the new id.
-pub(crate) fn rewrite(scene: &Scene, mut f: impl FnMut(&mut Builder, &Node, NodeKind) -> NodeId) -> Scene {
+/// [`Rewritten::into_scene`] then puts the new arena into the scene.
+pub(crate) fn rewrite(scene: &Scene, mut f: impl FnMut(&mut Builder, &Node, NodeKind) -> NodeId) -> Rewritten {
     let mut b = Builder { nodes: Vec::with_capacity(scene.nodes.len()), map: Vec::with_capacity(scene.nodes.len()) };
     for node in &scene.nodes {
         let kind = node.kind.map_children(|c| b.map[c.0 as usize]);
         let id = f(&mut b, node, kind);
         b.map.push(id);
     }
-    let root = b.map[scene.root.0 as usize];
-    let mut out = scene.clone();
-    out.nodes = b.nodes;
-    out.root = root;
-    // Volumes' shapes live outside the root's DAG and move with it.
-    for v in &mut out.volumes {
-        v.shape = v.shape.map(|s| b.map[s.0 as usize]);
+    Rewritten(b)
+}
+
+/// A rebuilt node arena, with the map from the old ids.
+pub(crate) struct Rewritten(Builder);
+
+impl Rewritten {
+    /// `scene` (the one rewritten) with the new arena.
+    pub fn into_scene(self, mut out: Scene) -> Scene {
+        let b = self.0;
+        out.root = b.map[out.root.0 as usize];
+        out.nodes = b.nodes;
+        // Volumes' shapes live outside the root's DAG and move with it.
+        for v in &mut out.volumes {
+            v.shape = v.shape.map(|s| b.map[s.0 as usize]);
+        }
+        // Keep the root last.
+        if out.root.0 as usize != out.nodes.len() - 1 {
+            let r = out.nodes[out.root.0 as usize].clone();
+            out.nodes.push(r);
+            out.root = NodeId(out.nodes.len() as u32 - 1);
+        }
+        out
     }
-    // Keep the root last.
-    if out.root.0 as usize != out.nodes.len() - 1 {
-        let r = out.nodes[out.root.0 as usize].clone();
-        out.nodes.push(r);
-        out.root = NodeId(out.nodes.len() as u32 - 1);
-    }
-    out
 }
 
 pub(crate) struct Builder {

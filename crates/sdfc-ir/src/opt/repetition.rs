@@ -16,13 +16,14 @@ use std::collections::HashMap;
 /// Fewest copies worth turning into repetition.
 pub const MIN_COPIES: usize = 8;
 
-pub fn run(scene: &Scene) -> Scene {
-    let bounds = node_bounds(scene);
-    let exact = node_exact(scene);
-    let canon = canonical(scene);
-    let sym = symmetric_axes(scene);
+pub fn run(scene: Scene) -> Scene {
+    let bounds = node_bounds(&scene);
+    let exact = node_exact(&scene);
+    let canon = canonical(&scene);
+    let sym = symmetric_axes(&scene);
+    // (The walk also reads the old arena, so the new one starts as a copy.)
     let mut exprs = scene.exprs.clone();
-    let mut out = rewrite(scene, |b, node, kind| {
+    let rewritten = rewrite(&scene, |b, node, kind| {
         let NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children } = &kind else { return b.push(kind, node.span) };
         let NodeKind::Combine { children: old_children, .. } = &node.kind else { unreachable!() };
         if children.len() < MIN_COPIES {
@@ -31,7 +32,7 @@ pub fn run(scene: &Scene) -> Scene {
         // Group the children that are a constant translation of some shape by that shape.
         let mut groups: HashMap<u32, Vec<(usize, [f64; 3])>> = HashMap::new();
         for (i, &c) in old_children.iter().enumerate() {
-            if let Some((shape, t)) = translated(scene, c) {
+            if let Some((shape, t)) = translated(&scene, c) {
                 groups.entry(canon[shape.0 as usize]).or_default().push((i, t));
             }
         }
@@ -84,6 +85,7 @@ pub fn run(scene: &Scene) -> Scene {
         }
         b.push(NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children: kept }, node.span)
     });
+    let mut out = rewritten.into_scene(scene);
     out.exprs = exprs;
     out
 }

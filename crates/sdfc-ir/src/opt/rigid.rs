@@ -11,9 +11,10 @@ use super::rewrite;
 use crate::expr::{ExprId, Exprs};
 use crate::scene::*;
 
-pub fn run(scene: &Scene) -> Scene {
-    let mut exprs = scene.exprs.clone();
-    let mut out = rewrite(scene, |b, node, kind| {
+pub fn run(mut scene: Scene) -> Scene {
+    // The walk reads nodes only: the arena moves out and back.
+    let mut exprs = std::mem::take(&mut scene.exprs);
+    let rewritten = rewrite(&scene, |b, node, kind| {
         let NodeKind::Transform { transform, child } = kind else { return b.push(kind, node.span) };
         let (r, t) = match transform {
             Transform::Translate(v) => (identity(&mut exprs), v),
@@ -32,6 +33,7 @@ pub fn run(scene: &Scene) -> Scene {
         };
         b.push(NodeKind::Transform { transform: Transform::Rigid { rotation: r, translation: t }, child }, node.span)
     });
+    let mut out = rewritten.into_scene(scene);
     out.exprs = exprs;
     out
 }
