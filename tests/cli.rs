@@ -828,3 +828,23 @@ fn a_damaged_pipeline_cache_is_ignored_and_replaced() {
         assert_eq!(image, first, "the image changed with a damaged cache");
     }
 }
+
+/// `--backend auto` takes the GPU adapter, except that a software adapter (lavapipe) gives a
+/// scene with a culled union to the CPU backend, which is several times faster there; the same
+/// image either way (CPU and GPU images agree, `tests/examples.rs`).
+#[test]
+fn auto_gives_culled_scenes_to_the_cpu_backend_on_a_software_adapter() {
+    let dir = scratch("auto-backend");
+    let adapter = |scene: &str, backend: &str| {
+        let out = dir.join(format!("{scene}.{backend}.png"));
+        let path = root().join(format!("examples/{scene}.sdf"));
+        let run = sdfc(&["render", path.to_str().unwrap(), "-o", out.to_str().unwrap(), "--width", "32", "--height", "18", "--backend", backend, "--stats"]);
+        assert_eq!(run.code, 0, "{scene} on {backend}: {}", run.stderr);
+        let line = run.stderr.lines().find(|l| l.starts_with("adapter: ") && !l.ends_with(" ms")).expect("an adapter line").to_string();
+        line.trim_start_matches("adapter:").trim().to_string()
+    };
+    let gpu = adapter("molecules", "gpu");
+    let software = gpu.ends_with("Cpu)");
+    assert_eq!(adapter("molecules", "auto").starts_with("CPU ("), software, "molecules (culled) on auto, with the GPU adapter {gpu}");
+    assert_eq!(adapter("snowman", "auto"), gpu, "the snowman (no culled union) on auto");
+}

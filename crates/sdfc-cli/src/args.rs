@@ -134,7 +134,9 @@ pub struct RenderArgs {
     #[arg(long)]
     pub adapter: Option<String>,
     /// Where to render: `auto` uses a GPU adapter and falls back to the CPU (with a warning)
-    /// when there is none; `gpu` requires an adapter; `cpu` uses all cores.
+    /// when there is none, and renders a scene with a culled union (a big union of scattered
+    /// shapes) on the CPU when the adapter is a software one (lavapipe), several times faster
+    /// there; `gpu` requires an adapter; `cpu` uses all cores.
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: Backend,
     /// Print time per stage and the adapter used (`--stats json` for one JSON object).

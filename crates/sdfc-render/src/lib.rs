@@ -211,8 +211,17 @@ struct FrameHeader {
 const NO_ADAPTER_HELP: &str = "no GPU adapter found: sdfc renders with wgpu on a GPU or on lavapipe (software Vulkan).\n\
      help: on Debian or Ubuntu, `apt-get install mesa-vulkan-drivers libvulkan1` installs lavapipe";
 
-impl Gpu {
-    pub fn new(choice: &AdapterChoice) -> Result<Gpu, RenderError> {
+/// The adapter [`Gpu::new`] takes, picked before its device exists: picking (a Vulkan instance
+/// and the list of adapters) takes tens of milliseconds, which `sdfc render` spends on a thread
+/// while it compiles the scene, and it learns whether the adapter is a software one.
+pub struct PickedAdapter {
+    adapter: wgpu::Adapter,
+}
+
+impl PickedAdapter {
+    /// The best adapter of `choice`: hardware first, then software (lavapipe); Vulkan before
+    /// other back ends.
+    pub fn pick(choice: &AdapterChoice) -> Result<PickedAdapter, RenderError> {
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle());
         let mut adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
         if let Some(name) = &choice.name {
@@ -226,7 +235,6 @@ impl Gpu {
                 )));
             }
         }
-        // Hardware first, then software (lavapipe); Vulkan before other backends.
         adapters.sort_by_key(|a| {
             let info = a.get_info();
             let kind = match info.device_type {
@@ -239,6 +247,17 @@ impl Gpu {
             (kind, info.backend != wgpu::Backend::Vulkan)
         });
         let adapter = adapters.into_iter().next().ok_or_else(|| RenderError::NoAdapter(NO_ADAPTER_HELP.to_string()))?;
+        Ok(PickedAdapter { adapter })
+    }
+
+    /// Whether it runs on the CPU (lavapipe, llvmpipe, SwiftShader).
+    pub fn is_software(&self) -> bool {
+        self.adapter.get_info().device_type == wgpu::DeviceType::Cpu
+    }
+
+    /// Its device: the [`Gpu`].
+    pub fn open(self) -> Result<Gpu, RenderError> {
+        let adapter = self.adapter;
         let limits = adapter.limits();
         let info = adapter.get_info();
         let pipeline_cache = adapter.features().contains(wgpu::Features::PIPELINE_CACHE).then(|| pipeline_cache::path(&info)).flatten();
@@ -264,6 +283,12 @@ impl Gpu {
             keep(&f, format!("the GPU device was lost ({reason:?}){why}"))
         });
         Ok(Gpu { device, queue, adapter: info, limits, fault, break_next_shader: std::cell::Cell::new(false), pipeline_cache })
+    }
+}
+
+impl Gpu {
+    pub fn new(choice: &AdapterChoice) -> Result<Gpu, RenderError> {
+        PickedAdapter::pick(choice)?.open()
     }
 
     /// Causes a GPU fault on purpose (`SDFC_SIMULATE_GPU_FAULT`), for the tests of what users

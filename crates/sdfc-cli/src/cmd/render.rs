@@ -75,6 +75,12 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
     if let Some(first) = outputs.first() {
         output::check_writable(first, &[]).map_err(Failure::user)?;
     }
+    // The adapter is picked on a thread while the scene compiles (a Vulkan instance and the
+    // list of adapters take tens of milliseconds).
+    let picking = (args.backend != Backend::Cpu).then(|| {
+        let choice = sdfc_render::AdapterChoice { name: args.adapter.clone() };
+        std::thread::spawn(move || sdfc_render::PickedAdapter::pick(&choice))
+    });
     let elaborated = session.elaborate(&args.input)?;
     let t_front = t0.elapsed();
     let t = Instant::now();
@@ -149,10 +155,15 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
         }
     }
     let t = Instant::now();
-    let gpu = match args.backend {
-        Backend::Cpu => None,
-        Backend::Gpu => Some(sdfc_render::Gpu::new(&sdfc_render::AdapterChoice { name: args.adapter.clone() }).map_err(gpu_fail)?),
-        Backend::Auto => match sdfc_render::Gpu::new(&sdfc_render::AdapterChoice { name: args.adapter.clone() }) {
+    let picked = picking.map(|p| p.join().unwrap_or_else(|_| Err(sdfc_render::RenderError::Device("picking an adapter failed".into()))));
+    let gpu = match (args.backend, picked) {
+        (Backend::Cpu, _) | (_, None) => None,
+        (Backend::Gpu, Some(p)) => Some(p.and_then(|a| a.open()).map_err(gpu_fail)?),
+        // On a software adapter (lavapipe), a scene with a culled union renders several times
+        // faster on the CPU backend (the Performance chapter's scattered scenes: 4–7×), which
+        // then takes it; a named --adapter is always used.
+        (Backend::Auto, Some(Ok(a))) if a.is_software() && args.adapter.is_none() && info.has_grid[scene.root.0 as usize] => None,
+        (Backend::Auto, Some(p)) => match p.and_then(|a| a.open()) {
             Ok(g) => Some(g),
             Err(sdfc_render::RenderError::NoAdapter(_)) if args.adapter.is_none() => {
                 eprintln!("warning: no GPU adapter found; rendering on the CPU (install mesa-vulkan-drivers for lavapipe, or pass --backend cpu)");
