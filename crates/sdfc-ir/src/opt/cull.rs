@@ -28,7 +28,8 @@ use crate::prim::{MAX_RECORD_SCALARS, PrimKind};
 use crate::scene::*;
 use std::collections::VecDeque;
 
-/// Fewer children than this are evaluated faster without the grid.
+/// Fewer children than this are evaluated faster without the grid (a group counts its
+/// members: a union of 12 groups of four and 50 tori is culled).
 pub const MIN_CHILDREN: usize = 64;
 /// The grid has about this many cells per child, and at most `MAX_CELLS`.
 const CELLS_PER_CHILD: f64 = 2.0;
@@ -58,13 +59,14 @@ pub fn run(owned: Scene) -> Scene {
     let rewritten = rewrite(scene, |b, node, kind| {
         let old = b.map.len();
         let id = match &kind {
-            NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children } if children.len() >= MIN_CHILDREN => {
+            NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children } if children.len() >= MIN_CHILDREN / MAX_GROUP_MEMBERS => {
                 let (cull, keep): (Vec<NodeId>, Vec<NodeId>) = children.iter().partition(|c| {
                     let i = c.0 as usize;
                     new_boxes[i].is_some() && new_bounds[i].is_finite() && !new_bounds[i].is_empty()
                 });
                 let child_boxes: Vec<Vec<Aabb>> = cull.iter().map(|c| new_boxes[c.0 as usize].clone().unwrap_or_default()).collect();
-                match (cull.len() >= MIN_CHILDREN).then(|| build_grid(&child_boxes, shadow_sharpness)).flatten() {
+                let prims: usize = child_boxes.iter().map(Vec::len).sum();
+                match (prims >= MIN_CHILDREN).then(|| build_grid(&child_boxes, shadow_sharpness)).flatten() {
                     Some(grid) => {
                         let culled = b.push(NodeKind::Culled { children: cull, grid: Box::new(grid) }, node.span);
                         if keep.is_empty() {

@@ -3,7 +3,8 @@
 //! `sdfc_cull_prim`, the record evaluator, whose cases are generated from the primitives'
 //! definitions. A group (a blended union of primitives, `sdfc_ir::opt::cull::CullRecord`) has a
 //! record of the same size that points at its members' records, stored after the union's
-//! records; `sdfc_cull_child` folds them with the blend, where the scene has groups.
+//! records; `sdfc_cull_child` (and `sdfc_cull_child_hit`) fold them with the blend, where the
+//! scene has groups.
 //! [`decode_record`] reads a record back on the CPU, so tests can hold the buffer to the tree
 //! evaluator.
 
@@ -176,11 +177,13 @@ pub(crate) fn cull_prim_wgsl(layout: &CullLayout, count: bool) -> String {
 }
 
 /// `sdfc_cull_child(r, p)`, the distance of the child whose record is at word `r` (its
-/// primitive's, or a group's members' left fold with its blend), and `sdfc_cull_material(r, p)`,
-/// its material (a group's, as the fold picks it: the last member nearer than the fold so far).
+/// primitive's, or a group's members' left fold with its blend), and `sdfc_cull_child_hit(r, p)`,
+/// its distance and material (a group's as the fold picks it: the last member nearer than the
+/// fold so far). A primitive's record is read as a group of one, so that each function calls
+/// `sdfc_cull_prim` (a switch over the kinds) once: lavapipe's LLVM inlines every call, and three
+/// calls per function made its first frame of a scene with groups take seconds longer.
 /// With `count`, each member's evaluation counts.
 fn group_wgsl(blends: &BTreeSet<BlendKind>, count: bool) -> String {
-    let counted = |e: &str| if count { format!("sdfc_counted({e})") } else { e.to_string() };
     let mut fold = String::from("        switch blend {\n");
     for b in blends {
         let def = b.def();
@@ -188,23 +191,28 @@ fn group_wgsl(blends: &BTreeSet<BlendKind>, count: bool) -> String {
         let _ = writeln!(fold, "            case {}u: {{\n                d = {}({args});\n            }}", b.0, def.helper());
     }
     fold.push_str("            default: {\n                d = min(d, dm);\n            }\n        }\n");
-    let head = |first: String| {
-        format!(
-            "    let count = sdfc_cull[r + 1u];\n    let at = sdfc_cull[r + 2u];\n    let k = bitcast<f32>(sdfc_cull[r + 3u]);\n    let second = bitcast<f32>(sdfc_cull[r + 4u]);\n    let blend = sdfc_cull[r + 5u];\n    var d = {first};\n"
-        )
+    let eval = if count { "sdfc_counted(sdfc_cull_prim(ri, p))" } else { "sdfc_cull_prim(ri, p)" };
+    let material = RECORD_WORDS - 1;
+    let function = |hit: bool| {
+        let (name, ret) = if hit { ("sdfc_cull_child_hit", "SdfcCullHit") } else { ("sdfc_cull_child", "f32") };
+        let mut s = format!(
+            "fn {name}(r: u32, p: vec3<f32>) -> {ret} {{\n    let group = sdfc_cull[r] == {GROUP}u;\n    let count = select(1u, sdfc_cull[r + 1u], group);\n    let at = select(r, sdfc_cull[r + 2u], group);\n    \
+             let k = bitcast<f32>(sdfc_cull[r + 3u]);\n    let second = bitcast<f32>(sdfc_cull[r + 4u]);\n    let blend = sdfc_cull[r + 5u];\n    var d = SDFC_FAR;\n"
+        );
+        if hit {
+            s.push_str("    var m = 0u;\n");
+        }
+        let _ = writeln!(s, "    for (var i = 0u; i < count; i = i + 1u) {{\n        let ri = at + i * {RECORD_WORDS}u;\n        let dm = {eval};");
+        let first_material = if hit { format!("\n            m = sdfc_cull[ri + {material}u];") } else { String::new() };
+        let _ = writeln!(s, "        if (i == 0u) {{\n            d = dm;{first_material}\n            continue;\n        }}");
+        if hit {
+            let _ = writeln!(s, "        if (dm < d) {{\n            m = sdfc_cull[ri + {material}u];\n        }}");
+        }
+        s.push_str(&fold);
+        s.push_str(if hit { "    }\n    return SdfcCullHit(d, m);\n}\n\n" } else { "    }\n    return d;\n}\n\n" });
+        s
     };
-    let mut s = format!("fn sdfc_cull_child(r: u32, p: vec3<f32>) -> f32 {{\n    if (sdfc_cull[r] != {GROUP}u) {{\n        return {};\n    }}\n", counted("sdfc_cull_prim(r, p)"));
-    s.push_str(&head(counted("sdfc_cull_prim(at, p)")));
-    let _ = writeln!(s, "    for (var i = 1u; i < count; i = i + 1u) {{\n        let dm = {};", counted(&format!("sdfc_cull_prim(at + i * {RECORD_WORDS}u, p)")));
-    s.push_str(&fold);
-    s.push_str("    }\n    return d;\n}\n\n");
-    let _ = writeln!(s, "fn sdfc_cull_material(r: u32, p: vec3<f32>) -> u32 {{\n    if (sdfc_cull[r] != {GROUP}u) {{\n        return sdfc_cull[r + {}u];\n    }}", RECORD_WORDS - 1);
-    s.push_str(&head("sdfc_cull_prim(at, p)".into()));
-    let _ = writeln!(s, "    var m = sdfc_cull[at + {}u];", RECORD_WORDS - 1);
-    let _ = writeln!(s, "    for (var i = 1u; i < count; i = i + 1u) {{\n        let dm = sdfc_cull_prim(at + i * {RECORD_WORDS}u, p);\n        if (dm < d) {{\n            m = sdfc_cull[at + i * {RECORD_WORDS}u + {}u];\n        }}", RECORD_WORDS - 1);
-    s.push_str(&fold);
-    s.push_str("    }\n    return m;\n}\n\n");
-    s
+    format!("// A culled child's distance and material.\nstruct SdfcCullHit {{\n    distance: f32,\n    material: u32,\n}}\n\n{}{}", function(false), function(true))
 }
 
 /// `sdfc_cull_prim`, with a case per primitive kind.
@@ -281,10 +289,13 @@ pub(crate) fn cull_walk(scene: &Scene, grid: &CullGrid, mode: &Mode, n: u32, hit
     let _ = writeln!(s, "    let end = select(sdfc_cull[{starts}u + ci + 1u], sdfc_cull[{camera_ends}u + ci], sdfc_cull_camera);");
     let _ = writeln!(s, "    for (var k = sdfc_cull[{starts}u + ci]; k < end; k = k + 1u) {{");
     let _ = writeln!(s, "        let r = {records}u + sdfc_cull[{items}u + k] * {RECORD_WORDS}u;");
-    let _ = writeln!(s, "        let dc = {};", child_eval(layout, mode, "r"));
-    if hit {
-        let material = if layout.blends.is_empty() { format!("sdfc_cull[r + {}u]", RECORD_WORDS - 1) } else { "sdfc_cull_material(r, p)".into() };
-        let _ = writeln!(s, "        if (dc < d) {{\n            h.material = {material};\n        }}");
+    if hit && !layout.blends.is_empty() {
+        s.push_str("        let ch = sdfc_cull_child_hit(r, p);\n        let dc = ch.distance;\n        if (dc < d) {\n            h.material = ch.material;\n        }\n");
+    } else {
+        let _ = writeln!(s, "        let dc = {};", child_eval(layout, mode, "r"));
+        if hit {
+            let _ = writeln!(s, "        if (dc < d) {{\n            h.material = sdfc_cull[r + {}u];\n        }}", RECORD_WORDS - 1);
+        }
     }
     s.push_str("        d = min(d, dc);\n    }\n");
     if hit {

@@ -47,7 +47,7 @@ pub fn is_helper(name: &str) -> bool {
     name == "sdfc_mod"
         || name == "sdfc_cull_prim"
         || name == "sdfc_cull_child"
-        || name == "sdfc_cull_material"
+        || name == "sdfc_cull_child_hit"
         || sdfc_ir::prim::ALL.iter().any(|d| d.helper() == name)
         || sdfc_ir::blend::BLENDS.iter().any(|b| b.helper() == name)
 }
