@@ -23,30 +23,33 @@ fn run_tool(cmd: &str, args: &[&str], what: &Path) {
     assert!(out.status.success(), "{cmd} rejects {}:\n{}{}", what.display(), String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
 }
 
+/// Every `--emit` flavour with every `--target` it can be translated to.
+const FLAVOURS_AND_TARGETS: &[(&str, &str)] = &[
+    ("library", "wgsl"),
+    ("library", "msl"),
+    ("library", "hlsl"),
+    ("library", "spirv"),
+    ("standalone", "wgsl"),
+    ("standalone", "spirv"),
+    ("standalone", "glsl"),
+    ("standalone", "msl"),
+    ("standalone", "hlsl"),
+    ("compute", "wgsl"),
+    ("compute", "spirv"),
+    ("compute", "glsl"),
+    ("compute", "msl"),
+    ("compute", "hlsl"),
+    ("naga-oil", "wgsl"),
+    ("wesl", "wgsl"),
+    ("shadertoy", "wgsl"),
+];
+
 #[test]
 fn every_flavour_and_target_validates() {
     let dir = scratch("embedding");
     let spirv_val = tool("spirv-val");
     let glslang = tool("glslangValidator");
-    let combos: &[(&str, &str)] = &[
-        ("library", "wgsl"),
-        ("library", "msl"),
-        ("library", "hlsl"),
-        ("library", "spirv"),
-        ("standalone", "wgsl"),
-        ("standalone", "spirv"),
-        ("standalone", "glsl"),
-        ("standalone", "msl"),
-        ("standalone", "hlsl"),
-        ("compute", "wgsl"),
-        ("compute", "spirv"),
-        ("compute", "glsl"),
-        ("compute", "msl"),
-        ("compute", "hlsl"),
-        ("naga-oil", "wgsl"),
-        ("wesl", "wgsl"),
-        ("shadertoy", "wgsl"),
-    ];
+    let combos = FLAVOURS_AND_TARGETS;
     for ex in example_scenes() {
         let stem = ex.file_stem().unwrap().to_string_lossy().to_string();
         for (flavour, target) in combos {
@@ -165,29 +168,18 @@ fn the_embedding_example_matches_sdfc_render() {
 #[test]
 fn cull_bindings_validate_in_every_library_flavour() {
     let dir = scratch("embedding-cull");
-    // (The GLSL of a module with a storage buffer is ES 3.10.)
-    let combos: &[(&str, &str)] = &[
-        ("library", "wgsl"),
-        ("library", "msl"),
-        ("library", "hlsl"),
-        ("library", "spirv"),
-        ("standalone", "wgsl"),
-        ("standalone", "spirv"),
-        ("standalone", "glsl"),
-        ("standalone", "msl"),
-        ("standalone", "hlsl"),
-        ("naga-oil", "wgsl"),
-        ("wesl", "wgsl"),
-    ];
+    // Every library flavour with every target it has (the GLSL of a module with a storage
+    // buffer is ES 3.10).
+    let combos: Vec<(&str, &str)> = FLAVOURS_AND_TARGETS.iter().copied().filter(|(f, _)| !matches!(*f, "compute" | "shadertoy")).collect();
     for name in ["molecules", "snowman"] {
         let scene = root().join(format!("examples/{name}.sdf"));
-        for (flavour, target) in combos {
+        for &(flavour, target) in &combos {
             let out = dir.join(format!("{name}.{flavour}.{target}"));
             let run = sdfc(&["compile", scene.to_str().unwrap(), "--emit", flavour, "--target", target, "--cull-binding", "0:3", "-o", out.to_str().unwrap()]);
             assert_eq!(run.code, 0, "{name} --emit {flavour} --target {target}: {}", run.stderr);
             let file = sdfc_wgsl::emit::cull::read_cull_file(&std::fs::read(out.with_extension("cull")).unwrap()).unwrap();
             assert_eq!((file.group, file.binding), (0, 3));
-            match (*target, tool("spirv-val"), tool("glslangValidator")) {
+            match (target, tool("spirv-val"), tool("glslangValidator")) {
                 ("spirv", Some(t), _) => run_tool(t, &[out.to_str().unwrap()], &out),
                 ("glsl", _, Some(t)) => run_tool(t, &["-S", "frag", out.to_str().unwrap()], &out),
                 _ => {}
