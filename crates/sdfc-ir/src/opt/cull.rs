@@ -139,7 +139,7 @@ impl CullRecord {
 pub fn cull_record(scene: &Scene, id: NodeId) -> Option<CullRecord> {
     let placed = place(scene, id)?;
     match &scene.node(placed.node).kind {
-        NodeKind::Prim(_) => prim_record(scene, id).map(CullRecord::Prim),
+        NodeKind::Prim(_) => placed_prim(scene, placed).map(CullRecord::Prim),
         NodeKind::Combine { op: CombineOp::Union, blend: Blend::Soft { kind, k, second }, children } if (2..=MAX_GROUP_MEMBERS).contains(&children.len()) => {
             let (k, second) = (scene.exprs.as_const(*k)?, scene.exprs.as_const(*second)?);
             let (mm, tt) = (placed.m, placed.t);
@@ -249,7 +249,12 @@ fn place(scene: &Scene, mut id: NodeId) -> Option<Placed> {
 /// constant arguments, under constant translations and rotations (and at most one `.material`,
 /// not a textured one).
 pub fn prim_record(scene: &Scene, id: NodeId) -> Option<PrimRecord> {
-    let Placed { node, m, t, material } = place(scene, id)?;
+    placed_prim(scene, place(scene, id)?)
+}
+
+/// The record of the primitive below `placed`'s motions and materials, if it is tabled.
+fn placed_prim(scene: &Scene, placed: Placed) -> Option<PrimRecord> {
+    let Placed { node, m, t, material } = placed;
     let NodeKind::Prim(p) = &scene.node(node).kind else { return None };
     if !p.def().cullable {
         return None;

@@ -76,8 +76,8 @@ pub(super) struct Grid {
     pub(super) grid: CullGrid,
     /// The lists this tape reads.
     pub(super) lists: Grids,
-    /// Whether this is the culled union camera rays march ([`SceneInfo::march_culled`]): in a
-    /// camera tape, it reads the tile's list ([`Scratch::set_listed`]) where one is set.
+    /// Whether this is the culled union camera rays march ([`crate::SceneInfo::march_culled`]): in a
+    /// camera tape, it reads the tile's list ([`super::Scratch::set_listed`]) where one is set.
     pub(super) screen: bool,
     pub(super) records: Vec<Tabled>,
 }
