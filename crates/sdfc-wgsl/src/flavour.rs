@@ -45,7 +45,7 @@ pub struct Options {
     pub source_hash: u64,
     /// For the library flavours (library, standalone, naga-oil, wesl): culled unions read their
     /// grids from a storage buffer at this group and binding, whose data is
-    /// [`crate::emit::cull::cull_file`]; without it they are written as plain unions.
+    /// [`Compiled::cull_words`]; without it they are written as plain unions.
     pub cull_binding: Option<(u32, u32)>,
 }
 
@@ -181,14 +181,26 @@ pub fn takes_cull_binding(flavour: Flavour) -> bool {
     matches!(flavour, Flavour::Library | Flavour::Standalone { .. } | Flavour::NagaOil | Flavour::Wesl)
 }
 
-/// The WGSL module a flavour is built from and validated as (`cull_binding` for the flavours
-/// that [`takes_cull_binding`]).
-pub(crate) fn wgsl_module(scene: &Scene, info: &SceneInfo, flavour: Flavour, cull_binding: Option<(u32, u32)>) -> String {
-    let library = || match cull_binding {
-        Some((group, binding)) => emit::emit_library_culled(scene, info, group, binding).text,
+/// A compiled scene: the module, and where it reads culled unions' grids from a buffer
+/// ([`Options::cull_binding`]), the buffer's words ([`crate::emit::cull::cull_file`] writes them).
+pub struct Compiled {
+    pub output: Output,
+    pub cull_words: Option<Vec<u32>>,
+}
+
+/// The WGSL module a flavour is built from and validated as, and with `cull_binding` (for the
+/// flavours that [`takes_cull_binding`]) its grids' words.
+pub(crate) fn wgsl_module(scene: &Scene, info: &SceneInfo, flavour: Flavour, cull_binding: Option<(u32, u32)>) -> (String, Option<Vec<u32>>) {
+    let mut cull_words = None;
+    let mut library = || match cull_binding {
+        Some((group, binding)) => {
+            let (library, words) = emit::emit_library_culled(scene, info, group, binding);
+            cull_words = Some(words);
+            library.text
+        }
         None => emit_library(scene, info).text,
     };
-    match flavour {
+    let wgsl = match flavour {
         Flavour::Library | Flavour::NagaOil | Flavour::Wesl => library(),
         Flavour::Compute => emit::emit_compute_plain(scene, info),
         Flavour::Standalone { group, binding } => library() + &standalone_entry(scene, group, binding),
@@ -204,7 +216,8 @@ pub(crate) fn wgsl_module(scene: &Scene, info: &SceneInfo, flavour: Flavour, cul
                    let c = sdfc_tonemap(sdfc_shade(cam.position, sdfc_ray(cam, px, size), inp));\n    \
                    return vec4<f32>(sdfc_linear_to_srgb(c), 1.0);\n}\n"
         }
-    }
+    };
+    (wgsl, cull_words)
 }
 
 fn shadertoy_params(scene: &Scene) -> String {
@@ -213,8 +226,14 @@ fn shadertoy_params(scene: &Scene) -> String {
 
 /// Compiles a scene in a flavour and target. The WGSL is validated by naga before anything is
 /// translated or returned; a rejection is an internal error.
-pub fn compile(scene: &Scene, info: &SceneInfo, opts: &Options) -> Result<Output, CompileError> {
-    let (wgsl, module) = crate::check(apply_prefix(&wgsl_module(scene, info, opts.flavour, opts.cull_binding), &opts.prefix))?;
+pub fn compile(scene: &Scene, info: &SceneInfo, opts: &Options) -> Result<Compiled, CompileError> {
+    let (module, cull_words) = wgsl_module(scene, info, opts.flavour, opts.cull_binding);
+    Ok(Compiled { output: translate(&module, opts)?, cull_words })
+}
+
+/// A flavour's WGSL module, prefixed, validated and in the target language, with its header.
+fn translate(module: &str, opts: &Options) -> Result<Output, CompileError> {
+    let (wgsl, module) = crate::check(apply_prefix(module, &opts.prefix))?;
     let fail = |message: String| CompileError::Internal(InternalError { message, wgsl: wgsl.clone() });
     if opts.flavour == Flavour::Shadertoy {
         let glsl = crate::targets::to_glsl(&module, naga::ShaderStage::Fragment, "main").map_err(fail)?;

@@ -106,7 +106,7 @@ pub fn manifest(scene: &Scene, info: &SceneInfo, prefix: &str, group: u32, bindi
 
 /// The standalone flavour's uniform struct as naga lays it out.
 fn standalone_layout(scene: &Scene, info: &SceneInfo, prefix: &str, camel: &str, group: u32, binding: u32) -> Result<Value, CompileError> {
-    let wgsl = apply_prefix(&crate::flavour::wgsl_module(scene, info, Flavour::Standalone { group, binding }, None), prefix);
+    let wgsl = apply_prefix(&crate::flavour::wgsl_module(scene, info, Flavour::Standalone { group, binding }, None).0, prefix);
     let (_, module) = crate::check(wgsl)?;
     let mut layouter = naga::proc::Layouter::default();
     layouter.update(module.to_ctx()).expect("a validated module has a layout");

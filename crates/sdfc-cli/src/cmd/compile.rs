@@ -15,7 +15,7 @@ pub fn run(session: &mut Session, args: CompileArgs) -> Result<(), Failure> {
     if let Target::File(p) = &target_out {
         output::check_writable(p, &[]).map_err(Failure::user)?;
     }
-    if cull_binding.is_some() && !matches!(emit, Emit::Library | Emit::Standalone | Emit::NagaOil | Emit::Wesl) {
+    if cull_binding.is_some() && !flavour_of(emit, group, binding).is_some_and(sdfc_wgsl::flavour::takes_cull_binding) {
         return Err(Failure::usage("--cull-binding is for the library flavours: --emit library, standalone, naga-oil or wesl"));
     }
     // The culled unions' data goes beside the module.
@@ -58,16 +58,9 @@ pub fn run(session: &mut Session, args: CompileArgs) -> Result<(), Failure> {
             text.push('\n');
             text.into_bytes()
         }
-        flavour => {
+        shader => {
             let scene = session.scene(&input)?;
-            let flavour = match flavour {
-                Emit::Library => sdfc_wgsl::Flavour::Library,
-                Emit::Standalone => sdfc_wgsl::Flavour::Standalone { group, binding },
-                Emit::NagaOil => sdfc_wgsl::Flavour::NagaOil,
-                Emit::Wesl => sdfc_wgsl::Flavour::Wesl,
-                Emit::Shadertoy => sdfc_wgsl::Flavour::Shadertoy,
-                _ => sdfc_wgsl::Flavour::Compute,
-            };
+            let flavour = flavour_of(shader, group, binding).expect("the stages are matched above");
             let target_lang = match target {
                 TargetArg::Wgsl => sdfc_wgsl::Target::Wgsl,
                 TargetArg::Spirv => sdfc_wgsl::Target::Spirv,
@@ -95,9 +88,11 @@ pub fn run(session: &mut Session, args: CompileArgs) -> Result<(), Failure> {
             let hash = sdfc_wgsl::flavour::source_hash(session.files.files.iter().map(|f| f.text.as_str()));
             let opts = sdfc_wgsl::Options { flavour, target: target_lang, prefix, source_hash: hash, cull_binding };
             let info = SceneInfo::of(&scene);
-            let bytes = sdfc_wgsl::compile(&scene, &info, &opts).map_err(compile_failure)?.bytes().to_vec();
-            cull_data = cull_binding.map(|(g, b)| sdfc_wgsl::emit::cull::cull_file(&scene, hash, g, b));
-            bytes
+            let compiled = sdfc_wgsl::compile(&scene, &info, &opts).map_err(compile_failure)?;
+            if let (Some(words), Some((g, b))) = (&compiled.cull_words, cull_binding) {
+                cull_data = Some(sdfc_wgsl::emit::cull::cull_file(words, hash, g, b));
+            }
+            compiled.output.bytes().to_vec()
         }
     };
     if let Target::File(p) = &target_out {
@@ -108,4 +103,17 @@ pub fn run(session: &mut Session, args: CompileArgs) -> Result<(), Failure> {
         output::write_atomic(path, data).map_err(Failure::user)?;
     }
     output::write(&target_out, &bytes).map_err(Failure::user)
+}
+
+/// The shader flavour `--emit` asks for; `None` for the earlier stages and the manifest.
+fn flavour_of(emit: Emit, group: u32, binding: u32) -> Option<sdfc_wgsl::Flavour> {
+    Some(match emit {
+        Emit::Library => sdfc_wgsl::Flavour::Library,
+        Emit::Standalone => sdfc_wgsl::Flavour::Standalone { group, binding },
+        Emit::NagaOil => sdfc_wgsl::Flavour::NagaOil,
+        Emit::Wesl => sdfc_wgsl::Flavour::Wesl,
+        Emit::Shadertoy => sdfc_wgsl::Flavour::Shadertoy,
+        Emit::Wgsl | Emit::Compute => sdfc_wgsl::Flavour::Compute,
+        Emit::Manifest | Emit::Ast | Emit::Ir | Emit::IrOpt => return None,
+    })
 }

@@ -165,9 +165,8 @@ pub fn record_offsets(scene: &Scene) -> Vec<Option<usize>> {
     CullLayout::new(scene).offsets.iter().map(|o| o.map(|o| o[4])).collect()
 }
 
-/// `sdfc_cull_prim`: the distance of the record at word `r` of `sdfc_cull` at `p`, with a case
-/// per kind the scene's records hold. Only the words a record needs are read: on lavapipe every
-/// read is a gather.
+/// The record evaluators: `sdfc_cull_prim` ([`prim_cases_wgsl`]), and where the scene has
+/// groups, `sdfc_cull_child` and `sdfc_cull_child_hit` ([`group_wgsl`]).
 pub(crate) fn cull_prim_wgsl(layout: &CullLayout, count: bool) -> String {
     let mut s = prim_cases_wgsl(&layout.kinds);
     if !layout.blends.is_empty() {
@@ -215,7 +214,9 @@ fn group_wgsl(blends: &BTreeSet<BlendKind>, count: bool) -> String {
     format!("// A culled child's distance and material.\nstruct SdfcCullHit {{\n    distance: f32,\n    material: u32,\n}}\n\n{}{}", function(false), function(true))
 }
 
-/// `sdfc_cull_prim`, with a case per primitive kind.
+/// `sdfc_cull_prim`: the distance of the record at word `r` of `sdfc_cull` at `p`, with a case
+/// per kind the scene's records hold. Only the words a record needs are read: on lavapipe every
+/// read is a gather.
 fn prim_cases_wgsl(kinds: &BTreeSet<PrimKind>) -> String {
     let word = |i: usize| format!("bitcast<f32>(sdfc_cull[r + {i}u])");
     let mut s = String::from(
@@ -341,9 +342,8 @@ pub const CULL_FILE_HEADER: usize = 40;
 /// `SDFCCULL`, then as u32 the file's version ([`CULL_FILE_VERSION`]) and the library ABI
 /// version, as u64 the source hash the module's header names, as u32 the group and binding the
 /// module declares the buffer at, the number of words and a zero; then the words, which are the
-/// buffer's contents as they are.
-pub fn cull_file(scene: &Scene, source_hash: u64, group: u32, binding: u32) -> Vec<u8> {
-    let words = CullLayout::new(scene).data;
+/// buffer's contents as they are ([`crate::Compiled::cull_words`]).
+pub fn cull_file(words: &[u32], source_hash: u64, group: u32, binding: u32) -> Vec<u8> {
     let mut out = Vec::with_capacity(CULL_FILE_HEADER + 4 * words.len());
     out.extend_from_slice(&CULL_FILE_MAGIC);
     for w in [CULL_FILE_VERSION, super::ABI_VERSION] {

@@ -269,12 +269,13 @@ pub fn param_vec4s(scene: &Scene) -> usize {
 
 /// The library whose culled unions read their grids from a storage buffer the embedder binds at
 /// `group` and `binding` (`sdfc compile --cull-binding`), filled with the words of
-/// [`cull::cull_file`] (their number is `SDFC_CULL_WORDS`). A scene without culled unions
-/// declares the buffer and leaves it unused.
-pub fn emit_library_culled(scene: &Scene, info: &SceneInfo, group: u32, binding: u32) -> Library {
+/// the words returned beside it (their number is `SDFC_CULL_WORDS`; [`cull::cull_file`] writes
+/// them). A scene without culled unions declares the buffer and leaves it unused.
+pub fn emit_library_culled(scene: &Scene, info: &SceneInfo, group: u32, binding: u32) -> (Library, Vec<u32>) {
     let mode = Mode { count: false, cull: Some(CullLayout::new(scene)), screen: None };
     let mut text = emit_library_in(scene, info, &mode).text;
-    let words = mode.cull.as_ref().map_or(0, |c| c.data.len());
+    let data = mode.cull.map(|c| c.data).unwrap_or_default();
+    let words = data.len();
     let _ = write!(
         text,
         "\n// ---- culled unions' grids ------------------------------------------------------------------\n\
@@ -283,7 +284,7 @@ pub fn emit_library_culled(scene: &Scene, info: &SceneInfo, group: u32, binding:
          @group({group}) @binding({binding}) var<storage, read> sdfc_cull: array<u32>;\n\
          const SDFC_CULL_WORDS: u32 = {words}u;\n"
     );
-    Library { text }
+    (Library { text }, data)
 }
 
 /// The compute tracer that `sdfc render` runs: the library plus frame uniforms and `sdfc_main`.
