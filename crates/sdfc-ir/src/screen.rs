@@ -19,6 +19,13 @@
 //! over-relaxation, whose check of a long step looks back). So a ray evaluates the few
 //! children around its point, not the whole frustum's.
 //!
+//! A group's depths in a tile span only the spheres of its members that the tile's rays can
+//! meet, so a group spread over the screen prunes like a primitive. Its other members' spheres,
+//! widened by the camera margin, miss those rays: along them the group is at least the margin,
+//! or the distance to the met spheres, away. So a group the pruning stops at or skips is either
+//! that far (the minimum does not change below the margin) or beyond the step (the ray cannot
+//! reach its surface, which lies inside its members' spheres, within the step).
+//!
 //! Finding the lists costs one projection per child: a bounding sphere of centre `c` (relative
 //! to the camera, depth `c_f > R` along the view) and radius `R` projects, on the image plane at
 //! depth 1, within `R |c| / ((c_f - R) c_f)` of `c`'s own projection along each image axis.
@@ -53,8 +60,10 @@ pub struct Bodies {
 
 /// The lists of one frame: `spans[tile]` is `(start, count)` into `items` (child indices of
 /// [`Bodies::node`], by `near`), tiles row by row from the top left; `None` where the tile
-/// reads the grid. `near[i]` and `far[i]` are the depths ([`Depth`]) at which child `i`'s
-/// bounding sphere begins and ends.
+/// reads the grid. `near[e]` and `far[e]` are the depths ([`Depth`]) at which entry `e`'s
+/// child's bounding spheres that the tile's rays can meet begin and end (a group's members
+/// elsewhere do not count: its value on those rays is at least the camera margin or the
+/// distance to the spheres that are met, so the depth pruning stays exact).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ScreenLists {
     pub tiles_x: u32,
@@ -153,15 +162,14 @@ impl Bodies {
         let (sx, sy) = if ortho > 0.0 { (aspect * 0.5 * ortho, 0.5 * ortho) } else { (aspect * tan_half, tan_half) };
         let to_px = |x: f64| (x / sx + 1.0) * 0.5 * w;
         let to_py = |y: f64| (1.0 - y / sy) * 0.5 * h;
-        let mut per_tile: Vec<Vec<u32>> = vec![vec![]; (tiles_x * tiles_y) as usize];
+        // Per tile, the listed children with the depths at which the spheres of theirs that the
+        // tile's rays can meet begin and end: a group's members elsewhere on screen do not widen
+        // its depths here (the module's invariant, for groups).
+        let mut per_tile: Vec<Vec<(u32, f64, f64)>> = vec![vec![]; (tiles_x * tiles_y) as usize];
         let mut overflow = vec![false; per_tile.len()];
-        // A child's depths span its spheres'.
-        let (mut near, mut far) = (vec![f64::INFINITY; self.children], vec![f64::NEG_INFINITY; self.children]);
         for (&(centre, r), &k) in self.spheres.iter().zip(&self.child) {
             let c = [centre[0] - view.position[0], centre[1] - view.position[1], centre[2] - view.position[2]];
             let (cf, cr, cu) = (dot(c, fwd), dot(c, right), dot(c, up));
-            near[k as usize] = near[k as usize].min(cf - r);
-            far[k as usize] = far[k as usize].max(cf + r);
             // Rays go forwards from the camera's plane: a body wholly behind it is never met.
             if cf + r <= 0.0 {
                 continue;
@@ -190,14 +198,17 @@ impl Bodies {
                 }
                 None => (0, tiles_x - 1, 0, tiles_y - 1),
             };
+            let (near, far) = (cf - r, cf + r);
             for ty in ty0..=ty1 {
                 for tx in tx0..=tx1 {
                     let t = (ty * tiles_x + tx) as usize;
                     if overflow[t] {
                         continue;
                     }
-                    // A group's spheres come together: list it once.
-                    if per_tile[t].last() == Some(&k) {
+                    // A group's spheres come together: list it once, spanning those met here.
+                    if let Some(last) = per_tile[t].last_mut().filter(|last| last.0 == k) {
+                        last.1 = last.1.min(near);
+                        last.2 = last.2.max(far);
                         continue;
                     }
                     if per_tile[t].len() == max_listed {
@@ -205,48 +216,53 @@ impl Bodies {
                         per_tile[t] = vec![];
                         continue;
                     }
-                    per_tile[t].push(k);
+                    per_tile[t].push((k, near, far));
                 }
             }
         }
         let mut spans = Vec::with_capacity(per_tile.len());
-        let mut items = vec![];
+        let (mut items, mut near, mut far) = (vec![], vec![], vec![]);
         for (list, &over) in per_tile.iter_mut().zip(&overflow) {
-            list.sort_by(|&a, &b| near[a as usize].total_cmp(&near[b as usize]));
+            list.sort_by(|a, b| a.1.total_cmp(&b.1));
             spans.push((!over).then(|| (items.len() as u32, list.len() as u32)));
-            items.extend_from_slice(list);
+            items.extend(list.iter().map(|e| e.0));
+            near.extend(list.iter().map(|e| e.1));
+            far.extend(list.iter().map(|e| e.2));
         }
         Some(ScreenLists { tiles_x, tiles_y, spans, items, near, far, depth: Depth { eye: view.position, forward: fwd, skip_behind: relaxation <= 1.0 } })
     }
 }
 
 impl ScreenLists {
-    /// The list of tile `(tx, ty)`, or `None` where it reads the grid.
-    pub fn tile(&self, tx: u32, ty: u32) -> Option<&[u32]> {
-        let (start, count) = self.spans[(ty * self.tiles_x + tx) as usize]?;
-        Some(&self.items[start as usize..(start + count) as usize])
-    }
-
     /// The children listed for any of the pixels `x0..x1 × y0..y1` (each once, by `near`), or
     /// `None` where one of their tiles reads the grid.
     pub fn covering(&self, x0: u32, x1: u32, y0: u32, y1: u32) -> Option<TileList> {
-        let mut items: Vec<u32> = vec![];
+        let mut entries: Vec<(u32, f64, f64)> = vec![];
         let mut tiles = 0;
         for ty in y0 / TILE..=((y1.max(y0 + 1) - 1) / TILE).min(self.tiles_y - 1) {
             for tx in x0 / TILE..=((x1.max(x0 + 1) - 1) / TILE).min(self.tiles_x - 1) {
-                items.extend_from_slice(self.tile(tx, ty)?);
+                let (start, count) = self.spans[(ty * self.tiles_x + tx) as usize]?;
+                entries.extend((start as usize..(start + count) as usize).map(|e| (self.items[e], self.near[e], self.far[e])));
                 tiles += 1;
             }
         }
         if tiles > 1 {
-            items.sort_unstable();
-            items.dedup();
-            items.sort_by(|&a, &b| self.near[a as usize].total_cmp(&self.near[b as usize]));
+            // A child listed in several of the tiles spans the depths it has in any.
+            entries.sort_unstable_by_key(|e| e.0);
+            entries.dedup_by(|later, kept| {
+                let same = later.0 == kept.0;
+                if same {
+                    kept.1 = kept.1.min(later.1);
+                    kept.2 = kept.2.max(later.2);
+                }
+                same
+            });
+            entries.sort_by(|a, b| a.1.total_cmp(&b.1));
         }
         Some(TileList {
-            near: items.iter().map(|&i| self.near[i as usize]).collect(),
-            far: items.iter().map(|&i| self.far[i as usize]).collect(),
-            items,
+            items: entries.iter().map(|e| e.0).collect(),
+            near: entries.iter().map(|e| e.1).collect(),
+            far: entries.iter().map(|e| e.2).collect(),
             depth: self.depth,
         })
     }
@@ -271,8 +287,8 @@ pub fn gpu_words(lists: Option<&ScreenLists>) -> Vec<u32> {
             None => out.extend([0, UNLISTED]),
         }
     }
-    for &i in &l.items {
-        out.extend([i, (l.near[i as usize] as f32).to_bits(), (l.far[i as usize] as f32).to_bits()]);
+    for ((&i, &near), &far) in l.items.iter().zip(&l.near).zip(&l.far) {
+        out.extend([i, (near as f32).to_bits(), (far as f32).to_bits()]);
     }
     out
 }
