@@ -82,6 +82,63 @@ fn tape_reads_culled_unions_like_the_tree() {
     }
 }
 
+/// Groups of every blend, 2 to 16 members with their own materials, `k` large, small or zero,
+/// members close together or far apart: the tape folds only the members near enough
+/// to change a group's value (`fold_near`), and still agrees with the tree's whole fold, at
+/// points between and around the members.
+#[test]
+fn tape_folds_only_the_near_members_of_groups_exactly() {
+    let blends = ["smooth", "chamfer", "round", "stairs"];
+    let ks = [0.4, 0.05, 0.0, 1.5];
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut unit = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for case in 0..40 {
+        let mut groups = String::new();
+        for g in 0..8 {
+            let (blend, k) = (blends[(case + g) % 4], ks[(case * 3 + g) % ks.len()]);
+            let spread = [0.3, 1.0, 6.0][(case + 2 * g) % 3];
+            let centre = [unit() * 8.0 - 4.0, unit() * 8.0 - 4.0, unit() * 8.0 - 4.0];
+            let members: Vec<String> = (0..2 + (case * 5 + g * 3) % 15)
+                .map(|i| {
+                    let at: Vec<f64> = centre.iter().map(|c| c + (unit() - 0.5) * spread).collect();
+                    let shape = ["sphere(0.2)", "box([0.2, 0.1, 0.15]).rotate([30, 40, 0])", "torus(0.2, 0.06).rotate([90, 0, 0])"][i % 3];
+                    format!("{shape}.material(m{}).translate([{}, {}, {}])", (i + g) % 3, at[0], at[1], at[2])
+                })
+                .collect();
+            groups += &format!("union({blend}: {k}) {{ {} }}\n", members.join(" "));
+        }
+        // Enough primitives beside the groups for the union to be culled.
+        let src = format!(
+            "material m0 {{ color: #f00 }}\nmaterial m1 {{ color: #0f0 }}\nmaterial m2 {{ color: #00f }}\nscene {{ for i in 0..64 {{ sphere(0.1).translate([fract(i * 0.1234) * 8 - 4, fract(i * 0.3571) * 8 - 4, fract(i * 0.7719) * 8 - 4]) }}\n{groups} }}"
+        );
+        let elaborated = elaborate(FileId(0), &src, &mut NoImports);
+        let scene = optimize(&elaborated.scene.unwrap_or_else(|| panic!("{:?}\n{src}", elaborated.diagnostics)), OptLevel::O2);
+        let culled = scene.nodes.iter().find_map(|n| match &n.kind {
+            sdfc_ir::NodeKind::Culled { children, .. } => Some(children),
+            _ => None,
+        });
+        let grouped = culled.expect("culled").iter().filter(|c| sdfc_ir::opt::cull::cull_record(&scene, **c).is_some_and(|r| r.prims().len() > 1)).count();
+        assert_eq!(grouped, 8, "every group culled\n{src}");
+        let pts: Vec<[f64; 3]> = (0..3000).map(|_| [unit() * 10.0 - 5.0, unit() * 10.0 - 5.0, unit() * 10.0 - 5.0]).collect();
+        let info = sdfc_ir::SceneInfo::of(&scene);
+        for grids in [Grids::Camera, Grids::Shadow] {
+            let ev = Evaluator { grids, ..Evaluator::new(&scene) };
+            let tape = Tape::new_hit(&scene, &info, 0.0, &[], grids).unwrap();
+            let mut hits = vec![(0.0, sdfc_ir::MaterialId(0)); pts.len()];
+            tape.eval_hit(&mut tape.scratch(), &pts, &mut hits);
+            for (p, h) in pts.iter().zip(&hits) {
+                let (wd, wm) = ev.hit(*p);
+                assert!((h.0 - wd).abs() <= 1e-12 * wd.abs().max(1.0) && h.1 == wm, "grids {grids:?} at {p:?}: hit tape {h:?}, tree ({wd}, {wm:?})\n{src}");
+            }
+        }
+    }
+}
+
 /// The value boxes the tapes skip union children by hold: at points outside a node's box, its
 /// distance is at least the distance to the box (generated programs, every node, every level).
 #[test]

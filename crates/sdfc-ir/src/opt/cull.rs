@@ -173,7 +173,8 @@ pub fn cull_boxes(record: &CullRecord, bounds: Aabb) -> Vec<Aabb> {
 }
 
 /// The box of a record's primitive where it is placed: its own box, moved by `mᵀ q + t`.
-fn record_box(r: &PrimRecord) -> Aabb {
+/// The box of a primitive's record: where its surface lies, in the union's space.
+pub fn record_box(r: &PrimRecord) -> Aabb {
     let args: Vec<crate::interval::Interval> = r.args[..r.kind.def().scalars()].iter().map(|&a| crate::interval::Interval::point(a)).collect();
     let local = (r.kind.def().bounds)(&args);
     let c: [f64; 3] = std::array::from_fn(|i| 0.5 * (local.min[i] + local.max[i]));

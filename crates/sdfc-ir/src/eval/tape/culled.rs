@@ -1,9 +1,11 @@
 //! A culled union in a tape: its grid, the lists the tape reads, and its children's records
 //! (a primitive at `m · (p - t)`, or a group's blended fold of several), evaluated per point as
-//! the tree evaluator walks the grid, with the same functions in the same order.
-
+//! the tree evaluator walks the grid, with the same functions in the same order; a group folds
+//! only its members near enough to change its value ([`fold_near`]), which is the same fold.
 use super::super::tree::combine;
 use crate::blend::BlendKind;
+use crate::bounds::Aabb;
+use crate::opt::cull::MAX_GROUP_MEMBERS;
 use crate::prim::MAX_SCALARS;
 use crate::scene::*;
 
@@ -28,11 +30,12 @@ impl Record {
     }
 }
 
-/// A culled union's child as its record holds it: a primitive, or a group's blended fold.
+/// A culled union's child as its record holds it: a primitive, or a group's blended fold (with
+/// each member's box, which [`fold_near`] reads).
 #[derive(Clone, Debug)]
 pub(super) enum Tabled {
     Prim(Record),
-    Group { blend: (BlendKind, f64, f64), members: Vec<Record> },
+    Group { blend: (BlendKind, f64, f64), members: Vec<Record>, boxes: Vec<Aabb> },
 }
 
 impl Tabled {
@@ -45,7 +48,11 @@ impl Tabled {
         };
         match r {
             CullRecord::Prim(r) => Tabled::Prim(record(r)),
-            CullRecord::Group { blend, k, second, members } => Tabled::Group { blend: (*blend, *k, *second), members: members.iter().map(record).collect() },
+            CullRecord::Group { blend, k, second, members } => Tabled::Group {
+                blend: (*blend, *k, *second),
+                members: members.iter().map(record).collect(),
+                boxes: members.iter().map(crate::opt::cull::record_box).collect(),
+            },
         }
     }
 
@@ -53,9 +60,7 @@ impl Tabled {
     pub(super) fn distance(&self, p: [f64; 3]) -> f64 {
         match self {
             Tabled::Prim(r) => r.distance(p),
-            Tabled::Group { blend, members } => {
-                members[1..].iter().fold(members[0].distance(p), |d, m| combine(CombineOp::Union, Some(*blend), d, m.distance(p)))
-            }
+            Tabled::Group { blend, members, boxes } => fold_near(*blend, members, boxes, p).0,
         }
     }
 
@@ -63,12 +68,63 @@ impl Tabled {
     pub(super) fn hit(&self, p: [f64; 3]) -> (f64, f64) {
         match self {
             Tabled::Prim(r) => (r.distance(p), r.material),
-            Tabled::Group { blend, members } => members[1..].iter().fold((members[0].distance(p), members[0].material), |(d, mat), m| {
-                let dm = m.distance(p);
-                (combine(CombineOp::Union, Some(*blend), d, dm), if dm < d { m.material } else { mat })
-            }),
+            Tabled::Group { blend, members, boxes } => fold_near(*blend, members, boxes, p),
         }
     }
+}
+
+/// A group's blended fold at `p` (the distance, and the material as the tree's hit folds it),
+/// over only the members near enough to change it: the others are not evaluated.
+///
+/// Every blend is the plain minimum once its operands differ by `|k|` beyond the smaller
+/// one's positive part (`b ≥ max(a, 0) + |k|` gives `a` from `(a, b)` and from `(b, a)`), and
+/// over positive operands it is never more than `|k|` below their minimum. So with `N` the
+/// members evaluated, `n` the group's size and `T = max(0, max over N of their values) + n|k|`:
+/// a member whose box is farther than `T` is at least `T` away; a run of such members at the
+/// start of the fold folds to at least `T - (n - 2)|k|`, which the first member of `N` then
+/// replaces; one after it meets an accumulated value at most `T - n|k|` and leaves it. The
+/// fold over `N` in order is then the whole fold (to rounding). `N` starts with the member of
+/// the nearest box and grows until no unevaluated box is within `T`.
+fn fold_near(blend: (BlendKind, f64, f64), members: &[Record], boxes: &[Aabb], p: [f64; 3]) -> (f64, f64) {
+    let n = members.len().min(MAX_GROUP_MEMBERS);
+    let mut gap = [0.0; MAX_GROUP_MEMBERS];
+    let mut value = [0.0; MAX_GROUP_MEMBERS];
+    let mut nearest = 0;
+    for j in 0..n {
+        gap[j] = boxes[j].distance(p);
+        if gap[j] < gap[nearest] {
+            nearest = j;
+        }
+    }
+    value[nearest] = members[nearest].distance(p);
+    let mut evaluated = 1u32 << nearest;
+    let reach = n as f64 * blend.1.abs();
+    let mut within = value[nearest].max(0.0) + reach;
+    loop {
+        let before = evaluated;
+        for j in 0..n {
+            if evaluated & (1 << j) == 0 && gap[j] <= within {
+                value[j] = members[j].distance(p);
+                evaluated |= 1 << j;
+                within = within.max(value[j] + reach);
+            }
+        }
+        if evaluated == before {
+            break;
+        }
+    }
+    let first = evaluated.trailing_zeros() as usize;
+    let (mut d, mut material) = (value[first], members[first].material);
+    for j in first + 1..n {
+        if evaluated & (1 << j) != 0 {
+            let dm = value[j];
+            if dm < d {
+                material = members[j].material;
+            }
+            d = combine(CombineOp::Union, Some(blend), d, dm);
+        }
+    }
+    (d, material)
 }
 
 #[derive(Clone, Debug)]
