@@ -51,7 +51,7 @@ impl Session {
     /// The elaborated scene after the optimizer at the session's level.
     pub fn scene(&mut self, input: &Path) -> Result<Scene, Failure> {
         let scene = self.elaborate(input)?;
-        Ok(sdfc_ir::opt::optimize(&scene, self.opt_level))
+        Ok(sdfc_ir::opt::optimize_owned(scene, self.opt_level))
     }
 
     pub fn input_paths(&self) -> Vec<PathBuf> {

@@ -24,7 +24,7 @@ pub type V3 = [ExprId; 3];
 
 /// A primitive with its arguments resolved (defaults filled in, numbers broadcast to vectors),
 /// flattened to scalars in the order of its parameters ([`crate::prim`]).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Hash)]
 pub struct Prim {
     pub kind: PrimKind,
     pub args: Vec<ExprId>,
@@ -45,7 +45,7 @@ impl Prim {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum CombineOp {
     Union,
     Intersection,
@@ -53,7 +53,7 @@ pub enum CombineOp {
     Difference,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Blend {
     Hard,
     /// A blend of [`crate::blend::BLENDS`] with its argument `k` and its second argument (the
@@ -62,7 +62,7 @@ pub enum Blend {
 }
 
 /// A change of the evaluation point (or of the distance, for scale) applied to one child.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub enum Transform {
     /// Evaluate the child at `p - v`.
     Translate(V3),

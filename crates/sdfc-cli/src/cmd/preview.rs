@@ -40,7 +40,7 @@ impl Compiler for SceneCompiler {
                 el.diagnostics.iter().filter(|d| d.is_error()).map(|d| session.reporter.to_json_value(&session.files, d)).collect();
             return Compiled { result: Err(serde_json::Value::Array(list)), inputs };
         };
-        let scene = sdfc_ir::opt::optimize(&scene, self.opt_level);
+        let scene = sdfc_ir::opt::optimize_owned(scene, self.opt_level);
         let info = SceneInfo::of(&scene);
         let wgsl = match sdfc_wgsl::check(sdfc_wgsl::emit::emit_preview(&scene, &info)) {
             Ok((wgsl, _)) => wgsl,

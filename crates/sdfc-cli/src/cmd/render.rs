@@ -84,7 +84,7 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
     let elaborated = session.elaborate(&args.input)?;
     let t_front = t0.elapsed();
     let t = Instant::now();
-    let mut scene = sdfc_ir::opt::optimize(&elaborated, session.opt_level);
+    let mut scene = sdfc_ir::opt::optimize_owned(elaborated, session.opt_level);
     let t_opt = t.elapsed();
     for o in &outputs {
         output::check_writable(o, &session.input_paths()).map_err(Failure::user)?;

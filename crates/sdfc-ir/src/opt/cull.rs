@@ -49,23 +49,39 @@ pub const MAX_GROUP_MEMBERS: usize = 16;
 
 pub fn run(owned: Scene) -> Scene {
     let scene = &owned;
+    let candidate = |kind: &NodeKind| matches!(kind, NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children } if children.len() >= MIN_CHILDREN / MAX_GROUP_MEMBERS);
+    if !scene.nodes.iter().any(|n| candidate(&n.kind)) {
+        return owned;
+    }
     let bounds = node_bounds(scene);
     let shadow_sharpness = scene.lights.iter().map(|l| l.shadow).fold(0.0, f64::max);
-    // A tabled node's boxes; none for the others.
-    let boxes: Vec<Option<Vec<Aabb>>> = (0..scene.nodes.len()).map(|i| cull_record(scene, NodeId(i as u32)).map(|r| cull_boxes(&r, bounds[i]))).collect();
-    // Decided on the old arena, applied on the new one (`rewrite` maps ids forward).
-    let mut new_bounds: Vec<Aabb> = vec![];
-    let mut new_boxes: Vec<Option<Vec<Aabb>>> = vec![];
+    // The boxes of the tabled children of the unions that may be culled; none for the others.
+    let mut boxes: Vec<Option<Vec<Aabb>>> = vec![None; scene.nodes.len()];
+    for node in &scene.nodes {
+        if let NodeKind::Combine { children, .. } = &node.kind
+            && candidate(&node.kind)
+        {
+            for &c in children {
+                let i = c.0 as usize;
+                if boxes[i].is_none() {
+                    boxes[i] = cull_record(scene, c).map(|r| cull_boxes(&r, bounds[i]));
+                }
+            }
+        }
+    }
+    // Decided on the old arena, applied on the new one (`rewrite` maps ids forward): `origin`
+    // is the old node each new one stands for.
+    let mut origin: Vec<usize> = Vec::with_capacity(scene.nodes.len());
     let rewritten = rewrite(scene, |b, node, kind| {
         let old = b.map.len();
         let id = match &kind {
-            NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children } if children.len() >= MIN_CHILDREN / MAX_GROUP_MEMBERS => {
+            NodeKind::Combine { children, .. } if candidate(&kind) => {
                 let (cull, keep): (Vec<NodeId>, Vec<NodeId>) = children.iter().partition(|c| {
-                    let i = c.0 as usize;
-                    new_boxes[i].is_some() && new_bounds[i].is_finite() && !new_bounds[i].is_empty()
+                    let i = origin[c.0 as usize];
+                    boxes[i].is_some() && bounds[i].is_finite() && !bounds[i].is_empty()
                 });
-                let child_boxes: Vec<Vec<Aabb>> = cull.iter().map(|c| new_boxes[c.0 as usize].clone().unwrap_or_default()).collect();
-                let prims: usize = child_boxes.iter().map(Vec::len).sum();
+                let child_boxes: Vec<&[Aabb]> = cull.iter().map(|c| boxes[origin[c.0 as usize]].as_deref().unwrap_or_default()).collect();
+                let prims: usize = child_boxes.iter().map(|b| b.len()).sum();
                 match (prims >= MIN_CHILDREN).then(|| build_grid(&child_boxes, shadow_sharpness)).flatten() {
                     Some(grid) => {
                         let culled = b.push(NodeKind::Culled { children: cull, grid: Box::new(grid) }, node.span);
@@ -80,14 +96,11 @@ pub fn run(owned: Scene) -> Scene {
                     None => b.push(kind.clone(), node.span),
                 }
             }
-            _ => b.push(kind.clone(), node.span),
+            _ => b.push(kind, node.span),
         };
         // The new nodes' facts are the old node's: same shape (a culled union is never a
         // child of another union here, since `flatten` ran before).
-        while new_bounds.len() < b.nodes.len() {
-            new_bounds.push(bounds[old]);
-            new_boxes.push(boxes[old].clone());
-        }
+        origin.resize(b.nodes.len(), old);
         id
     });
     rewritten.into_scene(owned)
@@ -276,10 +289,10 @@ fn placed_prim(scene: &Scene, placed: Placed) -> Option<PrimRecord> {
 /// exact distances only near the surface they stop at: their lists, the first part of each
 /// cell's list, use the smaller `CAMERA_MARGIN` (a quarter cell), which lists about half as
 /// many children per cell.
-pub fn build_grid(child_boxes: &[Vec<Aabb>], shadow_sharpness: f64) -> Option<CullGrid> {
+pub fn build_grid(child_boxes: &[&[Aabb]], shadow_sharpness: f64) -> Option<CullGrid> {
     // Cells and listings scale with the boxes (a group has one per member).
-    let n = child_boxes.iter().map(Vec::len).sum::<usize>();
-    let all = child_boxes.iter().flatten().fold(Aabb::EMPTY, |a, c| a.union(c));
+    let n = child_boxes.iter().map(|b| b.len()).sum::<usize>();
+    let all = child_boxes.iter().copied().flatten().fold(Aabb::EMPTY, |a, c| a.union(c));
     let extent: [f64; 3] = std::array::from_fn(|i| all.max[i] - all.min[i]);
     let cells = (n as f64 * CELLS_PER_CHILD).min(MAX_CELLS);
     // A first side from the volume; flat scenes get one cell across their thin axis.
@@ -315,15 +328,15 @@ pub fn build_grid(child_boxes: &[Vec<Aabb>], shadow_sharpness: f64) -> Option<Cu
     let mut child_cells: Vec<(usize, bool)> = vec![];
     for (k, boxes) in child_boxes.iter().enumerate() {
         child_cells.clear();
-        for b in boxes {
+        for b in boxes.iter() {
             let (a, z) = range(b, margin);
             let (camera_lo, camera_hi) = range(b, camera_margin);
-            let camera = |c: [u32; 3]| (0..3).all(|i| (camera_lo[i]..=camera_hi[i]).contains(&c[i]));
             for cz in a[2]..=z[2] {
+                let camera_z = (camera_lo[2]..=camera_hi[2]).contains(&cz);
                 for cy in a[1]..=z[1] {
-                    for cx in a[0]..=z[0] {
-                        child_cells.push((index([cx, cy, cz]), camera([cx, cy, cz])));
-                    }
+                    let camera_zy = camera_z && (camera_lo[1]..=camera_hi[1]).contains(&cy);
+                    let row = index([0, cy, cz]);
+                    child_cells.extend((a[0]..=z[0]).map(|cx| (row + cx as usize, camera_zy && (camera_lo[0]..=camera_hi[0]).contains(&cx))));
                 }
             }
             let (a, z) = range(b, 0.0);

@@ -28,9 +28,14 @@ pub enum OptLevel {
 }
 
 pub fn optimize(scene: &Scene, level: OptLevel) -> Scene {
+    optimize_owned(scene.clone(), level)
+}
+
+/// [`optimize`] for a caller that has no more use for the unoptimized scene: no copy of it.
+pub fn optimize_owned(scene: Scene, level: OptLevel) -> Scene {
     // Each pass takes the scene and gives it back rebuilt, so the expression arena (with its
     // table of shared expressions) and the settings are moved along, not copied per pass.
-    let mut s = scene.clone();
+    let mut s = scene;
     if level >= OptLevel::O1 {
         s = flatten::run(s);
         s = rigid::run(s);

@@ -11,45 +11,46 @@ use super::rewrite;
 use crate::bounds::node_bounds;
 use crate::lipschitz::node_exact;
 use crate::scene::*;
+use rustc_hash::{FxHashMap, FxHasher};
 use std::collections::HashMap;
+use std::hash::{Hash, Hasher};
 
 /// Fewest copies worth turning into repetition.
 pub const MIN_COPIES: usize = 8;
 
 pub fn run(scene: Scene) -> Scene {
+    let canon = canonical(&scene);
+    // Per hard union (by node index), the classes of its copies that lie on a full grid.
+    let plans: HashMap<usize, Vec<Plan>> = scene
+        .nodes
+        .iter()
+        .enumerate()
+        .filter_map(|(i, n)| match &n.kind {
+            NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children } if children.len() >= MIN_COPIES => {
+                Some((i, gridded_copies(&scene, &canon, children))).filter(|(_, p)| !p.is_empty())
+            }
+            _ => None,
+        })
+        .collect();
+    if plans.is_empty() {
+        return scene;
+    }
     let bounds = node_bounds(&scene);
     let exact = node_exact(&scene);
-    let canon = canonical(&scene);
     let sym = symmetric_axes(&scene);
     // (The walk also reads the old arena, so the new one starts as a copy.)
     let mut exprs = scene.exprs.clone();
+    let mut index = 0;
     let rewritten = rewrite(&scene, |b, node, kind| {
-        let NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children } = &kind else { return b.push(kind, node.span) };
-        let NodeKind::Combine { children: old_children, .. } = &node.kind else { unreachable!() };
-        if children.len() < MIN_COPIES {
-            return b.push(kind.clone(), node.span);
-        }
-        // Group the children that are a constant translation of some shape by that shape.
-        let mut groups: HashMap<u32, Vec<(usize, [f64; 3])>> = HashMap::new();
-        for (i, &c) in old_children.iter().enumerate() {
-            if let Some((shape, t)) = translated(&scene, c) {
-                groups.entry(canon[shape.0 as usize]).or_default().push((i, t));
-            }
-        }
+        index += 1;
+        let Some(plans) = plans.get(&(index - 1)) else { return b.push(kind, node.span) };
+        let NodeKind::Combine { children, .. } = &kind else { unreachable!("plans are made for unions") };
         let mut taken = vec![false; children.len()];
         let mut extra = vec![];
-        let mut keys: Vec<u32> = groups.keys().copied().collect();
-        keys.sort();
-        for key in keys {
-            let members = &groups[&key];
-            if members.len() < MIN_COPIES {
-                continue;
-            }
-            let shape = NodeId(key);
+        for &Plan { shape, ref members, spacing, count, centre } in plans {
             if !exact[shape.0 as usize] {
                 continue;
             }
-            let Some((spacing, count, centre)) = grid(members.iter().map(|m| m.1).collect()) else { continue };
             let sb = bounds[shape.0 as usize];
             let fits = (0..3).all(|a| match spacing[a] {
                 Some(s) => sb.is_finite() && sb.min[a] > -s / 2.0 && sb.max[a] < s / 2.0 && sym[shape.0 as usize][a],
@@ -58,8 +59,8 @@ pub fn run(scene: Scene) -> Scene {
             if !fits {
                 continue;
             }
-            for m in members {
-                taken[m.0] = true;
+            for &m in members {
+                taken[m] = true;
             }
             let new_shape = b.map[shape.0 as usize];
             let rep = Transform::RepeatCount {
@@ -88,6 +89,38 @@ pub fn run(scene: Scene) -> Scene {
     let mut out = rewritten.into_scene(scene);
     out.exprs = exprs;
     out
+}
+
+/// Copies of one shape in a union that lie on a full regular grid.
+struct Plan {
+    /// The shape's class ([`canonical`]).
+    shape: NodeId,
+    /// The copies' indices among the union's children.
+    members: Vec<usize>,
+    spacing: [Option<f64>; 3],
+    count: [usize; 3],
+    centre: [f64; 3],
+}
+
+/// The children of a union that are constant translations of one shape, at least
+/// [`MIN_COPIES`] of them on a full grid, by class in the order of the classes.
+fn gridded_copies(scene: &Scene, canon: &[u32], children: &[NodeId]) -> Vec<Plan> {
+    let mut classes: HashMap<u32, Vec<(usize, [f64; 3])>> = HashMap::new();
+    for (i, &c) in children.iter().enumerate() {
+        if let Some((shape, t)) = translated(scene, c) {
+            classes.entry(canon[shape.0 as usize]).or_default().push((i, t));
+        }
+    }
+    let mut plans: Vec<Plan> = classes
+        .into_iter()
+        .filter(|(_, m)| m.len() >= MIN_COPIES)
+        .filter_map(|(key, m)| {
+            let (spacing, count, centre) = grid(m.iter().map(|m| m.1).collect())?;
+            Some(Plan { shape: NodeId(key), members: m.into_iter().map(|m| m.0).collect(), spacing, count, centre })
+        })
+        .collect();
+    plans.sort_by_key(|p| p.shape);
+    plans
 }
 
 /// `Rigid(I, t)` around a shape, with a constant `t`; any other node is itself at `t = 0` (a
@@ -148,14 +181,41 @@ fn grid(points: Vec<[f64; 3]>) -> Option<([Option<f64>; 3], [usize; 3], [f64; 3]
 /// Structural equality classes: `canon[i]` is the first node structurally equal to node `i`.
 pub fn canonical(scene: &Scene) -> Vec<u32> {
     let mut canon = Vec::with_capacity(scene.nodes.len());
-    let mut seen: HashMap<String, u32> = HashMap::new();
+    // By a hash of the kind with its children replaced by their classes; equal hashes are
+    // compared in full.
+    let mut seen: FxHashMap<u64, Vec<(NodeKind, u32)>> = FxHashMap::default();
     for (i, node) in scene.nodes.iter().enumerate() {
         let k = node.kind.map_children(|c| NodeId(canon[c.0 as usize]));
-        let key = format!("{k:?}");
-        let id = *seen.entry(key).or_insert(i as u32);
+        let same = seen.entry(shape_hash(&k)).or_default();
+        let id = match same.iter().find(|(kind, _)| *kind == k) {
+            Some(&(_, id)) => id,
+            None => {
+                same.push((k, i as u32));
+                i as u32
+            }
+        };
         canon.push(id);
     }
     canon
+}
+
+/// A hash of a node's kind, equal for equal kinds.
+fn shape_hash(kind: &NodeKind) -> u64 {
+    let mut h = FxHasher::default();
+    std::mem::discriminant(kind).hash(&mut h);
+    match kind {
+        NodeKind::Empty => {}
+        NodeKind::Prim(p) => p.hash(&mut h),
+        NodeKind::Combine { op, blend, children } => (op, blend, children).hash(&mut h),
+        NodeKind::Transform { transform, child } => (transform, child).hash(&mut h),
+        NodeKind::Round { radius: e, child } | NodeKind::Onion { thickness: e, child } | NodeKind::Extrude { height: e, child } => (e, child).hash(&mut h),
+        NodeKind::Displace { expr, lipschitz, child } => (expr, lipschitz.to_bits(), child).hash(&mut h),
+        NodeKind::Field { expr, lipschitz } => (expr, lipschitz.to_bits()).hash(&mut h),
+        NodeKind::Material { material, child } => (material, child).hash(&mut h),
+        // The grid follows from the children.
+        NodeKind::Culled { children, .. } => children.hash(&mut h),
+    }
+    h.finish()
 }
 
 /// The axes along which each node's shape is mirror-symmetric about the origin.

@@ -2,6 +2,7 @@
 //! (a primitive at `m · (p - t)`, or a group's blended fold of several), evaluated per point as
 //! the tree evaluator walks the grid, with the same functions in the same order; a group folds
 //! only its members near enough to change its value ([`fold_near`]), which is the same fold.
+
 use super::super::tree::combine;
 use crate::blend::BlendKind;
 use crate::bounds::Aabb;
