@@ -124,9 +124,11 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
     let t = Instant::now();
     let info = SceneInfo::of(&scene);
     let t_analysis = t.elapsed();
-    let (wgsl, cull, t_emit, t_naga) = compile_wgsl(&scene, &info)?;
-    let gpu_fail = |e: sdfc_render::RenderError| match e {
-        sdfc_render::RenderError::Pipeline(m) => internal_error("the GPU driver rejected the generated shader", &m, &wgsl),
+    // The WGSL is made while the adapter is picked, unless the backend may turn out to be the
+    // CPU's (which needs none): then after, and only for the GPU.
+    let cpu_first = args.backend == Backend::Cpu || (args.backend == Backend::Auto && info.has_grid[scene.root.0 as usize]);
+    let mut compiled = if cpu_first { None } else { Some(compile_wgsl(&scene, &info)?) };
+    let device_fail = |e: sdfc_render::RenderError| match e {
         sdfc_render::RenderError::Limits(m) => Failure::usage(m),
         other => Failure { code: exit::GPU, message: Some(format!("error: {other}")) },
     };
@@ -158,7 +160,7 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
     let picked = picking.map(|p| p.join().unwrap_or_else(|_| Err(sdfc_render::RenderError::Device("picking an adapter failed".into()))));
     let gpu = match (args.backend, picked) {
         (Backend::Cpu, _) | (_, None) => None,
-        (Backend::Gpu, Some(p)) => Some(p.and_then(|a| a.open()).map_err(gpu_fail)?),
+        (Backend::Gpu, Some(p)) => Some(p.and_then(|a| a.open()).map_err(device_fail)?),
         // On a software adapter (lavapipe), a scene with a culled union renders several times
         // faster on the CPU backend (the Performance chapter's scattered scenes: 4–7×), which
         // then takes it; a named --adapter is always used.
@@ -169,10 +171,18 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
                 eprintln!("warning: no GPU adapter found; rendering on the CPU (install mesa-vulkan-drivers for lavapipe, or pass --backend cpu)");
                 None
             }
-            Err(e) => return Err(gpu_fail(e)),
+            Err(e) => return Err(device_fail(e)),
         },
     };
     let t_adapter = t.elapsed();
+    if gpu.is_some() && compiled.is_none() {
+        compiled = Some(compile_wgsl(&scene, &info)?);
+    }
+    let (wgsl, cull, t_emit, t_naga) = compiled.unwrap_or_default();
+    let gpu_fail = |e: sdfc_render::RenderError| match e {
+        sdfc_render::RenderError::Pipeline(m) => internal_error("the GPU driver rejected the generated shader", &m, &wgsl),
+        other => device_fail(other),
+    };
     // A test hook: `SDFC_SIMULATE_GPU_FAULT=pipeline|device-lost` makes the GPU fail for real
     // (book, For contributors), so that tests see what users see.
     let fault = std::env::var("SDFC_SIMULATE_GPU_FAULT").ok().and_then(|v| sdfc_render::SimulatedFault::parse(&v));
