@@ -115,7 +115,7 @@ pub enum NodeKind {
     Material { material: MaterialId, child: NodeId },
     /// A hard union whose children are looked up in a grid of cells (`opt/cull.rs`): only the
     /// children listed in the point's cell are evaluated.
-    Culled { children: Vec<NodeId>, grid: Box<CullGrid> },
+    Culled { children: Vec<NodeId>, grid: std::sync::Arc<CullGrid> },
 }
 
 /// The cells of a culled union. The grid covers the box `lo .. lo + cell * dims`, which holds
@@ -140,6 +140,9 @@ pub struct CullGrid {
     pub camera_ends: Vec<u32>,
     pub items: Vec<u32>,
     pub far: Vec<f64>,
+    /// `records[k]` is child `k`'s record ([`crate::opt::cull::cull_record`]), made once by
+    /// the cull pass for every back end (the tapes, the screen lists, the GPU's table).
+    pub records: Vec<crate::opt::cull::CullRecord>,
 }
 
 /// Which of a culled union's lists a tracer reads ([`CullGrid`]): none (the union's own value,

@@ -126,8 +126,8 @@ impl Bodies {
         let NodeKind::Culled { children, grid } = &scene.node(node).kind else { return None };
         let (mut spheres, mut child) = (vec![], vec![]);
         for (k, &c) in children.iter().enumerate() {
-            let record = crate::opt::cull::cull_record(scene, c).expect("the cull pass culls only tabled children");
-            let boxes = crate::opt::cull::cull_boxes(&record, info.bounds[c.0 as usize]);
+            let record = &grid.records[k];
+            let boxes = crate::opt::cull::cull_boxes(record, info.bounds[c.0 as usize]);
             for (r, b) in record.prims().iter().zip(&boxes) {
                 let (centre, radius) = if r.kind.def().name == "sphere" {
                     // A sphere's own centre and radius (a third of its box's bounding sphere).

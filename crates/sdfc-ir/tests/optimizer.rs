@@ -157,9 +157,11 @@ proptest! {
         let ev = Evaluator::new(&o2);
         let info = sdfc_ir::SceneInfo::of(&o2);
         for n in &o2.nodes {
-            let sdfc_ir::NodeKind::Culled { children, .. } = &n.kind else { continue };
-            for &c in children {
+            let sdfc_ir::NodeKind::Culled { children, grid } = &n.kind else { continue };
+            for (k, &c) in children.iter().enumerate() {
                 let record = sdfc_ir::opt::cull::cull_record(&o2, c).expect("a culled child has a record");
+                // The record every back end reads is the child's.
+                prop_assert_eq!(&grid.records[k], &record, "child {}'s record", k);
                 let boxes = sdfc_ir::opt::cull::cull_boxes(&record, info.bounds[c.0 as usize]);
                 for &(i, (dx, dy, dz)) in &group_probes {
                     let (x, y, z) = groups[i % groups.len()].3;

@@ -55,16 +55,20 @@ pub fn run(owned: Scene) -> Scene {
     }
     let bounds = node_bounds(scene);
     let shadow_sharpness = scene.lights.iter().map(|l| l.shadow).fold(0.0, f64::max);
-    // The boxes of the tabled children of the unions that may be culled; none for the others.
-    let mut boxes: Vec<Option<Vec<Aabb>>> = vec![None; scene.nodes.len()];
+    // The records and boxes of the tabled children of the unions that may be culled; none for
+    // the others.
+    let mut tabled: Vec<Option<(CullRecord, Vec<Aabb>)>> = vec![None; scene.nodes.len()];
     for node in &scene.nodes {
         if let NodeKind::Combine { children, .. } = &node.kind
             && candidate(&node.kind)
         {
             for &c in children {
                 let i = c.0 as usize;
-                if boxes[i].is_none() {
-                    boxes[i] = cull_record(scene, c).map(|r| cull_boxes(&r, bounds[i]));
+                if tabled[i].is_none() {
+                    tabled[i] = cull_record(scene, c).map(|r| {
+                        let b = cull_boxes(&r, bounds[i]);
+                        (r, b)
+                    });
                 }
             }
         }
@@ -78,13 +82,15 @@ pub fn run(owned: Scene) -> Scene {
             NodeKind::Combine { children, .. } if candidate(&kind) => {
                 let (cull, keep): (Vec<NodeId>, Vec<NodeId>) = children.iter().partition(|c| {
                     let i = origin[c.0 as usize];
-                    boxes[i].is_some() && bounds[i].is_finite() && !bounds[i].is_empty()
+                    tabled[i].is_some() && bounds[i].is_finite() && !bounds[i].is_empty()
                 });
-                let child_boxes: Vec<&[Aabb]> = cull.iter().map(|c| boxes[origin[c.0 as usize]].as_deref().unwrap_or_default()).collect();
+                let table = |c: &NodeId| tabled[origin[c.0 as usize]].as_ref().expect("partitioned by having a record");
+                let child_boxes: Vec<&[Aabb]> = cull.iter().map(|c| table(c).1.as_slice()).collect();
                 let prims: usize = child_boxes.iter().map(|b| b.len()).sum();
                 match (prims >= MIN_CHILDREN).then(|| build_grid(&child_boxes, shadow_sharpness)).flatten() {
-                    Some(grid) => {
-                        let culled = b.push(NodeKind::Culled { children: cull, grid: Box::new(grid) }, node.span);
+                    Some(mut grid) => {
+                        grid.records = cull.iter().map(|c| table(c).0.clone()).collect();
+                        let culled = b.push(NodeKind::Culled { children: cull, grid: std::sync::Arc::new(grid) }, node.span);
                         if keep.is_empty() {
                             culled
                         } else {
@@ -185,8 +191,8 @@ pub fn cull_boxes(record: &CullRecord, bounds: Aabb) -> Vec<Aabb> {
     }
 }
 
-/// The box of a record's primitive where it is placed: its own box, moved by `mᵀ q + t`.
-/// The box of a primitive's record: where its surface lies, in the union's space.
+/// The box of a record's primitive where it is placed, where its surface lies: its own box,
+/// moved by `mᵀ q + t`.
 pub fn record_box(r: &PrimRecord) -> Aabb {
     let args: Vec<crate::interval::Interval> = r.args[..r.kind.def().scalars()].iter().map(|&a| crate::interval::Interval::point(a)).collect();
     let local = (r.kind.def().bounds)(&args);
@@ -289,6 +295,7 @@ fn placed_prim(scene: &Scene, placed: Placed) -> Option<PrimRecord> {
 /// exact distances only near the surface they stop at: their lists, the first part of each
 /// cell's list, use the smaller `CAMERA_MARGIN` (a quarter cell), which lists about half as
 /// many children per cell.
+/// The cells over the children's boxes (`records` left empty, for the caller to fill).
 pub fn build_grid(child_boxes: &[&[Aabb]], shadow_sharpness: f64) -> Option<CullGrid> {
     // Cells and listings scale with the boxes (a group has one per member).
     let n = child_boxes.iter().map(|b| b.len()).sum::<usize>();
@@ -404,5 +411,5 @@ pub fn build_grid(child_boxes: &[&[Aabb]], shadow_sharpness: f64) -> Option<Cull
         items[at[key as usize] as usize] = k;
         at[key as usize] += 1;
     }
-    Some(CullGrid { lo, cell, dims, margin, camera_margin, starts, camera_ends, items, far })
+    Some(CullGrid { lo, cell, dims, margin, camera_margin, starts, camera_ends, items, far, records: vec![] })
 }

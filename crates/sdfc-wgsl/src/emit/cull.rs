@@ -47,7 +47,7 @@ impl CullLayout {
         let mut kinds = BTreeSet::new();
         let mut blends = BTreeSet::new();
         for (i, n) in scene.nodes.iter().enumerate() {
-            let NodeKind::Culled { children, grid } = &n.kind else { continue };
+            let NodeKind::Culled { grid, .. } = &n.kind else { continue };
             let starts = data.len();
             data.extend_from_slice(&grid.starts);
             let camera_ends = data.len();
@@ -57,12 +57,11 @@ impl CullLayout {
             let far = data.len();
             data.extend(grid.far.iter().map(|&f| (f as f32).to_bits()));
             let records = data.len();
-            let tabled: Vec<CullRecord> =
-                children.iter().map(|&c| sdfc_ir::opt::cull::cull_record(scene, c).expect("the cull pass culls only tabled children")).collect();
+            let tabled = &grid.records;
             // Members go after the union's records, which stay one per child.
             let mut members = records + RECORD_WORDS * tabled.len();
             let mut member_words = vec![];
-            for r in &tabled {
+            for r in tabled {
                 kinds.extend(r.prims().iter().map(|p| p.kind));
                 match r {
                     CullRecord::Prim(p) => data.extend(encode_record(p)),

@@ -126,8 +126,8 @@ impl Builder<'_> {
                 };
                 self.fold(*op, blend, children, p)?
             }
-            NodeKind::Culled { children, grid } if self.grids_on.on() => {
-                let grid = self.grid(id, p, children, grid);
+            NodeKind::Culled { grid, .. } if self.grids_on.on() => {
+                let grid = self.grid(id, p, grid);
                 let out = self.alloc();
                 self.push(Op::Culled { grid, p, out })?;
                 out
@@ -144,11 +144,8 @@ impl Builder<'_> {
     }
 
     /// A culled union's grid and records, for its instruction.
-    fn grid(&mut self, node: NodeId, p: P, children: &[NodeId], grid: &CullGrid) -> u32 {
-        let records = children
-            .iter()
-            .map(|&c| Tabled::new(&crate::opt::cull::cull_record(self.scene, c).expect("the cull pass culls only tabled children")))
-            .collect();
+    fn grid(&mut self, node: NodeId, p: P, grid: &std::sync::Arc<CullGrid>) -> u32 {
+        let records = grid.records.iter().map(Tabled::new).collect();
         self.grids.push(Grid { grid: grid.clone(), lists: self.grids_on, screen: self.info.march_culled == Some(node) && p == [0, 1, 2], records });
         self.grids.len() as u32 - 1
     }
@@ -194,8 +191,8 @@ impl Builder<'_> {
                 }
                 (d, m)
             }
-            NodeKind::Culled { children, grid } if self.grids_on.on() => {
-                let grid = self.grid(id, p, children, grid);
+            NodeKind::Culled { grid, .. } if self.grids_on.on() => {
+                let grid = self.grid(id, p, grid);
                 let (out, mout) = (self.alloc(), self.alloc());
                 self.push(Op::CulledHit { grid, p, out, mout })?;
                 (out, mout)

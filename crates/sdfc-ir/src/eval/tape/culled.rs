@@ -130,7 +130,7 @@ fn fold_near(blend: (BlendKind, f64, f64), members: &[Record], boxes: &[Aabb], p
 
 #[derive(Clone, Debug)]
 pub(super) struct Grid {
-    pub(super) grid: CullGrid,
+    pub(super) grid: std::sync::Arc<CullGrid>,
     /// The lists this tape reads.
     pub(super) lists: Grids,
     /// Whether this is the culled union camera rays march ([`crate::SceneInfo::march_culled`]): in a
