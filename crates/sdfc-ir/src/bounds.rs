@@ -46,11 +46,11 @@ impl Aabb {
         Aabb { min: self.min.map(|c| c - r), max: self.max.map(|c| c + r) }
     }
 
-    /// The Euclidean distance from `p` to the box (0 inside): a lower bound of an exact
-    /// distance to a shape inside it, wherever that is positive.
-    pub fn distance(&self, p: [f64; 3]) -> f64 {
+    /// The squared Euclidean distance from `p` to the box (0 inside): its root is a lower
+    /// bound of an exact distance to a shape inside the box, wherever that is positive.
+    pub fn distance_squared(&self, p: [f64; 3]) -> f64 {
         let gap: [f64; 3] = std::array::from_fn(|i| (self.min[i] - p[i]).max(p[i] - self.max[i]).max(0.0));
-        (gap[0] * gap[0] + gap[1] * gap[1] + gap[2] * gap[2]).sqrt()
+        gap[0] * gap[0] + gap[1] * gap[1] + gap[2] * gap[2]
     }
 
     /// Largest distance from the Y axis (`xz`) of a point in the box.

@@ -31,12 +31,12 @@ impl Record {
     }
 }
 
-/// A culled union's child as its record holds it: a primitive, or a group's blended fold (with
-/// each member's box, which [`fold_near`] reads).
+/// A culled union's child as its record holds it: a primitive, or a group's blended fold, with
+/// each member's box where [`fold_near`] may leave some out.
 #[derive(Clone, Debug)]
 pub(super) enum Tabled {
     Prim(Record),
-    Group { blend: (BlendKind, f64, f64), members: Vec<Record>, boxes: Vec<Aabb> },
+    Group { blend: (BlendKind, f64, f64), members: Vec<Record>, boxes: Option<Vec<Aabb>> },
 }
 
 impl Tabled {
@@ -49,11 +49,16 @@ impl Tabled {
         };
         match r {
             CullRecord::Prim(r) => Tabled::Prim(record(r)),
-            CullRecord::Group { blend, k, second, members } => Tabled::Group {
-                blend: (*blend, *k, *second),
-                members: members.iter().map(record).collect(),
-                boxes: members.iter().map(crate::opt::cull::record_box).collect(),
-            },
+            CullRecord::Group { blend, k, second, members } => {
+                let boxes: Vec<Aabb> = members.iter().map(crate::opt::cull::record_box).collect();
+                // Members within `n|k|` of one another's boxes are always all near (the box
+                // nearest a point is at most its value away, and every other within the
+                // union's diagonal of it): `fold_near` would only add work.
+                let all = boxes.iter().fold(Aabb::EMPTY, |a, b| a.union(b));
+                let diagonal = (0..3).map(|i| (all.max[i] - all.min[i]).powi(2)).sum::<f64>().sqrt();
+                let apart = diagonal > members.len() as f64 * k.abs();
+                Tabled::Group { blend: (*blend, *k, *second), members: members.iter().map(record).collect(), boxes: apart.then_some(boxes) }
+            }
         }
     }
 
@@ -61,7 +66,10 @@ impl Tabled {
     pub(super) fn distance(&self, p: [f64; 3]) -> f64 {
         match self {
             Tabled::Prim(r) => r.distance(p),
-            Tabled::Group { blend, members, boxes } => fold_near(*blend, members, boxes, p).0,
+            Tabled::Group { blend, members, boxes: Some(boxes) } => fold_near(*blend, members, boxes, p).0,
+            Tabled::Group { blend, members, boxes: None } => {
+                members[1..].iter().fold(members[0].distance(p), |d, m| combine(CombineOp::Union, Some(*blend), d, m.distance(p)))
+            }
         }
     }
 
@@ -69,7 +77,11 @@ impl Tabled {
     pub(super) fn hit(&self, p: [f64; 3]) -> (f64, f64) {
         match self {
             Tabled::Prim(r) => (r.distance(p), r.material),
-            Tabled::Group { blend, members, boxes } => fold_near(*blend, members, boxes, p),
+            Tabled::Group { blend, members, boxes: Some(boxes) } => fold_near(*blend, members, boxes, p),
+            Tabled::Group { blend, members, boxes: None } => members[1..].iter().fold((members[0].distance(p), members[0].material), |(d, mat), m| {
+                let dm = m.distance(p);
+                (combine(CombineOp::Union, Some(*blend), d, dm), if dm < d { m.material } else { mat })
+            }),
         }
     }
 }
@@ -88,11 +100,12 @@ impl Tabled {
 /// the nearest box and grows until no unevaluated box is within `T`.
 fn fold_near(blend: (BlendKind, f64, f64), members: &[Record], boxes: &[Aabb], p: [f64; 3]) -> (f64, f64) {
     let n = members.len().min(MAX_GROUP_MEMBERS);
+    // Squared distances to the boxes, compared with squared reaches.
     let mut gap = [0.0; MAX_GROUP_MEMBERS];
     let mut value = [0.0; MAX_GROUP_MEMBERS];
     let mut nearest = 0;
     for j in 0..n {
-        gap[j] = boxes[j].distance(p);
+        gap[j] = boxes[j].distance_squared(p);
         if gap[j] < gap[nearest] {
             nearest = j;
         }
@@ -104,7 +117,7 @@ fn fold_near(blend: (BlendKind, f64, f64), members: &[Record], boxes: &[Aabb], p
     loop {
         let before = evaluated;
         for j in 0..n {
-            if evaluated & (1 << j) == 0 && gap[j] <= within {
+            if evaluated & (1 << j) == 0 && gap[j] <= within * within {
                 value[j] = members[j].distance(p);
                 evaluated |= 1 << j;
                 within = within.max(value[j] + reach);
