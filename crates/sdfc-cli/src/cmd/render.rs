@@ -292,6 +292,8 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
         t_png += t.elapsed();
     }
     progress.finish_and_clear();
+    // The total is the render's own: the pass below is for the statistics only.
+    let t_total = t0.elapsed();
     // Steps per pixel of the last frame, from one more pass that returns raw step counts.
     let steps = if args.stats.is_some() {
         frame.aov = Aov::StepCount;
@@ -318,7 +320,7 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
         ("render", timings.render),
         ("readback", timings.readback),
         ("png", t_png),
-        ("total", t0.elapsed()),
+        ("total", t_total),
     ];
     match args.stats {
         Some(StatsFormat::Text) => {
