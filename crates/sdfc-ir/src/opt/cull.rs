@@ -191,6 +191,17 @@ pub fn cull_boxes(record: &CullRecord, bounds: Aabb) -> Vec<Aabb> {
     }
 }
 
+/// Whether a group's members lie apart: the union of their boxes is wider (across its
+/// diagonal) than `n|k|`. Only then can a point be far enough from some member for the fold to
+/// leave it out (`eval::tape`'s `fold_near`): every member is otherwise within `n|k|` of the
+/// nearest box, which is at most its value away.
+pub fn members_apart(record: &CullRecord) -> bool {
+    let CullRecord::Group { k, members, .. } = record else { return false };
+    let all = members.iter().map(record_box).fold(Aabb::EMPTY, |a, b| a.union(&b));
+    let diagonal = (0..3).map(|i| (all.max[i] - all.min[i]).powi(2)).sum::<f64>().sqrt();
+    diagonal > members.len() as f64 * k.abs()
+}
+
 /// The box of a record's primitive where it is placed, where its surface lies: its own box,
 /// moved by `mᵀ q + t`.
 pub fn record_box(r: &PrimRecord) -> Aabb {

@@ -49,16 +49,12 @@ impl Tabled {
         };
         match r {
             CullRecord::Prim(r) => Tabled::Prim(record(r)),
-            CullRecord::Group { blend, k, second, members } => {
-                let boxes: Vec<Aabb> = members.iter().map(crate::opt::cull::record_box).collect();
-                // Members within `n|k|` of one another's boxes are always all near (the box
-                // nearest a point is at most its value away, and every other within the
-                // union's diagonal of it): `fold_near` would only add work.
-                let all = boxes.iter().fold(Aabb::EMPTY, |a, b| a.union(b));
-                let diagonal = (0..3).map(|i| (all.max[i] - all.min[i]).powi(2)).sum::<f64>().sqrt();
-                let apart = diagonal > members.len() as f64 * k.abs();
-                Tabled::Group { blend: (*blend, *k, *second), members: members.iter().map(record).collect(), boxes: apart.then_some(boxes) }
-            }
+            CullRecord::Group { blend, k, second, members } => Tabled::Group {
+                blend: (*blend, *k, *second),
+                members: members.iter().map(record).collect(),
+                // Where members do not lie apart, every one is always near: the plain fold.
+                boxes: crate::opt::cull::members_apart(r).then(|| members.iter().map(crate::opt::cull::record_box).collect()),
+            },
         }
     }
 
