@@ -5,10 +5,13 @@
 # `.cull` file): the table of the book's Performance chapter, section "Compiling
 # big scenes". Scattered spheres, and scattered mixed primitives under rotations with a smooth
 # union among every eight. Run from anywhere: bench/compile.sh
+# SDFC=path/to/sdfc bench/compile.sh measures another build (an older one, for a baseline).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build --release -q -p sdfc-cli
-sdfc=target/release/sdfc
+if [[ -z "${SDFC:-}" ]]; then
+    cargo build --release -q -p sdfc-cli
+fi
+sdfc=${SDFC:-target/release/sdfc}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
