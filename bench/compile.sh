@@ -5,7 +5,9 @@
 # `.cull` file): the table of the book's Performance chapter, section "Compiling
 # big scenes". Scattered spheres, and scattered mixed primitives under rotations with a smooth
 # union among every eight. Run from anywhere: bench/compile.sh
-# SDFC=path/to/sdfc bench/compile.sh measures another build (an older one, for a baseline).
+# SDFC=path/to/sdfc bench/compile.sh measures another build (an older one, for a baseline);
+# BASE=path/to/older/sdfc bench/compile.sh measures both, one after the other in every cell,
+# as "before → now" (`pair` in bench/median.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [[ -z "${SDFC:-}" ]]; then
@@ -40,11 +42,17 @@ scene {
 }
 SDF
     for kind in spheres mixed; do
-        t=$(median 5 "$sdfc" compile "$tmp/$kind$n.sdf" -o "$tmp/out.wgsl")
-        "$sdfc" compile "$tmp/$kind$n.sdf" -o "$tmp/out.wgsl"
         culled=(compile "$tmp/$kind$n.sdf" --emit library --cull-binding 1:0 -o "$tmp/lib.wgsl")
-        c=$(median 5 "$sdfc" "${culled[@]}")
-        printf '| scattered %s | %d | %.2f | %d | %.2f | %d | %d |\n' "$kind" "$n" "$t" "$(( $(stat -c %s "$tmp/out.wgsl") / 1024 ))" \
+        if [[ -n "${BASE:-}" ]]; then
+            t=$(pair 5 @sdfc@ compile "$tmp/$kind$n.sdf" -o "$tmp/out.wgsl")
+            c=$(pair 5 @sdfc@ "${culled[@]}")
+        else
+            t=$(printf '%.2f' "$(median 5 "$sdfc" compile "$tmp/$kind$n.sdf" -o "$tmp/out.wgsl")")
+            c=$(printf '%.2f' "$(median 5 "$sdfc" "${culled[@]}")")
+        fi
+        "$sdfc" compile "$tmp/$kind$n.sdf" -o "$tmp/out.wgsl"
+        "$sdfc" "${culled[@]}"
+        printf '| scattered %s | %d | %s | %d | %s | %d | %d |\n' "$kind" "$n" "$t" "$(( $(stat -c %s "$tmp/out.wgsl") / 1024 ))" \
             "$c" "$(( $(stat -c %s "$tmp/lib.wgsl") / 1024 ))" "$(( $(stat -c %s "$tmp/lib.cull") / 1024 ))"
     done
 done

@@ -13,3 +13,18 @@ median() {
     done
     printf '%s\n' "${times[@]}" | sort -n | sed -n "$(( (runs + 1) / 2 ))p"
 }
+
+# `pair RUNS COMMAND…`, with `@sdfc@` in COMMAND standing for the binary: COMMAND timed with the
+# baseline `$BASE` and with `$sdfc` one after the other, twice over, each the median of RUNS;
+# prints `before → now`, the smaller of each build's two medians, so that a burst of load on
+# the machine falls on both builds or on neither figure.
+pair() {
+    local runs=$1
+    shift
+    local b=() n=()
+    for _ in 1 2; do
+        b+=("$(median "$runs" "${@/@sdfc@/$BASE}")")
+        n+=("$(median "$runs" "${@/@sdfc@/$sdfc}")")
+    done
+    printf '%.2f → %.2f' "$(printf '%s\n' "${b[@]}" | sort -n | head -1)" "$(printf '%s\n' "${n[@]}" | sort -n | head -1)"
+}

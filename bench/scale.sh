@@ -5,7 +5,9 @@
 # scenes of examples/bench.rs), and scattered rotated boxes and tori with a smooth union among
 # every eight; then the showcase at 640x360, 1 sample, with Mesa's shader cache off (a cold
 # start) and on (a second run). Run from anywhere: bench/scale.sh
-# SDFC=path/to/sdfc bench/scale.sh measures another build (an older one, for a baseline).
+# SDFC=path/to/sdfc bench/scale.sh measures another build (an older one, for a baseline);
+# BASE=path/to/older/sdfc bench/scale.sh measures both, one after the other in every cell
+# (`pair` in bench/median.sh), as "before → now".
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [[ -z "${SDFC:-}" ]]; then
@@ -20,7 +22,11 @@ source bench/median.sh
 echo "Machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs); $(date -u +%Y-%m-%d)"
 echo "GPU adapter: $("$sdfc" render examples/snowman.sdf -o "$tmp/a.png" --width 8 --height 8 --backend gpu --stats 2>&1 | sed -n "s/^adapter: *//p" | head -1)"
 echo
-echo "| scene | N | CPU s | GPU s |"
+if [[ -n "${BASE:-}" ]]; then
+    echo "| scene | N | CPU backend s, before → now | GPU s, before → now |"
+else
+    echo "| scene | N | CPU s | GPU s |"
+fi
 echo "|---|---:|---:|---:|"
 for n in 100 1000 10000; do
     cat > "$tmp/spheres$n.sdf" <<SDF
@@ -46,16 +52,35 @@ done
 for kind in spheres mixed; do
     for n in 100 1000 10000; do
         args=("$tmp/$kind$n.sdf" --aov mask --width 512 --height 512)
-        c=$(median 3 "$sdfc" render "${args[@]}" -o "$tmp/c.png" --backend cpu)
-        "$sdfc" render "${args[@]}" -o "$tmp/g.png" --backend gpu >/dev/null 2>&1 # Mesa's cache
-        g=$(printf '%.2f' "$(median 3 "$sdfc" render "${args[@]}" -o "$tmp/g.png" --backend gpu)")
-        printf '| scattered %s | %d | %.2f | %s |\n' "$kind" "$n" "$c" "$g"
+        if [[ -n "${BASE:-}" ]]; then
+            c=$(pair 3 @sdfc@ render "${args[@]}" -o "$tmp/c.png" --backend cpu)
+            for b in "$BASE" "$sdfc"; do
+                "$b" render "${args[@]}" -o "$tmp/g.png" --backend gpu >/dev/null 2>&1 # Mesa's cache
+            done
+            g=$(pair 3 @sdfc@ render "${args[@]}" -o "$tmp/g.png" --backend gpu)
+            printf '| scattered %s | %d | %s | %s |\n' "$kind" "$n" "$c" "$g"
+        else
+            c=$(median 3 "$sdfc" render "${args[@]}" -o "$tmp/c.png" --backend cpu)
+            "$sdfc" render "${args[@]}" -o "$tmp/g.png" --backend gpu >/dev/null 2>&1 # Mesa's cache
+            g=$(printf '%.2f' "$(median 3 "$sdfc" render "${args[@]}" -o "$tmp/g.png" --backend gpu)")
+            printf '| scattered %s | %d | %.2f | %s |\n' "$kind" "$n" "$c" "$g"
+        fi
     done
 done
 echo
 show=(examples/showcase.sdf --width 640 --height 360 --samples 1)
-cold=$(MESA_SHADER_CACHE_DISABLE=true median 3 "$sdfc" render "${show[@]}" -o "$tmp/s.png" --backend gpu)
-"$sdfc" render "${show[@]}" -o "$tmp/s.png" --backend gpu >/dev/null 2>&1
-warm=$(median 3 "$sdfc" render "${show[@]}" -o "$tmp/s.png" --backend gpu)
-cpu=$(median 3 "$sdfc" render "${show[@]}" -o "$tmp/s.png" --backend cpu)
-printf 'showcase 640x360, 1 sample: GPU cold %.2f s, GPU second run %.2f s, CPU backend %.2f s\n' "$cold" "$warm" "$cpu"
+if [[ -n "${BASE:-}" ]]; then
+    cold=$(pair 3 env MESA_SHADER_CACHE_DISABLE=true @sdfc@ render "${show[@]}" -o "$tmp/s.png" --backend gpu)
+    for b in "$BASE" "$sdfc"; do
+        "$b" render "${show[@]}" -o "$tmp/s.png" --backend gpu >/dev/null 2>&1
+    done
+    warm=$(pair 3 @sdfc@ render "${show[@]}" -o "$tmp/s.png" --backend gpu)
+    cpu=$(pair 3 @sdfc@ render "${show[@]}" -o "$tmp/s.png" --backend cpu)
+    printf 'showcase 640x360, 1 sample, before → now: GPU cold %s s, GPU second run %s s, CPU backend %s s\n' "$cold" "$warm" "$cpu"
+else
+    cold=$(MESA_SHADER_CACHE_DISABLE=true median 3 "$sdfc" render "${show[@]}" -o "$tmp/s.png" --backend gpu)
+    "$sdfc" render "${show[@]}" -o "$tmp/s.png" --backend gpu >/dev/null 2>&1
+    warm=$(median 3 "$sdfc" render "${show[@]}" -o "$tmp/s.png" --backend gpu)
+    cpu=$(median 3 "$sdfc" render "${show[@]}" -o "$tmp/s.png" --backend cpu)
+    printf 'showcase 640x360, 1 sample: GPU cold %.2f s, GPU second run %.2f s, CPU backend %.2f s\n' "$cold" "$warm" "$cpu"
+fi
