@@ -191,15 +191,15 @@ pub fn cull_boxes(record: &CullRecord, bounds: Aabb) -> Vec<Aabb> {
     }
 }
 
-/// Whether a group's members lie apart: the union of their boxes is wider (across its
-/// diagonal) than `n|k|`. Only then can a point be far enough from some member for the fold to
-/// leave it out (`eval::tape`'s `fold_near`): every member is otherwise within `n|k|` of the
-/// nearest box, which is at most its value away.
-pub fn members_apart(record: &CullRecord) -> bool {
-    let CullRecord::Group { k, members, .. } = record else { return false };
-    let all = members.iter().map(record_box).fold(Aabb::EMPTY, |a, b| a.union(&b));
+/// Whether a group's members, with these boxes ([`record_box`]) and blend argument `k`, lie
+/// apart: the union of their boxes is wider (across its diagonal) than `n|k|`. Only then can a
+/// point be far enough from some member for the fold to leave it out (`eval::tape`'s
+/// `fold_near`): every member is otherwise within `n|k|` of the nearest box, which is at most
+/// its value away.
+pub fn members_apart(k: f64, boxes: &[Aabb]) -> bool {
+    let all = boxes.iter().fold(Aabb::EMPTY, |a, b| a.union(b));
     let diagonal = (0..3).map(|i| (all.max[i] - all.min[i]).powi(2)).sum::<f64>().sqrt();
-    diagonal > members.len() as f64 * k.abs()
+    diagonal > boxes.len() as f64 * k.abs()
 }
 
 /// The box of a record's primitive where it is placed, where its surface lies: its own box,
@@ -298,7 +298,8 @@ fn placed_prim(scene: &Scene, placed: Placed) -> Option<PrimRecord> {
 }
 
 /// The grid over children with these (finite) boxes ([`cull_boxes`]: each child's distance is
-/// at least the distance to the nearest of its boxes), or `None` where it would not pay.
+/// at least the distance to the nearest of its boxes), or `None` where it would not pay; its
+/// `records` are left for the caller to fill.
 /// `shadow_sharpness` is the largest soft-shadow k of the scene's lights: a soft shadow darkens
 /// by `k · d / t` where a shadow ray passes at distance `d` after travelling `t`, so distances up
 /// to about `t / k` must be exact for penumbrae to come out as without culling; the margin is
@@ -306,7 +307,6 @@ fn placed_prim(scene: &Scene, placed: Placed) -> Option<PrimRecord> {
 /// exact distances only near the surface they stop at: their lists, the first part of each
 /// cell's list, use the smaller `CAMERA_MARGIN` (a quarter cell), which lists about half as
 /// many children per cell.
-/// The cells over the children's boxes (`records` left empty, for the caller to fill).
 pub fn build_grid(child_boxes: &[&[Aabb]], shadow_sharpness: f64) -> Option<CullGrid> {
     // Cells and listings scale with the boxes (a group has one per member).
     let n = child_boxes.iter().map(|b| b.len()).sum::<usize>();

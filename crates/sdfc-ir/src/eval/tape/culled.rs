@@ -49,12 +49,15 @@ impl Tabled {
         };
         match r {
             CullRecord::Prim(r) => Tabled::Prim(record(r)),
-            CullRecord::Group { blend, k, second, members } => Tabled::Group {
-                blend: (*blend, *k, *second),
-                members: members.iter().map(record).collect(),
-                // Where members do not lie apart, every one is always near: the plain fold.
-                boxes: crate::opt::cull::members_apart(r).then(|| members.iter().map(crate::opt::cull::record_box).collect()),
-            },
+            CullRecord::Group { blend, k, second, members } => {
+                let boxes: Vec<Aabb> = members.iter().map(crate::opt::cull::record_box).collect();
+                Tabled::Group {
+                    blend: (*blend, *k, *second),
+                    members: members.iter().map(record).collect(),
+                    // Where members do not lie apart, every one is always near: the plain fold.
+                    boxes: crate::opt::cull::members_apart(*k, &boxes).then_some(boxes),
+                }
+            }
         }
     }
 
