@@ -40,10 +40,9 @@ pub fn run(scene: Scene) -> Scene {
     let sym = symmetric_axes(&scene);
     // (The walk also reads the old arena, so the new one starts as a copy.)
     let mut exprs = scene.exprs.clone();
-    let mut index = 0;
     let rewritten = rewrite(&scene, |b, node, kind| {
-        index += 1;
-        let Some(plans) = plans.get(&(index - 1)) else { return b.push(kind, node.span) };
+        // (`b.map` holds the ids of the old nodes before this one.)
+        let Some(plans) = plans.get(&b.map.len()) else { return b.push(kind, node.span) };
         let NodeKind::Combine { children, .. } = &kind else { unreachable!("plans are made for unions") };
         let mut taken = vec![false; children.len()];
         let mut extra = vec![];
