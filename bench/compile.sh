@@ -43,13 +43,8 @@ scene {
 SDF
     for kind in spheres mixed; do
         culled=(compile "$tmp/$kind$n.sdf" --emit library --cull-binding 1:0 -o "$tmp/lib.wgsl")
-        if [[ -n "${BASE:-}" ]]; then
-            t=$(pair 5 @sdfc@ compile "$tmp/$kind$n.sdf" -o "$tmp/out.wgsl")
-            c=$(pair 5 @sdfc@ "${culled[@]}")
-        else
-            t=$(printf '%.2f' "$(median 5 "$sdfc" compile "$tmp/$kind$n.sdf" -o "$tmp/out.wgsl")")
-            c=$(printf '%.2f' "$(median 5 "$sdfc" "${culled[@]}")")
-        fi
+        t=$(measure 5 @sdfc@ compile "$tmp/$kind$n.sdf" -o "$tmp/out.wgsl")
+        c=$(measure 5 @sdfc@ "${culled[@]}")
         "$sdfc" compile "$tmp/$kind$n.sdf" -o "$tmp/out.wgsl"
         "$sdfc" "${culled[@]}"
         printf '| scattered %s | %d | %s | %d | %s | %d | %d |\n' "$kind" "$n" "$t" "$(( $(stat -c %s "$tmp/out.wgsl") / 1024 ))" \

@@ -28,3 +28,23 @@ pair() {
     done
     printf '%.2f → %.2f' "$(printf '%s\n' "${b[@]}" | sort -n | head -1)" "$(printf '%s\n' "${n[@]}" | sort -n | head -1)"
 }
+
+# `measure RUNS COMMAND…`, with `@sdfc@` in COMMAND standing for the binary: `pair` where a
+# baseline `$BASE` is set, else the median of RUNS with `$sdfc`; to two decimals either way.
+measure() {
+    if [[ -n "${BASE:-}" ]]; then
+        pair "$@"
+    else
+        local runs=$1
+        shift
+        printf '%.2f' "$(median "$runs" "${@/@sdfc@/$sdfc}")"
+    fi
+}
+
+# The builds measured: the baseline (if any), then this one.
+builds() {
+    if [[ -n "${BASE:-}" ]]; then
+        echo "$BASE"
+    fi
+    echo "$sdfc"
+}

@@ -52,35 +52,20 @@ done
 for kind in spheres mixed; do
     for n in 100 1000 10000; do
         args=("$tmp/$kind$n.sdf" --aov mask --width 512 --height 512)
-        if [[ -n "${BASE:-}" ]]; then
-            c=$(pair 3 @sdfc@ render "${args[@]}" -o "$tmp/c.png" --backend cpu)
-            for b in "$BASE" "$sdfc"; do
-                "$b" render "${args[@]}" -o "$tmp/g.png" --backend gpu >/dev/null 2>&1 # Mesa's cache
-            done
-            g=$(pair 3 @sdfc@ render "${args[@]}" -o "$tmp/g.png" --backend gpu)
-            printf '| scattered %s | %d | %s | %s |\n' "$kind" "$n" "$c" "$g"
-        else
-            c=$(median 3 "$sdfc" render "${args[@]}" -o "$tmp/c.png" --backend cpu)
-            "$sdfc" render "${args[@]}" -o "$tmp/g.png" --backend gpu >/dev/null 2>&1 # Mesa's cache
-            g=$(printf '%.2f' "$(median 3 "$sdfc" render "${args[@]}" -o "$tmp/g.png" --backend gpu)")
-            printf '| scattered %s | %d | %.2f | %s |\n' "$kind" "$n" "$c" "$g"
-        fi
+        c=$(measure 3 @sdfc@ render "${args[@]}" -o "$tmp/c.png" --backend cpu)
+        for b in $(builds); do
+            "$b" render "${args[@]}" -o "$tmp/g.png" --backend gpu >/dev/null 2>&1 # Mesa's cache
+        done
+        g=$(measure 3 @sdfc@ render "${args[@]}" -o "$tmp/g.png" --backend gpu)
+        printf '| scattered %s | %d | %s | %s |\n' "$kind" "$n" "$c" "$g"
     done
 done
 echo
 show=(examples/showcase.sdf --width 640 --height 360 --samples 1)
-if [[ -n "${BASE:-}" ]]; then
-    cold=$(pair 3 env MESA_SHADER_CACHE_DISABLE=true @sdfc@ render "${show[@]}" -o "$tmp/s.png" --backend gpu)
-    for b in "$BASE" "$sdfc"; do
-        "$b" render "${show[@]}" -o "$tmp/s.png" --backend gpu >/dev/null 2>&1
-    done
-    warm=$(pair 3 @sdfc@ render "${show[@]}" -o "$tmp/s.png" --backend gpu)
-    cpu=$(pair 3 @sdfc@ render "${show[@]}" -o "$tmp/s.png" --backend cpu)
-    printf 'showcase 640x360, 1 sample, before → now: GPU cold %s s, GPU second run %s s, CPU backend %s s\n' "$cold" "$warm" "$cpu"
-else
-    cold=$(MESA_SHADER_CACHE_DISABLE=true median 3 "$sdfc" render "${show[@]}" -o "$tmp/s.png" --backend gpu)
-    "$sdfc" render "${show[@]}" -o "$tmp/s.png" --backend gpu >/dev/null 2>&1
-    warm=$(median 3 "$sdfc" render "${show[@]}" -o "$tmp/s.png" --backend gpu)
-    cpu=$(median 3 "$sdfc" render "${show[@]}" -o "$tmp/s.png" --backend cpu)
-    printf 'showcase 640x360, 1 sample: GPU cold %.2f s, GPU second run %.2f s, CPU backend %.2f s\n' "$cold" "$warm" "$cpu"
-fi
+cold=$(measure 3 env MESA_SHADER_CACHE_DISABLE=true @sdfc@ render "${show[@]}" -o "$tmp/s.png" --backend gpu)
+for b in $(builds); do
+    "$b" render "${show[@]}" -o "$tmp/s.png" --backend gpu >/dev/null 2>&1
+done
+warm=$(measure 3 @sdfc@ render "${show[@]}" -o "$tmp/s.png" --backend gpu)
+cpu=$(measure 3 @sdfc@ render "${show[@]}" -o "$tmp/s.png" --backend cpu)
+printf 'showcase 640x360, 1 sample%s: GPU cold %s s, GPU second run %s s, CPU backend %s s\n' "${BASE:+, before → now}" "$cold" "$warm" "$cpu"
