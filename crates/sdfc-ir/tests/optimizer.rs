@@ -100,6 +100,15 @@ fn tabled_primitive() -> impl Strategy<Value = String> {
         (num(0.3, 0.8), num(0.05, 0.2)).prop_map(|(a, b)| format!("torus({a}, {b})")),
         (num(0.1, 0.5), num(0.2, 1.0)).prop_map(|(a, b)| format!("cylinder({a}, {b})")),
         (num(0.1, 0.4), num(0.2, 1.0)).prop_map(|(a, b)| format!("capsule({a}, {b})")),
+        num(0.2, 0.7).prop_map(|r| format!("octahedron({r})")),
+        (num(0.1, 0.5), num(0.2, 1.0)).prop_map(|(a, b)| format!("hex_prism({a}, {b})")),
+        (num(0.1, 0.5), num(0.2, 0.4), num(0.03, 0.1)).prop_map(|(a, b, c)| format!("link({a}, {b}, {c})")),
+        (num(0.1, 0.5), num(0.2, 1.0), num(0.0, 0.3)).prop_map(|(a, b, c)| format!("cone({a}, {b}, top: {c})")),
+        (vec3(0.3, 1.2), num(0.02, 0.1)).prop_map(|(s, t)| format!("box_frame({s}, {t})")),
+        (num(0.2, 1.0), num(0.2, 1.0)).prop_map(|(a, b)| format!("pyramid({a}, {b})")),
+        // A uniform scale folds into a primitive's arguments (`opt/scale.rs`).
+        (num(0.1, 0.5), num(0.5, 2.0)).prop_map(|(r, s)| format!("sphere({r}).scale({s})")),
+        (vec3(0.2, 1.0), num(0.5, 2.0)).prop_map(|(b, s)| format!("box({b}).rotate([30, 0, 0]).translate([0.1, 0, 0]).scale({s})")),
     ]
 }
 
@@ -139,9 +148,10 @@ proptest! {
             let members: Vec<String> = members.iter().map(|(p, t)| format!("{p}.translate({t})")).collect();
             format!("union({blend}: {k}) {{ {} }}.rotate({r}).translate([{x}, {y}, {z}])", members.join(" "))
         }));
-        // A plane, an octahedron and a blend with it are not culled: they stay beside the grid.
+        // A plane, an ellipsoid (a bound) and a blend with it are not culled: they stay beside
+        // the grid.
         let src = format!(
-            "scene {{ plane([0, 1, 0], -5) octahedron(0.5).translate([1, 2, 0]) union(smooth: 0.2) {{ sphere(0.3) octahedron(0.4) }} {} }}",
+            "scene {{ plane([0, 1, 0], -5) ellipsoid([0.5, 0.3, 0.4]).translate([1, 2, 0]) union(smooth: 0.2) {{ sphere(0.3) ellipsoid([0.4, 0.2, 0.3]) }} {} }}",
             body.join("\n")
         );
         let scene = elaborate(FileId(0), &src, &mut NoImports).scene.unwrap();
@@ -210,5 +220,70 @@ proptest! {
             }
             prop_assert!(close >= 10, "only {close} probes near a surface");
         }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 16, ..ProptestConfig::default() })]
+
+    /// A part (a hard union of tabled primitives with their own materials, and sometimes one for
+    /// the whole part) placed many times, scaled, turned and moved, is opened at -O2
+    /// (`opt/distribute.rs`, after `opt/scale.rs` folds the scales): every member of every copy
+    /// is a culled child, and the distance and the material are those of `-O0` near every
+    /// surface (where the hit's material is read), never larger elsewhere.
+    #[test]
+    fn parts_placed_many_times_are_opened_and_culled(
+        members in prop::collection::vec((tabled_primitive(), vec3(-0.6, 0.6), 0usize..3), 2..6),
+        whole in prop::bool::ANY,
+        copies in prop::collection::vec(((-5.0f64..5.0, -5.0f64..5.0, -5.0f64..5.0), vec3(-90.0, 90.0), num(0.4, 1.6)), 32..48),
+        probes in prop::collection::vec((0usize..48, (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0)), 160),
+    ) {
+        let part: Vec<String> = members.iter().map(|(p, t, m)| format!("{p}.translate({t}).material(m{m})")).collect();
+        let whole = if whole { ".material(m3)" } else { "" };
+        let placed: Vec<String> = copies.iter().map(|((x, y, z), r, s)| format!("part().scale({s}).rotate({r}).translate([{x}, {y}, {z}])")).collect();
+        let src = format!(
+            "material m0 {{ color: #ff0000 }}\nmaterial m1 {{ color: #00ff00 }}\nmaterial m2 {{ color: #0000ff }}\nmaterial m3 {{ color: #ffff00 }}\nfn part() = union {{ {} }}{whole}\nscene {{ plane([0, 1, 0], -6) {} }}",
+            part.join(" "),
+            placed.join("\n")
+        );
+        let el = elaborate(FileId(0), &src, &mut NoImports);
+        let scene = el.scene.unwrap_or_else(|| panic!("generated scene does not compile:\n{src}\n{:?}", el.diagnostics));
+        let o2 = optimize(&scene, OptLevel::O2);
+        let culled: usize = o2.nodes.iter().map(|n| match &n.kind {
+            sdfc_ir::NodeKind::Culled { children, .. } => children.len(),
+            _ => 0,
+        }).sum();
+        prop_assert_eq!(culled, members.len() * copies.len(), "every member of every copy is culled:\n{}", src);
+        let (e0, e2) = (Evaluator::new(&scene), Evaluator::new(&o2));
+        let mut close = 0;
+        for &(i, (dx, dy, dz)) in &probes {
+            let ((x, y, z), _, s) = &copies[i % copies.len()];
+            let s: f64 = s.parse().unwrap();
+            // A point near the copy, projected onto the surface along `-O0`'s gradient (one
+            // step for an exact distance, a few where shapes meet); then a little on either side
+            // of it (every third probe stays there).
+            let mut p = [x + dx * s, y + dy * s, z + dz * s];
+            for _ in 0..8 {
+                let d = e0.distance(p);
+                let g: [f64; 3] = std::array::from_fn(|a| {
+                    let (mut hi, mut lo) = (p, p);
+                    hi[a] += 1e-6;
+                    lo[a] -= 1e-6;
+                    (e0.distance(hi) - e0.distance(lo)) / 2e-6
+                });
+                let n = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt().max(1e-9);
+                let step = d + [0.0, 0.004, -0.004][i % 3];
+                p = std::array::from_fn(|a| p[a] - g[a] / n * step);
+            }
+            let ((d0, m0), (d2, m2)) = (e0.hit(p), e2.hit(p));
+            prop_assert!(d2 <= d0 + 1e-5, "larger at {p:?}: {d2} > {d0}\n{src}");
+            prop_assert!((d0 < 0.0) == (d2 < 0.0) || d0.abs() < 1e-9, "inside/outside differ at {p:?}: {d0} vs {d2}\n{src}");
+            if d0.abs() < 0.05 {
+                close += 1;
+                prop_assert!((d0 - d2).abs() <= 1e-5, "near the surface at {p:?}: {d0} vs {d2}\n{src}");
+                prop_assert_eq!(m0, m2, "the material at {:?}\n{}", p, src);
+            }
+        }
+        prop_assert!(close >= 40, "only {close} probes near a surface");
     }
 }

@@ -249,7 +249,7 @@ fn place(scene: &Scene, mut id: NodeId) -> Option<Placed> {
             }
         }
     };
-    for _ in 0..8 {
+    for _ in 0..64 {
         match &scene.node(id).kind {
             // A textured material needs its point in its own coordinates, which a record's hit
             // does not report: such children stay in the plain union.

@@ -3,8 +3,8 @@
 //! | level | passes |
 //! |---|---|
 //! | `-O0` | none: the straight lowering of the program |
-//! | `-O1` | [`flatten`], [`rigid`], then [`compact`] |
-//! | `-O2` (default) | `-O1`, then [`repetition`] and [`cull`] |
+//! | `-O1` | [`scale`], [`flatten`], [`rigid`], then [`compact`] |
+//! | `-O2` (default) | `-O1`, then [`repetition`], [`distribute`] and [`cull`] |
 //!
 //! Constant folding itself happens as expressions are built ([`crate::expr`]), because loop
 //! bounds must be known while unrolling; the passes here work on shapes.
@@ -14,9 +14,11 @@
 
 pub mod compact;
 pub mod cull;
+pub mod distribute;
 pub mod flatten;
 pub mod repetition;
 pub mod rigid;
+pub mod scale;
 
 use crate::scene::{Node, NodeId, NodeKind, Scene};
 
@@ -37,12 +39,14 @@ pub fn optimize_owned(scene: Scene, level: OptLevel) -> Scene {
     // table of shared expressions) and the settings are moved along, not copied per pass.
     let mut s = scene;
     if level >= OptLevel::O1 {
+        s = scale::run(s);
         s = flatten::run(s);
         s = rigid::run(s);
         s = compact::run(s);
     }
     if level >= OptLevel::O2 {
         s = repetition::run(s);
+        s = distribute::run(s);
         s = compact::run(s);
         s = cull::run(s);
     }

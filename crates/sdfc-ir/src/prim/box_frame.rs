@@ -33,7 +33,8 @@ pub const DEF: PrimDef = PrimDef {
     return min(min(x, y), z);
 }
 ",
-    cullable: false,
+    cullable: true,
+    homogeneous: true,
     above_box_distance: false,
     profile: false,
 };

@@ -46,7 +46,8 @@ pub const DEF: PrimDef = PrimDef {
     return s * sqrt(min(dot(ca, ca), dot(cb, cb)));
 }
 ",
-    cullable: false,
+    cullable: true,
+    homogeneous: true,
     above_box_distance: false,
     profile: false,
 };

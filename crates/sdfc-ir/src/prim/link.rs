@@ -29,7 +29,8 @@ pub const DEF: PrimDef = PrimDef {
     return length(vec2<f32>(length(q) - major, p.z)) - minor;
 }
 ",
-    cullable: false,
+    cullable: true,
+    homogeneous: true,
     above_box_distance: false,
     profile: false,
 };

@@ -83,6 +83,7 @@ pub const DEF: PrimDef = PrimDef {
 }
 ",
     cullable: false,
+    homogeneous: false,
     above_box_distance: false,
     profile: false,
 };

@@ -57,6 +57,7 @@ pub const DEF: PrimDef = PrimDef {
 }
 ",
     cullable: false,
+    homogeneous: false,
     // The sponge is the box minus holes: `max(box, holes) ≥ box`, an exact box distance.
     above_box_distance: true,
     profile: false,

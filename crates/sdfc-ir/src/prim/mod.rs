@@ -67,6 +67,10 @@ pub struct PrimDef {
     /// Whether a culled union may list it in its record table: exact, with at most
     /// [`MAX_RECORD_SCALARS`] constant scalars.
     pub cullable: bool,
+    /// Whether every scalar is a length and the formula scales with them:
+    /// `s · d(p / s, a) = d(p, s · a)` for `s > 0`, so that a uniform `.scale(s)` folds into the
+    /// arguments (`opt/scale.rs`) and a scaled primitive can still be culled.
+    pub homogeneous: bool,
     /// Whether, outside its bounding box, the formula is never less than the distance to the box
     /// (true of every exact formula; a bound may have it too). Evaluators skip such a child of a
     /// union where the box is farther than the union's value so far.
@@ -232,6 +236,25 @@ mod tests {
             if d.cullable {
                 assert!(d.scalars() <= MAX_RECORD_SCALARS && d.exactness != Exactness::Bound, "{} cannot be culled", d.name);
                 assert!(!d.params.iter().any(|p| p.ty == ArgTy::Int), "{}", d.name);
+            }
+        }
+    }
+
+    /// The primitives marked `homogeneous` scale with their arguments, at points inside, near
+    /// and outside them, for a shrinking and a growing scale.
+    #[test]
+    fn homogeneous_primitives_scale_with_their_arguments() {
+        for d in ALL.iter().filter(|d| d.homogeneous) {
+            assert!(!d.params.iter().any(|p| p.ty == ArgTy::Int), "{}: a whole number is not a length", d.name);
+            let a: Vec<f64> = (0..d.scalars()).map(|i| 0.3 + 0.17 * i as f64).collect();
+            for s in [0.37, 2.9] {
+                let sa: Vec<f64> = a.iter().map(|v| s * v).collect();
+                for i in 0..200 {
+                    let f = i as f64;
+                    let p = [(f * 0.7).sin() * 1.3, (f * 1.3).cos() * 0.9, (f * 0.37).sin() * 1.7].map(|c| c * s);
+                    let (scaled, folded) = (s * (d.eval)(&a, p.map(|c| c / s)), (d.eval)(&sa, p));
+                    assert!((scaled - folded).abs() <= 1e-9 * scaled.abs().max(1.0), "{}: {scaled} against {folded} at {p:?}, scale {s}", d.name);
+                }
             }
         }
     }

@@ -48,7 +48,8 @@ pub const DEF: PrimDef = PrimDef {
     return length(vec3<f32>(q.x, q.y - radius + k, q.z - k));
 }
 ",
-    cullable: false,
+    cullable: true,
+    homogeneous: true,
     above_box_distance: false,
     profile: false,
 };

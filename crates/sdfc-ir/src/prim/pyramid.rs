@@ -70,7 +70,8 @@ pub const DEF: PrimDef = PrimDef {
     return base * select(d, max(d, -u.y), d < 0.0);
 }
 ",
-    cullable: false,
+    cullable: true,
+    homogeneous: true,
     above_box_distance: false,
     profile: false,
 };

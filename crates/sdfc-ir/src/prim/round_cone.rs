@@ -64,6 +64,7 @@ pub const DEF: PrimDef = PrimDef {
 }
 ",
     cullable: true,
+    homogeneous: true,
     above_box_distance: false,
     profile: false,
 };

@@ -31,6 +31,7 @@ pub const DEF: PrimDef = PrimDef {
 }
 ",
     cullable: false,
+    homogeneous: true,
     above_box_distance: false,
     profile: true,
 };
