@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Scattered parts at scale: 1 000 copies, each turned and moved, of each primitive the cull
-# pass tables beyond the first six, of a uniformly scaled sphere and of a part (a hard union
-# of a sphere and a box, placed by a `fn`); whole `sdfc render` processes at 512², `--aov mask`,
+# pass tables beyond the first six, of a uniformly scaled sphere, of a part (a hard union of a
+# sphere and a box, placed by a `fn`) and of a nut (a box with a ball and a bore cut out); whole `sdfc render` processes at 512², `--aov mask`,
 # median of 3 runs, on the CPU backend and on the GPU adapter wgpu finds. Then a field of 400
 # snowmen (the snowman of examples/snowman.sdf as a `fn`, each scaled, turned and moved, with
 # its materials and a floor) shaded at 640×360 with soft shadows. The table of the book's
@@ -40,6 +40,7 @@ shapes=(
     "pyramid(0.3, 0.3)"
     "sphere(0.1).scale(1.5)"
     "part()"
+    "nut()"
 )
 for i in "${!shapes[@]}"; do
     cat > "$tmp/s$i.sdf" <<SDF
@@ -48,6 +49,12 @@ camera { position: [14, 11, 16], target: [0, 0, 0], fov: 45 }
 fn part() = union {
     sphere(0.1)
     box(0.15).translate([0, 0.2, 0])
+}
+
+fn nut() = difference {
+    box(0.3)
+    sphere(0.19)
+    cylinder(0.08, 0.5).rotate([90, 0, 0])
 }
 
 scene {

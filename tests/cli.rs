@@ -489,7 +489,8 @@ fn floors_are_hit_up_to_max_distance() {
 }
 
 /// A scattered set of 400 shapes is culled at -O2 (`opt/cull.rs`): the GPU tracer reads the
-/// grid and the shapes' records from a storage buffer. Its silhouettes match -O0's and the CPU
+/// grid and the shapes' records from a storage buffer, groups among them (a blended union, a
+/// box with a hole, a blended intersection). Its silhouettes match -O0's and the CPU
 /// backend's, and the shaded images agree with -O0's within a per-channel tolerance.
 #[test]
 fn culled_unions_render_like_the_plain_union() {
@@ -498,7 +499,16 @@ fn culled_unions_render_like_the_plain_union() {
     let mut src = String::from("camera { position: [9, 7, 11], target: [0, 0, 0], fov: 45 }\nmaterial red { color: #c03020 }\nscene {\n    plane([0, 1, 0], -4)\n");
     for i in 0..400 {
         let f = |a: f64| (i as f64 * a).fract() * 8.0 - 4.0;
-        let shape = ["sphere(0.3)", "box([0.5, 0.3, 0.4], radius: 0.05)", "torus(0.3, 0.08)", "capsule(0.12, 0.4)", "cylinder(0.2, 0.5)"][i % 5];
+        let shape = [
+            "sphere(0.3)",
+            "box([0.5, 0.3, 0.4], radius: 0.05)",
+            "torus(0.3, 0.08)",
+            "capsule(0.12, 0.4)",
+            "cylinder(0.2, 0.5)",
+            "union(smooth: 0.1) { sphere(0.2) box(0.25).translate([0.2, 0, 0]) }",
+            "difference { box(0.5) sphere(0.32) cylinder(0.12, 0.8).rotate([90, 0, 0]) }",
+            "intersection(smooth: 0.05) { box(0.45) sphere(0.3) }",
+        ][i % 8];
         let mat = if i % 3 == 0 { ".material(red)" } else { "" };
         src += &format!("    {shape}.rotate([{}, {}, 0]).translate([{:.3}, {:.3}, {:.3}]){mat}\n", i * 37 % 360, i * 53 % 360, f(0.1234), f(0.3571), f(0.7719));
     }

@@ -359,7 +359,8 @@ fn generated_programs_render_a_tiny_image_on_the_cpu() {
 
 /// The culled unions' records, read back from the buffer the GPU gets, evaluate like the
 /// children they stand for (to f32 rounding of the stored numbers), for every cullable
-/// primitive under random rigid motions, and for groups of them with every blend, moved whole.
+/// primitive under random rigid motions, and for groups of them with every blend, moved whole:
+/// blended unions, and intersections and differences, blended or hard.
 #[test]
 fn cull_records_decode_to_their_children() {
     let mut rng = Rng(4);
@@ -374,8 +375,13 @@ fn cull_records_decode_to_their_children() {
     }
     let cullable: Vec<_> = sdfc_ir::prim::ALL.iter().filter(|d| d.cullable).collect();
     let mut groups = 0;
-    for blend in sdfc_ir::blend::BLENDS {
-        for g in 0..8 {
+    let blends: Vec<Option<&sdfc_ir::blend::BlendDef>> = sdfc_ir::blend::BLENDS.iter().map(Some).chain([None]).collect();
+    for (op, blend) in ["union", "intersection", "difference"].into_iter().flat_map(|op| blends.iter().map(move |b| (op, *b))) {
+        // A hard union is flattened into the scene's: no group.
+        if op == "union" && blend.is_none() {
+            continue;
+        }
+        for g in 0..4 {
             let members: Vec<String> = (0..2 + g % 3)
                 .map(|m| {
                     let t: Vec<String> = (0..3).map(|_| format!("{:.3}", rng.range(-0.8, 0.8))).collect();
@@ -384,9 +390,15 @@ fn cull_records_decode_to_their_children() {
                 .collect();
             let t: Vec<String> = (0..3).map(|_| format!("{:.3}", rng.range(-6.0, 6.0))).collect();
             let r: Vec<String> = (0..3).map(|_| format!("{:.1}", rng.range(-180.0, 180.0))).collect();
-            let second = blend.second.map_or(String::new(), |(name, _)| format!(", {name}: {}", 1 + g % 5));
             let k = rng.range(0.05, 0.5);
-            body.push_str(&format!("union({}: {k:.3}{second}) {{ {} }}.rotate([{}]).translate([{}])\n", blend.name, members.join(" "), r.join(", "), t.join(", ")));
+            let how = match blend {
+                Some(blend) => {
+                    let second = blend.second.map_or(String::new(), |(name, _)| format!(", {name}: {}", 1 + g % 5));
+                    format!("{op}({}: {k:.3}{second})", blend.name)
+                }
+                None => op.to_string(),
+            };
+            body.push_str(&format!("{how} {{ {} }}.rotate([{}]).translate([{}])\n", members.join(" "), r.join(", "), t.join(", ")));
             groups += 1;
         }
     }

@@ -131,7 +131,8 @@ proptest! {
         items in prop::collection::vec((tabled_primitive(), vec3(-4.0, 4.0), vec3(-90.0, 90.0)), 64..160),
         groups in prop::collection::vec((
             prop::collection::vec((tabled_primitive(), vec3(-0.7, 0.7)), 2..5),
-            prop_oneof![Just("smooth"), Just("chamfer"), Just("round"), Just("stairs")],
+            prop_oneof![Just("smooth"), Just("chamfer"), Just("round"), Just("stairs"), Just("hard")],
+            prop_oneof![Just("union"), Just("intersection"), Just("difference")],
             num(0.05, 0.5),
             (-4.0f64..4.0, -4.0f64..4.0, -4.0f64..4.0),
             vec3(-90.0, 90.0),
@@ -143,10 +144,16 @@ proptest! {
     ) {
         let mut body: Vec<String> = items.iter().map(|(p, t, r)| format!("{p}.rotate({r}).translate({t})")).collect();
         body.extend(spheres.iter().map(|((x, y, z), r)| format!("sphere({r}).translate([{x}, {y}, {z}])")));
-        // Blended unions of tabled primitives, moved as a whole, are culled as groups.
-        body.extend(groups.iter().map(|(members, blend, k, (x, y, z), r)| {
+        // Blended unions of tabled primitives, and their intersections and differences, hard
+        // or blended, moved as a whole, are culled as groups (a hard union is flattened).
+        body.extend(groups.iter().map(|(members, blend, op, k, (x, y, z), r)| {
             let members: Vec<String> = members.iter().map(|(p, t)| format!("{p}.translate({t})")).collect();
-            format!("union({blend}: {k}) {{ {} }}.rotate({r}).translate([{x}, {y}, {z}])", members.join(" "))
+            let how = match (*op, *blend) {
+                ("union", "hard") => format!("union(smooth: {k})"),
+                (op, "hard") => op.to_string(),
+                (op, blend) => format!("{op}({blend}: {k})"),
+            };
+            format!("{how} {{ {} }}.rotate({r}).translate([{x}, {y}, {z}])", members.join(" "))
         }));
         // A plane, an ellipsoid (a bound) and a blend with it are not culled: they stay beside
         // the grid.
@@ -174,7 +181,7 @@ proptest! {
                 prop_assert_eq!(&grid.records[k], &record, "child {}'s record", k);
                 let boxes = sdfc_ir::opt::cull::cull_boxes(&record, info.bounds[c.0 as usize]);
                 for &(i, (dx, dy, dz)) in &group_probes {
-                    let (x, y, z) = groups[i % groups.len()].3;
+                    let (x, y, z) = groups[i % groups.len()].4;
                     let p = [x + dx, y + dy, z + dz];
                     let to_box = boxes.iter().map(|b| (0..3).map(|a| (b.min[a] - p[a]).max(p[a] - b.max[a]).max(0.0).powi(2)).sum::<f64>().sqrt()).fold(f64::INFINITY, f64::min);
                     prop_assert!(to_box == 0.0 || ev.node(c, p) >= to_box - 1e-9, "child {c:?} at {p:?}: {} nearer than its boxes ({to_box})", ev.node(c, p));
@@ -199,7 +206,7 @@ proptest! {
         }));
         // Around the groups, where their blends lower the union below their members'.
         points.extend(group_probes.iter().map(|&(i, (dx, dy, dz))| {
-            let (x, y, z) = groups[i % groups.len()].3;
+            let (x, y, z) = groups[i % groups.len()].4;
             [x + dx, y + dy, z + dz]
         }));
         // The union's value, and each of the grids' lists as the tracers read them: never

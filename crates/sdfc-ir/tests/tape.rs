@@ -52,18 +52,19 @@ fn tape_matches_the_tree_evaluator_on_generated_programs() {
     assert!(compiled >= 200, "only {compiled} programs compiled");
 }
 
-/// A big culled union, with groups (blended unions of primitives, with materials) among its
-/// children: the tape reads the grid from records, and agrees with the tree's grid walk.
+/// A big culled union, with groups (blended unions, intersections and differences of
+/// primitives, with materials) among its children: the tape reads the grid from records, and
+/// agrees with the tree's grid walk.
 #[test]
 fn tape_reads_culled_unions_like_the_tree() {
-    let src = "material a { color: #f00 }\nmaterial b { color: #0f0 }\nscene { plane() for i in 0..2000 { sphere(0.05 + 0.1 * fract(i * 0.618)).rotate([i, 2 * i, 0]).translate([fract(i * 0.1234) * 8 - 4, fract(i * 0.3571) * 8 - 4, fract(i * 0.7719) * 8 - 4]) box(0.1).translate([fract(i * 0.5)* 8 - 4, 1, fract(i * 0.25) * 8 - 4]).material(a) } for j in 0..300 { union(smooth: 0.3) { sphere(0.2).translate([fract(j * 0.913) * 8 - 4, fract(j * 0.411) * 8 - 4, 0]) torus(0.2, 0.05).rotate([j, 0, 0]).translate([0, fract(j * 0.277) * 8 - 4, fract(j * 0.613) * 8 - 4]).material(a) } union(chamfer: 0.1) { box(0.1) sphere(0.15).translate([0.2, 0, 0]) }.material(b).translate([fract(j * 0.7) * 8 - 4, fract(j * 0.3) * 8 - 4, 2]) } }";
+    let src = "material a { color: #f00 }\nmaterial b { color: #0f0 }\nscene { plane() for i in 0..2000 { sphere(0.05 + 0.1 * fract(i * 0.618)).rotate([i, 2 * i, 0]).translate([fract(i * 0.1234) * 8 - 4, fract(i * 0.3571) * 8 - 4, fract(i * 0.7719) * 8 - 4]) box(0.1).translate([fract(i * 0.5)* 8 - 4, 1, fract(i * 0.25) * 8 - 4]).material(a) } for j in 0..300 { union(smooth: 0.3) { sphere(0.2).translate([fract(j * 0.913) * 8 - 4, fract(j * 0.411) * 8 - 4, 0]) torus(0.2, 0.05).rotate([j, 0, 0]).translate([0, fract(j * 0.277) * 8 - 4, fract(j * 0.613) * 8 - 4]).material(a) } union(chamfer: 0.1) { box(0.1) sphere(0.15).translate([0.2, 0, 0]) }.material(b).translate([fract(j * 0.7) * 8 - 4, fract(j * 0.3) * 8 - 4, 2]) difference { box(0.4).material(b) sphere(0.25).material(a) cylinder(0.1, 0.9) }.rotate([j, 0, 0]).translate([fract(j * 0.31) * 8 - 4, fract(j * 0.57) * 8 - 4, -2]) intersection(smooth: 0.05) { box(0.3).material(a) sphere(0.2).material(b) }.translate([fract(j * 0.83) * 8 - 4, -2, fract(j * 0.19) * 8 - 4]) } }";
     let scene = optimize(&elaborate(FileId(0), src, &mut NoImports).scene.unwrap(), OptLevel::O2);
     let culled = scene.nodes.iter().find_map(|n| match &n.kind {
         sdfc_ir::NodeKind::Culled { children, .. } => Some(children),
         _ => None,
     });
     let groups = culled.expect("culled").iter().filter(|c| sdfc_ir::opt::cull::cull_record(&scene, **c).is_some_and(|r| r.prims().len() > 1)).count();
-    assert!(groups >= 300, "only {groups} groups culled");
+    assert!(groups >= 900, "only {groups} groups culled");
     let pts: Vec<[f64; 3]> = (0..5000).map(|k| [(k as f64 * 0.37) % 9.0 - 4.5, (k as f64 * 0.73) % 9.0 - 4.5, (k as f64 * 0.11) % 9.0 - 4.5]).collect();
     for grids in [Grids::Off, Grids::Camera, Grids::Shadow] {
         let tape = Tape::new(&scene, &sdfc_ir::SceneInfo::of(&scene), 0.0, &[], grids).unwrap();

@@ -12,13 +12,15 @@
 //! whose margin is sized for soft shadows. The invariant holds for each with its own margin.
 //!
 //! The children culled are cullable primitives ([`crate::prim`]) with constant sizes under rigid
-//! motions ([`prim_record`]), and blended unions of a few of those with constant arguments
-//! ([`cull_record`]'s groups): the GPU evaluates them from a table, with no per-child code,
+//! motions ([`prim_record`]), and groups of a few of those with constant arguments
+//! ([`cull_record`]): blended unions, and intersections and differences, hard or blended (a box
+//! with a hole). The GPU evaluates them from a table, with no per-child code,
 //! because lavapipe runs a switch over thousands of child functions many times slower than the
-//! plain union (measured: 32 s against 1.5 s for 1 000 spheres at 256²). A group is listed in
-//! the cells its members' bounds meet, each widened by the blend's widening (a blend lowers a
-//! union by at most that much, [`crate::blend::BlendDef::widen`]), so a group whose members lie
-//! far apart is still listed only near them. Other children (a floor plane, fractals, blends of
+//! plain union (measured: 32 s against 1.5 s for 1 000 spheres at 256²). A blended union is
+//! listed in the cells its members' bounds meet, each widened by the blend's widening (a blend
+//! lowers a union by at most that much, [`crate::blend::BlendDef::widen`]), so a group whose
+//! members lie far apart is still listed only near them; an intersection or a difference is
+//! listed where its first member's bounds are. Other children (a floor plane, fractals, blends of
 //! other shapes) stay in an ordinary union beside the culled one.
 
 use super::rewrite;
@@ -80,9 +82,10 @@ pub fn run(owned: Scene) -> Scene {
         let old = b.map.len();
         let id = match &kind {
             NodeKind::Combine { children, .. } if candidate(&kind) => {
+                // By the boxes the grid lists it in, not its bounds: an intersection whose
+                // members' boxes do not meet has none, and is still cheapest in the grid.
                 let (cull, keep): (Vec<NodeId>, Vec<NodeId>) = children.iter().partition(|c| {
-                    let i = origin[c.0 as usize];
-                    tabled[i].is_some() && bounds[i].is_finite() && !bounds[i].is_empty()
+                    tabled[origin[c.0 as usize]].as_ref().is_some_and(|(_, boxes)| boxes.iter().all(|b| b.is_finite() && !b.is_empty()))
                 });
                 let table = |c: &NodeId| tabled[origin[c.0 as usize]].as_ref().expect("partitioned by having a record");
                 let child_boxes: Vec<&[Aabb]> = cull.iter().map(|c| table(c).1.as_slice()).collect();
@@ -125,20 +128,23 @@ pub struct PrimRecord {
     pub material: MaterialId,
 }
 
-/// A culled child as the tables hold it: one primitive, or a group, the blended union (a left
-/// fold, as the contract's) of a few with constant blend arguments.
+/// A culled child as the tables hold it: one primitive, or a group, a combination (a left fold,
+/// as the contract's) of a few: a blended union, or an intersection or difference, hard or
+/// blended (`blend` is `None` for hard, and then `k` and `second` are 0).
 #[derive(Clone, Debug, PartialEq)]
 pub enum CullRecord {
     Prim(PrimRecord),
-    Group { blend: BlendKind, k: f64, second: f64, members: Vec<PrimRecord> },
+    Group { op: CombineOp, blend: Option<BlendKind>, k: f64, second: f64, members: Vec<PrimRecord> },
 }
 
 impl CullRecord {
-    /// How much lower than its members' minimum a group can be: the blend's widening.
+    /// How much lower than its members' minimum a group can be: a blended union's widening.
+    /// An intersection or difference is never below its first member (every blend's union is at
+    /// most the minimum, so its negated forms are at least the maximum).
     pub fn widening(&self) -> f64 {
         match self {
-            CullRecord::Prim(_) => 0.0,
-            CullRecord::Group { blend, k, .. } => (blend.def().widen)(crate::interval::Interval::point(*k)),
+            CullRecord::Group { op: CombineOp::Union, blend: Some(blend), k, .. } => (blend.def().widen)(crate::interval::Interval::point(*k)),
+            _ => 0.0,
         }
     }
 
@@ -152,15 +158,18 @@ impl CullRecord {
 }
 
 /// The record of node `id`, if the cull pass can table it: a primitive ([`prim_record`]), or
-/// a group, a blended union of 2 to [`MAX_GROUP_MEMBERS`] of them with constant `k` (and
-/// second argument), under the same constant rigid motions and materials a primitive may have
-/// (the outermost material, as everywhere, gives every member's).
+/// a group of 2 to [`MAX_GROUP_MEMBERS`] of them ([`is_group`]) with constant `k` (and second
+/// argument), under the same constant rigid motions and materials a primitive may have (the
+/// outermost material, as everywhere, gives every member's).
 pub fn cull_record(scene: &Scene, id: NodeId) -> Option<CullRecord> {
     let placed = place(scene, id)?;
     match &scene.node(placed.node).kind {
         NodeKind::Prim(_) => placed_prim(scene, placed).map(CullRecord::Prim),
-        NodeKind::Combine { op: CombineOp::Union, blend: Blend::Soft { kind, k, second }, children } if (2..=MAX_GROUP_MEMBERS).contains(&children.len()) => {
-            let (k, second) = (scene.exprs.as_const(*k)?, scene.exprs.as_const(*second)?);
+        kind @ NodeKind::Combine { op, blend, children } if is_group(kind) => {
+            let (blend, k, second) = match blend {
+                Blend::Hard => (None, 0.0, 0.0),
+                Blend::Soft { kind, k, second } => (Some(*kind), scene.exprs.as_const(*k)?, scene.exprs.as_const(*second)?),
+            };
             let (mm, tt) = (placed.m, placed.t);
             let members = children
                 .iter()
@@ -176,18 +185,32 @@ pub fn cull_record(scene: &Scene, id: NodeId) -> Option<CullRecord> {
                     Some(r)
                 })
                 .collect::<Option<Vec<_>>>()?;
-            Some(CullRecord::Group { blend: *kind, k, second, members })
+            Some(CullRecord::Group { op: *op, blend, k, second, members })
         }
         _ => None,
     }
 }
 
+/// Whether a combination may be a group, if its children are tabled primitives: a blended union
+/// (a hard one is flattened into its parent), or any intersection or difference, of 2 to
+/// [`MAX_GROUP_MEMBERS`] children.
+pub fn is_group(kind: &NodeKind) -> bool {
+    match kind {
+        NodeKind::Combine { op, blend, children } => (2..=MAX_GROUP_MEMBERS).contains(&children.len()) && (*op != CombineOp::Union || *blend != Blend::Hard),
+        _ => false,
+    }
+}
+
 /// The boxes a culled child with this record and `bounds` is at least the distance to the
-/// nearest of: its bounds, or a group's members' boxes grown by the blend's widening.
+/// nearest of: its bounds, a blended union's members' boxes grown by the blend's widening, or
+/// the first member's box for an intersection or difference, which is never below its first
+/// member ([`CullRecord::widening`]). (Not the intersection's bounds: `max(a, b)` can be less
+/// than the distance to the intersection of the members' boxes.)
 pub fn cull_boxes(record: &CullRecord, bounds: Aabb) -> Vec<Aabb> {
     match record {
         CullRecord::Prim(_) => vec![bounds],
-        CullRecord::Group { members, .. } => members.iter().map(|r| record_box(r).grow(record.widening())).collect(),
+        CullRecord::Group { op: CombineOp::Union, members, .. } => members.iter().map(|r| record_box(r).grow(record.widening())).collect(),
+        CullRecord::Group { members, .. } => vec![record_box(&members[0])],
     }
 }
 

@@ -51,7 +51,7 @@ pub fn run(owned: Scene) -> Scene {
 }
 
 /// How many shapes a node stands for once its parts are opened: all of them, and those the
-/// cull pass may table (a primitive, or a blended union of a few, counting its members).
+/// cull pass may table (a primitive, or a group of a few, counting its members).
 #[derive(Clone, Copy, Default)]
 struct Leaves {
     all: usize,
@@ -68,7 +68,7 @@ fn leaf_counts(scene: &Scene) -> Vec<Leaves> {
                 Leaves { all: a.all.saturating_add(c.all), tabled: a.tabled.saturating_add(c.tabled) }
             }),
             NodeKind::Prim(p) if p.def().cullable => Leaves { all: 1, tabled: 1 },
-            NodeKind::Combine { op: CombineOp::Union, blend: Blend::Soft { .. }, children } if children.len() <= MAX_GROUP_MEMBERS => Leaves { all: 1, tabled: children.len() },
+            kind @ NodeKind::Combine { children, .. } if super::cull::is_group(kind) => Leaves { all: 1, tabled: children.len() },
             _ => Leaves { all: 1, tabled: 0 },
         };
         counts.push(c);

@@ -1,10 +1,10 @@
 //! Culled unions on the GPU: the `sdfc_cull` storage buffer (every grid's cell starts, listed
 //! children, far distances and child records, in node order), the walk of one grid, and
 //! `sdfc_cull_prim`, the record evaluator, whose cases are generated from the primitives'
-//! definitions. A group (a blended union of primitives, `sdfc_ir::opt::cull::CullRecord`) has a
-//! record of the same size that points at its members' records, stored after the union's
-//! records; `sdfc_cull_child` (and `sdfc_cull_child_hit`) fold them with the blend, where the
-//! scene has groups.
+//! definitions. A group (a blended union, an intersection or a difference of primitives,
+//! `sdfc_ir::opt::cull::CullRecord`) has a record of the same size that points at its members'
+//! records, stored after the union's records; `sdfc_cull_child` (and `sdfc_cull_child_hit`)
+//! fold them with the combination and its blend, where the scene has groups.
 //! [`decode_record`] reads a record back on the CPU, so tests can hold the buffer to the tree
 //! evaluator.
 
@@ -25,8 +25,20 @@ pub const RECORD_WORDS: usize = 18;
 /// The record's kind bit that says it has a rotation.
 const ROTATED: u32 = 256;
 /// The kind word of a group's record, which then holds its member count, the word its members'
-/// records start at, `k`, the second argument and the blend.
+/// records start at, `k`, the second argument, the blend ([`HARD`] for none) and the
+/// combination ([`op_word`]).
 pub const GROUP: u32 = 255;
+/// A group's blend word when it has none: the fold's default case, `min`.
+pub const HARD: u32 = 255;
+
+/// A group's combination word: 0 union, 1 intersection, 2 difference.
+pub fn op_word(op: CombineOp) -> u32 {
+    match op {
+        CombineOp::Union => 0,
+        CombineOp::Intersection => 1,
+        CombineOp::Difference => 2,
+    }
+}
 
 /// The contents of the `sdfc_cull` buffer and where each culled union's tables start in it.
 pub(crate) struct CullLayout {
@@ -36,8 +48,12 @@ pub(crate) struct CullLayout {
     pub offsets: Vec<Option<[usize; 5]>>,
     /// The primitive kinds the records hold: the cases `sdfc_cull_prim` needs.
     pub kinds: BTreeSet<PrimKind>,
-    /// The blends of the groups: the cases `sdfc_cull_child` needs (none: no groups).
+    /// The blends of the groups: the cases `sdfc_cull_child` needs.
     pub blends: BTreeSet<BlendKind>,
+    /// Whether the records hold groups (`sdfc_cull_child` is emitted), and whether any is an
+    /// intersection or a difference (its fold then reads the combination word).
+    pub groups: bool,
+    pub csg: bool,
 }
 
 impl CullLayout {
@@ -46,6 +62,7 @@ impl CullLayout {
         let mut offsets = vec![None; scene.nodes.len()];
         let mut kinds = BTreeSet::new();
         let mut blends = BTreeSet::new();
+        let (mut groups, mut csg) = (false, false);
         for (i, n) in scene.nodes.iter().enumerate() {
             let NodeKind::Culled { grid, .. } = &n.kind else { continue };
             let starts = data.len();
@@ -65,9 +82,12 @@ impl CullLayout {
                 kinds.extend(r.prims().iter().map(|p| p.kind));
                 match r {
                     CullRecord::Prim(p) => data.extend(encode_record(p)),
-                    CullRecord::Group { blend, k, second, members: m } => {
-                        blends.insert(*blend);
-                        let mut w = vec![GROUP, m.len() as u32, members as u32, (*k as f32).to_bits(), (*second as f32).to_bits(), blend.0 as u32];
+                    CullRecord::Group { op, blend, k, second, members: m } => {
+                        blends.extend(*blend);
+                        groups = true;
+                        csg |= *op != CombineOp::Union;
+                        let blend_word = blend.map_or(HARD, |b| b.0 as u32);
+                        let mut w = vec![GROUP, m.len() as u32, members as u32, (*k as f32).to_bits(), (*second as f32).to_bits(), blend_word, op_word(*op)];
                         w.resize(RECORD_WORDS, 0);
                         data.extend(w);
                         for p in m {
@@ -84,7 +104,7 @@ impl CullLayout {
         if data.is_empty() {
             data.push(0);
         }
-        CullLayout { data, offsets, kinds, blends }
+        CullLayout { data, offsets, kinds, blends, groups, csg }
     }
 }
 
@@ -117,11 +137,12 @@ impl DecodedRecord {
     }
 }
 
-/// A culled child's record read back: a primitive's, or a group's blend and members.
+/// A culled child's record read back: a primitive's, or a group's combination, blend (`None`
+/// for hard) and members.
 #[derive(Clone, Debug, PartialEq)]
 pub enum DecodedChild {
     Prim(DecodedRecord),
-    Group { blend: BlendKind, k: f64, second: f64, members: Vec<DecodedRecord> },
+    Group { op: CombineOp, blend: Option<BlendKind>, k: f64, second: f64, members: Vec<DecodedRecord> },
 }
 
 impl DecodedChild {
@@ -129,8 +150,8 @@ impl DecodedChild {
     pub fn distance(&self, p: [f64; 3]) -> f64 {
         match self {
             DecodedChild::Prim(r) => r.distance(p),
-            DecodedChild::Group { blend, k, second, members } => {
-                members[1..].iter().fold(members[0].distance(p), |d, m| (blend.def().union)(d, m.distance(p), *k, *second))
+            DecodedChild::Group { op, blend, k, second, members } => {
+                members[1..].iter().fold(members[0].distance(p), |d, m| sdfc_ir::eval::tree::combine(*op, blend.map(|b| (b, *k, *second)), d, m.distance(p)))
             }
         }
     }
@@ -144,7 +165,8 @@ pub fn decode_child(words: &[u32], at: usize) -> DecodedChild {
     let f = |i: usize| f32::from_bits(words[at + i]) as f64;
     let (count, start) = (words[at + 1] as usize, words[at + 2] as usize);
     DecodedChild::Group {
-        blend: BlendKind(words[at + 5] as u8),
+        op: [CombineOp::Union, CombineOp::Intersection, CombineOp::Difference][words[at + 6] as usize],
+        blend: (words[at + 5] != HARD).then(|| BlendKind(words[at + 5] as u8)),
         k: f(3),
         second: f(4),
         members: (0..count).map(|i| decode_record(words, start + i * RECORD_WORDS)).collect(),
@@ -168,34 +190,48 @@ pub fn record_offsets(scene: &Scene) -> Vec<Option<usize>> {
 /// groups, `sdfc_cull_child` and `sdfc_cull_child_hit` ([`group_wgsl`]).
 pub(crate) fn cull_prim_wgsl(layout: &CullLayout, count: bool) -> String {
     let mut s = prim_cases_wgsl(&layout.kinds);
-    if !layout.blends.is_empty() {
-        s.push_str(&group_wgsl(&layout.blends, count));
+    if layout.groups {
+        s.push_str(&group_wgsl(layout, count));
     }
     s
 }
 
 /// `sdfc_cull_child(r, p)`, the distance of the child whose record is at word `r` (its
 /// primitive's, or a group's members' left fold with its blend), and `sdfc_cull_child_hit(r, p)`,
-/// its distance and material (a group's as the fold picks it: the last member nearer than the
-/// fold so far). A primitive's record is read as a group of one, so that each function calls
+/// its distance and material (a group's as the fold picks it: for a union the last member nearer
+/// than the fold so far, for an intersection the last farther one, for a difference the
+/// first). With intersections or differences among the groups, the fold negates its operands
+/// by the combination word (contract §6); without, it is the union's alone. A primitive's record is read as a group of one, so that each function calls
 /// `sdfc_cull_prim` (a switch over the kinds) once: lavapipe's LLVM inlines every call, and three
 /// calls per function made its first frame of a scene with groups take seconds longer.
 /// With `count`, each member's evaluation counts.
-fn group_wgsl(blends: &BTreeSet<BlendKind>, count: bool) -> String {
-    let mut fold = String::from("        switch blend {\n");
-    for b in blends {
-        let def = b.def();
-        let args = if def.second.is_some() { "d, dm, k, second" } else { "d, dm, k" };
-        let _ = writeln!(fold, "            case {}u: {{\n                d = {}({args});\n            }}", b.0, def.helper());
+fn group_wgsl(layout: &CullLayout, count: bool) -> String {
+    // Without intersections and differences the operands are `d` and `dm` and the result `d`;
+    // with them, `a = ±d`, `b = ±dm` and `d = ±u`.
+    let (a, b, u) = if layout.csg { ("a", "b", "u") } else { ("d", "dm", "d") };
+    let mut fold = if layout.csg {
+        String::from("        let a = select(d, -d, op != 0u);\n        let b = select(dm, -dm, op == 1u);\n        var u: f32;\n")
+    } else {
+        String::new()
+    };
+    fold.push_str("        switch blend {\n");
+    for blend in &layout.blends {
+        let def = blend.def();
+        let args = if def.second.is_some() { format!("{a}, {b}, k, second") } else { format!("{a}, {b}, k") };
+        let _ = writeln!(fold, "            case {}u: {{\n                {u} = {}({args});\n            }}", blend.0, def.helper());
     }
-    fold.push_str("            default: {\n                d = min(d, dm);\n            }\n        }\n");
+    fold.push_str(&format!("            default: {{\n                {u} = min({a}, {b});\n            }}\n        }}\n"));
+    if layout.csg {
+        fold.push_str("        d = select(u, -u, op != 0u);\n");
+    }
     let eval = if count { "sdfc_counted(sdfc_cull_prim(ri, p))" } else { "sdfc_cull_prim(ri, p)" };
     let material = RECORD_WORDS - 1;
     let function = |hit: bool| {
         let (name, ret) = if hit { ("sdfc_cull_child_hit", "SdfcCullHit") } else { ("sdfc_cull_child", "f32") };
         let mut s = format!(
             "fn {name}(r: u32, p: vec3<f32>) -> {ret} {{\n    let group = sdfc_cull[r] == {GROUP}u;\n    let count = select(1u, sdfc_cull[r + 1u], group);\n    let at = select(r, sdfc_cull[r + 2u], group);\n    \
-             let k = bitcast<f32>(sdfc_cull[r + 3u]);\n    let second = bitcast<f32>(sdfc_cull[r + 4u]);\n    let blend = sdfc_cull[r + 5u];\n    var d = SDFC_FAR;\n"
+             let k = bitcast<f32>(sdfc_cull[r + 3u]);\n    let second = bitcast<f32>(sdfc_cull[r + 4u]);\n    let blend = sdfc_cull[r + 5u];\n{}    var d = SDFC_FAR;\n",
+            if layout.csg { "    let op = sdfc_cull[r + 6u];\n" } else { "" }
         );
         if hit {
             s.push_str("    var m = 0u;\n");
@@ -204,7 +240,9 @@ fn group_wgsl(blends: &BTreeSet<BlendKind>, count: bool) -> String {
         let first_material = if hit { format!("\n            m = sdfc_cull[ri + {material}u];") } else { String::new() };
         let _ = writeln!(s, "        if (i == 0u) {{\n            d = dm;{first_material}\n            continue;\n        }}");
         if hit {
-            let _ = writeln!(s, "        if (dm < d) {{\n            m = sdfc_cull[ri + {material}u];\n        }}");
+            // `sdfc_ir::eval::tree::picks_child`.
+            let picks = if layout.csg { "op != 2u && select((dm < d), (dm > d), op == 1u)" } else { "dm < d" };
+            let _ = writeln!(s, "        if ({picks}) {{\n            m = sdfc_cull[ri + {material}u];\n        }}");
         }
         s.push_str(&fold);
         s.push_str(if hit { "    }\n    return SdfcCullHit(d, m);\n}\n\n" } else { "    }\n    return d;\n}\n\n" });
@@ -289,7 +327,7 @@ pub(crate) fn cull_walk(scene: &Scene, grid: &CullGrid, mode: &Mode, n: u32, hit
     let _ = writeln!(s, "    let end = select(sdfc_cull[{starts}u + ci + 1u], sdfc_cull[{camera_ends}u + ci], sdfc_cull_camera);");
     let _ = writeln!(s, "    for (var k = sdfc_cull[{starts}u + ci]; k < end; k = k + 1u) {{");
     let _ = writeln!(s, "        let r = {records}u + sdfc_cull[{items}u + k] * {RECORD_WORDS}u;");
-    if hit && !layout.blends.is_empty() {
+    if hit && layout.groups {
         s.push_str("        let ch = sdfc_cull_child_hit(r, p);\n        let dc = ch.distance;\n        if (dc < d) {\n            h.material = ch.material;\n        }\n");
     } else {
         let _ = writeln!(s, "        let dc = {};", child_eval(layout, mode, "r"));
@@ -307,7 +345,7 @@ pub(crate) fn cull_walk(scene: &Scene, grid: &CullGrid, mode: &Mode, n: u32, hit
 /// The distance of the child whose record is at word `r`: a primitive's, or where the scene has
 /// groups, `sdfc_cull_child`'s (which counts its members itself).
 fn child_eval(layout: &CullLayout, mode: &Mode, r: &str) -> String {
-    match (layout.blends.is_empty(), mode.count) {
+    match (!layout.groups, mode.count) {
         (false, _) => format!("sdfc_cull_child({r}, p)"),
         (true, true) => format!("sdfc_counted(sdfc_cull_prim({r}, p))"),
         (true, false) => format!("sdfc_cull_prim({r}, p)"),

@@ -31,12 +31,13 @@ impl Record {
     }
 }
 
-/// A culled union's child as its record holds it: a primitive, or a group's blended fold, with
-/// each member's box where [`fold_near`] may leave some out.
+/// A culled union's child as its record holds it: a primitive, or a group's fold (a blended
+/// union, or an intersection or difference, hard or blended), with each member's box where
+/// [`fold_near`] may leave some out (blended unions only).
 #[derive(Clone, Debug)]
 pub(super) enum Tabled {
     Prim(Record),
-    Group { blend: (BlendKind, f64, f64), members: Vec<Record>, boxes: Option<Vec<Aabb>> },
+    Group { op: CombineOp, blend: Option<(BlendKind, f64, f64)>, members: Vec<Record>, boxes: Option<Vec<Aabb>> },
 }
 
 impl Tabled {
@@ -49,13 +50,18 @@ impl Tabled {
         };
         match r {
             CullRecord::Prim(r) => Tabled::Prim(record(r)),
-            CullRecord::Group { blend, k, second, members } => {
+            CullRecord::Group { op, blend, k, second, members } => {
                 let boxes: Vec<Aabb> = members.iter().map(crate::opt::cull::record_box).collect();
                 Tabled::Group {
-                    blend: (*blend, *k, *second),
+                    op: *op,
+                    blend: blend.map(|b| (b, *k, *second)),
                     members: members.iter().map(record).collect(),
                     // Where members do not lie apart, every one is always near: the plain fold.
-                    boxes: crate::opt::cull::members_apart(*k, &boxes).then_some(boxes),
+                    // An intersection or difference needs every member.
+                    boxes: match (op, blend) {
+                        (CombineOp::Union, Some(_)) => crate::opt::cull::members_apart(*k, &boxes).then_some(boxes),
+                        _ => None,
+                    },
                 }
             }
         }
@@ -65,10 +71,8 @@ impl Tabled {
     pub(super) fn distance(&self, p: [f64; 3]) -> f64 {
         match self {
             Tabled::Prim(r) => r.distance(p),
-            Tabled::Group { blend, members, boxes: Some(boxes) } => fold_near(*blend, members, boxes, p).0,
-            Tabled::Group { blend, members, boxes: None } => {
-                members[1..].iter().fold(members[0].distance(p), |d, m| combine(CombineOp::Union, Some(*blend), d, m.distance(p)))
-            }
+            Tabled::Group { blend: Some(blend), members, boxes: Some(boxes), .. } => fold_near(*blend, members, boxes, p).0,
+            Tabled::Group { op, blend, members, .. } => members[1..].iter().fold(members[0].distance(p), |d, m| combine(*op, *blend, d, m.distance(p))),
         }
     }
 
@@ -76,10 +80,10 @@ impl Tabled {
     pub(super) fn hit(&self, p: [f64; 3]) -> (f64, f64) {
         match self {
             Tabled::Prim(r) => (r.distance(p), r.material),
-            Tabled::Group { blend, members, boxes: Some(boxes) } => fold_near(*blend, members, boxes, p),
-            Tabled::Group { blend, members, boxes: None } => members[1..].iter().fold((members[0].distance(p), members[0].material), |(d, mat), m| {
+            Tabled::Group { blend: Some(blend), members, boxes: Some(boxes), .. } => fold_near(*blend, members, boxes, p),
+            Tabled::Group { op, blend, members, .. } => members[1..].iter().fold((members[0].distance(p), members[0].material), |(d, mat), m| {
                 let dm = m.distance(p);
-                (combine(CombineOp::Union, Some(*blend), d, dm), if dm < d { m.material } else { mat })
+                (combine(*op, *blend, d, dm), if crate::eval::tree::picks_child(*op, d, dm) { m.material } else { mat })
             }),
         }
     }
