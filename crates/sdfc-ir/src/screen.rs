@@ -26,12 +26,18 @@
 //! that far (the minimum does not change below the margin) or beyond the step (the ray cannot
 //! reach its surface, which lies inside its members' spheres, within the step).
 //!
+//! A child's spheres are its members' ([`crate::opt::cull::record_sphere`]: a sphere's own, or
+//! the one through the corners of the primitive's unturned box, which a rotation leaves as
+//! tight), each grown by a blended union's widening; an intersection or a difference has its
+//! first member's alone, since it is never below that member.
+//!
 //! Finding the lists costs one projection per child: a bounding sphere of centre `c` (relative
 //! to the camera, depth `c_f > R` along the view) and radius `R` projects, on the image plane at
 //! depth 1, within `R |c| / ((c_f - R) c_f)` of `c`'s own projection along each image axis.
 
 use crate::analysis::SceneInfo;
 use crate::camera::View;
+use crate::opt::cull::CullRecord;
 use crate::scene::*;
 
 /// Side of a tile in pixels: the compute tracer's workgroup and the CPU tracer's tile.
@@ -125,19 +131,17 @@ impl Bodies {
         let node = info.march_culled?;
         let NodeKind::Culled { children, grid } = &scene.node(node).kind else { return None };
         let (mut spheres, mut child) = (vec![], vec![]);
-        for (k, &c) in children.iter().enumerate() {
+        for k in 0..children.len() {
             let record = &grid.records[k];
-            let boxes = crate::opt::cull::cull_boxes(record, info.bounds[c.0 as usize]);
-            for (r, b) in record.prims().iter().zip(&boxes) {
-                let (centre, radius) = if r.kind.def().name == "sphere" {
-                    // A sphere's own centre and radius (a third of its box's bounding sphere).
-                    (r.t, r.args[0] + record.widening())
-                } else {
-                    let centre = std::array::from_fn(|i| 0.5 * (b.min[i] + b.max[i]));
-                    let half: f64 = (0..3).map(|i| (0.5 * (b.max[i] - b.min[i])).powi(2)).sum::<f64>().sqrt();
-                    (centre, half)
-                };
-                spheres.push((centre, radius + grid.camera_margin));
+            // A child is at least as far as the nearest of its members' spheres, less a blended
+            // union's widening; an intersection or difference as its first member's sphere.
+            let members = match record {
+                CullRecord::Group { op: CombineOp::Intersection | CombineOp::Difference, members, .. } => &members[..1],
+                _ => record.prims(),
+            };
+            for r in members {
+                let (centre, radius) = crate::opt::cull::record_sphere(r);
+                spheres.push((centre, radius + record.widening() + grid.camera_margin));
                 child.push(k as u32);
             }
         }

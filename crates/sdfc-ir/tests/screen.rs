@@ -1,5 +1,6 @@
 //! Screen-space work lists (`src/screen.rs`) against the rays they are for: random scattered
-//! spheres (with a floor split off, and rotated boxes and smooth-blended groups among them), random pinhole and
+//! spheres (with a floor split off, and rotated boxes and pyramids, differences and
+//! smooth-blended groups among them), random pinhole and
 //! orthographic cameras, random pixels and sub-pixel offsets. Every child a ray can meet is in
 //! its tile's list; along the ray, the list's depth-pruned minimum never steps past the first
 //! surface and equals the union's distance wherever that is below the camera margin.
@@ -30,6 +31,12 @@ proptest! {
         let body: Vec<String> = spheres.iter().enumerate().map(|(i, ((x, y, z), r))| {
             if i % 5 == 0 {
                 format!("box({r}).rotate([{x}, {y}, 30]).translate([{x}, {y}, {z}])")
+            } else if i % 11 == 2 {
+                // Its box is off its origin: the sphere's centre turns with it.
+                format!("pyramid({}, {}).rotate([{}, {}, 70]).translate([{x}, {y}, {z}])", 2.0 * r, 3.0 * r, 40.0 * x, 40.0 * z)
+            } else if i % 13 == 4 {
+                // A difference is listed by its first member alone.
+                format!("difference {{ box({r}).translate([{r}, 0, 0]) sphere({r}) }}.rotate([{}, 20, {}]).translate([{x}, {y}, {z}])", 30.0 * y, 30.0 * x)
             } else if i % 7 == 3 {
                 // A group whose members lie apart: one body each.
                 format!("union(smooth: 0.3) {{ sphere({r}).translate([{x}, {y}, {z}]) box({r}).translate([{z}, {x}, {y}]) }}")
@@ -52,6 +59,17 @@ proptest! {
         let ev = Evaluator::new(&scene);
         let child = |i: u32, p: [f64; 3]| ev.node(children[i as usize], p);
         let union = |p: [f64; 3]| (0..children.len() as u32).map(|i| child(i, p)).fold(f64::INFINITY, f64::min);
+        // What the lists rest on: a child is at least as far as the nearest of its spheres
+        // (less the margin they are widened by), here just outside each of them.
+        for (&(c, r), &k) in bodies.spheres.iter().zip(&bodies.child) {
+            for d in [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0], norm([1.0, 1.0, 1.0]), norm([-1.0, 1.0, -1.0]), norm([1.0, -1.0, -1.0])] {
+                let p: [f64; 3] = std::array::from_fn(|i| c[i] + d[i] * (r + 0.01));
+                let gap = bodies.spheres.iter().zip(&bodies.child).filter(|(_, kk)| **kk == k).map(|(&(c, r), _)| {
+                    (0..3).map(|i| (p[i] - c[i]).powi(2)).sum::<f64>().sqrt() - (r - grid.camera_margin)
+                }).fold(f64::INFINITY, f64::min);
+                prop_assert!(child(k, p) >= gap - 1e-9, "child {k} at {p:?}: {} nearer than its spheres ({gap})", child(k, p));
+            }
+        }
         let (fwd, right, up) = view.basis();
         let (aspect, tan_half) = (w as f64 / h as f64, view.tan_half_fov());
         for &(u, v, ox, oy) in &rays {

@@ -225,6 +225,20 @@ pub fn members_apart(k: f64, boxes: &[Aabb]) -> bool {
     diagonal > boxes.len() as f64 * k.abs()
 }
 
+/// A sphere around a record's primitive where it is placed, where its surface lies: a sphere's
+/// own, or the sphere through its own box's corners, moved by `mᵀ q + t` (a rotation keeps the
+/// radius, so it is tighter than the sphere around [`record_box`] for a turned shape).
+pub fn record_sphere(r: &PrimRecord) -> ([f64; 3], f64) {
+    if r.kind.def().name == "sphere" {
+        return (r.t, r.args[0]);
+    }
+    let args: Vec<crate::interval::Interval> = r.args[..r.kind.def().scalars()].iter().map(|&a| crate::interval::Interval::point(a)).collect();
+    let local = (r.kind.def().bounds)(&args);
+    let c: [f64; 3] = std::array::from_fn(|i| 0.5 * (local.min[i] + local.max[i]));
+    let half = (0..3).map(|i| (0.5 * (local.max[i] - local.min[i])).powi(2)).sum::<f64>().sqrt();
+    (std::array::from_fn(|i| r.t[i] + (0..3).map(|j| r.m[3 * j + i] * c[j]).sum::<f64>()), half)
+}
+
 /// The box of a record's primitive where it is placed, where its surface lies: its own box,
 /// moved by `mᵀ q + t`.
 pub fn record_box(r: &PrimRecord) -> Aabb {
