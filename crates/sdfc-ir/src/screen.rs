@@ -131,8 +131,7 @@ impl Bodies {
         let node = info.march_culled?;
         let NodeKind::Culled { children, grid } = &scene.node(node).kind else { return None };
         let (mut spheres, mut child) = (vec![], vec![]);
-        for k in 0..children.len() {
-            let record = &grid.records[k];
+        for (k, record) in grid.records.iter().enumerate() {
             // A child is at least as far as the nearest of its members' spheres, less a blended
             // union's widening; an intersection or difference as its first member's sphere.
             let members = match record {

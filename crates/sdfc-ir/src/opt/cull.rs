@@ -49,10 +49,15 @@ const MAX_LISTINGS_PER_CHILD: usize = 216;
 /// evaluated whole, and its members' boxes widen the lists of every cell near any of them.
 pub const MAX_GROUP_MEMBERS: usize = 16;
 
+/// Whether a node is a union this pass may cull: a hard union of enough children that, with
+/// groups counting their members, they could reach [`MIN_CHILDREN`].
+pub fn is_candidate(kind: &NodeKind) -> bool {
+    matches!(kind, NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children } if children.len() >= MIN_CHILDREN / MAX_GROUP_MEMBERS)
+}
+
 pub fn run(owned: Scene) -> Scene {
     let scene = &owned;
-    let candidate = |kind: &NodeKind| matches!(kind, NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children } if children.len() >= MIN_CHILDREN / MAX_GROUP_MEMBERS);
-    if !scene.nodes.iter().any(|n| candidate(&n.kind)) {
+    if !scene.nodes.iter().any(|n| is_candidate(&n.kind)) {
         return owned;
     }
     let bounds = node_bounds(scene);
@@ -62,7 +67,7 @@ pub fn run(owned: Scene) -> Scene {
     let mut tabled: Vec<Option<(CullRecord, Vec<Aabb>)>> = vec![None; scene.nodes.len()];
     for node in &scene.nodes {
         if let NodeKind::Combine { children, .. } = &node.kind
-            && candidate(&node.kind)
+            && is_candidate(&node.kind)
         {
             for &c in children {
                 let i = c.0 as usize;
@@ -81,7 +86,7 @@ pub fn run(owned: Scene) -> Scene {
     let rewritten = rewrite(scene, |b, node, kind| {
         let old = b.map.len();
         let id = match &kind {
-            NodeKind::Combine { children, .. } if candidate(&kind) => {
+            NodeKind::Combine { children, .. } if is_candidate(&kind) => {
                 // By the boxes the grid lists it in, not its bounds: an intersection whose
                 // members' boxes do not meet has none, and is still cheapest in the grid.
                 let (cull, keep): (Vec<NodeId>, Vec<NodeId>) = children.iter().partition(|c| {

@@ -13,7 +13,7 @@
 //! [`super::cull::MIN_CHILDREN`] tabled shapes after opening are opened, since elsewhere a motion
 //! evaluated once per part is cheaper than once per member.
 
-use super::cull::{MAX_GROUP_MEMBERS, MIN_CHILDREN};
+use super::cull::{MIN_CHILDREN, is_candidate, is_group};
 use super::rewrite;
 use super::Builder;
 use crate::scene::*;
@@ -26,8 +26,8 @@ pub fn run(owned: Scene) -> Scene {
     let scene = &owned;
     let leaves = leaf_counts(scene);
     let opens = |kind: &NodeKind| match kind {
-        NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children } if children.len() >= MIN_CHILDREN / MAX_GROUP_MEMBERS => {
-            let (tabled, all) = children.iter().fold((0, 0), |(t, a), c| (t + leaves[c.0 as usize].tabled, a + leaves[c.0 as usize].all));
+        NodeKind::Combine { children, .. } if is_candidate(kind) => {
+            let (tabled, all) = children.iter().fold((0usize, 0usize), |(t, a), c| (t.saturating_add(leaves[c.0 as usize].tabled), a.saturating_add(leaves[c.0 as usize].all)));
             children.iter().any(|c| is_part(|id| &scene.node(id).kind, *c)) && tabled >= MIN_CHILDREN && all <= MAX_OPENED
         }
         _ => false,
@@ -68,7 +68,7 @@ fn leaf_counts(scene: &Scene) -> Vec<Leaves> {
                 Leaves { all: a.all.saturating_add(c.all), tabled: a.tabled.saturating_add(c.tabled) }
             }),
             NodeKind::Prim(p) if p.def().cullable => Leaves { all: 1, tabled: 1 },
-            kind @ NodeKind::Combine { children, .. } if super::cull::is_group(kind) => Leaves { all: 1, tabled: children.len() },
+            kind @ NodeKind::Combine { children, .. } if is_group(kind) => Leaves { all: 1, tabled: children.len() },
             _ => Leaves { all: 1, tabled: 0 },
         };
         counts.push(c);
@@ -91,32 +91,31 @@ fn is_part<'a>(kind: impl Fn(NodeId) -> &'a NodeKind, mut id: NodeId) -> bool {
 /// Pushes onto `members` new node `id`'s members under `wrappers` (outermost first, each a
 /// motion or material whose child is to be replaced): the node itself, if it is not a part.
 fn open(b: &mut Builder, id: NodeId, wrappers: &mut Vec<(NodeKind, sdfc_syntax::Span)>, members: &mut Vec<NodeId>) {
-    let span = b.nodes[id.0 as usize].span;
-    let kind = if is_part(|n| b.kind(n), id) { b.kind(id).clone() } else { NodeKind::Empty };
-    match kind {
-        kind @ (NodeKind::Transform { transform: Transform::Translate(_) | Transform::Rotate(_) | Transform::Rigid { .. }, .. } | NodeKind::Material { .. }) => {
-            let (NodeKind::Transform { child, .. } | NodeKind::Material { child, .. }) = kind else { unreachable!() };
-            wrappers.push((kind, span));
-            open(b, child, wrappers, members);
-            wrappers.pop();
+    if !is_part(|n| b.kind(n), id) {
+        let mut at = id;
+        for (kind, span) in wrappers.iter().rev() {
+            let kind = match kind.clone() {
+                NodeKind::Transform { transform, .. } => NodeKind::Transform { transform, child: at },
+                NodeKind::Material { material, .. } => NodeKind::Material { material, child: at },
+                _ => unreachable!("only motions and materials are pushed"),
+            };
+            at = b.push(kind, *span);
         }
-        NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children } => {
+        members.push(at);
+        return;
+    }
+    let span = b.nodes[id.0 as usize].span;
+    match b.kind(id).clone() {
+        NodeKind::Combine { children, .. } => {
             for c in children {
                 open(b, c, wrappers, members);
             }
         }
-        // Not a part (what stands in for it here is not looked at): the node whole.
-        _ => {
-            let mut at = id;
-            for (kind, span) in wrappers.iter().rev() {
-                let kind = match kind.clone() {
-                    NodeKind::Transform { transform, .. } => NodeKind::Transform { transform, child: at },
-                    NodeKind::Material { material, .. } => NodeKind::Material { material, child: at },
-                    _ => unreachable!("only motions and materials are pushed"),
-                };
-                at = b.push(kind, *span);
-            }
-            members.push(at);
+        kind @ (NodeKind::Transform { child, .. } | NodeKind::Material { child, .. }) => {
+            wrappers.push((kind, span));
+            open(b, child, wrappers, members);
+            wrappers.pop();
         }
+        _ => unreachable!("a part is a hard union below motions and materials"),
     }
 }

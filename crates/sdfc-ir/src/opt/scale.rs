@@ -6,8 +6,8 @@
 //! For a constant `s > 0`, with `d` the child's distance:
 //! - a [`crate::prim::PrimDef::homogeneous`] primitive: `s · d(p / s, a) = d(p, s · a)`;
 //! - `s · d(p / s - v) = s · d((p - s v) / s)`: a translation by `v` becomes one by `s v`
-//!   above the scale (the pass runs before [`super::rigid`] joins motions); a rotation, a mirror and a material (one that does not read the point)
-//!   commute with it;
+//!   above the scale (the pass runs before [`super::rigid`] joins motions); a rotation, a
+//!   mirror and a material (one that does not read the point) commute with it;
 //! - `s · min(a, b) = min(s a, s b)`, the same for `max` and negation, and every blend is
 //!   homogeneous in its operands and `k` (its second argument, the stairs' count, is not a
 //!   length): `s · blend(a, b, k) = blend(s a, s b, s k)`;

@@ -165,7 +165,11 @@ pub fn decode_child(words: &[u32], at: usize) -> DecodedChild {
     let f = |i: usize| f32::from_bits(words[at + i]) as f64;
     let (count, start) = (words[at + 1] as usize, words[at + 2] as usize);
     DecodedChild::Group {
-        op: [CombineOp::Union, CombineOp::Intersection, CombineOp::Difference][words[at + 6] as usize],
+        op: match words[at + 6] {
+            1 => CombineOp::Intersection,
+            2 => CombineOp::Difference,
+            _ => CombineOp::Union,
+        },
         blend: (words[at + 5] != HARD).then(|| BlendKind(words[at + 5] as u8)),
         k: f(3),
         second: f(4),
@@ -201,10 +205,11 @@ pub(crate) fn cull_prim_wgsl(layout: &CullLayout, count: bool) -> String {
 /// its distance and material (a group's as the fold picks it: for a union the last member nearer
 /// than the fold so far, for an intersection the last farther one, for a difference the
 /// first). With intersections or differences among the groups, the fold negates its operands
-/// by the combination word (contract §6); without, it is the union's alone. A primitive's record is read as a group of one, so that each function calls
-/// `sdfc_cull_prim` (a switch over the kinds) once: lavapipe's LLVM inlines every call, and three
-/// calls per function made its first frame of a scene with groups take seconds longer.
-/// With `count`, each member's evaluation counts.
+/// by the combination word (contract §6); without, it is the union's alone. A primitive's
+/// record is read as a group of one, so that each function calls `sdfc_cull_prim` (a switch
+/// over the kinds) once: lavapipe's LLVM inlines every call, and three calls per function made
+/// its first frame of a scene with groups take seconds longer. With `count`, each member's
+/// evaluation counts.
 fn group_wgsl(layout: &CullLayout, count: bool) -> String {
     // Without intersections and differences the operands are `d` and `dm` and the result `d`;
     // with them, `a = ±d`, `b = ±dm` and `d = ±u`.
