@@ -31,6 +31,12 @@ impl Record {
     }
 }
 
+/// The fewest members a blended union needs for [`fold_near`]: with 3, the snowmen of
+/// `bench/parts.sh` and the molecules took 15% more CPU time with it than with the plain fold
+/// (their members are spheres, as cheap as a box distance); the mixed scenes' groups of 4 boxes
+/// spread over the scene gain from it.
+const MIN_NEAR_FOLD: usize = 4;
+
 /// A culled union's child as its record holds it: a primitive, or a group's fold (a blended
 /// union, or an intersection or difference, hard or blended), with each member's box where
 /// [`fold_near`] may leave some out (blended unions only).
@@ -57,9 +63,10 @@ impl Tabled {
                     blend: blend.map(|b| (b, *k, *second)),
                     members: members.iter().map(record).collect(),
                     // Where members do not lie apart, every one is always near: the plain fold.
-                    // An intersection or difference needs every member.
+                    // So too for fewer than `MIN_NEAR_FOLD` members, whose plain fold costs less
+                    // than finding the near ones. An intersection or difference needs every member.
                     boxes: match (op, blend) {
-                        (CombineOp::Union, Some(_)) => crate::opt::cull::members_apart(*k, &boxes).then_some(boxes),
+                        (CombineOp::Union, Some(_)) if members.len() >= MIN_NEAR_FOLD => crate::opt::cull::members_apart(*k, &boxes).then_some(boxes),
                         _ => None,
                     },
                 }
