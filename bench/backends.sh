@@ -4,12 +4,8 @@
 # CPU backend". Run from anywhere: bench/backends.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build --release -q -p sdfc-cli
-sdfc=target/release/sdfc
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-
 source bench/median.sh
+setup
 
 row() { # name, then the render arguments
     local name=$1
@@ -20,8 +16,8 @@ row() { # name, then the render arguments
     printf '| %s | %.2f | %.2f | %.2f |\n' "$name" "$c" "$g" "$(echo "$c / $g" | bc -l)"
 }
 
-echo "Machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs); $(date -u +%Y-%m-%d)"
-echo "GPU adapter: $("$sdfc" render examples/snowman.sdf -o "$tmp/a.png" --width 8 --height 8 --backend gpu --stats 2>&1 | sed -n "s/^adapter: *//p" | head -1)"
+machine
+adapter
 echo
 echo "| scene | CPU s | GPU s | CPU / GPU |"
 echo "|---|---:|---:|---:|"

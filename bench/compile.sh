@@ -10,16 +10,10 @@
 # as "before → now" (`pair` in bench/median.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-if [[ -z "${SDFC:-}" ]]; then
-    cargo build --release -q -p sdfc-cli
-fi
-sdfc=${SDFC:-target/release/sdfc}
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-
 source bench/median.sh
+setup
 
-echo "Machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs); $(date -u +%Y-%m-%d)"
+machine
 echo
 echo "| scene | N | compute tracer s | WGSL KiB | culled library s | WGSL KiB | .cull KiB |"
 echo "|---|---:|---:|---:|---:|---:|---:|"

@@ -1,5 +1,27 @@
-# Sourced by the benchmark scripts: `median RUNS COMMAND…` prints the median wall time of RUNS
-# runs of COMMAND (output discarded), in seconds.
+# Sourced by the benchmark scripts, from the repository's root: `setup`, `machine` and
+# `adapter` start them; `median RUNS COMMAND…` prints the median wall time of RUNS runs of
+# COMMAND (output discarded), in seconds.
+
+# The build measured, `$sdfc`: `$SDFC` if set, else this checkout's release build (built
+# first); and a scratch folder `$tmp`, removed on exit.
+setup() {
+    if [[ -z "${SDFC:-}" ]]; then
+        cargo build --release -q -p sdfc-cli
+    fi
+    sdfc=${SDFC:-target/release/sdfc}
+    tmp=$(mktemp -d)
+    trap 'rm -rf "$tmp"' EXIT
+}
+
+# The table's first line: the machine and the date.
+machine() {
+    echo "Machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs); $(date -u +%Y-%m-%d)"
+}
+
+# The GPU adapter wgpu finds, as `sdfc render --stats` names it.
+adapter() {
+    echo "GPU adapter: $("$sdfc" render examples/snowman.sdf -o "$tmp/a.png" --width 8 --height 8 --backend gpu --stats 2>&1 | sed -n "s/^adapter: *//p" | head -1)"
+}
 median() {
     local runs=$1
     shift

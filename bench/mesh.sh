@@ -4,11 +4,9 @@
 # Run from anywhere: bench/mesh.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build --release -q -p sdfc-cli
-sdfc=target/release/sdfc
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-echo "Machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs); $(date -u +%Y-%m-%d)"
+source bench/median.sh
+setup
+machine
 echo
 echo "| scene | resolution | time s | peak MiB | cells visited | cells with surface | triangles | closed, manifold |"
 echo "|---|---:|---:|---:|---:|---:|---:|---|"

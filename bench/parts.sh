@@ -13,17 +13,11 @@
 # not cull these scenes takes minutes a frame on lavapipe).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-if [[ -z "${SDFC:-}" ]]; then
-    cargo build --release -q -p sdfc-cli
-fi
-sdfc=${SDFC:-target/release/sdfc}
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-
 source bench/median.sh
+setup
 
-echo "Machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs); $(date -u +%Y-%m-%d)"
-echo "GPU adapter: $("$sdfc" render examples/snowman.sdf -o "$tmp/a.png" --width 8 --height 8 --backend gpu --stats 2>&1 | sed -n "s/^adapter: *//p" | head -1)"
+machine
+adapter
 echo
 if [[ -n "${BASE:-}" ]]; then
     echo "| 1 000 scattered copies of | CPU backend s, before → now | GPU s |"

@@ -6,6 +6,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -q -p sdfc-cli
-echo "Machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs); $(date -u +%Y-%m-%d)"
+source bench/median.sh
+machine
 echo
 python3 bench/preview_reload.py target/release/sdfc "${SDFC_CHROMIUM:-chromium}" examples/*.sdf

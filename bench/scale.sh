@@ -10,17 +10,11 @@
 # (`pair` in bench/median.sh), as "before → now".
 set -euo pipefail
 cd "$(dirname "$0")/.."
-if [[ -z "${SDFC:-}" ]]; then
-    cargo build --release -q -p sdfc-cli
-fi
-sdfc=${SDFC:-target/release/sdfc}
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-
 source bench/median.sh
+setup
 
-echo "Machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs); $(date -u +%Y-%m-%d)"
-echo "GPU adapter: $("$sdfc" render examples/snowman.sdf -o "$tmp/a.png" --width 8 --height 8 --backend gpu --stats 2>&1 | sed -n "s/^adapter: *//p" | head -1)"
+machine
+adapter
 echo
 if [[ -n "${BASE:-}" ]]; then
     echo "| scene | N | CPU backend s, before → now | GPU s, before → now |"
