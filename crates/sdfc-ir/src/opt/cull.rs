@@ -237,23 +237,26 @@ pub fn record_sphere(r: &PrimRecord) -> ([f64; 3], f64) {
     if r.kind.def().name == "sphere" {
         return (r.t, r.args[0]);
     }
-    let args: Vec<crate::interval::Interval> = r.args[..r.kind.def().scalars()].iter().map(|&a| crate::interval::Interval::point(a)).collect();
-    let local = (r.kind.def().bounds)(&args);
-    let c: [f64; 3] = std::array::from_fn(|i| 0.5 * (local.min[i] + local.max[i]));
-    let half = (0..3).map(|i| (0.5 * (local.max[i] - local.min[i])).powi(2)).sum::<f64>().sqrt();
-    (std::array::from_fn(|i| r.t[i] + (0..3).map(|j| r.m[3 * j + i] * c[j]).sum::<f64>()), half)
+    let (centre, h) = placed_local_box(r);
+    (centre, h.iter().map(|x| x * x).sum::<f64>().sqrt())
 }
 
 /// The box of a record's primitive where it is placed, where its surface lies: its own box,
 /// moved by `mᵀ q + t`.
 pub fn record_box(r: &PrimRecord) -> Aabb {
+    let (centre, h) = placed_local_box(r);
+    let half: [f64; 3] = std::array::from_fn(|i| (0..3).map(|j| r.m[3 * j + i].abs() * h[j]).sum::<f64>());
+    Aabb { min: std::array::from_fn(|i| centre[i] - half[i]), max: std::array::from_fn(|i| centre[i] + half[i]) }
+}
+
+/// The centre of a record's primitive's own box where it is placed (`mᵀ c + t`), and the box's
+/// half extents along the primitive's own axes.
+fn placed_local_box(r: &PrimRecord) -> ([f64; 3], [f64; 3]) {
     let args: Vec<crate::interval::Interval> = r.args[..r.kind.def().scalars()].iter().map(|&a| crate::interval::Interval::point(a)).collect();
     let local = (r.kind.def().bounds)(&args);
     let c: [f64; 3] = std::array::from_fn(|i| 0.5 * (local.min[i] + local.max[i]));
     let h: [f64; 3] = std::array::from_fn(|i| 0.5 * (local.max[i] - local.min[i]));
-    let centre: [f64; 3] = std::array::from_fn(|i| r.t[i] + (0..3).map(|j| r.m[3 * j + i] * c[j]).sum::<f64>());
-    let half: [f64; 3] = std::array::from_fn(|i| (0..3).map(|j| r.m[3 * j + i].abs() * h[j]).sum::<f64>());
-    Aabb { min: std::array::from_fn(|i| centre[i] - half[i]), max: std::array::from_fn(|i| centre[i] + half[i]) }
+    (std::array::from_fn(|i| r.t[i] + (0..3).map(|j| r.m[3 * j + i] * c[j]).sum::<f64>()), h)
 }
 
 /// Node `id` with its constant rigid motions and materials peeled off: the node below them,
