@@ -2,6 +2,9 @@
 # The CPU backend against lavapipe (or whatever GPU adapter wgpu finds), whole `sdfc`
 # processes, median of 3 runs each: the table of the book's Performance chapter, section "The
 # CPU backend". Run from anywhere: bench/backends.sh
+# SDFC=path/to/sdfc bench/backends.sh measures another build; BASE=path/to/older/sdfc
+# bench/backends.sh measures both, one after the other in every cell, as "before → now" (`pair`
+# in bench/median.sh), without the ratio column.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source bench/median.sh
@@ -11,17 +14,29 @@ row() { # name, then the render arguments
     local name=$1
     shift
     local c g
-    c=$(median 3 "$sdfc" render "$@" -o "$tmp/c.png" --backend cpu)
-    g=$(median 3 "$sdfc" render "$@" -o "$tmp/g.png" --backend gpu)
-    printf '| %s | %.2f | %.2f | %.2f |\n' "$name" "$c" "$g" "$(echo "$c / $g" | bc -l)"
+    for b in $(builds); do
+        "$b" render "$@" -o "$tmp/g.png" --backend gpu >/dev/null 2>&1 # Mesa's cache
+    done
+    c=$(measure 3 @sdfc@ render "$@" -o "$tmp/c.png" --backend cpu)
+    g=$(measure 3 @sdfc@ render "$@" -o "$tmp/g.png" --backend gpu)
+    if [[ -n "${BASE:-}" ]]; then
+        printf '| %s | %s | %s |\n' "$name" "$c" "$g"
+    else
+        printf '| %s | %s | %s | %.2f |\n' "$name" "$c" "$g" "$(echo "$c / $g" | bc -l)"
+    fi
 }
 
 machine
 adapter
 echo
-echo "| scene | CPU s | GPU s | CPU / GPU |"
-echo "|---|---:|---:|---:|"
-row "showcase 960×540, 4 samples" examples/showcase.sdf
+if [[ -n "${BASE:-}" ]]; then
+    echo "| scene | CPU s, before → now | GPU s, before → now |"
+    echo "|---|---:|---:|"
+else
+    echo "| scene | CPU s | GPU s | CPU / GPU |"
+    echo "|---|---:|---:|---:|"
+fi
+row "showcase 640×360, 1 sample" examples/showcase.sdf --width 640 --height 360 --samples 1
 for ex in examples/*.sdf; do
     row "$(basename "$ex" .sdf) 320×180, 1 sample" "$ex" --width 320 --height 180 --samples 1
 done
@@ -41,4 +56,4 @@ with open(sys.argv[1], "w") as f:
         f.write("%.6f %.6f %.6f\n" % (random.uniform(-4, 4), random.uniform(-0.5, 3), random.uniform(-3, 3)))
 PY
 echo
-printf '`sdfc eval` of 1 000 000 points of the showcase (CPU, f64): %.2f s\n' "$(median 3 "$sdfc" eval examples/showcase.sdf --points "$tmp/points.txt")"
+printf '`sdfc eval` of 1 000 000 points of the showcase (CPU, f64): %s s\n' "$(measure 3 @sdfc@ eval examples/showcase.sdf --points "$tmp/points.txt")"

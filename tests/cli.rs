@@ -488,6 +488,97 @@ fn floors_are_hit_up_to_max_distance() {
     }
 }
 
+/// A soft shadow ray ends as soon as it is past the solids' box and nothing but the planes can
+/// darken it any more (`sdfc_shadow`). That must not change a shadow: the same scene with two
+/// specks far off (which stretch the box so that no ray ends early) renders alike, under a low
+/// light whose penumbrae reach far outside the solids' box. Both backends.
+#[test]
+fn shadow_rays_that_end_early_shade_as_the_whole_walk() {
+    let dir = scratch("cli-shadow-end");
+    let scene = |specks: &str| {
+        format!(
+            "camera {{ position: [1, 2.5, 4.5], target: [1, 0.3, 0], fov: 50 }}\n\
+             light {{ direction: [-1, 0.35, 0.3], shadow: 10 }}\n\
+             material matte {{ color: #b0b0b0, roughness: 0.9 }}\n\
+             scene {{\n    plane().material(matte)\n    box(0.4).rotate([0, 30, 0]).translate([-1, 0.4, 0]).material(matte)\n    \
+             sphere(0.5).translate([0.8, 0.5, 0.3]).material(matte)\n    torus(0.4, 0.12).translate([0.2, 0.12, -1]).material(matte)\n{specks}}}\n"
+        )
+    };
+    let specks = "    sphere(0.01).translate([-300, 300, -300]).material(matte)\n    sphere(0.01).translate([300, 300, 300]).material(matte)\n";
+    for backend in ["cpu", "gpu"] {
+        let mut imgs = vec![];
+        for (name, src) in [("near", scene("")), ("far", scene(specks))] {
+            let path = dir.join(format!("{name}.sdf"));
+            std::fs::write(&path, src).unwrap();
+            let out = dir.join(format!("{name}.{backend}.png"));
+            let run = sdfc(&["render", path.to_str().unwrap(), "-o", out.to_str().unwrap(), "--width", "160", "--height", "90", "--samples", "1", "--backend", backend]);
+            assert_eq!(run.code, 0, "{name} on {backend}: {}", run.stderr);
+            imgs.push(image::open(&out).unwrap().to_rgb8());
+        }
+        let off = imgs[0].pixels().zip(imgs[1].pixels()).filter(|(a, b)| (0..3).any(|c| a.0[c].abs_diff(b.0[c]) > 8)).count();
+        assert!(off * 200 <= 160 * 90, "{backend}: {off} pixels differ by more than 8 levels where the shadow rays walk on");
+    }
+}
+
+/// A glossy surface's mirror ray that leaves the rest of the scene's box meets the floor
+/// exactly, however far off (`sdfc_reflection`): a chrome ball on a red floor under the blue
+/// default sky shows red wherever its mirror direction points down, grazing directions near its
+/// equator included, whose rays used to crawl towards the floor until their 64 steps ran out
+/// and show the sky. Both backends.
+#[test]
+fn mirror_rays_meet_the_floor_however_far() {
+    let dir = scratch("cli-mirror");
+    let scene = dir.join("mirror.sdf");
+    std::fs::write(
+        &scene,
+        "camera { position: [0, 0.5, 3], target: [0, 0.5, 0], fov: 30 }\n\
+         material chrome { color: #ffffff, roughness: 0, metallic: 1 }\n\
+         material red { color: #ff0000, roughness: 1 }\n\
+         scene { plane().material(red) sphere(0.5).translate([0, 0.5, 0]).material(chrome) }\n",
+    )
+    .unwrap();
+    let (w, h) = (96u32, 96u32);
+    let tan_half = (15f64).to_radians().tan();
+    for backend in ["cpu", "gpu"] {
+        let out = dir.join(format!("mirror.{backend}.png"));
+        let run = sdfc(&["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--width", "96", "--height", "96", "--samples", "1", "--backend", backend]);
+        assert_eq!(run.code, 0, "{}", run.stderr);
+        let img = image::open(&out).unwrap().to_rgb8();
+        let (mut checked, mut wrong) = (0, vec![]);
+        for j in 0..h {
+            for i in 0..w {
+                // The contract's ray from (0, 0.5, 3) along -Z, and where it meets the ball.
+                let x = (2.0 * (i as f64 + 0.5) / w as f64 - 1.0) * tan_half;
+                let y = (1.0 - 2.0 * (j as f64 + 0.5) / h as f64) * tan_half;
+                let len = (x * x + y * y + 1.0).sqrt();
+                let d = [x / len, y / len, -1.0 / len];
+                let b = 3.0 * d[2];
+                let disc = b * b - 9.0 + 0.25;
+                if disc < 0.0 {
+                    continue;
+                }
+                let t = -b - disc.sqrt();
+                let n = [d[0] * t / 0.5, d[1] * t / 0.5, (3.0 + d[2] * t) / 0.5];
+                let dn = d[0] * n[0] + d[1] * n[1] + d[2] * n[2];
+                let ry = d[1] - 2.0 * dn * n[1];
+                let height = 0.5 + d[1] * t;
+                // Facing the camera (not the silhouette), above the dark of the contact,
+                // mirroring down to a floor within max_distance (100).
+                if -dn < 0.3 || height < 0.15 || ry > -0.02 || height / -ry > 90.0 {
+                    continue;
+                }
+                checked += 1;
+                let p = img.get_pixel(i, j).0;
+                if p[0] < p[2].saturating_add(20) {
+                    wrong.push((i, j, ry, p));
+                }
+            }
+        }
+        assert!(checked > 500, "{backend}: only {checked} pixels checked");
+        assert!(wrong.is_empty(), "{backend}: {} of {checked} pixels show no floor, e.g. {:?}", wrong.len(), &wrong[..wrong.len().min(4)]);
+    }
+}
+
 /// A scattered set of 400 shapes is culled at -O2 (`opt/cull.rs`): the GPU tracer reads the
 /// grid and the shapes' records from a storage buffer, groups among them (a blended union, a
 /// box with a hole, a blended intersection). Its silhouettes match -O0's and the CPU

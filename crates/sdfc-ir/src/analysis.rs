@@ -103,6 +103,11 @@ impl PlaneSplit {
             best.min(t)
         })
     }
+
+    /// The distance from `p` to the nearest plane.
+    pub fn distance(&self, p: [f64; 3]) -> f64 {
+        self.planes.iter().fold(f64::INFINITY, |best, &(n, o)| best.min(p[0] * n[0] + p[1] * n[1] + p[2] * n[2] - o))
+    }
 }
 
 impl SceneInfo {

@@ -237,6 +237,11 @@ struct ShadowState {
     done: Option<f64>,
 }
 
+/// How far `q` lies beyond the box `lo..hi` grown by `grow`, per axis (0 inside it).
+fn beyond_box(q: V, lo: V, hi: V, grow: f64) -> V {
+    std::array::from_fn(|i| q[i] - q[i].clamp(lo[i] - grow, hi[i] + grow))
+}
+
 /// `sdfc_shadow_jitter`: a hash of the shadow ray's origin, in 1/1024 cells, to [0, 1). It
 /// scales the ray's steps by `1 - 0.3 j`, so that neighbouring rays sample a thin near-miss at
 /// different places: its penumbra shows as fine grain (averaged by samples), not as contours.
@@ -246,11 +251,16 @@ fn shadow_jitter(o: V) -> f64 {
 }
 
 impl ShadowState {
-    fn new(tmax: f64, k: f64, origin: V) -> ShadowState {
-        ShadowState { res: 1.0, t: 0.01, ph: 1e10, i: 0, tmax, k, stride: 1.0 - 0.3 * shadow_jitter(origin), done: None }
+    /// A ray from `origin` along `dir`; one that meets a plane before `tmax` is dark at once.
+    fn new(tr: &Tracer, tmax: f64, k: f64, origin: V, dir: V) -> ShadowState {
+        let done = tr.planes().is_some_and(|split| split.hit(origin, dir) < tmax).then_some(0.0);
+        ShadowState { res: 1.0, t: 0.01, ph: 1e10, i: 0, tmax, k, stride: 1.0 - 0.3 * shadow_jitter(origin), done }
     }
 
-    fn feed(&mut self, tr: &Tracer, d: f64) {
+    /// One step of the ray from `o` along `dir`, whose distance at the current point is `d`;
+    /// it ends where `sdfc_shadow` ends, past the march's box as soon as nothing but the planes
+    /// can lower its estimate (shade.wgsl says why that holds).
+    fn feed(&mut self, tr: &Tracer, d: f64, o: V, dir: V) {
         let h = d / tr.lipschitz;
         if h < tr.eps * 0.5 {
             self.done = Some(0.0);
@@ -262,7 +272,18 @@ impl ShadowState {
         self.ph = h;
         self.t += h.clamp(0.005, 0.5) * self.stride;
         self.i += 1;
-        if self.res < 0.001 || self.t > self.tmax || self.i >= 128 {
+        let mut end = self.res < 0.001 || self.t > self.tmax;
+        if let (false, Some((lo, hi))) = (end, tr.march_bounds) {
+            let out = beyond_box(add(o, mul(dir, self.t)), lo, hi, 0.0);
+            let f2 = dot(out, out);
+            if f2 > 0.0 && self.t * dot(dir, out) >= f2 && 0.866_025_4 * self.k * f2.sqrt() >= self.res * tr.lipschitz * self.t {
+                if let Some(split) = tr.planes() {
+                    self.res = self.res.min(self.k * split.distance(add(o, mul(dir, self.tmax))) / (tr.lipschitz * self.tmax));
+                }
+                end = true;
+            }
+        }
+        if end || self.i >= 128 {
             let r = self.res.clamp(0.0, 1.0);
             self.done = Some(r * r * (3.0 - 2.0 * r));
         }
@@ -270,6 +291,14 @@ impl ShadowState {
 }
 
 impl Tracer<'_> {
+    /// The planes split off the scene, whose hits the march and the shadows find exactly.
+    fn planes(&self) -> Option<&PlaneSplit> {
+        match &self.march_field {
+            MarchField::Rest { split, .. } => Some(split),
+            MarchField::Scene => None,
+        }
+    }
+
     /// The distance at each point, into `out`.
     fn distances(&self, s: &mut Scratch, pts: &[V], out: &mut [f64]) {
         match &self.field {
@@ -380,7 +409,7 @@ impl Tracer<'_> {
 
     /// Soft shadows from each origin towards each light direction, all marched together.
     fn shadows(&self, s: &mut Scratch, origins: &[V], dirs: &[V], tmax: &[f64], k: f64) -> Vec<f64> {
-        let mut states: Vec<ShadowState> = tmax.iter().zip(origins).map(|(&t, &o)| ShadowState::new(t, k, o)).collect();
+        let mut states: Vec<ShadowState> = (0..origins.len()).map(|i| ShadowState::new(self, tmax[i], k, origins[i], dirs[i])).collect();
         let mut active: Vec<usize> = (0..origins.len()).collect();
         let (mut pts, mut ds) = (vec![], vec![]);
         while !active.is_empty() {
@@ -390,7 +419,7 @@ impl Tracer<'_> {
             ds.resize(pts.len(), 0.0);
             self.distances(s, &pts, &mut ds);
             for (&i, &d) in active.iter().zip(&ds) {
-                states[i].feed(self, d);
+                states[i].feed(self, d, origins[i], dirs[i]);
             }
         }
         states.iter().map(|st| st.done.unwrap_or(1.0)).collect()
@@ -419,7 +448,8 @@ impl Tracer<'_> {
     }
 
     /// What each surface reflects, as `sdfc_reflection`: the sky blurred by roughness, and
-    /// for glossy surfaces what one ray along the mirror direction hits.
+    /// for glossy surfaces what one ray along the mirror direction hits (a plane exactly, once
+    /// the ray has left the march's box).
     fn reflections(&self, s: &mut Scratch, scene: &Scene, origins: &[V], ns: &[V], rs: &[V], roughness: &[f64]) -> Vec<V> {
         let sky = |d: V| scene.sky_at(d, self.time, &self.params);
         let mut out: Vec<V> = (0..origins.len())
@@ -463,9 +493,24 @@ impl Tracer<'_> {
                     continue;
                 }
                 ts[k] += h;
-                if ts[k] <= self.max_distance {
-                    next.push(k);
+                if ts[k] > self.max_distance {
+                    continue;
                 }
+                // Leaving the march's box, the ray can meet only a plane (shade.wgsl).
+                if let Some((lo, hi)) = self.march_bounds {
+                    let q = add(origins[k], mul(rs[k], ts[k]));
+                    let out = beyond_box(q, lo, hi, self.eps * self.lipschitz);
+                    if dot(out, out) > 0.0 && dot(rs[k], out) >= 0.0 {
+                        if let Some(split) = self.planes() {
+                            let t = ts[k] + split.hit(q, rs[k]);
+                            if t <= self.max_distance {
+                                hit_at.push((k, add(origins[k], mul(rs[k], t))));
+                            }
+                        }
+                        continue;
+                    }
+                }
+                next.push(k);
             }
             active = next;
         }

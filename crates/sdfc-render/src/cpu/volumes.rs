@@ -2,7 +2,7 @@
 //! constants) over the tapes, a tile's rays advanced one sample at a time so that the shadow rays
 //! of a sample go to the tape in one batch.
 
-use super::{MarchField, Scratch, Tracer, V, add, dot, hadamard, mul, sub};
+use super::{Scratch, Tracer, V, add, dot, hadamard, mul, sub};
 use sdfc_ir::Scene;
 use sdfc_ir::volume;
 
@@ -18,24 +18,11 @@ impl Tracer<'_> {
     /// `sdfc_volume_shadow` for each sample: occluded by a plane (0), clear past the march's box
     /// (1), or the soft shadow up to where the ray leaves that box.
     fn volume_shadows(&self, s: &mut Scratch, origins: &[V], dirs: &[V], dists: &[f64], k: f64) -> Vec<f64> {
-        let planes: &[([f64; 3], f64)] = match &self.march_field {
-            MarchField::Rest { split, .. } => &split.planes,
-            MarchField::Scene => &[],
-        };
         let mut out = vec![1.0; origins.len()];
         let (mut idx, mut os, mut ls, mut ts) = (vec![], vec![], vec![], vec![]);
         for i in 0..origins.len() {
             let (p, l) = (origins[i], dirs[i]);
-            let mut tp = 3.4e38f64;
-            for (n, o) in planes {
-                let (sd, v) = (dot(p, *n) - o, dot(l, *n));
-                if sd <= 0.0 {
-                    tp = 0.0;
-                } else if v < 0.0 {
-                    tp = tp.min(sd / -v);
-                }
-            }
-            if tp < dists[i] {
+            if self.planes().is_some_and(|split| split.hit(p, l) < dists[i]) {
                 out[i] = 0.0;
                 continue;
             }

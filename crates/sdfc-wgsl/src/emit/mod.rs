@@ -39,7 +39,7 @@ pub const ABI_VERSION: u32 = 1;
 /// detect them: 1 added the run-time camera (`SdfcCamera`, `sdfc_camera`, `sdfc_ray`), textured
 /// materials (`SdfcHitAt`, `sdfc_hit_at`, `sdfc_material_at`, `sdfc_surface_material`) and
 /// `sdfc_shade_surface`.
-pub const ABI_MINOR: u32 = 2;
+pub const ABI_MINOR: u32 = 3;
 
 /// Whether `name` is an internal helper function of the emitted code (a primitive's or blend's
 /// formula, `sdfc_mod`, the culled unions' record evaluators), not part of the library ABI.
@@ -118,7 +118,7 @@ fn emit_library_in(scene: &Scene, info: &SceneInfo, mode: &Mode) -> Library {
     used.insert(Helper::Hash);
     let mut out = String::new();
     let _ = writeln!(out, "const SDFC_ABI_VERSION: u32 = {ABI_VERSION}u;");
-    let _ = writeln!(out, "// Additions within the version (names added, none changed): 1 = run-time camera, lights and\n// textured materials; 2 = volumes (sdfc_medium, sdfc_volume_march).\nconst SDFC_ABI_MINOR: u32 = {ABI_MINOR}u;\n");
+    let _ = writeln!(out, "// Additions within the version (names added, none changed): 1 = run-time camera, lights and\n// textured materials; 2 = volumes (sdfc_medium, sdfc_volume_march); 3 = sdfc_planes_distance.\nconst SDFC_ABI_MINOR: u32 = {ABI_MINOR}u;\n");
     out.push_str("// ---- scene inputs --------------------------------------------------------------------------\n");
     out.push_str("// Run-time inputs: `time` in seconds, then one field per `param`, in declaration order.\n");
     out.push_str("struct SdfcInputs {\n    time: f32,\n");
@@ -178,6 +178,12 @@ fn emit_library_in(scene: &Scene, info: &SceneInfo, mode: &Mode) -> Library {
         }
     }
     out.push_str("    return t;\n}\n\n");
+    // Read by soft shadows that stop where the rest of the scene can no longer shade them.
+    out.push_str("// The distance from p to the nearest of the scene's planes (3.4e38 for none).\nfn sdfc_planes_distance(p: vec3<f32>) -> f32 {\n    var d = 3.4e38;\n");
+    for (n, o) in info.planes.iter().flat_map(|split| &split.planes) {
+        let _ = writeln!(out, "    d = min(d, dot(p, {}) - {});", vec3_lit(*n), lit(*o));
+    }
+    out.push_str("    return d;\n}\n\n");
     if mode.cull.is_some() {
         // Culled unions read the camera rays' shorter lists while the march asks (`cull.rs`).
         let _ = write!(

@@ -146,7 +146,17 @@ fn sdfc_shadow_jitter(o: vec3<f32>) -> f32 {
 // Each ray's steps are scaled by `1 - 0.3 j`, j a hash of its origin, so that neighbouring rays
 // sample a thin near-miss (a difference's cutter just past an opening, say) at different
 // places: what would band into contours shows as fine grain, which samples average away.
+// A plane between p and the light shades it whole. Outside the box the tracer marches (the
+// scene without its planes), the rest of the scene is at least the box's distance f away, so a
+// later step's estimate is at least (√3/2) k f / (L t) (the triangulated approach is at least
+// √3/2 of the distance); once f / t no longer falls (t (rd · (q - box)) ≥ f², and then never
+// again, f being convex along the ray) and that bound is above the estimate, no later step can
+// lower it but the planes', whose least value up to tmax (at tmax) is taken instead: a lit
+// point's ray ends a few steps past the solids instead of walking to tmax.
 fn sdfc_shadow(ro: vec3<f32>, rd: vec3<f32>, tmax: f32, k: f32, inp: SdfcInputs) -> f32 {
+    if (SDFC_PLANES && sdfc_planes_hit(ro, rd) < tmax) {
+        return 0.0;
+    }
     var res = 1.0;
     var t = 0.01;
     var ph = 1e10;
@@ -163,6 +173,17 @@ fn sdfc_shadow(ro: vec3<f32>, rd: vec3<f32>, tmax: f32, k: f32, inp: SdfcInputs)
         t = t + clamp(h, 0.005, 0.5) * stride;
         if (res < 0.001 || t > tmax) {
             break;
+        }
+        if (SDFC_MARCH_HAS_BOUNDS) {
+            let q = ro + rd * t;
+            let out = q - clamp(q, SDFC_MARCH_BOUNDS_MIN, SDFC_MARCH_BOUNDS_MAX);
+            let f2 = dot(out, out);
+            if (f2 > 0.0 && t * dot(rd, out) >= f2 && 0.8660254 * k * sqrt(f2) >= res * SDFC_LIPSCHITZ * t) {
+                if (SDFC_PLANES) {
+                    res = min(res, k * sdfc_planes_distance(ro + rd * tmax) / (SDFC_LIPSCHITZ * tmax));
+                }
+                break;
+            }
         }
     }
     let r = clamp(res, 0.0, 1.0);
@@ -236,7 +257,8 @@ fn sdfc_shade(ro: vec3<f32>, rd: vec3<f32>, inp: SdfcInputs) -> vec3<f32> {
 // about it, at angles turned by the shadow jitter's hash), and, on surfaces with roughness
 // below SDFC_REFLECT_ROUGHNESS, what one ray along r hits within SDFC_REFLECT_STEPS steps (its
 // albedo in the sky light facing back along the ray, plus its emission), blended towards the
-// sky as the roughness grows.
+// sky as the roughness grows. Planes the ray meets after leaving the rest of the scene are met
+// exactly, however many steps remain.
 fn sdfc_reflection(p: vec3<f32>, n: vec3<f32>, r: vec3<f32>, roughness: f32, inp: SdfcInputs) -> vec3<f32> {
     let rough = clamp(roughness, 0.0, 1.0);
     let spread = 0.5 * rough * rough;
@@ -257,21 +279,39 @@ fn sdfc_reflection(p: vec3<f32>, n: vec3<f32>, r: vec3<f32>, roughness: f32, inp
     if (rough >= SDFC_REFLECT_ROUGHNESS) {
         return env;
     }
+    // Once the ray is outside the box the tracer marches (grown by what the hit test allows)
+    // and leaving it, it never comes back, so only a plane can be met: exactly, at once.
     var t = SDFC_EPSILON * 4.0;
+    var hit = false;
+    let grow = vec3<f32>(SDFC_EPSILON * SDFC_LIPSCHITZ);
     for (var i = sdfc_zero(inp); i < SDFC_REFLECT_STEPS; i = i + 1u) {
-        let q = p + r * t;
-        let h = sdfc_distance(q, inp) / SDFC_LIPSCHITZ;
+        let h = sdfc_distance(p + r * t, inp) / SDFC_LIPSCHITZ;
         if (h < SDFC_EPSILON) {
-            let m = sdfc_surface_material(q, inp);
-            let seen = m.emission + m.color * sdfc_sky_ambient(-r, inp) * 0.6;
-            return mix(seen, env, rough / SDFC_REFLECT_ROUGHNESS);
+            hit = true;
+            break;
         }
         t = t + h;
         if (t > SDFC_MAX_DISTANCE) {
             break;
         }
+        if (SDFC_MARCH_HAS_BOUNDS) {
+            let q = p + r * t;
+            let out = q - clamp(q, SDFC_MARCH_BOUNDS_MIN - grow, SDFC_MARCH_BOUNDS_MAX + grow);
+            if (dot(out, out) > 0.0 && dot(r, out) >= 0.0) {
+                if (SDFC_PLANES) {
+                    t = t + sdfc_planes_hit(q, r);
+                    hit = t <= SDFC_MAX_DISTANCE;
+                }
+                break;
+            }
+        }
     }
-    return env;
+    if (!hit) {
+        return env;
+    }
+    let m = sdfc_surface_material(p + r * t, inp);
+    let seen = m.emission + m.color * sdfc_sky_ambient(-r, inp) * 0.6;
+    return mix(seen, env, rough / SDFC_REFLECT_ROUGHNESS);
 }
 
 // The linear HDR colour of the surface point p, with normal n and material mat, seen along rd
