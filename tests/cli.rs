@@ -930,22 +930,41 @@ fn a_damaged_pipeline_cache_is_ignored_and_replaced() {
     }
 }
 
-/// `--backend auto` takes the GPU adapter, except that a software adapter (lavapipe) gives a
-/// scene with a culled union to the CPU backend, which is several times faster there; the same
-/// image either way (CPU and GPU images agree, `tests/examples.rs`).
+/// `--backend auto` takes the GPU adapter, except that on a software adapter (lavapipe) the CPU
+/// backend takes a scene with a culled union (several times faster there) and a still of at most
+/// 2^19 samples without volumes (where lavapipe's compile costs more than the CPU's frame); the
+/// same image either way (CPU and GPU images agree, `tests/examples.rs`).
 #[test]
-fn auto_gives_culled_scenes_to_the_cpu_backend_on_a_software_adapter() {
+fn auto_takes_the_faster_backend_on_a_software_adapter() {
     let dir = scratch("auto-backend");
-    let adapter = |scene: &str, backend: &str| {
-        let out = dir.join(format!("{scene}.{backend}.png"));
+    let adapter = |scene: &str, backend: &str, extra: &[&str]| {
+        let frames = if extra.contains(&"--frames") { ".%02d" } else { "" };
+        let out = dir.join(format!("{scene}.{backend}{frames}.png"));
         let path = root().join(format!("examples/{scene}.sdf"));
-        let run = sdfc(&["render", path.to_str().unwrap(), "-o", out.to_str().unwrap(), "--width", "32", "--height", "18", "--backend", backend, "--stats"]);
+        let mut args = vec!["render", path.to_str().unwrap(), "-o", out.to_str().unwrap(), "--backend", backend, "--stats"];
+        if !extra.contains(&"--width") {
+            args.extend_from_slice(&["--width", "32", "--height", "18"]);
+        }
+        args.extend_from_slice(extra);
+        let run = sdfc(&args);
         assert_eq!(run.code, 0, "{scene} on {backend}: {}", run.stderr);
         let line = run.stderr.lines().find(|l| l.starts_with("adapter: ") && !l.ends_with(" ms")).expect("an adapter line").to_string();
         line.trim_start_matches("adapter:").trim().to_string()
     };
-    let gpu = adapter("molecules", "gpu");
+    let gpu = adapter("molecules", "gpu", &[]);
     let software = gpu.ends_with("Cpu)");
-    assert_eq!(adapter("molecules", "auto").starts_with("CPU ("), software, "molecules (culled) on auto, with the GPU adapter {gpu}");
-    assert_eq!(adapter("snowman", "auto"), gpu, "the snowman (no culled union) on auto");
+    let cpu_if_software = |got: String, what: &str| {
+        assert_eq!(got.starts_with("CPU ("), software, "{what} on auto, with the GPU adapter {gpu}");
+        if !software {
+            assert_eq!(got, gpu, "{what} on auto");
+        }
+    };
+    cpu_if_software(adapter("molecules", "auto", &[]), "molecules (culled)");
+    cpu_if_software(adapter("molecules", "auto", &["--frames", "2"]), "two frames of the molecules (culled)");
+    cpu_if_software(adapter("snowman", "auto", &[]), "a small still of the snowman");
+    cpu_if_software(adapter("snowman", "auto", &["--width", "512", "--height", "512", "--samples", "2"]), "the snowman at 2^19 samples");
+    // The adapter keeps animations, bigger stills and volumes.
+    assert_eq!(adapter("snowman", "auto", &["--frames", "2"]), gpu, "two frames of the snowman on auto");
+    assert_eq!(adapter("snowman", "auto", &["--width", "800", "--height", "700"]), gpu, "the snowman at 800×700 on auto");
+    assert_eq!(adapter("fog_valley", "auto", &[]), gpu, "fog_valley (volumes) on auto");
 }

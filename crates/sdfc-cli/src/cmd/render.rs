@@ -54,6 +54,14 @@ fn parse_region(s: &str, w: u32, h: u32) -> Result<[u32; 4], Failure> {
     Ok([x, y, rw, rh])
 }
 
+/// The most samples (pixels × samples per pixel) of a still that `--backend auto` gives to the
+/// CPU backend on a software adapter. Lavapipe compiles the tracer at its first dispatch (0.3–1 s
+/// for the examples, on this project's 2-core machine) and then shades a sample about twice as
+/// fast as the CPU backend: the showcase at 640×360, 1 sample (230 400), takes 0.38 s on the CPU
+/// and 0.68 s on lavapipe cold; at 960×540, 4 samples (2 073 600), 3.3 s against 2.0 s. Animations
+/// pay the compile once, and volumes march faster on lavapipe: those keep the adapter.
+const CPU_STILL_SAMPLES: u64 = 1 << 19;
+
 pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
     let t0 = Instant::now();
     if !(args.fps.is_finite() && args.fps > 0.0) {
@@ -161,10 +169,18 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
     let gpu = match (args.backend, picked) {
         (Backend::Cpu, _) | (_, None) => None,
         (Backend::Gpu, Some(p)) => Some(p.and_then(|a| a.open()).map_err(device_fail)?),
-        // On a software adapter (lavapipe), a scene with a culled union renders several times
-        // faster on the CPU backend (the Performance chapter's scattered scenes: 4–7×), which
-        // then takes it; a named --adapter is always used.
-        (Backend::Auto, Some(Ok(a))) if a.is_software() && args.adapter.is_none() && info.has_grid[scene.root.0 as usize] => None,
+        // On a software adapter (lavapipe) the CPU backend takes a scene with a culled union,
+        // which it renders several times faster (the Performance chapter's scattered scenes:
+        // 4–7×), and a small still without volumes, where lavapipe's compile at its first
+        // dispatch costs more than the CPU's whole frame (CPU_STILL_SAMPLES). A named --adapter
+        // is always used.
+        (Backend::Auto, Some(Ok(a)))
+            if a.is_software()
+                && args.adapter.is_none()
+                && (info.has_grid[scene.root.0 as usize] || (frame_numbers.len() == 1 && scene.volumes.is_empty() && w as u64 * h as u64 * scene.render.samples as u64 <= CPU_STILL_SAMPLES)) =>
+        {
+            None
+        }
         (Backend::Auto, Some(p)) => match p.and_then(|a| a.open()) {
             Ok(g) => Some(g),
             Err(sdfc_render::RenderError::NoAdapter(_)) if args.adapter.is_none() => {
