@@ -118,7 +118,7 @@ fn emit_library_in(scene: &Scene, info: &SceneInfo, mode: &Mode) -> Library {
     used.insert(Helper::Hash);
     let mut out = String::new();
     let _ = writeln!(out, "const SDFC_ABI_VERSION: u32 = {ABI_VERSION}u;");
-    let _ = writeln!(out, "// Additions within the version (names added, none changed): 1 = run-time camera, lights and\n// textured materials; 2 = volumes (sdfc_medium, sdfc_volume_march); 3 = sdfc_planes_distance.\nconst SDFC_ABI_MINOR: u32 = {ABI_MINOR}u;\n");
+    let _ = writeln!(out, "// Additions within the version (names added, none changed): 1 = run-time camera, lights and\n// textured materials; 2 = volumes (sdfc_medium, sdfc_volume_march); 3 = sdfc_planes_distance, SdfcLight, sdfc_light.\nconst SDFC_ABI_MINOR: u32 = {ABI_MINOR}u;\n");
     out.push_str("// ---- scene inputs --------------------------------------------------------------------------\n");
     out.push_str("// Run-time inputs: `time` in seconds, then one field per `param`, in declaration order.\n");
     out.push_str("struct SdfcInputs {\n    time: f32,\n");

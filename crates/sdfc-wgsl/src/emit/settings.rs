@@ -1,5 +1,5 @@
 //! The scene's render settings and camera as library constants, the camera as a function of
-//! the inputs (`sdfc_camera`), and `sdfc_lights`. Camera and light fields that depend on `time`
+//! the inputs (`sdfc_camera`), the lights (`sdfc_light`, `sdfc_lights`). Camera and light fields that depend on `time`
 //! or a param are printed as expressions of `inp`; constant ones fold to literals.
 
 use super::Mode;
@@ -150,25 +150,49 @@ fn light_preamble(scene: &Scene, light: &Light, used: &mut Helpers) -> (String, 
     (lets + &code, radiance)
 }
 
+/// `SdfcLight`, `SDFC_LIGHT_COUNT` and `sdfc_light`: each light as seen from a point, so that
+/// `sdfc_lights` and `sdfc_volume_lights` loop over the lights and call the shadow from one
+/// place (drivers that inline every call compile the scene once for all the lights' shadows, not
+/// once per light).
+fn emit_light_table(scene: &Scene, used: &mut Helpers, out: &mut String) {
+    out.push_str(
+        "// One of the scene's lights as seen from a point: the unit direction towards it, its distance\n\
+         // (SDFC_MAX_DISTANCE for a directional light), its falloff there, its radiance and the\n\
+         // sharpness of its soft shadow (0: it casts none).\n\
+         struct SdfcLight {\n    l: vec3<f32>,\n    dist: f32,\n    falloff: f32,\n    radiance: vec3<f32>,\n    shadow: f32,\n}\n\n",
+    );
+    let _ = writeln!(out, "const SDFC_LIGHT_COUNT: u32 = {}u;\n", scene.lights.len());
+    out.push_str("// Light i (0 to SDFC_LIGHT_COUNT - 1) as seen from p.\nfn sdfc_light(i: u32, p: vec3<f32>, inp: SdfcInputs) -> SdfcLight {\n");
+    out.push_str("    var light = SdfcLight(vec3<f32>(0.0, 1.0, 0.0), 0.0, 0.0, vec3<f32>(0.0), 0.0);\n    switch i {\n");
+    for (i, light) in scene.lights.iter().enumerate() {
+        let (pre, radiance) = light_preamble(scene, light, used);
+        let _ = writeln!(out, "        case {i}u: {{");
+        for line in pre.lines() {
+            let _ = writeln!(out, "    {line}");
+        }
+        let _ = writeln!(out, "            light = SdfcLight(l, dist, falloff, {radiance}, {});\n        }}", lit(light.shadow));
+    }
+    out.push_str("        default: {}\n    }\n    return light;\n}\n\n");
+}
+
 /// `sdfc_lights`: the direct light of every light at p, shadows (of surfaces and of volumes)
 /// included.
 fn emit_lights(scene: &Scene, used: &mut Helpers, out: &mut String) {
-    out.push_str("// Direct light from the scene's lights at p (normal n, view direction v), shadows included.\n");
-    out.push_str("fn sdfc_lights(p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: SdfcMaterial, inp: SdfcInputs) -> vec3<f32> {\n    var col = vec3<f32>(0.0);\n");
-    let through = if scene.volumes.is_empty() { "" } else { " * sdfc_volume_transmittance(p, l, dist, inp)" };
-    for light in &scene.lights {
-        let (pre, radiance) = light_preamble(scene, light, used);
-        out.push_str("    {\n");
-        out.push_str(&pre);
-        out.push_str("        let ndl = dot(n, l);\n        if (ndl > 0.0) {\n");
-        if light.shadow > 0.0 {
-            let _ = writeln!(out, "            let sh = sdfc_shadow(p, l, dist, {}, inp){through};", lit(light.shadow));
-        } else {
-            let _ = writeln!(out, "            let sh = 1.0{through};");
-        }
-        let _ = writeln!(out, "            col = col + {radiance} * falloff * sh * sdfc_brdf(n, v, l, m);\n        }}\n    }}");
-    }
-    out.push_str("    return col;\n}\n\n");
+    emit_light_table(scene, used, out);
+    let through = if scene.volumes.is_empty() { "" } else { "\n            sh = sh * sdfc_volume_transmittance(p, light.l, light.dist, inp);" };
+    let _ = write!(
+        out,
+        "// Direct light from the scene's lights at p (normal n, view direction v), shadows included.\n\
+         fn sdfc_lights(p: vec3<f32>, n: vec3<f32>, v: vec3<f32>, m: SdfcMaterial, inp: SdfcInputs) -> vec3<f32> {{\n    \
+         var col = vec3<f32>(0.0);\n    \
+         for (var i = sdfc_zero(inp); i < SDFC_LIGHT_COUNT; i = i + 1u) {{\n        \
+         let light = sdfc_light(i, p, inp);\n        \
+         if (dot(n, light.l) > 0.0) {{\n            \
+         var sh = 1.0;\n            \
+         if (light.shadow > 0.0) {{\n                sh = sdfc_shadow(p, light.l, light.dist, light.shadow, inp);\n            }}{through}\n            \
+         col = col + light.radiance * light.falloff * sh * sdfc_brdf(n, v, light.l, m);\n        \
+         }}\n    }}\n    return col;\n}}\n\n"
+    );
 }
 
 /// `sdfc_medium` (`sdfc_ir::volume::medium_at`), `sdfc_volume_lights` and the march's constants.
@@ -239,14 +263,13 @@ fn emit_volumes(scene: &Scene, used: &mut Helpers, out: &mut String) {
     out.push_str("// The light of the scene's lights that a medium at p scatters back along the ray rd (phase\n// asymmetry g), shadows from surfaces and the volumes' own transmittance included.\n");
     out.push_str("fn sdfc_volume_lights(p: vec3<f32>, rd: vec3<f32>, g: f32, inp: SdfcInputs) -> vec3<f32> {\n    var col = vec3<f32>(0.0);\n");
     if union.is_some() {
-        for light in &scene.lights {
-            let (pre, radiance) = light_preamble(scene, light, used);
-            out.push_str("    {\n");
-            out.push_str(&pre);
-            let sh = if light.shadow > 0.0 { format!("sdfc_volume_shadow(p, l, dist, {}, inp)", lit(light.shadow)) } else { "1.0".into() };
-            let _ = writeln!(out, "        let sh = {sh};");
-            let _ = writeln!(out, "        col = col + {radiance} * (falloff * sh * sdfc_scatter_weight(sdfc_volume_transmittance(p, l, dist, inp), g, dot(rd, l)));\n    }}");
-        }
+        out.push_str(
+            "    for (var i = sdfc_zero(inp); i < SDFC_LIGHT_COUNT; i = i + 1u) {\n        \
+             let light = sdfc_light(i, p, inp);\n        \
+             var sh = 1.0;\n        \
+             if (light.shadow > 0.0) {\n            sh = sdfc_volume_shadow(p, light.l, light.dist, light.shadow, inp);\n        }\n        \
+             col = col + light.radiance * (light.falloff * sh * sdfc_scatter_weight(sdfc_volume_transmittance(p, light.l, light.dist, inp), g, dot(rd, light.l)));\n    }\n",
+        );
     }
     out.push_str("    return col;\n}\n\n");
 }
