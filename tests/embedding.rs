@@ -202,7 +202,7 @@ fn cull_bindings_validate_in_every_library_flavour() {
     let refused: &[(&[&str], &str)] = &[
         (&["compile", s, "--emit", "library", "--cull-binding", "1:0"], "give -o FILE"),
         (&["compile", s, "--emit", "shadertoy", "--cull-binding", "1:0", "-o", o], "library flavours"),
-        (&["compile", s, "--emit", "compute", "--cull-binding", "1:0", "-o", o], "library flavours"),
+        (&["compile", s, "--emit", "compute", "--cull-binding", "1:0", "-o", o], "--cull-binding 0:2"),
         (&["compile", s, "--emit", "manifest", "--cull-binding", "1:0", "-o", o], "library flavours"),
         (&["compile", s, "--emit", "standalone", "--cull-binding", "0:0", "-o", o], "standalone flavour's uniforms"),
         (&["compile", s, "--emit", "library", "--cull-binding", "1", "-o", o], "GROUP:BINDING"),
@@ -214,4 +214,40 @@ fn cull_bindings_validate_in_every_library_flavour() {
         assert!(run.stderr.contains(why), "{args:?}: {}", run.stderr);
     }
     assert!(!out.exists() && !out.with_extension("cull").exists(), "a refused compile wrote a file");
+}
+
+/// The compute tracer with its grids (`--emit compute --cull-binding 0:2`): a module of a few
+/// dozen KB that reads the `.cull` file's words at binding 2, where `sdfc render` binds them,
+/// instead of the megabyte of a plain union. Run by a host of our own (sdfc-render's `Gpu`, with
+/// the words read back from the file), the 400 molecules look as `sdfc render` draws them.
+#[test]
+fn the_compute_tracer_reads_its_grids_where_sdfc_render_binds_them() {
+    let dir = scratch("embedding-compute-cull");
+    let scene = root().join("examples/molecules.sdf");
+    let (culled, plain) = (dir.join("culled.wgsl"), dir.join("plain.wgsl"));
+    let run = sdfc(&["compile", scene.to_str().unwrap(), "--emit", "compute", "--cull-binding", "0:2", "-o", culled.to_str().unwrap()]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let run = sdfc(&["compile", scene.to_str().unwrap(), "--emit", "compute", "-o", plain.to_str().unwrap()]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let wgsl = std::fs::read_to_string(&culled).unwrap();
+    let file = sdfc_wgsl::emit::cull::read_cull_file(&std::fs::read(culled.with_extension("cull")).unwrap()).unwrap();
+    assert_eq!((file.group, file.binding), (0, 2));
+    assert!(wgsl.contains(&format!("const SDFC_CULL_WORDS: u32 = {}u;", file.words.len())) && file.words.len() > 1000);
+    let plain_len = std::fs::metadata(&plain).unwrap().len();
+    assert!(wgsl.len() as u64 * 10 < plain_len, "the culled module is {} bytes, the plain one {plain_len}", wgsl.len());
+    let gpu = sdfc_render::Gpu::new(&sdfc_render::AdapterChoice { name: None }).expect("a GPU adapter (lavapipe in CI)");
+    let (tracer, _) = gpu.tracer(&wgsl, 0, &file.words).expect("the module builds a pipeline");
+    let view = sdfc_ir::View { position: [8.5, 6.0, 10.0], target: [0.0, 0.6, 0.0], up: [0.0, 1.0, 0.0], fov: 42.0, lens: Default::default() };
+    let frame = sdfc_render::Frame { width: 160, height: 90, time: 0.0, aov: sdfc_render::Aov::Color, samples: 1, params: vec![], view, region: None };
+    let (pixels, _) = gpu.render(&tracer, &frame).unwrap();
+    let reference = dir.join("reference.png");
+    let run = sdfc(&["render", scene.to_str().unwrap(), "-o", reference.to_str().unwrap(), "--width", "160", "--height", "90", "--samples", "1", "--backend", "gpu"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let want = image::open(&reference).unwrap().to_rgb8();
+    let off = pixels
+        .iter()
+        .zip(want.pixels())
+        .filter(|(p, q)| (0..3).any(|c| (((**p >> (8 * c)) & 0xff) as i32 - q.0[c] as i32).abs() > 8))
+        .count();
+    assert!(off * 100 <= 160 * 90, "{off} pixels differ by more than 8 levels from sdfc render's");
 }

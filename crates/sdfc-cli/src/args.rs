@@ -282,7 +282,8 @@ pub struct CompileArgs {
     pub binding: u32,
     /// `GROUP:BINDING`: the library flavours read culled unions' grids (big unions at -O2) from
     /// a read-only storage buffer there, whose data goes beside the output (`-o scene.wgsl`
-    /// writes `scene.cull`; see the book's Embedding chapter). Without it they are plain unions.
+    /// writes `scene.cull`; see the book's Embedding chapter); the compute tracer reads them at
+    /// 0:2, as in `sdfc render`. Without it they are plain unions.
     #[arg(long, value_parser = parse_binding, value_name = "GROUP:BINDING")]
     pub cull_binding: Option<(u32, u32)>,
 }

@@ -176,10 +176,14 @@ fn standalone_entry(scene: &Scene, group: u32, binding: u32) -> String {
     s
 }
 
-/// Whether a flavour can read culled unions' grids from a buffer the embedder binds.
+/// Whether a flavour can read culled unions' grids from a buffer the embedder binds (the
+/// compute flavour only where `sdfc render` binds it, [`COMPUTE_CULL_BINDING`]).
 pub fn takes_cull_binding(flavour: Flavour) -> bool {
-    matches!(flavour, Flavour::Library | Flavour::Standalone { .. } | Flavour::NagaOil | Flavour::Wesl)
+    matches!(flavour, Flavour::Library | Flavour::Standalone { .. } | Flavour::NagaOil | Flavour::Wesl | Flavour::Compute)
 }
+
+/// Where the compute flavour declares `sdfc_cull` (`compute.wgsl`).
+pub const COMPUTE_CULL_BINDING: (u32, u32) = (0, 2);
 
 /// A compiled scene: the module, and where it reads culled unions' grids from a buffer
 /// ([`Options::cull_binding`]), the buffer's words ([`crate::emit::cull::cull_file`] writes them).
@@ -202,7 +206,14 @@ pub(crate) fn wgsl_module(scene: &Scene, info: &SceneInfo, flavour: Flavour, cul
     };
     let wgsl = match flavour {
         Flavour::Library | Flavour::NagaOil | Flavour::Wesl => library(),
-        Flavour::Compute => emit::emit_compute_plain(scene, info),
+        Flavour::Compute => match cull_binding {
+            Some(_) => {
+                let (compute, words) = emit::emit_compute_culled(scene, info);
+                cull_words = Some(words);
+                compute
+            }
+            None => emit::emit_compute_plain(scene, info),
+        },
         Flavour::Standalone { group, binding } => library() + &standalone_entry(scene, group, binding),
         Flavour::Shadertoy => {
             emit_library(scene, info).text

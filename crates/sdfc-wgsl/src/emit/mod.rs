@@ -313,6 +313,18 @@ pub fn emit_compute_plain(scene: &Scene, info: &SceneInfo) -> String {
     emit_compute_in(scene, info, &Mode::default())
 }
 
+/// The compute tracer for embedders that bind the grids (`--emit compute --cull-binding 0:2`):
+/// culled unions read the `sdfc_cull` buffer at binding 2, whose words come back with it, as in
+/// `sdfc render`; camera rays read the grid's short lists, not per-frame screen lists, which only
+/// `sdfc render`'s host makes (binding 3 stays unused).
+pub fn emit_compute_culled(scene: &Scene, info: &SceneInfo) -> (String, Vec<u32>) {
+    let mode = Mode { count: false, cull: Some(CullLayout::new(scene)), screen: None };
+    let mut text = emit_compute_in(scene, info, &mode);
+    let data = mode.cull.map(|c| c.data).unwrap_or_default();
+    let _ = writeln!(text, "\nconst SDFC_CULL_WORDS: u32 = {}u;", data.len());
+    (text, data)
+}
+
 /// The compute tracer with every primitive and field evaluation counted, for the benchmark:
 /// `Frame::aov` `PrimEvals` (sdfc-render's `Aov`) then gives the evaluations of each pixel's centre
 /// ray while marching.
