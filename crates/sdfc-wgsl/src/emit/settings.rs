@@ -1,6 +1,7 @@
 //! The scene's render settings and camera as library constants, the camera as a function of
-//! the inputs (`sdfc_camera`), the lights (`sdfc_light`, `sdfc_lights`). Camera and light fields that depend on `time`
-//! or a param are printed as expressions of `inp`; constant ones fold to literals.
+//! the inputs (`sdfc_camera`), and the lights (`sdfc_light`, `sdfc_lights`). Camera and light
+//! fields that depend on `time` or a param are printed as expressions of `inp`; constant ones
+//! fold to literals.
 
 use super::Mode;
 use super::expr::{Body, Helpers, lit, vec3_lit};
