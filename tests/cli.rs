@@ -932,8 +932,9 @@ fn a_damaged_pipeline_cache_is_ignored_and_replaced() {
 
 /// `--backend auto` takes the GPU adapter, except that on a software adapter (lavapipe) the CPU
 /// backend takes a scene with a culled union (several times faster there) and a still of at most
-/// 2^19 samples without volumes (where lavapipe's compile costs more than the CPU's frame); the
-/// same image either way (CPU and GPU images agree, `tests/examples.rs`).
+/// 2^19 samples without volumes that is not a farm's shard or region (where lavapipe's compile
+/// costs more than the CPU's frame); the same image either way (CPU and GPU images agree,
+/// `tests/examples.rs`).
 #[test]
 fn auto_takes_the_faster_backend_on_a_software_adapter() {
     let dir = scratch("auto-backend");
@@ -963,8 +964,11 @@ fn auto_takes_the_faster_backend_on_a_software_adapter() {
     cpu_if_software(adapter("molecules", "auto", &["--frames", "2"]), "two frames of the molecules (culled)");
     cpu_if_software(adapter("snowman", "auto", &[]), "a small still of the snowman");
     cpu_if_software(adapter("snowman", "auto", &["--width", "512", "--height", "512", "--samples", "2"]), "the snowman at 2^19 samples");
-    // The adapter keeps animations, bigger stills and volumes.
+    // The adapter keeps animations, bigger stills, volumes, and a farm's regions and shards
+    // (every task of a job on the same backend).
     assert_eq!(adapter("snowman", "auto", &["--frames", "2"]), gpu, "two frames of the snowman on auto");
+    assert_eq!(adapter("snowman", "auto", &["--region", "0,0,16,9"]), gpu, "a region of the snowman on auto");
+    assert_eq!(adapter("snowman", "auto", &["--frames", "0-3", "--shard", "0/4"]), gpu, "a one-frame shard of the snowman on auto");
     assert_eq!(adapter("snowman", "auto", &["--width", "800", "--height", "700"]), gpu, "the snowman at 800×700 on auto");
     assert_eq!(adapter("fog_valley", "auto", &[]), gpu, "fog_valley (volumes) on auto");
 }

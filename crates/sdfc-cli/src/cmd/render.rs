@@ -164,6 +164,13 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
             _ => todo.push(k),
         }
     }
+    // A shard or a region is one task of a farm job, whose every task must render on the same
+    // backend (the same bytes everywhere, book chapter Rendering on a farm): those keep the
+    // adapter however small they are.
+    let small_still = frame_numbers.len() == 1
+        && args.shard.is_none()
+        && args.region.is_none()
+        && w as u64 * h as u64 * scene.render.samples as u64 <= CPU_STILL_SAMPLES;
     let t = Instant::now();
     let picked = picking.map(|p| p.join().unwrap_or_else(|_| Err(sdfc_render::RenderError::Device("picking an adapter failed".into()))));
     let gpu = match (args.backend, picked) {
@@ -172,12 +179,12 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
         // On a software adapter (lavapipe) the CPU backend takes a scene with a culled union,
         // which it renders several times faster (the Performance chapter's scattered scenes:
         // 4–7×), and a small still without volumes, where lavapipe's compile at its first
-        // dispatch costs more than the CPU's whole frame (CPU_STILL_SAMPLES). A named --adapter
-        // is always used.
+        // dispatch costs more than the CPU's whole frame (CPU_STILL_SAMPLES; not a farm's shard
+        // or region). A named --adapter is always used.
         (Backend::Auto, Some(Ok(a)))
             if a.is_software()
                 && args.adapter.is_none()
-                && (info.has_grid[scene.root.0 as usize] || (frame_numbers.len() == 1 && scene.volumes.is_empty() && w as u64 * h as u64 * scene.render.samples as u64 <= CPU_STILL_SAMPLES)) =>
+                && (info.has_grid[scene.root.0 as usize] || (small_still && scene.volumes.is_empty())) =>
         {
             None
         }
