@@ -42,22 +42,11 @@ fn sdfc_volume_jitter(x: u32, y: u32, sample: u32) -> f32 {
     return f32(sdfc_hash3(vec3<i32>(i32(x), i32(y), i32(sample) ^ 0x5bd1)) >> 8u) / 16777216.0;
 }
 
-// The surfaces' soft shadow at a medium sample p towards l (up to dist): the shadow ray stops
-// where it leaves the box the tracer marches (nothing beyond can shade it but the planes, which
-// are met exactly), so a sample far from the solids costs a few steps, not the whole distance.
+// The surfaces' soft shadow at a medium sample p towards l (up to dist): `sdfc_shadow`, which
+// darkens it at once behind a plane and ends as soon as nothing but the planes can darken it, so
+// a sample outside the box the tracer marches costs no step.
 fn sdfc_volume_shadow(p: vec3<f32>, l: vec3<f32>, dist: f32, k: f32, inp: SdfcInputs) -> f32 {
-    if (SDFC_PLANES && sdfc_planes_hit(p, l) < dist) {
-        return 0.0;
-    }
-    var tmax = dist;
-    if (SDFC_MARCH_HAS_BOUNDS) {
-        let span = sdfc_ray_box(p, l, SDFC_MARCH_BOUNDS_MIN - vec3<f32>(SDFC_EPSILON), SDFC_MARCH_BOUNDS_MAX + vec3<f32>(SDFC_EPSILON));
-        tmax = select(min(tmax, span.y), 0.0, span.x > span.y);
-    }
-    if (tmax <= 0.01) {
-        return 1.0;
-    }
-    return sdfc_shadow(p, l, tmax, k, inp);
+    return sdfc_shadow(p, l, dist, k, inp);
 }
 
 // The transmittance through the volumes from p along the unit direction l, up to dist.

@@ -251,15 +251,40 @@ fn shadow_jitter(o: V) -> f64 {
 }
 
 impl ShadowState {
-    /// A ray from `origin` along `dir`; one that meets a plane before `tmax` is dark at once.
+    /// A ray from `origin` along `dir`; one that meets a plane before `tmax` is dark at once,
+    /// and one that starts past the march's box may end before its first step.
     fn new(tr: &Tracer, tmax: f64, k: f64, origin: V, dir: V) -> ShadowState {
         let done = tr.planes().is_some_and(|split| split.hit(origin, dir) < tmax).then_some(0.0);
-        ShadowState { res: 1.0, t: 0.01, ph: 1e10, i: 0, tmax, k, stride: 1.0 - 0.3 * shadow_jitter(origin), done }
+        let mut st = ShadowState { res: 1.0, t: 0.01, ph: 1e10, i: 0, tmax, k, stride: 1.0 - 0.3 * shadow_jitter(origin), done };
+        if st.done.is_none() && st.ends_past_box(tr, origin, dir) {
+            st.finish();
+        }
+        st
+    }
+
+    /// Whether the ray from `o` along `dir`, at its current point, is past the march's box where
+    /// nothing but the planes can lower its estimate (shade.wgsl says why that holds); if so the
+    /// estimate takes the planes' least term, at `tmax`.
+    fn ends_past_box(&mut self, tr: &Tracer, o: V, dir: V) -> bool {
+        let Some((lo, hi)) = tr.march_bounds else { return false };
+        let out = beyond_box(add(o, mul(dir, self.t)), lo, hi, 0.0);
+        let f2 = dot(out, out);
+        if !(f2 > 0.0 && self.t * dot(dir, out) >= f2 && 0.866_025_4 * self.k * f2.sqrt() >= self.res * tr.lipschitz * self.t) {
+            return false;
+        }
+        if let Some(split) = tr.planes() {
+            self.res = self.res.min(self.k * split.distance(add(o, mul(dir, self.tmax))) / (tr.lipschitz * self.tmax));
+        }
+        true
+    }
+
+    fn finish(&mut self) {
+        let r = self.res.clamp(0.0, 1.0);
+        self.done = Some(r * r * (3.0 - 2.0 * r));
     }
 
     /// One step of the ray from `o` along `dir`, whose distance at the current point is `d`;
-    /// it ends where `sdfc_shadow` ends, past the march's box as soon as nothing but the planes
-    /// can lower its estimate (shade.wgsl says why that holds).
+    /// it ends where `sdfc_shadow` ends.
     fn feed(&mut self, tr: &Tracer, d: f64, o: V, dir: V) {
         let h = d / tr.lipschitz;
         if h < tr.eps * 0.5 {
@@ -272,20 +297,10 @@ impl ShadowState {
         self.ph = h;
         self.t += h.clamp(0.005, 0.5) * self.stride;
         self.i += 1;
-        let mut end = self.res < 0.001 || self.t > self.tmax;
-        if let (false, Some((lo, hi))) = (end, tr.march_bounds) {
-            let out = beyond_box(add(o, mul(dir, self.t)), lo, hi, 0.0);
-            let f2 = dot(out, out);
-            if f2 > 0.0 && self.t * dot(dir, out) >= f2 && 0.866_025_4 * self.k * f2.sqrt() >= self.res * tr.lipschitz * self.t {
-                if let Some(split) = tr.planes() {
-                    self.res = self.res.min(self.k * split.distance(add(o, mul(dir, self.tmax))) / (tr.lipschitz * self.tmax));
-                }
-                end = true;
-            }
-        }
-        if end || self.i >= 128 {
-            let r = self.res.clamp(0.0, 1.0);
-            self.done = Some(r * r * (3.0 - 2.0 * r));
+        // In sdfc_shadow's order: the estimate and tmax, the step budget, then the box at the
+        // next step's point.
+        if self.res < 0.001 || self.t > self.tmax || self.i >= 128 || self.ends_past_box(tr, o, dir) {
+            self.finish();
         }
     }
 }

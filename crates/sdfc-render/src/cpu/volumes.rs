@@ -15,38 +15,6 @@ impl Tracer<'_> {
         }
     }
 
-    /// `sdfc_volume_shadow` for each sample: occluded by a plane (0), clear past the march's box
-    /// (1), or the soft shadow up to where the ray leaves that box.
-    fn volume_shadows(&self, s: &mut Scratch, origins: &[V], dirs: &[V], dists: &[f64], k: f64) -> Vec<f64> {
-        let mut out = vec![1.0; origins.len()];
-        let (mut idx, mut os, mut ls, mut ts) = (vec![], vec![], vec![], vec![]);
-        for i in 0..origins.len() {
-            let (p, l) = (origins[i], dirs[i]);
-            if self.planes().is_some_and(|split| split.hit(p, l) < dists[i]) {
-                out[i] = 0.0;
-                continue;
-            }
-            let mut tmax = dists[i];
-            if let Some((lo, hi)) = self.march_bounds {
-                let (lo, hi) = (lo.map(|x| x - self.eps), hi.map(|x| x + self.eps));
-                tmax = match volume::ray_box(p, l, lo, hi) {
-                    Some((_, t1)) => tmax.min(t1),
-                    None => 0.0,
-                };
-            }
-            if tmax > 0.01 {
-                idx.push(i);
-                os.push(p);
-                ls.push(l);
-                ts.push(tmax);
-            }
-        }
-        for (i, sh) in idx.into_iter().zip(self.shadows(s, &os, &ls, &ts, k)) {
-            out[i] = sh;
-        }
-        out
-    }
-
     /// `sdfc_volume_transmittance`: through the volumes from `p` along `l`, up to `dist`.
     pub(super) fn volume_transmittance(&self, scene: &Scene, p: V, l: V, dist: f64) -> f64 {
         let Some((lo, hi, _)) = volume::union_box(&scene.volumes) else { return 1.0 };
@@ -111,7 +79,7 @@ impl Tracer<'_> {
                     let os: Vec<V> = scattering.iter().map(|&j| samples[j].1).collect();
                     let ls: Vec<V> = geometry.iter().map(|g| g.0).collect();
                     let ds: Vec<f64> = geometry.iter().map(|g| g.1).collect();
-                    self.volume_shadows(s, &os, &ls, &ds, light.shadow)
+                    self.shadows(s, &os, &ls, &ds, light.shadow)
                 } else {
                     vec![1.0; scattering.len()]
                 };
@@ -128,7 +96,7 @@ impl Tracer<'_> {
                 let os: Vec<V> = scattering.iter().map(|&j| samples[j].1).collect();
                 let ups = vec![[0.0, 1.0, 0.0]; os.len()];
                 let ds: Vec<f64> = os.iter().map(|p| hi[1] - p[1] + volume::SKY_MARGIN).collect();
-                self.volume_shadows(s, &os, &ups, &ds, volume::SKY_SOFTNESS)
+                self.shadows(s, &os, &ups, &ds, volume::SKY_SOFTNESS)
             };
             let mut sky_open = vec![1.0; samples.len()];
             for (n, &j) in scattering.iter().enumerate() {

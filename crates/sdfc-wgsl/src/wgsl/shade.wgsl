@@ -152,7 +152,8 @@ fn sdfc_shadow_jitter(o: vec3<f32>) -> f32 {
 // √3/2 of the distance); once f / t no longer falls (t (rd · (q - box)) ≥ f², and then never
 // again, f being convex along the ray) and that bound is above the estimate, no later step can
 // lower it but the planes', whose least value up to tmax (at tmax) is taken instead: a lit
-// point's ray ends a few steps past the solids instead of walking to tmax.
+// point's ray ends a few steps past the solids instead of walking to tmax, and a ray that starts
+// outside them (from a medium, or a floor beyond the solids) may end before its first step.
 fn sdfc_shadow(ro: vec3<f32>, rd: vec3<f32>, tmax: f32, k: f32, inp: SdfcInputs) -> f32 {
     if (SDFC_PLANES && sdfc_planes_hit(ro, rd) < tmax) {
         return 0.0;
@@ -162,7 +163,18 @@ fn sdfc_shadow(ro: vec3<f32>, rd: vec3<f32>, tmax: f32, k: f32, inp: SdfcInputs)
     var ph = 1e10;
     let stride = 1.0 - 0.3 * sdfc_shadow_jitter(ro);
     for (var i = sdfc_zero(inp); i < 128u; i = i + 1u) {
-        let h = sdfc_distance(ro + rd * t, inp) / SDFC_LIPSCHITZ;
+        let q = ro + rd * t;
+        if (SDFC_MARCH_HAS_BOUNDS) {
+            let out = q - clamp(q, SDFC_MARCH_BOUNDS_MIN, SDFC_MARCH_BOUNDS_MAX);
+            let f2 = dot(out, out);
+            if (f2 > 0.0 && t * dot(rd, out) >= f2 && 0.8660254 * k * sqrt(f2) >= res * SDFC_LIPSCHITZ * t) {
+                if (SDFC_PLANES) {
+                    res = min(res, k * sdfc_planes_distance(ro + rd * tmax) / (SDFC_LIPSCHITZ * tmax));
+                }
+                break;
+            }
+        }
+        let h = sdfc_distance(q, inp) / SDFC_LIPSCHITZ;
         if (h < SDFC_EPSILON * 0.5) {
             return 0.0;
         }
@@ -173,17 +185,6 @@ fn sdfc_shadow(ro: vec3<f32>, rd: vec3<f32>, tmax: f32, k: f32, inp: SdfcInputs)
         t = t + clamp(h, 0.005, 0.5) * stride;
         if (res < 0.001 || t > tmax) {
             break;
-        }
-        if (SDFC_MARCH_HAS_BOUNDS) {
-            let q = ro + rd * t;
-            let out = q - clamp(q, SDFC_MARCH_BOUNDS_MIN, SDFC_MARCH_BOUNDS_MAX);
-            let f2 = dot(out, out);
-            if (f2 > 0.0 && t * dot(rd, out) >= f2 && 0.8660254 * k * sqrt(f2) >= res * SDFC_LIPSCHITZ * t) {
-                if (SDFC_PLANES) {
-                    res = min(res, k * sdfc_planes_distance(ro + rd * tmax) / (SDFC_LIPSCHITZ * tmax));
-                }
-                break;
-            }
         }
     }
     let r = clamp(res, 0.0, 1.0);
