@@ -15,12 +15,13 @@ pub fn run(session: &mut Session, args: CompileArgs) -> Result<(), Failure> {
     if let Target::File(p) = &target_out {
         output::check_writable(p, &[]).map_err(Failure::user)?;
     }
-    if cull_binding.is_some() && !flavour_of(emit, group, binding).is_some_and(sdfc_wgsl::flavour::takes_cull_binding) {
+    let asked = flavour_of(emit, group, binding);
+    if cull_binding.is_some() && !asked.is_some_and(sdfc_wgsl::flavour::takes_cull_binding) {
         return Err(Failure::usage("--cull-binding is for the library flavours (--emit library, standalone, naga-oil or wesl) and the compute tracer"));
     }
     let compute_cull = sdfc_wgsl::flavour::COMPUTE_CULL_BINDING;
     if let Some(at) = cull_binding
-        && flavour_of(emit, group, binding) == Some(sdfc_wgsl::Flavour::Compute)
+        && asked == Some(sdfc_wgsl::Flavour::Compute)
         && at != compute_cull
     {
         return Err(Failure::usage(format!(
