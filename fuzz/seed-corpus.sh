@@ -4,5 +4,5 @@ set -euo pipefail
 cd "$(dirname "$0")"
 for t in parse compile editor; do
     mkdir -p "corpus/$t"
-    cp ../examples/*.sdf ../../shared/conformance/*.sdf "corpus/$t/" 2>/dev/null || true
+    cp ../examples/*.sdf ../tests/conformance/*.sdf "corpus/$t/" 2>/dev/null || true
 done

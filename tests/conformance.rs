@@ -1,4 +1,4 @@
-//! The conformance suite in `../shared/conformance/`, scene by scene, through the `sdfc` binary:
+//! The conformance suite in `tests/conformance/`, scene by scene, through the `sdfc` binary:
 //! `eval --points` against `.points` (CPU tolerance), and `render --aov mask` against `.mask.png`
 //! (on the GPU adapter in use: lavapipe in CI). A failure names the scene, the point and both values.
 
@@ -113,4 +113,58 @@ fn mask_comparison_rejects_a_different_scene() {
     let b = conformance_dir().join("06_rotation.mask.png");
     assert!(compare_masks(&a, &b).is_err());
     assert_eq!(compare_masks(&a, &a), Ok(0));
+}
+
+/// A file of `../shared/` as the repository keeps it: the contract and the suite's README name
+/// each other by paths that are relative to where they live, which differ in the repository.
+fn localize(text: &str) -> String {
+    text.replace("../shared/conformance/", "../tests/conformance/").replace("`../spec/language.md`", "`../../spec/language.md`")
+}
+
+/// Every file under `shared` differs from its copy under `copy` (after [`localize`] for text), or
+/// is missing there; the differences, one per line.
+fn compare_copies(shared: &std::path::Path, copy: &std::path::Path) -> Vec<String> {
+    let mut out = vec![];
+    let mut entries: Vec<_> = std::fs::read_dir(shared).unwrap().map(|e| e.unwrap().path()).collect();
+    entries.sort();
+    for from in entries {
+        let to = copy.join(from.file_name().unwrap());
+        if from.is_dir() {
+            out.extend(compare_copies(&from, &to));
+            continue;
+        }
+        let Ok(have) = std::fs::read(&to) else {
+            out.push(format!("{} is not copied to {}", from.display(), to.display()));
+            continue;
+        };
+        let want = std::fs::read(&from).unwrap();
+        let want = match String::from_utf8(want) {
+            Ok(text) => localize(&text).into_bytes(),
+            Err(e) => e.into_bytes(),
+        };
+        if have != want {
+            out.push(format!("{} differs from {}", to.display(), from.display()));
+        }
+    }
+    out
+}
+
+/// The repository's contract (`spec/`) and suite (`tests/conformance/`) are the steering copies
+/// in `../shared/` when that folder is beside the checkout (new contract additions appear there
+/// first); without it, the repository's own copies are the suite.
+#[test]
+fn the_contract_and_the_suite_are_the_shared_ones() {
+    let Some(shared) = shared_dir() else {
+        // A clone on its own: nothing to compare with, and the suite above ran on the copies.
+        assert!(conformance_dir().join("README.md").exists() && root().join("spec/language.md").exists());
+        return;
+    };
+    let mut diffs = compare_copies(&shared.join("conformance"), &conformance_dir());
+    diffs.extend(compare_copies(&shared.join("spec"), &root().join("spec")));
+    assert!(diffs.is_empty(), "copy ../shared/ into the repository again:\n{}", diffs.join("\n"));
+    // The comparison can fail: a changed copy is found.
+    let tmp = scratch("conformance-copies");
+    std::fs::copy(shared.join("spec/language.md"), tmp.join("language.md")).unwrap();
+    std::fs::write(tmp.join("language.md"), "changed").unwrap();
+    assert_eq!(compare_copies(&shared.join("spec"), &tmp).len(), 1);
 }

@@ -10,9 +10,16 @@ pub fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().unwrap()
 }
 
-/// `../shared/conformance/`, beside the checkout: the suite is read from there, never copied.
+/// `tests/conformance/`: the repository's copy of the conformance suite (checked against
+/// `../shared/conformance/`, where contract additions first appear, when that folder exists).
 pub fn conformance_dir() -> PathBuf {
-    root().join("../shared/conformance")
+    root().join("tests/conformance")
+}
+
+/// `../shared/`, beside the checkout, when it exists: the steering copy of the contract and the suite.
+pub fn shared_dir() -> Option<PathBuf> {
+    let dir = root().join("../shared");
+    dir.is_dir().then_some(dir)
 }
 
 /// Result of one run of `sdfc`.
@@ -204,14 +211,18 @@ impl Drop for PreviewServer {
 }
 
 pub fn preview_server(scene: &Path) -> PreviewServer {
+    preview_server_in(None, scene, Stdio::null())
+}
+
+/// [`preview_server`] started in the directory `cwd` (so that `scene` may be relative), its
+/// stderr going to `stderr`.
+pub fn preview_server_in(cwd: Option<&Path>, scene: &Path, stderr: Stdio) -> PreviewServer {
     use std::io::BufRead;
-    let mut child = Command::new(env!("CARGO_BIN_EXE_sdfc"))
-        .args(["preview", scene.to_str().unwrap(), "--port", "0"])
-        .env("NO_COLOR", "1")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_sdfc"));
+    if let Some(dir) = cwd {
+        cmd.current_dir(dir);
+    }
+    let mut child = cmd.args(["preview", scene.to_str().unwrap(), "--port", "0"]).env("NO_COLOR", "1").stdout(Stdio::piped()).stderr(stderr).spawn().unwrap();
     let mut line = String::new();
     std::io::BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).unwrap();
     let url = line.split_whitespace().last().unwrap_or_else(|| panic!("no URL in {line:?}")).to_string();

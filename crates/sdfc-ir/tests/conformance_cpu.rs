@@ -1,12 +1,12 @@
 //! CPU evaluation against the conformance suite's `.points` files, read from
-//! `../shared/conformance/` (the source of truth; never copied).
+//! the repository's `tests/conformance/`.
 
 use sdfc_ir::{Evaluator, Grids, SourceLoader, elaborate};
 use sdfc_syntax::FileId;
 use std::path::{Path, PathBuf};
 
 fn conformance_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/conformance")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/conformance")
 }
 
 /// Loads imports from disk relative to the importing file.
