@@ -972,3 +972,69 @@ fn auto_takes_the_faster_backend_on_a_software_adapter() {
     assert_eq!(adapter("snowman", "auto", &["--width", "800", "--height", "700"]), gpu, "the snowman at 800×700 on auto");
     assert_eq!(adapter("fog_valley", "auto", &[]), gpu, "fog_valley (volumes) on auto");
 }
+
+/// Every read is bounded, whatever the file is: a device that never ends is refused at the
+/// limit (the scene, an import, a points file), quickly and with a message.
+#[test]
+fn endless_inputs_are_refused_at_the_limit() {
+    let dir = scratch("cli-endless");
+    std::fs::write(dir.join("imports.sdf"), "import \"/dev/zero\"\nscene { sphere(1) }\n").unwrap();
+    std::fs::write(dir.join("ok.sdf"), "scene { sphere(1) }\n").unwrap();
+    let imports = dir.join("imports.sdf");
+    let ok = dir.join("ok.sdf");
+    for (args, said) in [
+        (vec!["check", "/dev/zero"], "the limit"),
+        (vec!["check", "/dev/urandom"], "the limit"),
+        (vec!["check", imports.to_str().unwrap()], "the limit"),
+        (vec!["eval", ok.to_str().unwrap(), "--points", "/dev/zero"], "longer than 4096 bytes"),
+    ] {
+        let started = std::time::Instant::now();
+        let run = sdfc(&args);
+        assert_eq!(run.code, 1, "{args:?}: {}", run.stderr);
+        assert!(run.stderr.contains(said), "{args:?}: {}", run.stderr);
+        assert!(started.elapsed() < std::time::Duration::from_secs(60), "{args:?} took {:?}", started.elapsed());
+    }
+}
+
+/// `--time`, `--fps` and the other numbers of the command line are refused when they are not
+/// finite, as `--set` is.
+#[test]
+fn non_finite_numbers_on_the_command_line_are_refused() {
+    let dir = scratch("cli-non-finite");
+    let scene = dir.join("s.sdf");
+    std::fs::write(&scene, "scene { sphere(1) }\n").unwrap();
+    let out = dir.join("out.png");
+    let (s, o) = (scene.to_str().unwrap(), out.to_str().unwrap());
+    for value in ["nan", "inf", "-inf", "1e400"] {
+        for flag in ["--time", "--fps", "--relaxation", "--fov"] {
+            let run = sdfc(&["render", s, "-o", o, flag, value]);
+            assert_eq!(run.code, 2, "{flag} {value}: {}", run.stderr);
+            assert!(run.stderr.contains("is not a finite number"), "{flag} {value}: {}", run.stderr);
+        }
+        for (cmd, flag) in [("eval", "--time"), ("mesh", "--cell"), ("mesh", "--time")] {
+            let mut args = vec![cmd, s, flag, value];
+            args.extend(if cmd == "mesh" { ["-o", o] } else { ["--at", "0,0,0"] });
+            let run = sdfc(&args);
+            assert_eq!(run.code, 2, "{cmd} {flag} {value}: {}", run.stderr);
+        }
+        assert!(!out.exists());
+    }
+}
+
+/// A shape's argument that is not a number with the render's inputs (`sqrt` of a negative
+/// param) is warned about once per render, naming the shape and the inputs.
+#[test]
+fn a_shape_argument_that_is_not_a_number_is_warned_about_once() {
+    let dir = scratch("cli-undefined");
+    let scene = dir.join("s.sdf");
+    std::fs::write(&scene, "param r = 1 in -2..2\nscene { sphere(sqrt(r)) box(1).translate([2, 0, 0]) }\n").unwrap();
+    let out = dir.join("out.gif");
+    let (s, o) = (scene.to_str().unwrap(), out.to_str().unwrap());
+    let run = sdfc(&["render", s, "-o", o, "--set", "r=-1", "--frames", "3", "--width", "16", "--height", "16", "--backend", "cpu"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert_eq!(run.stderr.matches("warning:").count(), 1, "{}", run.stderr);
+    assert!(run.stderr.contains("`sphere`'s radius is NaN") && run.stderr.contains("r = -1") && run.stderr.contains("s.sdf:2:9"), "{}", run.stderr);
+    let run = sdfc(&["render", s, "-o", o, "--set", "r=0.5", "--frames", "3", "--width", "16", "--height", "16", "--backend", "cpu"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert!(!run.stderr.contains("warning"), "{}", run.stderr);
+}

@@ -146,6 +146,52 @@ fn exit_without_shutdown_ends_with_status_1() {
     assert_eq!(status.code(), Some(1));
 }
 
+/// A malformed message gets its JSON-RPC error and the server reads on: a body that is not JSON,
+/// JSON that is no message, a misspelled `Content-Length`, and a client that never sends
+/// `initialized`; after all of them a hover still answers and `shutdown`, `exit` end with 0.
+#[test]
+fn malformed_messages_are_answered_and_the_server_goes_on() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_sdfc")).arg("lsp").stdin(Stdio::piped()).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let rx = reader(child.stdout.take().unwrap());
+    stdin.write_all(&frame(&json!({ "jsonrpc": "2.0", "id": 1, "method": "initialize", "params": { "capabilities": {} } }))).unwrap();
+    wait_for(&rx, "initialize response", |m| m["id"] == 1);
+    // No `initialized`. A body that is not JSON:
+    stdin.write_all(b"Content-Length: 9\r\n\r\n{not json").unwrap();
+    let e = wait_for(&rx, "parse error", |m| m.get("error").is_some());
+    assert_eq!((e["error"]["code"].as_i64(), &e["id"]), (Some(-32700), &Value::Null), "{e}");
+    // JSON that is not a message.
+    stdin.write_all(&frame(&json!({ "jsonrpc": "2.0", "id": 2, "params": [] }))).unwrap();
+    let e = wait_for(&rx, "invalid request", |m| m.get("error").is_some());
+    assert_eq!((e["error"]["code"].as_i64(), &e["id"]), (Some(-32600), &json!(2)), "{e}");
+    // A misspelled header: the body is skipped in step with the stream.
+    let body = serde_json::to_vec(&json!({ "jsonrpc": "2.0", "id": 3, "method": "shutdown" })).unwrap();
+    stdin.write_all(format!("Content-Lenght: {}\r\n\r\n", body.len()).as_bytes()).unwrap();
+    stdin.write_all(&body).unwrap();
+    let e = wait_for(&rx, "missing length", |m| m.get("error").is_some());
+    assert_eq!((e["error"]["code"].as_i64(), &e["id"]), (Some(-32600), &json!(3)), "{e}");
+    // Still serving: a document, a hover on it.
+    let dir = scratch("lsp-malformed");
+    let path = dir.join("a.sdf");
+    let uri = format!("file://{}", path.display());
+    let text = "scene { sphere(1) }\n";
+    std::fs::write(&path, text).unwrap();
+    stdin.write_all(&frame(&json!({ "jsonrpc": "2.0", "method": "textDocument/didOpen", "params": { "textDocument": { "uri": uri, "languageId": "sdf", "version": 1, "text": text } } }))).unwrap();
+    stdin.write_all(&frame(&json!({ "jsonrpc": "2.0", "id": 4, "method": "textDocument/hover", "params": { "textDocument": { "uri": uri }, "position": { "line": 0, "character": 10 } } }))).unwrap();
+    let hover = wait_for(&rx, "hover", |m| m["id"] == 4);
+    assert!(hover["result"]["contents"].to_string().contains("sphere"), "{hover}");
+    stdin.write_all(&frame(&json!({ "jsonrpc": "2.0", "id": 5, "method": "shutdown" }))).unwrap();
+    wait_for(&rx, "shutdown response", |m| m["id"] == 5);
+    stdin.write_all(&frame(&json!({ "jsonrpc": "2.0", "method": "exit" }))).unwrap();
+    drop(stdin);
+    let status = child.wait().unwrap();
+    let mut stderr = String::new();
+    child.stderr.take().unwrap().read_to_string(&mut stderr).unwrap();
+    assert_eq!(status.code(), Some(0), "stderr: {stderr}");
+    // Each bad message is logged.
+    assert!(stderr.contains("not JSON") && stderr.contains("Content-Length"), "{stderr}");
+}
+
 #[test]
 fn the_vscode_extension_is_whole() {
     let dir = root().join("editors/vscode");

@@ -173,6 +173,40 @@ fn saves_reload_and_broken_edits_show_their_diagnostics() {
     assert!(body.contains("\"ok\":true"), "{body}");
 }
 
+/// `git checkout`, `git stash` and some editors delete the scene and write it again: the preview
+/// says so in the terminal, and picks the file up again when it is back, named relative to
+/// the directory it was started in.
+#[test]
+fn a_scene_deleted_and_made_again_is_reloaded() {
+    let dir = scratch("preview-recreate");
+    let log_dir = scratch("preview-recreate-log");
+    std::fs::write(dir.join("r.sdf"), SCENE).unwrap();
+    let log = std::fs::File::create(log_dir.join("stderr")).unwrap();
+    let s = preview_server_in(Some(&dir), std::path::Path::new("r.sdf"), log.into());
+    let mut stream = TcpStream::connect(("127.0.0.1", s.port)).unwrap();
+    stream.set_read_timeout(Some(Duration::from_secs(15))).unwrap();
+    write!(stream, "GET /events?token={} HTTP/1.1\r\nHost: 127.0.0.1:{}\r\n\r\n", s.token, s.port).unwrap();
+    let mut events = BufReader::new(stream);
+    assert_eq!(next_event(&mut events), 1);
+    std::thread::sleep(Duration::from_millis(200));
+    std::fs::remove_file(dir.join("r.sdf")).unwrap();
+    assert_eq!(next_event(&mut events), 2);
+    let (_, body) = get(&s, "/scene");
+    assert!(body.contains("\"ok\":false"), "{body}");
+    std::thread::sleep(Duration::from_millis(200));
+    std::fs::write(dir.join("r.sdf"), SCENE.replace("#ff8800", "#0088ff")).unwrap();
+    assert_eq!(next_event(&mut events), 3);
+    let (_, body) = get(&s, "/scene");
+    assert!(body.contains("\"version\":3") && body.contains("\"ok\":true"), "{body}");
+    // Later edits reload too.
+    std::thread::sleep(Duration::from_millis(200));
+    std::fs::write(dir.join("r.sdf"), SCENE).unwrap();
+    assert_eq!(next_event(&mut events), 4);
+    drop(s);
+    let said = std::fs::read_to_string(log_dir.join("stderr")).unwrap();
+    assert!(said.contains("r.sdf was removed") && said.contains("r.sdf is back"), "{said}");
+}
+
 #[test]
 fn saving_an_imported_file_reloads_and_a_new_import_is_watched_too() {
     let dir = scratch("preview-imports");

@@ -105,7 +105,7 @@ pub enum TargetArg {
 #[derive(Args, Clone)]
 pub struct InputArgs {
     /// Value of `time`, in seconds.
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, value_parser = parse_finite)]
     pub time: f64,
     /// Set a param: `name=value` (repeatable).
     #[arg(long = "set", value_parser = parse_set)]
@@ -171,11 +171,11 @@ pub struct RenderArgs {
     #[arg(long)]
     pub region: Option<String>,
     /// Frames per second of an animation (`time` advances by 1/fps per frame).
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = 30.0, allow_hyphen_values = true, value_parser = parse_finite)]
     pub fps: f64,
     /// Over-relaxation factor of the tracer's steps, from 1 (off) to 1.9; a relaxed step that
     /// overshoots falls back to the safe one.
-    #[arg(long, default_value_t = sdfc_ir::scene::DEFAULT_RELAXATION)]
+    #[arg(long, default_value_t = sdfc_ir::scene::DEFAULT_RELAXATION, allow_hyphen_values = true, value_parser = parse_finite)]
     pub relaxation: f64,
     /// Do not march near misses again with half steps.
     #[arg(long)]
@@ -190,7 +190,7 @@ pub struct RenderArgs {
     #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
     pub camera_up: Option<[f64; 3]>,
     /// The vertical field of view, in degrees.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_finite)]
     pub fov: Option<f64>,
     #[command(flatten)]
     pub inputs: InputArgs,
@@ -251,6 +251,11 @@ pub fn parse_point(s: &str) -> Result<[f64; 3], String> {
         p[i] = part.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| format!("`{part}` is not a finite number"))?;
     }
     Ok(p)
+}
+
+/// A number that is finite as an f64 (`nan`, `inf` and `1e400` are refused, as `--set` does).
+pub fn parse_finite(s: &str) -> Result<f64, String> {
+    s.trim().parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| format!("`{s}` is not a finite number"))
 }
 
 pub fn parse_set(s: &str) -> Result<(String, f64), String> {
@@ -324,7 +329,7 @@ pub struct MeshArgs {
     #[arg(long, allow_hyphen_values = true, conflicts_with = "cell")]
     pub resolution: Option<i64>,
     /// The size of a cell instead (scene units).
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_finite)]
     pub cell: Option<f64>,
     /// The region to mesh, `xmin,ymin,zmin,xmax,ymax,zmax` (needed for unbounded scenes; the
     /// surface is closed where the shape reaches it).

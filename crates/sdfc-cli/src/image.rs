@@ -76,7 +76,7 @@ fn rgb8(pixels: &[u32]) -> Vec<u8> {
 /// An animation being written, one frame at a time.
 pub struct AnimationWriter {
     path: PathBuf,
-    tmp: tempfile::NamedTempFile,
+    out: crate::output::OutputFile,
     w: u32,
     h: u32,
     aov: Aov,
@@ -86,7 +86,21 @@ pub struct AnimationWriter {
 enum Encoder {
     Gif(image::codecs::gif::GifEncoder<std::fs::File>, u32),
     Apng(png::Writer<std::fs::File>),
-    Video(std::process::Child),
+    Video(Ffmpeg),
+}
+
+/// The ffmpeg process of a video being written; stopped if the writer is dropped unfinished
+/// (an error in a later frame), so that it does not go on writing.
+struct Ffmpeg(Option<std::process::Child>);
+
+impl Drop for Ffmpeg {
+    fn drop(&mut self) {
+        if let Some(mut child) = self.0.take() {
+            let _ = child.kill();
+            let _ = child.wait();
+            crate::signals::unregister_child(child.id());
+        }
+    }
 }
 
 /// The ffmpeg program: `SDFC_FFMPEG`, or `ffmpeg` from the path.
@@ -101,13 +115,9 @@ impl AnimationWriter {
         if aov.sixteen_bit() {
             return Err("depth and transmittance are written in 16 bits: write their frames as numbered PNGs (-o depth_%04d.png)".into());
         }
-        let dir = match path.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        let cannot = |e: &dyn std::fmt::Display| format!("cannot write {}: {e}", path.display());
-        let tmp = tempfile::Builder::new().prefix(".sdfc-").suffix(&format!(".{}", path.extension().and_then(|e| e.to_str()).unwrap_or("tmp"))).tempfile_in(&dir).map_err(|e| cannot(&e))?;
-        let file = || tmp.reopen().map_err(|e| cannot(&e));
+        let cannot = |e: &(dyn std::error::Error + 'static)| format!("cannot write {}: {}", path.display(), crate::output::error_text(e));
+        let out = crate::output::OutputFile::create(path, &format!(".{}", path.extension().and_then(|e| e.to_str()).unwrap_or("tmp")))?;
+        let file = || out.reopen();
         let encoder = match format {
             AnimationFormat::Gif => {
                 let mut enc = image::codecs::gif::GifEncoder::new_with_speed(file()?, 10);
@@ -128,12 +138,27 @@ impl AnimationWriter {
                 let webm = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("webm"));
                 let codec: &[&str] = if webm { &["-c:v", "libvpx-vp9", "-b:v", "0", "-crf", "32"] } else { &["-c:v", "libx264", "-crf", "18", "-preset", "medium"] };
                 let program = ffmpeg_program();
-                let child = std::process::Command::new(&program)
-                    .args(["-hide_banner", "-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", &format!("{w}x{h}"), "-r", &fps.to_string(), "-i", "-"])
+                let mut command = std::process::Command::new(&program);
+                // sdfc ignores SIGXFSZ so that its own writes fail with an error; ffmpeg exits 0
+                // after a write past the limit, so it gets the default (it stops, and the run
+                // fails) and `-xerror`.
+                #[cfg(unix)]
+                {
+                    use std::os::unix::process::CommandExt;
+                    // SAFETY: signal() is async-signal-safe, as code between fork and exec must be.
+                    unsafe {
+                        command.pre_exec(|| {
+                            libc::signal(libc::SIGXFSZ, libc::SIG_DFL);
+                            Ok(())
+                        })
+                    };
+                }
+                let child = command
+                    .args(["-hide_banner", "-loglevel", "error", "-xerror", "-y", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", &format!("{w}x{h}"), "-r", &fps.to_string(), "-i", "-"])
                     .args(codec)
                     // Even sizes, as yuv420p needs.
                     .args(["-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-pix_fmt", "yuv420p", "-f", if webm { "webm" } else { "mp4" }])
-                    .arg(tmp.path())
+                    .arg(out.temporary_path())
                     .stdin(std::process::Stdio::piped())
                     .stdout(std::process::Stdio::null())
                     .stderr(std::process::Stdio::piped())
@@ -146,14 +171,15 @@ impl AnimationWriter {
                         ),
                         _ => format!("cannot start {program}: {e}"),
                     })?;
-                Encoder::Video(child)
+                crate::signals::register_child(child.id());
+                Encoder::Video(Ffmpeg(Some(child)))
             }
         };
-        Ok(AnimationWriter { path: path.to_path_buf(), tmp, w, h, aov, encoder })
+        Ok(AnimationWriter { path: path.to_path_buf(), out, w, h, aov, encoder })
     }
 
     pub fn add(&mut self, pixels: &[u32]) -> Result<(), String> {
-        let cannot = |e: &dyn std::fmt::Display| format!("cannot write {}: {e}", self.path.display());
+        let cannot = |e: &(dyn std::error::Error + 'static)| format!("cannot write {}: {}", self.path.display(), crate::output::error_text(e));
         let rgb = if self.aov == Aov::Mask { pixels.iter().flat_map(|&p| if p != 0 { [255; 3] } else { [0; 3] }).collect() } else { rgb8(pixels) };
         match &mut self.encoder {
             Encoder::Gif(enc, delay) => {
@@ -163,27 +189,52 @@ impl AnimationWriter {
                 enc.encode_frame(frame).map_err(|e| cannot(&e))
             }
             Encoder::Apng(writer) => writer.write_image_data(&rgb).map_err(|e| cannot(&e)),
-            Encoder::Video(child) => child.stdin.as_mut().expect("ffmpeg's stdin").write_all(&rgb).map_err(|e| format!("ffmpeg stopped while writing {}: {e}", self.path.display())),
+            Encoder::Video(Ffmpeg(child)) => {
+                let Err(e) = child.as_mut().and_then(|c| c.stdin.as_mut()).expect("ffmpeg's stdin").write_all(&rgb) else { return Ok(()) };
+                // ffmpeg stopped: its own words say why.
+                let said = child.take().and_then(|c| {
+                    crate::signals::unregister_child(c.id());
+                    c.wait_with_output().ok()
+                });
+                let said = said.map(|o| ffmpeg_failure(&o)).filter(|s| !s.is_empty()).unwrap_or_else(|| e.to_string());
+                Err(format!("ffmpeg could not write {}: {said}", self.path.display()))
+            }
         }
     }
 
     /// Finishes the file and moves it into place.
     pub fn finish(self) -> Result<(), String> {
-        let cannot = |e: &dyn std::fmt::Display| format!("cannot write {}: {e}", self.path.display());
+        let cannot = |e: &(dyn std::error::Error + 'static)| format!("cannot write {}: {}", self.path.display(), crate::output::error_text(e));
         match self.encoder {
             Encoder::Gif(enc, _) => drop(enc),
             Encoder::Apng(writer) => writer.finish().map_err(|e| cannot(&e))?,
-            Encoder::Video(mut child) => {
+            Encoder::Video(mut ffmpeg) => {
+                let mut child = ffmpeg.0.take().expect("an unfinished video has its ffmpeg");
                 drop(child.stdin.take());
-                let out = child.wait_with_output().map_err(|e| cannot(&e))?;
-                if !out.status.success() {
-                    return Err(format!("ffmpeg could not write {}: {}", self.path.display(), String::from_utf8_lossy(&out.stderr).trim()));
+                let pid = child.id();
+                let done = child.wait_with_output();
+                crate::signals::unregister_child(pid);
+                let done = done.map_err(|e| cannot(&e))?;
+                if !done.status.success() {
+                    return Err(format!("ffmpeg could not write {}: {}", self.path.display(), ffmpeg_failure(&done)));
                 }
             }
         }
-        self.tmp.persist(&self.path).map_err(|e| cannot(&e.error))?;
-        Ok(())
+        self.out.commit()
     }
+}
+
+/// What ffmpeg said when it failed, or the signal that stopped it.
+fn ffmpeg_failure(out: &std::process::Output) -> String {
+    let said = String::from_utf8_lossy(&out.stderr).trim().to_string();
+    #[cfg(unix)]
+    {
+        use std::os::unix::process::ExitStatusExt;
+        if out.status.signal() == Some(libc::SIGXFSZ) {
+            return "the file is larger than the size limit allows (ulimit -f)".into();
+        }
+    }
+    said
 }
 
 /// `fps` as a fraction num/den (frames per second), for APNG's per-frame delay den/num.

@@ -44,20 +44,36 @@ impl Files {
 
 /// Reads a source file as UTF-8 text, refusing huge, binary or non-UTF-8 files.
 pub fn read_source(path: &Path) -> Result<String, String> {
+    decode_source(read_bounded(path, MAX_SOURCE_BYTES)?)
+}
+
+/// The bytes of `path`, refused past `limit` bytes. Reads at most `limit + 1` bytes whatever
+/// the file is, so that a device or a pipe that never ends (`/dev/zero`) is refused as soon
+/// as it passes the limit, not read until memory runs out.
+pub fn read_bounded(path: &Path, limit: u64) -> Result<Vec<u8>, String> {
+    use std::io::Read;
     let meta = std::fs::metadata(path).map_err(|e| io_message(&e))?;
     if meta.is_dir() {
         return Err("it is a directory".into());
     }
-    if meta.len() > MAX_SOURCE_BYTES {
-        return Err(format!("it is {} bytes; the limit is {MAX_SOURCE_BYTES} bytes", meta.len()));
+    if meta.len() > limit {
+        return Err(format!("it is {} bytes; the limit is {limit} bytes", meta.len()));
     }
-    let bytes = std::fs::read(path).map_err(|e| io_message(&e))?;
-    decode_source(bytes)
+    let mut bytes = vec![];
+    std::fs::File::open(path).and_then(|f| f.take(limit + 1).read_to_end(&mut bytes)).map_err(|e| io_message(&e))?;
+    if bytes.len() as u64 > limit {
+        return Err(format!("it is more than {limit} bytes, the limit"));
+    }
+    Ok(bytes)
 }
 
-pub fn decode_source(bytes: Vec<u8>) -> Result<String, String> {
+pub fn decode_source(mut bytes: Vec<u8>) -> Result<String, String> {
     if bytes.len() as u64 > MAX_SOURCE_BYTES {
-        return Err(format!("it is {} bytes; the limit is {MAX_SOURCE_BYTES} bytes", bytes.len()));
+        return Err(format!("it is more than {MAX_SOURCE_BYTES} bytes, the limit"));
+    }
+    // Editors on Windows start UTF-8 files with a byte order mark; it carries no text.
+    if bytes.starts_with(b"\xEF\xBB\xBF") {
+        bytes.drain(..3);
     }
     if bytes.contains(&0) {
         return Err("it is a binary file, not .sdf text".into());

@@ -13,6 +13,7 @@ mod loader;
 mod output;
 mod report;
 mod session;
+mod signals;
 
 use args::{Cli, ColorChoice, Command};
 use clap::Parser;
@@ -78,6 +79,7 @@ fn give_mesa_a_runtime_dir() {
 
 fn main() -> ExitCode {
     give_mesa_a_runtime_dir();
+    signals::install();
     // The thread's stack is reserved address space, committed only as it is used.
     match std::thread::Builder::new().name("sdfc".into()).stack_size(COMPILER_STACK).spawn(real_main) {
         Ok(handle) => handle.join().unwrap_or(ExitCode::from(exit::INTERNAL)),

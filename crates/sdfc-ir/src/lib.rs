@@ -31,6 +31,7 @@ pub mod prim;
 pub mod scene;
 pub mod screen;
 pub mod shading;
+pub mod undefined;
 
 pub use elaborate::{Elaborated, NoImports, SourceLoader, Value, elaborate};
 pub use analysis::SceneInfo;

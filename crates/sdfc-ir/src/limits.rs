@@ -8,14 +8,17 @@ pub use sdfc_syntax::parser::MAX_NESTING;
 pub const MAX_UNROLLED_SHAPES: usize = 100_000;
 /// Nested `import`s.
 pub const MAX_IMPORT_DEPTH: usize = 64;
-/// Nested `fn` calls (a recursive `fn` has no base case in this language).
-pub const MAX_CALL_DEPTH: usize = 64;
+/// Nested `fn` calls. Recursion is refused by itself (it has no base case in this language);
+/// this bounds the depth of chains of distinct functions.
+pub const MAX_CALL_DEPTH: usize = 256;
 /// Shape nodes in one scene.
 pub const MAX_NODES: usize = 1_000_000;
 /// Iterations of a fractal primitive.
 pub const MAX_ITERATIONS: u32 = 64;
 /// Bytes of one source file (or of standard input).
 pub const MAX_SOURCE_BYTES: u64 = 16 * 1024 * 1024;
+/// Bytes of one line of a points file (`sdfc eval --points`).
+pub const MAX_POINT_LINE_BYTES: u64 = 4096;
 /// Pixels per side of an image.
 pub const MAX_IMAGE_SIDE: u32 = 16384;
 /// Samples per pixel.

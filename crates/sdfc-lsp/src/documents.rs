@@ -43,11 +43,21 @@ impl Documents {
         if let Some(t) = self.open.get(path) {
             return Ok(t.clone());
         }
+        use std::io::Read;
+        let limit = sdfc_ir::limits::MAX_SOURCE_BYTES;
         let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
-        if meta.len() > sdfc_ir::limits::MAX_SOURCE_BYTES {
-            return Err(format!("it is {} bytes; the limit is {} bytes", meta.len(), sdfc_ir::limits::MAX_SOURCE_BYTES));
+        if meta.len() > limit {
+            return Err(format!("it is {} bytes; the limit is {limit} bytes", meta.len()));
         }
-        let bytes = std::fs::read(path).map_err(|e| e.to_string())?;
+        // At most one byte past the limit, whatever the file is (a device never ends).
+        let mut bytes = vec![];
+        std::fs::File::open(path).and_then(|f| f.take(limit + 1).read_to_end(&mut bytes)).map_err(|e| e.to_string())?;
+        if bytes.len() as u64 > limit {
+            return Err(format!("it is more than {limit} bytes, the limit"));
+        }
+        if bytes.starts_with(b"\xEF\xBB\xBF") {
+            bytes.drain(..3);
+        }
         String::from_utf8(bytes).map_err(|_| "it is not valid UTF-8".to_string())
     }
 }

@@ -17,6 +17,7 @@
 pub mod analysis;
 pub mod documents;
 pub mod features;
+pub mod transport;
 
 use documents::{Documents, Encoding, LineIndex, path_to_uri, uri_to_path};
 use lsp_server::{Connection, ErrorCode, Message, Notification, Request, Response};
@@ -39,10 +40,16 @@ pub enum Exit {
 
 /// Runs the server over stdio until `exit`.
 pub fn run_stdio() -> Exit {
-    let (connection, io) = Connection::stdio();
+    let (connection, threads) = transport::stdio();
     let exit = run(&connection);
     drop(connection);
-    let _ = io.join();
+    // The reader may be blocked on stdin after `exit`; the writer has flushed everything once
+    // the connection is gone.
+    let mut threads = threads.into_iter();
+    let _reader = threads.next();
+    for t in threads {
+        let _ = t.join();
+    }
     exit
 }
 
@@ -80,7 +87,9 @@ pub fn run(connection: &Connection) -> Exit {
         "capabilities": capabilities,
         "serverInfo": { "name": "sdfc", "version": env!("CARGO_PKG_VERSION") },
     });
-    if connection.initialize_finish(id, result).is_err() {
+    // `initialized` is then an ordinary notification (ignored): a client that skips it is
+    // served all the same.
+    if connection.sender.send(Response::new_ok(id, result).into()).is_err() {
         return Exit::Abrupt;
     }
     let mut server = Server { docs: Documents::default(), encoding, published: HashMap::new(), shut_down: false };

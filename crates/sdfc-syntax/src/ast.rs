@@ -10,6 +10,9 @@ pub type Ident = Spanned<String>;
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct File {
     pub items: Vec<Item>,
+    /// Names of `let`, `fn`, `param` and `material` items written at the top level whose
+    /// definitions did not parse: their uses are not reported again as unknown names.
+    pub unparsed_names: Vec<String>,
 }
 
 #[derive(Clone, Debug, PartialEq)]

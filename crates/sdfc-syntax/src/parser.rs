@@ -31,14 +31,69 @@ pub fn parse(file: FileId, src: &str) -> (File, Vec<Diagnostic>) {
         diags.push(d);
         return (File::default(), diags);
     }
-    let eoi = Span::new(file, src.len()..src.len());
+    // The end of the input is reported where the text ends, after its last token, so that
+    // the position in the message and the excerpt's caret agree.
+    let end = tokens.last().map_or(0, |(_, s)| s.end as usize);
+    let eoi = Span::new(file, end..end);
     let input = tokens.as_slice().map(eoi, |(t, s)| (t, s));
     let (ast, errors) = file_parser().parse(input).into_output_errors();
     // A lexer error already explains the `Error` token it produced; do not report it twice.
+    let had_errors = !errors.is_empty();
     diags.extend(
-        errors.into_iter().filter(|e| e.found() != Some(&Token::Error)).map(|e| rich_to_diagnostic(&e)),
+        errors.into_iter().filter(|e| e.found() != Some(&Token::Error)).map(|e| rich_to_diagnostic(&e, &tokens, src)),
     );
-    (ast.unwrap_or_default(), diags)
+    let mut ast = ast.unwrap_or_default();
+    if had_errors {
+        ast.unparsed_names = unparsed_names(&tokens, &ast);
+    }
+    (ast, diags)
+}
+
+/// The names that follow `let`, `fn`, `param` or `material` at the top level of the tokens but
+/// name no parsed item: items lost to a syntax error.
+fn unparsed_names(tokens: &[(Token<'_>, Span)], ast: &File) -> Vec<String> {
+    let parsed: Vec<&str> = ast
+        .items
+        .iter()
+        .filter_map(|i| match &i.kind {
+            ItemKind::Let { name, .. } | ItemKind::Fn { name, .. } | ItemKind::Param { name, .. } | ItemKind::Material { name, .. } => Some(name.node.as_str()),
+            _ => None,
+        })
+        .collect();
+    let mut depth = 0usize;
+    let mut out = vec![];
+    for w in tokens.windows(2) {
+        match w[0].0 {
+            Token::LParen | Token::LBracket | Token::LBrace => depth += 1,
+            Token::RParen | Token::RBracket | Token::RBrace => depth = depth.saturating_sub(1),
+            Token::Let | Token::Fn | Token::Param | Token::Material if depth == 0 => {
+                if let Token::Ident(name) = w[1].0
+                    && !parsed.contains(&name)
+                {
+                    out.push(name.to_string());
+                }
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
+/// The bracket still open where `at` begins, with its span, and the token before `at`.
+fn open_bracket_before<'t>(tokens: &'t [(Token<'t>, Span)], at: usize) -> (Option<&'t (Token<'t>, Span)>, Option<&'t (Token<'t>, Span)>) {
+    let mut stack = vec![];
+    let mut prev = None;
+    for t in tokens.iter().take_while(|(_, s)| (s.start as usize) < at) {
+        match t.0 {
+            Token::LParen | Token::LBracket | Token::LBrace => stack.push(t),
+            Token::RParen | Token::RBracket | Token::RBrace => {
+                stack.pop();
+            }
+            _ => {}
+        }
+        prev = Some(t);
+    }
+    (stack.last().copied(), prev)
 }
 
 fn check_nesting(tokens: &[(Token<'_>, Span)]) -> Option<Diagnostic> {
@@ -62,7 +117,7 @@ fn check_nesting(tokens: &[(Token<'_>, Span)]) -> Option<Diagnostic> {
     None
 }
 
-fn rich_to_diagnostic(e: &Rich<'_, Token<'_>, Span>) -> Diagnostic {
+fn rich_to_diagnostic(e: &Rich<'_, Token<'_>, Span>, tokens: &[(Token<'_>, Span)], src: &str) -> Diagnostic {
     let span = *e.span();
     match e.reason() {
         RichReason::Custom(msg) => Diagnostic::error("syntax", msg.clone()).at(span, "here"),
@@ -89,6 +144,25 @@ fn rich_to_diagnostic(e: &Rich<'_, Token<'_>, Span>) -> Diagnostic {
                 1 => expected[0].clone(),
                 n => format!("{} or {}", expected[..n - 1].join(", "), expected[n - 1]),
             };
+            // A bracket left open: when the next token is on a later line (or there is none),
+            // the mistake is at the end of the line before, and the user needs to see the
+            // bracket that is open.
+            let (open, prev) = open_bracket_before(tokens, span.start as usize);
+            if let (Some((open_tok, open_span)), Some((_, prev_span))) = (open, prev) {
+                let closer = match open_tok {
+                    Token::LParen => "`)`",
+                    Token::LBracket => "`]`",
+                    _ => "`}`",
+                };
+                let between = &src[prev_span.end as usize..(span.start as usize).max(prev_span.end as usize)];
+                if expected.iter().any(|x| x == closer) && (e.found().is_none() || between.contains('\n')) {
+                    let end = Span::new(span.file, prev_span.end as usize..prev_span.end as usize);
+                    let line = src[..open_span.start as usize].matches('\n').count() + 1;
+                    return Diagnostic::error("syntax", format!("expected {closer} to close the {} on line {line}, found {found}", open_tok.describe()))
+                        .at(end, format!("expected {want} here"))
+                        .with(*open_span, "this bracket is never closed");
+                }
+            }
             let mut d = Diagnostic::error("syntax", format!("expected {want}, found {found}"))
                 .at(span, format!("expected {want}"));
             for (ctx, ctx_span) in e.contexts() {
@@ -387,7 +461,7 @@ where
     item.repeated()
         .collect::<Vec<_>>()
         .then_ignore(end())
-        .map(|items| File { items: items.into_iter().flatten().collect() })
+        .map(|items| File { items: items.into_iter().flatten().collect(), unparsed_names: vec![] })
 }
 
 #[cfg(test)]

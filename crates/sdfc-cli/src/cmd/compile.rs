@@ -34,7 +34,7 @@ pub fn run(session: &mut Session, args: CompileArgs) -> Result<(), Failure> {
         (None, _) => None,
         (Some(_), Target::Stdout) => return Err(Failure::usage("--cull-binding writes the grids' data beside the output: give -o FILE")),
         (Some(_), Target::File(p)) => {
-            let data = p.with_extension("cull");
+            let data = output::sidecar(p, "cull", "the grids' data").map_err(Failure::usage)?;
             if data == *p {
                 return Err(Failure::usage("with --cull-binding the output cannot be a .cull file: the grids' data goes there"));
             }
@@ -111,7 +111,7 @@ pub fn run(session: &mut Session, args: CompileArgs) -> Result<(), Failure> {
     }
     if let (Some(path), Some(data)) = (&cull_path, &cull_data) {
         output::check_writable(path, &session.input_paths()).map_err(Failure::user)?;
-        output::write_atomic(path, data).map_err(Failure::user)?;
+        output::write_file(path, data).map_err(Failure::user)?;
     }
     output::write(&target_out, &bytes).map_err(Failure::user)
 }

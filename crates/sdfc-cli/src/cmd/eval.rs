@@ -12,7 +12,7 @@ use crate::session::{Session, run_inputs};
 use rayon::prelude::*;
 use sdfc_ir::{Evaluator, SceneInfo};
 use std::fmt::Write as _;
-use std::io::{BufRead, Write};
+use std::io::{BufRead, Read, Write};
 
 /// Points evaluated (and held in memory) at a time.
 const BATCH: usize = 1 << 16;
@@ -88,8 +88,13 @@ pub fn run(session: &mut Session, args: EvalArgs) -> Result<(), Failure> {
         let mut buf = String::new();
         for n in 0.. {
             buf.clear();
-            if reader.read_line(&mut buf).map_err(|e| Failure::user(format!("cannot read {}: {e}", file.display())))? == 0 {
+            let limit = sdfc_ir::limits::MAX_POINT_LINE_BYTES;
+            let read = (&mut reader).take(limit + 1).read_line(&mut buf).map_err(|e| Failure::user(format!("cannot read {}: {e}", file.display())))?;
+            if read == 0 {
                 break;
+            }
+            if read as u64 > limit {
+                return Err(Failure::user(format!("{}:{}: the line is longer than {limit} bytes, the limit", file.display(), n + 1)));
             }
             let line = buf.trim();
             if line.is_empty() || line.starts_with('#') {

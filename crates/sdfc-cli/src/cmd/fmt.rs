@@ -52,7 +52,7 @@ pub fn run(session: &mut Session, inputs: &[PathBuf], check: bool) -> Result<(),
         if check {
             println!("{}", path.display());
             unformatted.push(path);
-        } else if let Err(e) = crate::output::write_atomic(path, out.as_bytes()) {
+        } else if let Err(e) = crate::output::write_file(path, out.as_bytes()) {
             eprintln!("error: {e}");
             failed = true;
         }

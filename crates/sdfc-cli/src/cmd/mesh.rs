@@ -26,8 +26,8 @@ pub fn run(session: &mut Session, args: MeshArgs) -> Result<(), Failure> {
             args.output.display()
         )));
     };
-    let mtl = args.output.with_extension("mtl");
     output::check_writable(&args.output, &[]).map_err(Failure::user)?;
+    let mtl = if format == Format::Obj { output::sidecar(&args.output, "mtl", "an OBJ's materials").map_err(Failure::user)? } else { args.output.with_extension("mtl") };
     let resolution = match (args.resolution, args.cell) {
         (Some(r), _) if r < 1 => return Err(Failure::user(format!("--resolution must be at least 1, found {r}"))),
         (Some(r), _) if r > MAX_RESOLUTION as i64 => {
@@ -84,14 +84,14 @@ pub fn run(session: &mut Session, args: MeshArgs) -> Result<(), Failure> {
     let t = Instant::now();
     let materials = &sdfc_mesh::write::file_materials(&scene, opts.time, &opts.params);
     match format {
-        Format::Stl => output::write_atomic(&args.output, &sdfc_mesh::write::stl(&mesh)).map_err(Failure::user)?,
-        Format::Ply => output::write_atomic(&args.output, &sdfc_mesh::write::ply(&mesh, materials)).map_err(Failure::user)?,
-        Format::Glb => output::write_atomic(&args.output, &sdfc_mesh::write::glb(&mesh, materials)).map_err(Failure::user)?,
+        Format::Stl => output::write_file(&args.output, &sdfc_mesh::write::stl(&mesh)).map_err(Failure::user)?,
+        Format::Ply => output::write_file(&args.output, &sdfc_mesh::write::ply(&mesh, materials)).map_err(Failure::user)?,
+        Format::Glb => output::write_file(&args.output, &sdfc_mesh::write::glb(&mesh, materials)).map_err(Failure::user)?,
         Format::Obj => {
             let mtl_name = mtl.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
             let (obj, mtl_text) = sdfc_mesh::write::obj(&mesh, materials, &mtl_name);
-            output::write_atomic(&mtl, mtl_text.as_bytes()).map_err(Failure::user)?;
-            output::write_atomic(&args.output, obj.as_bytes()).map_err(Failure::user)?;
+            output::write_file(&mtl, mtl_text.as_bytes()).map_err(Failure::user)?;
+            output::write_file(&args.output, obj.as_bytes()).map_err(Failure::user)?;
         }
     }
     let t_write = t.elapsed();

@@ -244,9 +244,19 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
         Sink::Animation(path, format) => Some(AnimationWriter::new(path, *format, w, h, count as u32, args.fps, frame.aov).map_err(Failure::user)?),
         _ => None,
     };
+    // A shape whose argument is not a number with these inputs is said once per render.
+    let mut undefined_checked = false;
     for (done, &i) in todo.iter().enumerate() {
         let started = Instant::now();
         let t = time + frame_numbers[i] as f64 / args.fps;
+        if !undefined_checked && (done == 0 || scene.uses_time) {
+            if let Some(d) = sdfc_ir::undefined::undefined_value(&scene, t, &params) {
+                session.report(&[d]);
+                undefined_checked = true;
+            }
+            // Past the first frames a time-dependent scan costs more than it tells.
+            undefined_checked |= done >= 64;
+        }
         let frame_time = t;
         frame.time = t as f32;
         frame.view = camera.view(&scene, t, &params)?;
@@ -272,7 +282,7 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
                     let text = format!("{x},{y},{rw},{rh} of {full_w},{full_h}");
                     bytes = crate::cmd::stitch::with_text_chunk(&bytes, crate::cmd::stitch::REGION_KEY, &text);
                 }
-                output::write_atomic(&files[i], &bytes).map_err(Failure::user)?;
+                output::write_file(&files[i], &bytes).map_err(Failure::user)?;
                 if let Some(m) = &mut manifest {
                     use sha2::Digest;
                     let mut hash = sha2::Sha256::new();

@@ -107,7 +107,7 @@ pub fn run(args: StitchArgs) -> Result<(), Failure> {
         let mut writer = enc.write_header().map_err(|e| Failure::user(format!("error: cannot encode the PNG: {e}")))?;
         writer.write_image_data(&image).map_err(|e| Failure::user(format!("error: cannot encode the PNG: {e}")))?;
     }
-    output::write_atomic(&args.output, &out).map_err(Failure::user)
+    output::write_file(&args.output, &out).map_err(Failure::user)
 }
 
 /// A PNG with a `tEXt` chunk (`keyword`, `text`) after its header.

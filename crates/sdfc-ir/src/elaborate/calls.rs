@@ -69,6 +69,9 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             let r = self.builtin_fn(name, &values, &spans, span);
             return self.check_finite(r, span);
         }
+        if self.lost_to_syntax_error(name) {
+            return Value::Error;
+        }
         let mut candidates: Vec<&str> = self.globals.keys().copied().collect();
         candidates.extend(builtins::primitive_names().map(|n| -> &str { n }));
         candidates.extend(builtins::BLOCK_SHAPES.iter().map(|s| s.name));
@@ -82,9 +85,26 @@ impl<'a, 'd> Elaborator<'a, 'd> {
 
     fn call_fn(&mut self, g: Global<'a>, args: &[ast::Arg], span: Span) -> Value {
         let ItemKind::Fn { name, params, body } = &g.item.kind else { unreachable!() };
-        if self.call_depth >= limits::MAX_CALL_DEPTH {
+        // The language has no conditions, so a call of a function already being called never
+        // ends: said once, at the first call that closes the circle, before its body runs again.
+        if let Some(at) = self.calling.iter().position(|n| *n == name.node.as_str()) {
+            if !self.recursion_reported.insert(name.node.as_str()) {
+                return Value::Error;
+            }
+            let through: Vec<String> = self.calling[at + 1..].iter().map(|n| format!("`{n}`")).collect();
+            let how = if through.is_empty() { "calls itself".to_string() } else { format!("calls itself through {}", through.join(", ")) };
             return self.error(
-                Diagnostic::error("limit", format!("calls nested deeper than {} (is `{}` recursive?)", limits::MAX_CALL_DEPTH, name.node))
+                Diagnostic::error("recursion", format!("`{}` {how}; a function may not be recursive", name.node))
+                    .at(span, "this call never ends")
+                    .with(name.span, "this function")
+                    .note("help: the language has no conditions to stop a recursion; repeat a shape with `for`, `.repeat` or `.repeat_polar` instead"),
+            );
+        }
+        if self.call_depth >= limits::MAX_CALL_DEPTH {
+            // The unused-item lint would name every function past the limit.
+            self.quiet_cascades = true;
+            return self.error(
+                Diagnostic::error("limit", format!("calls nested deeper than {}", limits::MAX_CALL_DEPTH))
                     .at(span, "too deep")
                     .with(name.span, "this function"),
             );
@@ -102,6 +122,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         // Defaults are evaluated in the function's own scope: globals and the earlier parameters.
         let saved = std::mem::take(&mut self.locals);
         self.call_depth += 1;
+        self.calling.push(name.node.as_str());
         for (i, p) in params.iter().enumerate() {
             let v = match bound[i].take() {
                 Some((v, _)) => v,
@@ -110,6 +131,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             self.locals.push((p.name.node.clone(), v));
         }
         let result = self.expr(body);
+        self.calling.pop();
         self.call_depth -= 1;
         self.locals = saved;
         result

@@ -152,6 +152,10 @@ struct Elaborator<'a, 'd> {
     used: HashSet<&'a str>,
     locals: Vec<(String, Value)>,
     call_depth: usize,
+    /// The functions being called, outermost first (recursion is found here), and those whose
+    /// recursion was reported.
+    calling: Vec<&'a str>,
+    recursion_reported: HashSet<&'a str>,
     /// Shapes produced inside `for` loops so far, and how deep in loops the walk is.
     unrolled: usize,
     loop_depth: usize,
@@ -189,6 +193,8 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             used: HashSet::new(),
             locals: vec![],
             call_depth: 0,
+            calling: vec![],
+            recursion_reported: HashSet::new(),
             unrolled: 0,
             loop_depth: 0,
             unroll_reported: false,

@@ -32,6 +32,12 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         v
     }
 
+    /// Whether `name` is an item whose definition did not parse: the syntax error is the one
+    /// to fix, and its uses are not reported as unknown as well.
+    pub(super) fn lost_to_syntax_error(&self, name: &str) -> bool {
+        self.files.iter().any(|(_, f)| f.unparsed_names.iter().any(|n| n == name))
+    }
+
     pub(super) fn lookup(&mut self, name: &str, span: Span) -> Value {
         if let Some((_, v)) = self.locals.iter().rev().find(|(n, _)| n == name) {
             return v.clone();
@@ -76,6 +82,9 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 Diagnostic::error("unknown-name", "`p` is only defined inside `field { … }`, `.displace(…)`, `.color(…)` and `material` blocks")
                     .at(span, "not inside a field, displacement or material"),
             );
+        }
+        if self.lost_to_syntax_error(name) {
+            return Value::Error;
         }
         let mut candidates: Vec<String> = self.locals.iter().map(|(n, _)| n.clone()).collect();
         candidates.extend(self.globals.keys().map(|s| s.to_string()));
