@@ -76,3 +76,45 @@ fn book_code_blocks_compile_or_fail_as_stated() {
     }
     assert!(pictures >= 50, "only {pictures} reference pictures");
 }
+
+/// The Embedding chapter names the ABI version the emitter writes, and its standalone recipe
+/// uses the depth test that keeps misses (the sky is drawn at the far depth).
+#[test]
+fn the_embedding_chapter_names_the_current_abi() {
+    let text = std::fs::read_to_string(root().join("book/src/embedding.md")).unwrap();
+    let version = format!("**ABI version {}.{}**", sdfc_wgsl::emit::ABI_VERSION, sdfc_wgsl::emit::ABI_MINOR);
+    assert!(text.contains(&version), "the Embedding chapter does not say {version}");
+    assert!(text.contains("depth test on (`LessEqual`"), "the standalone recipe's depth test");
+}
+
+/// How much each blend swells an outer corner, as *How to fillet an inside corner* states it:
+/// the distance changes sign there, and the exact pattern keeps every outer face where drawn.
+#[test]
+fn blends_swell_outer_corners_by_what_the_book_says() {
+    let page = std::fs::read_to_string(root().join("book/src/fillet-inside-corner.md")).unwrap();
+    let dir = scratch("book-fillet");
+    for (blend, formula, factor) in [("round", "`k (1 − 1/√2)`", 1.0 - 0.5f64.sqrt()), ("smooth", "`k / 4`", 0.25), ("chamfer", "`k / 2`", 0.5)] {
+        assert!(page.contains(&format!("| `{blend}: k` | {formula}")), "the page's row for {blend}");
+        let scene = dir.join(format!("{blend}.sdf"));
+        std::fs::write(
+            &scene,
+            format!("scene {{ union({blend}: 6) {{ box([20, 3, 10]).translate([10, 1.5, 0]) box([3, 20, 10]).translate([1.5, 10, 0]) }} }}\n"),
+        )
+        .unwrap();
+        let edge = 6.0 * factor;
+        let run = sdfc(&["eval", scene.to_str().unwrap(), "--at", &format!("{},1.5,0", -edge + 0.01), "--at", &format!("{},1.5,0", -edge - 0.01)]);
+        let d: Vec<f64> = run.stdout.lines().map(|l| l.parse().unwrap()).collect();
+        assert!(d[0] < 0.0 && d[1] > 0.0, "{blend}: the surface is not at {edge} outside: {d:?}");
+    }
+    let exact = root().join("book/src/scenes/fillet_exact.sdf");
+    let mut args = vec!["eval".to_string(), exact.to_str().unwrap().to_string()];
+    for i in 0..=20 {
+        args.extend(["--at".into(), format!("-0.01,{i},0"), "--at".into(), format!("{i},-0.01,0")]);
+    }
+    args.extend(["--at".into(), "4.2,4.2,0".into()]);
+    let run = sdfc(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    let d: Vec<f64> = run.stdout.lines().map(|l| l.parse().unwrap()).collect();
+    let (last, outline) = d.split_last().unwrap();
+    assert!(outline.iter().all(|&v| v > 0.0), "the exact fillet crosses the outline: {outline:?}");
+    assert!(*last < 0.0, "the fillet is not there: {last}");
+}

@@ -792,7 +792,7 @@ fn limits_are_reported_with_their_value() {
     let cases: &[(&[&str], String, &str)] = &[
         (&["check", "-"], "scene { for i in 0..400 { for j in 0..400 { sphere(1) } } }".into(), "100000"),
         (&["check", "-"], nodes, "more than 1000000 shapes"),
-        (&["check", "-"], "fn f(x) = f(x)\nscene { f(1) }".into(), "deeper than 64"),
+        (&["check", "-"], (0..300).map(|i| format!("fn f{i}() = f{}()\n", i + 1)).collect::<String>() + "fn f300() = sphere(1)\nscene { f0() }", "deeper than 256"),
         (&["check", "-"], "scene { menger(1, 65) }".into(), "from 0 to 64"),
         (&["check", "-"], "render { samples: 1025 }\nscene { sphere(1) }".into(), "from 1 to 1024"),
         (&["check", "-"], "render { max_steps: 100001 }\nscene { sphere(1) }".into(), "from 1 to 100000"),
@@ -1037,4 +1037,27 @@ fn a_shape_argument_that_is_not_a_number_is_warned_about_once() {
     let run = sdfc(&["render", s, "-o", o, "--set", "r=0.5", "--frames", "3", "--width", "16", "--height", "16", "--backend", "cpu"]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     assert!(!run.stderr.contains("warning"), "{}", run.stderr);
+}
+
+/// `sdfc render -h` says what it writes and where, and keeps the global options apart; `sdfc
+/// mesh` of an empty scene says it is empty, not unbounded.
+#[test]
+fn help_and_messages_say_what_is_true() {
+    let run = sdfc(&["render", "--help"]);
+    assert_eq!(run.code, 0);
+    assert!(!run.stdout.contains("to a PNG on the GPU") && !run.stdout.contains("The PNG to write"), "{}", run.stdout);
+    assert!(run.stdout.contains("the CPU backend") && run.stdout.contains(".mp4"), "{}", run.stdout);
+    let global = run.stdout.find("Global options:").expect("a Global options section");
+    for flag in ["--diagnostic-format", "--color", "-O <OPT_LEVEL>"] {
+        assert!(run.stdout.rfind(flag).unwrap() > global, "{flag} is not under Global options:\n{}", run.stdout);
+    }
+    assert!(run.stdout.find("--frame-end").unwrap() < global);
+    let dir = scratch("cli-empty-mesh");
+    let scene = dir.join("empty.sdf");
+    std::fs::write(&scene, "scene { }\n").unwrap();
+    let out = dir.join("empty.stl");
+    let run = sdfc(&["mesh", scene.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    assert_eq!(run.code, 1, "{}", run.stderr);
+    assert!(run.stderr.contains("is empty") && !run.stderr.contains("unbounded"), "{}", run.stderr);
+    assert!(!out.exists());
 }

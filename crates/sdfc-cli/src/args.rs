@@ -10,14 +10,14 @@ pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
     /// How diagnostics are printed.
-    #[arg(long, global = true, value_enum, default_value = "human")]
+    #[arg(long, global = true, value_enum, default_value = "human", help_heading = "Global options")]
     pub diagnostic_format: Format,
     /// Colour in diagnostics (`auto` honours NO_COLOR and whether stderr is a terminal).
-    #[arg(long, global = true, value_enum, default_value = "auto")]
+    #[arg(long, global = true, value_enum, default_value = "auto", help_heading = "Global options")]
     pub color: ColorChoice,
     /// Optimization level: 0 (straight lowering), 1 (flatten, fold transforms), 2 (also
     /// limited repetition of regular grids).
-    #[arg(short = 'O', global = true, default_value_t = 2, value_parser = clap::value_parser!(u8).range(0..=2))]
+    #[arg(short = 'O', global = true, default_value_t = 2, value_parser = clap::value_parser!(u8).range(0..=2), help_heading = "Global options")]
     pub opt_level: u8,
 }
 
@@ -37,7 +37,8 @@ pub enum Command {
     },
     /// Compile a scene to WGSL (validated by naga).
     Compile(CompileArgs),
-    /// Render a scene to a PNG on the GPU (or lavapipe).
+    /// Render a scene to an image (PNG, JPEG) or an animation (GIF, APNG, MP4, WebM), on the GPU
+    /// (or lavapipe) or the CPU backend.
     Render(RenderArgs),
     /// Render, then render again on every save of the scene or of any file it imports. Errors
     /// are printed and the last good image kept; stop with Ctrl-C.
@@ -115,7 +116,8 @@ pub struct InputArgs {
 #[derive(Args, Clone)]
 pub struct RenderArgs {
     pub input: PathBuf,
-    /// The PNG to write.
+    /// The file to write: .png or .jpg for a still or numbered frames (out_%04d.png), .gif,
+    /// .apng, .mp4, .webm, .mov or .mkv for an animation, `-` for a PNG on stdout.
     #[arg(short, long)]
     pub output: PathBuf,
     /// Image width (overrides the render block).

@@ -122,6 +122,8 @@ fn one_child_blocks_and_empty_unions() {
 
 #[test]
 fn recursion_is_bounded() {
-    assert_eq!(errors("fn f(x) = f(x)\nscene { f(1) }"), vec!["limit"]);
+    assert_eq!(errors("fn f(x) = f(x)\nscene { f(1) }"), vec!["recursion"]);
+    let chain: String = (0..300).map(|i| format!("fn f{i}() = f{}()\n", i + 1)).collect();
+    assert_eq!(errors(&(chain + "fn f300() = sphere(1)\nscene { f0() }")), vec!["limit"]);
     assert_eq!(errors("let a = b\nlet b = a\nscene { sphere(a) }"), vec!["cycle"]);
 }

@@ -152,6 +152,46 @@ pub fn signature(a: &Analysis, file: FileId, offset: usize) -> Option<(String, V
     Some((label, params, active))
 }
 
+/// Whether the expression that ends the tokens is a solid (`Some(true)`), a profile
+/// (`Some(false)`), or unknown (a name, a block): read back through its method chain to the
+/// primitive it starts from. `.extrude` and `.revolve` turn a profile into a solid.
+fn receiver_is_solid(tokens: &[(Token<'_>, Span)]) -> Option<bool> {
+    let mut i = tokens.len();
+    let mut lifted = false;
+    loop {
+        // A call's arguments: back to the matching `(`.
+        if i == 0 || tokens[i - 1].0 != Token::RParen {
+            return None;
+        }
+        let mut depth = 0usize;
+        loop {
+            i -= 1;
+            match tokens[i].0 {
+                Token::RParen => depth += 1,
+                Token::LParen => {
+                    depth -= 1;
+                    if depth == 0 {
+                        break;
+                    }
+                }
+                _ => {}
+            }
+            if i == 0 {
+                return None;
+            }
+        }
+        let Some((Token::Ident(name), _)) = i.checked_sub(1).map(|k| &tokens[k]) else { return None };
+        i -= 1;
+        if i > 0 && tokens[i - 1].0 == Token::Dot {
+            lifted |= matches!(*name, "extrude" | "revolve");
+            i -= 1;
+            continue;
+        }
+        let p = sdfc_ir::prim::ALL.iter().find(|p| p.name == *name)?;
+        return Some(lifted || !p.profile);
+    }
+}
+
 pub fn completion(a: &Analysis, file: FileId, offset: usize) -> Vec<Candidate> {
     let Some(text) = a.text(file) else { return vec![] };
     let tokens = tokens_before(file, text, offset);
@@ -159,7 +199,17 @@ pub fn completion(a: &Analysis, file: FileId, offset: usize) -> Vec<Candidate> {
     let stack = open_brackets(&tokens);
     let c = |label: &str, kind, detail: String| Candidate { label: label.to_string(), kind, detail };
     if prev == Some(Token::Dot) {
-        return builtins::METHODS.iter().map(|m| c(m.name, CandidateKind::Method, format!(".{}({})", m.name, builtins::signature_text(m.params)))).collect();
+        // A solid takes no `.extrude` / `.revolve`; a profile takes only its own methods.
+        let solid = receiver_is_solid(&tokens[..tokens.len() - 1]);
+        return builtins::METHODS
+            .iter()
+            .filter(|m| match solid {
+                Some(true) => !matches!(m.name, "extrude" | "revolve"),
+                Some(false) => builtins::PROFILE_METHODS.contains(&m.name),
+                None => true,
+            })
+            .map(|m| c(m.name, CandidateKind::Method, format!(".{}({})", m.name, builtins::signature_text(m.params))))
+            .collect();
     }
     let at_key = matches!(prev, Some(Token::LBrace | Token::Comma));
     if let Some(&open) = stack.last()
@@ -337,4 +387,21 @@ pub fn symbols(a: &Analysis) -> Vec<(String, &'static str, Span, Span)> {
             ItemKind::Scene { .. } => ("scene".into(), "scene", item.span, item.span),
         })
         .collect()
+}
+
+#[cfg(test)]
+mod receiver_tests {
+    use super::*;
+
+    #[test]
+    fn receivers_are_read_back_to_their_primitive() {
+        let kind = |text: &str| {
+            let tokens = tokens_before(FileId(0), text, text.len());
+            receiver_is_solid(&tokens[..tokens.len() - 1])
+        };
+        assert_eq!(kind("scene { sphere(1).translate([1, 0, 0])."), Some(true));
+        assert_eq!(kind("scene { circle(0.5)."), Some(false));
+        assert_eq!(kind("scene { circle(0.5).round(0.1).extrude(1)."), Some(true));
+        assert_eq!(kind("scene { a."), None);
+    }
 }

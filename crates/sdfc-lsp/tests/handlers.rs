@@ -224,6 +224,25 @@ fn completion_knows_methods_keys_arguments_materials_and_names() {
     c.stop();
 }
 
+/// After `.`, a solid is offered no `.extrude` / `.revolve`, a profile only its own methods.
+#[test]
+fn completion_after_a_dot_knows_solids_from_profiles() {
+    let mut c = Client::start("completion-dims", false);
+    let text = "scene {\n    sphere(1).translate([1, 0, 0]).\n    circle(0.5).\n    circle(0.5).round(0.1).extrude(1).\n}\n";
+    c.open("main.sdf", text);
+    let at = |c: &mut Client, needle: &str| {
+        let (l, ch) = pos(text, needle, needle.trim_end().len() as u32);
+        labels(&c.request("textDocument/completion", c.at("main.sdf", l, ch)))
+    };
+    let solid = at(&mut c, "translate([1, 0, 0]).");
+    assert!(solid.contains(&"twist".to_string()) && !solid.contains(&"extrude".to_string()) && !solid.contains(&"revolve".to_string()), "{solid:?}");
+    let profile = at(&mut c, "circle(0.5).\n");
+    assert!(profile.contains(&"extrude".to_string()) && profile.contains(&"revolve".to_string()) && !profile.contains(&"twist".to_string()), "{profile:?}");
+    let lifted = at(&mut c, "extrude(1).");
+    assert!(lifted.contains(&"twist".to_string()) && !lifted.contains(&"extrude".to_string()), "{lifted:?}");
+    c.stop();
+}
+
 #[test]
 fn signature_help_symbols_and_formatting() {
     let mut c = Client::start("signature", false);

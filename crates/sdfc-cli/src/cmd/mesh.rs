@@ -49,6 +49,10 @@ pub fn run(session: &mut Session, args: MeshArgs) -> Result<(), Failure> {
         Some(b) => Aabb { min: [b[0], b[1], b[2]], max: [b[3], b[4], b[5]] },
         None => match info.root_bounds(&scene) {
             Some(b) => b,
+            None if info.bounds[scene.root.0 as usize].is_empty() => {
+                // Nothing to mesh: the scene has no shape, or only shapes that hold no point.
+                return Err(Failure::user(format!("{} is empty: its scene holds no shape, so there is no surface to mesh", args.input.display())));
+            }
             None => {
                 session.report(&[unbounded_diagnostic(&scene, &info)]);
                 return Err(Failure::errors());
