@@ -228,17 +228,15 @@ fn completion_knows_methods_keys_arguments_materials_and_names() {
 #[test]
 fn completion_after_a_dot_knows_solids_from_profiles() {
     let mut c = Client::start("completion-dims", false);
-    let text = "scene {\n    sphere(1).translate([1, 0, 0]).\n    circle(0.5).\n    circle(0.5).round(0.1).extrude(1).\n}\n";
-    c.open("main.sdf", text);
-    let at = |c: &mut Client, needle: &str| {
-        let (l, ch) = pos(text, needle, needle.trim_end().len() as u32);
-        labels(&c.request("textDocument/completion", c.at("main.sdf", l, ch)))
+    let mut at = |text: &str| {
+        c.open("main.sdf", &format!("scene {{\n    {text}\n}}\n"));
+        labels(&c.request("textDocument/completion", c.at("main.sdf", 1, 4 + text.encode_utf16().count() as u32)))
     };
-    let solid = at(&mut c, "translate([1, 0, 0]).");
+    let solid = at("sphere(1).translate([1, 0, 0]).");
     assert!(solid.contains(&"twist".to_string()) && !solid.contains(&"extrude".to_string()) && !solid.contains(&"revolve".to_string()), "{solid:?}");
-    let profile = at(&mut c, "circle(0.5).\n");
+    let profile = at("circle(0.5).");
     assert!(profile.contains(&"extrude".to_string()) && profile.contains(&"revolve".to_string()) && !profile.contains(&"twist".to_string()), "{profile:?}");
-    let lifted = at(&mut c, "extrude(1).");
+    let lifted = at("circle(0.5).round(0.1).extrude(1).");
     assert!(lifted.contains(&"twist".to_string()) && !lifted.contains(&"extrude".to_string()), "{lifted:?}");
     c.stop();
 }
