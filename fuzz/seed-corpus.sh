@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# Fills the fuzz corpora from examples/ and the conformance scenes.
+# Fills the fuzz corpora from examples/, the conformance scenes and seeds/ (shapes that found
+# emitter bugs: several warped members in one block, warps under blends, warps on blocks).
 set -euo pipefail
 cd "$(dirname "$0")"
 for t in parse compile editor; do
     mkdir -p "corpus/$t"
-    cp ../examples/*.sdf ../tests/conformance/*.sdf "corpus/$t/" 2>/dev/null || true
+    cp ../examples/*.sdf ../tests/conformance/*.sdf seeds/*.sdf "corpus/$t/" 2>/dev/null || true
 done

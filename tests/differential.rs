@@ -427,3 +427,167 @@ fn cull_records_decode_to_their_children() {
     assert!(checked >= 16 * 40 * 5, "only {checked} record evaluations: are all cullable primitives culled?");
     assert_eq!(groups_checked, groups, "every group is culled and has a group record");
 }
+
+/// The method's own text in a [`METHOD_CASES`] entry that applies it last to a shape
+/// (`.twist(40)` of `box(…).twist(40)`), which can then be applied to any solid; `None` where
+/// the entry applies it inside a block or to a profile.
+fn method_suffix(name: &str, shape: &str) -> Option<String> {
+    let at = shape.rfind(&format!(".{name}("))?;
+    let suffix = &shape[at..];
+    let mut depth = 0i32;
+    for (i, ch) in suffix.char_indices() {
+        match ch {
+            '(' | '[' | '{' => depth += 1,
+            ')' | ']' | '}' => {
+                depth -= 1;
+                if depth < 0 || (depth == 0 && ch == ')' && i != suffix.len() - 1 && !suffix[i + 1..].trim().is_empty()) {
+                    return None;
+                }
+            }
+            _ => {}
+        }
+    }
+    let base = &shape[..at];
+    // Profiles take 2D arguments; the method's text would not apply to a solid.
+    (depth == 0 && !["circle", "rectangle", "segment", "polygon"].iter().any(|p| base.contains(p))).then(|| suffix.to_string())
+}
+
+/// Every block kind of the language from the registries: each block shape (`union`,
+/// `intersection`, `difference`) hard and with every blend.
+fn block_kinds() -> Vec<String> {
+    let mut out = vec![];
+    for b in sdfc_ir::builtins::BLOCK_SHAPES.iter().filter(|b| ["union", "intersection", "difference"].contains(&b.name)) {
+        out.push(b.name.to_string());
+        for blend in sdfc_ir::blend::BLENDS {
+            let second = blend.second.map_or(String::new(), |(name, _)| format!(", {name}: 3"));
+            out.push(format!("{}({}: 0.15{second})", b.name, blend.name));
+        }
+    }
+    assert!(out.len() >= 3 * (1 + sdfc_ir::blend::BLENDS.len()), "a block shape is missing: {out:?}");
+    out
+}
+
+/// The programs that enumerate the language, from the registries: every method with every
+/// method as the two members of every block kind; every method on a block of warped members;
+/// every primitive under every method; chains of three methods. A new primitive, method or
+/// blend is enumerated the day it is registered ([`METHOD_CASES`] must have its case).
+fn enumeration() -> Vec<(String, String)> {
+    for m in sdfc_ir::builtins::METHODS {
+        assert!(METHOD_CASES.iter().any(|(n, _)| *n == m.name), "method `.{}` has no case in METHOD_CASES", m.name);
+    }
+    // One member per method: its first case.
+    let mut members: Vec<(&str, &str)> = vec![];
+    for (name, shape) in METHOD_CASES {
+        if !members.iter().any(|(n, _)| n == name) {
+            members.push((name, shape));
+        }
+    }
+    let suffixes: Vec<(&str, String)> = members.iter().filter_map(|(n, _)| METHOD_CASES.iter().filter(|(m, _)| m == n).find_map(|(_, s)| method_suffix(n, s)).map(|s| (*n, s))).collect();
+    let blocks = block_kinds();
+    let mut out = vec![];
+    for (a, sa) in &members {
+        for (b, sb) in &members {
+            for (k, block) in blocks.iter().enumerate() {
+                // Each member as it is: a primitive under one transform is inlined into the
+                // block's body, where the two members' code meets.
+                out.push((format!("{block} {{ .{a} .{b} }} #{k}"), format!("{block} {{ {sa} {sb} }}")));
+            }
+        }
+    }
+    // Primitives under one warp each, all inlined into the block's body.
+    let warped = "box([0.6, 1.6, 0.5]).twist(40) box([1.6, 0.3, 0.5]).bend(30) box([0.3, 0.4, 0.2]).repeat_polar(5) torus(0.5, 0.2).elongate([0.2, 0.1, 0]) box(0.5).scale([1.2, 0.8, 1])";
+    for block in &blocks {
+        for (m, s) in &suffixes {
+            out.push((format!("{block} of warped members .{m}"), format!("{block} {{ {warped} }}{s}")));
+        }
+    }
+    let mut rng = Rng(5);
+    for def in sdfc_ir::prim::ALL {
+        let lift = if def.profile { ".extrude(0.5)" } else { "" };
+        // Random arguments may break a check beyond the domains (a rectangle's radius).
+        let mut base = format!("{}{lift}", random_call(def, &mut rng));
+        while elaborate(FileId(0), &format!("scene {{ {base} }}"), &mut NoImports).scene.is_none() {
+            base = format!("{}{lift}", random_call(def, &mut rng));
+        }
+        for (m, s) in &suffixes {
+            out.push((format!("{} .{m}", def.name), format!("{base}{s}")));
+        }
+    }
+    for (a, s1) in &suffixes {
+        for (b, s2) in &suffixes {
+            for (c, s3) in &suffixes {
+                out.push((format!(".{a}.{b}.{c}"), format!("box([0.6, 0.8, 0.5]){s1}{s2}{s3}")));
+            }
+        }
+    }
+    out
+}
+
+/// Every program of the enumeration compiles to WGSL that naga accepts at -O0 and -O2, and its
+/// f64 distance is the same at every level, by the tree and by the tape; a sample of them
+/// agrees on the GPU within f32 tolerance, and bounded ones of a sample mesh closed.
+#[test]
+fn every_combination_of_the_language_compiles_and_agrees() {
+    use rayon::prelude::*;
+    let programs = enumeration();
+    assert!(programs.len() > 4000, "only {} programs", programs.len());
+    let prelude = "material red { color: #ff2020 }\nparam w = 0.5 in 0..1\n";
+    let failures: Vec<String> = programs
+        .par_iter()
+        .enumerate()
+        .filter_map(|(i, (name, body))| {
+            let src = format!("{prelude}scene {{ {body} }}");
+            let el = elaborate(FileId(0), &src, &mut NoImports);
+            let Some(scene) = el.scene else {
+                return Some(format!("{name}: does not compile: {:?}\n{src}", el.diagnostics.iter().map(|d| &d.message).collect::<Vec<_>>()));
+            };
+            let levels: Vec<Scene> = [OptLevel::O0, OptLevel::O1, OptLevel::O2].iter().map(|&l| optimize(&scene, l)).collect();
+            for (l, s) in levels.iter().enumerate() {
+                if l == 1 {
+                    continue;
+                }
+                let info = SceneInfo::of(s);
+                if let Err(e) = sdfc_wgsl::validate(&sdfc_wgsl::emit_library(s, &info).text) {
+                    return Some(format!("{name} at -O{l}: naga rejects the WGSL: {e}\n{src}"));
+                }
+            }
+            let mut rng = Rng(i as u64 + 1);
+            let pts: Vec<[f64; 3]> = (0..12).map(|_| [rng.range(-2.0, 2.0), rng.range(-2.0, 2.0), rng.range(-2.0, 2.0)]).collect();
+            let (time, params) = (0.7, vec![0.5]);
+            let reference: Vec<f64> = pts.iter().map(|&p| Evaluator::with_inputs(&levels[0], time, params.clone()).distance(p)).collect();
+            let same = |g: f64, want: f64| (g - want).abs() <= 1e-9 * want.abs().max(1.0) || (g.is_infinite() && want.is_infinite());
+            for (l, s) in levels.iter().enumerate() {
+                let ev = Evaluator::with_inputs(s, time, params.clone());
+                let tape = sdfc_ir::Tape::new(s, &SceneInfo::of(s), time, &params, sdfc_ir::Grids::Off).ok();
+                let mut by_tape = vec![0.0; pts.len()];
+                if let Some(t) = &tape {
+                    t.eval(&mut t.scratch(), &pts, &mut by_tape);
+                }
+                for (k, &p) in pts.iter().enumerate() {
+                    let tree = ev.distance(p);
+                    if !same(tree, reference[k]) {
+                        return Some(format!("{name}: -O{l} gives {tree}, -O0 {} at {p:?}\n{src}", reference[k]));
+                    }
+                    if tape.is_some() && !same(by_tape[k], tree) {
+                        return Some(format!("{name}: the tape gives {} and the tree {tree} at -O{l}, {p:?}\n{src}", by_tape[k]));
+                    }
+                }
+            }
+            None
+        })
+        .collect();
+    assert!(failures.is_empty(), "{} of {} programs fail:\n{}", failures.len(), programs.len(), failures[..failures.len().min(12)].join("\n"));
+    // The GPU on every 23rd program (every pair of methods meets several block kinds in it).
+    let mut cases = vec![];
+    for (name, body) in programs.iter().step_by(23) {
+        let src = format!("{prelude}scene {{ {body} }}");
+        let mut case = compile(name, &src, 0.7, 0.05);
+        case.scene = optimize(&case.scene, OptLevel::O2);
+        cases.push(case);
+    }
+    let mut failures = vec![];
+    for chunk in cases.chunks(64) {
+        failures.extend(compare(chunk, 48, 29));
+    }
+    assert!(failures.is_empty(), "\n{}", failures.join("\n"));
+}

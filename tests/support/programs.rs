@@ -74,8 +74,15 @@ pub fn shape() -> impl Strategy<Value = String> {
         (profile(), n()).prop_map(|(f, h)| format!("{f}.extrude({h})")),
         (profile(), n()).prop_map(|(f, o)| format!("{f}.revolve({o})")),
     ];
+    // Blocks of several primitives under one warp each: the members' code meets in the block's
+    // body (a class of emitter bugs lived there).
+    let leaves = prim.clone();
     prim.prop_recursive(3, 12, 3, move |inner| {
+        let warps = vec![".twist(30)", ".bend(20)", ".repeat_polar(5)", ".elongate([0.2, 0, 0])", ".scale([1, 2, 1])", ".rotate([10, 20, 30])"];
+        let blocks = vec!["union", "union(smooth: 0.2)", "intersection(chamfer: 0.1)", "difference(round: 0.05)"];
         prop_oneof![
+            (prop::collection::vec((leaves.clone(), prop::sample::select(warps)), 2..4), prop::sample::select(blocks))
+                .prop_map(|(v, b)| format!("{b} {{ {} }}", v.iter().map(|(s, w)| format!("{s}{w}")).collect::<Vec<_>>().join(" "))),
             (inner.clone(), prop::sample::select(vec![
                 ".translate([0.5, 0, w])", ".rotate([10, 20, 30])", ".rotate(45, axis: [1, 1, 0])", ".scale([1, 2, 1])",
                 ".twist(30)", ".bend(20)", ".repeat([2, 0, 0], count: 3)", ".repeat_polar(5)", ".mirror([1, 0, 0])",

@@ -1,9 +1,14 @@
 //! Transforms printed as WGSL: the point the child is evaluated at, the factor its distance is
 //! multiplied by, and the term added after (elongation), as `eval.rs` computes them.
+//!
+//! Invariant: each of the three is one WGSL expression of `p` and the scene's values, and adds
+//! no statement to the body it is placed in. A transform that needs names of its own (twist,
+//! bend, polar repetition, elongation) calls a helper function ([`WarpHelper`]) that declares
+//! them in its own scope, so that any number of transforms can share one body (the members of
+//! a block, a leaf inlined into its parent) without their names meeting.
 
-use super::expr::{Body, Helpers};
+use super::expr::{Body, Helper, Helpers};
 use sdfc_ir::*;
-use std::fmt::Write as _;
 
 /// `(point expression, distance factor, correction term)` of a transform, with `p` the input.
 pub(crate) fn transform_code(t: &Transform, b: &mut Body, used: &mut Helpers) -> (String, String, String) {
@@ -24,8 +29,7 @@ pub(crate) fn transform_code(t: &Transform, b: &mut Body, used: &mut Helpers) ->
         }
         Transform::ScaleVec(v) => {
             let s = b.v3(v, used);
-            let _ = writeln!(b.lets, "    let s = {s};");
-            ("p / s".into(), "min(s.x, min(s.y, s.z))".into(), none)
+            (format!("p / {s}"), format!("min({s}.x, min({s}.y, {s}.z))"), none)
         }
         Transform::Mirror(m) => {
             let c: Vec<String> = (0..3).map(|i| if m[i] { format!("abs(p.{})", axes[i]) } else { format!("p.{}", axes[i]) }).collect();
@@ -70,17 +74,13 @@ pub(crate) fn transform_code(t: &Transform, b: &mut Body, used: &mut Helpers) ->
         }
         Transform::RepeatPolar(n) => {
             let n = b.expr(*n, used);
-            let _ = writeln!(b.lets, "    let sector = 6.2831853 / {n};");
-            let _ = writeln!(b.lets, "    let a0 = atan2(p.z, p.x);");
-            let _ = writeln!(b.lets, "    let a = a0 - sector * round(a0 / sector);");
-            let _ = writeln!(b.lets, "    let r = length(p.xz);");
-            ("vec3<f32>(r * cos(a), p.y, r * sin(a))".into(), one, none)
+            used.insert(Helper::Warp(WarpHelper::RepeatPolar));
+            (format!("{}(p, {n})", WarpHelper::RepeatPolar.name()), one, none)
         }
         Transform::Twist(k) => {
             let k = b.expr(*k, used);
-            let _ = writeln!(b.lets, "    let th = radians({k} * p.y);");
-            let _ = writeln!(b.lets, "    let c = cos(th);\n    let s = sin(th);");
-            ("vec3<f32>(c * p.x - s * p.z, p.y, s * p.x + c * p.z)".into(), one, none)
+            used.insert(Helper::Warp(WarpHelper::Twist));
+            (format!("{}(p, {k})", WarpHelper::Twist.name()), one, none)
         }
         Transform::Revolve(o) => {
             let o = b.expr(*o, used);
@@ -88,9 +88,8 @@ pub(crate) fn transform_code(t: &Transform, b: &mut Body, used: &mut Helpers) ->
         }
         Transform::Bend(k) => {
             let k = b.expr(*k, used);
-            let _ = writeln!(b.lets, "    let th = radians({k} * p.x);");
-            let _ = writeln!(b.lets, "    let c = cos(th);\n    let s = sin(th);");
-            ("vec3<f32>(c * p.x - s * p.y, s * p.x + c * p.y, p.z)".into(), one, none)
+            used.insert(Helper::Warp(WarpHelper::Bend));
+            (format!("{}(p, {k})", WarpHelper::Bend.name()), one, none)
         }
         Transform::Rigid { rotation, translation } => {
             let c: Vec<String> = rotation.iter().map(|e| b.expr(*e, used)).collect();
@@ -101,8 +100,45 @@ pub(crate) fn transform_code(t: &Transform, b: &mut Body, used: &mut Helpers) ->
         }
         Transform::Elongate(v) => {
             let v = b.v3(v, used);
-            let _ = writeln!(b.lets, "    let w = abs(p) - {v} * 0.5;");
-            ("sign(p) * max(w, vec3<f32>(0.0))".into(), one, " + min(max(w.x, max(w.y, w.z)), 0.0)".into())
+            used.insert(Helper::Warp(WarpHelper::ElongatePoint));
+            used.insert(Helper::Warp(WarpHelper::ElongateRest));
+            (format!("{}(p, {v})", WarpHelper::ElongatePoint.name()), one, format!(" + {}(p, {v})", WarpHelper::ElongateRest.name()))
+        }
+    }
+}
+
+/// The helper functions of the transforms that need names of their own: each takes the point
+/// (and the transform's values) and returns the point the child is evaluated at (or, for
+/// elongation's rest, the term added to the distance).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub(crate) enum WarpHelper {
+    Twist,
+    Bend,
+    RepeatPolar,
+    ElongatePoint,
+    ElongateRest,
+}
+
+impl WarpHelper {
+    pub(crate) const ALL: [WarpHelper; 5] = [WarpHelper::Twist, WarpHelper::Bend, WarpHelper::RepeatPolar, WarpHelper::ElongatePoint, WarpHelper::ElongateRest];
+
+    pub(crate) fn name(self) -> &'static str {
+        match self {
+            WarpHelper::Twist => "sdfc_warp_twist",
+            WarpHelper::Bend => "sdfc_warp_bend",
+            WarpHelper::RepeatPolar => "sdfc_warp_repeat_polar",
+            WarpHelper::ElongatePoint => "sdfc_warp_elongate",
+            WarpHelper::ElongateRest => "sdfc_warp_elongate_rest",
+        }
+    }
+
+    pub(crate) fn wgsl(self) -> &'static str {
+        match self {
+            WarpHelper::Twist => "fn sdfc_warp_twist(p: vec3<f32>, k: f32) -> vec3<f32> {\n    let th = radians(k * p.y);\n    let c = cos(th);\n    let s = sin(th);\n    return vec3<f32>(c * p.x - s * p.z, p.y, s * p.x + c * p.z);\n}\n",
+            WarpHelper::Bend => "fn sdfc_warp_bend(p: vec3<f32>, k: f32) -> vec3<f32> {\n    let th = radians(k * p.x);\n    let c = cos(th);\n    let s = sin(th);\n    return vec3<f32>(c * p.x - s * p.y, s * p.x + c * p.y, p.z);\n}\n",
+            WarpHelper::RepeatPolar => "fn sdfc_warp_repeat_polar(p: vec3<f32>, n: f32) -> vec3<f32> {\n    let sector = 6.2831853 / n;\n    let a0 = atan2(p.z, p.x);\n    let a = a0 - sector * round(a0 / sector);\n    let r = length(p.xz);\n    return vec3<f32>(r * cos(a), p.y, r * sin(a));\n}\n",
+            WarpHelper::ElongatePoint => "fn sdfc_warp_elongate(p: vec3<f32>, h: vec3<f32>) -> vec3<f32> {\n    return sign(p) * max(abs(p) - h * 0.5, vec3<f32>(0.0));\n}\n",
+            WarpHelper::ElongateRest => "fn sdfc_warp_elongate_rest(p: vec3<f32>, h: vec3<f32>) -> f32 {\n    let w = abs(p) - h * 0.5;\n    return min(max(w.x, max(w.y, w.z)), 0.0);\n}\n",
         }
     }
 }
