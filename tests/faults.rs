@@ -361,3 +361,39 @@ fn signals_in_a_long_write_leave_the_old_file_and_no_temporary() {
         }
     }
 }
+
+/// A full file system (a small tmpfs, mounted in a mount namespace of its own so that nothing
+/// outside sees it): the write fails with a message, the old file is intact, and no temporary
+/// is left in the full directory.
+#[test]
+fn a_full_file_system_leaves_the_old_file() {
+    for w in WRITERS {
+        let (dir, scene) = setup("full-disk", w);
+        let disk = dir.join("disk");
+        std::fs::create_dir(&disk).unwrap();
+        let out = disk.join(format!("out.{}", w.ext));
+        let mut run_sdfc = format!("'{}'", env!("CARGO_BIN_EXE_sdfc"));
+        for a in args_for(w, &scene, out.to_str().unwrap()) {
+            run_sdfc += &format!(" '{a}'");
+        }
+        // 96 KiB, filled up after the old file was written: no room for the new one.
+        let run_sdfc = run_sdfc.replace("'--width' '24' '--height' '16'", "'--width' '320' '--height' '240'").replace("'--resolution' '12'", "'--resolution' '48'");
+        let d = disk.to_str().unwrap();
+        let script = format!(
+            "set -e; mount -t tmpfs -o size=96k tmpfs '{d}'; printf old > '{d}/out.{ext}'; head -c 1000000 /dev/zero > '{d}/filler' 2>/dev/null || true; \
+             set +e; {run_sdfc}; echo \"exit $?\"; printf 'kept '; cat '{d}/out.{ext}'; echo; ls -A '{d}'",
+            ext = w.ext
+        );
+        let run = Command::new("unshare").args(["--mount", "--map-root-user", "bash", "-c", &script]).env("NO_COLOR", "1").output().expect("unshare (util-linux) runs");
+        let stdout = String::from_utf8_lossy(&run.stdout);
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert!(run.status.success(), "{}: the namespace with a tmpfs could not be made: {stderr}", w.name);
+        assert!(stdout.contains("exit 1\n"), "{}: {stdout}\n{stderr}", w.name);
+        // (ffmpeg says it in its own words.)
+        assert!(stderr.to_lowercase().contains("no space left on"), "{}: {stderr}", w.name);
+        assert!(stdout.contains("kept old\n"), "{}: the old file changed: {stdout}", w.name);
+        let listed: Vec<&str> = stdout.lines().skip_while(|l| !l.starts_with("kept")).skip(1).collect();
+        let out_name = format!("out.{}", w.ext);
+        assert_eq!(listed, ["filler", out_name.as_str()], "{}: a temporary is left: {stdout}", w.name);
+    }
+}

@@ -206,7 +206,12 @@ impl AnimationWriter {
     pub fn finish(self) -> Result<(), String> {
         let cannot = |e: &(dyn std::error::Error + 'static)| format!("cannot write {}: {}", self.path.display(), crate::output::error_text(e));
         match self.encoder {
-            Encoder::Gif(enc, _) => drop(enc),
+            Encoder::Gif(enc, _) => {
+                // The GIF's trailer is written when the encoder is dropped, and an error there
+                // is lost: a full disk would leave a GIF without its end.
+                drop(enc);
+                self.out.ensure_ends_with(b";")?;
+            }
             Encoder::Apng(writer) => writer.finish().map_err(|e| cannot(&e))?,
             Encoder::Video(mut ffmpeg) => {
                 let mut child = ffmpeg.0.take().expect("an unfinished video has its ffmpeg");

@@ -196,6 +196,24 @@ impl OutputFile {
         self.tmp.file.try_clone().map_err(|e| format!("cannot write {}: {e}", self.path.display()))
     }
 
+    /// Makes sure the temporary ends with `trailer`, writing it where an encoder could not (an
+    /// encoder that writes its last bytes when dropped loses their error): the error of that
+    /// write is the one reported.
+    pub fn ensure_ends_with(&self, trailer: &[u8]) -> Result<(), String> {
+        use std::io::{Read, Seek, SeekFrom};
+        let cannot = |e: &std::io::Error| format!("cannot write {}: {}", self.path.display(), io_text(e));
+        let mut f = &self.tmp.file;
+        let len = f.seek(SeekFrom::End(0)).map_err(|e| cannot(&e))?;
+        if len >= trailer.len() as u64 {
+            let mut end = vec![0; trailer.len()];
+            f.seek(SeekFrom::End(-(trailer.len() as i64))).and_then(|_| f.read_exact(&mut end)).map_err(|e| cannot(&e))?;
+            if end == trailer {
+                return Ok(());
+            }
+        }
+        f.seek(SeekFrom::End(0)).and_then(|_| f.write_all(trailer)).map_err(|e| cannot(&e))
+    }
+
     /// Moves the finished temporary into place.
     pub fn commit(self) -> Result<(), String> {
         let cannot = |e: &dyn std::fmt::Display| format!("cannot write {}: {e}", self.path.display());
