@@ -72,6 +72,11 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             _ => {}
         }
         if builtins::primitive(name).is_some() || builtins::block_shape(name).is_some() {
+            // After a syntax error this is the parser's recovery (a call whose arguments did
+            // not parse), not a second mistake.
+            if self.quiet_cascades {
+                return Value::Error;
+            }
             return self.error(
                 Diagnostic::error("syntax", format!("`{name}` is a shape; call it with its arguments"))
                     .at(span, format!("write `{name}(…)`")),
