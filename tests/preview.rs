@@ -119,6 +119,14 @@ fn routes_answer_and_everything_else_is_refused() {
     }
 }
 
+/// The server's event stream, read with a timeout.
+fn event_stream(s: &PreviewServer) -> BufReader<TcpStream> {
+    let mut stream = TcpStream::connect(("127.0.0.1", s.port)).unwrap();
+    stream.set_read_timeout(Some(Duration::from_secs(15))).unwrap();
+    write!(stream, "GET /events?token={} HTTP/1.1\r\nHost: 127.0.0.1:{}\r\n\r\n", s.token, s.port).unwrap();
+    BufReader::new(stream)
+}
+
 /// Reads server-sent events until one named `scene` arrives; returns its data (the version).
 fn next_event(reader: &mut BufReader<TcpStream>) -> u64 {
     let mut name = String::new();
@@ -145,10 +153,7 @@ fn saves_reload_and_broken_edits_show_their_diagnostics() {
     let scene = dir.join("s.sdf");
     std::fs::write(&scene, SCENE).unwrap();
     let s = preview_server(&scene);
-    let mut stream = TcpStream::connect(("127.0.0.1", s.port)).unwrap();
-    stream.set_read_timeout(Some(Duration::from_secs(15))).unwrap();
-    write!(stream, "GET /events?token={} HTTP/1.1\r\nHost: 127.0.0.1:{}\r\n\r\n", s.token, s.port).unwrap();
-    let mut events = BufReader::new(stream);
+    let mut events = event_stream(&s);
     assert_eq!(next_event(&mut events), 1);
     // An edit. How soon the event comes is measured by bench/preview.sh, not asserted here.
     std::thread::sleep(Duration::from_millis(200));
@@ -183,10 +188,7 @@ fn a_scene_deleted_and_made_again_is_reloaded() {
     std::fs::write(dir.join("r.sdf"), SCENE).unwrap();
     let log = std::fs::File::create(log_dir.join("stderr")).unwrap();
     let s = preview_server_in(Some(&dir), std::path::Path::new("r.sdf"), log.into());
-    let mut stream = TcpStream::connect(("127.0.0.1", s.port)).unwrap();
-    stream.set_read_timeout(Some(Duration::from_secs(15))).unwrap();
-    write!(stream, "GET /events?token={} HTTP/1.1\r\nHost: 127.0.0.1:{}\r\n\r\n", s.token, s.port).unwrap();
-    let mut events = BufReader::new(stream);
+    let mut events = event_stream(&s);
     assert_eq!(next_event(&mut events), 1);
     std::thread::sleep(Duration::from_millis(200));
     std::fs::remove_file(dir.join("r.sdf")).unwrap();
@@ -216,10 +218,7 @@ fn saving_an_imported_file_reloads_and_a_new_import_is_watched_too() {
     std::fs::write(dir.join("lib/more.sdf"), "fn slab() = box([1, 0.1, 1])\n").unwrap();
     std::fs::write(&scene, "import \"lib/shapes.sdf\"\nscene { blob(0.5) }\n").unwrap();
     let s = preview_server(&scene);
-    let mut stream = TcpStream::connect(("127.0.0.1", s.port)).unwrap();
-    stream.set_read_timeout(Some(Duration::from_secs(15))).unwrap();
-    write!(stream, "GET /events?token={} HTTP/1.1\r\nHost: 127.0.0.1:{}\r\n\r\n", s.token, s.port).unwrap();
-    let mut events = BufReader::new(stream);
+    let mut events = event_stream(&s);
     assert_eq!(next_event(&mut events), 1);
     std::thread::sleep(Duration::from_millis(200));
     // The imported file, in another directory than the scene.
