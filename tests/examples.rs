@@ -29,9 +29,15 @@ fn every_example_renders() {
         assert_eq!(run.code, 0, "{}: {}", ex.display(), run.stderr);
         let img = image::open(&out).unwrap().to_rgb8();
         assert_eq!(img.dimensions(), (96, 54));
-        // Not a flat image: something was hit and shaded.
+        // Not a flat image: something was shaded.
         let first = img.get_pixel(0, 0);
         assert!(img.pixels().any(|p| p != first), "{} renders a flat image", ex.display());
+        // And something was hit (a sky gradient alone is not flat).
+        let mask = dir.join(ex.file_name().unwrap()).with_extension("mask.png");
+        let run = sdfc(&["render", ex.to_str().unwrap(), "-o", mask.to_str().unwrap(), "--width", "96", "--height", "54", "--samples", "1", "--aov", "mask", "--backend", "gpu"]);
+        assert_eq!(run.code, 0, "{}: {}", ex.display(), run.stderr);
+        let (_, _, hits) = load_mask(&mask);
+        assert!(hits.iter().any(|&h| h), "{}: no pixel hits a surface", ex.display());
     }
 }
 

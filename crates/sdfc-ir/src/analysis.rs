@@ -76,7 +76,7 @@ fn plane_split(scene: &Scene, bounds: &[Aabb]) -> Option<PlaneSplit> {
             },
             _ => None,
         };
-        let plane = prim.filter(|p| p.name() == "plane").and_then(|p| p.args.iter().map(|&e| scene.exprs.as_const(e)).collect::<Option<Vec<f64>>>());
+        let plane = prim.filter(|p| p.def().half_space).and_then(|p| p.args.iter().map(|&e| scene.exprs.as_const(e)).collect::<Option<Vec<f64>>>());
         match plane {
             Some(a) => {
                 let l = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();

@@ -50,7 +50,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         let (lo, hi) = consts.iter().fold(([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]), |(lo, hi), v| {
             ([lo[0].min(v[0]), lo[1].min(v[1])], [hi[0].max(v[0]), hi[1].max(v[1])])
         });
-        let kind = crate::prim::PrimKind::by_name("rectangle").expect("rectangle is registered");
+        let kind = crate::prim::PrimKind::of(&crate::prim::rectangle::DEF);
         let ex = &mut self.scene.exprs;
         let args = vec![ex.constant(hi[0] - lo[0]), ex.constant(hi[1] - lo[1]), ex.constant(0.0)];
         let rect = self.push_node(NodeKind::Prim(Prim { kind, args }), span);

@@ -234,8 +234,8 @@ pub fn members_apart(k: f64, boxes: &[Aabb]) -> bool {
 /// own, or the sphere through its own box's corners, moved by `mᵀ q + t` (a rotation keeps the
 /// radius, so it is tighter than the sphere around [`record_box`] for a turned shape).
 pub fn record_sphere(r: &PrimRecord) -> ([f64; 3], f64) {
-    if r.kind.def().name == "sphere" {
-        return (r.t, r.args[0]);
+    if let Some(radius) = r.kind.def().bounding_radius {
+        return (r.t, radius(&r.args));
     }
     let (centre, h) = placed_local_box(r);
     (centre, h.iter().map(|x| x * x).sum::<f64>().sqrt())

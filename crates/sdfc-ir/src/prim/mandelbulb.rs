@@ -85,6 +85,8 @@ pub const DEF: PrimDef = PrimDef {
     cullable: false,
     homogeneous: false,
     above_box_distance: false,
+    bounding_radius: None,
+    half_space: false,
     profile: false,
 };
 

@@ -60,5 +60,7 @@ pub const DEF: PrimDef = PrimDef {
     homogeneous: false,
     // The sponge is the box minus holes: `max(box, holes) ≥ box`, an exact box distance.
     above_box_distance: true,
+    bounding_radius: None,
+    half_space: false,
     profile: false,
 };

@@ -75,6 +75,14 @@ pub struct PrimDef {
     /// (true of every exact formula; a bound may have it too). Evaluators skip such a child of a
     /// union where the box is farther than the union's value so far.
     pub above_box_distance: bool,
+    /// The radius of a ball about the origin that holds the surface, from the scalars, where it
+    /// is tighter than the ball through the corners of [`PrimDef::bounds`] (the screen lists
+    /// test it against rays).
+    pub bounding_radius: Option<fn(&[f64]) -> f64>,
+    /// Whether the shape is a half-space: its scalars are the plane's normal (not necessarily
+    /// of length 1) and offset, `dot(p, n) / |n| - offset`, so that a tracer can meet it exactly
+    /// instead of marching to it (`analysis::PlaneSplit`).
+    pub half_space: bool,
     /// A profile (contract §5b): a 2D distance of `p.xy`, the same at every `z`, that only
     /// combines with profiles and becomes a solid by `.extrude` or `.revolve`.
     pub profile: bool,
@@ -105,6 +113,14 @@ impl PrimKind {
     }
     pub fn by_name(name: &str) -> Option<PrimKind> {
         ALL.iter().position(|d| d.name == name).map(|i| PrimKind(i as u16))
+    }
+
+    /// The kind of a registered definition (`PrimKind::of(&prim::rectangle::DEF)`): a
+    /// reference the compiler checks, where a name would be a string. (Definitions are
+    /// constants, so they are told apart by their own names, not by address.)
+    pub fn of(def: &PrimDef) -> PrimKind {
+        let i = ALL.iter().position(|d| d.name == def.name).expect("every definition is in the registry");
+        PrimKind(i as u16)
     }
 }
 
@@ -144,7 +160,7 @@ pub fn scalar_width(ty: ArgTy) -> usize {
 
 macro_rules! primitives {
     ($($m:ident),* $(,)?) => {
-        $(mod $m;)*
+        $(pub mod $m;)*
         /// Every primitive, in the order of the book's table.
         pub static ALL: &[&PrimDef] = &[$(&$m::DEF),*];
 

@@ -73,5 +73,7 @@ pub const DEF: PrimDef = PrimDef {
     cullable: true,
     homogeneous: true,
     above_box_distance: false,
+    bounding_radius: None,
+    half_space: false,
     profile: false,
 };

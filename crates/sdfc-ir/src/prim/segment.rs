@@ -33,5 +33,7 @@ pub const DEF: PrimDef = PrimDef {
     cullable: false,
     homogeneous: true,
     above_box_distance: false,
+    bounding_radius: None,
+    half_space: false,
     profile: true,
 };

@@ -20,5 +20,7 @@ pub const DEF: PrimDef = PrimDef {
     cullable: true,
     homogeneous: true,
     above_box_distance: false,
+    bounding_radius: Some(|a| a[0]),
+    half_space: false,
     profile: false,
 };
