@@ -119,15 +119,17 @@ fn a_fifo_is_written_in_place() {
         let c = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
         // SAFETY: a valid NUL-terminated path.
         assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o644) }, 0);
+        // The test holds the FIFO open for writing too (O_RDWR does not wait for a reader), so
+        // that the reader's open returns at once and its read ends when the test lets go: a
+        // writer that never opens the FIFO (one that renamed a file over it) gives it nothing,
+        // rather than leaving it waiting for ever.
+        let keep = std::fs::OpenOptions::new().read(true).write(true).open(&fifo).unwrap();
         let reading = {
             let fifo = fifo.clone();
             std::thread::spawn(move || std::fs::read(fifo).unwrap())
         };
         let run = sdfc(&args_for(w, &scene, fifo.to_str().unwrap()));
-        if run.code != 0 {
-            // Let the reader go before failing.
-            let _ = std::fs::OpenOptions::new().write(true).open(&fifo);
-        }
+        drop(keep);
         assert_eq!(run.code, 0, "{}: {}", w.name, run.stderr);
         let got = reading.join().unwrap();
         assert!((w.whole)(&got), "{}: the reader got {} bytes, not a whole file", w.name, got.len());
