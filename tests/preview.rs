@@ -130,7 +130,10 @@ fn event_stream(s: &PreviewServer) -> BufReader<TcpStream> {
 /// Reads server-sent events until one named `scene` arrives; returns its data (the version).
 fn next_event(reader: &mut BufReader<TcpStream>) -> u64 {
     let mut name = String::new();
+    // The stream's keep-alives arrive within the read timeout: the deadline is on the event.
+    let deadline = std::time::Instant::now() + Duration::from_secs(30);
     loop {
+        assert!(std::time::Instant::now() < deadline, "no scene event within 30 s");
         let mut line = String::new();
         if reader.read_line(&mut line).unwrap() == 0 {
             panic!("the event stream ended");
