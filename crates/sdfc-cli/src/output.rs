@@ -401,7 +401,7 @@ fn new_file_permissions() -> std::fs::Permissions {
     tempfile::tempfile().and_then(|f| f.metadata()).map(|m| m.permissions()).expect("a temporary file can be made")
 }
 
-#[cfg(test)]
+#[cfg(all(test, unix))]
 mod tests {
     use super::*;
 
