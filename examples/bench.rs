@@ -15,8 +15,8 @@
 
 use sdfc_ir::opt::{OptLevel, optimize};
 use sdfc_ir::{NoImports, elaborate};
-use sdfc_syntax::FileId;
 use sdfc_render::Aov;
+use sdfc_syntax::FileId;
 use std::time::Instant;
 
 fn grid(n: usize) -> String {
@@ -65,7 +65,8 @@ fn scene_files(filter: &str) -> (std::path::PathBuf, Vec<std::path::PathBuf>) {
     let here = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let mut files = vec![];
     for dir in [here.join("examples"), here.join("../shared/conformance")] {
-        let mut v: Vec<_> = std::fs::read_dir(&dir).unwrap().flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|e| e == "sdf")).collect();
+        let mut v: Vec<_> =
+            std::fs::read_dir(&dir).unwrap().flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|e| e == "sdf")).collect();
         v.sort();
         files.extend(v.into_iter().filter(|p| p.to_string_lossy().contains(filter)));
     }
@@ -80,7 +81,9 @@ fn tracer_table(size: u32, filter: &str) {
     let mut total_steps = vec![0.0; settings.len()];
     let (mut lost, mut gained) = (vec![0usize; settings.len()], vec![0usize; settings.len()]);
     let mut pixels = 0usize;
-    println!("| scene | plain steps/px | refine | 1.2 | 1.2 + refine | hits lost (refine / 1.2 / 1.2+r) | hits gained (refine / 1.2 / 1.2+r) |");
+    println!(
+        "| scene | plain steps/px | refine | 1.2 | 1.2 + refine | hits lost (refine / 1.2 / 1.2+r) | hits gained (refine / 1.2 / 1.2+r) |"
+    );
     println!("|---|---:|---:|---:|---:|---|---|");
     for file in files {
         let src = std::fs::read_to_string(&file).unwrap();
@@ -95,8 +98,17 @@ fn tracer_table(size: u32, filter: &str) {
             let info = sdfc_ir::SceneInfo::of(&scene);
             let (wgsl, cull) = sdfc_wgsl::emit::emit_render(&scene, &info);
             let (tracer, _) = gpu.tracer(&wgsl, scene.params.len(), &cull).unwrap();
-        let tracer = tracer.with_screen(sdfc_ir::screen::Bodies::of(&scene, &info));
-            let mut frame = sdfc_render::Frame { width: size, height: size, time: 0.0, aov: Aov::StepCount, samples: 1, params: scene.default_params().iter().map(|&p| p as f32).collect(), view: scene.default_view(), region: None };
+            let tracer = tracer.with_screen(sdfc_ir::screen::Bodies::of(&scene, &info));
+            let mut frame = sdfc_render::Frame {
+                width: size,
+                height: size,
+                time: 0.0,
+                aov: Aov::StepCount,
+                samples: 1,
+                params: scene.default_params().iter().map(|&p| p as f32).collect(),
+                view: scene.default_view(),
+                region: None,
+            };
             let (steps, _) = gpu.render(&tracer, &frame).unwrap();
             frame.aov = Aov::Mask;
             let (mask, _) = gpu.render(&tracer, &frame).unwrap();
@@ -153,8 +165,17 @@ fn horizon_table(size: u32) {
             }
             let (wgsl, cull) = sdfc_wgsl::emit::emit_render(&scene, &info);
             let (tracer, _) = gpu.tracer(&wgsl, scene.params.len(), &cull).unwrap();
-        let tracer = tracer.with_screen(sdfc_ir::screen::Bodies::of(&scene, &info));
-            let mut frame = sdfc_render::Frame { width: size, height: size, time: 0.0, aov: Aov::StepCount, samples: 1, params: scene.default_params().iter().map(|&p| p as f32).collect(), view: scene.default_view(), region: None };
+            let tracer = tracer.with_screen(sdfc_ir::screen::Bodies::of(&scene, &info));
+            let mut frame = sdfc_render::Frame {
+                width: size,
+                height: size,
+                time: 0.0,
+                aov: Aov::StepCount,
+                samples: 1,
+                params: scene.default_params().iter().map(|&p| p as f32).collect(),
+                view: scene.default_view(),
+                region: None,
+            };
             let (steps, _) = gpu.render(&tracer, &frame).unwrap();
             frame.aov = Aov::Mask;
             let (mask, _) = gpu.render(&tracer, &frame).unwrap();
@@ -184,7 +205,8 @@ fn lsp_table() {
     println!("| scene | bytes | re-check ms (median) | re-check + completion ms (median) |");
     println!("|---|---:|---:|---:|");
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples").canonicalize().unwrap();
-    let mut files: Vec<_> = std::fs::read_dir(&root).unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|x| x == "sdf")).collect();
+    let mut files: Vec<_> =
+        std::fs::read_dir(&root).unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|x| x == "sdf")).collect();
     files.sort();
     for path in files {
         let text = std::fs::read_to_string(&path).unwrap();
@@ -234,7 +256,16 @@ fn volume_table() {
         let (wgsl, cull) = sdfc_wgsl::emit::emit_render(&scene, &info);
         let (tracer, _) = gpu.tracer(&wgsl, scene.params.len(), &cull).unwrap();
         let tracer = tracer.with_screen(sdfc_ir::screen::Bodies::of(&scene, &info));
-        let mut frame = sdfc_render::Frame { width: 640, height: 360, time: 0.0, aov: Aov::StepCount, samples: 1, params: scene.default_params().iter().map(|&p| p as f32).collect(), view: scene.default_view(), region: None };
+        let mut frame = sdfc_render::Frame {
+            width: 640,
+            height: 360,
+            time: 0.0,
+            aov: Aov::StepCount,
+            samples: 1,
+            params: scene.default_params().iter().map(|&p| p as f32).collect(),
+            view: scene.default_view(),
+            region: None,
+        };
         let (steps, _) = gpu.render(&tracer, &frame).unwrap();
         let mean = steps.iter().map(|&s| s as f64).sum::<f64>() / steps.len() as f64;
         frame.aov = Aov::Color;
@@ -306,7 +337,16 @@ fn main() {
             sdfc_wgsl::validate(&wgsl).expect("valid WGSL");
             let t_naga = t.elapsed();
             let params: Vec<f32> = scene.default_params().iter().map(|&p| p as f32).collect();
-            let mut frame = sdfc_render::Frame { width: size, height: size, time: 0.0, aov: Aov::Color, samples: 1, params, view: scene.default_view(), region: None };
+            let mut frame = sdfc_render::Frame {
+                width: size,
+                height: size,
+                time: 0.0,
+                aov: Aov::Color,
+                samples: 1,
+                params,
+                view: scene.default_view(),
+                region: None,
+            };
             let prims = scene.nodes.iter().filter(|n| matches!(n.kind, sdfc_ir::NodeKind::Prim(_))).count();
             // The -O0 tracer of 10 000 shapes takes minutes to build on lavapipe: its steps come
             // from the CPU backend, which traces the same -O0 distance, and its primitive

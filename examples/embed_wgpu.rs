@@ -93,7 +93,10 @@ fn read_cull(path: &str) -> Result<CullData, String> {
 fn run() -> Result<(), String> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     if args.len() < 4 {
-        return Err("usage: embed_wgpu LIBRARY.wgsl OUT.png WIDTH HEIGHT [--camera x,y,z] [--target x,y,z] [--fov degrees] [--cull SCENE.cull]".into());
+        return Err(
+            "usage: embed_wgpu LIBRARY.wgsl OUT.png WIDTH HEIGHT [--camera x,y,z] [--target x,y,z] [--fov degrees] [--cull SCENE.cull]"
+                .into(),
+        );
     }
     let library = std::fs::read_to_string(&args[0]).map_err(|e| format!("{}: {e}", args[0]))?;
     let (w, h): (u32, u32) = (args[2].parse().map_err(|_| "bad width")?, args[3].parse().map_err(|_| "bad height")?);
@@ -115,7 +118,8 @@ fn run() -> Result<(), String> {
     }
 
     let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle());
-    let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default())).map_err(|e| format!("no adapter: {e}"))?;
+    let adapter =
+        pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default())).map_err(|e| format!("no adapter: {e}"))?;
     let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default())).map_err(|e| e.to_string())?;
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some("scene + our entry point"),
@@ -158,7 +162,11 @@ fn run() -> Result<(), String> {
     // The cull grids' words, as they are, in a read-only storage buffer where the module says.
     let cull = cull.filter(|c| c.words.len() > 4);
     let cull_buffer = cull.as_ref().map(|c| {
-        device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some("sdfc_cull"), contents: &c.words, usage: wgpu::BufferUsages::STORAGE })
+        device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("sdfc_cull"),
+            contents: &c.words,
+            usage: wgpu::BufferUsages::STORAGE,
+        })
     });
     let mut entries = vec![
         wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
@@ -170,11 +178,16 @@ fn run() -> Result<(), String> {
         if c.group == 0 {
             entries.push(entry);
         } else {
-            let group = device.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout: &pipeline.get_bind_group_layout(c.group), entries: &[entry] });
+            let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: None,
+                layout: &pipeline.get_bind_group_layout(c.group),
+                entries: &[entry],
+            });
             cull_group = Some((c.group, group));
         }
     }
-    let bind = device.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout: &pipeline.get_bind_group_layout(0), entries: &entries });
+    let bind =
+        device.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout: &pipeline.get_bind_group_layout(0), entries: &entries });
     let mut enc = device.create_command_encoder(&Default::default());
     {
         let mut pass = enc.begin_compute_pass(&Default::default());

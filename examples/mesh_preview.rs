@@ -11,7 +11,8 @@ fn main() {
         eprintln!("usage: mesh_preview MESH.stl OUT.png [WIDTH HEIGHT]");
         std::process::exit(2);
     }
-    let (w, h): (u32, u32) = (args.get(3).and_then(|s| s.parse().ok()).unwrap_or(640), args.get(4).and_then(|s| s.parse().ok()).unwrap_or(400));
+    let (w, h): (u32, u32) =
+        (args.get(3).and_then(|s| s.parse().ok()).unwrap_or(640), args.get(4).and_then(|s| s.parse().ok()).unwrap_or(400));
     let bytes = std::fs::read(&args[1]).expect("the STL file");
     let n = u32::from_le_bytes(bytes[80..84].try_into().unwrap()) as usize;
     let tris: Vec<[[f64; 3]; 3]> = (0..n)
@@ -55,8 +56,14 @@ fn main() {
         if area.abs() < 1e-12 {
             continue;
         }
-        let (x0, x1) = (s.iter().map(|p| p[0]).fold(f64::MAX, f64::min).max(0.0) as u32, s.iter().map(|p| p[0]).fold(f64::MIN, f64::max).min(w as f64 - 1.0) as u32);
-        let (y0, y1) = (s.iter().map(|p| p[1]).fold(f64::MAX, f64::min).max(0.0) as u32, s.iter().map(|p| p[1]).fold(f64::MIN, f64::max).min(h as f64 - 1.0) as u32);
+        let (x0, x1) = (
+            s.iter().map(|p| p[0]).fold(f64::MAX, f64::min).max(0.0) as u32,
+            s.iter().map(|p| p[0]).fold(f64::MIN, f64::max).min(w as f64 - 1.0) as u32,
+        );
+        let (y0, y1) = (
+            s.iter().map(|p| p[1]).fold(f64::MAX, f64::min).max(0.0) as u32,
+            s.iter().map(|p| p[1]).fold(f64::MIN, f64::max).min(h as f64 - 1.0) as u32,
+        );
         for y in y0..=y1 {
             for x in x0..=x1 {
                 let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
@@ -72,7 +79,9 @@ fn main() {
                 if z < depth[i] {
                     depth[i] = z;
                     // Near an edge of the triangle (in pixels), draw the edge.
-                    let edge = (0..3).map(|k| b[k] * area.abs() / ((s[(k + 1) % 3][0] - s[(k + 2) % 3][0]).hypot(s[(k + 1) % 3][1] - s[(k + 2) % 3][1]))).fold(f64::MAX, f64::min);
+                    let edge = (0..3)
+                        .map(|k| b[k] * area.abs() / ((s[(k + 1) % 3][0] - s[(k + 2) % 3][0]).hypot(s[(k + 1) % 3][1] - s[(k + 2) % 3][1])))
+                        .fold(f64::MAX, f64::min);
                     let base = [200.0, 204.0, 210.0].map(|c| c * shade);
                     let c = if edge < 0.6 { base.map(|c| c * 0.45) } else { base };
                     img.put_pixel(x, y, Rgb(c.map(|c| c.clamp(0.0, 255.0) as u8)));

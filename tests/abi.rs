@@ -72,16 +72,32 @@ fn abi_changes_bump_the_version() {
         let path = root().join(format!("tests/abi/v{version}.{m}.txt"));
         let Ok(want) = std::fs::read_to_string(&path) else { continue };
         let gone: Vec<&str> = want.lines().filter(|l| !have.contains(l)).collect();
-        assert!(gone.is_empty(), "names of ABI v{version}.{m} changed or were removed: bump SDFC_ABI_VERSION to {}\n{}", version + 1, gone.join("\n"));
+        assert!(
+            gone.is_empty(),
+            "names of ABI v{version}.{m} changed or were removed: bump SDFC_ABI_VERSION to {}\n{}",
+            version + 1,
+            gone.join("\n")
+        );
     }
     let path = root().join(format!("tests/abi/v{version}.{minor}.txt"));
     if std::env::var_os("SDFC_BLESS").is_some() {
         std::fs::write(&path, &got).unwrap();
     }
-    let want = std::fs::read_to_string(&path).unwrap_or_else(|_| panic!("no recorded surface for ABI v{version}.{minor}: {} (SDFC_BLESS=1)", path.display()));
+    let want = std::fs::read_to_string(&path)
+        .unwrap_or_else(|_| panic!("no recorded surface for ABI v{version}.{minor}: {} (SDFC_BLESS=1)", path.display()));
     let gone: Vec<&str> = want.lines().filter(|l| !have.contains(l)).collect();
-    assert!(gone.is_empty(), "the library ABI changed but SDFC_ABI_VERSION is still {version}: bump it and record tests/abi/v{}.0.txt\nchanged or removed:\n{}", version + 1, gone.join("\n"));
+    assert!(
+        gone.is_empty(),
+        "the library ABI changed but SDFC_ABI_VERSION is still {version}: bump it and record tests/abi/v{}.0.txt\nchanged or removed:\n{}",
+        version + 1,
+        gone.join("\n")
+    );
     let recorded: std::collections::BTreeSet<&str> = want.lines().collect();
     let added: Vec<&str> = got.lines().filter(|l| !recorded.contains(l)).collect();
-    assert!(added.is_empty(), "the library ABI gained names after v{version}.{minor} was recorded: bump SDFC_ABI_MINOR to {} and record them (SDFC_BLESS=1):\n{}", minor + 1, added.join("\n"));
+    assert!(
+        added.is_empty(),
+        "the library ABI gained names after v{version}.{minor} was recorded: bump SDFC_ABI_MINOR to {} and record them (SDFC_BLESS=1):\n{}",
+        minor + 1,
+        added.join("\n")
+    );
 }

@@ -93,16 +93,27 @@ fn the_embedding_chapter_names_the_current_abi() {
 fn blends_swell_outer_corners_by_what_the_book_says() {
     let page = std::fs::read_to_string(root().join("book/src/fillet-inside-corner.md")).unwrap();
     let dir = scratch("book-fillet");
-    for (blend, formula, factor) in [("round", "`k (1 − 1/√2)`", 1.0 - 0.5f64.sqrt()), ("smooth", "`k / 4`", 0.25), ("chamfer", "`k / 2`", 0.5)] {
+    for (blend, formula, factor) in
+        [("round", "`k (1 − 1/√2)`", 1.0 - 0.5f64.sqrt()), ("smooth", "`k / 4`", 0.25), ("chamfer", "`k / 2`", 0.5)]
+    {
         assert!(page.contains(&format!("| `{blend}: k` | {formula}")), "the page's row for {blend}");
         let scene = dir.join(format!("{blend}.sdf"));
         std::fs::write(
             &scene,
-            format!("scene {{ union({blend}: 6) {{ box([20, 3, 10]).translate([10, 1.5, 0]) box([3, 20, 10]).translate([1.5, 10, 0]) }} }}\n"),
+            format!(
+                "scene {{ union({blend}: 6) {{ box([20, 3, 10]).translate([10, 1.5, 0]) box([3, 20, 10]).translate([1.5, 10, 0]) }} }}\n"
+            ),
         )
         .unwrap();
         let edge = 6.0 * factor;
-        let run = sdfc(&["eval", scene.to_str().unwrap(), "--at", &format!("{},1.5,0", -edge + 0.01), "--at", &format!("{},1.5,0", -edge - 0.01)]);
+        let run = sdfc(&[
+            "eval",
+            scene.to_str().unwrap(),
+            "--at",
+            &format!("{},1.5,0", -edge + 0.01),
+            "--at",
+            &format!("{},1.5,0", -edge - 0.01),
+        ]);
         let d: Vec<f64> = run.stdout.lines().map(|l| l.parse().unwrap()).collect();
         assert!(d[0] < 0.0 && d[1] > 0.0, "{blend}: the surface is not at {edge} outside: {d:?}");
     }

@@ -175,7 +175,22 @@ fn cpu_render(scene: &std::path::Path, out: &std::path::Path) {
 
 fn cpu_render_at(scene: &std::path::Path, out: &std::path::Path, time: f64) {
     let t = time.to_string();
-    let args = ["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--backend", "cpu", "--width", "96", "--height", "54", "--samples", "1", "--time", &t];
+    let args = [
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--width",
+        "96",
+        "--height",
+        "54",
+        "--samples",
+        "1",
+        "--time",
+        &t,
+    ];
     let run = sdfc(&args);
     assert_eq!(run.code, 0, "{}", run.stderr);
 }

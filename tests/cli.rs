@@ -64,7 +64,10 @@ fn several_errors_are_reported_in_one_run() {
 
 #[test]
 fn compile_writes_validated_wgsl_to_stdout_or_a_file() {
-    let run = check("compile-stdout", Case { args: &["compile", "-"], stdin: Some(SPHERE), code: 0, stdout: &["fn sdfc_distance", "@compute"], stderr: &[] });
+    let run = check(
+        "compile-stdout",
+        Case { args: &["compile", "-"], stdin: Some(SPHERE), code: 0, stdout: &["fn sdfc_distance", "@compute"], stderr: &[] },
+    );
     sdfc_wgsl::validate(&run.stdout).expect("the printed WGSL passes naga");
     check("compile-file", Case { args: &["compile", "-", "-o", "{dir}/out.wgsl"], stdin: Some(SPHERE), code: 0, stdout: &[], stderr: &[] });
     let text = std::fs::read_to_string(root().join("target/test-scratch/cli-compile-file/out.wgsl")).unwrap();
@@ -73,7 +76,16 @@ fn compile_writes_validated_wgsl_to_stdout_or_a_file() {
 
 #[test]
 fn a_failed_compile_leaves_no_file() {
-    check("no-partial", Case { args: &["compile", "-", "-o", "{dir}/out.wgsl"], stdin: Some("scene { nope }"), code: 1, stdout: &[], stderr: &["unknown name `nope`"] });
+    check(
+        "no-partial",
+        Case {
+            args: &["compile", "-", "-o", "{dir}/out.wgsl"],
+            stdin: Some("scene { nope }"),
+            code: 1,
+            stdout: &[],
+            stderr: &["unknown name `nope`"],
+        },
+    );
     assert!(!root().join("target/test-scratch/cli-no-partial/out.wgsl").exists());
 }
 
@@ -81,7 +93,13 @@ fn a_failed_compile_leaves_no_file() {
 fn output_into_a_missing_directory_is_an_error() {
     check(
         "missing-dir",
-        Case { args: &["compile", "-", "-o", "{dir}/no/such/dir/out.wgsl"], stdin: Some(SPHERE), code: 1, stdout: &[], stderr: &["does not exist"] },
+        Case {
+            args: &["compile", "-", "-o", "{dir}/no/such/dir/out.wgsl"],
+            stdin: Some(SPHERE),
+            code: 1,
+            stdout: &[],
+            stderr: &["does not exist"],
+        },
     );
 }
 
@@ -101,7 +119,13 @@ fn output_never_overwrites_the_input() {
 fn eval_prints_one_distance_per_point() {
     let run = check(
         "eval-at",
-        Case { args: &["eval", "-", "--at", "2,0,0", "--at", "0,0,0", "--at", "-1,-1,-1"], stdin: Some(SPHERE), code: 0, stdout: &[], stderr: &[] },
+        Case {
+            args: &["eval", "-", "--at", "2,0,0", "--at", "0,0,0", "--at", "-1,-1,-1"],
+            stdin: Some(SPHERE),
+            code: 0,
+            stdout: &[],
+            stderr: &[],
+        },
     );
     let v: Vec<f64> = run.stdout.lines().map(|l| l.parse().unwrap()).collect();
     assert_eq!(v.len(), 3);
@@ -134,7 +158,10 @@ fn usage_errors_exit_2() {
 
 #[test]
 fn unreadable_inputs_get_a_clear_error() {
-    check("missing-input", Case { args: &["check", "{dir}/nope.sdf"], stdin: None, code: 1, stdout: &[], stderr: &["cannot read", "no such file"] });
+    check(
+        "missing-input",
+        Case { args: &["check", "{dir}/nope.sdf"], stdin: None, code: 1, stdout: &[], stderr: &["cannot read", "no such file"] },
+    );
     let dir = scratch("cli-binary");
     std::fs::write(dir.join("bin.sdf"), [0u8, 159, 146, 150, 0, 1, 2]).unwrap();
     let run = sdfc(&["check", dir.join("bin.sdf").to_str().unwrap()]);
@@ -151,7 +178,13 @@ fn unreadable_inputs_get_a_clear_error() {
 fn render_writes_a_png_of_the_requested_size() {
     let run = check(
         "render",
-        Case { args: &["render", "-", "-o", "{dir}/out.png", "--width", "40", "--height", "24", "--stats"], stdin: Some(SPHERE), code: 0, stdout: &[], stderr: &["adapter:"] },
+        Case {
+            args: &["render", "-", "-o", "{dir}/out.png", "--width", "40", "--height", "24", "--stats"],
+            stdin: Some(SPHERE),
+            code: 0,
+            stdout: &[],
+            stderr: &["adapter:"],
+        },
     );
     let img = image::open(root().join("target/test-scratch/cli-render/out.png")).unwrap();
     assert_eq!((img.width(), img.height()), (40, 24), "{}", run.stderr);
@@ -162,7 +195,16 @@ fn render_writes_a_png_of_the_requested_size() {
 
 #[test]
 fn render_mask_is_greyscale_hits() {
-    check("mask", Case { args: &["render", "-", "-o", "{dir}/m.png", "--aov", "mask", "--width", "32", "--height", "32"], stdin: Some(SPHERE), code: 0, stdout: &[], stderr: &[] });
+    check(
+        "mask",
+        Case {
+            args: &["render", "-", "-o", "{dir}/m.png", "--aov", "mask", "--width", "32", "--height", "32"],
+            stdin: Some(SPHERE),
+            code: 0,
+            stdout: &[],
+            stderr: &[],
+        },
+    );
     let img = image::open(root().join("target/test-scratch/cli-mask/m.png")).unwrap();
     assert_eq!(img.color(), image::ColorType::L8);
     let l = img.to_luma8();
@@ -173,7 +215,16 @@ fn render_mask_is_greyscale_hits() {
 
 #[test]
 fn render_with_errors_leaves_no_png() {
-    check("render-bad", Case { args: &["render", "-", "-o", "{dir}/out.png"], stdin: Some("scene { box() }"), code: 1, stdout: &[], stderr: &["missing its argument `size`"] });
+    check(
+        "render-bad",
+        Case {
+            args: &["render", "-", "-o", "{dir}/out.png"],
+            stdin: Some("scene { box() }"),
+            code: 1,
+            stdout: &[],
+            stderr: &["missing its argument `size`"],
+        },
+    );
     assert!(!root().join("target/test-scratch/cli-render-bad/out.png").exists());
 }
 
@@ -237,7 +288,20 @@ fn animation_frames_follow_the_pattern_and_time() {
     let dir = scratch("cli-anim");
     let ex = root().join("examples/params.sdf");
     let pattern = dir.join("f_%03d.png");
-    let run = sdfc(&["render", ex.to_str().unwrap(), "-o", pattern.to_str().unwrap(), "--frames", "3", "--fps", "2", "--width", "48", "--height", "32"]);
+    let run = sdfc(&[
+        "render",
+        ex.to_str().unwrap(),
+        "-o",
+        pattern.to_str().unwrap(),
+        "--frames",
+        "3",
+        "--fps",
+        "2",
+        "--width",
+        "48",
+        "--height",
+        "32",
+    ]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     let frames: Vec<_> = (0..3).map(|i| image::open(dir.join(format!("f_{i:03}.png"))).unwrap().to_rgb8()).collect();
     assert_ne!(frames[0], frames[1], "time does not advance between frames");
@@ -249,7 +313,16 @@ fn animation_frames_follow_the_pattern_and_time() {
 
 #[test]
 fn stats_as_json() {
-    let run = check("stats-json", Case { args: &["render", "-", "-o", "{dir}/s.png", "--width", "16", "--height", "16", "--stats", "json"], stdin: Some(SPHERE), code: 0, stdout: &[], stderr: &[] });
+    let run = check(
+        "stats-json",
+        Case {
+            args: &["render", "-", "-o", "{dir}/s.png", "--width", "16", "--height", "16", "--stats", "json"],
+            stdin: Some(SPHERE),
+            code: 0,
+            stdout: &[],
+            stderr: &[],
+        },
+    );
     let line = run.stderr.lines().last().unwrap();
     let v: serde_json::Value = serde_json::from_str(line).expect("one JSON object");
     assert!(v["render_ms"].as_f64().unwrap() >= 0.0 && v["adapter"].is_string());
@@ -272,7 +345,10 @@ fn every_aov_has_its_format() {
         ("material", image::ColorType::Rgb8),
     ] {
         let out = dir.join(format!("{aov}.png"));
-        let run = sdfc_with_stdin(&["render", "-", "-o", out.to_str().unwrap(), "--aov", aov, "--width", "32", "--height", "32"], Some(SPHERE.as_bytes()));
+        let run = sdfc_with_stdin(
+            &["render", "-", "-o", out.to_str().unwrap(), "--aov", aov, "--width", "32", "--height", "32"],
+            Some(SPHERE.as_bytes()),
+        );
         assert_eq!(run.code, 0, "{aov}: {}", run.stderr);
         let img = image::open(&out).unwrap();
         assert_eq!(img.color(), color, "{aov}");
@@ -297,7 +373,22 @@ fn tiled_gpu_render_matches_the_untiled_cpu_render() {
     let mut imgs = vec![];
     for backend in ["gpu", "cpu"] {
         let out = dir.join(format!("{backend}.png"));
-        let run = sdfc(&["render", ex.to_str().unwrap(), "-o", out.to_str().unwrap(), "--width", "300", "--height", "24", "--samples", "1", "--aov", "normal", "--backend", backend]);
+        let run = sdfc(&[
+            "render",
+            ex.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--width",
+            "300",
+            "--height",
+            "24",
+            "--samples",
+            "1",
+            "--aov",
+            "normal",
+            "--backend",
+            backend,
+        ]);
         assert_eq!(run.code, 0, "{}", run.stderr);
         imgs.push(image::open(&out).unwrap().to_rgb8());
     }
@@ -322,7 +413,8 @@ fn refinement_recovers_thin_parts_and_relaxation_keeps_silhouettes() {
         let scene = dir.join(format!("{name}.sdf"));
         std::fs::write(&scene, src).unwrap();
         let out = dir.join(format!("{name}.png"));
-        let mut args = vec!["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--aov", "mask", "--width", "320", "--height", "180"];
+        let mut args =
+            vec!["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--aov", "mask", "--width", "320", "--height", "180"];
         args.extend_from_slice(extra);
         let run = sdfc(&args);
         assert_eq!(run.code, 0, "{}", run.stderr);
@@ -339,7 +431,8 @@ fn refinement_recovers_thin_parts_and_relaxation_keeps_silhouettes() {
     let unrelaxed = mask("unrelaxed", exact, &["--no-refine"]);
     let relaxed = mask("relaxed", exact, &["--no-refine", "--relaxation", "1.5"]);
     assert_eq!(lost(&unrelaxed, &relaxed), 0, "over-relaxation lost hits on an exact scene");
-    let bad = sdfc(&["render", dir.join("relaxed.sdf").to_str().unwrap(), "-o", dir.join("x.png").to_str().unwrap(), "--relaxation", "2.5"]);
+    let bad =
+        sdfc(&["render", dir.join("relaxed.sdf").to_str().unwrap(), "-o", dir.join("x.png").to_str().unwrap(), "--relaxation", "2.5"]);
     assert_eq!(bad.code, 2, "{}", bad.stderr);
     assert!(bad.stderr.contains("--relaxation must be from 1 to 1.9"), "{}", bad.stderr);
 }
@@ -355,7 +448,22 @@ fn lens_and_shutter_render_alike_on_both_backends() {
         let scene = dir.join(format!("{name}.sdf"));
         std::fs::write(&scene, src).unwrap();
         let out = dir.join(format!("{name}.{aov}.{backend}.png"));
-        let run = sdfc(&["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--aov", aov, "--width", "160", "--height", "90", "--backend", backend, "--time", "0.5"]);
+        let run = sdfc(&[
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--aov",
+            aov,
+            "--width",
+            "160",
+            "--height",
+            "90",
+            "--backend",
+            backend,
+            "--time",
+            "0.5",
+        ]);
         assert_eq!(run.code, 0, "{name}: {}", run.stderr);
         image::open(&out).unwrap().to_rgb8()
     };
@@ -393,20 +501,33 @@ fn lens_and_shutter_render_alike_on_both_backends() {
     let sharp = render("pinhole", &lens(0.0), "color", "gpu");
     let blurred = render("lens", &lens(0.4), "color", "gpu");
     let differ = |x0: u32, x1: u32| {
-        (0..sharp.height()).flat_map(|y| (x0..x1).map(move |x| (x, y))).filter(|&(x, y)| (0..3).any(|c| sharp.get_pixel(x, y).0[c].abs_diff(blurred.get_pixel(x, y).0[c]) > 40)).count()
+        (0..sharp.height())
+            .flat_map(|y| (x0..x1).map(move |x| (x, y)))
+            .filter(|&(x, y)| (0..3).any(|c| sharp.get_pixel(x, y).0[c].abs_diff(blurred.get_pixel(x, y).0[c]) > 40))
+            .count()
     };
     let (near, far) = (differ(45, 78), differ(95, 130));
     assert!(near * 10 < far && far > 40, "depth of field: in focus {near} pixels changed, out of focus {far}");
 
     let moving = |shutter: f64| {
-        format!("camera {{ position: [0, 0, 5], target: [0, 0, 0] }}\nrender {{ samples: 16, shutter: {shutter}, background: #000000 }}\nscene {{ sphere(0.4).translate([4 * time - 2, 0, 0]).color(#ffffff) }}\n")
+        format!(
+            "camera {{ position: [0, 0, 5], target: [0, 0, 0] }}\nrender {{ samples: 16, shutter: {shutter}, background: #000000 }}\nscene {{ sphere(0.4).translate([4 * time - 2, 0, 0]).color(#ffffff) }}\n"
+        )
     };
     let still = render("still", &moving(0.0), "color", "gpu");
     let smear = render("smear", &moving(0.25), "color", "gpu");
     let lit = |img: &image::RgbImage| (0..img.width()).filter(|&x| (0..img.height()).any(|y| img.get_pixel(x, y).0[0] > 20)).count();
     assert!(lit(&smear) > lit(&still) + 10, "the shutter smears the sphere along x: {} columns, {} still", lit(&smear), lit(&still));
 
-    for (name, src) in [("lens", lens(0.4)), ("smear", moving(0.25)), ("ortho", "camera { position: [6, 5, 6], target: [0, 0, 0], orthographic: 5 }\nscene { plane() box(1).translate([0, 0.5, 0]) }\n".to_string())] {
+    for (name, src) in [
+        ("lens", lens(0.4)),
+        ("smear", moving(0.25)),
+        (
+            "ortho",
+            "camera { position: [6, 5, 6], target: [0, 0, 0], orthographic: 5 }\nscene { plane() box(1).translate([0, 0.5, 0]) }\n"
+                .to_string(),
+        ),
+    ] {
         let (g, c) = (render(name, &src, "color", "gpu"), render(name, &src, "color", "cpu"));
         let off = g.pixels().zip(c.pixels()).filter(|(a, b)| (0..3).any(|k| a.0[k].abs_diff(b.0[k]) > 16)).count();
         assert!(off * 50 <= (160 * 90), "{name}: {off} pixels differ between the GPU and the CPU");
@@ -425,7 +546,22 @@ fn no_shadow_acne_where_the_light_is_along_the_normal() {
     std::fs::write(&scene, "param radius = 0.5 in 0.1..1\nscene { sphere(radius + 0.1 * sin(time)) }\n").unwrap();
     for backend in ["gpu", "cpu"] {
         let out = dir.join(format!("tour.{backend}.png"));
-        let run = sdfc(&["render", scene.to_str().unwrap(), "--time", "2", "--set", "radius=0.8", "-o", out.to_str().unwrap(), "--width", "480", "--height", "270", "--backend", backend]);
+        let run = sdfc(&[
+            "render",
+            scene.to_str().unwrap(),
+            "--time",
+            "2",
+            "--set",
+            "radius=0.8",
+            "-o",
+            out.to_str().unwrap(),
+            "--width",
+            "480",
+            "--height",
+            "270",
+            "--backend",
+            backend,
+        ]);
         assert_eq!(run.code, 0, "{}", run.stderr);
         let img = image::open(&out).unwrap().to_rgb8();
         let lum = |x: u32, y: u32| img.get_pixel(x, y).0.iter().map(|&c| c as i32).sum::<i32>();
@@ -462,7 +598,21 @@ fn floors_are_hit_up_to_max_distance() {
     let tan_half = (20f64).to_radians().tan();
     for (level, backend) in [("-O0", "gpu"), ("-O2", "gpu"), ("-O2", "cpu")] {
         let out = dir.join(format!("floor{level}{backend}.png"));
-        let run = sdfc(&[level, "render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--aov", "mask", "--width", "64", "--height", "48", "--backend", backend]);
+        let run = sdfc(&[
+            level,
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--aov",
+            "mask",
+            "--width",
+            "64",
+            "--height",
+            "48",
+            "--backend",
+            backend,
+        ]);
         assert_eq!(run.code, 0, "{}", run.stderr);
         let mask = load_mask(&out).2;
         let mut wrong = vec![];
@@ -504,14 +654,28 @@ fn shadow_rays_that_end_early_shade_as_the_whole_walk() {
              sphere(0.5).translate([0.8, 0.5, 0.3]).material(matte)\n    torus(0.4, 0.12).translate([0.2, 0.12, -1]).material(matte)\n{specks}}}\n"
         )
     };
-    let specks = "    sphere(0.01).translate([-300, 300, -300]).material(matte)\n    sphere(0.01).translate([300, 300, 300]).material(matte)\n";
+    let specks =
+        "    sphere(0.01).translate([-300, 300, -300]).material(matte)\n    sphere(0.01).translate([300, 300, 300]).material(matte)\n";
     for backend in ["cpu", "gpu"] {
         let mut imgs = vec![];
         for (name, src) in [("near", scene("")), ("far", scene(specks))] {
             let path = dir.join(format!("{name}.sdf"));
             std::fs::write(&path, src).unwrap();
             let out = dir.join(format!("{name}.{backend}.png"));
-            let run = sdfc(&["render", path.to_str().unwrap(), "-o", out.to_str().unwrap(), "--width", "160", "--height", "90", "--samples", "1", "--backend", backend]);
+            let run = sdfc(&[
+                "render",
+                path.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+                "--width",
+                "160",
+                "--height",
+                "90",
+                "--samples",
+                "1",
+                "--backend",
+                backend,
+            ]);
             assert_eq!(run.code, 0, "{name} on {backend}: {}", run.stderr);
             imgs.push(image::open(&out).unwrap().to_rgb8());
         }
@@ -541,7 +705,20 @@ fn mirror_rays_meet_the_floor_however_far() {
     let tan_half = (15f64).to_radians().tan();
     for backend in ["cpu", "gpu"] {
         let out = dir.join(format!("mirror.{backend}.png"));
-        let run = sdfc(&["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--width", "96", "--height", "96", "--samples", "1", "--backend", backend]);
+        let run = sdfc(&[
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--width",
+            "96",
+            "--height",
+            "96",
+            "--samples",
+            "1",
+            "--backend",
+            backend,
+        ]);
         assert_eq!(run.code, 0, "{}", run.stderr);
         let img = image::open(&out).unwrap().to_rgb8();
         let (mut checked, mut wrong) = (0, vec![]);
@@ -587,7 +764,9 @@ fn mirror_rays_meet_the_floor_however_far() {
 fn culled_unions_render_like_the_plain_union() {
     let dir = scratch("cli-culled");
     let scene = dir.join("scattered.sdf");
-    let mut src = String::from("camera { position: [9, 7, 11], target: [0, 0, 0], fov: 45 }\nmaterial red { color: #c03020 }\nscene {\n    plane([0, 1, 0], -4)\n");
+    let mut src = String::from(
+        "camera { position: [9, 7, 11], target: [0, 0, 0], fov: 45 }\nmaterial red { color: #c03020 }\nscene {\n    plane([0, 1, 0], -4)\n",
+    );
     for i in 0..400 {
         let f = |a: f64| (i as f64 * a).fract() * 8.0 - 4.0;
         let shape = [
@@ -601,7 +780,14 @@ fn culled_unions_render_like_the_plain_union() {
             "intersection(smooth: 0.05) { box(0.45) sphere(0.3) }",
         ][i % 8];
         let mat = if i % 3 == 0 { ".material(red)" } else { "" };
-        src += &format!("    {shape}.rotate([{}, {}, 0]).translate([{:.3}, {:.3}, {:.3}]){mat}\n", i * 37 % 360, i * 53 % 360, f(0.1234), f(0.3571), f(0.7719));
+        src += &format!(
+            "    {shape}.rotate([{}, {}, 0]).translate([{:.3}, {:.3}, {:.3}]){mat}\n",
+            i * 37 % 360,
+            i * 53 % 360,
+            f(0.1234),
+            f(0.3571),
+            f(0.7719)
+        );
     }
     src += "}\n";
     std::fs::write(&scene, &src).unwrap();
@@ -620,7 +806,10 @@ fn culled_unions_render_like_the_plain_union() {
     let cpu = render("mask-cpu", &["--aov", "mask", "--backend", "cpu"]);
     compare_masks(&o0, &o2).unwrap();
     compare_masks(&o0, &cpu).unwrap();
-    let (a, b) = (image::open(render("o0", &["-O0", "--backend", "gpu"])).unwrap().to_rgb8(), image::open(render("o2", &["--backend", "gpu"])).unwrap().to_rgb8());
+    let (a, b) = (
+        image::open(render("o0", &["-O0", "--backend", "gpu"])).unwrap().to_rgb8(),
+        image::open(render("o2", &["--backend", "gpu"])).unwrap().to_rgb8(),
+    );
     let off = a.pixels().zip(b.pixels()).filter(|(x, y)| (0..3).any(|c| (x.0[c] as i32 - y.0[c] as i32).abs() > 12)).count();
     assert!(off * 100 <= 200 * 150, "{off} pixels differ between -O0 and -O2");
     // Materials come through the records: red shapes are there.
@@ -749,7 +938,10 @@ fn no_adapter_is_a_clear_error_or_a_cpu_fallback() {
     assert_eq!(code, 0, "{stderr}");
     assert_eq!(stderr.lines().filter(|l| l.starts_with("warning:")).count(), 1, "{stderr}");
     assert!(dir.join("auto.png").exists());
-    let run = sdfc_with_stdin(&["render", "-", "-o", dir.join("x.png").to_str().unwrap(), "--adapter", "no-such-adapter"], Some(SPHERE.as_bytes()));
+    let run = sdfc_with_stdin(
+        &["render", "-", "-o", dir.join("x.png").to_str().unwrap(), "--adapter", "no-such-adapter"],
+        Some(SPHERE.as_bytes()),
+    );
     assert_eq!(run.code, 3);
     assert!(run.stderr.contains("no adapter matches"), "{}", run.stderr);
 }
@@ -765,11 +957,15 @@ fn limits_are_reported_with_their_value() {
     assert_eq!(run.code, 1);
     assert!(run.stderr.contains("16777216"), "{}", run.stderr);
     // Image size: 16384 per side, checked before any work.
-    let run = sdfc_with_stdin(&["render", "-", "-o", dir.join("x.png").to_str().unwrap(), "--width", "16385", "--height", "8"], Some(SPHERE.as_bytes()));
+    let run = sdfc_with_stdin(
+        &["render", "-", "-o", dir.join("x.png").to_str().unwrap(), "--width", "16385", "--height", "8"],
+        Some(SPHERE.as_bytes()),
+    );
     assert_eq!(run.code, 2);
     assert!(run.stderr.contains("16384"), "{}", run.stderr);
     // Frame count.
-    let run = sdfc_with_stdin(&["render", "-", "-o", dir.join("f_%d.png").to_str().unwrap(), "--frames", "100001"], Some(SPHERE.as_bytes()));
+    let run =
+        sdfc_with_stdin(&["render", "-", "-o", dir.join("f_%d.png").to_str().unwrap(), "--frames", "100001"], Some(SPHERE.as_bytes()));
     assert_eq!(run.code, 2);
     assert!(run.stderr.contains("100000"), "{}", run.stderr);
     // Import depth: 64 nested imports.
@@ -792,7 +988,11 @@ fn limits_are_reported_with_their_value() {
     let cases: &[(&[&str], String, &str)] = &[
         (&["check", "-"], "scene { for i in 0..400 { for j in 0..400 { sphere(1) } } }".into(), "100000"),
         (&["check", "-"], nodes, "more than 1000000 shapes"),
-        (&["check", "-"], (0..300).map(|i| format!("fn f{i}() = f{}()\n", i + 1)).collect::<String>() + "fn f300() = sphere(1)\nscene { f0() }", "deeper than 256"),
+        (
+            &["check", "-"],
+            (0..300).map(|i| format!("fn f{i}() = f{}()\n", i + 1)).collect::<String>() + "fn f300() = sphere(1)\nscene { f0() }",
+            "deeper than 256",
+        ),
         (&["check", "-"], "scene { menger(1, 65) }".into(), "from 0 to 64"),
         (&["check", "-"], "render { samples: 1025 }\nscene { sphere(1) }".into(), "from 1 to 1024"),
         (&["check", "-"], "render { max_steps: 100001 }\nscene { sphere(1) }".into(), "from 1 to 100000"),
@@ -825,7 +1025,9 @@ fn eval_is_the_same_at_every_level_on_culled_scenes() {
         "scene { for i in 0..1000 { sphere(0.05 + 0.1 * fract(i * 0.618)).translate([fract(i * 0.1234) * 8 - 4, fract(i * 0.3571) * 8 - 4, fract(i * 0.7719) * 8 - 4]) } }",
     )
     .unwrap();
-    let pts: String = (0..200).map(|k| format!("{} {} {}\n", (k as f64 * 0.37) % 9.0 - 4.5, (k as f64 * 0.73) % 9.0 - 4.5, (k as f64 * 0.11) % 9.0 - 4.5)).collect();
+    let pts: String = (0..200)
+        .map(|k| format!("{} {} {}\n", (k as f64 * 0.37) % 9.0 - 4.5, (k as f64 * 0.73) % 9.0 - 4.5, (k as f64 * 0.11) % 9.0 - 4.5))
+        .collect();
     let pts_file = dir.join("pts.txt");
     std::fs::write(&pts_file, pts).unwrap();
     let ir = sdfc(&["compile", scene.to_str().unwrap(), "--emit", "ir-opt"]);
@@ -878,10 +1080,27 @@ fn eval_streams_large_point_files_with_either_separator() {
 fn depth_pngs_hold_the_distance_in_png_byte_order() {
     let dir = scratch("depth-png");
     let scene = dir.join("wall.sdf");
-    std::fs::write(&scene, "camera { position: [0, 0, 0], target: [0, 0, -1], fov: 60 }\nrender { max_distance: 20 }\nscene { plane([0, 0, 1], -5) }").unwrap();
+    std::fs::write(
+        &scene,
+        "camera { position: [0, 0, 0], target: [0, 0, -1], fov: 60 }\nrender { max_distance: 20 }\nscene { plane([0, 0, 1], -5) }",
+    )
+    .unwrap();
     for backend in ["gpu", "cpu"] {
         let out = dir.join(format!("depth-{backend}.png"));
-        let run = sdfc(&["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--aov", "depth", "--width", "32", "--height", "24", "--backend", backend]);
+        let run = sdfc(&[
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--aov",
+            "depth",
+            "--width",
+            "32",
+            "--height",
+            "24",
+            "--backend",
+            backend,
+        ]);
         assert_eq!(run.code, 0, "{}", run.stderr);
         let (w, h, depth, samples) = read_grey_png(&std::fs::read(&out).unwrap());
         assert_eq!((w, h, depth), (32, 24, 16));
@@ -1033,7 +1252,11 @@ fn a_shape_argument_that_is_not_a_number_is_warned_about_once() {
     let run = sdfc(&["render", s, "-o", o, "--set", "r=-1", "--frames", "3", "--width", "16", "--height", "16", "--backend", "cpu"]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     assert_eq!(run.stderr.matches("warning:").count(), 1, "{}", run.stderr);
-    assert!(run.stderr.contains("`sphere`'s radius is NaN") && run.stderr.contains("r = -1") && run.stderr.contains("s.sdf:2:9"), "{}", run.stderr);
+    assert!(
+        run.stderr.contains("`sphere`'s radius is NaN") && run.stderr.contains("r = -1") && run.stderr.contains("s.sdf:2:9"),
+        "{}",
+        run.stderr
+    );
     let run = sdfc(&["render", s, "-o", o, "--set", "r=0.5", "--frames", "3", "--width", "16", "--height", "16", "--backend", "cpu"]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     assert!(!run.stderr.contains("warning"), "{}", run.stderr);

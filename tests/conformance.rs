@@ -14,7 +14,8 @@ fn scenes() -> Vec<String> {
             .unwrap_or_else(|e| panic!("{} beside the checkout: {e}", dir.display()))
             .filter_map(|e| {
                 let p = e.unwrap().path();
-                (p.extension()? == "sdf").then(|| p.with_extension("").strip_prefix(conformance_dir()).unwrap().to_string_lossy().into_owned())
+                (p.extension()? == "sdf")
+                    .then(|| p.with_extension("").strip_prefix(conformance_dir()).unwrap().to_string_lossy().into_owned())
             })
             .collect();
         here.sort();

@@ -25,7 +25,16 @@ fn counts_are_n_times_steps_at_o0_and_far_fewer_when_culled() {
         sdfc_wgsl::validate(&wgsl).unwrap();
         let (tracer, _) = gpu.tracer(&wgsl, 0, &cull).unwrap();
         let tracer = tracer.with_screen(sdfc_ir::screen::Bodies::of(&s, &info));
-        let mut frame = sdfc_render::Frame { width: 48, height: 32, time: 0.0, aov: sdfc_render::Aov::StepCount, samples: 1, params: vec![], view: scene.default_view(), region: None };
+        let mut frame = sdfc_render::Frame {
+            width: 48,
+            height: 32,
+            time: 0.0,
+            aov: sdfc_render::Aov::StepCount,
+            samples: 1,
+            params: vec![],
+            view: scene.default_view(),
+            region: None,
+        };
         let (steps, _) = gpu.render(&tracer, &frame).unwrap();
         frame.aov = sdfc_render::Aov::PrimEvals;
         let (evals, _) = gpu.render(&tracer, &frame).unwrap();

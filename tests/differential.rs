@@ -7,9 +7,9 @@
 //! Many scenes share one GPU pipeline: each scene's distance function is emitted with its own
 //! prefix into one module, and each point carries the index of its scene.
 
-mod support;
 #[path = "support/programs.rs"]
 mod programs;
+mod support;
 
 use proptest::strategy::{Strategy, ValueTree};
 use sdfc_ir::builtins::{ArgTy, Default as Given, Domain};
@@ -142,7 +142,12 @@ fn compare(cases: &[Case], points_per_case: usize, seed: u64) -> Vec<String> {
             }
         }
         if bad.len() as f64 > c.outliers * points_per_case as f64 {
-            failures.push(format!("{}: {} of {points_per_case} points differ, e.g. {}", c.name, bad.len(), bad[..bad.len().min(3)].join("; ")));
+            failures.push(format!(
+                "{}: {} of {points_per_case} points differ, e.g. {}",
+                c.name,
+                bad.len(),
+                bad[..bad.len().min(3)].join("; ")
+            ));
         }
     }
     failures
@@ -170,7 +175,9 @@ fn random_call(def: &sdfc_ir::prim::PrimDef, rng: &mut Rng) -> String {
                 }
                 ArgTy::Vec2 if p.domain == Domain::Any => format!("[{:.3}, {:.3}]", rng.range(-0.8, 0.8), rng.range(-0.8, 0.8)),
                 ArgTy::Vec2 => format!("[{:.3}, {:.3}]", rng.range(0.3, 1.4), rng.range(0.3, 1.4)),
-                ArgTy::Vec3 if p.default == Given::Required => format!("[{:.3}, {:.3}, {:.3}]", rng.range(0.3, 1.4), rng.range(0.3, 1.4), rng.range(0.3, 1.4)),
+                ArgTy::Vec3 if p.default == Given::Required => {
+                    format!("[{:.3}, {:.3}, {:.3}]", rng.range(0.3, 1.4), rng.range(0.3, 1.4), rng.range(0.3, 1.4))
+                }
                 ArgTy::Vec3 => format!("[{:.3}, {:.3}, {:.3}]", rng.range(-1.0, 1.0), rng.range(0.2, 1.0), rng.range(-1.0, 1.0)),
                 _ => format!("{:.3}", num(rng)),
             };
@@ -189,7 +196,10 @@ fn every_registered_primitive_agrees_on_cpu_and_gpu() {
         for k in 0..3 {
             // Random arguments may break a check beyond the domains (a rectangle's radius).
             let mut call = random_call(def, &mut rng);
-            while elaborate(FileId(0), &format!("scene {{ {call}{} }}", if def.profile { ".extrude(1)" } else { "" }), &mut NoImports).scene.is_none() {
+            while elaborate(FileId(0), &format!("scene {{ {call}{} }}", if def.profile { ".extrude(1)" } else { "" }), &mut NoImports)
+                .scene
+                .is_none()
+            {
                 call = random_call(def, &mut rng);
             }
             // A profile is lifted, both ways (contract §5b).
@@ -215,9 +225,19 @@ fn every_registered_primitive_agrees_on_cpu_and_gpu() {
 #[test]
 fn polygons_agree_on_cpu_and_gpu() {
     let cases = vec![
-        compile("polygon extruded", "scene { polygon([0, 1], [0.3, 0.3], [1, 0.2], [0.4, -0.2], [0.6, -1], [0, -0.4], [-0.6, -1], [-0.4, -0.2], [-1, 0.2], [-0.3, 0.3]).extrude(0.4) }", 0.0, 0.0),
+        compile(
+            "polygon extruded",
+            "scene { polygon([0, 1], [0.3, 0.3], [1, 0.2], [0.4, -0.2], [0.6, -1], [0, -0.4], [-0.6, -1], [-0.4, -0.2], [-1, 0.2], [-0.3, 0.3]).extrude(0.4) }",
+            0.0,
+            0.0,
+        ),
         compile("polygon revolved", "scene { polygon([0, -0.5], [0.6, -0.5], [0.2, 0], [0.5, 0.6], [0, 0.6]).revolve(0.3) }", 0.0, 0.0),
-        compile("polygon at run time", "param w = 0.5 in 0..1\nscene { polygon([-w, -0.5], [w, -0.5], [0, 0.4 + w]).extrude(0.5) }", 0.0, 0.0),
+        compile(
+            "polygon at run time",
+            "param w = 0.5 in 0..1\nscene { polygon([-w, -0.5], [w, -0.5], [0, 0.4 + w]).extrude(0.5) }",
+            0.0,
+            0.0,
+        ),
     ];
     let failures = compare(&cases, 256, 17);
     assert!(failures.is_empty(), "\n{}", failures.join("\n"));
@@ -229,7 +249,12 @@ fn polygons_agree_on_cpu_and_gpu() {
 fn noise_agrees_on_cpu_and_gpu() {
     let cases = vec![
         compile("noise field", "scene { field(lipschitz: 3) { length(p) - 1 + 0.3 * noise(p * 3) } }", 0.0, 0.0),
-        compile("fbm displace", "param w = 0.5 in 0..1\nscene { box(1.2).displace(0.1 * fbm(p * 2 + [time, 0, w], 5, 2.1, 0.45), lipschitz: 2) }", 0.7, 0.0),
+        compile(
+            "fbm displace",
+            "param w = 0.5 in 0..1\nscene { box(1.2).displace(0.1 * fbm(p * 2 + [time, 0, w], 5, 2.1, 0.45), lipschitz: 2) }",
+            0.7,
+            0.0,
+        ),
         compile("worley field", "scene { intersection { field(lipschitz: 2) { worley(p * 2.5) - 0.3 } sphere(1.3) } }", 0.0, 0.0),
     ];
     let failures = compare(&cases, 512, 19);
@@ -280,7 +305,8 @@ fn every_blend_and_method_agrees_on_cpu_and_gpu() {
         for op in ["union", "intersection", "difference"] {
             let k = rng.range(0.05, 0.4);
             let second = b.second.map_or(String::new(), |(name, _)| format!(", {name}: {}", 1 + (rng.next() * 5.0) as u32));
-            let src = format!("scene {{ {op}({}: {k:.3}{second}) {{ sphere(0.6) box([0.8, 0.5, 0.7]).translate([0.3, 0.1, 0]) }} }}", b.name);
+            let src =
+                format!("scene {{ {op}({}: {k:.3}{second}) {{ sphere(0.6) box([0.8, 0.5, 0.7]).translate([0.3, 0.1, 0]) }} }}", b.name);
             cases.push(compile(&format!("{op}({}:)", b.name), &src, 0.0, 0.0));
         }
     }
@@ -348,7 +374,8 @@ fn generated_programs_render_a_tiny_image_on_the_cpu() {
                     view: s.default_view(),
                     region: None,
                 };
-                let pixels = std::panic::catch_unwind(|| sdfc_render::cpu::render(&s, &info, &frame)).unwrap_or_else(|_| panic!("the CPU backend panics ({aov:?}):\n{src}"));
+                let pixels = std::panic::catch_unwind(|| sdfc_render::cpu::render(&s, &info, &frame))
+                    .unwrap_or_else(|_| panic!("the CPU backend panics ({aov:?}):\n{src}"));
                 assert_eq!(pixels.len(), 48);
             }
         }
@@ -482,7 +509,10 @@ fn enumeration() -> Vec<(String, String)> {
             members.push((name, shape));
         }
     }
-    let suffixes: Vec<(&str, String)> = members.iter().filter_map(|(n, _)| METHOD_CASES.iter().filter(|(m, _)| m == n).find_map(|(_, s)| method_suffix(n, s)).map(|s| (*n, s))).collect();
+    let suffixes: Vec<(&str, String)> = members
+        .iter()
+        .filter_map(|(n, _)| METHOD_CASES.iter().filter(|(m, _)| m == n).find_map(|(_, s)| method_suffix(n, s)).map(|s| (*n, s)))
+        .collect();
     let blocks = block_kinds();
     let mut out = vec![];
     for (a, sa) in &members {
@@ -539,7 +569,10 @@ fn every_combination_of_the_language_compiles_and_agrees() {
             let src = format!("{prelude}scene {{ {body} }}");
             let el = elaborate(FileId(0), &src, &mut NoImports);
             let Some(scene) = el.scene else {
-                return Some(format!("{name}: does not compile: {:?}\n{src}", el.diagnostics.iter().map(|d| &d.message).collect::<Vec<_>>()));
+                return Some(format!(
+                    "{name}: does not compile: {:?}\n{src}",
+                    el.diagnostics.iter().map(|d| &d.message).collect::<Vec<_>>()
+                ));
             };
             let levels: Vec<Scene> = [OptLevel::O0, OptLevel::O1, OptLevel::O2].iter().map(|&l| optimize(&scene, l)).collect();
             for (l, s) in levels.iter().enumerate() {
@@ -576,7 +609,13 @@ fn every_combination_of_the_language_compiles_and_agrees() {
             None
         })
         .collect();
-    assert!(failures.is_empty(), "{} of {} programs fail:\n{}", failures.len(), programs.len(), failures[..failures.len().min(12)].join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} of {} programs fail:\n{}",
+        failures.len(),
+        programs.len(),
+        failures[..failures.len().min(12)].join("\n")
+    );
     // The GPU on every 23rd program (every pair of methods meets several block kinds in it).
     let mut cases = vec![];
     for (name, body) in programs.iter().step_by(23) {

@@ -20,7 +20,13 @@ fn tool(name: &str) -> Option<&str> {
 
 fn run_tool(cmd: &str, args: &[&str], what: &Path) {
     let out = Command::new(cmd).args(args).output().unwrap();
-    assert!(out.status.success(), "{cmd} rejects {}:\n{}{}", what.display(), String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{cmd} rejects {}:\n{}{}",
+        what.display(),
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 /// Every `--emit` flavour with every `--target` it can be translated to.
@@ -97,7 +103,9 @@ fn output_is_deterministic_and_prefixed() {
     let b = sdfc(&["compile", ex.to_str().unwrap(), "--emit", "library", "--prefix", "scene2"]);
     assert_eq!(a.code, 0, "{}", a.stderr);
     assert_eq!(a.stdout, b.stdout);
-    assert!(a.stdout.contains("fn scene2_distance(") && a.stdout.contains("struct Scene2Inputs") && a.stdout.contains("SCENE2_ABI_VERSION"));
+    assert!(
+        a.stdout.contains("fn scene2_distance(") && a.stdout.contains("struct Scene2Inputs") && a.stdout.contains("SCENE2_ABI_VERSION")
+    );
     assert!(!a.stdout.contains("sdfc_"), "an unprefixed symbol is left");
     // Two scenes with different prefixes live in one module.
     let c = sdfc(&["compile", root().join("examples/snowman.sdf").to_str().unwrap(), "--emit", "library"]);
@@ -153,7 +161,20 @@ fn the_embedding_example_matches_sdfc_render() {
         let out = Command::new(&exe).args(&args).output().unwrap_or_else(|e| panic!("{}: {e}", exe.display()));
         assert!(out.status.success(), "embed_wgpu failed on {name}: {}", String::from_utf8_lossy(&out.stderr));
         let reference = dir.join(format!("{name}.reference.png"));
-        let run = sdfc(&["render", scene.to_str().unwrap(), "-o", reference.to_str().unwrap(), "--width", "160", "--height", "90", "--samples", "1", "--backend", "gpu"]);
+        let run = sdfc(&[
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            reference.to_str().unwrap(),
+            "--width",
+            "160",
+            "--height",
+            "90",
+            "--samples",
+            "1",
+            "--backend",
+            "gpu",
+        ]);
         assert_eq!(run.code, 0, "{}", run.stderr);
         let a = image::open(&ours).unwrap().to_rgb8();
         let b = image::open(&reference).unwrap().to_rgb8();
@@ -175,7 +196,18 @@ fn cull_bindings_validate_in_every_library_flavour() {
         let scene = root().join(format!("examples/{name}.sdf"));
         for &(flavour, target) in &combos {
             let out = dir.join(format!("{name}.{flavour}.{target}"));
-            let run = sdfc(&["compile", scene.to_str().unwrap(), "--emit", flavour, "--target", target, "--cull-binding", "0:3", "-o", out.to_str().unwrap()]);
+            let run = sdfc(&[
+                "compile",
+                scene.to_str().unwrap(),
+                "--emit",
+                flavour,
+                "--target",
+                target,
+                "--cull-binding",
+                "0:3",
+                "-o",
+                out.to_str().unwrap(),
+            ]);
             assert_eq!(run.code, 0, "{name} --emit {flavour} --target {target}: {}", run.stderr);
             let file = sdfc_wgsl::emit::cull::read_cull_file(&std::fs::read(out.with_extension("cull")).unwrap()).unwrap();
             assert_eq!((file.group, file.binding), (0, 3));
@@ -237,11 +269,34 @@ fn the_compute_tracer_reads_its_grids_where_sdfc_render_binds_them() {
     assert!(wgsl.len() as u64 * 10 < plain_len, "the culled module is {} bytes, the plain one {plain_len}", wgsl.len());
     let gpu = sdfc_render::Gpu::new(&sdfc_render::AdapterChoice { name: None }).expect("a GPU adapter (lavapipe in CI)");
     let (tracer, _) = gpu.tracer(&wgsl, 0, &file.words).expect("the module builds a pipeline");
-    let view = sdfc_ir::View { position: [8.5, 6.0, 10.0], target: [0.0, 0.6, 0.0], up: [0.0, 1.0, 0.0], fov: 42.0, lens: Default::default() };
-    let frame = sdfc_render::Frame { width: 160, height: 90, time: 0.0, aov: sdfc_render::Aov::Color, samples: 1, params: vec![], view, region: None };
+    let view =
+        sdfc_ir::View { position: [8.5, 6.0, 10.0], target: [0.0, 0.6, 0.0], up: [0.0, 1.0, 0.0], fov: 42.0, lens: Default::default() };
+    let frame = sdfc_render::Frame {
+        width: 160,
+        height: 90,
+        time: 0.0,
+        aov: sdfc_render::Aov::Color,
+        samples: 1,
+        params: vec![],
+        view,
+        region: None,
+    };
     let (pixels, _) = gpu.render(&tracer, &frame).unwrap();
     let reference = dir.join("reference.png");
-    let run = sdfc(&["render", scene.to_str().unwrap(), "-o", reference.to_str().unwrap(), "--width", "160", "--height", "90", "--samples", "1", "--backend", "gpu"]);
+    let run = sdfc(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        reference.to_str().unwrap(),
+        "--width",
+        "160",
+        "--height",
+        "90",
+        "--samples",
+        "1",
+        "--backend",
+        "gpu",
+    ]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     let want = image::open(&reference).unwrap().to_rgb8();
     let off = pixels

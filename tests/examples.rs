@@ -25,7 +25,20 @@ fn every_example_renders() {
     let dir = scratch("examples-render");
     for ex in examples() {
         let out = dir.join(ex.file_name().unwrap()).with_extension("png");
-        let run = sdfc(&["render", ex.to_str().unwrap(), "-o", out.to_str().unwrap(), "--width", "96", "--height", "54", "--samples", "1", "--backend", "gpu"]);
+        let run = sdfc(&[
+            "render",
+            ex.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--width",
+            "96",
+            "--height",
+            "54",
+            "--samples",
+            "1",
+            "--backend",
+            "gpu",
+        ]);
         assert_eq!(run.code, 0, "{}: {}", ex.display(), run.stderr);
         let img = image::open(&out).unwrap().to_rgb8();
         assert_eq!(img.dimensions(), (96, 54));
@@ -34,7 +47,22 @@ fn every_example_renders() {
         assert!(img.pixels().any(|p| p != first), "{} renders a flat image", ex.display());
         // And something was hit (a sky gradient alone is not flat).
         let mask = dir.join(ex.file_name().unwrap()).with_extension("mask.png");
-        let run = sdfc(&["render", ex.to_str().unwrap(), "-o", mask.to_str().unwrap(), "--width", "96", "--height", "54", "--samples", "1", "--aov", "mask", "--backend", "gpu"]);
+        let run = sdfc(&[
+            "render",
+            ex.to_str().unwrap(),
+            "-o",
+            mask.to_str().unwrap(),
+            "--width",
+            "96",
+            "--height",
+            "54",
+            "--samples",
+            "1",
+            "--aov",
+            "mask",
+            "--backend",
+            "gpu",
+        ]);
         assert_eq!(run.code, 0, "{}: {}", ex.display(), run.stderr);
         let (_, _, hits) = load_mask(&mask);
         assert!(hits.iter().any(|&h| h), "{}: no pixel hits a surface", ex.display());
@@ -51,7 +79,20 @@ fn golden_images_match() {
     for name in ["showcase", "csg_blends", "fractals", "snowman", "fog_valley", "light_shafts"] {
         let ex = root().join("examples").join(format!("{name}.sdf"));
         let out = dir.join(format!("{name}.png"));
-        let run = sdfc(&["render", ex.to_str().unwrap(), "-o", out.to_str().unwrap(), "--width", "160", "--height", "90", "--samples", "1", "--backend", "gpu"]);
+        let run = sdfc(&[
+            "render",
+            ex.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--width",
+            "160",
+            "--height",
+            "90",
+            "--samples",
+            "1",
+            "--backend",
+            "gpu",
+        ]);
         assert_eq!(run.code, 0, "{name}: {}", run.stderr);
         let golden = root().join("tests/golden").join(format!("{name}.png"));
         if bless {
@@ -92,11 +133,25 @@ fn cpu_and_gpu_images_agree() {
         let mut imgs = vec![];
         for backend in ["cpu", "gpu"] {
             let out = dir.join(format!("{name}.{backend}.png"));
-            let run = sdfc(&["render", ex.to_str().unwrap(), "-o", out.to_str().unwrap(), "--width", "96", "--height", "54", "--samples", "1", "--backend", backend]);
+            let run = sdfc(&[
+                "render",
+                ex.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+                "--width",
+                "96",
+                "--height",
+                "54",
+                "--samples",
+                "1",
+                "--backend",
+                backend,
+            ]);
             assert_eq!(run.code, 0, "{name} on {backend}: {}", run.stderr);
             imgs.push(image::open(&out).unwrap().to_rgb8());
         }
-        let off = imgs[0].pixels().zip(imgs[1].pixels()).filter(|(a, b)| (0..3).any(|c| (a.0[c] as i32 - b.0[c] as i32).abs() > 16)).count();
+        let off =
+            imgs[0].pixels().zip(imgs[1].pixels()).filter(|(a, b)| (0..3).any(|c| (a.0[c] as i32 - b.0[c] as i32).abs() > 16)).count();
         assert!(off * 50 <= 96 * 54, "{name}: {off} pixels differ by more than 16 levels between CPU and GPU");
     }
 }
@@ -117,7 +172,10 @@ fn renders_the_showcase_without_a_vulkan_driver() {
         .unwrap();
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(0), "{stderr}");
-    assert_eq!(stderr.lines().collect::<Vec<_>>(), ["warning: no GPU adapter found; rendering on the CPU (install mesa-vulkan-drivers for lavapipe, or pass --backend cpu)"]);
+    assert_eq!(
+        stderr.lines().collect::<Vec<_>>(),
+        ["warning: no GPU adapter found; rendering on the CPU (install mesa-vulkan-drivers for lavapipe, or pass --backend cpu)"]
+    );
     let want = image::open(root().join("tests/golden/showcase.png")).unwrap().to_rgb8();
     let got = image::open(&out).unwrap().to_rgb8();
     let off = want.pixels().zip(got.pixels()).filter(|(a, b)| (0..3).any(|c| (a.0[c] as i32 - b.0[c] as i32).abs() > 24)).count();

@@ -23,7 +23,11 @@ fn render(args: &[&str]) -> Run {
 }
 
 fn files(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).filter(|n| n.ends_with(".png")).collect();
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".png"))
+        .collect();
     v.sort();
     v
 }
@@ -64,7 +68,11 @@ fn frame_specs_number_frames_absolutely_and_refuse_mistakes() {
         assert_eq!(run.code, 2, "{bad:?} is a usage error: {}", run.stderr);
     }
     let anim = dir.join("a.gif");
-    assert_eq!(render(&[&s, "-o", anim.to_str().unwrap(), "--frames", "1-4", "--shard", "0/2"]).code, 2, "an animation file cannot be sharded");
+    assert_eq!(
+        render(&[&s, "-o", anim.to_str().unwrap(), "--frames", "1-4", "--shard", "0/2"]).code,
+        2,
+        "an animation file cannot be sharded"
+    );
 }
 
 #[test]
@@ -77,12 +85,26 @@ fn shards_cover_a_range_once_and_skip_existing_resumes() {
         let manifest = sub.join("m.jsonl");
         for i in 0..n {
             let shard = format!("{i}/{n}");
-            let run = render(&[&s, "-o", sub.join("f_%04d.png").to_str().unwrap(), "--frames", "2-12", "--shard", &shard, "--manifest", manifest.to_str().unwrap()]);
+            let run = render(&[
+                &s,
+                "-o",
+                sub.join("f_%04d.png").to_str().unwrap(),
+                "--frames",
+                "2-12",
+                "--shard",
+                &shard,
+                "--manifest",
+                manifest.to_str().unwrap(),
+            ]);
             assert_eq!(run.code, 0, "{}", run.stderr);
         }
         let want: Vec<String> = (2..=12).map(|f| format!("f_{f:04}.png")).collect();
         assert_eq!(files(&sub), want, "{n} shards");
-        let mut frames: Vec<u64> = std::fs::read_to_string(&manifest).unwrap().lines().map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()["frame"].as_u64().unwrap()).collect();
+        let mut frames: Vec<u64> = std::fs::read_to_string(&manifest)
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()["frame"].as_u64().unwrap())
+            .collect();
         frames.sort();
         assert_eq!(frames, (2..=12).collect::<Vec<u64>>(), "{n} shards: each frame drawn once");
     }
@@ -91,7 +113,16 @@ fn shards_cover_a_range_once_and_skip_existing_resumes() {
     std::fs::remove_file(sub.join("f_0007.png")).unwrap();
     std::fs::write(sub.join("f_0008.png"), b"kept").unwrap();
     let manifest = sub.join("resume.jsonl");
-    let run = render(&[&s, "-o", sub.join("f_%04d.png").to_str().unwrap(), "--frames", "2-12", "--skip-existing", "--manifest", manifest.to_str().unwrap()]);
+    let run = render(&[
+        &s,
+        "-o",
+        sub.join("f_%04d.png").to_str().unwrap(),
+        "--frames",
+        "2-12",
+        "--skip-existing",
+        "--manifest",
+        manifest.to_str().unwrap(),
+    ]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     assert_eq!(std::fs::read(sub.join("f_0008.png")).unwrap(), b"kept");
     let lines = std::fs::read_to_string(&manifest).unwrap();
@@ -105,7 +136,17 @@ fn shards_cover_a_range_once_and_skip_existing_resumes() {
 fn the_manifest_describes_each_frame() {
     let dir = scratch("farm-manifest");
     let manifest = dir.join("m.jsonl");
-    let run = render(&[&scene(), "-o", dir.join("f_%04d.png").to_str().unwrap(), "--frames", "0-2", "--fps", "24", "--manifest", manifest.to_str().unwrap()]);
+    let run = render(&[
+        &scene(),
+        "-o",
+        dir.join("f_%04d.png").to_str().unwrap(),
+        "--frames",
+        "0-2",
+        "--fps",
+        "24",
+        "--manifest",
+        manifest.to_str().unwrap(),
+    ]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     for line in std::fs::read_to_string(&manifest).unwrap().lines() {
         let m: serde_json::Value = serde_json::from_str(line).unwrap();
@@ -158,7 +199,11 @@ fn regions_stitch_into_the_full_render() {
         assert_eq!(run.code, 0, "{}", run.stderr);
         let (a, b) = (pixels(&stitched), pixels(&full));
         let differ = a.iter().zip(&b).filter(|(x, y)| x != y).count();
-        assert!(a.len() == b.len() && differ == 0, "{backend}: the stitched regions differ from the full render in {differ} of {} values", a.len());
+        assert!(
+            a.len() == b.len() && differ == 0,
+            "{backend}: the stitched regions differ from the full render in {differ} of {} values",
+            a.len()
+        );
         let gap = sdfc(&["stitch", "-o", dir.join("gap.png").to_str().unwrap(), &parts[0], &parts[1]]);
         assert!(gap.code == 1 && gap.stderr.contains("uncovered"), "{}", gap.stderr);
         let twice = sdfc(&["stitch", "-o", dir.join("twice.png").to_str().unwrap(), &parts[0], &parts[1], &parts[2], &parts[1]]);
@@ -233,10 +278,21 @@ fn a_slurm_array_renders_the_animation_like_one_process() {
     assert!(Command::new("chown").args(["munge:munge", "/run/munge"]).status().unwrap().success());
     // munged runs as the munge user (it refuses root), started as that user directly so that
     // the child the test holds, and stops by its PID, is munged itself.
-    let id = |flag: &str| -> u32 { String::from_utf8(Command::new("id").args([flag, "munge"]).output().unwrap().stdout).unwrap().trim().parse().expect("a munge user") };
+    let id = |flag: &str| -> u32 {
+        String::from_utf8(Command::new("id").args([flag, "munge"]).output().unwrap().stdout).unwrap().trim().parse().expect("a munge user")
+    };
     let munged = {
         use std::os::unix::process::CommandExt;
-        Daemon(Command::new("munged").args(["--foreground", "--force"]).uid(id("-u")).gid(id("-g")).stdout(Stdio::null()).stderr(Stdio::null()).spawn().expect("munged starts"))
+        Daemon(
+            Command::new("munged")
+                .args(["--foreground", "--force"])
+                .uid(id("-u"))
+                .gid(id("-g"))
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .spawn()
+                .expect("munged starts"),
+        )
     };
     wait_for("munged's socket", Duration::from_secs(20), || run_dir.join("munge.socket.2").exists());
     // Two ports the system says are free (a fixed or derived number once met another listener:
@@ -266,10 +322,15 @@ fn a_slurm_array_renders_the_animation_like_one_process() {
         c.env("SLURM_CONF", &conf);
         c
     };
-    let ctld = Daemon(slurm("slurmctld").args(["-D", "-c", "-i"]).stdout(Stdio::null()).stderr(Stdio::null()).spawn().expect("slurmctld starts"));
+    let ctld =
+        Daemon(slurm("slurmctld").args(["-D", "-c", "-i"]).stdout(Stdio::null()).stderr(Stdio::null()).spawn().expect("slurmctld starts"));
     let slurmd = Daemon(slurm("slurmd").args(["-D"]).stdout(Stdio::null()).stderr(Stdio::null()).spawn().expect("slurmd starts"));
     let logs = || {
-        ["slurmctld.log", "slurmd.log"].iter().map(|l| format!("{l}:\n{}", std::fs::read_to_string(dir.join(l)).unwrap_or_default())).collect::<Vec<_>>().join("\n")
+        ["slurmctld.log", "slurmd.log"]
+            .iter()
+            .map(|l| format!("{l}:\n{}", std::fs::read_to_string(dir.join(l)).unwrap_or_default()))
+            .collect::<Vec<_>>()
+            .join("\n")
     };
     let up = wait_until(Duration::from_secs(60), || {
         slurm("sinfo").args(["-h", "-o", "%t"]).output().is_ok_and(|o| String::from_utf8_lossy(&o.stdout).trim() == "idle")
@@ -310,7 +371,11 @@ fn a_slurm_array_renders_the_animation_like_one_process() {
     let want: Vec<String> = (0..48).map(|f| format!("shot_{f:04}.png")).collect();
     assert_eq!(files(&dir.join("frames")), want, "every frame, once\n{}", logs());
     for name in &want {
-        assert_eq!(std::fs::read(dir.join("frames").join(name)).unwrap(), std::fs::read(dir.join("reference").join(name)).unwrap(), "{name} differs from one process's render");
+        assert_eq!(
+            std::fs::read(dir.join("frames").join(name)).unwrap(),
+            std::fs::read(dir.join("reference").join(name)).unwrap(),
+            "{name} differs from one process's render"
+        );
     }
     let mut lines = 0;
     for e in std::fs::read_dir(&dir).unwrap() {
@@ -334,7 +399,10 @@ fn the_kubernetes_job_validates() {
         eprintln!("note: kubernetes-validate is not installed; .ci/run installs it (pip install kubernetes-validate)");
         return;
     }
-    let out = Command::new("kubernetes-validate").args(["--strict", root().join("deploy/kubernetes/render-job.yaml").to_str().unwrap()]).output().unwrap();
+    let out = Command::new("kubernetes-validate")
+        .args(["--strict", root().join("deploy/kubernetes/render-job.yaml").to_str().unwrap()])
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
     let job = std::fs::read_to_string(root().join("deploy/kubernetes/render-job.yaml")).unwrap();
     assert!(job.contains("completionMode: Indexed") && job.contains("$(JOB_COMPLETION_INDEX)/16"));

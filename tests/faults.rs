@@ -46,7 +46,13 @@ fn stl(b: &[u8]) -> bool {
 
 const WRITERS: &[Writer] = &[
     Writer { name: "compile", args: &["compile", "SCENE", "-o", "OUT"], scene: STILL, ext: "wgsl", whole: wgsl },
-    Writer { name: "render still", args: &["render", "SCENE", "-o", "OUT", "--width", "24", "--height", "16", "--backend", "cpu"], scene: STILL, ext: "png", whole: png },
+    Writer {
+        name: "render still",
+        args: &["render", "SCENE", "-o", "OUT", "--width", "24", "--height", "16", "--backend", "cpu"],
+        scene: STILL,
+        ext: "png",
+        whole: png,
+    },
     Writer {
         name: "render gif",
         args: &["render", "SCENE", "-o", "OUT", "--frames", "3", "--width", "24", "--height", "16", "--backend", "cpu"],
@@ -65,11 +71,14 @@ const WRITERS: &[Writer] = &[
 ];
 
 fn args_for<'a>(w: &'a Writer, scene: &'a str, out: &'a str) -> Vec<&'a str> {
-    w.args.iter().map(|a| match *a {
-        "SCENE" => scene,
-        "OUT" => out,
-        a => a,
-    }).collect()
+    w.args
+        .iter()
+        .map(|a| match *a {
+            "SCENE" => scene,
+            "OUT" => out,
+            a => a,
+        })
+        .collect()
 }
 
 /// The names in `dir` that are sdfc's temporaries.
@@ -211,7 +220,13 @@ fn sdfc_unprivileged(args: &[&str]) -> (i32, String) {
     } else {
         Command::new(env!("CARGO_BIN_EXE_sdfc"))
     };
-    let out = cmd.args(args).env("NO_COLOR", "1").env("XDG_RUNTIME_DIR", std::env::temp_dir()).stdin(Stdio::null()).output().expect("setpriv (util-linux) runs");
+    let out = cmd
+        .args(args)
+        .env("NO_COLOR", "1")
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .stdin(Stdio::null())
+        .output()
+        .expect("setpriv (util-linux) runs");
     (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
 }
 
@@ -309,7 +324,11 @@ fn signals_in_a_long_write_leave_the_old_file_and_no_temporary() {
             std::fs::write(&scene, MOVING).unwrap();
             let out = dir.join(format!("out.{ext}"));
             std::fs::write(&out, b"old").unwrap();
-            let frames: &[&str] = if ext == "png" { &["--width", "1600", "--height", "1200"] } else { &["--frames", "100000", "--width", "64", "--height", "48"] };
+            let frames: &[&str] = if ext == "png" {
+                &["--width", "1600", "--height", "1200"]
+            } else {
+                &["--frames", "100000", "--width", "64", "--height", "48"]
+            };
             let mut child = Command::new(env!("CARGO_BIN_EXE_sdfc"))
                 .args(["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--backend", "cpu"])
                 .args(frames)
@@ -348,12 +367,26 @@ fn signals_in_a_long_write_leave_the_old_file_and_no_temporary() {
                 // next run into the directory removes them.
                 let deadline = Instant::now() + Duration::from_secs(10);
                 while Instant::now() < deadline
-                    && std::fs::read_dir("/proc").unwrap().filter_map(|e| std::fs::read(e.ok()?.path().join("cmdline")).ok()).any(|c| String::from_utf8_lossy(&c).contains(dir.to_str().unwrap()))
+                    && std::fs::read_dir("/proc")
+                        .unwrap()
+                        .filter_map(|e| std::fs::read(e.ok()?.path().join("cmdline")).ok())
+                        .any(|c| String::from_utf8_lossy(&c).contains(dir.to_str().unwrap()))
                 {
                     std::thread::sleep(Duration::from_millis(50));
                 }
                 let left = temporaries(&dir);
-                let again = sdfc(&["render", scene.to_str().unwrap(), "-o", dir.join("next.png").to_str().unwrap(), "--width", "8", "--height", "8", "--backend", "cpu"]);
+                let again = sdfc(&[
+                    "render",
+                    scene.to_str().unwrap(),
+                    "-o",
+                    dir.join("next.png").to_str().unwrap(),
+                    "--width",
+                    "8",
+                    "--height",
+                    "8",
+                    "--backend",
+                    "cpu",
+                ]);
                 assert_eq!(again.code, 0, "{}", again.stderr);
                 assert!(temporaries(&dir).is_empty(), "{ext} KILL: the next run left {:?} of {left:?}", temporaries(&dir));
             } else {
@@ -379,14 +412,20 @@ fn a_full_file_system_leaves_the_old_file() {
             run_sdfc += &format!(" '{a}'");
         }
         // 96 KiB, filled up after the old file was written: no room for the new one.
-        let run_sdfc = run_sdfc.replace("'--width' '24' '--height' '16'", "'--width' '320' '--height' '240'").replace("'--resolution' '12'", "'--resolution' '48'");
+        let run_sdfc = run_sdfc
+            .replace("'--width' '24' '--height' '16'", "'--width' '320' '--height' '240'")
+            .replace("'--resolution' '12'", "'--resolution' '48'");
         let d = disk.to_str().unwrap();
         let script = format!(
             "set -e; mount -t tmpfs -o size=96k tmpfs '{d}'; printf old > '{d}/out.{ext}'; head -c 1000000 /dev/zero > '{d}/filler' 2>/dev/null || true; \
              set +e; {run_sdfc}; echo \"exit $?\"; printf 'kept '; cat '{d}/out.{ext}'; echo; ls -A '{d}'",
             ext = w.ext
         );
-        let run = Command::new("unshare").args(["--mount", "--map-root-user", "bash", "-c", &script]).env("NO_COLOR", "1").output().expect("unshare (util-linux) runs");
+        let run = Command::new("unshare")
+            .args(["--mount", "--map-root-user", "bash", "-c", &script])
+            .env("NO_COLOR", "1")
+            .output()
+            .expect("unshare (util-linux) runs");
         let stdout = String::from_utf8_lossy(&run.stdout);
         let stderr = String::from_utf8_lossy(&run.stderr);
         assert!(run.status.success(), "{}: the namespace with a tmpfs could not be made: {stderr}", w.name);

@@ -3,9 +3,9 @@
 //! (idempotent, the same AST, every comment kept), and the command's behaviour (`--check`,
 //! stdin, refusing files that do not parse).
 
-mod support;
 #[path = "support/programs.rs"]
 mod programs;
+mod support;
 
 use proptest::strategy::{Strategy, ValueTree};
 use sdfc_syntax::FileId;

@@ -59,7 +59,10 @@ fn the_uniform_layout_matches_its_rust_twin_and_the_manifest() {
         assert_eq!(bytes.len(), size as usize);
         assert_eq!(&bytes[8..12], &2.5f32.to_le_bytes());
         for i in 0..n {
-            assert!(run.stdout.contains(&format!("u.params[{}].{}", i / 4, ["x", "y", "z", "w"][i % 4])), "param {i} is read where it is packed");
+            assert!(
+                run.stdout.contains(&format!("u.params[{}].{}", i / 4, ["x", "y", "z", "w"][i % 4])),
+                "param {i} is read where it is packed"
+            );
             let at = abi::STANDALONE_HEADER_BYTES + 16 * (i / 4) + 4 * (i % 4);
             assert_eq!(&bytes[at..at + 4], &params[i].to_le_bytes(), "param {i}");
         }
@@ -108,7 +111,8 @@ fn the_manifest_describes_the_scene() {
     let m: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
     let lib = sdfc(&["compile", src.to_str().unwrap(), "--emit", "library", "--prefix", "lamp"]);
     let abi_const = |name: &str| -> u64 {
-        let line = lib.stdout.lines().find(|l| l.starts_with(&format!("const {name}: u32 = "))).unwrap_or_else(|| panic!("{name} in the library"));
+        let line =
+            lib.stdout.lines().find(|l| l.starts_with(&format!("const {name}: u32 = "))).unwrap_or_else(|| panic!("{name} in the library"));
         line.rsplit(' ').next().unwrap().trim_end_matches(';').trim_end_matches('u').parse().unwrap()
     };
     assert_eq!(m["format"], "sdfc-manifest/1");
@@ -116,17 +120,29 @@ fn the_manifest_describes_the_scene() {
     assert_eq!(m["abi"]["minor"], abi_const("LAMP_ABI_MINOR"));
     assert_eq!(m["inputs"]["struct"], "LampInputs");
     assert_eq!(m["inputs"]["fields"][1]["name"], "param_height");
-    assert!(lib.stdout.contains("struct LampInputs {\n    time: f32,\n    param_height: f32,\n}"), "the inputs struct has the manifest's fields");
+    assert!(
+        lib.stdout.contains("struct LampInputs {\n    time: f32,\n    param_height: f32,\n}"),
+        "the inputs struct has the manifest's fields"
+    );
     assert_eq!(m["params"][0]["name"], "height");
     assert_eq!(m["params"][0]["default"], 1.5);
     assert_eq!((m["params"][0]["min"].as_f64(), m["params"][0]["max"].as_f64()), (Some(0.5), Some(3.0)));
     let mats = m["materials"].as_array().unwrap();
     assert_eq!(mats.len(), 3, "the default material and two declared");
     assert_eq!((mats[0]["id"].as_u64(), mats[0]["name"].is_null()), (Some(0), true));
-    assert_eq!((mats[1]["name"].as_str(), mats[1]["metallic"].as_f64(), mats[1]["textured"].as_bool()), (Some("gold"), Some(1.0), Some(false)));
-    assert_eq!((mats[2]["name"].as_str(), mats[2]["textured"].as_bool(), mats[2]["varies"].as_bool()), (Some("checker"), Some(true), Some(true)));
+    assert_eq!(
+        (mats[1]["name"].as_str(), mats[1]["metallic"].as_f64(), mats[1]["textured"].as_bool()),
+        (Some("gold"), Some(1.0), Some(false))
+    );
+    assert_eq!(
+        (mats[2]["name"].as_str(), mats[2]["textured"].as_bool(), mats[2]["varies"].as_bool()),
+        (Some("checker"), Some(true), Some(true))
+    );
     let lights = m["lights"].as_array().unwrap();
-    assert_eq!((lights[0]["kind"].as_str(), lights[0]["intensity"].as_f64(), lights[0]["shadow"].as_f64()), (Some("directional"), Some(2.0), Some(8.0)));
+    assert_eq!(
+        (lights[0]["kind"].as_str(), lights[0]["intensity"].as_f64(), lights[0]["shadow"].as_f64()),
+        (Some("directional"), Some(2.0), Some(8.0))
+    );
     let d: Vec<f64> = lights[0]["direction"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
     let l = 6f64.sqrt();
     assert!((d[0] + 1.0 / l).abs() < 1e-9 && (d[1] - 2.0 / l).abs() < 1e-9, "a unit direction: {d:?}");
@@ -218,13 +234,19 @@ fn frag_depth_is_the_hosts_projected_depth() {
 fn render_depth(wgsl: &str, uniforms: &[u8], w: u32, h: u32) -> Vec<f32> {
     use wgpu::util::DeviceExt;
     let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle());
-    let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default())).expect("an adapter (lavapipe in CI)");
+    let adapter =
+        pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default())).expect("an adapter (lavapipe in CI)");
     let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default())).unwrap();
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: None, source: wgpu::ShaderSource::Wgsl(wgsl.into()) });
     let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: None,
         layout: None,
-        vertex: wgpu::VertexState { module: &module, entry_point: Some("sdfc_vs_main"), compilation_options: Default::default(), buffers: &[] },
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("sdfc_vs_main"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
         primitive: Default::default(),
         depth_stencil: Some(wgpu::DepthStencilState {
             format: wgpu::TextureFormat::Depth32Float,
@@ -238,18 +260,35 @@ fn render_depth(wgsl: &str, uniforms: &[u8], w: u32, h: u32) -> Vec<f32> {
             module: &module,
             entry_point: Some("sdfc_fs_main"),
             compilation_options: Default::default(),
-            targets: &[Some(wgpu::ColorTargetState { format: wgpu::TextureFormat::Rgba8UnormSrgb, blend: None, write_mask: wgpu::ColorWrites::ALL })],
+            targets: &[Some(wgpu::ColorTargetState {
+                format: wgpu::TextureFormat::Rgba8UnormSrgb,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
         }),
         multiview_mask: None,
         cache: None,
     });
     let size = wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 };
     let texture = |format, usage| {
-        device.create_texture(&wgpu::TextureDescriptor { label: None, size, mip_level_count: 1, sample_count: 1, dimension: wgpu::TextureDimension::D2, format, usage, view_formats: &[] })
+        device.create_texture(&wgpu::TextureDescriptor {
+            label: None,
+            size,
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage,
+            view_formats: &[],
+        })
     };
     let color = texture(wgpu::TextureFormat::Rgba8UnormSrgb, wgpu::TextureUsages::RENDER_ATTACHMENT);
     let depth = texture(wgpu::TextureFormat::Depth32Float, wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC);
-    let ubuf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: None, contents: uniforms, usage: wgpu::BufferUsages::UNIFORM });
+    let ubuf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: None,
+        contents: uniforms,
+        usage: wgpu::BufferUsages::UNIFORM,
+    });
     let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: None,
         layout: &pipeline.get_bind_group_layout(0),
@@ -288,7 +327,10 @@ fn render_depth(wgsl: &str, uniforms: &[u8], w: u32, h: u32) -> Vec<f32> {
     }
     enc.copy_texture_to_buffer(
         wgpu::TexelCopyTextureInfo { texture: &depth, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::DepthOnly },
-        wgpu::TexelCopyBufferInfo { buffer: &readback, layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: None } },
+        wgpu::TexelCopyBufferInfo {
+            buffer: &readback,
+            layout: wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(row), rows_per_image: None },
+        },
         size,
     );
     queue.submit([enc.finish()]);

@@ -57,7 +57,8 @@ fn jpeg_by_extension_and_unknown_formats_refused() {
     assert_eq!(render(&[&s, "-o", png.to_str().unwrap()]).code, 0);
     // The same picture, within JPEG's loss.
     let (a, b) = (image::open(&jpg).unwrap().to_rgb8(), image::open(&png).unwrap().to_rgb8());
-    let mean = a.pixels().zip(b.pixels()).map(|(p, q)| (0..3).map(|c| (p.0[c] as f64 - q.0[c] as f64).abs()).sum::<f64>()).sum::<f64>() / (64.0 * 36.0 * 3.0);
+    let mean = a.pixels().zip(b.pixels()).map(|(p, q)| (0..3).map(|c| (p.0[c] as f64 - q.0[c] as f64).abs()).sum::<f64>()).sum::<f64>()
+        / (64.0 * 36.0 * 3.0);
     assert!(mean < 6.0, "the JPEG is {mean} levels from the PNG on average");
     for (name, code, text) in [("x.bmp", 2, "cannot write .bmp"), ("noext", 2, "has no extension")] {
         let run = render(&[&s, "-o", dir.join(name).to_str().unwrap()]);
@@ -110,7 +111,8 @@ fn gif_and_animated_png_hold_every_frame() {
             let want = image::open(dir.join(format!("ref_{i}.png"))).unwrap().to_rgba8();
             // GIF has 256 colours a frame; APNG is lossless.
             let tolerance = if name.ends_with("gif") { 40 } else { 0 };
-            let off = f.pixels().zip(want.pixels()).filter(|(a, b)| (0..3).any(|c| (a.0[c] as i32 - b.0[c] as i32).abs() > tolerance)).count();
+            let off =
+                f.pixels().zip(want.pixels()).filter(|(a, b)| (0..3).any(|c| (a.0[c] as i32 - b.0[c] as i32).abs() > tolerance)).count();
             assert!(off * 20 <= 64 * 36, "{name}: frame {i} has {off} pixels off the numbered frame");
         }
         assert_ne!(frames[0], frames[1], "{name}: the frames are all the same");
@@ -125,7 +127,17 @@ fn videos_go_through_ffmpeg_and_its_absence_is_a_clear_error() {
     let run = render(&[&s, "-o", out.to_str().unwrap(), "--frames", "6", "--fps", "12"]);
     assert_eq!(run.code, 0, "ffmpeg is needed for this test (.ci/run installs it): {}", run.stderr);
     let probe = Command::new("ffprobe")
-        .args(["-v", "error", "-count_frames", "-select_streams", "v:0", "-show_entries", "stream=codec_name,width,height,nb_read_frames", "-of", "csv=p=0"])
+        .args([
+            "-v",
+            "error",
+            "-count_frames",
+            "-select_streams",
+            "v:0",
+            "-show_entries",
+            "stream=codec_name,width,height,nb_read_frames",
+            "-of",
+            "csv=p=0",
+        ])
         .arg(&out)
         .output()
         .expect("ffprobe (from ffmpeg) runs");
@@ -140,5 +152,8 @@ fn videos_go_through_ffmpeg_and_its_absence_is_a_clear_error() {
     assert!(run.stderr.contains("needs ffmpeg") && run.stderr.contains("apt-get install ffmpeg"), "{}", run.stderr);
     assert!(!run.stderr.contains("frame 1/2"), "it rendered before finding ffmpeg missing: {}", run.stderr);
     assert!(!missing.exists());
-    assert!(std::fs::read_dir(&dir).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().starts_with(".sdfc-")), "a temporary file was left");
+    assert!(
+        std::fs::read_dir(&dir).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().starts_with(".sdfc-")),
+        "a temporary file was left"
+    );
 }

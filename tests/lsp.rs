@@ -88,7 +88,9 @@ fn sdfc_lsp_speaks_the_protocol_over_stdio() {
     assert_eq!(init["result"]["serverInfo"]["name"], "sdfc");
     send(json!({ "jsonrpc": "2.0", "method": "initialized", "params": {} }));
 
-    send(json!({ "jsonrpc": "2.0", "method": "textDocument/didOpen", "params": { "textDocument": { "uri": uri, "languageId": "sdf", "version": 1, "text": text } } }));
+    send(
+        json!({ "jsonrpc": "2.0", "method": "textDocument/didOpen", "params": { "textDocument": { "uri": uri, "languageId": "sdf", "version": 1, "text": text } } }),
+    );
     let diags = wait_for(&rx, "diagnostics", |m| m["method"] == "textDocument/publishDiagnostics" && m["params"]["uri"] == uri);
     let d = &diags["params"]["diagnostics"];
     assert_eq!(d.as_array().unwrap().len(), 1, "{d}");
@@ -110,7 +112,9 @@ fn sdfc_lsp_speaks_the_protocol_over_stdio() {
     let labels: Vec<&str> = completion["result"].as_array().unwrap().iter().map(|i| i["label"].as_str().unwrap()).collect();
     assert!(labels.contains(&"translate") && labels.contains(&"material"), "{labels:?}");
 
-    send(json!({ "jsonrpc": "2.0", "id": 5, "method": "textDocument/formatting", "params": { "textDocument": { "uri": uri }, "options": { "tabSize": 4, "insertSpaces": true } } }));
+    send(
+        json!({ "jsonrpc": "2.0", "id": 5, "method": "textDocument/formatting", "params": { "textDocument": { "uri": uri }, "options": { "tabSize": 4, "insertSpaces": true } } }),
+    );
     let fmt = wait_for(&rx, "formatting", response(5));
     assert_eq!(fmt["result"], json!([]), "the file is already formatted: {fmt}");
 
@@ -135,7 +139,13 @@ fn sdfc_lsp_speaks_the_protocol_over_stdio() {
 
 #[test]
 fn exit_without_shutdown_ends_with_status_1() {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_sdfc")).arg("lsp").stdin(Stdio::piped()).stdout(Stdio::piped()).stderr(Stdio::null()).spawn().unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_sdfc"))
+        .arg("lsp")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
     let mut stdin = child.stdin.take().unwrap();
     let rx = reader(child.stdout.take().unwrap());
     stdin.write_all(&frame(&json!({ "jsonrpc": "2.0", "id": 1, "method": "initialize", "params": { "capabilities": {} } }))).unwrap();
@@ -151,7 +161,13 @@ fn exit_without_shutdown_ends_with_status_1() {
 /// `initialized`; after all of them a hover still answers and `shutdown`, `exit` end with 0.
 #[test]
 fn malformed_messages_are_answered_and_the_server_goes_on() {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_sdfc")).arg("lsp").stdin(Stdio::piped()).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_sdfc"))
+        .arg("lsp")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
     let mut stdin = child.stdin.take().unwrap();
     let rx = reader(child.stdout.take().unwrap());
     stdin.write_all(&frame(&json!({ "jsonrpc": "2.0", "id": 1, "method": "initialize", "params": { "capabilities": {} } }))).unwrap();
@@ -196,7 +212,8 @@ fn malformed_messages_are_answered_and_the_server_goes_on() {
 fn the_vscode_extension_is_whole() {
     let dir = root().join("editors/vscode");
     let read_json = |name: &str| -> Value {
-        serde_json::from_str(&std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"))).unwrap_or_else(|e| panic!("{name}: {e}"))
+        serde_json::from_str(&std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}")))
+            .unwrap_or_else(|e| panic!("{name}: {e}"))
     };
     let package = read_json("package.json");
     let language = &package["contributes"]["languages"][0];

@@ -157,7 +157,9 @@ fn glb_reads_back_and_passes_the_khronos_validator() {
     names.sort();
     assert_eq!(names, ["red", "steel"]);
     assert_closed(&weld(&tris), "GLB");
-    let validator = std::env::var("SDFC_GLTF_VALIDATOR").map(std::path::PathBuf::from).unwrap_or_else(|_| root().join("target/npm/node_modules/gltf-validator"));
+    let validator = std::env::var("SDFC_GLTF_VALIDATOR")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|_| root().join("target/npm/node_modules/gltf-validator"));
     assert!(
         validator.exists(),
         "the Khronos glTF validator is not installed at {}: `npm install --prefix target/npm gltf-validator` (.ci/run does)",
@@ -186,7 +188,8 @@ fn every_example_meshes_closed() {
         let mut run = sdfc(&["mesh", ex.to_str().unwrap(), "-o", out.to_str().unwrap(), "--resolution", "48"]);
         if run.code == 1 && run.stderr.contains("the scene is unbounded") {
             assert!(!out.exists());
-            run = sdfc(&["mesh", ex.to_str().unwrap(), "-o", out.to_str().unwrap(), "--resolution", "48", "--bounds", "-4,-0.5,-4,4,3.5,4"]);
+            run =
+                sdfc(&["mesh", ex.to_str().unwrap(), "-o", out.to_str().unwrap(), "--resolution", "48", "--bounds", "-4,-0.5,-4,4,3.5,4"]);
         } else {
             bounded += 1;
         }
@@ -211,7 +214,8 @@ fn materials_come_from_the_nearest_child() {
             Some(&"v") => pos.push(w[1].parse::<f64>().unwrap()),
             Some(&"usemtl") => group = w[1].to_string(),
             Some(&"f") => {
-                let x: f64 = [1, 2, 3].iter().map(|&k| pos[w[k].split('/').next().unwrap().parse::<usize>().unwrap() - 1]).sum::<f64>() / 3.0;
+                let x: f64 =
+                    [1, 2, 3].iter().map(|&k| pos[w[k].split('/').next().unwrap().parse::<usize>().unwrap() - 1]).sum::<f64>() / 3.0;
                 if x > 0.75 {
                     assert_eq!(group, "red", "a face at x = {x}");
                 } else if x < 0.55 {

@@ -65,7 +65,11 @@ pub fn sdfc_full(args: &[&str], stdin: Option<&[u8]>, env: &[(&str, &str)]) -> R
         }
     }
     let Output { status, stdout, stderr } = child.wait_with_output().unwrap();
-    Run { code: status.code().unwrap_or(-1), stdout: String::from_utf8_lossy(&stdout).into(), stderr: String::from_utf8_lossy(&stderr).into() }
+    Run {
+        code: status.code().unwrap_or(-1),
+        stdout: String::from_utf8_lossy(&stdout).into(),
+        stderr: String::from_utf8_lossy(&stderr).into(),
+    }
 }
 
 /// A scratch directory for one test.
@@ -181,7 +185,13 @@ pub fn read_grey_png(bytes: &[u8]) -> (u32, u32, u8, Vec<u16>) {
                 4 => {
                     let p = a + b - c;
                     let (pa, pb, pc) = ((p - a).abs(), (p - b).abs(), (p - c).abs());
-                    if pa <= pb && pa <= pc { a } else if pb <= pc { b } else { c }
+                    if pa <= pb && pa <= pc {
+                        a
+                    } else if pb <= pc {
+                        b
+                    } else {
+                        c
+                    }
                 }
                 f => panic!("filter type {f}"),
             };
@@ -222,7 +232,13 @@ pub fn preview_server_in(cwd: Option<&Path>, scene: &Path, stderr: Stdio) -> Pre
     if let Some(dir) = cwd {
         cmd.current_dir(dir);
     }
-    let mut child = cmd.args(["preview", scene.to_str().unwrap(), "--port", "0"]).env("NO_COLOR", "1").stdout(Stdio::piped()).stderr(stderr).spawn().unwrap();
+    let mut child = cmd
+        .args(["preview", scene.to_str().unwrap(), "--port", "0"])
+        .env("NO_COLOR", "1")
+        .stdout(Stdio::piped())
+        .stderr(stderr)
+        .spawn()
+        .unwrap();
     let mut line = String::new();
     std::io::BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).unwrap();
     let url = line.split_whitespace().last().unwrap_or_else(|| panic!("no URL in {line:?}")).to_string();

@@ -25,12 +25,51 @@ pub fn atom() -> impl Strategy<Value = String> {
 pub fn expr() -> impl Strategy<Value = String> {
     atom().prop_recursive(3, 16, 3, |inner| {
         prop_oneof![
-            (inner.clone(), prop::sample::select(vec!["+", "-", "*", "/", "%", "|", "&"]), inner.clone()).prop_map(|(a, o, b)| format!("{a} {o} {b}")),
-            (prop::sample::select(vec!["sin", "sqrt", "abs", "length", "normalize", "floor", "min", "clamp", "noise", "fbm", "worley", "mod"]), prop::collection::vec(inner.clone(), 0..4))
+            (inner.clone(), prop::sample::select(vec!["+", "-", "*", "/", "%", "|", "&"]), inner.clone())
+                .prop_map(|(a, o, b)| format!("{a} {o} {b}")),
+            (
+                prop::sample::select(vec![
+                    "sin",
+                    "sqrt",
+                    "abs",
+                    "length",
+                    "normalize",
+                    "floor",
+                    "min",
+                    "clamp",
+                    "noise",
+                    "fbm",
+                    "worley",
+                    "mod"
+                ]),
+                prop::collection::vec(inner.clone(), 0..4)
+            )
                 .prop_map(|(f, a)| format!("{f}({})", a.join(", "))),
-            (prop::sample::select(vec!["sphere", "box", "torus", "cylinder", "cone", "gyroid", "menger", "plane", "field"]), prop::collection::vec(inner.clone(), 0..3))
-                .prop_map(|(f, a)| if f == "field" { format!("field {{ {} }}", a.join(" + ")) } else { format!("{f}({})", a.join(", ")) }),
-            (inner.clone(), prop::sample::select(vec!["translate", "rotate", "scale", "twist", "repeat", "round", "onion", "displace", "xz", "material"]), inner.clone())
+            (
+                prop::sample::select(vec!["sphere", "box", "torus", "cylinder", "cone", "gyroid", "menger", "plane", "field"]),
+                prop::collection::vec(inner.clone(), 0..3)
+            )
+                .prop_map(|(f, a)| if f == "field" {
+                    format!("field {{ {} }}", a.join(" + "))
+                } else {
+                    format!("{f}({})", a.join(", "))
+                }),
+            (
+                inner.clone(),
+                prop::sample::select(vec![
+                    "translate",
+                    "rotate",
+                    "scale",
+                    "twist",
+                    "repeat",
+                    "round",
+                    "onion",
+                    "displace",
+                    "xz",
+                    "material"
+                ]),
+                inner.clone()
+            )
                 .prop_map(|(r, m, a)| format!("({r}).{m}({a})")),
             (prop::collection::vec(inner.clone(), 0..3), prop::sample::select(vec!["union", "intersection(smooth: 0.1)", "difference"]))
                 .prop_map(|(v, b)| format!("{b} {{ {} }}", v.join(" "))),
@@ -50,7 +89,17 @@ pub fn profile() -> impl Strategy<Value = String> {
     ];
     leaf.prop_recursive(2, 6, 3, move |inner| {
         prop_oneof![
-            (inner.clone(), prop::sample::select(vec![".translate([0.3, w])", ".rotate(30)", ".scale(1.3)", ".mirror([1, 0])", ".round(0.05)", ".onion(0.03)"]))
+            (
+                inner.clone(),
+                prop::sample::select(vec![
+                    ".translate([0.3, w])",
+                    ".rotate(30)",
+                    ".scale(1.3)",
+                    ".mirror([1, 0])",
+                    ".round(0.05)",
+                    ".onion(0.03)"
+                ])
+            )
                 .prop_map(|(s, m)| format!("{s}{m}")),
             (inner.clone(), inner.clone(), prop::sample::select(vec!["|", "&", "-"])).prop_map(|(a, b, o)| format!("({a} {o} {b})")),
             prop::collection::vec(inner.clone(), 1..3).prop_map(|v| format!("union(smooth: 0.1) {{ {} }}", v.join(" "))),
@@ -78,17 +127,42 @@ pub fn shape() -> impl Strategy<Value = String> {
     // body (a class of emitter bugs lived there).
     let leaves = prim.clone();
     prim.prop_recursive(3, 12, 3, move |inner| {
-        let warps = vec![".twist(30)", ".bend(20)", ".repeat_polar(5)", ".elongate([0.2, 0, 0])", ".scale([1, 2, 1])", ".rotate([10, 20, 30])"];
+        let warps =
+            vec![".twist(30)", ".bend(20)", ".repeat_polar(5)", ".elongate([0.2, 0, 0])", ".scale([1, 2, 1])", ".rotate([10, 20, 30])"];
         let blocks = vec!["union", "union(smooth: 0.2)", "intersection(chamfer: 0.1)", "difference(round: 0.05)"];
         prop_oneof![
             (prop::collection::vec((leaves.clone(), prop::sample::select(warps)), 2..4), prop::sample::select(blocks))
                 .prop_map(|(v, b)| format!("{b} {{ {} }}", v.iter().map(|(s, w)| format!("{s}{w}")).collect::<Vec<_>>().join(" "))),
-            (inner.clone(), prop::sample::select(vec![
-                ".translate([0.5, 0, w])", ".rotate([10, 20, 30])", ".rotate(45, axis: [1, 1, 0])", ".scale([1, 2, 1])",
-                ".twist(30)", ".bend(20)", ".repeat([2, 0, 0], count: 3)", ".repeat_polar(5)", ".mirror([1, 0, 0])",
-                ".elongate([0.2, 0, 0])", ".round(0.05)", ".onion(0.02)", ".color(#f80)", ".scale(1.5)",
-            ])).prop_map(|(s, m)| format!("{s}{m}")),
-            (prop::collection::vec(inner.clone(), 1..4), prop::sample::select(vec!["union", "union(smooth: 0.2)", "intersection(chamfer: 0.1)", "difference(round: 0.05)", "union(stairs: 0.2, steps: 3)"]))
+            (
+                inner.clone(),
+                prop::sample::select(vec![
+                    ".translate([0.5, 0, w])",
+                    ".rotate([10, 20, 30])",
+                    ".rotate(45, axis: [1, 1, 0])",
+                    ".scale([1, 2, 1])",
+                    ".twist(30)",
+                    ".bend(20)",
+                    ".repeat([2, 0, 0], count: 3)",
+                    ".repeat_polar(5)",
+                    ".mirror([1, 0, 0])",
+                    ".elongate([0.2, 0, 0])",
+                    ".round(0.05)",
+                    ".onion(0.02)",
+                    ".color(#f80)",
+                    ".scale(1.5)",
+                ])
+            )
+                .prop_map(|(s, m)| format!("{s}{m}")),
+            (
+                prop::collection::vec(inner.clone(), 1..4),
+                prop::sample::select(vec![
+                    "union",
+                    "union(smooth: 0.2)",
+                    "intersection(chamfer: 0.1)",
+                    "difference(round: 0.05)",
+                    "union(stairs: 0.2, steps: 3)"
+                ])
+            )
                 .prop_map(|(v, b)| format!("{b} {{ {} }}", v.join(" "))),
             (inner.clone(), inner.clone(), prop::sample::select(vec!["|", "&", "-"])).prop_map(|(a, b, o)| format!("({a} {o} {b})")),
             (inner.clone(), 1u32..4).prop_map(|(e, k)| format!("union {{ for i in 0..{k} {{ ({e}).translate([i * 2, 0, 0]) }} }}")),
@@ -119,4 +193,3 @@ pub fn program() -> impl Strategy<Value = String> {
         }
     })
 }
-

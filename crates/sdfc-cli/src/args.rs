@@ -1,7 +1,7 @@
 //! The command line's types: commands, their arguments, and the parsers of argument values.
 
-use clap::{Args, Parser, Subcommand, ValueEnum};
 use crate::report::Format;
+use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
 #[derive(Parser)]

@@ -38,7 +38,9 @@ impl Failure {
 /// A shader over the size limit is the scene's problem; one naga rejects is ours.
 pub fn compile_failure(e: sdfc_wgsl::CompileError) -> Failure {
     match e {
-        sdfc_wgsl::CompileError::TooLarge { bytes } => Failure::user(format!("error: {}", sdfc_wgsl::CompileError::too_large_message(bytes))),
+        sdfc_wgsl::CompileError::TooLarge { bytes } => {
+            Failure::user(format!("error: {}", sdfc_wgsl::CompileError::too_large_message(bytes)))
+        }
         sdfc_wgsl::CompileError::Internal(e) => internal_error("naga rejected the shader that sdfc generated", &e.message, &e.wgsl),
     }
 }

@@ -12,7 +12,8 @@ pub const MAX_FRAME_NUMBER: u64 = 9_999_999;
 pub fn parse_spec(spec: &str) -> Result<Vec<u64>, String> {
     let spec = spec.trim();
     let number = |s: &str| -> Result<u64, String> {
-        let n: u64 = s.trim().parse().map_err(|_| format!("`{s}` in the frame spec `{spec}` is not a frame number (a whole number from 0)"))?;
+        let n: u64 =
+            s.trim().parse().map_err(|_| format!("`{s}` in the frame spec `{spec}` is not a frame number (a whole number from 0)"))?;
         if n > MAX_FRAME_NUMBER {
             return Err(format!("frame {n} is beyond the last frame number, {MAX_FRAME_NUMBER}"));
         }

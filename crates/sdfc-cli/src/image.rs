@@ -30,7 +30,8 @@ pub enum Kind {
     Animation(AnimationFormat),
 }
 
-pub const FORMATS_HELP: &str = ".png or .jpg for an image or numbered frames (out_%04d.png); .gif, .apng, .mp4, .webm, .mov or .mkv for an animation in one file";
+pub const FORMATS_HELP: &str =
+    ".png or .jpg for an image or numbered frames (out_%04d.png); .gif, .apng, .mp4, .webm, .mov or .mkv for an animation in one file";
 
 pub fn kind_of(path: &Path) -> Result<Kind, String> {
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
@@ -136,7 +137,11 @@ impl AnimationWriter {
             }
             AnimationFormat::Video => {
                 let webm = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("webm"));
-                let codec: &[&str] = if webm { &["-c:v", "libvpx-vp9", "-b:v", "0", "-crf", "32"] } else { &["-c:v", "libx264", "-crf", "18", "-preset", "medium"] };
+                let codec: &[&str] = if webm {
+                    &["-c:v", "libvpx-vp9", "-b:v", "0", "-crf", "32"]
+                } else {
+                    &["-c:v", "libx264", "-crf", "18", "-preset", "medium"]
+                };
                 let program = ffmpeg_program();
                 let mut command = std::process::Command::new(&program);
                 // sdfc ignores SIGXFSZ so that its own writes fail with an error; ffmpeg exits 0
@@ -154,7 +159,23 @@ impl AnimationWriter {
                     };
                 }
                 let child = command
-                    .args(["-hide_banner", "-loglevel", "error", "-xerror", "-y", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", &format!("{w}x{h}"), "-r", &fps.to_string(), "-i", "-"])
+                    .args([
+                        "-hide_banner",
+                        "-loglevel",
+                        "error",
+                        "-xerror",
+                        "-y",
+                        "-f",
+                        "rawvideo",
+                        "-pix_fmt",
+                        "rgb24",
+                        "-s",
+                        &format!("{w}x{h}"),
+                        "-r",
+                        &fps.to_string(),
+                        "-i",
+                        "-",
+                    ])
                     .args(codec)
                     // Even sizes, as yuv420p needs.
                     .args(["-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-pix_fmt", "yuv420p", "-f", if webm { "webm" } else { "mp4" }])
@@ -179,8 +200,13 @@ impl AnimationWriter {
     }
 
     pub fn add(&mut self, pixels: &[u32]) -> Result<(), String> {
-        let cannot = |e: &(dyn std::error::Error + 'static)| format!("cannot write {}: {}", self.path.display(), crate::output::error_text(e));
-        let rgb = if self.aov == Aov::Mask { pixels.iter().flat_map(|&p| if p != 0 { [255; 3] } else { [0; 3] }).collect() } else { rgb8(pixels) };
+        let cannot =
+            |e: &(dyn std::error::Error + 'static)| format!("cannot write {}: {}", self.path.display(), crate::output::error_text(e));
+        let rgb = if self.aov == Aov::Mask {
+            pixels.iter().flat_map(|&p| if p != 0 { [255; 3] } else { [0; 3] }).collect()
+        } else {
+            rgb8(pixels)
+        };
         match &mut self.encoder {
             Encoder::Gif(enc, delay) => {
                 let rgba: Vec<u8> = rgb.chunks(3).flat_map(|c| [c[0], c[1], c[2], 255]).collect();
@@ -204,7 +230,8 @@ impl AnimationWriter {
 
     /// Finishes the file and moves it into place.
     pub fn finish(self) -> Result<(), String> {
-        let cannot = |e: &(dyn std::error::Error + 'static)| format!("cannot write {}: {}", self.path.display(), crate::output::error_text(e));
+        let cannot =
+            |e: &(dyn std::error::Error + 'static)| format!("cannot write {}: {}", self.path.display(), crate::output::error_text(e));
         match self.encoder {
             Encoder::Gif(enc, _) => {
                 // The GIF's trailer is written when the encoder is dropped, and an error there
@@ -288,9 +315,7 @@ pub fn encode_png(pixels: &[u32], w: u32, h: u32, aov: Aov) -> Result<Vec<u8>, S
             let data: Vec<u8> = pixels.iter().flat_map(|&p| (p.min(65535) as u16).to_ne_bytes()).collect();
             enc.write_image(&data, w, h, ExtendedColorType::L16)
         }
-        _ => {
-            enc.write_image(&rgb8(pixels), w, h, ExtendedColorType::Rgb8)
-        }
+        _ => enc.write_image(&rgb8(pixels), w, h, ExtendedColorType::Rgb8),
     };
     r.map_err(|e| format!("cannot encode the PNG: {e}"))?;
     Ok(out)

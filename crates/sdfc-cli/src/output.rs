@@ -347,7 +347,8 @@ fn host_name() -> String {
         // SAFETY: the buffer is writable for its length; gethostname NUL-terminates within it or fails.
         if unsafe { libc::gethostname(buf.as_mut_ptr().cast(), buf.len() - 1) } == 0 {
             let end = buf.iter().position(|&b| b == 0).unwrap_or(0);
-            let name: String = String::from_utf8_lossy(&buf[..end]).chars().filter(|c| c.is_ascii_alphanumeric() || *c == '.' || *c == '_').collect();
+            let name: String =
+                String::from_utf8_lossy(&buf[..end]).chars().filter(|c| c.is_ascii_alphanumeric() || *c == '.' || *c == '_').collect();
             if !name.is_empty() {
                 return name;
             }

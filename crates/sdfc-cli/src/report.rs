@@ -151,7 +151,8 @@ impl Reporter {
         // The header's kind in lower case, as the short format, rustc and the book write it
         // (ariadne's own kinds are capitalised, and its custom kinds ignore the colour setting).
         let text = String::from_utf8_lossy(&out);
-        let text = if d.severity == Severity::Error { text.replacen("Error:", "error:", 1) } else { text.replacen("Warning:", "warning:", 1) };
+        let text =
+            if d.severity == Severity::Error { text.replacen("Error:", "error:", 1) } else { text.replacen("Warning:", "warning:", 1) };
         w.write_all(text.as_bytes())
     }
 }

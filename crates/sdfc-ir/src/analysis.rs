@@ -76,7 +76,8 @@ fn plane_split(scene: &Scene, bounds: &[Aabb]) -> Option<PlaneSplit> {
             },
             _ => None,
         };
-        let plane = prim.filter(|p| p.def().half_space).and_then(|p| p.args.iter().map(|&e| scene.exprs.as_const(e)).collect::<Option<Vec<f64>>>());
+        let plane =
+            prim.filter(|p| p.def().half_space).and_then(|p| p.args.iter().map(|&e| scene.exprs.as_const(e)).collect::<Option<Vec<f64>>>());
         match plane {
             Some(a) => {
                 let l = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
@@ -99,7 +100,13 @@ impl PlaneSplit {
         self.planes.iter().fold(f64::INFINITY, |best, &(n, o)| {
             let s = dot(ro, n) - o;
             let v = dot(rd, n);
-            let t = if s <= 0.0 { 0.0 } else if v < 0.0 { s / -v } else { f64::INFINITY };
+            let t = if s <= 0.0 {
+                0.0
+            } else if v < 0.0 {
+                s / -v
+            } else {
+                f64::INFINITY
+            };
             best.min(t)
         })
     }
@@ -118,11 +125,8 @@ impl SceneInfo {
         let reachable = reach(scene, false);
         let reachable_past_grids = reach(scene, true);
         let uniform_material = uniform_materials(scene);
-        let declares_lipschitz = scene
-            .nodes
-            .iter()
-            .zip(&reachable)
-            .any(|(n, &r)| r && matches!(n.kind, NodeKind::Field { .. } | NodeKind::Displace { .. }));
+        let declares_lipschitz =
+            scene.nodes.iter().zip(&reachable).any(|(n, &r)| r && matches!(n.kind, NodeKind::Field { .. } | NodeKind::Displace { .. }));
         let value_boxes = value_boxes(scene, &bounds);
         let mut has_grid = Vec::with_capacity(scene.nodes.len());
         for n in &scene.nodes {
@@ -145,7 +149,19 @@ impl SceneInfo {
             (None, NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children }) => children.iter().copied().find(culled),
             _ => None,
         };
-        SceneInfo { bounds, lipschitz, exact, reachable, reachable_past_grids, uniform_material, declares_lipschitz, value_boxes, has_grid, planes, march_culled }
+        SceneInfo {
+            bounds,
+            lipschitz,
+            exact,
+            reachable,
+            reachable_past_grids,
+            uniform_material,
+            declares_lipschitz,
+            value_boxes,
+            has_grid,
+            planes,
+            march_culled,
+        }
     }
 
     /// The root's bounds, where they are finite and not empty: what the tracer clips rays to.
@@ -212,7 +228,9 @@ fn value_boxes(scene: &Scene, bounds: &[Aabb]) -> Vec<Option<Aabb>> {
                 // Each point of the profile's box is a meridian's point at its radius, as long as
                 // no part of the box is at a negative radius.
                 Transform::Revolve(offset) => match scene.exprs.as_const(*offset) {
-                    Some(o) if o >= 0.0 => of(child).filter(|c| c.min[0] >= -o).map(|c| crate::bounds::transform_bounds(scene, transform, &c, &b, &b3)),
+                    Some(o) if o >= 0.0 => {
+                        of(child).filter(|c| c.min[0] >= -o).map(|c| crate::bounds::transform_bounds(scene, transform, &c, &b, &b3))
+                    }
                     _ => None,
                 },
                 Transform::ScaleVec(_) => None,
@@ -275,9 +293,10 @@ fn uniform_materials(scene: &Scene) -> Vec<Option<MaterialId>> {
                 if children.iter().all(|c| out[c.0 as usize] == first) { first } else { None }
             }
             NodeKind::Transform { child, .. } => out[child.0 as usize].filter(|m| !textured[m.0 as usize]),
-            NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } | NodeKind::Extrude { child, .. } | NodeKind::Displace { child, .. } => {
-                out[child.0 as usize]
-            }
+            NodeKind::Round { child, .. }
+            | NodeKind::Onion { child, .. }
+            | NodeKind::Extrude { child, .. }
+            | NodeKind::Displace { child, .. } => out[child.0 as usize],
             NodeKind::Empty | NodeKind::Prim(_) | NodeKind::Field { .. } => Some(MaterialId(0)),
         };
         out.push(m);

@@ -142,7 +142,16 @@ pub static BLENDS: &[BlendDef] = &[
 /// dispatch is static, so the formula is inlined into its loop.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub fn union_lanes<const N: usize>(kind: BlendKind, signs: (f64, f64, f64), k: f64, second: f64, m: usize, a: &[f64; N], b: &[f64; N], out: &mut [f64; N]) {
+pub fn union_lanes<const N: usize>(
+    kind: BlendKind,
+    signs: (f64, f64, f64),
+    k: f64,
+    second: f64,
+    m: usize,
+    a: &[f64; N],
+    b: &[f64; N],
+    out: &mut [f64; N],
+) {
     let (sa, sb, so) = signs;
     macro_rules! lanes {
         ($f:expr) => {

@@ -125,13 +125,7 @@ pub(crate) fn extrude_bounds(c: &Aabb, h: f64) -> Aabb {
     Aabb { min: [c.min[0], c.min[1], -h / 2.0], max: [c.max[0], c.max[1], h / 2.0] }
 }
 
-pub(crate) fn transform_bounds(
-    scene: &Scene,
-    t: &Transform,
-    c: &Aabb,
-    b: &dyn Fn(ExprId) -> f64,
-    b3: &dyn Fn(&V3) -> [f64; 3],
-) -> Aabb {
+pub(crate) fn transform_bounds(scene: &Scene, t: &Transform, c: &Aabb, b: &dyn Fn(ExprId) -> f64, b3: &dyn Fn(&V3) -> [f64; 3]) -> Aabb {
     if c.is_empty() {
         return *c;
     }

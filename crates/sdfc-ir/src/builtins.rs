@@ -94,8 +94,7 @@ pub struct Signature {
 
 use ArgTy::*;
 
-const BLEND_PARAMS: &[ParamSpec] =
-    &[opt("smooth", Num), opt("chamfer", Num), opt("round", Num), opt("stairs", Num), opt("steps", Num)];
+const BLEND_PARAMS: &[ParamSpec] = &[opt("smooth", Num), opt("chamfer", Num), opt("round", Num), opt("stairs", Num), opt("steps", Num)];
 
 /// Shapes written with a `{ … }` block: their named arguments.
 pub const BLOCK_SHAPES: &[Signature] = &[
@@ -126,16 +125,30 @@ pub const METHODS: &[Signature] = &[
         params: &[req("v", NumOrVec3), opt("axis", Vec3)],
     },
     Signature { name: "scale", summary: "Scales the shape: exact for a number, a bound for a vector.", params: &[req("s", NumOrVec3)] },
-    Signature { name: "mirror", summary: "Reflects the positive half onto the negative half on each axis whose component is not 0.", params: &[req("v", Vec3)] },
+    Signature {
+        name: "mirror",
+        summary: "Reflects the positive half onto the negative half on each axis whose component is not 0.",
+        params: &[req("v", Vec3)],
+    },
     Signature {
         name: "repeat",
         summary: "Copies on each axis whose spacing is positive: infinitely, or `count` copies centred on the origin.",
         params: &[req("spacing", Vec3), opt("count", Vec3)],
     },
     Signature { name: "repeat_polar", summary: "`n` copies around the Y axis.", params: &[req("n", Num)] },
-    Signature { name: "twist", summary: "Turns the cross-section at height y by `k · y` degrees about +Y (a bound).", params: &[req("k", Num)] },
-    Signature { name: "bend", summary: "Bends the shape in the XY plane by `k · x` degrees about +Z (a bound).", params: &[req("k", Num)] },
-    Signature { name: "elongate", summary: "Stretches the shape by `v` (full extra length per axis), splitting it at the origin.", params: &[req("v", Vec3)] },
+    Signature {
+        name: "twist",
+        summary: "Turns the cross-section at height y by `k · y` degrees about +Y (a bound).",
+        params: &[req("k", Num)],
+    },
+    Signature {
+        name: "bend", summary: "Bends the shape in the XY plane by `k · x` degrees about +Z (a bound).", params: &[req("k", Num)]
+    },
+    Signature {
+        name: "elongate",
+        summary: "Stretches the shape by `v` (full extra length per axis), splitting it at the origin.",
+        params: &[req("v", Vec3)],
+    },
     Signature { name: "round", summary: "Rounds the shape by `r`: `d - r`.", params: &[req("r", Num)] },
     Signature { name: "onion", summary: "A shell of wall thickness `2t`: `abs(d) - t`.", params: &[req("t", Num)] },
     Signature {
@@ -189,7 +202,11 @@ pub const FUNCTIONS: &[Function] = &[
     Function { name: "clamp", params: "x, lo, hi", summary: "`min(max(x, lo), hi)`." },
     Function { name: "mix", params: "a, b, t", summary: "`a + (b - a) · t`." },
     Function { name: "step", params: "edge, x", summary: "0 where `x < edge`, else 1." },
-    Function { name: "smoothstep", params: "lo, hi, x", summary: "The cubic Hermite step from 0 at `lo` to 1 at `hi`: `t · t · (3 - 2t)` with `t = clamp((x - lo) / (hi - lo), 0, 1)`." },
+    Function {
+        name: "smoothstep",
+        params: "lo, hi, x",
+        summary: "The cubic Hermite step from 0 at `lo` to 1 at `hi`: `t · t · (3 - 2t)` with `t = clamp((x - lo) / (hi - lo), 0, 1)`.",
+    },
     Function { name: "sqrt", params: "x", summary: "The square root." },
     Function { name: "pow", params: "x, y", summary: "`x` to the power `y`." },
     Function { name: "exp", params: "x", summary: "e to the power `x`." },
@@ -207,9 +224,21 @@ pub const FUNCTIONS: &[Function] = &[
     Function { name: "cross", params: "a, b", summary: "The cross product of two vec3s." },
     Function { name: "normalize", params: "v", summary: "`v / length(v)`." },
     Function { name: "radians", params: "degrees", summary: "Degrees to radians." },
-    Function { name: "noise", params: "p", summary: "Gradient noise of the vec3 `p`, from about -1 to 1, 0 at whole-number points (the formula is in the reference)." },
-    Function { name: "fbm", params: "p, octaves, lacunarity = 2, gain = 0.5", summary: "Fractal noise: the sum over `k < octaves` (a whole number from 1 to 16) of `gain^k · noise(lacunarity^k · p)`." },
-    Function { name: "worley", params: "p", summary: "Cellular noise: the distance from the vec3 `p` to the nearest of one feature point per unit cell, from 0 to about 1." },
+    Function {
+        name: "noise",
+        params: "p",
+        summary: "Gradient noise of the vec3 `p`, from about -1 to 1, 0 at whole-number points (the formula is in the reference).",
+    },
+    Function {
+        name: "fbm",
+        params: "p, octaves, lacunarity = 2, gain = 0.5",
+        summary: "Fractal noise: the sum over `k < octaves` (a whole number from 1 to 16) of `gain^k · noise(lacunarity^k · p)`.",
+    },
+    Function {
+        name: "worley",
+        params: "p",
+        summary: "Cellular noise: the distance from the vec3 `p` to the nearest of one feature point per unit cell, from 0 to about 1.",
+    },
     Function { name: "degrees", params: "radians", summary: "Radians to degrees." },
 ];
 
@@ -222,7 +251,10 @@ pub const NAMES: &[(&str, &str)] = &[
     ("pi", "π, 3.14159…"),
     ("tau", "τ = 2π, 6.28318…"),
     ("time", "The time of the frame in seconds (a run-time value: `sdfc render --time`, the preview's scrubber)."),
-    ("p", "The point, inside `field { … }`, `.displace(…)`, `.color(…)` and `material` blocks (in the local coordinates of the shape), and `volume` blocks (in the scene's)."),
+    (
+        "p",
+        "The point, inside `field { … }`, `.displace(…)`, `.color(…)` and `material` blocks (in the local coordinates of the shape), and `volume` blocks (in the scene's).",
+    ),
     ("d", "The unit view direction, inside `sky { color: … }`."),
 ];
 
@@ -241,8 +273,20 @@ pub const CAMERA_KEYS: &[&str] = &["position", "target", "up", "fov", "aperture"
 pub const LIGHT_KEYS: &[&str] = &["direction", "position", "color", "intensity", "shadow"];
 pub const MATERIAL_KEYS: &[&str] = &["color", "roughness", "metallic", "emission"];
 pub const SKY_KEYS: &[&str] = &["zenith", "horizon", "ground", "color"];
-pub const VOLUME_KEYS: &[&str] =
-    &["density", "shape", "absorption", "scattering", "color", "emission", "emission_strength", "anisotropy", "center", "size", "falloff", "step"];
+pub const VOLUME_KEYS: &[&str] = &[
+    "density",
+    "shape",
+    "absorption",
+    "scattering",
+    "color",
+    "emission",
+    "emission_strength",
+    "anisotropy",
+    "center",
+    "size",
+    "falloff",
+    "step",
+];
 pub const RENDER_KEYS: &[&str] =
     &["width", "height", "samples", "max_steps", "max_distance", "epsilon", "background", "ao", "fog", "shutter"];
 

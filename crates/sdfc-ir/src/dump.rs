@@ -115,11 +115,9 @@ fn node_text(scene: &Scene, kind: &NodeKind) -> String {
                 Transform::Bend(k) => format!("bend {}", e(k)),
                 Transform::Revolve(o) => format!("revolve {}", e(o)),
                 Transform::Elongate(v) => format!("elongate {}", v3(scene, v)),
-                Transform::Rigid { rotation, translation } => format!(
-                    "rigid [{}] + {}",
-                    rotation.iter().map(|x| e(x)).collect::<Vec<_>>().join(", "),
-                    v3(scene, translation)
-                ),
+                Transform::Rigid { rotation, translation } => {
+                    format!("rigid [{}] + {}", rotation.iter().map(|x| e(x)).collect::<Vec<_>>().join(", "), v3(scene, translation))
+                }
             };
             format!("{t} n{}", child.0)
         }

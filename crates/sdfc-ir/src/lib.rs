@@ -13,8 +13,6 @@
 //! Pure: files come through [`SourceLoader`]; nothing prints.
 
 pub mod analysis;
-pub mod noise;
-pub mod volume;
 pub mod blend;
 pub mod bounds;
 pub mod builtins;
@@ -26,15 +24,17 @@ pub mod expr;
 pub mod interval;
 pub mod limits;
 pub mod lipschitz;
+pub mod noise;
 pub mod opt;
 pub mod prim;
 pub mod scene;
 pub mod screen;
 pub mod shading;
 pub mod undefined;
+pub mod volume;
 
-pub use elaborate::{Elaborated, NoImports, SourceLoader, Value, elaborate};
 pub use analysis::SceneInfo;
+pub use elaborate::{Elaborated, NoImports, SourceLoader, Value, elaborate};
 pub use eval::{Evaluator, Tape};
 pub use expr::{EvalEnv, Expr, ExprId, Exprs};
 pub use scene::*;

@@ -65,9 +65,10 @@ pub fn node_exact(scene: &Scene) -> Vec<bool> {
             NodeKind::Transform { transform, child } => {
                 out[child.0 as usize] && !matches!(transform, Transform::ScaleVec(_) | Transform::Twist(_) | Transform::Bend(_))
             }
-            NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } | NodeKind::Extrude { child, .. } | NodeKind::Material { child, .. } => {
-                out[child.0 as usize]
-            }
+            NodeKind::Round { child, .. }
+            | NodeKind::Onion { child, .. }
+            | NodeKind::Extrude { child, .. }
+            | NodeKind::Material { child, .. } => out[child.0 as usize],
             NodeKind::Displace { .. } => false,
             NodeKind::Field { lipschitz, .. } => *lipschitz <= 1.0,
         };

@@ -161,7 +161,9 @@ mod tests {
             assert!((noise(q) - noise(r)).abs() < 1e-6 && (worley(q) - worley(r)).abs() < 1e-6, "{q:?}");
         }
         assert_eq!(noise([3.0, -2.0, 5.0]), 0.0, "gradient noise is 0 on the lattice");
-        let spread = (0..500).map(|k| noise([k as f64 * 0.37, 0.5, 0.25])).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+        let spread = (0..500)
+            .map(|k| noise([k as f64 * 0.37, 0.5, 0.25]))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
         assert!(spread.0 < -0.3 && spread.1 > 0.3, "noise varies: {spread:?}");
     }
 }

@@ -58,7 +58,11 @@ pub enum Blend {
     Hard,
     /// A blend of [`crate::blend::BLENDS`] with its argument `k` and its second argument (the
     /// blend's default, or `k` again where it has none).
-    Soft { kind: BlendKind, k: ExprId, second: ExprId },
+    Soft {
+        kind: BlendKind,
+        k: ExprId,
+        second: ExprId,
+    },
 }
 
 /// A change of the evaluation point (or of the distance, for scale) applied to one child.
@@ -77,7 +81,10 @@ pub enum Transform {
     /// `q = p - s · round(p / s)` on the axes that have a spacing.
     Repeat([Option<ExprId>; 3]),
     /// Limited repetition: `count` copies per repeated axis.
-    RepeatCount { spacing: [Option<ExprId>; 3], count: V3 },
+    RepeatCount {
+        spacing: [Option<ExprId>; 3],
+        count: V3,
+    },
     /// `n` copies around the Y axis.
     RepeatPolar(ExprId),
     /// Degrees per unit of height.
@@ -90,7 +97,10 @@ pub enum Transform {
     Revolve(ExprId),
     /// Made by the optimizer from chains of translations and rotations: evaluate the child at
     /// `transpose(R) · (p - t)`; `R` is row-major.
-    Rigid { rotation: [ExprId; 9], translation: V3 },
+    Rigid {
+        rotation: [ExprId; 9],
+        translation: V3,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -98,24 +108,53 @@ pub enum NodeKind {
     /// Contains no point: the union of nothing. Its distance is `+inf` (a large constant on the GPU).
     Empty,
     Prim(Prim),
-    Combine { op: CombineOp, blend: Blend, children: Vec<NodeId> },
-    Transform { transform: Transform, child: NodeId },
+    Combine {
+        op: CombineOp,
+        blend: Blend,
+        children: Vec<NodeId>,
+    },
+    Transform {
+        transform: Transform,
+        child: NodeId,
+    },
     /// `d - r`.
-    Round { radius: ExprId, child: NodeId },
+    Round {
+        radius: ExprId,
+        child: NodeId,
+    },
     /// `abs(d) - t`.
-    Onion { thickness: ExprId, child: NodeId },
+    Onion {
+        thickness: ExprId,
+        child: NodeId,
+    },
     /// `.extrude(height)` of a profile (contract §5b): with `w = [d, abs(p.z) - height / 2]`,
     /// `min(max(w.x, w.y), 0) + length(max(w, 0))`.
-    Extrude { height: ExprId, child: NodeId },
+    Extrude {
+        height: ExprId,
+        child: NodeId,
+    },
     /// `d + expr(p)`; `lipschitz` bounds the gradient of `expr`.
-    Displace { expr: ExprId, lipschitz: f64, child: NodeId },
+    Displace {
+        expr: ExprId,
+        lipschitz: f64,
+        child: NodeId,
+    },
     /// A distance written as an expression of the point.
-    Field { expr: ExprId, lipschitz: f64 },
+    Field {
+        expr: ExprId,
+        lipschitz: f64,
+    },
     /// Everything below has this material (the outermost `.material` wins).
-    Material { material: MaterialId, child: NodeId },
+    Material {
+        material: MaterialId,
+        child: NodeId,
+    },
     /// A hard union whose children are looked up in a grid of cells (`opt/cull.rs`): only the
     /// children listed in the point's cell are evaluated.
-    Culled { children: Vec<NodeId>, grid: std::sync::Arc<CullGrid> },
+    Culled {
+        children: Vec<NodeId>,
+        grid: std::sync::Arc<CullGrid>,
+    },
 }
 
 /// The cells of a culled union. The grid covers the box `lo .. lo + cell * dims`, which holds

@@ -232,7 +232,15 @@ impl Bodies {
             near.extend(list.iter().map(|e| e.1));
             far.extend(list.iter().map(|e| e.2));
         }
-        Some(ScreenLists { tiles_x, tiles_y, spans, items, near, far, depth: Depth { eye: view.position, forward: fwd, skip_behind: relaxation <= 1.0 } })
+        Some(ScreenLists {
+            tiles_x,
+            tiles_y,
+            spans,
+            items,
+            near,
+            far,
+            depth: Depth { eye: view.position, forward: fwd, skip_behind: relaxation <= 1.0 },
+        })
     }
 }
 
@@ -295,4 +303,3 @@ pub fn gpu_words(lists: Option<&ScreenLists>) -> Vec<u32> {
     }
     out
 }
-

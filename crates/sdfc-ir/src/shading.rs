@@ -124,7 +124,12 @@ impl Material {
     /// The material at `point` (in the coordinates of the shape it was given to).
     pub fn at(&self, ex: &Exprs, env: &EvalEnv<'_>) -> MaterialAt {
         let v3 = |a: &V3| a.map(|e| ex.eval(e, env));
-        MaterialAt { color: v3(&self.color), roughness: ex.eval(self.roughness, env), metallic: ex.eval(self.metallic, env), emission: v3(&self.emission) }
+        MaterialAt {
+            color: v3(&self.color),
+            roughness: ex.eval(self.roughness, env),
+            metallic: ex.eval(self.metallic, env),
+            emission: v3(&self.emission),
+        }
     }
 
     fn exprs(&self) -> impl Iterator<Item = ExprId> + '_ {
@@ -133,7 +138,11 @@ impl Material {
 
     /// The material's values when it varies with nothing.
     pub fn as_constant(&self, ex: &Exprs) -> Option<MaterialAt> {
-        if self.exprs().all(|e| ex.as_const(e).is_some()) { Some(self.at(ex, &EvalEnv { point: [0.0; 3], time: 0.0, params: &[] })) } else { None }
+        if self.exprs().all(|e| ex.as_const(e).is_some()) {
+            Some(self.at(ex, &EvalEnv { point: [0.0; 3], time: 0.0, params: &[] }))
+        } else {
+            None
+        }
     }
 
     /// Whether the material depends on the point `p` (a texture).

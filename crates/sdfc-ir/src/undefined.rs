@@ -28,9 +28,12 @@ pub fn undefined_value(scene: &Scene, time: f64, params: &[f64]) -> Option<Diagn
             let v = if v.is_finite() { f64::NAN } else { v };
             let inputs: Vec<String> = scene.params.iter().zip(params).map(|(p, v)| format!("{} = {v}", p.name)).collect();
             let inputs = if inputs.is_empty() { format!("time = {time}") } else { format!("time = {time}, {}", inputs.join(", ")) };
-            let d = Diagnostic::warning("undefined-value", format!("{what} is {v} with these inputs ({inputs}), so the shape is not drawn as written"))
-                .at(node.span, format!("{what} is {v} here"))
-                .note("a square root or logarithm of a negative number, or a division by zero, gives no number; check the params' ranges");
+            let d = Diagnostic::warning(
+                "undefined-value",
+                format!("{what} is {v} with these inputs ({inputs}), so the shape is not drawn as written"),
+            )
+            .at(node.span, format!("{what} is {v} here"))
+            .note("a square root or logarithm of a negative number, or a division by zero, gives no number; check the params' ranges");
             return Some(d);
         }
     }
@@ -58,7 +61,11 @@ fn arguments(kind: &NodeKind) -> Vec<(String, ExprId)> {
                                 // The width varies: name the rest by the shape alone.
                                 _ => usize::MAX,
                             };
-                            name = if left == usize::MAX { format!("an argument of `{}`", def.name) } else { format!("`{}`'s {}", def.name, spec.name) };
+                            name = if left == usize::MAX {
+                                format!("an argument of `{}`", def.name)
+                            } else {
+                                format!("`{}`'s {}", def.name, spec.name)
+                            };
                         }
                         None => {
                             left = usize::MAX;
@@ -98,7 +105,12 @@ fn arguments(kind: &NodeKind) -> Vec<(String, ExprId)> {
             }
             Transform::Mirror(_) => vec![],
         },
-        NodeKind::Combine { .. } | NodeKind::Empty | NodeKind::Displace { .. } | NodeKind::Field { .. } | NodeKind::Material { .. } | NodeKind::Culled { .. } => vec![],
+        NodeKind::Combine { .. }
+        | NodeKind::Empty
+        | NodeKind::Displace { .. }
+        | NodeKind::Field { .. }
+        | NodeKind::Material { .. }
+        | NodeKind::Culled { .. } => vec![],
     }
 }
 

@@ -106,7 +106,14 @@ pub fn shape_fade(d: f64, falloff: f64) -> f64 {
 }
 
 /// The medium of `volumes` at `p`; `shape` gives the distance of a volume's shape node.
-pub fn medium_at(volumes: &[Volume], exprs: &Exprs, p: [f64; 3], time: f64, params: &[f64], shape: &dyn Fn(crate::scene::NodeId, [f64; 3]) -> f64) -> MediumAt {
+pub fn medium_at(
+    volumes: &[Volume],
+    exprs: &Exprs,
+    p: [f64; 3],
+    time: f64,
+    params: &[f64],
+    shape: &dyn Fn(crate::scene::NodeId, [f64; 3]) -> f64,
+) -> MediumAt {
     let env = EvalEnv { point: p, time, params };
     let mut m = MediumAt::default();
     let mut weighted = [0.0; 3];

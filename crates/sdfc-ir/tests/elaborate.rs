@@ -96,7 +96,8 @@ fn negative_sizes_are_errors_or_clamped() {
 /// constant or a run-time value (it gave NaN at `time` 0, and repeated a negative spacing).
 #[test]
 fn run_time_repeat_spacing_below_zero_does_not_repeat() {
-    let src = "param s = 2 in -1..3\nscene { sphere(0.3).repeat([time, 0, 0]) sphere(0.3).translate([0, 5, 0]).repeat([s, 0, 0], count: 3) }";
+    let src =
+        "param s = 2 in -1..3\nscene { sphere(0.3).repeat([time, 0, 0]) sphere(0.3).translate([0, 5, 0]).repeat([s, 0, 0], count: 3) }";
     let scene = sdfc_ir::elaborate(FileId(0), src, &mut NoImports).scene.unwrap();
     let at = |time: f64, s: f64, p: [f64; 3]| Evaluator::with_inputs(&scene, time, vec![s]).distance(p);
     assert!((at(0.0, 2.0, [0.0, 0.0, 0.0]) + 0.3).abs() < 1e-12);

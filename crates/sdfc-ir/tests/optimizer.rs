@@ -40,7 +40,8 @@ fn shape() -> impl Strategy<Value = String> {
     leaf.prop_recursive(3, 24, 4, |inner| {
         prop_oneof![
             (prop::collection::vec(inner.clone(), 1..4), transform()).prop_map(|(v, t)| format!("union {{ {} }}{t}", v.join(" "))),
-            (prop::collection::vec(inner.clone(), 2..4), num(0.05, 0.3)).prop_map(|(v, k)| format!("union(smooth: {k}) {{ {} }}", v.join(" "))),
+            (prop::collection::vec(inner.clone(), 2..4), num(0.05, 0.3))
+                .prop_map(|(v, k)| format!("union(smooth: {k}) {{ {} }}", v.join(" "))),
             (inner.clone(), inner.clone()).prop_map(|(a, b)| format!("({a} & {b})")),
             (inner.clone(), inner.clone()).prop_map(|(a, b)| format!("({a} - {b})")),
             // A for-loop grid of translated copies, which -O2 turns into repetition.

@@ -39,12 +39,19 @@ fn tape_matches_the_tree_evaluator_on_generated_programs() {
                 let hit_tape = Tape::new_hit(&s, &sdfc_ir::SceneInfo::of(&s), time, &params, grids).unwrap();
                 let mut hits = vec![(0.0, sdfc_ir::MaterialId(0)); pts.len()];
                 hit_tape.eval_hit(&mut hit_tape.scratch(), &pts, &mut hits);
-                let same = |g: f64, want: f64| (g - want).abs() <= 1e-12 * want.abs().max(1.0) || (g.is_infinite() && want.is_infinite()) || (g.is_nan() && want.is_nan());
+                let same = |g: f64, want: f64| {
+                    (g - want).abs() <= 1e-12 * want.abs().max(1.0)
+                        || (g.is_infinite() && want.is_infinite())
+                        || (g.is_nan() && want.is_nan())
+                };
                 for ((p, g), (hd, hm)) in pts.iter().zip(&got).zip(&hits) {
                     let want = ev.distance(*p);
                     assert!(same(*g, want), "{level:?} grids {grids:?} at {p:?}: tape {g}, tree {want}\n{src}");
                     let (wd, wm) = ev.hit(*p);
-                    assert!(same(*hd, wd) && *hm == wm, "{level:?} grids {grids:?} at {p:?}: hit tape ({hd}, {hm:?}), tree ({wd}, {wm:?})\n{src}");
+                    assert!(
+                        same(*hd, wd) && *hm == wm,
+                        "{level:?} grids {grids:?} at {p:?}: hit tape ({hd}, {hm:?}), tree ({wd}, {wm:?})\n{src}"
+                    );
                 }
             }
         }
@@ -63,9 +70,14 @@ fn tape_reads_culled_unions_like_the_tree() {
         sdfc_ir::NodeKind::Culled { children, .. } => Some(children),
         _ => None,
     });
-    let groups = culled.expect("culled").iter().filter(|c| sdfc_ir::opt::cull::cull_record(&scene, **c).is_some_and(|r| r.prims().len() > 1)).count();
+    let groups = culled
+        .expect("culled")
+        .iter()
+        .filter(|c| sdfc_ir::opt::cull::cull_record(&scene, **c).is_some_and(|r| r.prims().len() > 1))
+        .count();
     assert!(groups >= 900, "only {groups} groups culled");
-    let pts: Vec<[f64; 3]> = (0..5000).map(|k| [(k as f64 * 0.37) % 9.0 - 4.5, (k as f64 * 0.73) % 9.0 - 4.5, (k as f64 * 0.11) % 9.0 - 4.5]).collect();
+    let pts: Vec<[f64; 3]> =
+        (0..5000).map(|k| [(k as f64 * 0.37) % 9.0 - 4.5, (k as f64 * 0.73) % 9.0 - 4.5, (k as f64 * 0.11) % 9.0 - 4.5]).collect();
     for grids in [Grids::Off, Grids::Camera, Grids::Shadow] {
         let tape = Tape::new(&scene, &sdfc_ir::SceneInfo::of(&scene), 0.0, &[], grids).unwrap();
         let mut got = vec![0.0; pts.len()];
@@ -78,7 +90,10 @@ fn tape_reads_culled_unions_like_the_tree() {
             let want = ev.distance(*p);
             assert!((g - want).abs() <= 1e-12 * want.abs().max(1.0), "grids {grids:?} at {p:?}: tape {g}, tree {want}");
             let (wd, wm) = ev.hit(*p);
-            assert!((h.0 - wd).abs() <= 1e-12 * wd.abs().max(1.0) && h.1 == wm, "grids {grids:?} at {p:?}: hit tape {h:?}, tree ({wd}, {wm:?})");
+            assert!(
+                (h.0 - wd).abs() <= 1e-12 * wd.abs().max(1.0) && h.1 == wm,
+                "grids {grids:?} at {p:?}: hit tape {h:?}, tree ({wd}, {wm:?})"
+            );
         }
     }
 }
@@ -123,7 +138,11 @@ fn tape_folds_only_the_near_members_of_groups_exactly() {
             sdfc_ir::NodeKind::Culled { children, .. } => Some(children),
             _ => None,
         });
-        let grouped = culled.expect("culled").iter().filter(|c| sdfc_ir::opt::cull::cull_record(&scene, **c).is_some_and(|r| r.prims().len() > 1)).count();
+        let grouped = culled
+            .expect("culled")
+            .iter()
+            .filter(|c| sdfc_ir::opt::cull::cull_record(&scene, **c).is_some_and(|r| r.prims().len() > 1))
+            .count();
         assert_eq!(grouped, 8, "every group culled\n{src}");
         let pts: Vec<[f64; 3]> = (0..3000).map(|_| [unit() * 10.0 - 5.0, unit() * 10.0 - 5.0, unit() * 10.0 - 5.0]).collect();
         let info = sdfc_ir::SceneInfo::of(&scene);
@@ -134,7 +153,10 @@ fn tape_folds_only_the_near_members_of_groups_exactly() {
             tape.eval_hit(&mut tape.scratch(), &pts, &mut hits);
             for (p, h) in pts.iter().zip(&hits) {
                 let (wd, wm) = ev.hit(*p);
-                assert!((h.0 - wd).abs() <= 1e-12 * wd.abs().max(1.0) && h.1 == wm, "grids {grids:?} at {p:?}: hit tape {h:?}, tree ({wd}, {wm:?})\n{src}");
+                assert!(
+                    (h.0 - wd).abs() <= 1e-12 * wd.abs().max(1.0) && h.1 == wm,
+                    "grids {grids:?} at {p:?}: hit tape {h:?}, tree ({wd}, {wm:?})\n{src}"
+                );
             }
         }
     }

@@ -113,7 +113,10 @@ pub fn analyze(docs: &mut Documents, path: &Path) -> Analysis {
     // are used by the files that import it.
     let main_ast = &files[0].2;
     let is_library = !main_ast.items.iter().any(|i| matches!(i.kind, ItemKind::Scene { .. }))
-        && main_ast.items.iter().any(|i| matches!(i.kind, ItemKind::Let { .. } | ItemKind::Fn { .. } | ItemKind::Material { .. } | ItemKind::Param { .. }));
+        && main_ast
+            .items
+            .iter()
+            .any(|i| matches!(i.kind, ItemKind::Let { .. } | ItemKind::Fn { .. } | ItemKind::Material { .. } | ItemKind::Param { .. }));
     if is_library {
         diagnostics.retain(|d| d.code != "no-scene" && d.code != "unused");
     }

@@ -288,7 +288,8 @@ pub fn hover(a: &Analysis, file: FileId, offset: usize) -> Option<(String, Span)
         if let Some((_, v)) = a.values.iter().find(|(s, _)| *s == def.span) {
             md.push_str(&format!(": `{v}`"));
         }
-        let span = a.index.occurrences(d).into_iter().find(|s| s.file == file && (s.start as usize) <= offset && offset <= s.end as usize)?;
+        let span =
+            a.index.occurrences(d).into_iter().find(|s| s.file == file && (s.start as usize) <= offset && offset <= s.end as usize)?;
         return Some((md, span));
     }
     let text = a.text(file)?;
@@ -320,7 +321,10 @@ pub fn hover(a: &Analysis, file: FileId, offset: usize) -> Option<(String, Span)
             e => format!("Distance: {}", e.text()),
         };
         let kind = if p.profile { "A 2D profile" } else { "A primitive" };
-        return Some((code(format!("{}({})", p.name, builtins::signature_text(p.params)), &format!("{}\n\n{kind}. {exact}.", p.summary)), span));
+        return Some((
+            code(format!("{}({})", p.name, builtins::signature_text(p.params)), &format!("{}\n\n{kind}. {exact}.", p.summary)),
+            span,
+        ));
     }
     if let Some(b) = builtins::block_shape(word) {
         return Some((code(format!("{}({}) {{ … }}", b.name, builtins::signature_text(b.params)), b.summary), span));

@@ -247,11 +247,15 @@ impl Server {
                 let (a, file, offset) = self.at(&tdp.text_document.uri, tdp.position)?;
                 json(features::signature(&a, file, offset).map(|(label, ps, active)| SignatureHelp {
                     signatures: vec![SignatureInformation {
-                        label,
-                        documentation: None,
-                        parameters: Some(ps.into_iter().map(|p| ParameterInformation { label: ParameterLabel::Simple(p), documentation: None }).collect()),
-                        active_parameter: Some(active as u32),
-                    }],
+                            label,
+                            documentation: None,
+                            parameters: Some(
+                                ps.into_iter()
+                                    .map(|p| ParameterInformation { label: ParameterLabel::Simple(p), documentation: None })
+                                    .collect(),
+                            ),
+                            active_parameter: Some(active as u32),
+                        }],
                     active_signature: Some(0),
                     active_parameter: Some(active as u32),
                 }))
@@ -289,8 +293,9 @@ impl Server {
                 let p: DocumentFormattingParams = params(req)?;
                 let path = self.path(&p.text_document.uri)?;
                 let text = self.docs.text(&path).map_err(|e| (ErrorCode::RequestFailed, e))?;
-                let out = sdfc_syntax::format::format(FileId(0), &text)
-                    .map_err(|_| (ErrorCode::RequestFailed, "the file has syntax errors; it is formatted once they are fixed".to_string()))?;
+                let out = sdfc_syntax::format::format(FileId(0), &text).map_err(|_| {
+                    (ErrorCode::RequestFailed, "the file has syntax errors; it is formatted once they are fixed".to_string())
+                })?;
                 if out == text {
                     return json(Vec::<TextEdit>::new());
                 }
@@ -371,9 +376,7 @@ impl Server {
                 .labels
                 .iter()
                 .skip(1)
-                .filter_map(|l| {
-                    Some(DiagnosticRelatedInformation { location: self.location(&a, l.span)?, message: l.message.clone() })
-                })
+                .filter_map(|l| Some(DiagnosticRelatedInformation { location: self.location(&a, l.span)?, message: l.message.clone() }))
                 .collect::<Vec<_>>();
             by_file.entry(span.file).or_default().push(Diagnostic {
                 range: index.range(span),
@@ -425,8 +428,5 @@ fn message(d: &sdfc_syntax::Diagnostic) -> String {
 }
 
 fn publish(uri: Uri, diagnostics: Vec<Diagnostic>) -> Notification {
-    Notification::new(
-        notification::PublishDiagnostics::METHOD.into(),
-        PublishDiagnosticsParams { uri, diagnostics, version: None },
-    )
+    Notification::new(notification::PublishDiagnostics::METHOD.into(), PublishDiagnosticsParams { uri, diagnostics, version: None })
 }

@@ -24,7 +24,11 @@ pub const MAX_MESSAGE_BYTES: usize = 64 << 20;
 pub enum Frame {
     Message(Message),
     /// A message that cannot be taken: the error to answer, with the id if one was readable.
-    Bad { id: Option<RequestId>, code: ErrorCode, message: String },
+    Bad {
+        id: Option<RequestId>,
+        code: ErrorCode,
+        message: String,
+    },
 }
 
 /// Reads the next frame; `None` at the end of the input.
@@ -87,7 +91,9 @@ pub fn read_frame(input: &mut impl BufRead) -> std::io::Result<Option<Frame>> {
     }
     Ok(Some(match serde_json::from_value::<Message>(value) {
         Ok(m) => Frame::Message(m),
-        Err(e) => Frame::Bad { id, code: ErrorCode::InvalidRequest, message: format!("not a JSON-RPC request, notification or response: {e}") },
+        Err(e) => {
+            Frame::Bad { id, code: ErrorCode::InvalidRequest, message: format!("not a JSON-RPC request, notification or response: {e}") }
+        }
     }))
 }
 

@@ -57,12 +57,18 @@ impl Client {
 
     /// Opens `name` with `text` and returns the diagnostics published for it.
     fn open(&mut self, name: &str, text: &str) -> Vec<Value> {
-        self.notify("textDocument/didOpen", json!({ "textDocument": { "uri": self.uri(name), "languageId": "sdf", "version": 1, "text": text } }));
+        self.notify(
+            "textDocument/didOpen",
+            json!({ "textDocument": { "uri": self.uri(name), "languageId": "sdf", "version": 1, "text": text } }),
+        );
         self.diagnostics_for(name)
     }
 
     fn change(&mut self, name: &str, text: &str) -> Vec<Value> {
-        self.notify("textDocument/didChange", json!({ "textDocument": { "uri": self.uri(name), "version": 2 }, "contentChanges": [{ "text": text }] }));
+        self.notify(
+            "textDocument/didChange",
+            json!({ "textDocument": { "uri": self.uri(name), "version": 2 }, "contentChanges": [{ "text": text }] }),
+        );
         self.diagnostics_for(name)
     }
 
@@ -165,7 +171,8 @@ fn definitions_references_and_rename_cross_imports() {
     let mut params = c.at("main.sdf", l, ch);
     params["context"] = json!({ "includeDeclaration": true });
     let refs = c.request("textDocument/references", params);
-    let files: Vec<_> = refs.as_array().unwrap().iter().map(|r| r["uri"].as_str().unwrap().rsplit('/').next().unwrap().to_string()).collect();
+    let files: Vec<_> =
+        refs.as_array().unwrap().iter().map(|r| r["uri"].as_str().unwrap().rsplit('/').next().unwrap().to_string()).collect();
     assert_eq!(files, ["lib.sdf", "main.sdf"]);
 
     let (l, ch) = pos(MAIN, "pillar", 0);
@@ -233,9 +240,15 @@ fn completion_after_a_dot_knows_solids_from_profiles() {
         labels(&c.request("textDocument/completion", c.at("main.sdf", 1, 4 + text.encode_utf16().count() as u32)))
     };
     let solid = at("sphere(1).translate([1, 0, 0]).");
-    assert!(solid.contains(&"twist".to_string()) && !solid.contains(&"extrude".to_string()) && !solid.contains(&"revolve".to_string()), "{solid:?}");
+    assert!(
+        solid.contains(&"twist".to_string()) && !solid.contains(&"extrude".to_string()) && !solid.contains(&"revolve".to_string()),
+        "{solid:?}"
+    );
     let profile = at("circle(0.5).");
-    assert!(profile.contains(&"extrude".to_string()) && profile.contains(&"revolve".to_string()) && !profile.contains(&"twist".to_string()), "{profile:?}");
+    assert!(
+        profile.contains(&"extrude".to_string()) && profile.contains(&"revolve".to_string()) && !profile.contains(&"twist".to_string()),
+        "{profile:?}"
+    );
     let lifted = at("circle(0.5).round(0.1).extrude(1).");
     assert!(lifted.contains(&"twist".to_string()) && !lifted.contains(&"extrude".to_string()), "{lifted:?}");
     c.stop();
@@ -261,10 +274,16 @@ fn signature_help_symbols_and_formatting() {
     assert_eq!(names, ["radius", "gold", "pillar"]);
 
     c.change("main.sdf", "scene{sphere(1) box(1)}");
-    let edits = c.request("textDocument/formatting", json!({ "textDocument": { "uri": c.uri("main.sdf") }, "options": { "tabSize": 4, "insertSpaces": true } }));
+    let edits = c.request(
+        "textDocument/formatting",
+        json!({ "textDocument": { "uri": c.uri("main.sdf") }, "options": { "tabSize": 4, "insertSpaces": true } }),
+    );
     assert_eq!(edits[0]["newText"], "scene {\n    sphere(1)\n    box(1)\n}\n");
     c.change("main.sdf", "scene{sphere(1}");
-    let refused = c.send_request("textDocument/formatting", json!({ "textDocument": { "uri": c.uri("main.sdf") }, "options": { "tabSize": 4, "insertSpaces": true } }));
+    let refused = c.send_request(
+        "textDocument/formatting",
+        json!({ "textDocument": { "uri": c.uri("main.sdf") }, "options": { "tabSize": 4, "insertSpaces": true } }),
+    );
     assert!(refused.error.unwrap().message.contains("syntax errors"));
     c.stop();
 }
@@ -297,7 +316,10 @@ fn bad_requests_get_errors_and_the_server_goes_on() {
     assert_eq!(r.error.unwrap().code, lsp_server::ErrorCode::InvalidParams as i32);
     let r = c.send_request("workspace/unknownThing", json!({}));
     assert_eq!(r.error.unwrap().code, lsp_server::ErrorCode::MethodNotFound as i32);
-    let r = c.send_request("textDocument/hover", json!({ "textDocument": { "uri": "https://example.com/x.sdf" }, "position": { "line": 0, "character": 0 } }));
+    let r = c.send_request(
+        "textDocument/hover",
+        json!({ "textDocument": { "uri": "https://example.com/x.sdf" }, "position": { "line": 0, "character": 0 } }),
+    );
     assert!(r.error.is_some());
     // Junk, huge positions, a file that is neither open nor on disk: answers, no crash.
     let d = c.open("a.sdf", "}}}} ((( \u{0} let 1e999 = #zz scene { for i in 0..1e9 { sphere(i) } }");

@@ -23,20 +23,8 @@ fn corner_offset(c: usize) -> [u32; 3] {
 }
 
 /// The 12 edges of a cell as (corner, corner, axis), the first corner the lower one.
-const EDGES: [(usize, usize, usize); 12] = [
-    (0, 1, 0),
-    (2, 3, 0),
-    (4, 5, 0),
-    (6, 7, 0),
-    (0, 2, 1),
-    (1, 3, 1),
-    (4, 6, 1),
-    (5, 7, 1),
-    (0, 4, 2),
-    (1, 5, 2),
-    (2, 6, 2),
-    (3, 7, 2),
-];
+const EDGES: [(usize, usize, usize); 12] =
+    [(0, 1, 0), (2, 3, 0), (4, 5, 0), (6, 7, 0), (0, 2, 1), (1, 3, 1), (4, 6, 1), (5, 7, 1), (0, 4, 2), (1, 5, 2), (2, 6, 2), (3, 7, 2)];
 
 /// Whether two edges of a cell lie on one of its faces.
 fn shares_face(a: usize, b: usize) -> bool {
@@ -237,7 +225,13 @@ pub fn extract(field: &Field, grid: &Grid, active: &[[u32; 3]], placement: Place
                 }
                 if flat && ring.len() == 4 {
                     let apart = |a: usize, b: usize| !shares_face(ring_edges[a], ring_edges[b]);
-                    let cut = if apart(0, 2) { Some(0) } else if apart(1, 3) { Some(1) } else { None };
+                    let cut = if apart(0, 2) {
+                        Some(0)
+                    } else if apart(1, 3) {
+                        Some(1)
+                    } else {
+                        None
+                    };
                     if let Some(k) = cut {
                         let r = |i: usize| Ref::Crossing(ring[(k + i) % 4]);
                         triangles.push([r(2), r(1), r(0)]);

@@ -213,7 +213,10 @@ pub fn mesh(scene: &Scene, info: &SceneInfo, opts: &Options, progress: &mut dyn 
     stats.cells_active = active.len();
     stats.octree = t.elapsed();
     if active.len() > MAX_ACTIVE_CELLS {
-        return Err(MeshError::Limit(format!("{} cells hold surface, over the limit of {MAX_ACTIVE_CELLS}; use a coarser --resolution", active.len())));
+        return Err(MeshError::Limit(format!(
+            "{} cells hold surface, over the limit of {MAX_ACTIVE_CELLS}; use a coarser --resolution",
+            active.len()
+        )));
     }
     progress("extract");
     let t = Instant::now();

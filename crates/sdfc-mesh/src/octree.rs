@@ -29,10 +29,8 @@ pub fn active_cells(field: &Field, grid: &Grid, stats: &mut Stats) -> Vec<[u32; 
     let mut size = longest.next_power_of_two();
     let mut level: Vec<[u32; 3]> = vec![[0, 0, 0]];
     loop {
-        let centres: Vec<[f64; 3]> = level
-            .iter()
-            .map(|c| std::array::from_fn(|i| grid.origin[i] + (c[i] as f64 + size as f64 / 2.0) * grid.cell))
-            .collect();
+        let centres: Vec<[f64; 3]> =
+            level.iter().map(|c| std::array::from_fn(|i| grid.origin[i] + (c[i] as f64 + size as f64 / 2.0) * grid.cell)).collect();
         let d = field.eval(&centres);
         stats.cells_visited += level.len();
         let radius = size as f64 * grid.cell * 3f64.sqrt() / 2.0;

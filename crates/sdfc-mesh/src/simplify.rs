@@ -77,7 +77,9 @@ pub fn flat_regions(mesh: &mut Mesh, cell: f64) {
             // An edge between two ring vertices exists elsewhere when a living triangle of one
             // holds the other (fans are small, so this is a short scan).
             let exists = |a: u32, b: u32| {
-                incident[a as usize].iter().any(|&t| alive[t as usize] && mesh.triangles[t as usize].contains(&b) && !mesh.triangles[t as usize].contains(&v))
+                incident[a as usize]
+                    .iter()
+                    .any(|&t| alive[t as usize] && mesh.triangles[t as usize].contains(&b) && !mesh.triangles[t as usize].contains(&v))
             };
             let mut new_edges: Vec<(u32, u32)> = vec![];
             let valid = new.iter().all(|t| {
@@ -169,7 +171,9 @@ fn ring_of(v: u32, fan: &[u32], triangles: &[[u32; 3]]) -> Option<Vec<u32>> {
 fn ear_clip(ring: &[u32], positions: &[V], n: V, min_area: f64) -> Option<Vec<[u32; 3]>> {
     let mut poly: Vec<u32> = ring.to_vec();
     let mut out = Vec::with_capacity(ring.len() - 2);
-    let area2 = |a: u32, b: u32, c: u32| dot(cross(sub(positions[b as usize], positions[a as usize]), sub(positions[c as usize], positions[a as usize])), n);
+    let area2 = |a: u32, b: u32, c: u32| {
+        dot(cross(sub(positions[b as usize], positions[a as usize]), sub(positions[c as usize], positions[a as usize])), n)
+    };
     while poly.len() > 3 {
         let m = poly.len();
         let ear = (0..m).find(|&i| {

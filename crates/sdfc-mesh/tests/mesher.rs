@@ -63,7 +63,11 @@ fn boxes_keep_their_corners_and_volume() {
         for sy in [-1.0, 1.0] {
             for sz in [-1.0, 1.0] {
                 let corner = [0.013 + sx * 0.65, -0.021 + sy * 0.45, 0.007 + sz * 0.55];
-                let nearest = mesh.positions.iter().map(|p| (0..3).map(|i| (p[i] - corner[i]).powi(2)).sum::<f64>().sqrt()).fold(f64::INFINITY, f64::min);
+                let nearest = mesh
+                    .positions
+                    .iter()
+                    .map(|p| (0..3).map(|i| (p[i] - corner[i]).powi(2)).sum::<f64>().sqrt())
+                    .fold(f64::INFINITY, f64::min);
                 assert!(nearest <= 1e-3 * cell, "corner {corner:?}: nearest vertex {nearest} away (cell {cell})");
             }
         }
@@ -81,7 +85,6 @@ fn a_box_minus_a_sphere_has_the_right_volume() {
     let v = volume(&mesh);
     assert!((v - exact).abs() < 0.01 * exact, "volume {v}, exact {exact}");
 }
-
 
 /// Flat faces are not over-tessellated: a box at 128 cells a side meshes to a few thousand
 /// triangles (the flat faces' interiors simplified), still closed, manifold and sharp.

@@ -328,15 +328,18 @@ impl Gpu {
         } else {
             wgsl.into()
         };
-        let module = self.device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("sdfc tracer"),
-            source: wgpu::ShaderSource::Wgsl(wgsl),
-        });
+        let module = self
+            .device
+            .create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("sdfc tracer"), source: wgpu::ShaderSource::Wgsl(wgsl) });
         // The pixels, the grids (`sdfc_cull`) and the frame's screen lists (`sdfc_screen`).
         let storage = |binding: u32, read_only: bool| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only }, has_dynamic_offset: false, min_binding_size: None },
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
             count: None,
         };
         let layout = self.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -345,7 +348,11 @@ impl Gpu {
                 wgpu::BindGroupLayoutEntry {
                     binding: 0,
                     visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
                     count: None,
                 },
                 storage(1, false),
@@ -356,7 +363,11 @@ impl Gpu {
         let words: &[u32] = if cull.is_empty() { &[0] } else { cull };
         let cull_buffer = wgpu::util::DeviceExt::create_buffer_init(
             &self.device,
-            &wgpu::util::BufferInitDescriptor { label: Some("sdfc cull"), contents: bytemuck::cast_slice(words), usage: wgpu::BufferUsages::STORAGE },
+            &wgpu::util::BufferInitDescriptor {
+                label: Some("sdfc cull"),
+                contents: bytemuck::cast_slice(words),
+                usage: wgpu::BufferUsages::STORAGE,
+            },
         );
         let pipeline_layout = self.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("sdfc"),
@@ -369,7 +380,11 @@ impl Gpu {
         let cache = self.pipeline_cache.as_ref().map(|path| {
             let data = pipeline_cache::load(path);
             let cache = unsafe {
-                self.device.create_pipeline_cache(&wgpu::PipelineCacheDescriptor { label: Some("sdfc"), data: data.as_deref(), fallback: true })
+                self.device.create_pipeline_cache(&wgpu::PipelineCacheDescriptor {
+                    label: Some("sdfc"),
+                    data: data.as_deref(),
+                    fallback: true,
+                })
             };
             (path, cache)
         });
@@ -424,7 +439,8 @@ impl Gpu {
             mapped_at_creation: false,
         });
         // Over-relaxation is the shader's constant there: the lists' flag for it is the CPU's.
-        let lists = tracer.screen.as_ref().and_then(|b| b.lists(&frame.view, frame.width, frame.height, 1.0, sdfc_ir::screen::MAX_LISTED_GPU));
+        let lists =
+            tracer.screen.as_ref().and_then(|b| b.lists(&frame.view, frame.width, frame.height, 1.0, sdfc_ir::screen::MAX_LISTED_GPU));
         let screen = wgpu::util::DeviceExt::create_buffer_init(
             &self.device,
             &wgpu::util::BufferInitDescriptor {
@@ -477,7 +493,8 @@ impl Gpu {
                 let start = Instant::now();
                 let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sdfc tile") });
                 {
-                    let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("sdfc trace"), timestamp_writes: None });
+                    let mut pass =
+                        enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("sdfc trace"), timestamp_writes: None });
                     pass.set_pipeline(&tracer.pipeline);
                     pass.set_bind_group(0, &bind, &[]);
                     pass.dispatch_workgroups(tw.div_ceil(8), th.div_ceil(8), 1);
@@ -602,7 +619,9 @@ impl Gpu {
         slice.map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
         });
-        self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| RenderError::Device(format!("the GPU stopped responding: {e}")))?;
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| RenderError::Device(format!("the GPU stopped responding: {e}")))?;
         match rx.recv() {
             Ok(Ok(())) => {}
             Ok(Err(e)) => return Err(RenderError::Device(format!("reading results back from the GPU failed: {e}"))),
@@ -613,7 +632,8 @@ impl Gpu {
         }
         self.check_fault()?;
         let words = {
-            let view = slice.get_mapped_range().map_err(|e| RenderError::Device(format!("reading results back from the GPU failed: {e}")))?;
+            let view =
+                slice.get_mapped_range().map_err(|e| RenderError::Device(format!("reading results back from the GPU failed: {e}")))?;
             bytemuck::cast_slice::<u8, u32>(&view).to_vec()
         };
         buffer.unmap();

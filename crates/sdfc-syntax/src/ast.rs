@@ -23,19 +23,48 @@ pub struct Item {
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum ItemKind {
-    Import { path: Spanned<String> },
-    Let { name: Ident, value: Expr },
-    Param { name: Ident, default: Expr, min: Expr, max: Expr },
-    Fn { name: Ident, params: Vec<FnParam>, body: Expr },
-    Material { name: Ident, fields: Vec<Field> },
-    Camera { fields: Vec<Field> },
-    Light { fields: Vec<Field> },
-    Render { fields: Vec<Field> },
+    Import {
+        path: Spanned<String>,
+    },
+    Let {
+        name: Ident,
+        value: Expr,
+    },
+    Param {
+        name: Ident,
+        default: Expr,
+        min: Expr,
+        max: Expr,
+    },
+    Fn {
+        name: Ident,
+        params: Vec<FnParam>,
+        body: Expr,
+    },
+    Material {
+        name: Ident,
+        fields: Vec<Field>,
+    },
+    Camera {
+        fields: Vec<Field>,
+    },
+    Light {
+        fields: Vec<Field>,
+    },
+    Render {
+        fields: Vec<Field>,
+    },
     /// `sky { … }`: `sky` is a name, not a keyword, so it is an item only at the top level.
-    Sky { fields: Vec<Field> },
+    Sky {
+        fields: Vec<Field>,
+    },
     /// `volume { … }`: a participating medium (fog, cloud); like `sky`, a name elsewhere.
-    Volume { fields: Vec<Field> },
-    Scene { body: Block },
+    Volume {
+        fields: Vec<Field>,
+    },
+    Scene {
+        body: Block,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -115,11 +144,22 @@ pub enum ExprKind {
     Neg(Box<Expr>),
     Binary(BinOp, Box<Expr>, Box<Expr>),
     /// `name(args) { block }`; `args` is `None` without parentheses (`union { … }`).
-    Call { callee: Ident, args: Option<Vec<Arg>>, block: Option<Block> },
+    Call {
+        callee: Ident,
+        args: Option<Vec<Arg>>,
+        block: Option<Block>,
+    },
     /// `receiver.name(args)`.
-    Method { receiver: Box<Expr>, name: Ident, args: Vec<Arg> },
+    Method {
+        receiver: Box<Expr>,
+        name: Ident,
+        args: Vec<Arg>,
+    },
     /// `receiver.name` without arguments: a swizzle.
-    Member { receiver: Box<Expr>, name: Ident },
+    Member {
+        receiver: Box<Expr>,
+        name: Ident,
+    },
     /// Stands in for an expression that did not parse; its error is already reported.
     Error,
 }

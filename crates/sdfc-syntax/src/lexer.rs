@@ -222,8 +222,7 @@ pub fn lex(file: FileId, src: &str) -> (Vec<(Token<'_>, Span)>, Vec<Diagnostic>)
                         .note("help: close it with `*/` (block comments nest)")
                 } else {
                     let ch = text.chars().next().unwrap_or('?');
-                    Diagnostic::error("syntax", format!("unexpected character `{}`", ch.escape_debug()))
-                        .at(span, "not part of any token")
+                    Diagnostic::error("syntax", format!("unexpected character `{}`", ch.escape_debug())).at(span, "not part of any token")
                 };
                 diags.push(d);
                 tokens.push((Token::Error, span));
@@ -244,21 +243,15 @@ mod tests {
     #[test]
     fn range_is_not_a_number() {
         assert_eq!(kinds("0..10"), vec![Token::Number("0"), Token::DotDot, Token::Number("10")]);
-        assert_eq!(kinds("2. .5 1e-3 6.02E23"), vec![
-            Token::Number("2."),
-            Token::Number(".5"),
-            Token::Number("1e-3"),
-            Token::Number("6.02E23")
-        ]);
+        assert_eq!(
+            kinds("2. .5 1e-3 6.02E23"),
+            vec![Token::Number("2."), Token::Number(".5"), Token::Number("1e-3"), Token::Number("6.02E23")]
+        );
     }
 
     #[test]
     fn block_comments_nest() {
-        assert_eq!(kinds("a /* b /* c */ d */ e // f\ng"), vec![
-            Token::Ident("a"),
-            Token::Ident("e"),
-            Token::Ident("g")
-        ]);
+        assert_eq!(kinds("a /* b /* c */ d */ e // f\ng"), vec![Token::Ident("a"), Token::Ident("e"), Token::Ident("g")]);
         let (_, diags) = lex(FileId(0), "a /* /* */");
         assert_eq!(diags.len(), 1);
     }

@@ -39,9 +39,7 @@ pub fn parse(file: FileId, src: &str) -> (File, Vec<Diagnostic>) {
     let (ast, errors) = file_parser().parse(input).into_output_errors();
     // A lexer error already explains the `Error` token it produced; do not report it twice.
     let had_errors = !errors.is_empty();
-    diags.extend(
-        errors.into_iter().filter(|e| e.found() != Some(&Token::Error)).map(|e| rich_to_diagnostic(&e, &tokens, src)),
-    );
+    diags.extend(errors.into_iter().filter(|e| e.found() != Some(&Token::Error)).map(|e| rich_to_diagnostic(&e, &tokens, src)));
     let mut ast = ast.unwrap_or_default();
     if had_errors {
         ast.unparsed_names = unparsed_names(&tokens, &ast);
@@ -56,7 +54,9 @@ fn unparsed_names(tokens: &[(Token<'_>, Span)], ast: &File) -> Vec<String> {
         .items
         .iter()
         .filter_map(|i| match &i.kind {
-            ItemKind::Let { name, .. } | ItemKind::Fn { name, .. } | ItemKind::Param { name, .. } | ItemKind::Material { name, .. } => Some(name.node.as_str()),
+            ItemKind::Let { name, .. } | ItemKind::Fn { name, .. } | ItemKind::Param { name, .. } | ItemKind::Material { name, .. } => {
+                Some(name.node.as_str())
+            }
             _ => None,
         })
         .collect();
@@ -158,13 +158,15 @@ fn rich_to_diagnostic(e: &Rich<'_, Token<'_>, Span>, tokens: &[(Token<'_>, Span)
                 if expected.iter().any(|x| x == closer) && (e.found().is_none() || between.contains('\n')) {
                     let end = Span::new(span.file, prev_span.end as usize..prev_span.end as usize);
                     let line = src[..open_span.start as usize].matches('\n').count() + 1;
-                    return Diagnostic::error("syntax", format!("expected {closer} to close the {} on line {line}, found {found}", open_tok.describe()))
-                        .at(end, format!("expected {want} here"))
-                        .with(*open_span, "this bracket is never closed");
+                    return Diagnostic::error(
+                        "syntax",
+                        format!("expected {closer} to close the {} on line {line}, found {found}", open_tok.describe()),
+                    )
+                    .at(end, format!("expected {want} here"))
+                    .with(*open_span, "this bracket is never closed");
                 }
             }
-            let mut d = Diagnostic::error("syntax", format!("expected {want}, found {found}"))
-                .at(span, format!("expected {want}"));
+            let mut d = Diagnostic::error("syntax", format!("expected {want}, found {found}")).at(span, format!("expected {want}"));
             for (ctx, ctx_span) in e.contexts() {
                 if let RichPattern::Label(l) = ctx {
                     d = d.with(*ctx_span, format!("while parsing this {l}"));
@@ -259,10 +261,7 @@ where
     })
 }
 
-fn expr_parser<'t, 's: 't, I>() -> (
-    impl Parser<'t, I, Expr, Extra<'t, 's>> + Clone,
-    impl Parser<'t, I, Block, Extra<'t, 's>> + Clone,
-)
+fn expr_parser<'t, 's: 't, I>() -> (impl Parser<'t, I, Expr, Extra<'t, 's>> + Clone, impl Parser<'t, I, Block, Extra<'t, 's>> + Clone)
 where
     I: ValueInput<'t, Token = Token<'s>, Span = Span>,
 {
@@ -298,10 +297,7 @@ where
         let color = select! { Token::Color(s) => s }.validate(|s: &str, e, emitter| match parse_color(s) {
             Some(c) => ExprKind::Color(c),
             None => {
-                emitter.emit(Rich::custom(
-                    e.span(),
-                    format!("`{s}` is not a colour: write `#rgb` or `#rrggbb` with hexadecimal digits"),
-                ));
+                emitter.emit(Rich::custom(e.span(), format!("`{s}` is not a colour: write `#rgb` or `#rrggbb` with hexadecimal digits")));
                 ExprKind::Error
             }
         });
@@ -321,14 +317,10 @@ where
             )));
         // Only the block shapes take a `{ … }` after their name, so that `for i in 0..n { … }` and a
         // name followed by the next child's block never read as one call.
-        let block_callee = select! { Token::Ident(s) if BLOCK_CALLS.contains(&s) => s.to_string() }
-            .map_with(|node, e| Spanned { node, span: e.span() });
+        let block_callee =
+            select! { Token::Ident(s) if BLOCK_CALLS.contains(&s) => s.to_string() }.map_with(|node, e| Spanned { node, span: e.span() });
         let block_call = block_callee.then(args.clone().or_not()).then(block.clone().or_not()).map(|((callee, args), block)| {
-            if args.is_none() && block.is_none() {
-                ExprKind::Name(callee.node)
-            } else {
-                ExprKind::Call { callee, args, block }
-            }
+            if args.is_none() && block.is_none() { ExprKind::Name(callee.node) } else { ExprKind::Call { callee, args, block } }
         });
         let plain_call = ident().then(args.clone().or_not()).map(|(callee, args)| match args {
             None => ExprKind::Name(callee.node),
@@ -378,11 +370,7 @@ where
                 span: e.span(),
             })
         }
-        let product = level(
-            unary,
-            select! { Token::Star => BinOp::Mul, Token::Slash => BinOp::Div, Token::Percent => BinOp::Mod },
-        )
-        .boxed();
+        let product = level(unary, select! { Token::Star => BinOp::Mul, Token::Slash => BinOp::Div, Token::Percent => BinOp::Mod }).boxed();
         let sum = level(product, select! { Token::Plus => BinOp::Add, Token::Minus => BinOp::Sub }).boxed();
         let inter = level(sum, select! { Token::Amp => BinOp::Intersect }).boxed();
         level(inter, select! { Token::Pipe => BinOp::Union }).boxed()
@@ -437,10 +425,8 @@ where
         .then_ignore(just(Token::Eq))
         .then(expr.clone())
         .map(|((name, params), body)| ItemKind::Fn { name, params, body });
-    let material = just(Token::Material)
-        .ignore_then(ident())
-        .then(fields.clone())
-        .map(|(name, fields)| ItemKind::Material { name, fields });
+    let material =
+        just(Token::Material).ignore_then(ident()).then(fields.clone()).map(|(name, fields)| ItemKind::Material { name, fields });
     let camera = just(Token::Camera).ignore_then(fields.clone()).map(|fields| ItemKind::Camera { fields });
     let light = just(Token::Light).ignore_then(fields.clone()).map(|fields| ItemKind::Light { fields });
     let render = just(Token::Render).ignore_then(fields.clone()).map(|fields| ItemKind::Render { fields });

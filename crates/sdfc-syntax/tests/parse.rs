@@ -7,7 +7,8 @@ fn parse_snapshots() {
     insta::glob!("parse/*.sdf", |path| {
         let src = std::fs::read_to_string(path).unwrap();
         let (ast, diags) = parse(FileId(0), &src);
-        let diags: Vec<String> = diags.iter().map(|d| format!("{:?} {}: {} {:?}", d.severity, d.code, d.message, d.primary_span())).collect();
+        let diags: Vec<String> =
+            diags.iter().map(|d| format!("{:?} {}: {} {:?}", d.severity, d.code, d.message, d.primary_span())).collect();
         insta::assert_snapshot!(format!("{src}\n---- ast ----\n{ast:#?}\n---- diagnostics ----\n{}", diags.join("\n")));
     });
 }

@@ -194,7 +194,12 @@ pub struct Compiled {
 
 /// The WGSL module a flavour is built from and validated as, and with `cull_binding` (for the
 /// flavours that [`takes_cull_binding`]) its grids' words.
-pub(crate) fn wgsl_module(scene: &Scene, info: &SceneInfo, flavour: Flavour, cull_binding: Option<(u32, u32)>) -> (String, Option<Vec<u32>>) {
+pub(crate) fn wgsl_module(
+    scene: &Scene,
+    info: &SceneInfo,
+    flavour: Flavour,
+    cull_binding: Option<(u32, u32)>,
+) -> (String, Option<Vec<u32>>) {
     let mut cull_words = None;
     let mut library = || match cull_binding {
         Some((group, binding)) => {
@@ -222,7 +227,9 @@ pub(crate) fn wgsl_module(scene: &Scene, info: &SceneInfo, flavour: Flavour, cul
                    @fragment\nfn main(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {\n    \
                    let size = sdfc_shadertoy.resolution.xy;\n    \
                    let px = vec2<f32>(frag.x, size.y - frag.y);\n    \
-                   let inp = SdfcInputs(sdfc_shadertoy.time" + &shadertoy_params(scene) + ");\n    \
+                   let inp = SdfcInputs(sdfc_shadertoy.time"
+                + &shadertoy_params(scene)
+                + ");\n    \
                    let cam = sdfc_camera(inp);\n    \
                    let c = sdfc_tonemap(sdfc_shade(cam.position, sdfc_ray(cam, px, size), inp));\n    \
                    return vec4<f32>(sdfc_linear_to_srgb(c), 1.0);\n}\n"
@@ -252,7 +259,10 @@ fn translate(module: &str, opts: &Options) -> Result<Output, CompileError> {
     }
     let text = match opts.flavour {
         Flavour::NagaOil => format!("{}#define_import_path {}::scene\n\n{wgsl}", header(opts, "//"), opts.prefix),
-        Flavour::Wesl => format!("{}// A WESL module: import it as `import package::scene::*;` (or by the file's own path).\n\n{wgsl}", header(opts, "//")),
+        Flavour::Wesl => format!(
+            "{}// A WESL module: import it as `import package::scene::*;` (or by the file's own path).\n\n{wgsl}",
+            header(opts, "//")
+        ),
         _ => header(opts, "//") + &wgsl,
     };
     Ok(match opts.target {

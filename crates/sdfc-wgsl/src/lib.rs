@@ -11,8 +11,8 @@ pub mod manifest;
 pub mod targets;
 
 pub use emit::{ABI_MINOR, ABI_VERSION, emit_compute, emit_compute_counting, emit_library, emit_points};
-pub use sdfc_ir::limits::MAX_SHADER_BYTES;
 pub use flavour::{Compiled, Flavour, Options, Output, Target, compile};
+pub use sdfc_ir::limits::MAX_SHADER_BYTES;
 
 /// naga rejected WGSL that the emitter wrote.
 #[derive(Debug, Clone)]

@@ -66,7 +66,8 @@ pub fn manifest(scene: &Scene, info: &SceneInfo, prefix: &str, group: u32, bindi
             };
             let mut o = json!({ "kind": kind, "radiance": at.radiance, "shadow": l.shadow, "varies": l.moves(ex) });
             o[key] = json!(at.vector);
-            o["color"] = json!(l.color.map(|e| ex.as_const(e).unwrap_or(f64::NAN)).map(|c| if c.is_nan() { Value::Null } else { json!(c) }));
+            o["color"] =
+                json!(l.color.map(|e| ex.as_const(e).unwrap_or(f64::NAN)).map(|c| if c.is_nan() { Value::Null } else { json!(c) }));
             o["intensity"] = ex.as_const(l.intensity).map_or(Value::Null, |c| json!(c));
             o
         })
@@ -111,7 +112,8 @@ fn standalone_layout(scene: &Scene, info: &SceneInfo, prefix: &str, camel: &str,
     let mut layouter = naga::proc::Layouter::default();
     layouter.update(module.to_ctx()).expect("a validated module has a layout");
     let name = format!("{camel}Uniforms");
-    let (handle, ty) = module.types.iter().find(|(_, t)| t.name.as_deref() == Some(name.as_str())).expect("the standalone flavour declares its uniforms");
+    let (handle, ty) =
+        module.types.iter().find(|(_, t)| t.name.as_deref() == Some(name.as_str())).expect("the standalone flavour declares its uniforms");
     let naga::TypeInner::Struct { members, span } = &ty.inner else { unreachable!("the uniforms are a struct") };
     let fields: Vec<Value> = members
         .iter()

@@ -8,7 +8,8 @@ fn info(module: &naga::Module) -> Result<naga::valid::ModuleInfo, String> {
 
 pub fn to_spirv(module: &naga::Module) -> Result<Vec<u8>, String> {
     let info = info(module)?;
-    let words = naga::back::spv::write_vec(module, &info, &naga::back::spv::Options::default(), None).map_err(|e| format!("SPIR-V: {e}"))?;
+    let words =
+        naga::back::spv::write_vec(module, &info, &naga::back::spv::Options::default(), None).map_err(|e| format!("SPIR-V: {e}"))?;
     Ok(words.iter().flat_map(|w| w.to_le_bytes()).collect())
 }
 
@@ -34,7 +35,8 @@ pub fn to_glsl(module: &naga::Module, stage: naga::ShaderStage, entry: &str) -> 
 
 pub fn to_msl(module: &naga::Module) -> Result<String, String> {
     let info = info(module)?;
-    let (text, _) = naga::back::msl::write_string(module, &info, &Default::default(), &Default::default()).map_err(|e| format!("MSL: {e}"))?;
+    let (text, _) =
+        naga::back::msl::write_string(module, &info, &Default::default(), &Default::default()).map_err(|e| format!("MSL: {e}"))?;
     Ok(text)
 }
 

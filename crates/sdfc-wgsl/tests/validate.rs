@@ -91,6 +91,7 @@ fn the_preview_shader_validates() {
         let src = std::fs::read_to_string(&path).unwrap();
         let scene = elaborate(FileId(0), &src, &mut NoImports).scene.unwrap_or_else(|| panic!("{path:?}"));
         let scene = sdfc_ir::opt::optimize(&scene, sdfc_ir::opt::OptLevel::O2);
-        sdfc_wgsl::check(sdfc_wgsl::emit::emit_preview(&scene, &sdfc_ir::SceneInfo::of(&scene))).unwrap_or_else(|e| panic!("{path:?}: {e:?}"));
+        sdfc_wgsl::check(sdfc_wgsl::emit::emit_preview(&scene, &sdfc_ir::SceneInfo::of(&scene)))
+            .unwrap_or_else(|e| panic!("{path:?}: {e:?}"));
     }
 }

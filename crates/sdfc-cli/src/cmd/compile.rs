@@ -17,7 +17,9 @@ pub fn run(session: &mut Session, args: CompileArgs) -> Result<(), Failure> {
     }
     let asked = flavour_of(emit, group, binding);
     if cull_binding.is_some() && !asked.is_some_and(sdfc_wgsl::flavour::takes_cull_binding) {
-        return Err(Failure::usage("--cull-binding is for the library flavours (--emit library, standalone, naga-oil or wesl) and the compute tracer"));
+        return Err(Failure::usage(
+            "--cull-binding is for the library flavours (--emit library, standalone, naga-oil or wesl) and the compute tracer",
+        ));
     }
     let compute_cull = sdfc_wgsl::flavour::COMPUTE_CULL_BINDING;
     if let Some(at) = cull_binding
@@ -94,7 +96,9 @@ pub fn run(session: &mut Session, args: CompileArgs) -> Result<(), Failure> {
                 && matches!(flavour, sdfc_wgsl::Flavour::Standalone { .. })
                 && (g, b) == (group, binding)
             {
-                return Err(Failure::usage(format!("--cull-binding {g}:{b} is where the standalone flavour's uniforms are (--group, --binding)")));
+                return Err(Failure::usage(format!(
+                    "--cull-binding {g}:{b} is where the standalone flavour's uniforms are (--group, --binding)"
+                )));
             }
             let hash = sdfc_wgsl::flavour::source_hash(session.files.files.iter().map(|f| f.text.as_str()));
             let opts = sdfc_wgsl::Options { flavour, target: target_lang, prefix, source_hash: hash, cull_binding };

@@ -38,7 +38,8 @@ pub fn run(session: &mut Session, args: EvalArgs) -> Result<(), Failure> {
     let info = SceneInfo::of(&scene);
     let gpu = if args.gpu {
         let wgsl = sdfc_wgsl::compile_points(&scene, &info).map_err(compile_failure)?;
-        let device = sdfc_render::Gpu::new(&sdfc_render::AdapterChoice { name: args.adapter.clone() }).map_err(|e| gpu_failure(e, &wgsl))?;
+        let device =
+            sdfc_render::Gpu::new(&sdfc_render::AdapterChoice { name: args.adapter.clone() }).map_err(|e| gpu_failure(e, &wgsl))?;
         Some((device, wgsl))
     } else {
         None
@@ -89,7 +90,10 @@ pub fn run(session: &mut Session, args: EvalArgs) -> Result<(), Failure> {
         for n in 0.. {
             buf.clear();
             let limit = sdfc_ir::limits::MAX_POINT_LINE_BYTES;
-            let read = (&mut reader).take(limit + 1).read_line(&mut buf).map_err(|e| Failure::user(format!("cannot read {}: {e}", file.display())))?;
+            let read = (&mut reader)
+                .take(limit + 1)
+                .read_line(&mut buf)
+                .map_err(|e| Failure::user(format!("cannot read {}: {e}", file.display())))?;
             if read == 0 {
                 break;
             }

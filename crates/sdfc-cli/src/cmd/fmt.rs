@@ -58,11 +58,7 @@ pub fn run(session: &mut Session, inputs: &[PathBuf], check: bool) -> Result<(),
         }
     }
     if !unformatted.is_empty() {
-        return Err(Failure::user(format!(
-            "{} of {} files are not formatted; run `sdfc fmt` on them",
-            unformatted.len(),
-            files.len()
-        )));
+        return Err(Failure::user(format!("{} of {} files are not formatted; run `sdfc fmt` on them", unformatted.len(), files.len())));
     }
     if failed { Err(Failure::errors()) } else { Ok(()) }
 }

@@ -27,7 +27,11 @@ pub fn run(session: &mut Session, args: MeshArgs) -> Result<(), Failure> {
         )));
     };
     output::check_writable(&args.output, &[]).map_err(Failure::user)?;
-    let mtl = if format == Format::Obj { output::sidecar(&args.output, "mtl", "an OBJ's materials").map_err(Failure::user)? } else { args.output.with_extension("mtl") };
+    let mtl = if format == Format::Obj {
+        output::sidecar(&args.output, "mtl", "an OBJ's materials").map_err(Failure::user)?
+    } else {
+        args.output.with_extension("mtl")
+    };
     let resolution = match (args.resolution, args.cell) {
         (Some(r), _) if r < 1 => return Err(Failure::user(format!("--resolution must be at least 1, found {r}"))),
         (Some(r), _) if r > MAX_RESOLUTION as i64 => {
@@ -51,7 +55,10 @@ pub fn run(session: &mut Session, args: MeshArgs) -> Result<(), Failure> {
             Some(b) => b,
             None if info.bounds[scene.root.0 as usize].is_empty() => {
                 // Nothing to mesh: the scene has no shape, or only shapes that hold no point.
-                return Err(Failure::user(format!("{} is empty: its scene holds no shape, so there is no surface to mesh", args.input.display())));
+                return Err(Failure::user(format!(
+                    "{} is empty: its scene holds no shape, so there is no surface to mesh",
+                    args.input.display()
+                )));
             }
             None => {
                 session.report(&[unbounded_diagnostic(&scene, &info)]);
@@ -129,7 +136,13 @@ pub fn run(session: &mut Session, args: MeshArgs) -> Result<(), Failure> {
             StatsFormat::Json => {
                 let body: Vec<String> = fields
                     .iter()
-                    .map(|(k, v)| if v.parse::<f64>().is_ok() || v == "true" || v == "false" { format!("\"{k}\":{v}") } else { format!("\"{k}\":\"{v}\"") })
+                    .map(|(k, v)| {
+                        if v.parse::<f64>().is_ok() || v == "true" || v == "false" {
+                            format!("\"{k}\":{v}")
+                        } else {
+                            format!("\"{k}\":\"{v}\"")
+                        }
+                    })
                     .collect();
                 eprintln!("{{{}}}", body.join(","));
             }
@@ -142,9 +155,8 @@ pub fn run(session: &mut Session, args: MeshArgs) -> Result<(), Failure> {
 /// children are all bounded (the shape itself, not the union around it).
 fn unbounded_diagnostic(scene: &sdfc_ir::Scene, info: &SceneInfo) -> Diagnostic {
     let infinite = |i: usize| !info.bounds[i].is_finite();
-    let culprit = (0..scene.nodes.len()).find(|&i| {
-        info.reachable[i] && infinite(i) && scene.nodes[i].kind.children().iter().all(|c| !infinite(c.0 as usize))
-    });
+    let culprit = (0..scene.nodes.len())
+        .find(|&i| info.reachable[i] && infinite(i) && scene.nodes[i].kind.children().iter().all(|c| !infinite(c.0 as usize)));
     let what = |k: &NodeKind| match k {
         NodeKind::Prim(p) => format!("`{}` is infinite", p.name()),
         NodeKind::Field { .. } => "a `field` has no bounds".to_string(),

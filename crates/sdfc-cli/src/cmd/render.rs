@@ -70,7 +70,9 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
     let (frame_numbers, is_animation) = frame_list(&args)?;
     let sink = plan_output(&args, &frame_numbers, is_animation)?;
     if (args.skip_existing || args.shard.is_some() || args.region.is_some()) && !matches!(sink, Sink::Files(..)) {
-        return Err(Failure::usage("--shard, --skip-existing and --region write files: give -o a file (or a frame pattern such as out_%04d.png), not an animation file or -"));
+        return Err(Failure::usage(
+            "--shard, --skip-existing and --region write files: give -o a file (or a frame pattern such as out_%04d.png), not an animation file or -",
+        ));
     }
     if args.region.is_some() && matches!(&sink, Sink::Files(_, f) if *f != StillFormat::Png) {
         return Err(Failure::usage("--region writes PNGs (they carry their place in the frame for `sdfc stitch`)"));
@@ -191,7 +193,9 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
         (Backend::Auto, Some(p)) => match p.and_then(|a| a.open()) {
             Ok(g) => Some(g),
             Err(sdfc_render::RenderError::NoAdapter(_)) if args.adapter.is_none() => {
-                eprintln!("warning: no GPU adapter found; rendering on the CPU (install mesa-vulkan-drivers for lavapipe, or pass --backend cpu)");
+                eprintln!(
+                    "warning: no GPU adapter found; rendering on the CPU (install mesa-vulkan-drivers for lavapipe, or pass --backend cpu)"
+                );
                 None
             }
             Err(e) => return Err(device_fail(e)),
@@ -227,7 +231,11 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
         None => format!("CPU ({} threads)", std::thread::available_parallelism().map_or(1, |n| n.get())),
     };
     let count = todo.len();
-    let progress = if count > 1 && std::io::stderr().is_terminal() { indicatif::ProgressBar::new(count as u64) } else { indicatif::ProgressBar::hidden() };
+    let progress = if count > 1 && std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::new(count as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
     let mut manifest = match &args.manifest {
         Some(path) => Some(
             std::fs::OpenOptions::new()
@@ -241,7 +249,9 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
     let mut timings = sdfc_render::Timings::default();
     let mut t_png = Duration::ZERO;
     let mut animation = match &sink {
-        Sink::Animation(path, format) => Some(AnimationWriter::new(path, *format, w, h, count as u32, args.fps, frame.aov).map_err(Failure::user)?),
+        Sink::Animation(path, format) => {
+            Some(AnimationWriter::new(path, *format, w, h, count as u32, args.fps, frame.aov).map_err(Failure::user)?)
+        }
         _ => None,
     };
     // A shape whose argument is not a number with these inputs is said once per render.
@@ -420,7 +430,9 @@ enum Sink {
 fn plan_output(args: &RenderArgs, frames: &[u64], animation: bool) -> Result<Sink, Failure> {
     if args.output.as_os_str() == "-" {
         if animation {
-            return Err(Failure::usage("an animation cannot go to standard output: give -o a frame pattern (out_%04d.png) or an animation file (.gif, .apng, .mp4, .webm)"));
+            return Err(Failure::usage(
+                "an animation cannot go to standard output: give -o a frame pattern (out_%04d.png) or an animation file (.gif, .apng, .mp4, .webm)",
+            ));
         }
         return Ok(Sink::Stdout);
     }
@@ -437,7 +449,8 @@ fn plan_output(args: &RenderArgs, frames: &[u64], animation: bool) -> Result<Sin
             // A render farm's shot folder: made if missing, before any frame is drawn.
             let first = frame_path(&args.output, 0).unwrap();
             if let Some(dir) = first.parent().filter(|d| !d.as_os_str().is_empty() && !d.exists()) {
-                std::fs::create_dir_all(dir).map_err(|e| Failure::user(format!("cannot create the folder {} for the frames: {e}", dir.display())))?;
+                std::fs::create_dir_all(dir)
+                    .map_err(|e| Failure::user(format!("cannot create the folder {} for the frames: {e}", dir.display())))?;
             }
             Ok(Sink::Files(frames.iter().map(|&f| frame_path(&args.output, f).unwrap()).collect(), format))
         }

@@ -20,7 +20,9 @@ struct Part {
 
 fn read_part(path: &std::path::Path) -> Result<Part, String> {
     let file = std::fs::File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut reader = png::Decoder::new(std::io::BufReader::new(file)).read_info().map_err(|e| format!("{}: not a PNG sdfc can read ({e})", path.display()))?;
+    let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .map_err(|e| format!("{}: not a PNG sdfc can read ({e})", path.display()))?;
     let text = reader.info().uncompressed_latin1_text.iter().find(|t| t.keyword == REGION_KEY).map(|t| t.text.clone());
     let Some(text) = text else {
         return Err(format!("{}: not a region (it has no `{REGION_KEY}` chunk: render it with --region)", path.display()));
@@ -45,7 +47,8 @@ fn read_part(path: &std::path::Path) -> Result<Part, String> {
 
 pub fn run(args: StitchArgs) -> Result<(), Failure> {
     output::check_writable(&args.output, &args.parts).map_err(Failure::user)?;
-    let parts: Vec<Part> = args.parts.iter().map(|p| read_part(p)).collect::<Result<_, _>>().map_err(|e| Failure::user(format!("error: {e}")))?;
+    let parts: Vec<Part> =
+        args.parts.iter().map(|p| read_part(p)).collect::<Result<_, _>>().map_err(|e| Failure::user(format!("error: {e}")))?;
     let first = &parts[0];
     let [fw, fh] = first.full;
     for (p, path) in parts.iter().zip(&args.parts) {

@@ -36,7 +36,10 @@ impl<'n> Callee<'n> {
     pub fn builtin(what: impl Into<String>, params: &'n [ParamSpec]) -> Callee<'n> {
         Callee {
             what: what.into(),
-            formals: params.iter().map(|p| Formal { name: p.name, required: p.default == builtins::Default::Required, decl: None }).collect(),
+            formals: params
+                .iter()
+                .map(|p| Formal { name: p.name, required: p.default == builtins::Default::Required, decl: None })
+                .collect(),
             decl: None,
             signature: Some(builtins::signature_text(params)),
             positional: true,
@@ -76,8 +79,11 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             let n = formals.len();
             let at_most = if formals.iter().any(|f| !f.required) { "at most " } else { "" };
             let label = if extra.len() == 1 { "extra argument" } else { "extra arguments" };
-            let mut d = Diagnostic::error("arguments", format!("`{what}` takes {at_most}{n} argument{}, found {}", plural(n), positional_args.len()))
-                .at(span, label);
+            let mut d = Diagnostic::error(
+                "arguments",
+                format!("`{what}` takes {at_most}{n} argument{}, found {}", plural(n), positional_args.len()),
+            )
+            .at(span, label);
             // `.translate(1, 2, 3)`: numbers meant as one vector.
             let all_numbers = args.iter().zip(&values).filter(|(a, _)| a.name.is_none()).all(|(_, v)| matches!(v, Value::Num(_)));
             if callee.vector_first && all_numbers && positional_args.len() == 3 {
@@ -100,7 +106,8 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 }
                 None if seen_named => {
                     self.diags.push(
-                        Diagnostic::error("arguments", "positional arguments must come before named ones").at(arg.value.span, "positional after named"),
+                        Diagnostic::error("arguments", "positional arguments must come before named ones")
+                            .at(arg.value.span, "positional after named"),
                     );
                     ok = false;
                     continue;
@@ -116,7 +123,8 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                     match formals.iter().position(|f| f.name == name.node) {
                         Some(i) => i,
                         None => {
-                            let mut d = Diagnostic::error("arguments", format!("`{what}` has no argument `{}`", name.node)).at(name.span, "unknown argument");
+                            let mut d = Diagnostic::error("arguments", format!("`{what}` has no argument `{}`", name.node))
+                                .at(name.span, "unknown argument");
                             if let Some(s) = did_you_mean(&name.node, formals.iter().map(|f| f.name)) {
                                 d = d.note(format!("help: did you mean `{s}`?"));
                             }
@@ -129,7 +137,9 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             };
             if out[index].is_some() {
                 let at = arg.name.as_ref().map_or(arg.value.span, |n| n.span);
-                self.diags.push(Diagnostic::error("arguments", format!("argument `{}` is given twice", formals[index].name)).at(at, "given again here"));
+                self.diags.push(
+                    Diagnostic::error("arguments", format!("argument `{}` is given twice", formals[index].name)).at(at, "given again here"),
+                );
                 ok = false;
                 continue;
             }
@@ -140,7 +150,8 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         }
         for (i, f) in formals.iter().enumerate() {
             if f.required && out[i].is_none() {
-                let mut d = Diagnostic::error("arguments", format!("`{what}` is missing its argument `{}`", f.name)).at(call_span, format!("`{}` not given", f.name));
+                let mut d = Diagnostic::error("arguments", format!("`{what}` is missing its argument `{}`", f.name))
+                    .at(call_span, format!("`{}` not given", f.name));
                 d = match (f.decl, &callee.signature) {
                     (Some(decl), _) => d.with(decl, "declared here without a default"),
                     (None, Some(sig)) => d.note(format!("note: `{what}({sig})`")),

@@ -27,9 +27,8 @@ impl<'a, 'd> Elaborator<'a, 'd> {
     ) -> Value {
         let name = sig.name;
         let Some(block) = block else {
-            return self.error(
-                Diagnostic::error("syntax", format!("`{name}` needs a block: `{name} {{ … }}`")).at(callee.span, "no block"),
-            );
+            return self
+                .error(Diagnostic::error("syntax", format!("`{name}` needs a block: `{name} {{ … }}`")).at(callee.span, "no block"));
         };
         let values = self.eval_args(args);
         // `union(0.3)` could mean any of the blends: only `field` has one argument to give by position.
@@ -43,14 +42,12 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 Some((Some(l), _)) => l,
                 _ => return Value::Error,
             };
-            let exprs: Vec<&ast::Expr> = block
-                .items
-                .iter()
-                .filter_map(|i| if let BlockItem::Expr(e) = i { Some(e) } else { None })
-                .collect();
+            let exprs: Vec<&ast::Expr> =
+                block.items.iter().filter_map(|i| if let BlockItem::Expr(e) = i { Some(e) } else { None }).collect();
             if exprs.len() != 1 || block.items.len() != 1 {
                 return self.error(
-                    Diagnostic::error("syntax", "`field { … }` holds exactly one expression of `p`").at(block.span, "expected one expression"),
+                    Diagnostic::error("syntax", "`field { … }` holds exactly one expression of `p`")
+                        .at(block.span, "expected one expression"),
                 );
             }
             let v = self.with_point(|el| el.expr(exprs[0]));
@@ -99,7 +96,9 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             let Some((second, _)) = b.second else { continue };
             let used = matches!(blend, Blend::Soft { kind, .. } if kind.def().name == b.name);
             if let (Some((_, s)), false) = (sig.params.iter().position(|q| q.name == second).and_then(get), used) {
-                return self.error(Diagnostic::error("arguments", format!("`{second}` goes with `{}: k`", b.name)).at(s, format!("no `{}` blend", b.name)));
+                return self.error(
+                    Diagnostic::error("arguments", format!("`{second}` goes with `{}: k`", b.name)).at(s, format!("no `{}` blend", b.name)),
+                );
             }
         }
         let members = self.block_shapes(block);
@@ -172,7 +171,8 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                     other => {
                         let t = other.type_name();
                         self.diags.push(
-                            Diagnostic::error("type", format!("a block holds shapes, found {t}")).at(e.span, format!("this is {t}, not a shape")),
+                            Diagnostic::error("type", format!("a block holds shapes, found {t}"))
+                                .at(e.span, format!("this is {t}, not a shape")),
                         );
                     }
                 },
@@ -227,5 +227,4 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             _ => self.push_node(NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children }, span),
         }
     }
-
 }

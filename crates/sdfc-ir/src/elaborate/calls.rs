@@ -58,8 +58,15 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             let optional = if name == "fbm" { 2 } else { 0 };
             if values.len() > arity || values.len() + optional < arity {
                 return self.error(
-                    Diagnostic::error("arguments", if optional > 0 { format!("`{name}` takes {} to {arity} arguments, found {}", arity - optional, values.len()) } else { format!("`{name}` takes {arity} argument{}, found {}", super::bind::plural(arity), values.len()) })
-                        .at(span, "wrong number of arguments"),
+                    Diagnostic::error(
+                        "arguments",
+                        if optional > 0 {
+                            format!("`{name}` takes {} to {arity} arguments, found {}", arity - optional, values.len())
+                        } else {
+                            format!("`{name}` takes {arity} argument{}, found {}", super::bind::plural(arity), values.len())
+                        },
+                    )
+                    .at(span, "wrong number of arguments"),
                 );
             }
             if values.iter().any(|v| matches!(v, Value::Error)) {
@@ -167,11 +174,16 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 ArgTy::Vec3 => self.to_vec3(&v, s).map(|x| x.to_vec()),
                 ArgTy::Vec2 => self.to_vec2(&v, s).map(|x| x.to_vec()),
                 ArgTy::Int => match self.const_num(&v, s, "an iteration count") {
-                    Some(n) if n.fract() == 0.0 && (0.0..=limits::MAX_ITERATIONS as f64).contains(&n) => Some(vec![self.scene.exprs.constant(n)]),
+                    Some(n) if n.fract() == 0.0 && (0.0..=limits::MAX_ITERATIONS as f64).contains(&n) => {
+                        Some(vec![self.scene.exprs.constant(n)])
+                    }
                     Some(n) => {
                         self.diags.push(
-                            Diagnostic::error("range", format!("iterations must be a whole number from 0 to {}, found {n}", limits::MAX_ITERATIONS))
-                                .at(s, "out of range"),
+                            Diagnostic::error(
+                                "range",
+                                format!("iterations must be a whole number from 0 to {}, found {n}", limits::MAX_ITERATIONS),
+                            )
+                            .at(s, "out of range"),
                         );
                         None
                     }
@@ -194,9 +206,11 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 if bad && !reported {
                     reported = true;
                     ok = false;
-                    let (must, label) = if p.domain == Domain::Positive { ("be positive", "not positive") } else { ("not be negative", "negative") };
+                    let (must, label) =
+                        if p.domain == Domain::Positive { ("be positive", "not positive") } else { ("not be negative", "negative") };
                     self.diags.push(
-                        Diagnostic::error("range", format!("`{}`'s {} must {must}, found {}", def.name, p.name, c.unwrap_or(0.0))).at(s, label),
+                        Diagnostic::error("range", format!("`{}`'s {} must {must}, found {}", def.name, p.name, c.unwrap_or(0.0)))
+                            .at(s, label),
                     );
                 }
                 let x = match (c, floor) {
@@ -217,7 +231,9 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             return self.error(Diagnostic::error("range", problem.message).at(param_spans[problem.param], "here"));
         }
         if self.scene.nodes.len() >= limits::MAX_NODES {
-            return self.error(Diagnostic::error("limit", format!("the scene has more than {} shapes", limits::MAX_NODES)).at(span, "too many shapes"));
+            return self.error(
+                Diagnostic::error("limit", format!("the scene has more than {} shapes", limits::MAX_NODES)).at(span, "too many shapes"),
+            );
         }
         let kind = PrimKind::by_name(def.name).expect("every definition is in the registry");
         let node = self.push_node(NodeKind::Prim(Prim { kind, args }), span);

@@ -18,7 +18,8 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             ExprKind::Vector(items) => {
                 if !(2..=4).contains(&items.len()) {
                     return self.error(
-                        Diagnostic::error("type", format!("a vector has 2, 3 or 4 components, found {}", items.len())).at(e.span, "this vector"),
+                        Diagnostic::error("type", format!("a vector has 2, 3 or 4 components, found {}", items.len()))
+                            .at(e.span, "this vector"),
                     );
                 }
                 let mut comps = vec![];
@@ -29,7 +30,8 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                         other => {
                             let t = other.type_name();
                             return self.error(
-                                Diagnostic::error("type", format!("vector components must be numbers, found {t}")).at(it.span, format!("this is {t}")),
+                                Diagnostic::error("type", format!("vector components must be numbers, found {t}"))
+                                    .at(it.span, format!("this is {t}")),
                             );
                         }
                     }
@@ -151,9 +153,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             (Value::Num(x), Value::Num(y)) => Value::Num(f(ex, *x, *y)),
             (Value::Vec(xs), Value::Num(y)) => Value::Vec(xs.iter().map(|x| f(ex, *x, *y)).collect()),
             (Value::Num(x), Value::Vec(ys)) => Value::Vec(ys.iter().map(|y| f(ex, *x, *y)).collect()),
-            (Value::Vec(xs), Value::Vec(ys)) if xs.len() == ys.len() => {
-                Value::Vec(xs.iter().zip(ys).map(|(x, y)| f(ex, *x, *y)).collect())
-            }
+            (Value::Vec(xs), Value::Vec(ys)) if xs.len() == ys.len() => Value::Vec(xs.iter().zip(ys).map(|(x, y)| f(ex, *x, *y)).collect()),
             _ => {
                 let (ta, tb) = (a.type_name(), b.type_name());
                 self.error(

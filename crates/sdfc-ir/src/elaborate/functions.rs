@@ -76,7 +76,8 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         }
         let vecs: Vec<Vec<ExprId>> = vecs.into_iter().map(Option::unwrap).collect();
         if vecs.len() == 2 && vecs[0].len() != vecs[1].len() {
-            return self.error(Diagnostic::error("type", format!("`{name}` needs two vectors of the same size")).at(span, "mismatched sizes"));
+            return self
+                .error(Diagnostic::error("type", format!("`{name}` needs two vectors of the same size")).at(span, "mismatched sizes"));
         }
         let ex = &mut self.scene.exprs;
         let dot = |ex: &mut crate::expr::Exprs, a: &[ExprId], b: &[ExprId]| {
@@ -124,7 +125,6 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         let t = v.type_name();
         self.error(Diagnostic::error("type", format!("`{name}` does not take {t}")).at(span, format!("this is {t}")))
     }
-
 }
 
 impl<'a, 'd> Elaborator<'a, 'd> {
@@ -136,7 +136,9 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             Value::Vec(c) if c.len() == 3 => [c[0], c[1], c[2]],
             other => {
                 let t = other.type_name();
-                return self.error(Diagnostic::error("type", format!("`{name}` takes a vec3 point first, found {t}")).at(spans[0], format!("this is {t}")));
+                return self.error(
+                    Diagnostic::error("type", format!("`{name}` takes a vec3 point first, found {t}")).at(spans[0], format!("this is {t}")),
+                );
             }
         };
         let op = if name == "worley" { Ternary::Worley } else { Ternary::Noise };
@@ -145,7 +147,10 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         }
         let Some(octaves) = self.const_num(&v[1], spans[1], "fbm's octaves") else { return Value::Error };
         if octaves.fract() != 0.0 || !(1.0..=16.0).contains(&octaves) {
-            return self.error(Diagnostic::error("range", format!("fbm's octaves must be a whole number from 1 to 16, found {octaves}")).at(spans[1], "out of range"));
+            return self.error(
+                Diagnostic::error("range", format!("fbm's octaves must be a whole number from 1 to 16, found {octaves}"))
+                    .at(spans[1], "out of range"),
+            );
         }
         let num = |el: &mut Self, i: usize, default: f64| -> Option<ExprId> {
             match v.get(i) {
@@ -153,7 +158,10 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 Some(Value::Num(e)) => Some(*e),
                 Some(other) => {
                     let t = other.type_name();
-                    el.error(Diagnostic::error("type", format!("fbm's {} must be a number, found {t}", ["", "", "lacunarity", "gain"][i])).at(spans[i], format!("this is {t}")));
+                    el.error(
+                        Diagnostic::error("type", format!("fbm's {} must be a number, found {t}", ["", "", "lacunarity", "gain"][i]))
+                            .at(spans[i], format!("this is {t}")),
+                    );
                     None
                 }
             }

@@ -20,7 +20,9 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 self.diags.push(
                     Diagnostic::warning("bound", format!("`.{what}` applied to a shape whose distance is only a bound"))
                         .at(node.span, "the result is not an offset surface of this shape")
-                        .note("note: twist, bend, non-uniform scale, displace, fields and some primitives give bounds, not exact distances"),
+                        .note(
+                            "note: twist, bend, non-uniform scale, displace, fields and some primitives give bounds, not exact distances",
+                        ),
                 );
             }
         }
@@ -103,5 +105,4 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             }
         }
     }
-
 }

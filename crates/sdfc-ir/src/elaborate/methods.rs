@@ -110,7 +110,8 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                         if let Some(c) = self.scene.exprs.as_const(x)
                             && c <= 0.0
                         {
-                            return self.error(Diagnostic::error("range", format!("a scale must be positive, found {c}")).at(s, "not positive"));
+                            return self
+                                .error(Diagnostic::error("range", format!("a scale must be positive, found {c}")).at(s, "not positive"));
                         }
                         transform(self, Transform::Scale(x))
                     }
@@ -119,16 +120,25 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                             if let Some(k) = self.scene.exprs.as_const(*x)
                                 && k <= 0.0
                             {
-                                return self.error(Diagnostic::error("range", format!("a scale must be positive, found {k}")).at(s, "not positive"));
+                                return self.error(
+                                    Diagnostic::error("range", format!("a scale must be positive, found {k}")).at(s, "not positive"),
+                                );
                             }
                         }
                         let all_same = c.iter().all(|x| *x == c[0]);
-                        if all_same { transform(self, Transform::Scale(c[0])) } else { transform(self, Transform::ScaleVec([c[0], c[1], c[2]])) }
+                        if all_same {
+                            transform(self, Transform::Scale(c[0]))
+                        } else {
+                            transform(self, Transform::ScaleVec([c[0], c[1], c[2]]))
+                        }
                     }
                     Value::Error => Value::Error,
                     other => {
                         let t = other.type_name();
-                        self.error(Diagnostic::error("type", format!("`.scale` takes a number or a vec3, found {t}")).at(s, format!("this is {t}")))
+                        self.error(
+                            Diagnostic::error("type", format!("`.scale` takes a number or a vec3, found {t}"))
+                                .at(s, format!("this is {t}")),
+                        )
                     }
                 }
             }
@@ -165,7 +175,10 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 let (v, s) = arg(0).unwrap();
                 let Some(n) = self.const_num(&v, s, "a polar repeat count") else { return Value::Error };
                 if n.fract() != 0.0 || n < 1.0 {
-                    return self.error(Diagnostic::error("range", format!("repeat_polar needs a whole number of at least 1, found {n}")).at(s, "not a count"));
+                    return self.error(
+                        Diagnostic::error("range", format!("repeat_polar needs a whole number of at least 1, found {n}"))
+                            .at(s, "not a count"),
+                    );
                 }
                 let n = self.scene.exprs.constant(n);
                 transform(self, Transform::RepeatPolar(n))
@@ -224,7 +237,14 @@ impl<'a, 'd> Elaborator<'a, 'd> {
 impl<'a, 'd> Elaborator<'a, 'd> {
     /// A method on a profile (contract §5b): the 2D transforms, as the 3D ones in the XY plane
     /// (a profile is the same at every `z`), and `.extrude` and `.revolve`, which make solids.
-    fn profile_method(&mut self, sig: &'static builtins::Signature, child: NodeId, args: &[ast::Arg], values: Vec<Value>, span: Span) -> Value {
+    fn profile_method(
+        &mut self,
+        sig: &'static builtins::Signature,
+        child: NodeId,
+        args: &[ast::Arg],
+        values: Vec<Value>,
+        span: Span,
+    ) -> Value {
         let what = format!(".{}", sig.name);
         let Some(b) = self.bind_builtin(&what, sig.params, true, args, values, span) else { return Value::Error };
         let (v, s) = b[0].clone().expect("every profile method's first parameter is required or has a default");
@@ -239,7 +259,8 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             "rotate" => {
                 if let Some((_, axs)) = b[1].clone() {
                     return self.error(
-                        Diagnostic::error("arguments", "a profile turns in its plane: `.rotate(angle)` takes no axis").at(axs, "no axis for a profile"),
+                        Diagnostic::error("arguments", "a profile turns in its plane: `.rotate(angle)` takes no axis")
+                            .at(axs, "no axis for a profile"),
                     );
                 }
                 let angle = match v {
@@ -262,14 +283,17 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                     if let Some(c) = self.scene.exprs.as_const(x)
                         && c <= 0.0
                     {
-                        return self.error(Diagnostic::error("range", format!("a scale must be positive, found {c}")).at(s, "not positive"));
+                        return self
+                            .error(Diagnostic::error("range", format!("a scale must be positive, found {c}")).at(s, "not positive"));
                     }
                     transform(self, Transform::Scale(x))
                 }
                 Value::Error => Value::Error,
                 other => {
                     let t = other.type_name();
-                    self.error(Diagnostic::error("type", format!("a profile's `.scale` takes a number, found {t}")).at(s, format!("this is {t}")))
+                    self.error(
+                        Diagnostic::error("type", format!("a profile's `.scale` takes a number, found {t}")).at(s, format!("this is {t}")),
+                    )
                 }
             },
             "mirror" => {
@@ -292,7 +316,9 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 let Some(h) = self.to_num(&v, s) else { return Value::Error };
                 let h = match self.scene.exprs.as_const(h) {
                     Some(c) if c < 0.0 => {
-                        return self.error(Diagnostic::error("range", format!("an extrusion's height must not be negative, found {c}")).at(s, "negative"));
+                        return self.error(
+                            Diagnostic::error("range", format!("an extrusion's height must not be negative, found {c}")).at(s, "negative"),
+                        );
                     }
                     Some(_) => h,
                     // A run-time height is taken to 0 where it is negative, as every length is.

@@ -85,8 +85,6 @@ pub fn elaborate(main: FileId, src: &str, loader: &mut dyn SourceLoader) -> Elab
     Elaborated { scene: if ok { scene } else { None }, diagnostics: diags, files: file_ids, values }
 }
 
-
-
 /// A folded constant as a scene would write it: the shortest text that reads back the same f64.
 fn format_number(v: f64) -> String {
     if v == v.trunc() && v.abs() < 1e15 { format!("{}", v as i64) } else { format!("{v}") }
@@ -283,7 +281,9 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 ItemKind::Sky { fields } => {
                     if let Some(prev) = sky_seen {
                         self.diags.push(
-                            Diagnostic::error("duplicate", "a program has at most one `sky` block").at(item.span, "second sky").with(prev, "first sky"),
+                            Diagnostic::error("duplicate", "a program has at most one `sky` block")
+                                .at(item.span, "second sky")
+                                .with(prev, "first sky"),
                         );
                     }
                     sky_seen = Some(item.span);
@@ -391,5 +391,4 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         self.scene.root = root;
         Some(self.scene)
     }
-
 }

@@ -16,7 +16,10 @@ pub const MAX_POLYGON_VERTICES: usize = 256;
 impl<'a, 'd> Elaborator<'a, 'd> {
     pub(super) fn polygon(&mut self, args: &[ast::Arg], span: Span) -> Value {
         if let Some(a) = args.iter().find(|a| a.name.is_some()) {
-            return self.error(Diagnostic::error("arguments", "`polygon` takes its vertices by position: `polygon([0, 0], [1, 0], [0, 1])`").at(a.value.span, "named argument"));
+            return self.error(
+                Diagnostic::error("arguments", "`polygon` takes its vertices by position: `polygon([0, 0], [1, 0], [0, 1])`")
+                    .at(a.value.span, "named argument"),
+            );
         }
         let values = self.eval_args(args);
         if values.iter().any(|v| matches!(v, Value::Error)) {
@@ -35,17 +38,23 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 Value::Vec(c) if c.len() == 2 => vs.push([c[0], c[1]]),
                 other => {
                     let t = other.type_name();
-                    return self.error(Diagnostic::error("type", format!("a polygon's vertices are vec2s, found {t}")).at(a.value.span, format!("this is {t}")));
+                    return self.error(
+                        Diagnostic::error("type", format!("a polygon's vertices are vec2s, found {t}"))
+                            .at(a.value.span, format!("this is {t}")),
+                    );
                 }
             }
         }
         if self.scene.nodes.len() + 3 >= limits::MAX_NODES {
-            return self.error(Diagnostic::error("limit", format!("the scene has more than {} shapes", limits::MAX_NODES)).at(span, "too many shapes"));
+            return self.error(
+                Diagnostic::error("limit", format!("the scene has more than {} shapes", limits::MAX_NODES)).at(span, "too many shapes"),
+            );
         }
         let expr = polygon_distance(&mut self.scene.exprs, &vs);
         let field = self.push_node(NodeKind::Field { expr, lipschitz: 1.0 }, span);
         // The rectangle around the vertices, for bounds: where the vertices are constants.
-        let consts: Option<Vec<[f64; 2]>> = vs.iter().map(|v| Some([self.scene.exprs.as_const(v[0])?, self.scene.exprs.as_const(v[1])?])).collect();
+        let consts: Option<Vec<[f64; 2]>> =
+            vs.iter().map(|v| Some([self.scene.exprs.as_const(v[0])?, self.scene.exprs.as_const(v[1])?])).collect();
         let Some(consts) = consts else { return Value::Profile(field) };
         let (lo, hi) = consts.iter().fold(([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]), |(lo, hi), v| {
             ([lo[0].min(v[0]), lo[1].min(v[1])], [hi[0].max(v[0]), hi[1].max(v[1])])
@@ -57,7 +66,9 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         let ex = &mut self.scene.exprs;
         let (cx, cy, zero) = (ex.constant((lo[0] + hi[0]) / 2.0), ex.constant((lo[1] + hi[1]) / 2.0), ex.constant(0.0));
         let rect = self.push_node(NodeKind::Transform { transform: Transform::Translate([cx, cy, zero]), child: rect }, span);
-        Value::Profile(self.push_node(NodeKind::Combine { op: CombineOp::Intersection, blend: Blend::Hard, children: vec![field, rect] }, span))
+        Value::Profile(
+            self.push_node(NodeKind::Combine { op: CombineOp::Intersection, blend: Blend::Hard, children: vec![field, rect] }, span),
+        )
     }
 }
 
@@ -153,7 +164,18 @@ mod tests {
         let shapes: [&[[f64; 2]]; 3] = [
             &[[0.0, 0.0], [1.0, 0.0], [0.5, 1.0]],
             &[[-1.0, -0.5], [1.0, -0.5], [1.0, 0.5], [0.2, 0.1], [-1.0, 0.5]],
-            &[[0.0, 1.0], [0.3, 0.3], [1.0, 0.2], [0.4, -0.2], [0.6, -1.0], [0.0, -0.4], [-0.6, -1.0], [-0.4, -0.2], [-1.0, 0.2], [-0.3, 0.3]],
+            &[
+                [0.0, 1.0],
+                [0.3, 0.3],
+                [1.0, 0.2],
+                [0.4, -0.2],
+                [0.6, -1.0],
+                [0.0, -0.4],
+                [-0.6, -1.0],
+                [-0.4, -0.2],
+                [-1.0, 0.2],
+                [-0.3, 0.3],
+            ],
         ];
         let mut rng = 0x1234_5678u64;
         let mut next = || {

@@ -84,8 +84,11 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         }
         if name == "p" {
             return self.error(
-                Diagnostic::error("unknown-name", "`p` is only defined inside `field { … }`, `.displace(…)`, `.color(…)` and `material` blocks")
-                    .at(span, "not inside a field, displacement or material"),
+                Diagnostic::error(
+                    "unknown-name",
+                    "`p` is only defined inside `field { … }`, `.displace(…)`, `.color(…)` and `material` blocks",
+                )
+                .at(span, "not inside a field, displacement or material"),
             );
         }
         if self.lost_to_syntax_error(name) {
@@ -104,14 +107,18 @@ impl<'a, 'd> Elaborator<'a, 'd> {
 
 pub(super) fn item_name(item: &ast::Item) -> &str {
     match &item.kind {
-        ItemKind::Let { name, .. } | ItemKind::Fn { name, .. } | ItemKind::Param { name, .. } | ItemKind::Material { name, .. } => &name.node,
+        ItemKind::Let { name, .. } | ItemKind::Fn { name, .. } | ItemKind::Param { name, .. } | ItemKind::Material { name, .. } => {
+            &name.node
+        }
         _ => "",
     }
 }
 
 pub(super) fn item_name_span(item: &ast::Item) -> Span {
     match &item.kind {
-        ItemKind::Let { name, .. } | ItemKind::Fn { name, .. } | ItemKind::Param { name, .. } | ItemKind::Material { name, .. } => name.span,
+        ItemKind::Let { name, .. } | ItemKind::Fn { name, .. } | ItemKind::Param { name, .. } | ItemKind::Material { name, .. } => {
+            name.span
+        }
         _ => item.span,
     }
 }

@@ -191,7 +191,8 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         };
         if lo > hi {
             self.diags.push(
-                Diagnostic::error("range", format!("the range {lo}..{hi} of `{}` is empty", name.node)).at(min.span.to(max.span), "lower end above upper end"),
+                Diagnostic::error("range", format!("the range {lo}..{hi} of `{}` is empty", name.node))
+                    .at(min.span.to(max.span), "lower end above upper end"),
             );
             return;
         }
@@ -283,9 +284,12 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         let sky = match (color, gradient) {
             (Some((_, cs)), Some(gs)) => {
                 self.diags.push(
-                    Diagnostic::error("sky", "a sky is a gradient (`zenith`, `horizon`, `ground`) or a `color` of the direction `d`, not both")
-                        .at(cs, "a colour")
-                        .with(gs, "a gradient"),
+                    Diagnostic::error(
+                        "sky",
+                        "a sky is a gradient (`zenith`, `horizon`, `ground`) or a `color` of the direction `d`, not both",
+                    )
+                    .at(cs, "a colour")
+                    .with(gs, "a gradient"),
                 );
                 return;
             }
@@ -345,9 +349,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 "scattering" => self.runtime_num(&value, vs, "`scattering`", Some(0.0), None).map(|e| v.scattering = e),
                 "color" => self.runtime_vec3(&value, vs, "a volume's colour", Some(0.0)).map(|c| v.albedo = c),
                 "emission" => self.runtime_vec3(&value, vs, "a volume's emission", Some(0.0)).map(|c| emission = Some(c)),
-                "emission_strength" => {
-                    self.runtime_num(&value, vs, "`emission_strength`", Some(0.0), None).map(|e| strength = Some(e))
-                }
+                "emission_strength" => self.runtime_num(&value, vs, "`emission_strength`", Some(0.0), None).map(|e| strength = Some(e)),
                 "anisotropy" => self.runtime_num(&value, vs, "`anisotropy`", Some(-G_LIMIT), Some(G_LIMIT)).map(|e| v.anisotropy = e),
                 "center" => self.const_vec3(&value, vs, "a volume's `center`").map(|c| center = Some(c)),
                 "shape" => match value {
@@ -358,7 +360,8 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                     Value::Error => None,
                     other => {
                         let t = other.type_name();
-                        let mut d = Diagnostic::error("type", format!("a volume's `shape` must be a shape, found {t}")).at(vs, format!("this is {t}"));
+                        let mut d = Diagnostic::error("type", format!("a volume's `shape` must be a shape, found {t}"))
+                            .at(vs, format!("this is {t}"));
                         if matches!(other, Value::Profile(_)) {
                             d = d.note("help: lift the profile into a solid with `.extrude(height)` or `.revolve(offset)`");
                         }
@@ -373,8 +376,11 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                     }
                     Some(s) => {
                         self.diags.push(
-                            Diagnostic::error("range", format!("a volume's `size` must be more than 0 on every axis, found [{}, {}, {}]", s[0], s[1], s[2]))
-                                .at(vs, "the box the medium fills"),
+                            Diagnostic::error(
+                                "range",
+                                format!("a volume's `size` must be more than 0 on every axis, found [{}, {}, {}]", s[0], s[1], s[2]),
+                            )
+                            .at(vs, "the box the medium fills"),
                         );
                         None
                     }
@@ -386,7 +392,8 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                         Some(())
                     }
                     Some(x) => {
-                        self.diags.push(Diagnostic::error("range", format!("`falloff` must be 0 or more, found {x}")).at(vs, "out of range"));
+                        self.diags
+                            .push(Diagnostic::error("range", format!("`falloff` must be 0 or more, found {x}")).at(vs, "out of range"));
                         None
                     }
                     None => None,
@@ -468,7 +475,8 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 "direction" | "position" => {
                     if kind.is_some() {
                         self.diags.push(
-                            Diagnostic::error("light", "a light has either a `direction` or a `position`, not both").at(f.key.span, "second one"),
+                            Diagnostic::error("light", "a light has either a `direction` or a `position`, not both")
+                                .at(f.key.span, "second one"),
                         );
                         continue;
                     }
@@ -488,7 +496,9 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                     }
                 }
                 "color" => light.color = self.runtime_vec3(&v, vs, "a light's colour", Some(0.0)).unwrap_or(light.color),
-                "intensity" => light.intensity = self.runtime_num(&v, vs, "a light's intensity", Some(0.0), None).unwrap_or(light.intensity),
+                "intensity" => {
+                    light.intensity = self.runtime_num(&v, vs, "a light's intensity", Some(0.0), None).unwrap_or(light.intensity)
+                }
                 "shadow" => {
                     if let Some(x) = self.const_num(&v, vs, "a light's shadow sharpness") {
                         if x < 0.0 {
@@ -530,7 +540,8 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                     } as f64;
                     if x.fract() != 0.0 || x < 1.0 || x > max {
                         self.diags.push(
-                            Diagnostic::error("range", format!("{key} must be a whole number from 1 to {max}, found {x}")).at(vs, "out of range"),
+                            Diagnostic::error("range", format!("{key} must be a whole number from 1 to {max}, found {x}"))
+                                .at(vs, "out of range"),
                         );
                         continue;
                     }
@@ -549,11 +560,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                         self.diags.push(Diagnostic::error("range", format!("{key} must be positive, found {x}")).at(vs, "out of range"));
                         continue;
                     }
-                    if key == "epsilon" {
-                        self.scene.render.epsilon = x
-                    } else {
-                        self.scene.render.max_distance = x
-                    }
+                    if key == "epsilon" { self.scene.render.epsilon = x } else { self.scene.render.max_distance = x }
                 }
                 "fog" => {
                     let Some(x) = self.const_num(&v, vs, key) else { continue };
@@ -581,7 +588,8 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                     Value::Error => {}
                     other => {
                         let t = other.type_name();
-                        self.diags.push(Diagnostic::error("type", format!("ao must be `true` or `false`, found {t}")).at(vs, "not a boolean"));
+                        self.diags
+                            .push(Diagnostic::error("type", format!("ao must be `true` or `false`, found {t}")).at(vs, "not a boolean"));
                     }
                 },
                 _ => {}
@@ -589,5 +597,3 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         }
     }
 }
-
-

@@ -19,11 +19,11 @@
 //! [`culled`] holds a culled union's grid and records.
 
 use super::tree::{combine, elongate, extrude, picks_child, repeat, repeat_count, repeat_polar, revolve, rotate_transposed};
-use crate::blend::BlendKind;
-use crate::expr::{apply_binary, apply_ternary, apply_unary};
-use crate::expr::{Binary, Ternary, Unary};
-use crate::prim::{self, MAX_SCALARS, PrimKind};
 use crate::analysis::SceneInfo;
+use crate::blend::BlendKind;
+use crate::expr::{Binary, Ternary, Unary};
+use crate::expr::{apply_binary, apply_ternary, apply_unary};
+use crate::prim::{self, MAX_SCALARS, PrimKind};
 use crate::scene::*;
 use culled::{Grid, culled_hit};
 
@@ -50,52 +50,188 @@ pub enum TapeError {
 
 #[derive(Clone, Debug)]
 enum Op {
-    Const { c: f64, out: Reg },
-    Copy { a: Reg, out: Reg },
-    Translate { p: P, v: [f64; 3], out: P },
+    Const {
+        c: f64,
+        out: Reg,
+    },
+    Copy {
+        a: Reg,
+        out: Reg,
+    },
+    Translate {
+        p: P,
+        v: [f64; 3],
+        out: P,
+    },
     /// `transpose(m) · (p - t)`, `m` row-major.
-    Rigid { p: P, m: [f64; 9], t: [f64; 3], out: P },
+    Rigid {
+        p: P,
+        m: [f64; 9],
+        t: [f64; 3],
+        out: P,
+    },
     /// `p / s` on each axis.
-    Divide { p: P, s: [f64; 3], out: P },
-    Mirror { p: P, axes: [bool; 3], out: P },
-    Repeat { p: P, s: [Option<f64>; 3], out: P },
-    RepeatCount { p: P, s: [Option<f64>; 3], n: [f64; 3], out: P },
-    Polar { p: P, n: f64, out: P },
-    Twist { p: P, k: f64, out: P },
-    Bend { p: P, k: f64, out: P },
+    Divide {
+        p: P,
+        s: [f64; 3],
+        out: P,
+    },
+    Mirror {
+        p: P,
+        axes: [bool; 3],
+        out: P,
+    },
+    Repeat {
+        p: P,
+        s: [Option<f64>; 3],
+        out: P,
+    },
+    RepeatCount {
+        p: P,
+        s: [Option<f64>; 3],
+        n: [f64; 3],
+        out: P,
+    },
+    Polar {
+        p: P,
+        n: f64,
+        out: P,
+    },
+    Twist {
+        p: P,
+        k: f64,
+        out: P,
+    },
+    Bend {
+        p: P,
+        k: f64,
+        out: P,
+    },
     /// `[length(p.xz) - offset, p.y, 0]`.
-    Revolve { p: P, offset: f64, out: P },
+    Revolve {
+        p: P,
+        offset: f64,
+        out: P,
+    },
     /// The point the child is evaluated at, and the correction term added after.
-    Elongate { p: P, v: [f64; 3], out: P, corr: Reg },
-    Prim { kind: PrimKind, args: [f64; MAX_SCALARS], n: u8, p: P, out: Reg },
-    Combine { op: CombineOp, blend: Option<(BlendKind, f64, f64)>, a: Reg, b: Reg, out: Reg },
+    Elongate {
+        p: P,
+        v: [f64; 3],
+        out: P,
+        corr: Reg,
+    },
+    Prim {
+        kind: PrimKind,
+        args: [f64; MAX_SCALARS],
+        n: u8,
+        p: P,
+        out: Reg,
+    },
+    Combine {
+        op: CombineOp,
+        blend: Option<(BlendKind, f64, f64)>,
+        a: Reg,
+        b: Reg,
+        out: Reg,
+    },
     /// `s · a`.
-    Scale { a: Reg, s: f64, out: Reg },
-    Add { a: Reg, b: Reg, out: Reg },
+    Scale {
+        a: Reg,
+        s: f64,
+        out: Reg,
+    },
+    Add {
+        a: Reg,
+        b: Reg,
+        out: Reg,
+    },
     /// `a - c`.
-    SubConst { a: Reg, c: f64, out: Reg },
+    SubConst {
+        a: Reg,
+        c: f64,
+        out: Reg,
+    },
     /// `|a| - t`.
-    Onion { a: Reg, t: f64, out: Reg },
+    Onion {
+        a: Reg,
+        t: f64,
+        out: Reg,
+    },
     /// The profile's distance `a` cut to `|z| ≤ h / 2`.
-    Extrude { a: Reg, z: Reg, h: f64, out: Reg },
-    Unary { op: Unary, a: Reg, out: Reg },
-    Binary { op: Binary, a: Reg, b: Reg, out: Reg },
-    Ternary { op: Ternary, a: Reg, b: Reg, c: Reg, out: Reg },
+    Extrude {
+        a: Reg,
+        z: Reg,
+        h: f64,
+        out: Reg,
+    },
+    Unary {
+        op: Unary,
+        a: Reg,
+        out: Reg,
+    },
+    Binary {
+        op: Binary,
+        a: Reg,
+        b: Reg,
+        out: Reg,
+    },
+    Ternary {
+        op: Ternary,
+        a: Reg,
+        b: Reg,
+        c: Reg,
+        out: Reg,
+    },
     /// A culled union read through its grid.
-    Culled { grid: u32, p: P, out: Reg },
+    Culled {
+        grid: u32,
+        p: P,
+        out: Reg,
+    },
     /// A combination step that also keeps the material of the surface that wins.
-    CombineHit { op: CombineOp, blend: Option<(BlendKind, f64, f64)>, a: Reg, ma: Reg, b: Reg, mb: Reg, out: Reg, mout: Reg },
+    CombineHit {
+        op: CombineOp,
+        blend: Option<(BlendKind, f64, f64)>,
+        a: Reg,
+        ma: Reg,
+        b: Reg,
+        mb: Reg,
+        out: Reg,
+        mout: Reg,
+    },
     /// A culled union through its grid, with the material of the nearest listed child.
-    CulledHit { grid: u32, p: P, out: Reg, mout: Reg },
+    CulledHit {
+        grid: u32,
+        p: P,
+        out: Reg,
+        mout: Reg,
+    },
     /// The box around the batch's points in `p` (its first `n` lanes), into box slot `slot`.
-    PointsBox { p: P, slot: u32 },
+    PointsBox {
+        p: P,
+        slot: u32,
+    },
     /// Jump to `to` when the box `lo..hi` is apart from the points' box in `slot` by at least
     /// the largest `acc`: the union child that follows (with a value box) cannot lower `acc`.
-    SkipIfFar { slot: u32, lo: [f64; 3], hi: [f64; 3], acc: Reg, to: u32 },
+    SkipIfFar {
+        slot: u32,
+        lo: [f64; 3],
+        hi: [f64; 3],
+        acc: Reg,
+        to: u32,
+    },
     /// `acc = min(acc, b)`: a hard union's fold, in place, so that a skipped child leaves it.
-    MinInto { acc: Reg, b: Reg },
+    MinInto {
+        acc: Reg,
+        b: Reg,
+    },
     /// The same with the material of the nearer surface.
-    MinHitInto { acc: Reg, macc: Reg, b: Reg, mb: Reg },
+    MinHitInto {
+        acc: Reg,
+        macc: Reg,
+        b: Reg,
+        mb: Reg,
+    },
 }
 
 /// A scene's distance for one frame, as a flat program.
@@ -139,7 +275,14 @@ impl Tape {
 
     /// The hard union of some nodes only (the tracer's rest, [`crate::analysis::PlaneSplit`]);
     /// `+∞` for none.
-    pub fn new_union(scene: &Scene, info: &SceneInfo, time: f64, params: &[f64], grids: Grids, children: &[NodeId]) -> Result<Tape, TapeError> {
+    pub fn new_union(
+        scene: &Scene,
+        info: &SceneInfo,
+        time: f64,
+        params: &[f64],
+        grids: Grids,
+        children: &[NodeId],
+    ) -> Result<Tape, TapeError> {
         Tape::build(scene, info, time, params, grids, false, Some(children))
     }
 
@@ -149,7 +292,15 @@ impl Tape {
         Tape::build(scene, info, time, params, grids, true, None)
     }
 
-    fn build(scene: &Scene, info: &SceneInfo, time: f64, params: &[f64], grids: Grids, hit: bool, union: Option<&[NodeId]>) -> Result<Tape, TapeError> {
+    fn build(
+        scene: &Scene,
+        info: &SceneInfo,
+        time: f64,
+        params: &[f64],
+        grids: Grids,
+        hit: bool,
+        union: Option<&[NodeId]>,
+    ) -> Result<Tape, TapeError> {
         build::lower(scene, info, time, params, grids, hit, union)
     }
 
@@ -370,7 +521,9 @@ impl Tape {
                         oc[k] = c;
                     }
                 }
-                Op::Prim { kind, args, n: count, p, out } => prim::eval_lanes(*kind, &args[..*count as usize], m, r(p[0]), r(p[1]), r(p[2]), w(*out)),
+                Op::Prim { kind, args, n: count, p, out } => {
+                    prim::eval_lanes(*kind, &args[..*count as usize], m, r(p[0]), r(p[1]), r(p[2]), w(*out))
+                }
                 Op::Combine { op, blend, a, b, out } => {
                     let (a, b, o) = (r(*a), r(*b), w(*out));
                     match (op, blend) {

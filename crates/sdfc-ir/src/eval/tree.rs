@@ -123,7 +123,10 @@ impl<'s> Evaluator<'s> {
                 let (d, m, at) = self.node_hit(*child, q);
                 (scale * d + self.elongate_correction(transform, p), m, at)
             }
-            NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } | NodeKind::Extrude { child, .. } | NodeKind::Displace { child, .. } => {
+            NodeKind::Round { child, .. }
+            | NodeKind::Onion { child, .. }
+            | NodeKind::Extrude { child, .. }
+            | NodeKind::Displace { child, .. } => {
                 let (_, m, at) = self.node_hit(*child, p);
                 (self.node(id, p), m, at)
             }
@@ -253,11 +256,7 @@ pub fn combine(op: CombineOp, blend: Option<(BlendKind, f64, f64)>, a: f64, b: f
 /// `transpose(R) · p` for a row-major `R`.
 #[inline]
 pub fn rotate_transposed(m: &[f64; 9], p: P3) -> P3 {
-    [
-        m[0] * p[0] + m[3] * p[1] + m[6] * p[2],
-        m[1] * p[0] + m[4] * p[1] + m[7] * p[2],
-        m[2] * p[0] + m[5] * p[1] + m[8] * p[2],
-    ]
+    [m[0] * p[0] + m[3] * p[1] + m[6] * p[2], m[1] * p[0] + m[4] * p[1] + m[7] * p[2], m[2] * p[0] + m[5] * p[1] + m[8] * p[2]]
 }
 
 /// Infinite repetition on one axis; a spacing ≤ 0 (possible at run time) does not repeat.

@@ -24,8 +24,8 @@
 //! other shapes) stay in an ordinary union beside the culled one.
 
 use super::rewrite;
-use crate::bounds::{Aabb, node_bounds};
 use crate::blend::BlendKind;
+use crate::bounds::{Aabb, node_bounds};
 use crate::prim::{MAX_RECORD_SCALARS, PrimKind};
 use crate::scene::*;
 use std::collections::VecDeque;
@@ -148,7 +148,9 @@ impl CullRecord {
     /// most the minimum, so its negated forms are at least the maximum).
     pub fn widening(&self) -> f64 {
         match self {
-            CullRecord::Group { op: CombineOp::Union, blend: Some(blend), k, .. } => (blend.def().widen)(crate::interval::Interval::point(*k)),
+            CullRecord::Group { op: CombineOp::Union, blend: Some(blend), k, .. } => {
+                (blend.def().widen)(crate::interval::Interval::point(*k))
+            }
             _ => 0.0,
         }
     }
@@ -201,7 +203,9 @@ pub fn cull_record(scene: &Scene, id: NodeId) -> Option<CullRecord> {
 /// [`MAX_GROUP_MEMBERS`] children.
 pub fn is_group(kind: &NodeKind) -> bool {
     match kind {
-        NodeKind::Combine { op, blend, children } => (2..=MAX_GROUP_MEMBERS).contains(&children.len()) && (*op != CombineOp::Union || *blend != Blend::Hard),
+        NodeKind::Combine { op, blend, children } => {
+            (2..=MAX_GROUP_MEMBERS).contains(&children.len()) && (*op != CombineOp::Union || *blend != Blend::Hard)
+        }
         _ => false,
     }
 }
@@ -252,7 +256,8 @@ pub fn record_box(r: &PrimRecord) -> Aabb {
 /// The centre of a record's primitive's own box where it is placed (`mᵀ c + t`), and the box's
 /// half extents along the primitive's own axes.
 fn placed_local_box(r: &PrimRecord) -> ([f64; 3], [f64; 3]) {
-    let args: Vec<crate::interval::Interval> = r.args[..r.kind.def().scalars()].iter().map(|&a| crate::interval::Interval::point(a)).collect();
+    let args: Vec<crate::interval::Interval> =
+        r.args[..r.kind.def().scalars()].iter().map(|&a| crate::interval::Interval::point(a)).collect();
     let local = (r.kind.def().bounds)(&args);
     let c: [f64; 3] = std::array::from_fn(|i| 0.5 * (local.min[i] + local.max[i]));
     let h: [f64; 3] = std::array::from_fn(|i| 0.5 * (local.max[i] - local.min[i]));
@@ -399,7 +404,8 @@ pub fn build_grid(child_boxes: &[&[Aabb]], shadow_sharpness: f64) -> Option<Cull
                 for cy in a[1]..=z[1] {
                     let camera_zy = camera_z && (camera_lo[1]..=camera_hi[1]).contains(&cy);
                     let row = index([0, cy, cz]);
-                    child_cells.extend((a[0]..=z[0]).map(|cx| (row + cx as usize, camera_zy && (camera_lo[0]..=camera_hi[0]).contains(&cx))));
+                    child_cells
+                        .extend((a[0]..=z[0]).map(|cx| (row + cx as usize, camera_zy && (camera_lo[0]..=camera_hi[0]).contains(&cx))));
                 }
             }
             let (a, z) = range(b, 0.0);

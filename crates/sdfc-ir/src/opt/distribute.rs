@@ -13,9 +13,9 @@
 //! [`super::cull::MIN_CHILDREN`] tabled shapes after opening are opened, since elsewhere a motion
 //! evaluated once per part is cheaper than once per member.
 
+use super::Builder;
 use super::cull::{MIN_CHILDREN, is_candidate, is_group};
 use super::rewrite;
-use super::Builder;
 use crate::scene::*;
 
 /// The most members one union may take from its parts, so that a part shared many times
@@ -27,7 +27,9 @@ pub fn run(owned: Scene) -> Scene {
     let leaves = leaf_counts(scene);
     let opens = |kind: &NodeKind| match kind {
         NodeKind::Combine { children, .. } if is_candidate(kind) => {
-            let (tabled, all) = children.iter().fold((0usize, 0usize), |(t, a), c| (t.saturating_add(leaves[c.0 as usize].tabled), a.saturating_add(leaves[c.0 as usize].all)));
+            let (tabled, all) = children.iter().fold((0usize, 0usize), |(t, a), c| {
+                (t.saturating_add(leaves[c.0 as usize].tabled), a.saturating_add(leaves[c.0 as usize].all))
+            });
             children.iter().any(|c| is_part(|id| &scene.node(id).kind, *c)) && tabled >= MIN_CHILDREN && all <= MAX_OPENED
         }
         _ => false,
@@ -62,7 +64,8 @@ fn leaf_counts(scene: &Scene) -> Vec<Leaves> {
     let mut counts: Vec<Leaves> = Vec::with_capacity(scene.nodes.len());
     for node in &scene.nodes {
         let c = match &node.kind {
-            NodeKind::Transform { transform: Transform::Translate(_) | Transform::Rotate(_) | Transform::Rigid { .. }, child } | NodeKind::Material { child, .. } => counts[child.0 as usize],
+            NodeKind::Transform { transform: Transform::Translate(_) | Transform::Rotate(_) | Transform::Rigid { .. }, child }
+            | NodeKind::Material { child, .. } => counts[child.0 as usize],
             NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children } => children.iter().fold(Leaves::default(), |a, c| {
                 let c = counts[c.0 as usize];
                 Leaves { all: a.all.saturating_add(c.all), tabled: a.tabled.saturating_add(c.tabled) }
@@ -81,7 +84,8 @@ fn leaf_counts(scene: &Scene) -> Vec<Leaves> {
 fn is_part<'a>(kind: impl Fn(NodeId) -> &'a NodeKind, mut id: NodeId) -> bool {
     loop {
         match kind(id) {
-            NodeKind::Transform { transform: Transform::Translate(_) | Transform::Rotate(_) | Transform::Rigid { .. }, child } | NodeKind::Material { child, .. } => id = *child,
+            NodeKind::Transform { transform: Transform::Translate(_) | Transform::Rotate(_) | Transform::Rigid { .. }, child }
+            | NodeKind::Material { child, .. } => id = *child,
             NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, .. } => return true,
             _ => return false,
         }

@@ -207,7 +207,9 @@ fn shape_hash(kind: &NodeKind) -> u64 {
         NodeKind::Prim(p) => p.hash(&mut h),
         NodeKind::Combine { op, blend, children } => (op, blend, children).hash(&mut h),
         NodeKind::Transform { transform, child } => (transform, child).hash(&mut h),
-        NodeKind::Round { radius: e, child } | NodeKind::Onion { thickness: e, child } | NodeKind::Extrude { height: e, child } => (e, child).hash(&mut h),
+        NodeKind::Round { radius: e, child } | NodeKind::Onion { thickness: e, child } | NodeKind::Extrude { height: e, child } => {
+            (e, child).hash(&mut h)
+        }
         NodeKind::Displace { expr, lipschitz, child } => (expr, lipschitz.to_bits(), child).hash(&mut h),
         NodeKind::Field { expr, lipschitz } => (expr, lipschitz.to_bits()).hash(&mut h),
         NodeKind::Material { material, child } => (material, child).hash(&mut h),
@@ -225,9 +227,7 @@ fn symmetric_axes(scene: &Scene) -> Vec<[bool; 3]> {
             NodeKind::Prim(p) => p.def().symmetric,
             NodeKind::Material { child, .. } | NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } => out[child.0 as usize],
             NodeKind::Transform { transform: Transform::Elongate(_) | Transform::Mirror(_), child } => out[child.0 as usize],
-            NodeKind::Combine { children, .. } => {
-                children.iter().fold([true; 3], |a, c| [0, 1, 2].map(|i| a[i] && out[c.0 as usize][i]))
-            }
+            NodeKind::Combine { children, .. } => children.iter().fold([true; 3], |a, c| [0, 1, 2].map(|i| a[i] && out[c.0 as usize][i])),
             _ => [false; 3],
         };
         out.push(s);

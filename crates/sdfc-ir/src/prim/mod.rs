@@ -186,8 +186,8 @@ macro_rules! primitives {
 }
 
 primitives!(
-    sphere, r#box, box_frame, torus, link, cylinder, cone, capsule, round_cone, plane, ellipsoid, octahedron, hex_prism,
-    tri_prism, pyramid, gyroid, mandelbulb, menger, sierpinski, circle, rectangle, segment,
+    sphere, r#box, box_frame, torus, link, cylinder, cone, capsule, round_cone, plane, ellipsoid, octahedron, hex_prism, tri_prism,
+    pyramid, gyroid, mandelbulb, menger, sierpinski, circle, rectangle, segment,
 );
 
 /// No checks beyond the parameters' domains.
@@ -245,7 +245,10 @@ mod tests {
             // (the names may differ: a WGSL parameter must not shadow a built-in it calls).
             let head = d.wgsl.lines().next().unwrap();
             let open = format!("fn sdfc_{}(p: vec3<f32>, ", d.name);
-            let params = head.strip_prefix(&open).and_then(|r| r.strip_suffix(") -> f32 {")).unwrap_or_else(|| panic!("{}: the helper starts `{open}…) -> f32 {{`", d.name));
+            let params = head
+                .strip_prefix(&open)
+                .and_then(|r| r.strip_suffix(") -> f32 {"))
+                .unwrap_or_else(|| panic!("{}: the helper starts `{open}…) -> f32 {{`", d.name));
             let types: Vec<&str> = params.split(", ").map(|a| a.split_once(": ").map_or("?", |(_, t)| t)).collect();
             assert_eq!(types, d.wgsl_param_types(), "{}: the helper's parameter types", d.name);
             assert!(d.scalars() <= MAX_SCALARS, "{}", d.name);
@@ -269,7 +272,11 @@ mod tests {
                     let f = i as f64;
                     let p = [(f * 0.7).sin() * 1.3, (f * 1.3).cos() * 0.9, (f * 0.37).sin() * 1.7].map(|c| c * s);
                     let (scaled, folded) = (s * (d.eval)(&a, p.map(|c| c / s)), (d.eval)(&sa, p));
-                    assert!((scaled - folded).abs() <= 1e-9 * scaled.abs().max(1.0), "{}: {scaled} against {folded} at {p:?}, scale {s}", d.name);
+                    assert!(
+                        (scaled - folded).abs() <= 1e-9 * scaled.abs().max(1.0),
+                        "{}: {scaled} against {folded} at {p:?}, scale {s}",
+                        d.name
+                    );
                 }
             }
         }

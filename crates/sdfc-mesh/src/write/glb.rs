@@ -2,17 +2,20 @@
 //! uses, with positions and normals), a PBR metallic-roughness material for each, one node, one
 //! scene. Positions are in metres, Y up, as glTF wants and as sdfc's scenes are written.
 
+use super::FileMaterial;
 use super::material_name;
 use crate::Mesh;
 use gltf_json as json;
 use json::validation::Checked::Valid;
 use json::validation::USize64;
-use super::FileMaterial;
 use std::borrow::Cow;
 use std::collections::BTreeMap;
 
 pub fn glb(mesh: &Mesh, materials: &[FileMaterial]) -> Vec<u8> {
-    let mut root = json::Root { asset: json::Asset { generator: Some(format!("sdfc {}", env!("CARGO_PKG_VERSION"))), ..Default::default() }, ..Default::default() };
+    let mut root = json::Root {
+        asset: json::Asset { generator: Some(format!("sdfc {}", env!("CARGO_PKG_VERSION"))), ..Default::default() },
+        ..Default::default()
+    };
     let mut bin: Vec<u8> = vec![];
     let buffer = json::Index::<json::Buffer>::new(0);
     let mut used: Vec<u32> = mesh.materials.iter().map(|m| m.0).collect();
@@ -42,9 +45,27 @@ pub fn glb(mesh: &Mesh, materials: &[FileMaterial]) -> Vec<u8> {
                 hi[k] = hi[k].max(p[k]);
             }
         }
-        let positions = push_view(&mut root, &mut bin, buffer, pos.iter().flatten().flat_map(|x| x.to_le_bytes()).collect(), json::buffer::Target::ArrayBuffer);
-        let normals = push_view(&mut root, &mut bin, buffer, nrm.iter().flatten().flat_map(|x| x.to_le_bytes()).collect(), json::buffer::Target::ArrayBuffer);
-        let index_view = push_view(&mut root, &mut bin, buffer, indices.iter().flat_map(|x| x.to_le_bytes()).collect(), json::buffer::Target::ElementArrayBuffer);
+        let positions = push_view(
+            &mut root,
+            &mut bin,
+            buffer,
+            pos.iter().flatten().flat_map(|x| x.to_le_bytes()).collect(),
+            json::buffer::Target::ArrayBuffer,
+        );
+        let normals = push_view(
+            &mut root,
+            &mut bin,
+            buffer,
+            nrm.iter().flatten().flat_map(|x| x.to_le_bytes()).collect(),
+            json::buffer::Target::ArrayBuffer,
+        );
+        let index_view = push_view(
+            &mut root,
+            &mut bin,
+            buffer,
+            indices.iter().flat_map(|x| x.to_le_bytes()).collect(),
+            json::buffer::Target::ElementArrayBuffer,
+        );
         let accessor = |root: &mut json::Root, view, count: usize, ty, component, min: Option<json::Value>, max: Option<json::Value>| {
             root.push(json::Accessor {
                 buffer_view: Some(view),
@@ -62,14 +83,28 @@ pub fn glb(mesh: &Mesh, materials: &[FileMaterial]) -> Vec<u8> {
             })
         };
         let f32c = json::accessor::ComponentType::F32;
-        let p_acc = accessor(&mut root, positions, pos.len(), json::accessor::Type::Vec3, f32c, Some(json::Value::from(lo.to_vec())), Some(json::Value::from(hi.to_vec())));
+        let p_acc = accessor(
+            &mut root,
+            positions,
+            pos.len(),
+            json::accessor::Type::Vec3,
+            f32c,
+            Some(json::Value::from(lo.to_vec())),
+            Some(json::Value::from(hi.to_vec())),
+        );
         let n_acc = accessor(&mut root, normals, nrm.len(), json::accessor::Type::Vec3, f32c, None, None);
-        let i_acc = accessor(&mut root, index_view, indices.len(), json::accessor::Type::Scalar, json::accessor::ComponentType::U32, None, None);
+        let i_acc =
+            accessor(&mut root, index_view, indices.len(), json::accessor::Type::Scalar, json::accessor::ComponentType::U32, None, None);
         let mat = materials.get(m as usize).cloned().unwrap_or_default();
         let material = root.push(json::Material {
             name: Some(material_name(materials, m)),
             pbr_metallic_roughness: json::material::PbrMetallicRoughness {
-                base_color_factor: json::material::PbrBaseColorFactor([mat.values.color[0] as f32, mat.values.color[1] as f32, mat.values.color[2] as f32, 1.0]),
+                base_color_factor: json::material::PbrBaseColorFactor([
+                    mat.values.color[0] as f32,
+                    mat.values.color[1] as f32,
+                    mat.values.color[2] as f32,
+                    1.0,
+                ]),
                 metallic_factor: json::material::StrengthFactor(mat.values.metallic as f32),
                 roughness_factor: json::material::StrengthFactor(mat.values.roughness as f32),
                 ..Default::default()
@@ -90,8 +125,20 @@ pub fn glb(mesh: &Mesh, materials: &[FileMaterial]) -> Vec<u8> {
             targets: None,
         });
     }
-    root.push(json::Buffer { byte_length: USize64::from(bin.len()), extensions: Default::default(), extras: Default::default(), name: None, uri: None });
-    let mesh_index = root.push(json::Mesh { extensions: Default::default(), extras: Default::default(), name: Some("sdfc".into()), primitives, weights: None });
+    root.push(json::Buffer {
+        byte_length: USize64::from(bin.len()),
+        extensions: Default::default(),
+        extras: Default::default(),
+        name: None,
+        uri: None,
+    });
+    let mesh_index = root.push(json::Mesh {
+        extensions: Default::default(),
+        extras: Default::default(),
+        name: Some("sdfc".into()),
+        primitives,
+        weights: None,
+    });
     let node = root.push(json::Node { mesh: Some(mesh_index), ..Default::default() });
     let scene = root.push(json::Scene { extensions: Default::default(), extras: Default::default(), name: None, nodes: vec![node] });
     root.scene = Some(scene);
@@ -105,7 +152,13 @@ pub fn glb(mesh: &Mesh, materials: &[FileMaterial]) -> Vec<u8> {
 }
 
 /// Appends `bytes` (padded to 4) to the buffer as a new view.
-fn push_view(root: &mut json::Root, bin: &mut Vec<u8>, buffer: json::Index<json::Buffer>, bytes: Vec<u8>, target: json::buffer::Target) -> json::Index<json::buffer::View> {
+fn push_view(
+    root: &mut json::Root,
+    bin: &mut Vec<u8>,
+    buffer: json::Index<json::Buffer>,
+    bytes: Vec<u8>,
+    target: json::buffer::Target,
+) -> json::Index<json::buffer::View> {
     let offset = bin.len();
     let len = bytes.len();
     bin.extend(bytes);

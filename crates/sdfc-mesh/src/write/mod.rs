@@ -30,7 +30,10 @@ pub struct FileMaterial {
 /// Every material of `scene`, by id, at `time` with these params.
 pub fn file_materials(scene: &Scene, time: f64, params: &[f64]) -> Vec<FileMaterial> {
     (0..scene.materials.len())
-        .map(|i| FileMaterial { name: scene.materials[i].name.clone(), values: scene.material_at(MaterialId(i as u32), [0.0; 3], time, params) })
+        .map(|i| FileMaterial {
+            name: scene.materials[i].name.clone(),
+            values: scene.material_at(MaterialId(i as u32), [0.0; 3], time, params),
+        })
         .collect()
 }
 

@@ -1,8 +1,8 @@
 //! OBJ with per-vertex normals and one group (`g`, `usemtl`) per material, and its `.mtl`.
 
+use super::FileMaterial;
 use super::{material_name, srgb8};
 use crate::Mesh;
-use super::FileMaterial;
 use std::fmt::Write as _;
 
 /// The OBJ text and the MTL text it refers to as `mtl_name`.

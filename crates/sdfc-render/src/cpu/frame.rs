@@ -88,7 +88,8 @@ pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
     // One tracer per instant of the exposure (motion blur: sample s of n at time + shutter s / n).
     let n = if frame.aov == Aov::Color { frame.samples.max(1) } else { 1 };
     let instants = if scene.render.shutter > 0.0 { n } else { 1 };
-    let tracers: Vec<Tracer> = (0..instants).map(|s| tracer_at(scene, info, time + scene.render.shutter * s as f64 / n as f64, &params)).collect();
+    let tracers: Vec<Tracer> =
+        (0..instants).map(|s| tracer_at(scene, info, time + scene.render.shutter * s as f64 / n as f64, &params)).collect();
     let c = &frame.view;
     let (fwd, right, up) = c.basis();
     let tan_half = c.tan_half_fov();
@@ -114,7 +115,8 @@ pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
         (origin, dir)
     };
     let [rx, ry, rw, rh] = frame.crop().map(|c| c as usize);
-    let screen = sdfc_ir::screen::Bodies::of(scene, info).and_then(|b| b.lists(&frame.view, frame.width, frame.height, scene.render.relaxation, sdfc_ir::screen::MAX_LISTED_CPU));
+    let screen = sdfc_ir::screen::Bodies::of(scene, info)
+        .and_then(|b| b.lists(&frame.view, frame.width, frame.height, scene.render.relaxation, sdfc_ir::screen::MAX_LISTED_CPU));
     let tiles: Vec<(usize, usize)> = (0..rh.div_ceil(TILE_SIDE))
         .flat_map(|ty| (0..rw.div_ceil(TILE_SIDE)).map(move |tx| (rx + tx * TILE_SIDE, ry + ty * TILE_SIDE)))
         .collect();
@@ -141,7 +143,9 @@ pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
             let pixels: Vec<(usize, usize)> =
                 (y0..(y0 + TILE_SIDE).min(ry + rh)).flat_map(|y| (x0..(x0 + TILE_SIDE).min(rx + rw)).map(move |x| (x, y))).collect();
             // Camera rays evaluate only the children their tile of pixels can meet.
-            let listed = screen.as_ref().and_then(|l| l.covering(x0 as u32, (x0 + TILE_SIDE).min(rx + rw) as u32, y0 as u32, (y0 + TILE_SIDE).min(ry + rh) as u32));
+            let listed = screen
+                .as_ref()
+                .and_then(|l| l.covering(x0 as u32, (x0 + TILE_SIDE).min(rx + rw) as u32, y0 as u32, (y0 + TILE_SIDE).min(ry + rh) as u32));
             for scratch in s.iter_mut() {
                 for camera in [&mut scratch.camera, &mut scratch.rest].into_iter().flatten() {
                     camera.set_listed(listed.clone());
@@ -159,7 +163,14 @@ pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
 }
 
 /// The pixels of one tile.
-fn render_tile(tracers: &[Tracer], scratch: &mut [Scratch], scene: &Scene, frame: &Frame, pixels: &[(usize, usize)], ray: &dyn Fn(f64, f64, f64, f64) -> (V, V)) -> Vec<u32> {
+fn render_tile(
+    tracers: &[Tracer],
+    scratch: &mut [Scratch],
+    scene: &Scene,
+    frame: &Frame,
+    pixels: &[(usize, usize)],
+    ray: &dyn Fn(f64, f64, f64, f64) -> (V, V),
+) -> Vec<u32> {
     let (tracer, s) = (&tracers[0], &mut scratch[0]);
     if frame.aov != Aov::Color {
         let (ros, rds): (Vec<V>, Vec<V>) = pixels.iter().map(|&(x, y)| ray(x as f64 + 0.5, y as f64 + 0.5, 0.0, 0.0)).unzip();
@@ -185,7 +196,13 @@ fn render_tile(tracers: &[Tracer], scratch: &mut [Scratch], scene: &Scene, frame
             .iter()
             .zip(&vols)
             .map(|(m, vol)| match frame.aov {
-                Aov::Mask => if m.hit { 0xffff_ffff } else { 0 },
+                Aov::Mask => {
+                    if m.hit {
+                        0xffff_ffff
+                    } else {
+                        0
+                    }
+                }
                 Aov::Depth => ((m.t / tracer.max_distance).clamp(0.0, 1.0) * 65535.0 + 0.5) as u32,
                 Aov::Transmittance => (vol.1.clamp(0.0, 1.0) * 65535.0 + 0.5) as u32,
                 Aov::Steps => pack(heat((m.steps + vol.2) as f64 / tracer.max_steps as f64)),

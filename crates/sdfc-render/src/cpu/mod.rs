@@ -18,9 +18,9 @@ mod volumes;
 
 pub use frame::render;
 
+use sdfc_ir::analysis::PlaneSplit;
 use sdfc_ir::eval::tape;
 use sdfc_ir::scene::{REFINE_DISTANCE_EPSILONS, REFINE_STEPS, REFLECT_ROUGHNESS, REFLECT_STEPS, RELAX_MIN_DISTANCE_EPSILONS};
-use sdfc_ir::analysis::PlaneSplit;
 use sdfc_ir::{Evaluator, LightAt, MaterialAt, MaterialId, Scene, Tape};
 
 type V = [f64; 3];
@@ -441,7 +441,8 @@ impl Tracer<'_> {
     }
 
     fn ambient_occlusion(&self, s: &mut Scratch, ps: &[V], ns: &[V]) -> Vec<f64> {
-        let pts: Vec<V> = ps.iter().zip(ns).flat_map(|(&p, &n)| (0..5).map(move |i| add(p, mul(n, 0.01 + 0.12 * i as f64 / 4.0)))).collect();
+        let pts: Vec<V> =
+            ps.iter().zip(ns).flat_map(|(&p, &n)| (0..5).map(move |i| add(p, mul(n, 0.01 + 0.12 * i as f64 / 4.0)))).collect();
         let mut ds = vec![0.0; pts.len()];
         self.distances(s, &pts, &mut ds);
         ds.chunks(5)

@@ -36,7 +36,15 @@ impl Tracer<'_> {
     /// `sdfc_volume_march` for each ray, the rays of the tile advanced together so that the
     /// shadow rays of one sample go to the tape in one batch: the light gathered, the
     /// transmittance and the number of samples.
-    pub(super) fn volumes(&self, s: &mut Scratch, scene: &Scene, ros: &[V], rds: &[V], tmax: &[f64], jitters: &[f64]) -> Vec<(V, f64, u32)> {
+    pub(super) fn volumes(
+        &self,
+        s: &mut Scratch,
+        scene: &Scene,
+        ros: &[V],
+        rds: &[V],
+        tmax: &[f64],
+        jitters: &[f64],
+    ) -> Vec<(V, f64, u32)> {
         let mut out = vec![([0.0; 3], 1.0, 0u32); ros.len()];
         let Some((lo, hi, step)) = volume::union_box(&scene.volumes) else { return out };
         // (ray, t0, t1, dt)

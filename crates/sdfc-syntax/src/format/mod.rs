@@ -99,7 +99,13 @@ fn binop_prec(op: BinOp) -> u8 {
 fn first_char(e: &Expr) -> char {
     match &e.kind {
         ExprKind::Neg(_) => '-',
-        ExprKind::Binary(op, l, _) => if prec(l) < binop_prec(*op) { '(' } else { first_char(l) },
+        ExprKind::Binary(op, l, _) => {
+            if prec(l) < binop_prec(*op) {
+                '('
+            } else {
+                first_char(l)
+            }
+        }
         ExprKind::Method { receiver, .. } | ExprKind::Member { receiver, .. } => {
             if prec(receiver) < 6 || matches!(receiver.kind, ExprKind::Number(_)) { '(' } else { first_char(receiver) }
         }
@@ -257,17 +263,21 @@ impl Printer<'_> {
             ]),
             ItemKind::Fn { name, params, body } => {
                 let name = self.ident(name);
-                let params = self.list(params, "(", ")", false, body.span.start as usize, |p| {
-                    (p.name.span.start as usize, p.default.as_ref().map_or(p.name.span.end, |d| d.span.end) as usize)
-                }, |pr, p| match &p.default {
-                    None => pr.ident(&p.name),
-                    Some(d) => concat(vec![pr.ident(&p.name), text(" = "), pr.expr(d)]),
-                });
+                let params = self.list(
+                    params,
+                    "(",
+                    ")",
+                    false,
+                    body.span.start as usize,
+                    |p| (p.name.span.start as usize, p.default.as_ref().map_or(p.name.span.end, |d| d.span.end) as usize),
+                    |pr, p| match &p.default {
+                        None => pr.ident(&p.name),
+                        Some(d) => concat(vec![pr.ident(&p.name), text(" = "), pr.expr(d)]),
+                    },
+                );
                 concat(vec![text("fn "), name, params, text(" = "), self.expr(body)])
             }
-            ItemKind::Material { name, fields } => {
-                concat(vec![text("material "), self.ident(name), text(" "), self.fields(fields, close)])
-            }
+            ItemKind::Material { name, fields } => concat(vec![text("material "), self.ident(name), text(" "), self.fields(fields, close)]),
             ItemKind::Camera { fields } => concat(vec![text("camera "), self.fields(fields, close)]),
             ItemKind::Light { fields } => concat(vec![text("light "), self.fields(fields, close)]),
             ItemKind::Render { fields } => concat(vec![text("render "), self.fields(fields, close)]),
@@ -283,9 +293,15 @@ impl Printer<'_> {
     }
 
     fn fields(&mut self, fields: &[Field], close: usize) -> Doc {
-        self.list(fields, "{", "}", true, close, |f| (f.key.span.start as usize, f.value.span.end as usize), |pr, f| {
-            concat(vec![pr.ident(&f.key), text(": "), pr.expr(&f.value)])
-        })
+        self.list(
+            fields,
+            "{",
+            "}",
+            true,
+            close,
+            |f| (f.key.span.start as usize, f.value.span.end as usize),
+            |pr, f| concat(vec![pr.ident(&f.key), text(": "), pr.expr(&f.value)]),
+        )
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -385,12 +401,18 @@ impl Printer<'_> {
     }
 
     fn args(&mut self, args: &[Arg], close_pos: usize) -> Doc {
-        self.list(args, "(", ")", false, close_pos, |a| {
-            (a.name.as_ref().map_or(a.value.span.start, |n| n.span.start) as usize, a.value.span.end as usize)
-        }, |pr, a| match &a.name {
-            None => pr.expr(&a.value),
-            Some(n) => concat(vec![pr.ident(n), text(": "), pr.expr(&a.value)]),
-        })
+        self.list(
+            args,
+            "(",
+            ")",
+            false,
+            close_pos,
+            |a| (a.name.as_ref().map_or(a.value.span.start, |n| n.span.start) as usize, a.value.span.end as usize),
+            |pr, a| match &a.name {
+                None => pr.expr(&a.value),
+                Some(n) => concat(vec![pr.ident(n), text(": "), pr.expr(&a.value)]),
+            },
+        )
     }
 
     /// `e`, in parentheses when its precedence is below `min`.
@@ -413,9 +435,15 @@ impl Printer<'_> {
             ExprKind::Color(_) => text(self.slice(e.span).to_ascii_lowercase()),
             ExprKind::Name(n) => text(n.clone()),
             ExprKind::Error => text(self.slice(e.span).to_string()),
-            ExprKind::Vector(items) => self.list(items, "[", "]", false, (e.span.end as usize).saturating_sub(1), |x| {
-                (x.span.start as usize, x.span.end as usize)
-            }, |pr, x| pr.expr(x)),
+            ExprKind::Vector(items) => self.list(
+                items,
+                "[",
+                "]",
+                false,
+                (e.span.end as usize).saturating_sub(1),
+                |x| (x.span.start as usize, x.span.end as usize),
+                |pr, x| pr.expr(x),
+            ),
             ExprKind::Neg(x) => concat(vec![text("-"), self.operand(x, 5)]),
             ExprKind::Binary(op, ..) => {
                 let level = binop_prec(*op);
@@ -472,9 +500,8 @@ impl Printer<'_> {
         }
         links.reverse();
         let methods = links.iter().filter(|l| matches!(l.kind, ExprKind::Method { .. })).count();
-        let has_comment = |pr: &Self| {
-            pr.comments[pr.next..].iter().any(|c| c.start >= root.span.end as usize && c.start < e.span.end as usize)
-        };
+        let has_comment =
+            |pr: &Self| pr.comments[pr.next..].iter().any(|c| c.start >= root.span.end as usize && c.start < e.span.end as usize);
         let breakable = methods >= 2 || has_comment(self);
         // `1.x` would lex as the number `1.` and a name: a number keeps its parentheses.
         let root_doc = if matches!(root.kind, ExprKind::Number(_)) {

@@ -87,7 +87,15 @@ impl CullLayout {
                         groups = true;
                         csg |= *op != CombineOp::Union;
                         let blend_word = blend.map_or(HARD, |b| b.0 as u32);
-                        let mut w = vec![GROUP, m.len() as u32, members as u32, (*k as f32).to_bits(), (*second as f32).to_bits(), blend_word, op_word(*op)];
+                        let mut w = vec![
+                            GROUP,
+                            m.len() as u32,
+                            members as u32,
+                            (*k as f32).to_bits(),
+                            (*second as f32).to_bits(),
+                            blend_word,
+                            op_word(*op),
+                        ];
                         w.resize(RECORD_WORDS, 0);
                         data.extend(w);
                         for p in m {
@@ -150,9 +158,9 @@ impl DecodedChild {
     pub fn distance(&self, p: [f64; 3]) -> f64 {
         match self {
             DecodedChild::Prim(r) => r.distance(p),
-            DecodedChild::Group { op, blend, k, second, members } => {
-                members[1..].iter().fold(members[0].distance(p), |d, m| sdfc_ir::eval::tree::combine(*op, blend.map(|b| (b, *k, *second)), d, m.distance(p)))
-            }
+            DecodedChild::Group { op, blend, k, second, members } => members[1..]
+                .iter()
+                .fold(members[0].distance(p), |d, m| sdfc_ir::eval::tree::combine(*op, blend.map(|b| (b, *k, *second)), d, m.distance(p))),
         }
     }
 }
@@ -182,7 +190,13 @@ pub fn decode_record(words: &[u32], at: usize) -> DecodedRecord {
     let f = |i: usize| f32::from_bits(words[at + i]) as f64;
     let kind = PrimKind((words[at] & (ROTATED - 1)) as u16);
     let args = (0..kind.def().scalars()).map(|i| f(4 + i)).collect();
-    DecodedRecord { kind, args, t: [f(1), f(2), f(3)], m: std::array::from_fn(|i| f(8 + i)), material: MaterialId(words[at + RECORD_WORDS - 1]) }
+    DecodedRecord {
+        kind,
+        args,
+        t: [f(1), f(2), f(3)],
+        m: std::array::from_fn(|i| f(8 + i)),
+        material: MaterialId(words[at + RECORD_WORDS - 1]),
+    }
 }
 
 /// Where each culled union's records start in the buffer, by node id.
@@ -241,7 +255,10 @@ fn group_wgsl(layout: &CullLayout, count: bool) -> String {
         if hit {
             s.push_str("    var m = 0u;\n");
         }
-        let _ = writeln!(s, "    for (var i = 0u; i < count; i = i + 1u) {{\n        let ri = at + i * {RECORD_WORDS}u;\n        let dm = {eval};");
+        let _ = writeln!(
+            s,
+            "    for (var i = 0u; i < count; i = i + 1u) {{\n        let ri = at + i * {RECORD_WORDS}u;\n        let dm = {eval};"
+        );
         let first_material = if hit { format!("\n            m = sdfc_cull[ri + {material}u];") } else { String::new() };
         let _ = writeln!(s, "        if (i == 0u) {{\n            d = dm;{first_material}\n            continue;\n        }}");
         if hit {
@@ -253,7 +270,11 @@ fn group_wgsl(layout: &CullLayout, count: bool) -> String {
         s.push_str(if hit { "    }\n    return SdfcCullHit(d, m);\n}\n\n" } else { "    }\n    return d;\n}\n\n" });
         s
     };
-    format!("// A culled child's distance and material.\nstruct SdfcCullHit {{\n    distance: f32,\n    material: u32,\n}}\n\n{}{}", function(false), function(true))
+    format!(
+        "// A culled child's distance and material.\nstruct SdfcCullHit {{\n    distance: f32,\n    material: u32,\n}}\n\n{}{}",
+        function(false),
+        function(true)
+    )
 }
 
 /// `sdfc_cull_prim`: the distance of the record at word `r` of `sdfc_cull` at `p`, with a case
@@ -261,9 +282,7 @@ fn group_wgsl(layout: &CullLayout, count: bool) -> String {
 /// read is a gather.
 fn prim_cases_wgsl(kinds: &BTreeSet<PrimKind>) -> String {
     let word = |i: usize| format!("bitcast<f32>(sdfc_cull[r + {i}u])");
-    let mut s = String::from(
-        "fn sdfc_cull_prim(r: u32, p: vec3<f32>) -> f32 {\n    let head = sdfc_cull[r];\n",
-    );
+    let mut s = String::from("fn sdfc_cull_prim(r: u32, p: vec3<f32>) -> f32 {\n    let head = sdfc_cull[r];\n");
     let _ = writeln!(s, "    var q = p - vec3<f32>({}, {}, {});", word(1), word(2), word(3));
     let _ = writeln!(s, "    if ((head & {ROTATED}u) != 0u) {{");
     for row in 0..3 {
@@ -317,7 +336,12 @@ pub(crate) fn cull_walk(scene: &Scene, grid: &CullGrid, mode: &Mode, n: u32, hit
         let _ = writeln!(s, "            d = min(d, {});", child_eval(layout, mode, &r));
         s.push_str("        }\n        return d;\n    }\n");
     }
-    let _ = writeln!(s, "    let lo = {};\n    let cell = {};\n    let dims = vec3<i32>({dx}, {dy}, {dz});", vec3_lit(grid.lo), vec3_lit(grid.cell));
+    let _ = writeln!(
+        s,
+        "    let lo = {};\n    let cell = {};\n    let dims = vec3<i32>({dx}, {dy}, {dz});",
+        vec3_lit(grid.lo),
+        vec3_lit(grid.cell)
+    );
     let _ = writeln!(s, "    let outside = length(max(max(lo - p, p - (lo + cell * vec3<f32>(dims))), vec3<f32>(0.0)));");
     let _ = writeln!(
         s,
@@ -365,7 +389,10 @@ pub(crate) fn screen_select_wgsl(mode: &Mode) -> String {
     );
     if mode.screen.is_some() && mode.cull.is_some() {
         let tile = sdfc_ir::screen::TILE;
-        let _ = writeln!(s, "    let across = sdfc_screen[0];\n    if (across != 0u) {{\n        let at = 1u + 2u * ((y / {tile}u) * across + x / {tile}u);");
+        let _ = writeln!(
+            s,
+            "    let across = sdfc_screen[0];\n    if (across != 0u) {{\n        let at = 1u + 2u * ((y / {tile}u) * across + x / {tile}u);"
+        );
         s.push_str("        sdfc_screen_start = sdfc_screen[at];\n        sdfc_screen_count = sdfc_screen[at + 1u];\n    }\n");
     }
     s.push_str("}\n\n");

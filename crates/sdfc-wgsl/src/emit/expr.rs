@@ -115,7 +115,11 @@ impl<'s> Body<'s> {
                         if op == Ternary::Noise { "sdfc_noise" } else { "sdfc_worley" }
                     }
                 };
-                if matches!(op, Ternary::Noise | Ternary::Worley) { format!("{f}(vec3<f32>({a}, {b}, {c}))") } else { format!("{f}({a}, {b}, {c})") }
+                if matches!(op, Ternary::Noise | Ternary::Worley) {
+                    format!("{f}(vec3<f32>({a}, {b}, {c}))")
+                } else {
+                    format!("{f}({a}, {b}, {c})")
+                }
             }
         };
         let name = format!("e{}", e.0);

@@ -120,7 +120,10 @@ fn emit_library_in(scene: &Scene, info: &SceneInfo, mode: &Mode) -> Library {
     used.insert(Helper::Hash);
     let mut out = String::new();
     let _ = writeln!(out, "const SDFC_ABI_VERSION: u32 = {ABI_VERSION}u;");
-    let _ = writeln!(out, "// Additions within the version (names added, none changed): 1 = run-time camera, lights and\n// textured materials; 2 = volumes (sdfc_medium, sdfc_volume_march); 3 = sdfc_planes_distance, SdfcLight, sdfc_light.\nconst SDFC_ABI_MINOR: u32 = {ABI_MINOR}u;\n");
+    let _ = writeln!(
+        out,
+        "// Additions within the version (names added, none changed): 1 = run-time camera, lights and\n// textured materials; 2 = volumes (sdfc_medium, sdfc_volume_march); 3 = sdfc_planes_distance, SdfcLight, sdfc_light.\nconst SDFC_ABI_MINOR: u32 = {ABI_MINOR}u;\n"
+    );
     out.push_str("// ---- scene inputs --------------------------------------------------------------------------\n");
     out.push_str("// Run-time inputs: `time` in seconds, then one field per `param`, in declaration order.\n");
     out.push_str("struct SdfcInputs {\n    time: f32,\n");
@@ -130,9 +133,7 @@ fn emit_library_in(scene: &Scene, info: &SceneInfo, mode: &Mode) -> Library {
     out.push_str("}\n\n");
     out.push_str("struct SdfcHit {\n    distance: f32,\n    material: u32,\n}\n\n");
     out.push_str("// A hit with the point in the coordinates of the shape its material was given to (where a\n// textured material is evaluated).\nstruct SdfcHitAt {\n    distance: f32,\n    material: u32,\n    point: vec3<f32>,\n}\n\n");
-    out.push_str(
-        "struct SdfcMaterial {\n    color: vec3<f32>,\n    roughness: f32,\n    metallic: f32,\n    emission: vec3<f32>,\n}\n\n",
-    );
+    out.push_str("struct SdfcMaterial {\n    color: vec3<f32>,\n    roughness: f32,\n    metallic: f32,\n    emission: vec3<f32>,\n}\n\n");
     let _ = writeln!(out, "const SDFC_LIPSCHITZ: f32 = {};", lit(info.step_divisor(scene)));
     let bounds = info.root_bounds(scene);
     let _ = writeln!(out, "const SDFC_HAS_BOUNDS: bool = {};", bounds.is_some());
@@ -141,7 +142,11 @@ fn emit_library_in(scene: &Scene, info: &SceneInfo, mode: &Mode) -> Library {
     let _ = writeln!(out, "const SDFC_BOUNDS_MAX: vec3<f32> = {};", vec3_lit(bmax));
     out.push_str("const SDFC_FAR: f32 = 1e10;\n\n");
     // The planes split off for the tracer (`PlaneSplit`), and the box it marches the rest in.
-    let _ = writeln!(out, "// Whether the scene's floors and walls (planes in its top union) are intersected exactly by\n// sdfc_march, which marches only the rest of the scene, in its own box.\nconst SDFC_PLANES: bool = {};", info.planes.is_some());
+    let _ = writeln!(
+        out,
+        "// Whether the scene's floors and walls (planes in its top union) are intersected exactly by\n// sdfc_march, which marches only the rest of the scene, in its own box.\nconst SDFC_PLANES: bool = {};",
+        info.planes.is_some()
+    );
     let march_bounds = match &info.planes {
         Some(split) => split.rest_bounds,
         None => bounds,
@@ -174,7 +179,9 @@ fn emit_library_in(scene: &Scene, info: &SceneInfo, mode: &Mode) -> Library {
                 o = lit(*o)
             );
         }
-        march_distance = split.rest.iter().fold(String::new(), |acc, c| if acc.is_empty() { format!("sdfc_d{}(p, inp)", c.0) } else { format!("min({acc}, sdfc_d{}(p, inp))", c.0) });
+        march_distance = split.rest.iter().fold(String::new(), |acc, c| {
+            if acc.is_empty() { format!("sdfc_d{}(p, inp)", c.0) } else { format!("min({acc}, sdfc_d{}(p, inp))", c.0) }
+        });
         if march_distance.is_empty() {
             march_distance = "SDFC_FAR".into();
         }
@@ -194,7 +201,10 @@ fn emit_library_in(scene: &Scene, info: &SceneInfo, mode: &Mode) -> Library {
              // The distance sdfc_march follows: the scene's, without the planes sdfc_planes_hit intersects.\nfn sdfc_march_distance(p: vec3<f32>, inp: SdfcInputs) -> f32 {{\n    sdfc_cull_camera = true;\n    let d = {march_distance};\n    sdfc_cull_camera = false;\n    return d;\n}}\n\n"
         );
     } else {
-        let _ = write!(out, "// The distance sdfc_march follows: the scene's, without the planes sdfc_planes_hit intersects.\nfn sdfc_march_distance(p: vec3<f32>, inp: SdfcInputs) -> f32 {{\n    return {march_distance};\n}}\n\n");
+        let _ = write!(
+            out,
+            "// The distance sdfc_march follows: the scene's, without the planes sdfc_planes_hit intersects.\nfn sdfc_march_distance(p: vec3<f32>, inp: SdfcInputs) -> f32 {{\n    return {march_distance};\n}}\n\n"
+        );
     }
     let at = match info.uniform_material[root as usize] {
         Some(m) => nodes::hit_value(scene, &format!("sdfc_d{root}(p, inp)"), &format!("{}u", m.0), "p"),
@@ -233,7 +243,8 @@ fn emit_materials(scene: &Scene, used: &mut Helpers, out: &mut String) {
     for (i, m) in scene.materials.iter().enumerate().skip(1) {
         let _ = writeln!(out, "        case {i}u: {{\n            return {};\n        }}", material_lit(&at_rest(m)));
     }
-    let _ = writeln!(out, "        default: {{\n            return {};\n        }}\n    }}\n}}\n", material_lit(&at_rest(&scene.materials[0])));
+    let _ =
+        writeln!(out, "        default: {{\n            return {};\n        }}\n    }}\n}}\n", material_lit(&at_rest(&scene.materials[0])));
     let varying: Vec<usize> = (1..scene.materials.len()).filter(|&i| scene.materials[i].as_constant(&scene.exprs).is_none()).collect();
     out.push_str("// Material `id` at the point q (in the coordinates of the shape it was given to) and the inputs.\n");
     if varying.is_empty() {
@@ -250,7 +261,10 @@ fn emit_materials(scene: &Scene, used: &mut Helpers, out: &mut String) {
             let emission = b.v3(&m.emission, used);
             let lets = b.lets.replace("\n    ", "\n            ");
             let lets = lets.strip_prefix("    ").map(|l| format!("            {l}")).unwrap_or(lets);
-            let _ = writeln!(out, "        case {i}u: {{\n{lets}            return SdfcMaterial({color}, {roughness}, {metallic}, {emission});\n        }}");
+            let _ = writeln!(
+                out,
+                "        case {i}u: {{\n{lets}            return SdfcMaterial({color}, {roughness}, {metallic}, {emission});\n        }}"
+            );
         }
         out.push_str("        default: {\n            return sdfc_material(id);\n        }\n    }\n}\n\n");
     }

@@ -249,7 +249,16 @@ pub(crate) fn hit_of(scene: &Scene, info: &SceneInfo, c: NodeId, pt: &str, b: &m
 }
 
 /// One child folded into the running hit `h` of a combination.
-fn fold_hit(scene: &Scene, info: &SceneInfo, op: CombineOp, blend: &Blend, c: NodeId, i: usize, b: &mut Body, used: &mut Helpers) -> String {
+fn fold_hit(
+    scene: &Scene,
+    info: &SceneInfo,
+    op: CombineOp,
+    blend: &Blend,
+    c: NodeId,
+    i: usize,
+    b: &mut Body,
+    used: &mut Helpers,
+) -> String {
     let hc = hit_of(scene, info, c, "p", b, used);
     let d = combine_expr(op, blend, "h.distance", &format!("c{i}.distance"), b, used);
     let pick = match op {
@@ -278,7 +287,10 @@ pub(crate) fn emit_hit_fn(scene: &Scene, info: &SceneInfo, mode: &Mode, id: Node
             let _ = writeln!(b.lets, "    let h = {h};");
             hit_value(scene, &format!("{scale} * h.distance{corr}"), "h.material", "h.point")
         }
-        NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } | NodeKind::Extrude { child, .. } | NodeKind::Displace { child, .. } => {
+        NodeKind::Round { child, .. }
+        | NodeKind::Onion { child, .. }
+        | NodeKind::Extrude { child, .. }
+        | NodeKind::Displace { child, .. } => {
             let h = hit_of(scene, info, *child, "p", &mut b, used);
             let _ = writeln!(b.lets, "    let h = {h};");
             hit_value(scene, &format!("sdfc_d{n}(p, inp)"), "h.material", "h.point")

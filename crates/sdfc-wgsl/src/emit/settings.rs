@@ -21,7 +21,11 @@ pub(crate) fn emit_scene_settings(scene: &Scene, info: &SceneInfo, used: &mut He
     let _ = writeln!(out, "const SDFC_BACKGROUND: vec3<f32> = {};", vec3_lit(r.background));
     let _ = writeln!(out, "const SDFC_AO: bool = {};", r.ao);
     let _ = writeln!(out, "const SDFC_FOG: f32 = {};", lit(r.fog));
-    let _ = writeln!(out, "// Motion blur: sample s of n is taken at time + SDFC_SHUTTER * s / n.\nconst SDFC_SHUTTER: f32 = {};", lit(r.shutter));
+    let _ = writeln!(
+        out,
+        "// Motion blur: sample s of n is taken at time + SDFC_SHUTTER * s / n.\nconst SDFC_SHUTTER: f32 = {};",
+        lit(r.shutter)
+    );
     let _ = writeln!(out, "const SDFC_RELAXATION: f32 = {};", lit(r.relaxation));
     let _ = writeln!(out, "const SDFC_RELAX_MIN_DISTANCE: f32 = {};", lit(r.epsilon * sdfc_ir::scene::RELAX_MIN_DISTANCE_EPSILONS));
     let _ = writeln!(out, "const SDFC_REFINE: bool = {};", info.refines_near_misses(scene));
@@ -37,7 +41,11 @@ pub(crate) fn emit_scene_settings(scene: &Scene, info: &SceneInfo, used: &mut He
     let _ = writeln!(out, "const SDFC_CAMERA_RIGHT: vec3<f32> = {};", vec3_lit(right));
     let _ = writeln!(out, "const SDFC_CAMERA_UP: vec3<f32> = {};", vec3_lit(up));
     let _ = writeln!(out, "const SDFC_TAN_HALF_FOV: f32 = {};", lit(c.tan_half_fov()));
-    let _ = writeln!(out, "// Whether the camera depends on `time` or a param (then use `sdfc_camera(inp)`).\nconst SDFC_CAMERA_MOVES: bool = {};\n", scene.camera.moves(&scene.exprs));
+    let _ = writeln!(
+        out,
+        "// Whether the camera depends on `time` or a param (then use `sdfc_camera(inp)`).\nconst SDFC_CAMERA_MOVES: bool = {};\n",
+        scene.camera.moves(&scene.exprs)
+    );
     emit_camera(scene, used, out);
     emit_sky(scene, used, out);
     emit_lights(scene, used, out);
@@ -46,7 +54,11 @@ pub(crate) fn emit_scene_settings(scene: &Scene, info: &SceneInfo, used: &mut He
 
 /// `sdfc_sky`, `sdfc_sky_ambient` and `sdfc_background` (`Scene::sky_at`, `sky_ambient_at`).
 fn emit_sky(scene: &Scene, used: &mut Helpers, out: &mut String) {
-    let _ = writeln!(out, "// Whether the scene has a `sky` (then rays that miss show it).\nconst SDFC_HAS_SKY: bool = {};", scene.sky.is_some());
+    let _ = writeln!(
+        out,
+        "// Whether the scene has a `sky` (then rays that miss show it).\nconst SDFC_HAS_SKY: bool = {};",
+        scene.sky.is_some()
+    );
     let mode = Mode::default();
     match &scene.sky {
         Some(c) => {
@@ -163,7 +175,9 @@ fn emit_light_table(scene: &Scene, used: &mut Helpers, out: &mut String) {
          struct SdfcLight {\n    l: vec3<f32>,\n    dist: f32,\n    falloff: f32,\n    radiance: vec3<f32>,\n    shadow: f32,\n}\n\n",
     );
     let _ = writeln!(out, "const SDFC_LIGHT_COUNT: u32 = {}u;\n", scene.lights.len());
-    out.push_str("// Light i (0 to SDFC_LIGHT_COUNT - 1) as seen from p.\nfn sdfc_light(i: u32, p: vec3<f32>, inp: SdfcInputs) -> SdfcLight {\n");
+    out.push_str(
+        "// Light i (0 to SDFC_LIGHT_COUNT - 1) as seen from p.\nfn sdfc_light(i: u32, p: vec3<f32>, inp: SdfcInputs) -> SdfcLight {\n",
+    );
     out.push_str("    var light = SdfcLight(vec3<f32>(0.0, 1.0, 0.0), 0.0, 0.0, vec3<f32>(0.0), 0.0);\n    switch i {\n");
     for (i, light) in scene.lights.iter().enumerate() {
         let (pre, radiance) = light_preamble(scene, light, used);
@@ -180,7 +194,8 @@ fn emit_light_table(scene: &Scene, used: &mut Helpers, out: &mut String) {
 /// included.
 fn emit_lights(scene: &Scene, used: &mut Helpers, out: &mut String) {
     emit_light_table(scene, used, out);
-    let through = if scene.volumes.is_empty() { "" } else { "\n            sh = sh * sdfc_volume_transmittance(p, light.l, light.dist, inp);" };
+    let through =
+        if scene.volumes.is_empty() { "" } else { "\n            sh = sh * sdfc_volume_transmittance(p, light.l, light.dist, inp);" };
     let _ = write!(
         out,
         "// Direct light from the scene's lights at p (normal n, view direction v), shadows included.\n\
@@ -204,7 +219,12 @@ fn emit_volumes(scene: &Scene, used: &mut Helpers, out: &mut String) {
     let _ = writeln!(out, "// ---- volumes (`volume` items) ----\nconst SDFC_HAS_VOLUME: bool = {};", union.is_some());
     let _ = writeln!(out, "const SDFC_VOLUME_MIN: vec3<f32> = {};\nconst SDFC_VOLUME_MAX: vec3<f32> = {};", vec3_lit(lo), vec3_lit(hi));
     let _ = writeln!(out, "const SDFC_VOLUME_STEP: f32 = {};", lit(step));
-    let _ = writeln!(out, "const SDFC_VOLUME_MAX_STEPS: u32 = {}u;\nconst SDFC_VOLUME_LIGHT_STEPS: u32 = {}u;", volume::MAX_STEPS, volume::LIGHT_STEPS);
+    let _ = writeln!(
+        out,
+        "const SDFC_VOLUME_MAX_STEPS: u32 = {}u;\nconst SDFC_VOLUME_LIGHT_STEPS: u32 = {}u;",
+        volume::MAX_STEPS,
+        volume::LIGHT_STEPS
+    );
     let _ = writeln!(
         out,
         "const SDFC_VOLUME_MIN_TRANSMITTANCE: f32 = {};\nconst SDFC_VOLUME_AMBIENT: f32 = {};\nconst SDFC_VOLUME_SKY_MARGIN: f32 = {};\nconst SDFC_VOLUME_SKY_SOFTNESS: f32 = {};\n",
@@ -241,12 +261,20 @@ fn emit_volumes(scene: &Scene, used: &mut Helpers, out: &mut String) {
             ),
             Some(s) => format!("            let fade = select(0.0, 1.0, sdfc_d{}(p, inp) <= 0.0);\n", s.0),
             None if v.falloff > 0.0 => {
-                format!("            let s = clamp(edge / {}, 0.0, 1.0);\n            let fade = s * s * (3.0 - 2.0 * s);\n", lit(v.falloff))
+                format!(
+                    "            let s = clamp(edge / {}, 0.0, 1.0);\n            let fade = s * s * (3.0 - 2.0 * s);\n",
+                    lit(v.falloff)
+                )
             }
             None => "            let fade = 1.0;\n".to_string(),
         };
         let lets: String = b.lets.lines().map(|l| format!("        {l}\n")).collect();
-        let _ = writeln!(out, "    {{\n        let q = {} - abs(p - {});\n        let edge = min(min(q.x, q.y), q.z);\n        if (edge >= 0.0) {{", vec3_lit(v.half), vec3_lit(v.center));
+        let _ = writeln!(
+            out,
+            "    {{\n        let q = {} - abs(p - {});\n        let edge = min(min(q.x, q.y), q.z);\n        if (edge >= 0.0) {{",
+            vec3_lit(v.half),
+            vec3_lit(v.center)
+        );
         out.push_str(&fade);
         out.push_str(&lets);
         let _ = writeln!(out, "            let rho = max({density}, 0.0) * fade;");
@@ -259,10 +287,14 @@ fn emit_volumes(scene: &Scene, used: &mut Helpers, out: &mut String) {
         let _ = writeln!(out, "                g = g + s * {g};");
         out.push_str("            }\n        }\n    }\n");
     }
-    out.push_str("    if (m.sigma_s > 0.0) {\n        m.albedo = albedo / m.sigma_s;\n        m.g = g / m.sigma_s;\n    }\n    return m;\n}\n\n");
+    out.push_str(
+        "    if (m.sigma_s > 0.0) {\n        m.albedo = albedo / m.sigma_s;\n        m.g = g / m.sigma_s;\n    }\n    return m;\n}\n\n",
+    );
     // The lights as a medium at p scatters them towards the eye (`volume::scatter_weight`).
     out.push_str("// The light of the scene's lights that a medium at p scatters back along the ray rd (phase\n// asymmetry g), shadows from surfaces and the volumes' own transmittance included.\n");
-    out.push_str("fn sdfc_volume_lights(p: vec3<f32>, rd: vec3<f32>, g: f32, inp: SdfcInputs) -> vec3<f32> {\n    var col = vec3<f32>(0.0);\n");
+    out.push_str(
+        "fn sdfc_volume_lights(p: vec3<f32>, rd: vec3<f32>, g: f32, inp: SdfcInputs) -> vec3<f32> {\n    var col = vec3<f32>(0.0);\n",
+    );
     if union.is_some() {
         out.push_str(
             "    for (var i = sdfc_zero(inp); i < SDFC_LIGHT_COUNT; i = i + 1u) {\n        \

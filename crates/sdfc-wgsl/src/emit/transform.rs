@@ -63,7 +63,9 @@ pub(crate) fn transform_code(t: &Transform, b: &mut Body, used: &mut Helpers) ->
                         Some(s) => {
                             let s = b.expr(s, used);
                             let n = b.expr(count[i], used);
-                            let q = format!("p.{a} - {s} * (clamp(round(p.{a} / {s} + ({n} - 1.0) * 0.5), 0.0, {n} - 1.0) - ({n} - 1.0) * 0.5)");
+                            let q = format!(
+                                "p.{a} - {s} * (clamp(round(p.{a} / {s} + ({n} - 1.0) * 0.5), 0.0, {n} - 1.0) - ({n} - 1.0) * 0.5)"
+                            );
                             if is_positive_literal(&s) { q } else { format!("select(p.{a}, {q}, {s} > 0.0)") }
                         }
                         None => format!("p.{a}"),
@@ -120,7 +122,8 @@ pub(crate) enum WarpHelper {
 }
 
 impl WarpHelper {
-    pub(crate) const ALL: [WarpHelper; 5] = [WarpHelper::Twist, WarpHelper::Bend, WarpHelper::RepeatPolar, WarpHelper::ElongatePoint, WarpHelper::ElongateRest];
+    pub(crate) const ALL: [WarpHelper; 5] =
+        [WarpHelper::Twist, WarpHelper::Bend, WarpHelper::RepeatPolar, WarpHelper::ElongatePoint, WarpHelper::ElongateRest];
 
     pub(crate) fn name(self) -> &'static str {
         match self {
@@ -134,11 +137,21 @@ impl WarpHelper {
 
     pub(crate) fn wgsl(self) -> &'static str {
         match self {
-            WarpHelper::Twist => "fn sdfc_warp_twist(p: vec3<f32>, k: f32) -> vec3<f32> {\n    let th = radians(k * p.y);\n    let c = cos(th);\n    let s = sin(th);\n    return vec3<f32>(c * p.x - s * p.z, p.y, s * p.x + c * p.z);\n}\n",
-            WarpHelper::Bend => "fn sdfc_warp_bend(p: vec3<f32>, k: f32) -> vec3<f32> {\n    let th = radians(k * p.x);\n    let c = cos(th);\n    let s = sin(th);\n    return vec3<f32>(c * p.x - s * p.y, s * p.x + c * p.y, p.z);\n}\n",
-            WarpHelper::RepeatPolar => "fn sdfc_warp_repeat_polar(p: vec3<f32>, n: f32) -> vec3<f32> {\n    let sector = 6.2831853 / n;\n    let a0 = atan2(p.z, p.x);\n    let a = a0 - sector * round(a0 / sector);\n    let r = length(p.xz);\n    return vec3<f32>(r * cos(a), p.y, r * sin(a));\n}\n",
-            WarpHelper::ElongatePoint => "fn sdfc_warp_elongate(p: vec3<f32>, h: vec3<f32>) -> vec3<f32> {\n    return sign(p) * max(abs(p) - h * 0.5, vec3<f32>(0.0));\n}\n",
-            WarpHelper::ElongateRest => "fn sdfc_warp_elongate_rest(p: vec3<f32>, h: vec3<f32>) -> f32 {\n    let w = abs(p) - h * 0.5;\n    return min(max(w.x, max(w.y, w.z)), 0.0);\n}\n",
+            WarpHelper::Twist => {
+                "fn sdfc_warp_twist(p: vec3<f32>, k: f32) -> vec3<f32> {\n    let th = radians(k * p.y);\n    let c = cos(th);\n    let s = sin(th);\n    return vec3<f32>(c * p.x - s * p.z, p.y, s * p.x + c * p.z);\n}\n"
+            }
+            WarpHelper::Bend => {
+                "fn sdfc_warp_bend(p: vec3<f32>, k: f32) -> vec3<f32> {\n    let th = radians(k * p.x);\n    let c = cos(th);\n    let s = sin(th);\n    return vec3<f32>(c * p.x - s * p.y, s * p.x + c * p.y, p.z);\n}\n"
+            }
+            WarpHelper::RepeatPolar => {
+                "fn sdfc_warp_repeat_polar(p: vec3<f32>, n: f32) -> vec3<f32> {\n    let sector = 6.2831853 / n;\n    let a0 = atan2(p.z, p.x);\n    let a = a0 - sector * round(a0 / sector);\n    let r = length(p.xz);\n    return vec3<f32>(r * cos(a), p.y, r * sin(a));\n}\n"
+            }
+            WarpHelper::ElongatePoint => {
+                "fn sdfc_warp_elongate(p: vec3<f32>, h: vec3<f32>) -> vec3<f32> {\n    return sign(p) * max(abs(p) - h * 0.5, vec3<f32>(0.0));\n}\n"
+            }
+            WarpHelper::ElongateRest => {
+                "fn sdfc_warp_elongate_rest(p: vec3<f32>, h: vec3<f32>) -> f32 {\n    let w = abs(p) - h * 0.5;\n    return min(max(w.x, max(w.y, w.z)), 0.0);\n}\n"
+            }
         }
     }
 }

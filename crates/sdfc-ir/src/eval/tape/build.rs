@@ -14,7 +14,15 @@ use crate::scene::*;
 
 /// The tape of `scene` (its distance, its hit with `hit`, or with `union` the hard union of those
 /// children), lowered for one frame.
-pub(super) fn lower(scene: &Scene, info: &SceneInfo, time: f64, params: &[f64], grids: Grids, hit: bool, union: Option<&[NodeId]>) -> Result<Tape, TapeError> {
+pub(super) fn lower(
+    scene: &Scene,
+    info: &SceneInfo,
+    time: f64,
+    params: &[f64],
+    grids: Grids,
+    hit: bool,
+    union: Option<&[NodeId]>,
+) -> Result<Tape, TapeError> {
     let n = scene.exprs.len();
     let mut values = vec![0.0; n];
     let mut uses_point = vec![false; n];
@@ -37,7 +45,8 @@ pub(super) fn lower(scene: &Scene, info: &SceneInfo, time: f64, params: &[f64], 
         values[i] = v;
         uses_point[i] = u;
     }
-    let mut b = Builder { scene, info, values, uses_point, grids_on: grids, ops: vec![], free: vec![], registers: 3, boxes: 0, grids: vec![] };
+    let mut b =
+        Builder { scene, info, values, uses_point, grids_on: grids, ops: vec![], free: vec![], registers: 3, boxes: 0, grids: vec![] };
     let (result, material) = match union {
         Some([]) => {
             let out = b.alloc();
@@ -134,7 +143,10 @@ impl Builder<'_> {
             }
             NodeKind::Culled { children, .. } => self.fold(CombineOp::Union, None, children, p)?,
             NodeKind::Transform { transform, child } => self.transform(transform, *child, p, false)?.0,
-            kind @ (NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } | NodeKind::Extrude { child, .. } | NodeKind::Displace { child, .. }) => {
+            kind @ (NodeKind::Round { child, .. }
+            | NodeKind::Onion { child, .. }
+            | NodeKind::Extrude { child, .. }
+            | NodeKind::Displace { child, .. }) => {
                 let d = self.node(*child, p)?;
                 self.modify(kind, d, p)?
             }
@@ -146,7 +158,12 @@ impl Builder<'_> {
     /// A culled union's grid and records, for its instruction.
     fn grid(&mut self, node: NodeId, p: P, grid: &std::sync::Arc<CullGrid>) -> u32 {
         let records = grid.records.iter().map(Tabled::new).collect();
-        self.grids.push(Grid { grid: grid.clone(), lists: self.grids_on, screen: self.info.march_culled == Some(node) && p == [0, 1, 2], records });
+        self.grids.push(Grid {
+            grid: grid.clone(),
+            lists: self.grids_on,
+            screen: self.info.march_culled == Some(node) && p == [0, 1, 2],
+            records,
+        });
         self.grids.len() as u32 - 1
     }
 
@@ -215,7 +232,10 @@ impl Builder<'_> {
                 let (d, m) = self.transform(transform, *child, p, true)?;
                 (d, m.expect("a hit transform gives a material"))
             }
-            kind @ (NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } | NodeKind::Extrude { child, .. } | NodeKind::Displace { child, .. }) => {
+            kind @ (NodeKind::Round { child, .. }
+            | NodeKind::Onion { child, .. }
+            | NodeKind::Extrude { child, .. }
+            | NodeKind::Displace { child, .. }) => {
                 let (d, m) = self.node_hit(*child, p)?;
                 (self.modify(kind, d, p)?, m)
             }

@@ -66,7 +66,9 @@ impl Tabled {
                     // So too for fewer than `MIN_NEAR_FOLD` members, whose plain fold costs less
                     // than finding the near ones. An intersection or difference needs every member.
                     boxes: match (op, blend) {
-                        (CombineOp::Union, Some(_)) if members.len() >= MIN_NEAR_FOLD => crate::opt::cull::members_apart(*k, &boxes).then_some(boxes),
+                        (CombineOp::Union, Some(_)) if members.len() >= MIN_NEAR_FOLD => {
+                            crate::opt::cull::members_apart(*k, &boxes).then_some(boxes)
+                        }
                         _ => None,
                     },
                 }
@@ -79,7 +81,9 @@ impl Tabled {
         match self {
             Tabled::Prim(r) => r.distance(p),
             Tabled::Group { blend: Some(blend), members, boxes: Some(boxes), .. } => fold_near(*blend, members, boxes, p).0,
-            Tabled::Group { op, blend, members, .. } => members[1..].iter().fold(members[0].distance(p), |d, m| combine(*op, *blend, d, m.distance(p))),
+            Tabled::Group { op, blend, members, .. } => {
+                members[1..].iter().fold(members[0].distance(p), |d, m| combine(*op, *blend, d, m.distance(p)))
+            }
         }
     }
 
@@ -88,10 +92,12 @@ impl Tabled {
         match self {
             Tabled::Prim(r) => (r.distance(p), r.material),
             Tabled::Group { blend: Some(blend), members, boxes: Some(boxes), .. } => fold_near(*blend, members, boxes, p),
-            Tabled::Group { op, blend, members, .. } => members[1..].iter().fold((members[0].distance(p), members[0].material), |(d, mat), m| {
-                let dm = m.distance(p);
-                (combine(*op, *blend, d, dm), if crate::eval::tree::picks_child(*op, d, dm) { m.material } else { mat })
-            }),
+            Tabled::Group { op, blend, members, .. } => {
+                members[1..].iter().fold((members[0].distance(p), members[0].material), |(d, mat), m| {
+                    let dm = m.distance(p);
+                    (combine(*op, *blend, d, dm), if crate::eval::tree::picks_child(*op, d, dm) { m.material } else { mat })
+                })
+            }
         }
     }
 }
