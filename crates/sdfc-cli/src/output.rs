@@ -358,8 +358,17 @@ fn host_name() -> String {
 }
 
 /// Removes the temporaries in `dir` that a process of this host left when it was killed
-/// (SIGKILL, a power cut): those whose process no longer exists.
+/// (SIGKILL, a power cut): those whose process no longer exists. Once per directory and run, so
+/// that a long numbered sequence does not read its growing directory at every frame.
 fn remove_abandoned(dir: &Path) {
+    static CLEANED: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+    {
+        let mut cleaned = CLEANED.lock().unwrap_or_else(|p| p.into_inner());
+        if cleaned.iter().any(|d| d == dir) {
+            return;
+        }
+        cleaned.push(dir.to_path_buf());
+    }
     let Ok(entries) = std::fs::read_dir(dir) else { return };
     let host = format!("@{}-", host_name());
     for entry in entries.flatten() {
