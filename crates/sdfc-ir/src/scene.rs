@@ -308,9 +308,9 @@ pub struct RenderSettings {
     pub refine: bool,
 }
 
-/// The default over-relaxation factor: off. `bench tracer` (book, Performance chapter) measured
-/// 8% fewer steps at 1.2, but also lost hits where a folding operation makes the distance
-/// overestimate (polar and limited repetition), so it stays a `--relaxation` option.
+/// The default over-relaxation factor: off. Relaxed steps save a few steps per ray (`bench
+/// tracer`, in the book's Performance chapter), but lose hits where a folding operation makes
+/// the distance overestimate (polar and limited repetition), so it stays a `--relaxation` option.
 pub const DEFAULT_RELAXATION: f64 = 1.0;
 /// Steps closer than this many epsilons to a surface are not relaxed.
 pub const RELAX_MIN_DISTANCE_EPSILONS: f64 = 64.0;

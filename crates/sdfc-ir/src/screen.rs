@@ -3,7 +3,7 @@
 //! tile can meet, found on the host per frame from the camera. A camera ray then evaluates only
 //! its tile's list, a few children, instead of walking the grid, and a ray whose tile lists none
 //! leaves the union at its first step. Shadow, occlusion and reflection rays leave the tile:
-//! they read the grid's lists sized for soft shadows, as before ([`crate::CullGrid`]).
+//! they read the grid's lists sized for soft shadows ([`crate::CullGrid`]).
 //!
 //! Invariant: a child missing from a tile's list has its bounds, widened by the grid's camera
 //! margin, wholly off every ray through the tile's pixels (a pinhole or orthographic camera, any
@@ -46,8 +46,8 @@ pub const TILE: u32 = 8;
 /// where a list's entries cost little more than the distances they lead to ...
 pub const MAX_LISTED_CPU: usize = 64;
 /// ... and on the GPU, where on lavapipe every entry read is a gather as dear as a short
-/// distance: 1 000 scattered spheres at 512² render in about 0.75 s through the grid, 0.75 s
-/// with lists of up to 8 and 1.0 s with lists of up to 96 (100 spheres: 0.42, 0.26, 0.33 s).
+/// distance, so that long lists cost more than the grid they replace (`bench/scale.sh` and the
+/// book's *Performance* chapter have the measurements).
 pub const MAX_LISTED_GPU: usize = 8;
 /// The distance a camera ray takes from the union where its tile lists no child (`SDFC_FAR`).
 pub const NONE_LISTED: f64 = 1e10;

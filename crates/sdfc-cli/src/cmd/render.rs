@@ -55,11 +55,11 @@ fn parse_region(s: &str, w: u32, h: u32) -> Result<[u32; 4], Failure> {
 }
 
 /// The most samples (pixels × samples per pixel) of a still that `--backend auto` gives to the
-/// CPU backend on a software adapter. Lavapipe compiles the tracer at its first dispatch (0.3–1 s
-/// for the examples, on this project's 2-core machine) and then shades a sample about twice as
-/// fast as the CPU backend: the showcase at 640×360, 1 sample (230 400), takes 0.38 s on the CPU
-/// and 0.68 s on lavapipe cold; at 960×540, 4 samples (2 073 600), 3.3 s against 2.0 s. Animations
-/// pay the compile once, and volumes march faster on lavapipe: those keep the adapter.
+/// CPU backend on a software adapter. Lavapipe compiles the tracer at its first dispatch and then
+/// shades a sample about twice as fast as the CPU backend, so below about this many samples the
+/// compile costs more than the CPU's whole frame (`bench/backends.sh` measures the crossover; the
+/// book's *Performance* chapter has the table). Animations pay the compile once, and volumes
+/// march faster on lavapipe: those keep the adapter.
 const CPU_STILL_SAMPLES: u64 = 1 << 19;
 
 pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {

@@ -16,7 +16,7 @@
 //! ([`cull_record`]): blended unions, and intersections and differences, hard or blended (a box
 //! with a hole). The GPU evaluates them from a table, with no per-child code,
 //! because lavapipe runs a switch over thousands of child functions many times slower than the
-//! plain union (measured: 32 s against 1.5 s for 1 000 spheres at 256²). A blended union is
+//! plain union (the book's *Performance* chapter has the measurement). A blended union is
 //! listed in the cells its members' bounds meet, each widened by the blend's widening (a blend
 //! lowers a union by at most that much, [`crate::blend::BlendDef::widen`]), so a group whose
 //! members lie far apart is still listed only near them; an intersection or a difference is
