@@ -137,19 +137,21 @@ fn sdfc_lsp_speaks_the_protocol_over_stdio() {
     assert_eq!(status.code(), Some(0), "stderr: {stderr}");
 }
 
-#[test]
-fn exit_without_shutdown_ends_with_status_1() {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_sdfc"))
-        .arg("lsp")
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+/// `sdfc lsp` started and answered `initialize` (no `initialized` sent): the process, its stdin
+/// and its messages.
+fn started_and_initialized(stderr: Stdio) -> (std::process::Child, std::process::ChildStdin, mpsc::Receiver<Value>) {
+    let mut child =
+        Command::new(env!("CARGO_BIN_EXE_sdfc")).arg("lsp").stdin(Stdio::piped()).stdout(Stdio::piped()).stderr(stderr).spawn().unwrap();
     let mut stdin = child.stdin.take().unwrap();
     let rx = reader(child.stdout.take().unwrap());
     stdin.write_all(&frame(&json!({ "jsonrpc": "2.0", "id": 1, "method": "initialize", "params": { "capabilities": {} } }))).unwrap();
     wait_for(&rx, "initialize response", |m| m["id"] == 1);
+    (child, stdin, rx)
+}
+
+#[test]
+fn exit_without_shutdown_ends_with_status_1() {
+    let (mut child, mut stdin, rx) = started_and_initialized(Stdio::null());
     stdin.write_all(&frame(&json!({ "jsonrpc": "2.0", "method": "exit" }))).unwrap();
     drop(stdin);
     let status = child.wait().unwrap();
@@ -161,17 +163,7 @@ fn exit_without_shutdown_ends_with_status_1() {
 /// `initialized`; after all of them a hover still answers and `shutdown`, `exit` end with 0.
 #[test]
 fn malformed_messages_are_answered_and_the_server_goes_on() {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_sdfc"))
-        .arg("lsp")
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut stdin = child.stdin.take().unwrap();
-    let rx = reader(child.stdout.take().unwrap());
-    stdin.write_all(&frame(&json!({ "jsonrpc": "2.0", "id": 1, "method": "initialize", "params": { "capabilities": {} } }))).unwrap();
-    wait_for(&rx, "initialize response", |m| m["id"] == 1);
+    let (mut child, mut stdin, rx) = started_and_initialized(Stdio::piped());
     // No `initialized`. A body that is not JSON:
     stdin.write_all(b"Content-Length: 9\r\n\r\n{not json").unwrap();
     let e = wait_for(&rx, "parse error", |m| m.get("error").is_some());
