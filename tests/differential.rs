@@ -261,28 +261,24 @@ fn noise_agrees_on_cpu_and_gpu() {
     assert!(failures.is_empty(), "\n{}", failures.join("\n"));
 }
 
-/// Every method of `builtins::METHODS`, applied to a shape it can be tested on.
+/// Cases of the methods beyond each warp's own example ([`method_cases`]), applied to a shape
+/// they can be tested on.
 const METHOD_CASES: &[(&str, &str)] = &[
     ("translate", "box([0.6, 0.8, 0.5]).translate([0.3, -0.2, 0.1])"),
     ("rotate", "box([0.6, 0.8, 0.5]).rotate([20, 35, -50])"),
     ("rotate", "box([0.6, 0.8, 0.5]).rotate(40, axis: [1, 2, 0.5])"),
     ("scale", "box([0.6, 0.8, 0.5]).scale(1.3)"),
     ("scale", "box([0.6, 0.8, 0.5]).scale([1.3, 0.7, 1])"),
-    ("mirror", "box([0.6, 0.8, 0.5]).translate([0.5, 0.2, 0.3]).mirror([1, 0, 1])"),
     ("repeat", "intersection { box([0.6, 0.8, 0.5]).repeat([1.5, 0, 1.2]) sphere(3) }"),
-    ("repeat", "box([0.6, 0.8, 0.5]).repeat([1.5, 1.4, 0], count: [3, 2, 1])"),
+    // Copies without end on one axis and counted on another.
+    ("repeat", "intersection { box([0.6, 0.8, 0.5]).repeat([1.5, 1.4, 0], count: [0, 2, 1]) sphere(3) }"),
     // Spacings that are ≤ 0 at run time do not repeat (`w` is 0.5).
     ("repeat", "intersection { box([0.6, 0.8, 0.5]).repeat([w - 1, 1.4 * w + 0.8, 0]) sphere(3) }"),
     ("repeat", "box([0.6, 0.8, 0.5]).repeat([w - 1, 1.4 * w + 0.8, 0], count: 3)"),
-    ("repeat_polar", "box([0.5, 0.8, 0.3]).translate([1.2, 0, 0]).repeat_polar(5)"),
-    ("twist", "box([0.6, 1.6, 0.5]).twist(40)"),
-    ("bend", "box([1.6, 0.3, 0.5]).bend(30)"),
-    ("elongate", "torus(0.5, 0.2).elongate([0.4, 0.2, 0.3])"),
     ("round", "box([0.6, 0.8, 0.5]).round(0.1)"),
     ("onion", "sphere(0.7).onion(0.05)"),
     ("displace", "sphere(0.7).displace(0.05 * sin(7 * p.x) * cos(5 * p.z), lipschitz: 0.5)"),
     ("extrude", "(rectangle([0.9, 0.6], radius: 0.1) - circle(0.15)).extrude(w + 0.3)"),
-    ("revolve", "rectangle([0.4, 0.7]).onion(0.05).revolve(w)"),
     // The 2D methods on profiles (contract §5b).
     ("translate", "circle(0.3).translate([0.4, -0.2]).extrude(0.5)"),
     ("rotate", "segment([-0.4, 0], [0.4, 0.1], 0.2).rotate(35 * w).extrude(0.5)"),
@@ -294,11 +290,20 @@ const METHOD_CASES: &[(&str, &str)] = &[
     ("color", "box([0.6, 0.8, 0.5]).color(#40c0ff)"),
 ];
 
+/// Every method's cases: each warp's example from its definition first, then [`METHOD_CASES`];
+/// every method of `builtins::METHODS` has one.
+fn method_cases() -> Vec<(&'static str, &'static str)> {
+    let mut cases: Vec<(&str, &str)> = sdfc_ir::warp::ALL.iter().map(|w| (w.name, w.example)).collect();
+    cases.extend(METHOD_CASES.iter().copied());
+    for m in sdfc_ir::builtins::METHODS.iter() {
+        assert!(cases.iter().any(|(n, _)| *n == m.name), "method `.{}` has no case in METHOD_CASES", m.name);
+    }
+    cases
+}
+
 #[test]
 fn every_blend_and_method_agrees_on_cpu_and_gpu() {
-    for m in sdfc_ir::builtins::METHODS {
-        assert!(METHOD_CASES.iter().any(|(n, _)| *n == m.name), "method `.{}` has no case in METHOD_CASES", m.name);
-    }
+    let method_cases = method_cases();
     let mut rng = Rng(2);
     let mut cases = vec![];
     for b in sdfc_ir::blend::BLENDS {
@@ -310,7 +315,7 @@ fn every_blend_and_method_agrees_on_cpu_and_gpu() {
             cases.push(compile(&format!("{op}({}:)", b.name), &src, 0.0, 0.0));
         }
     }
-    for (name, shape) in METHOD_CASES {
+    for (name, shape) in &method_cases {
         let src = format!("material red {{ color: #ff2020 }}\nparam w = 0.5 in 0..1\nscene {{ {shape} }}");
         cases.push(compile(&format!(".{name}: {shape}"), &src, 0.0, 0.0));
     }
@@ -402,7 +407,7 @@ fn cull_records_decode_to_their_children() {
     }
     let cullable: Vec<_> = sdfc_ir::prim::ALL.iter().filter(|d| d.cullable).collect();
     let mut groups = 0;
-    let blends: Vec<Option<&sdfc_ir::blend::BlendDef>> = sdfc_ir::blend::BLENDS.iter().map(Some).chain([None]).collect();
+    let blends: Vec<Option<&sdfc_ir::blend::BlendDef>> = sdfc_ir::blend::BLENDS.iter().map(|b| Some(*b)).chain([None]).collect();
     for (op, blend) in ["union", "intersection", "difference"].into_iter().flat_map(|op| blends.iter().map(move |b| (op, *b))) {
         // A hard union is flattened into the scene's: no group.
         if op == "union" && blend.is_none() {
@@ -499,19 +504,17 @@ fn block_kinds() -> Vec<String> {
 /// every primitive under every method; chains of three methods. A new primitive, method or
 /// blend is enumerated the day it is registered ([`METHOD_CASES`] must have its case).
 fn enumeration() -> Vec<(String, String)> {
-    for m in sdfc_ir::builtins::METHODS {
-        assert!(METHOD_CASES.iter().any(|(n, _)| *n == m.name), "method `.{}` has no case in METHOD_CASES", m.name);
-    }
+    let method_cases = method_cases();
     // One member per method: its first case.
     let mut members: Vec<(&str, &str)> = vec![];
-    for (name, shape) in METHOD_CASES {
+    for (name, shape) in &method_cases {
         if !members.iter().any(|(n, _)| n == name) {
             members.push((name, shape));
         }
     }
     let suffixes: Vec<(&str, String)> = members
         .iter()
-        .filter_map(|(n, _)| METHOD_CASES.iter().filter(|(m, _)| m == n).find_map(|(_, s)| method_suffix(n, s)).map(|s| (*n, s)))
+        .filter_map(|(n, _)| method_cases.iter().filter(|(m, _)| m == n).find_map(|(_, s)| method_suffix(n, s)).map(|s| (*n, s)))
         .collect();
     let blocks = block_kinds();
     let mut out = vec![];
@@ -525,7 +528,9 @@ fn enumeration() -> Vec<(String, String)> {
         }
     }
     // Primitives under one warp each, all inlined into the block's body.
-    let warped = "box([0.6, 1.6, 0.5]).twist(40) box([1.6, 0.3, 0.5]).bend(30) box([0.3, 0.4, 0.2]).repeat_polar(5) torus(0.5, 0.2).elongate([0.2, 0.1, 0]) box(0.5).scale([1.2, 0.8, 1])";
+    let mut warped: Vec<&str> = sdfc_ir::warp::ALL.iter().filter(|w| !w.lifts_profile).map(|w| w.example).collect();
+    warped.push("box(0.5).scale([1.2, 0.8, 1])");
+    let warped = warped.join(" ");
     for block in &blocks {
         for (m, s) in &suffixes {
             out.push((format!("{block} of warped members .{m}"), format!("{block} {{ {warped} }}{s}")));

@@ -151,7 +151,7 @@ fn started_and_initialized(stderr: Stdio) -> (std::process::Child, std::process:
 
 #[test]
 fn exit_without_shutdown_ends_with_status_1() {
-    let (mut child, mut stdin, rx) = started_and_initialized(Stdio::null());
+    let (mut child, mut stdin, _rx) = started_and_initialized(Stdio::null());
     stdin.write_all(&frame(&json!({ "jsonrpc": "2.0", "method": "exit" }))).unwrap();
     drop(stdin);
     let status = child.wait().unwrap();

@@ -187,11 +187,9 @@ impl SceneInfo {
 /// Value boxes, children first. For each kind of node, why its box holds: an exact (or
 /// box-dominated) primitive's distance is at least the distance to its bounds; a hard union's is
 /// its children's smallest, at least the distance to the union of their boxes; an intersection's
-/// or difference's is at least one child's; rigid motions, uniform scales, mirrors and
-/// repetitions keep distances, so the child's box moved likewise holds; twist and bend turn
-/// the point about an axis, which keeps its distance to the cylinder around that axis whose box
-/// the transform's bounds are, so those hold too; `.round(r)` and
-/// `.onion(t)` lower the distance by at most `|r|` (`|t|`), and a displacement by at most the
+/// or difference's is at least one child's; rigid motions and uniform scales keep distances, so
+/// the child's box moved likewise holds; each warp says in its definition which box holds and
+/// why ([`crate::warp::WarpDef::value_box`]); `.round(r)` and `.onion(t)` lower the distance by at most `|r|` (`|t|`), and a displacement by at most the
 /// largest magnitude of its expression, where the box grown by that much does.
 fn value_boxes(scene: &Scene, bounds: &[Aabb]) -> Vec<Option<Aabb>> {
     let mut out: Vec<Option<Aabb>> = Vec::with_capacity(scene.nodes.len());
@@ -205,7 +203,7 @@ fn value_boxes(scene: &Scene, bounds: &[Aabb]) -> Vec<Option<Aabb>> {
             NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children } | NodeKind::Culled { children, .. } => {
                 children.iter().map(of).try_fold(Aabb::EMPTY, |acc, c| c.map(|c| acc.union(&c)))
             }
-            // Every blended union is at most `min(a, b)` (`blend.rs`), so a blended intersection or
+            // Every blended union is at most `min(a, b)` (`blend/`), so a blended intersection or
             // difference, a negated union of negated operands, is at least what the hard one is.
             NodeKind::Combine { op: CombineOp::Intersection, children, .. } => {
                 // The smallest box of a child that has one.
@@ -214,25 +212,10 @@ fn value_boxes(scene: &Scene, bounds: &[Aabb]) -> Vec<Option<Aabb>> {
             NodeKind::Combine { op: CombineOp::Difference, children, .. } => of(&children[0]),
             NodeKind::Combine { .. } => None,
             NodeKind::Transform { transform, child } => match transform {
-                Transform::Translate(_)
-                | Transform::Rotate(_)
-                | Transform::Rigid { .. }
-                | Transform::Scale(_)
-                | Transform::Mirror(_)
-                | Transform::Repeat(_)
-                | Transform::RepeatCount { .. }
-                | Transform::RepeatPolar(_)
-                | Transform::Twist(_)
-                | Transform::Bend(_)
-                | Transform::Elongate(_) => of(child).map(|c| crate::bounds::transform_bounds(scene, transform, &c, &b, &b3)),
-                // Each point of the profile's box is a meridian's point at its radius, as long as
-                // no part of the box is at a negative radius.
-                Transform::Revolve(offset) => match scene.exprs.as_const(*offset) {
-                    Some(o) if o >= 0.0 => {
-                        of(child).filter(|c| c.min[0] >= -o).map(|c| crate::bounds::transform_bounds(scene, transform, &c, &b, &b3))
-                    }
-                    _ => None,
-                },
+                Transform::Translate(_) | Transform::Rotate(_) | Transform::Rigid { .. } | Transform::Scale(_) => {
+                    of(child).map(|c| crate::bounds::transform_bounds(scene, transform, &c, &b, &b3))
+                }
+                Transform::Warp(w) => of(child).and_then(|c| (w.def().value_box)(&crate::bounds::warp_intervals(scene, w), &c)),
                 Transform::ScaleVec(_) => None,
             },
             NodeKind::Round { radius, child } => of(child).map(|c| c.grow(b(*radius))),

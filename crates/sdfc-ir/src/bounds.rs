@@ -184,55 +184,11 @@ pub(crate) fn transform_bounds(scene: &Scene, t: &Transform, c: &Aabb, b: &dyn F
             Some(s) => Aabb { min: std::array::from_fn(|i| c.min[i] * s[i]), max: std::array::from_fn(|i| c.max[i] * s[i]) },
             None => Aabb::INFINITE,
         },
-        Transform::Mirror(axes) => {
-            let mut o = *c;
-            for i in 0..3 {
-                if axes[i] {
-                    let m = c.max[i].max(0.0);
-                    o.min[i] = -m;
-                    o.max[i] = m;
-                }
-            }
-            o
-        }
-        Transform::Repeat(spacing) => {
-            let mut o = *c;
-            for i in 0..3 {
-                if spacing[i].is_some() {
-                    o.min[i] = f64::NEG_INFINITY;
-                    o.max[i] = f64::INFINITY;
-                }
-            }
-            o
-        }
-        Transform::RepeatCount { spacing, count } => {
-            let n = b3(count);
-            let mut o = *c;
-            for i in 0..3 {
-                if let Some(s) = spacing[i] {
-                    let ext = b(s) * (n[i] - 1.0) / 2.0;
-                    o.min[i] -= ext;
-                    o.max[i] += ext;
-                }
-            }
-            o
-        }
-        Transform::RepeatPolar(_) | Transform::Twist(_) => {
-            let r = c.radius_xz();
-            Aabb { min: [-r, c.min[1], -r], max: [r, c.max[1], r] }
-        }
-        // The profile's x is the distance from a circle of radius `offset` (at most `o`).
-        Transform::Revolve(offset) => {
-            let r = (c.max[0] + b(*offset)).max(0.0);
-            Aabb { min: [-r, c.min[1], -r], max: [r, c.max[1], r] }
-        }
-        Transform::Bend(_) => {
-            let r = c.radius_xy();
-            Aabb { min: [-r, -r, c.min[2]], max: [r, r, c.max[2]] }
-        }
-        Transform::Elongate(v) => {
-            let h = b3(v).map(|x| x / 2.0);
-            Aabb { min: std::array::from_fn(|i| c.min[i] - h[i]), max: std::array::from_fn(|i| c.max[i] + h[i]) }
-        }
+        Transform::Warp(w) => (w.def().bounds)(&warp_intervals(scene, w), c),
     }
+}
+
+/// The intervals of a warp's scalars over every run-time input.
+pub(crate) fn warp_intervals(scene: &Scene, w: &Warp) -> Vec<Interval> {
+    w.args.iter().map(|&e| interval::of(&scene.exprs, &scene.params, e)).collect()
 }

@@ -52,20 +52,23 @@ pub struct ParamSpec {
     pub ty: ArgTy,
     pub default: Default,
     pub domain: Domain,
+    /// Whether the value must be known when the scene is compiled (not depend on `time`, a
+    /// `param` or `p`).
+    pub constant: bool,
 }
 
 impl ParamSpec {
     pub const fn num(name: &'static str) -> ParamSpec {
-        ParamSpec { name, ty: ArgTy::Num, default: Default::Required, domain: Domain::Any }
+        ParamSpec { name, ty: ArgTy::Num, default: Default::Required, domain: Domain::Any, constant: false }
     }
     pub const fn vec3(name: &'static str) -> ParamSpec {
-        ParamSpec { name, ty: ArgTy::Vec3, default: Default::Required, domain: Domain::Any }
+        ParamSpec { name, ty: ArgTy::Vec3, default: Default::Required, domain: Domain::Any, constant: false }
     }
     pub const fn vec2(name: &'static str) -> ParamSpec {
-        ParamSpec { name, ty: ArgTy::Vec2, default: Default::Required, domain: Domain::Any }
+        ParamSpec { name, ty: ArgTy::Vec2, default: Default::Required, domain: Domain::Any, constant: false }
     }
     pub const fn int(name: &'static str) -> ParamSpec {
-        ParamSpec { name, ty: ArgTy::Int, default: Default::Required, domain: Domain::Any }
+        ParamSpec { name, ty: ArgTy::Int, default: Default::Required, domain: Domain::Any, constant: false }
     }
     pub const fn default(self, v: f64) -> ParamSpec {
         ParamSpec { default: Default::Num(v), ..self }
@@ -73,18 +76,22 @@ impl ParamSpec {
     pub const fn domain(self, domain: Domain) -> ParamSpec {
         ParamSpec { domain, ..self }
     }
+    pub const fn constant(self) -> ParamSpec {
+        ParamSpec { constant: true, ..self }
+    }
 }
 
 const fn req(name: &'static str, ty: ArgTy) -> ParamSpec {
-    ParamSpec { name, ty, default: Default::Required, domain: Domain::Any }
+    ParamSpec { name, ty, default: Default::Required, domain: Domain::Any, constant: false }
 }
 const fn num(name: &'static str, v: f64) -> ParamSpec {
-    ParamSpec { name, ty: ArgTy::Num, default: Default::Num(v), domain: Domain::Any }
+    ParamSpec { name, ty: ArgTy::Num, default: Default::Num(v), domain: Domain::Any, constant: false }
 }
 const fn opt(name: &'static str, ty: ArgTy) -> ParamSpec {
-    ParamSpec { name, ty, default: Default::None, domain: Domain::Any }
+    ParamSpec { name, ty, default: Default::None, domain: Domain::Any, constant: false }
 }
 
+#[derive(Clone)]
 pub struct Signature {
     pub name: &'static str,
     /// One sentence: what it does (hover text).
@@ -94,30 +101,41 @@ pub struct Signature {
 
 use ArgTy::*;
 
-const BLEND_PARAMS: &[ParamSpec] = &[opt("smooth", Num), opt("chamfer", Num), opt("round", Num), opt("stairs", Num), opt("steps", Num)];
+/// The named arguments of a combination block: each blend of [`crate::blend`] and the blends'
+/// second arguments, in the registry's order.
+static BLEND_PARAMS: std::sync::LazyLock<Vec<ParamSpec>> = std::sync::LazyLock::new(|| {
+    let blends = crate::blend::BLENDS.iter().map(|b| opt(b.name, Num));
+    let seconds = crate::blend::BLENDS.iter().filter_map(|b| b.second).map(|(name, _)| opt(name, Num));
+    blends.chain(seconds).collect()
+});
 
 /// Shapes written with a `{ … }` block: their named arguments.
-pub const BLOCK_SHAPES: &[Signature] = &[
-    Signature { name: "union", summary: "The union of the shapes in the block (hard, or with one blend).", params: BLEND_PARAMS },
-    Signature {
-        name: "intersection",
-        summary: "The intersection of the shapes in the block (hard, or with one blend).",
-        params: BLEND_PARAMS,
-    },
-    Signature {
-        name: "difference",
-        summary: "The first shape of the block minus each of the others (hard, or with one blend).",
-        params: BLEND_PARAMS,
-    },
-    Signature {
-        name: "field",
-        summary: "A distance written as an expression of the point `p`; `lipschitz` bounds its gradient.",
-        params: &[num("lipschitz", 1.0)],
-    },
-];
+pub static BLOCK_SHAPES: std::sync::LazyLock<Vec<Signature>> = std::sync::LazyLock::new(|| {
+    vec![
+        Signature { name: "union", summary: "The union of the shapes in the block (hard, or with one blend).", params: &BLEND_PARAMS },
+        Signature {
+            name: "intersection",
+            summary: "The intersection of the shapes in the block (hard, or with one blend).",
+            params: &BLEND_PARAMS,
+        },
+        Signature {
+            name: "difference",
+            summary: "The first shape of the block minus each of the others (hard, or with one blend).",
+            params: &BLEND_PARAMS,
+        },
+        Signature {
+            name: "field",
+            summary: "A distance written as an expression of the point `p`; `lipschitz` bounds its gradient.",
+            params: FIELD_PARAMS,
+        },
+    ]
+});
 
-/// Postfix methods on shapes, contract §7.
-pub const METHODS: &[Signature] = &[
+const FIELD_PARAMS: &[ParamSpec] = &[num("lipschitz", 1.0)];
+
+/// The methods that are not warps and come before them in [`METHODS`]: the rigid motions and
+/// scales.
+const MOVES: &[Signature] = &[
     Signature { name: "translate", summary: "Moves the shape by `v`.", params: &[req("v", Vec3)] },
     Signature {
         name: "rotate",
@@ -125,30 +143,10 @@ pub const METHODS: &[Signature] = &[
         params: &[req("v", NumOrVec3), opt("axis", Vec3)],
     },
     Signature { name: "scale", summary: "Scales the shape: exact for a number, a bound for a vector.", params: &[req("s", NumOrVec3)] },
-    Signature {
-        name: "mirror",
-        summary: "Reflects the positive half onto the negative half on each axis whose component is not 0.",
-        params: &[req("v", Vec3)],
-    },
-    Signature {
-        name: "repeat",
-        summary: "Copies on each axis whose spacing is positive: infinitely, or `count` copies centred on the origin.",
-        params: &[req("spacing", Vec3), opt("count", Vec3)],
-    },
-    Signature { name: "repeat_polar", summary: "`n` copies around the Y axis.", params: &[req("n", Num)] },
-    Signature {
-        name: "twist",
-        summary: "Turns the cross-section at height y by `k · y` degrees about +Y (a bound).",
-        params: &[req("k", Num)],
-    },
-    Signature {
-        name: "bend", summary: "Bends the shape in the XY plane by `k · x` degrees about +Z (a bound).", params: &[req("k", Num)]
-    },
-    Signature {
-        name: "elongate",
-        summary: "Stretches the shape by `v` (full extra length per axis), splitting it at the origin.",
-        params: &[req("v", Vec3)],
-    },
+];
+
+/// The methods that change the distance or the material, after the warps in [`METHODS`].
+const MODIFIERS: &[Signature] = &[
     Signature { name: "round", summary: "Rounds the shape by `r`: `d - r`.", params: &[req("r", Num)] },
     Signature { name: "onion", summary: "A shell of wall thickness `2t`: `abs(d) - t`.", params: &[req("t", Num)] },
     Signature {
@@ -161,14 +159,16 @@ pub const METHODS: &[Signature] = &[
         summary: "Lifts a profile into a solid: the profile in the XY plane swept along Z from `-height / 2` to `height / 2` (exact when the profile is).",
         params: &[req("height", Num)],
     },
-    Signature {
-        name: "revolve",
-        summary: "Lifts a profile into a solid: the profile turned about the Y axis, its x measured from a circle of radius `offset` (exact when the profile is).",
-        params: &[num("offset", 0.0)],
-    },
     Signature { name: "material", summary: "Gives the shape a declared material.", params: &[req("name", Any)] },
     Signature { name: "color", summary: "Gives the shape an anonymous material of colour `c`.", params: &[req("c", Vec3)] },
 ];
+
+/// Postfix methods on shapes (contract §7): the moves, every warp of [`crate::warp`] in its
+/// registry's order, and the modifiers.
+pub static METHODS: std::sync::LazyLock<Vec<Signature>> = std::sync::LazyLock::new(|| {
+    let warps = crate::warp::ALL.iter().map(|w| Signature { name: w.name, summary: w.summary, params: w.params });
+    MOVES.iter().map(Signature::clone).chain(warps).chain(MODIFIERS.iter().map(Signature::clone)).collect()
+});
 
 /// The methods a profile takes (contract §5b); `extrude` and `revolve` make it a solid and are
 /// not shape methods.

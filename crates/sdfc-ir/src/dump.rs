@@ -105,16 +105,15 @@ fn node_text(scene: &Scene, kind: &NodeKind) -> String {
                 Transform::Rotate(m) => format!("rotate [{}]", m.iter().map(|x| e(x)).collect::<Vec<_>>().join(", ")),
                 Transform::Scale(s) => format!("scale {}", e(s)),
                 Transform::ScaleVec(v) => format!("scale {}", v3(scene, v)),
-                Transform::Mirror(a) => format!("mirror {a:?}"),
-                Transform::Repeat(s) => format!("repeat {:?}", s.map(|x| x.map(|x| e(&x)))),
-                Transform::RepeatCount { spacing, count } => {
-                    format!("repeat {:?} count {}", spacing.map(|x| x.map(|x| e(&x))), v3(scene, count))
+                Transform::Warp(w) => {
+                    let mut ids = w.args.iter();
+                    let mut parts = vec![w.def().name.to_string()];
+                    for spec in w.def().params {
+                        let xs: Vec<String> = ids.by_ref().take(crate::prim::scalar_width(spec.ty)).map(|x| e(x)).collect();
+                        parts.push(if xs.len() == 1 { xs[0].clone() } else { format!("[{}]", xs.join(", ")) });
+                    }
+                    parts.join(" ")
                 }
-                Transform::RepeatPolar(n) => format!("repeat_polar {}", e(n)),
-                Transform::Twist(k) => format!("twist {}", e(k)),
-                Transform::Bend(k) => format!("bend {}", e(k)),
-                Transform::Revolve(o) => format!("revolve {}", e(o)),
-                Transform::Elongate(v) => format!("elongate {}", v3(scene, v)),
                 Transform::Rigid { rotation, translation } => {
                     format!("rigid [{}] + {}", rotation.iter().map(|x| e(x)).collect::<Vec<_>>().join(", "), v3(scene, translation))
                 }

@@ -32,6 +32,7 @@ pub mod screen;
 pub mod shading;
 pub mod undefined;
 pub mod volume;
+pub mod warp;
 
 pub use analysis::SceneInfo;
 pub use elaborate::{Elaborated, NoImports, SourceLoader, Value, elaborate};

@@ -7,16 +7,16 @@
 //! Invariant: `|d(p) - d(q)| ≤ L · |p - q|` for the node's distance `d`, as far as the formulas
 //! allow (repetition assumes the shape fits in its cell).
 
-use crate::bounds::{Aabb, abs_bound};
+use crate::bounds::Aabb;
 use crate::scene::*;
 
-/// The bound used for a twist or bend whose rate or extent cannot be bounded at compile time.
+/// The factor used for a warp (twist, bend) whose rate or extent cannot be bounded at
+/// compile time.
 pub const UNBOUNDED_DEFORMATION: f64 = 4.0;
 
 /// Per node, indexed by node id.
 pub fn node_lipschitz(scene: &Scene, bounds: &[Aabb]) -> Vec<f64> {
     let mut out: Vec<f64> = Vec::with_capacity(scene.nodes.len());
-    let rate = |e| abs_bound(&scene.exprs, &scene.params, e).map(f64::to_radians);
     for node in &scene.nodes {
         let l = match &node.kind {
             NodeKind::Empty => 1.0,
@@ -31,14 +31,8 @@ pub fn node_lipschitz(scene: &Scene, bounds: &[Aabb]) -> Vec<f64> {
             NodeKind::Culled { children, .. } => children.iter().map(|c| out[c.0 as usize]).fold(1.0f64, f64::max),
             NodeKind::Transform { transform, child } => {
                 let c = out[child.0 as usize];
-                let cb: &Aabb = &bounds[child.0 as usize];
-                let deform = |k: Option<f64>, r: f64| match k {
-                    Some(k) if r.is_finite() => (1.0 + (k * r).powi(2)).sqrt(),
-                    _ => UNBOUNDED_DEFORMATION,
-                };
                 match transform {
-                    Transform::Twist(k) => c * deform(rate(*k), cb.radius_xz()),
-                    Transform::Bend(k) => c * deform(rate(*k), cb.radius_xy()),
+                    Transform::Warp(w) => c * (w.def().lipschitz)(&crate::bounds::warp_intervals(scene, w), &bounds[child.0 as usize]),
                     _ => c,
                 }
             }
@@ -63,7 +57,12 @@ pub fn node_exact(scene: &Scene) -> Vec<bool> {
             NodeKind::Prim(p) => p.is_exact(),
             NodeKind::Combine { children, .. } | NodeKind::Culled { children, .. } => children.iter().all(|c| out[c.0 as usize]),
             NodeKind::Transform { transform, child } => {
-                out[child.0 as usize] && !matches!(transform, Transform::ScaleVec(_) | Transform::Twist(_) | Transform::Bend(_))
+                out[child.0 as usize]
+                    && match transform {
+                        Transform::ScaleVec(_) => false,
+                        Transform::Warp(w) => w.def().exact,
+                        _ => true,
+                    }
             }
             NodeKind::Round { child, .. }
             | NodeKind::Onion { child, .. }

@@ -10,6 +10,7 @@
 use crate::blend::BlendKind;
 use crate::expr::{ExprId, Exprs};
 use crate::prim::{Exactness, PrimDef, PrimKind};
+use crate::warp::{WarpDef, WarpKind};
 use sdfc_syntax::Span;
 
 /// Handle of a shape node in [`Scene::nodes`].
@@ -76,31 +77,24 @@ pub enum Transform {
     Scale(ExprId),
     /// `min(s) · d(p / s)`: a bound.
     ScaleVec(V3),
-    /// `p[i] = abs(p[i])` on the marked axes.
-    Mirror([bool; 3]),
-    /// `q = p - s · round(p / s)` on the axes that have a spacing.
-    Repeat([Option<ExprId>; 3]),
-    /// Limited repetition: `count` copies per repeated axis.
-    RepeatCount {
-        spacing: [Option<ExprId>; 3],
-        count: V3,
-    },
-    /// `n` copies around the Y axis.
-    RepeatPolar(ExprId),
-    /// Degrees per unit of height.
-    Twist(ExprId),
-    /// Degrees per unit of x.
-    Bend(ExprId),
-    Elongate(V3),
-    /// `.revolve(offset)` of a profile (contract §5b): evaluate the child at
-    /// `[length(p.xz) - offset, p.y, 0]`.
-    Revolve(ExprId),
+    /// A warp of [`crate::warp`]: the child at the warp's map of `p`, plus its rest term.
+    Warp(Warp),
     /// Made by the optimizer from chains of translations and rotations: evaluate the child at
     /// `transpose(R) · (p - t)`; `R` is row-major.
-    Rigid {
-        rotation: [ExprId; 9],
-        translation: V3,
-    },
+    Rigid { rotation: [ExprId; 9], translation: V3 },
+}
+
+/// A warp with its arguments resolved, flattened to scalars in the order of its parameters.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct Warp {
+    pub kind: WarpKind,
+    pub args: Vec<ExprId>,
+}
+
+impl Warp {
+    pub fn def(&self) -> &'static WarpDef {
+        self.kind.def()
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]

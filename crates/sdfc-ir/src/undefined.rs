@@ -4,7 +4,7 @@
 //! such argument with the render's inputs and names the first one that is not finite, so that
 //! the user is told once per render instead of finding an empty picture.
 
-use crate::builtins::ArgTy;
+use crate::builtins::ParamSpec;
 use crate::expr::{EvalEnv, Expr, ExprId, Exprs, apply_binary, apply_ternary, apply_unary};
 use crate::scene::{Blend, NodeKind, Scene, Transform};
 use sdfc_syntax::Diagnostic;
@@ -44,40 +44,7 @@ pub fn undefined_value(scene: &Scene, time: f64, params: &[f64]) -> Option<Diagn
 fn arguments(kind: &NodeKind) -> Vec<(String, ExprId)> {
     let named = |what: &str, ids: &[ExprId]| ids.iter().map(|&id| (what.to_string(), id)).collect::<Vec<_>>();
     match kind {
-        NodeKind::Prim(p) => {
-            let def = p.def();
-            let mut out = vec![];
-            let mut params = def.params.iter();
-            let mut left = 0usize;
-            let mut name = String::new();
-            for &id in &p.args {
-                if left == 0 {
-                    match params.next() {
-                        Some(spec) => {
-                            left = match spec.ty {
-                                ArgTy::Vec3 => 3,
-                                ArgTy::Vec2 => 2,
-                                ArgTy::Num | ArgTy::Int => 1,
-                                // The width varies: name the rest by the shape alone.
-                                _ => usize::MAX,
-                            };
-                            name = if left == usize::MAX {
-                                format!("an argument of `{}`", def.name)
-                            } else {
-                                format!("`{}`'s {}", def.name, spec.name)
-                            };
-                        }
-                        None => {
-                            left = usize::MAX;
-                            name = format!("an argument of `{}`", def.name);
-                        }
-                    }
-                }
-                out.push((name.clone(), id));
-                left = left.saturating_sub(1);
-            }
-            out
-        }
+        NodeKind::Prim(p) => by_parameter(&format!("`{}`", p.def().name), p.def().params, &p.args),
         NodeKind::Combine { blend: Blend::Soft { k, second, .. }, .. } => named("the blend's width", &[*k, *second]),
         NodeKind::Round { radius, .. } => named("`.round`'s radius", &[*radius]),
         NodeKind::Onion { thickness, .. } => named("`.onion`'s thickness", &[*thickness]),
@@ -87,23 +54,12 @@ fn arguments(kind: &NodeKind) -> Vec<(String, ExprId)> {
             Transform::Rotate(m) => named("the rotation", m),
             Transform::Scale(s) => named("`.scale`'s factor", &[*s]),
             Transform::ScaleVec(v) => named("`.scale`'s factors", v),
-            Transform::Repeat(s) => named("`.repeat`'s spacing", &s.iter().flatten().copied().collect::<Vec<_>>()),
-            Transform::RepeatCount { spacing, count } => {
-                let mut ids: Vec<ExprId> = spacing.iter().flatten().copied().collect();
-                ids.extend(count);
-                named("`.repeat`'s spacing or count", &ids)
-            }
-            Transform::RepeatPolar(n) => named("`.repeat_polar`'s count", &[*n]),
-            Transform::Twist(a) => named("`.twist`'s rate", &[*a]),
-            Transform::Bend(a) => named("`.bend`'s rate", &[*a]),
-            Transform::Elongate(v) => named("`.elongate`'s lengths", v),
-            Transform::Revolve(o) => named("`.revolve`'s offset", &[*o]),
+            Transform::Warp(w) => by_parameter(&format!("`.{}`", w.def().name), w.def().params, &w.args),
             Transform::Rigid { rotation, translation } => {
                 let mut ids = rotation.to_vec();
                 ids.extend(translation);
                 named("the placement", &ids)
             }
-            Transform::Mirror(_) => vec![],
         },
         NodeKind::Combine { .. }
         | NodeKind::Empty
@@ -112,6 +68,19 @@ fn arguments(kind: &NodeKind) -> Vec<(String, ExprId)> {
         | NodeKind::Material { .. }
         | NodeKind::Culled { .. } => vec![],
     }
+}
+
+/// Scalars flattened from parameters, each named by its parameter: "`what`'s radius".
+fn by_parameter(what: &str, params: &[ParamSpec], args: &[ExprId]) -> Vec<(String, ExprId)> {
+    let mut out = vec![];
+    let mut ids = args.iter();
+    for spec in params {
+        let name = format!("{what}'s {}", spec.name);
+        for &id in ids.by_ref().take(crate::prim::scalar_width(spec.ty)) {
+            out.push((name.clone(), id));
+        }
+    }
+    out
 }
 
 /// `exprs.eval(id, env)`, and whether any value on the way was NaN; `seen` memoizes.

@@ -132,7 +132,7 @@ proptest! {
         items in prop::collection::vec((tabled_primitive(), vec3(-4.0, 4.0), vec3(-90.0, 90.0)), 64..160),
         groups in prop::collection::vec((
             prop::collection::vec((tabled_primitive(), vec3(-0.7, 0.7)), 2..5),
-            prop_oneof![Just("smooth"), Just("chamfer"), Just("round"), Just("stairs"), Just("hard")],
+            prop::sample::select(sdfc_ir::blend::BLENDS.iter().map(|b| b.name).chain(["hard"]).collect::<Vec<_>>()),
             prop_oneof![Just("union"), Just("intersection"), Just("difference")],
             num(0.05, 0.5),
             (-4.0f64..4.0, -4.0f64..4.0, -4.0f64..4.0),

@@ -1,9 +1,10 @@
 //! Generated text, checked against the compiler's own tables (as rust-analyzer's `sourcegen`
-//! does): the word lists of `grammar/sdf.tmLanguage.json` and the summary table of
-//! `book/src/reference/primitives.md`. A stale file fails the test with the command that
+//! does): the word lists of `grammar/sdf.tmLanguage.json` (and its copy in the VS Code
+//! extension), the summary tables of `book/src/reference/primitives.md` and
+//! `book/src/reference/transforms.md`, and the function table of `expressions.md`. A stale file fails the test with the command that
 //! regenerates it: `SDFC_UPDATE_GENERATED=1 cargo test -p sdfc-ir --test sourcegen`.
 
-use sdfc_ir::{blend, builtins, prim};
+use sdfc_ir::{blend, builtins, prim, warp};
 use std::path::PathBuf;
 
 fn root() -> PathBuf {
@@ -60,6 +61,9 @@ fn textmate_grammar_lists_the_compiler_names() {
         want = with_words(&want, rule, &list);
     }
     ensure_file(path, &have, &want);
+    // The VS Code extension carries the same grammar.
+    let copy = "editors/vscode/syntaxes/sdf.tmLanguage.json";
+    ensure_file(copy, &std::fs::read_to_string(root().join(copy)).unwrap(), &want);
     // Valid JSON, and every rule included from the top level.
     let g: serde_json::Value = serde_json::from_str(&have).expect("valid JSON");
     assert_eq!(g["scopeName"], "source.sdf");
@@ -144,4 +148,58 @@ fn the_books_primitive_table_lists_every_definition() {
     let end = have.find(TABLE_END).expect("the page has the generated table's end marker") + TABLE_END.len();
     let want = format!("{}{}{}", &have[..start], reference_table(), &have[end..]);
     ensure_file(path, &have, &want);
+}
+
+const WARPS_START: &str = "<!-- generated from crates/sdfc-ir/src/warp/ by crates/sdfc-ir/tests/sourcegen.rs: do not edit -->\n";
+
+/// The book's table of every warp, from its definition.
+fn warps_table() -> String {
+    let mut t = String::from(WARPS_START);
+    t.push_str("\n| method | effect | distance |\n|---|---|---|\n");
+    for w in warp::ALL {
+        let distance = if w.exact { "exact when the shape's is" } else { "a bound" };
+        t.push_str(&format!("| `.{}({})` | {} | {distance} |\n", w.name, builtins::signature_text(w.params), cell(w.summary)));
+    }
+    t.push('\n');
+    t.push_str(TABLE_END);
+    t
+}
+
+#[test]
+fn the_books_warp_table_lists_every_warp() {
+    let path = "book/src/reference/transforms.md";
+    let have = std::fs::read_to_string(root().join(path)).unwrap();
+    let start = have.find(WARPS_START).expect("the page has the generated table's start marker");
+    let end = start + have[start..].find(TABLE_END).expect("the page has the generated table's end marker") + TABLE_END.len();
+    let want = format!("{}{}{}", &have[..start], warps_table(), &have[end..]);
+    ensure_file(path, &have, &want);
+}
+
+/// The registries' files are declared by their lists' macros (`primitives!`, `warps!`,
+/// `blends!`), where `cargo fmt` does not look: they are checked here with the repository's
+/// `rustfmt.toml`, as `cargo fmt --check` checks the rest.
+#[test]
+fn registry_files_are_formatted() {
+    let mut files = vec![];
+    for dir in ["prim", "warp", "blend"] {
+        let path = root().join("crates/sdfc-ir/src").join(dir);
+        for entry in std::fs::read_dir(&path).unwrap() {
+            let file = entry.unwrap().path();
+            if file.extension().is_some_and(|e| e == "rs") && file.file_name().is_some_and(|n| n != "mod.rs") {
+                files.push(file);
+            }
+        }
+    }
+    assert!(files.len() > 30, "only {} registry files", files.len());
+    let out = std::process::Command::new("rustfmt")
+        .args(["--check", "--edition", "2024", "--config-path"])
+        .arg(root().join("rustfmt.toml"))
+        .args(&files)
+        .output()
+        .expect("rustfmt runs (.ci/run installs it)");
+    assert!(
+        out.status.success(),
+        "registry files are not formatted; run `rustfmt --edition 2024 --config-path rustfmt.toml crates/sdfc-ir/src/{{prim,warp,blend}}/*.rs`\n{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
 }

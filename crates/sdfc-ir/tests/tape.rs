@@ -104,7 +104,7 @@ fn tape_reads_culled_unions_like_the_tree() {
 /// points between and around the members.
 #[test]
 fn tape_folds_only_the_near_members_of_groups_exactly() {
-    let blends = ["smooth", "chamfer", "round", "stairs"];
+    let blends: Vec<&str> = sdfc_ir::blend::BLENDS.iter().map(|b| b.name).collect();
     let ks = [0.4, 0.05, 0.0, 1.5];
     let mut seed = 0x2545_f491_4f6c_dd1du64;
     let mut unit = move || {
@@ -116,7 +116,7 @@ fn tape_folds_only_the_near_members_of_groups_exactly() {
     for case in 0..40 {
         let mut groups = String::new();
         for g in 0..8 {
-            let (blend, k) = (blends[(case + g) % 4], ks[(case * 3 + g) % ks.len()]);
+            let (blend, k) = (blends[(case + g) % blends.len()], ks[(case * 3 + g) % ks.len()]);
             let spread = [0.3, 1.0, 6.0][(case + 2 * g) % 3];
             let centre = [unit() * 8.0 - 4.0, unit() * 8.0 - 4.0, unit() * 8.0 - 4.0];
             let members: Vec<String> = (0..2 + (case * 5 + g * 3) % 15)

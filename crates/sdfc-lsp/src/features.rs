@@ -259,7 +259,7 @@ pub fn completion(a: &Analysis, file: FileId, offset: usize) -> Vec<Candidate> {
     for s in builtins::SHAPES_NOT_IN_THE_REGISTRY {
         out.push(c(s, CandidateKind::Shape, format!("{s}(v0, v1, v2, …)")));
     }
-    for b in builtins::BLOCK_SHAPES {
+    for b in builtins::BLOCK_SHAPES.iter() {
         out.push(c(b.name, CandidateKind::Shape, format!("{}({}) {{ … }}", b.name, builtins::signature_text(b.params))));
     }
     for f in builtins::FUNCTIONS {

@@ -159,16 +159,24 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         }
     }
 
-    /// A primitive node from bound arguments: converted to the parameters' types, flattened to
-    /// scalars, with constants checked against each parameter's domain (an error) and run-time
-    /// values taken into it (`max(x, 0)`), so that every formula is total on every backend.
-    fn primitive(&mut self, def: &'static PrimDef, bound: Vec<super::bind::Bound>, span: Span) -> Value {
+    /// Bound arguments of a built-in with parameters (a primitive's, a warp's), converted to
+    /// the parameters' types and flattened to scalars, with constants checked against each
+    /// parameter's domain (an error) and run-time values taken into it (`max(x, 0)`), so that
+    /// every formula is total on every backend; a parameter marked constant must be one. `what`
+    /// names the callee in messages (`` `sphere` ``, `` `.twist` ``). Returns the scalars,
+    /// their constant values and each parameter's span, or `None` after reporting.
+    pub(super) fn lower_scalars(
+        &mut self,
+        what: &str,
+        params: &[builtins::ParamSpec],
+        bound: Vec<super::bind::Bound>,
+    ) -> Option<(Vec<ExprId>, Vec<Option<f64>>, Vec<Span>)> {
         let mut args: Vec<ExprId> = vec![];
         let mut consts: Vec<Option<f64>> = vec![];
         let mut param_spans: Vec<Span> = vec![];
         let mut ok = true;
-        for (p, arg) in def.params.iter().zip(bound) {
-            let (v, s) = arg.expect("a primitive's parameters are required or have defaults");
+        for (p, arg) in params.iter().zip(bound) {
+            let (v, s) = arg.expect("a built-in's scalar parameters are required or have defaults");
             param_spans.push(s);
             let scalars: Option<Vec<ExprId>> = match p.ty {
                 ArgTy::Vec3 => self.to_vec3(&v, s).map(|x| x.to_vec()),
@@ -195,6 +203,11 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 ok = false;
                 continue;
             };
+            if p.constant && scalars.iter().any(|&x| self.scene.exprs.as_const(x).is_none()) {
+                self.runtime_error(s, &format!("{what}'s {}", p.name));
+                ok = false;
+                continue;
+            }
             let mut reported = false;
             for x in scalars {
                 let c = self.scene.exprs.as_const(x);
@@ -209,8 +222,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                     let (must, label) =
                         if p.domain == Domain::Positive { ("be positive", "not positive") } else { ("not be negative", "negative") };
                     self.diags.push(
-                        Diagnostic::error("range", format!("`{}`'s {} must {must}, found {}", def.name, p.name, c.unwrap_or(0.0)))
-                            .at(s, label),
+                        Diagnostic::error("range", format!("{what}'s {} must {must}, found {}", p.name, c.unwrap_or(0.0))).at(s, label),
                     );
                 }
                 let x = match (c, floor) {
@@ -224,9 +236,15 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 args.push(x);
             }
         }
-        if !ok {
+        ok.then_some((args, consts, param_spans))
+    }
+
+    /// A primitive node from bound arguments ([`Elaborator::lower_scalars`]), checked by its
+    /// definition.
+    fn primitive(&mut self, def: &'static PrimDef, bound: Vec<super::bind::Bound>, span: Span) -> Value {
+        let Some((args, consts, param_spans)) = self.lower_scalars(&format!("`{}`", def.name), def.params, bound) else {
             return Value::Error;
-        }
+        };
         if let Err(problem) = (def.check)(&consts) {
             return self.error(Diagnostic::error("range", problem.message).at(param_spans[problem.param], "here"));
         }

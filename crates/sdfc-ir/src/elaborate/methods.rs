@@ -4,6 +4,7 @@ use super::{Elaborator, Value};
 use crate::builtins;
 use crate::expr::{ExprId, Unary};
 use crate::scene::*;
+use crate::warp::WarpKind;
 use sdfc_syntax::ast;
 use sdfc_syntax::diagnostic::did_you_mean;
 use sdfc_syntax::{Diagnostic, Span};
@@ -67,6 +68,12 @@ impl<'a, 'd> Elaborator<'a, 'd> {
     fn method_on(&mut self, sig: &'static builtins::Signature, child: NodeId, args: &[ast::Arg], values: Vec<Value>, span: Span) -> Value {
         let what = format!(".{}", sig.name);
         let Some(b) = self.bind_builtin(&what, sig.params, true, args, values, span) else { return Value::Error };
+        if let Some(kind) = WarpKind::by_name(sig.name) {
+            return match self.warp(kind, b, child, span) {
+                Some(node) => Value::Shape(node),
+                None => Value::Error,
+            };
+        }
         let arg = |i: usize| b[i].clone();
         let transform = |el: &mut Self, t: Transform| Value::Shape(el.push_node(NodeKind::Transform { transform: t, child }, span));
         match sig.name {
@@ -142,61 +149,14 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                     }
                 }
             }
-            "mirror" => {
-                let (v, s) = arg(0).unwrap();
-                let Some(c) = self.const_vec3(&v, s, "a mirror's axes") else { return Value::Error };
-                transform(self, Transform::Mirror([c[0] != 0.0, c[1] != 0.0, c[2] != 0.0]))
-            }
-            "repeat" => {
-                let (v, s) = arg(0).unwrap();
-                let Some(sp) = self.to_vec3(&v, s) else { return Value::Error };
-                let mut spacing = [None; 3];
-                for i in 0..3 {
-                    match self.scene.exprs.as_const(sp[i]) {
-                        Some(c) if c <= 0.0 => {}
-                        _ => spacing[i] = Some(sp[i]),
-                    }
-                }
-                match arg(1) {
-                    None => transform(self, Transform::Repeat(spacing)),
-                    Some((cv, cs)) => {
-                        let Some(count) = self.const_vec3(&cv, cs, "a repeat count") else { return Value::Error };
-                        if count.iter().any(|c| c.fract() != 0.0 || *c < 1.0) {
-                            return self.error(
-                                Diagnostic::error("range", "repeat counts must be whole numbers of at least 1").at(cs, "not a count"),
-                            );
-                        }
-                        let count = count.map(|c| self.scene.exprs.constant(c));
-                        transform(self, Transform::RepeatCount { spacing, count })
-                    }
-                }
-            }
-            "repeat_polar" => {
-                let (v, s) = arg(0).unwrap();
-                let Some(n) = self.const_num(&v, s, "a polar repeat count") else { return Value::Error };
-                if n.fract() != 0.0 || n < 1.0 {
-                    return self.error(
-                        Diagnostic::error("range", format!("repeat_polar needs a whole number of at least 1, found {n}"))
-                            .at(s, "not a count"),
-                    );
-                }
-                let n = self.scene.exprs.constant(n);
-                transform(self, Transform::RepeatPolar(n))
-            }
-            "twist" | "bend" | "round" | "onion" => {
+            "round" | "onion" => {
                 let (v, s) = arg(0).unwrap();
                 let Some(k) = self.to_num(&v, s) else { return Value::Error };
-                match sig.name {
-                    "twist" => transform(self, Transform::Twist(k)),
-                    "bend" => transform(self, Transform::Bend(k)),
-                    "round" => Value::Shape(self.push_node(NodeKind::Round { radius: k, child }, span)),
-                    _ => Value::Shape(self.push_node(NodeKind::Onion { thickness: k, child }, span)),
+                if sig.name == "round" {
+                    Value::Shape(self.push_node(NodeKind::Round { radius: k, child }, span))
+                } else {
+                    Value::Shape(self.push_node(NodeKind::Onion { thickness: k, child }, span))
                 }
-            }
-            "elongate" => {
-                let (v, s) = arg(0).unwrap();
-                let Some(e) = self.to_vec3(&v, s) else { return Value::Error };
-                transform(self, Transform::Elongate(e))
             }
             "displace" => {
                 let (v, s) = arg(0).unwrap();
@@ -228,7 +188,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 let Some(id) = self.color_material(&v, s) else { return Value::Error };
                 Value::Shape(self.push_node(NodeKind::Material { material: id, child }, span))
             }
-            "extrude" | "revolve" => unreachable!("profile methods are refused on shapes before binding"),
+            "extrude" => unreachable!("profile methods are refused on shapes before binding"),
             _ => unreachable!("every method in the table is handled"),
         }
     }
@@ -302,7 +262,8 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                     self.runtime_error(s, "a mirror's axes");
                     return Value::Error;
                 };
-                transform(self, Transform::Mirror([x != 0.0, y != 0.0, false]))
+                let args = vec![self.scene.exprs.constant(x), self.scene.exprs.constant(y), zero];
+                transform(self, Transform::Warp(Warp { kind: WarpKind::of(&crate::warp::mirror::DEF), args }))
             }
             "round" | "onion" => {
                 let Some(k) = self.to_num(&v, s) else { return Value::Error };
@@ -326,10 +287,10 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 };
                 Value::Shape(self.push_node(NodeKind::Extrude { height: h, child }, span))
             }
-            "revolve" => {
-                let Some(offset) = self.to_num(&v, s) else { return Value::Error };
-                Value::Shape(self.push_node(NodeKind::Transform { transform: Transform::Revolve(offset), child }, span))
-            }
+            "revolve" => match self.warp(WarpKind::of(&crate::warp::revolve::DEF), b, child, span) {
+                Some(node) => Value::Shape(node),
+                None => Value::Error,
+            },
             _ => unreachable!("PROFILE_METHODS lists the methods handled here"),
         }
     }
@@ -387,4 +348,18 @@ fn axis_angle(ex: &mut crate::expr::Exprs, angle: ExprId, axis: V3) -> [ExprId; 
         ex.add(tyz, sx),
         ex.add(tzz, c),
     ]
+}
+
+impl<'a, 'd> Elaborator<'a, 'd> {
+    /// A warp node from bound arguments: lowered to scalars as a primitive's are
+    /// ([`Elaborator::lower_scalars`]) and checked by the warp's definition.
+    fn warp(&mut self, kind: WarpKind, bound: Vec<super::bind::Bound>, child: NodeId, span: Span) -> Option<NodeId> {
+        let def = kind.def();
+        let (args, consts, spans) = self.lower_scalars(&format!("`.{}`", def.name), def.params, bound)?;
+        if let Err(problem) = (def.check)(&consts) {
+            self.error(Diagnostic::error("range", problem.message).at(spans[problem.param], "here"));
+            return None;
+        }
+        Some(self.push_node(NodeKind::Transform { transform: Transform::Warp(Warp { kind, args }), child }, span))
+    }
 }

@@ -11,20 +11,21 @@
 //!
 //! Invariant: for every point, [`Tape::eval`] computes the same operations on the same values as
 //! the tree evaluator ([`super::tree`]) in the same order, so the two agree to rounding (the
-//! tests hold them within 1e-12): the transforms, blends and primitives call the same functions.
+//! tests hold them within 1e-12): the warps, blends and primitives call the same functions (their registries' definitions).
 //! Culled unions read their grids when the tape is built for tracing, as the tree evaluator does
 //! with [`super::Evaluator::grids`].
 //!
 //! This file holds the instructions and their evaluation; [`build`] lowers a scene to them, and
 //! [`culled`] holds a culled union's grid and records.
 
-use super::tree::{combine, elongate, extrude, picks_child, repeat, repeat_count, repeat_polar, revolve, rotate_transposed};
+use super::tree::{combine, extrude, picks_child, rotate_transposed};
 use crate::analysis::SceneInfo;
 use crate::blend::BlendKind;
 use crate::expr::{Binary, Ternary, Unary};
 use crate::expr::{apply_binary, apply_ternary, apply_unary};
 use crate::prim::{self, MAX_SCALARS, PrimKind};
 use crate::scene::*;
+use crate::warp::{self, WarpKind};
 use culled::{Grid, culled_hit};
 
 mod build;
@@ -76,49 +77,14 @@ enum Op {
         s: [f64; 3],
         out: P,
     },
-    Mirror {
+    /// A warp's map of `p` into `out` and, where it has one, its rest term into `rest`.
+    Warp {
+        kind: WarpKind,
+        args: [f64; warp::MAX_SCALARS],
+        n: u8,
         p: P,
-        axes: [bool; 3],
         out: P,
-    },
-    Repeat {
-        p: P,
-        s: [Option<f64>; 3],
-        out: P,
-    },
-    RepeatCount {
-        p: P,
-        s: [Option<f64>; 3],
-        n: [f64; 3],
-        out: P,
-    },
-    Polar {
-        p: P,
-        n: f64,
-        out: P,
-    },
-    Twist {
-        p: P,
-        k: f64,
-        out: P,
-    },
-    Bend {
-        p: P,
-        k: f64,
-        out: P,
-    },
-    /// `[length(p.xz) - offset, p.y, 0]`.
-    Revolve {
-        p: P,
-        offset: f64,
-        out: P,
-    },
-    /// The point the child is evaluated at, and the correction term added after.
-    Elongate {
-        p: P,
-        v: [f64; 3],
-        out: P,
-        corr: Reg,
+        rest: Option<Reg>,
     },
     Prim {
         kind: PrimKind,
@@ -432,95 +398,14 @@ impl Tape {
                         }
                     }
                 }
-                Op::Mirror { p, axes, out } => {
-                    for i in 0..3 {
-                        let (a, o) = (r(p[i]), w(out[i]));
-                        if axes[i] {
-                            for k in 0..m {
-                                o[k] = a[k].abs();
-                            }
-                        } else {
-                            o[..m].copy_from_slice(&a[..m]);
-                        }
-                    }
-                }
-                Op::Repeat { p, s, out } => {
-                    for i in 0..3 {
-                        let (a, o) = (r(p[i]), w(out[i]));
-                        match s[i] {
-                            Some(s) => {
-                                for k in 0..m {
-                                    o[k] = repeat(a[k], s);
-                                }
-                            }
-                            None => o[..m].copy_from_slice(&a[..m]),
-                        }
-                    }
-                }
-                Op::RepeatCount { p, s, n, out } => {
-                    for i in 0..3 {
-                        let (a, o) = (r(p[i]), w(out[i]));
-                        match s[i] {
-                            Some(s) => {
-                                for k in 0..m {
-                                    o[k] = repeat_count(a[k], s, n[i]);
-                                }
-                            }
-                            None => o[..m].copy_from_slice(&a[..m]),
-                        }
-                    }
-                }
-                Op::Polar { p, n, out } => {
-                    let (x, y, z) = (r(p[0]), r(p[1]), r(p[2]));
-                    let (ox, oy, oz) = (w(out[0]), w(out[1]), w(out[2]));
-                    for k in 0..m {
-                        let q = repeat_polar([x[k], y[k], z[k]], *n);
-                        ox[k] = q[0];
-                        oy[k] = q[1];
-                        oz[k] = q[2];
-                    }
-                }
-                Op::Twist { p, k: rate, out } => {
-                    let (x, y, z) = (r(p[0]), r(p[1]), r(p[2]));
-                    let (ox, oy, oz) = (w(out[0]), w(out[1]), w(out[2]));
-                    for k in 0..m {
-                        let (s, c) = (rate * y[k]).to_radians().sin_cos();
-                        ox[k] = c * x[k] - s * z[k];
-                        oy[k] = y[k];
-                        oz[k] = s * x[k] + c * z[k];
-                    }
-                }
-                Op::Revolve { p, offset, out } => {
-                    let (x, y, z) = (r(p[0]), r(p[1]), r(p[2]));
-                    let (ox, oy, oz) = (w(out[0]), w(out[1]), w(out[2]));
-                    for k in 0..m {
-                        let q = revolve([x[k], y[k], z[k]], *offset);
-                        ox[k] = q[0];
-                        oy[k] = q[1];
-                        oz[k] = q[2];
-                    }
-                }
-                Op::Bend { p, k: rate, out } => {
-                    let (x, y, z) = (r(p[0]), r(p[1]), r(p[2]));
-                    let (ox, oy, oz) = (w(out[0]), w(out[1]), w(out[2]));
-                    for k in 0..m {
-                        let (s, c) = (rate * x[k]).to_radians().sin_cos();
-                        ox[k] = c * x[k] - s * y[k];
-                        oy[k] = s * x[k] + c * y[k];
-                        oz[k] = z[k];
-                    }
-                }
-                Op::Elongate { p, v, out, corr } => {
-                    let (x, y, z) = (r(p[0]), r(p[1]), r(p[2]));
-                    let (ox, oy, oz, oc) = (w(out[0]), w(out[1]), w(out[2]), w(*corr));
-                    for k in 0..m {
-                        let (q, c) = elongate([x[k], y[k], z[k]], *v);
-                        ox[k] = q[0];
-                        oy[k] = q[1];
-                        oz[k] = q[2];
-                        oc[k] = c;
-                    }
-                }
+                Op::Warp { kind, args, n: count, p, out, rest } => warp::map_lanes(
+                    *kind,
+                    &args[..*count as usize],
+                    m,
+                    [r(p[0]), r(p[1]), r(p[2])],
+                    [w(out[0]), w(out[1]), w(out[2])],
+                    rest.map(|c| w(c)),
+                ),
                 Op::Prim { kind, args, n: count, p, out } => {
                     prim::eval_lanes(*kind, &args[..*count as usize], m, r(p[0]), r(p[1]), r(p[2]), w(*out))
                 }

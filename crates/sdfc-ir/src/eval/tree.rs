@@ -8,7 +8,7 @@
 
 use crate::blend::BlendKind;
 use crate::expr::{EvalEnv, ExprId};
-use crate::prim::{MAX_SCALARS, math};
+use crate::prim::MAX_SCALARS;
 use crate::scene::*;
 
 pub type P3 = [f64; 3];
@@ -79,7 +79,7 @@ impl<'s> Evaluator<'s> {
             NodeKind::Culled { children, .. } => children.iter().fold(f64::INFINITY, |d, &c| d.min(self.node(c, p))),
             NodeKind::Transform { transform, child } => {
                 let (q, scale) = self.transform_point(transform, p);
-                scale * self.node(*child, q) + self.elongate_correction(transform, p)
+                scale * self.node(*child, q) + self.rest(transform, p)
             }
             NodeKind::Round { radius, child } => self.node(*child, p) - self.x(*radius, p),
             NodeKind::Onion { thickness, child } => self.node(*child, p).abs() - self.x(*thickness, p),
@@ -121,7 +121,7 @@ impl<'s> Evaluator<'s> {
             NodeKind::Transform { transform, child } => {
                 let (q, scale) = self.transform_point(transform, p);
                 let (d, m, at) = self.node_hit(*child, q);
-                (scale * d + self.elongate_correction(transform, p), m, at)
+                (scale * d + self.rest(transform, p), m, at)
             }
             NodeKind::Round { child, .. }
             | NodeKind::Onion { child, .. }
@@ -160,60 +160,35 @@ impl<'s> Evaluator<'s> {
                 let s = self.v3(v, p);
                 ([p[0] / s[0], p[1] / s[1], p[2] / s[2]], s[0].min(s[1]).min(s[2]))
             }
-            Transform::Mirror(axes) => {
-                let mut q = p;
-                for i in 0..3 {
-                    if axes[i] {
-                        q[i] = q[i].abs();
-                    }
-                }
-                (q, 1.0)
-            }
-            Transform::Repeat(spacing) => {
-                let mut q = p;
-                for i in 0..3 {
-                    if let Some(s) = spacing[i] {
-                        q[i] = repeat(p[i], self.x(s, p));
-                    }
-                }
-                (q, 1.0)
-            }
-            Transform::RepeatCount { spacing, count } => {
-                let mut q = p;
-                for i in 0..3 {
-                    if let Some(s) = spacing[i] {
-                        q[i] = repeat_count(p[i], self.x(s, p), self.x(count[i], p));
-                    }
-                }
-                (q, 1.0)
-            }
-            Transform::RepeatPolar(n) => (repeat_polar(p, self.x(*n, p)), 1.0),
-            Transform::Twist(k) => {
-                let th = (self.x(*k, p) * p[1]).to_radians();
-                let (s, c) = th.sin_cos();
-                ([c * p[0] - s * p[2], p[1], s * p[0] + c * p[2]], 1.0)
-            }
-            Transform::Revolve(offset) => (revolve(p, self.x(*offset, p)), 1.0),
-            Transform::Bend(k) => {
-                let th = (self.x(*k, p) * p[0]).to_radians();
-                let (s, c) = th.sin_cos();
-                ([c * p[0] - s * p[1], s * p[0] + c * p[1], p[2]], 1.0)
+            Transform::Warp(w) => {
+                let a = self.warp_args(w, p);
+                ((w.def().map)(&a[..w.args.len()], p), 1.0)
             }
             Transform::Rigid { rotation, translation } => {
                 let t = self.v3(translation, p);
                 let m: [f64; 9] = std::array::from_fn(|i| self.x(rotation[i], p));
                 (rotate_transposed(&m, [p[0] - t[0], p[1] - t[1], p[2] - t[2]]), 1.0)
             }
-            Transform::Elongate(v) => (elongate(p, self.v3(v, p)).0, 1.0),
         }
     }
 
-    /// The term elongate adds after evaluating its child: `min(max(w.x, w.y, w.z), 0)`.
-    fn elongate_correction(&self, t: &Transform, p: P3) -> f64 {
+    /// The term a warp adds after evaluating its child (elongation's), or 0.
+    pub fn rest(&self, t: &Transform, p: P3) -> f64 {
         match t {
-            Transform::Elongate(v) => elongate(p, self.v3(v, p)).1,
+            Transform::Warp(w) => match w.def().rest {
+                Some(rest) => rest(&self.warp_args(w, p)[..w.args.len()], p),
+                None => 0.0,
+            },
             _ => 0.0,
         }
+    }
+
+    fn warp_args(&self, w: &Warp, p: P3) -> [f64; crate::warp::MAX_SCALARS] {
+        let mut a = [0.0; crate::warp::MAX_SCALARS];
+        for (slot, e) in a.iter_mut().zip(&w.args) {
+            *slot = self.x(*e, p);
+        }
+        a
     }
 
     fn prim(&self, prim: &Prim, p: P3) -> f64 {
@@ -259,50 +234,9 @@ pub fn rotate_transposed(m: &[f64; 9], p: P3) -> P3 {
     [m[0] * p[0] + m[3] * p[1] + m[6] * p[2], m[1] * p[0] + m[4] * p[1] + m[7] * p[2], m[2] * p[0] + m[5] * p[1] + m[8] * p[2]]
 }
 
-/// Infinite repetition on one axis; a spacing ≤ 0 (possible at run time) does not repeat.
-#[inline]
-pub fn repeat(x: f64, s: f64) -> f64 {
-    if s > 0.0 { x - s * (x / s).round_ties_even() } else { x }
-}
-
-/// `n` copies on one axis, centred on the origin; a spacing ≤ 0 does not repeat.
-#[inline]
-pub fn repeat_count(x: f64, s: f64, n: f64) -> f64 {
-    if !(s > 0.0) {
-        return x;
-    }
-    let h = (n - 1.0) / 2.0;
-    let cell = math::clamp((x / s + h).round_ties_even(), 0.0, n - 1.0) - h;
-    x - s * cell
-}
-
 #[inline]
 /// `.extrude(h)` (contract §5b): the profile's distance `d` at `p.xy`, cut to `|z| ≤ h / 2`.
 pub fn extrude(d: f64, z: f64, h: f64) -> f64 {
     let w = [d, z.abs() - h / 2.0];
     w[0].max(w[1]).min(0.0) + (w[0].max(0.0).powi(2) + w[1].max(0.0).powi(2)).sqrt()
-}
-
-#[inline]
-/// `.revolve(offset)` (contract §5b): the point in the profile's plane.
-pub fn revolve(p: P3, offset: f64) -> P3 {
-    [(p[0] * p[0] + p[2] * p[2]).sqrt() - offset, p[1], 0.0]
-}
-
-/// `n` copies around the Y axis.
-#[inline]
-pub fn repeat_polar(p: P3, n: f64) -> P3 {
-    let s = std::f64::consts::TAU / n;
-    let mut a = p[2].atan2(p[0]);
-    a -= s * (a / s).round_ties_even();
-    let r = (p[0] * p[0] + p[2] * p[2]).sqrt();
-    [r * a.cos(), p[1], r * a.sin()]
-}
-
-/// Elongation by `v`: the point the child is evaluated at, and the term added after.
-#[inline]
-pub fn elongate(p: P3, v: P3) -> (P3, f64) {
-    let w: [f64; 3] = std::array::from_fn(|i| p[i].abs() - v[i] / 2.0);
-    let q = std::array::from_fn(|i| math::sign(p[i]) * w[i].max(0.0));
-    (q, w[0].max(w[1]).max(w[2]).min(0.0))
 }

@@ -99,10 +99,7 @@ fn is_identity(ex: &Exprs, t: &Transform) -> bool {
                 _ => rot,
             }
         }
-        Transform::Mirror(axes) => !axes.iter().any(|a| *a),
-        Transform::Repeat(s) => s.iter().all(Option::is_none),
-        Transform::Elongate(v) => v.iter().all(|e| c(*e, 0.0)),
-        Transform::Twist(k) | Transform::Bend(k) => c(*k, 0.0),
-        _ => false,
+        Transform::Warp(w) => (w.def().identity)(&w.args.iter().map(|&e| ex.as_const(e)).collect::<Vec<_>>()),
+        Transform::ScaleVec(_) => false,
     }
 }

@@ -11,6 +11,7 @@ use super::rewrite;
 use crate::bounds::node_bounds;
 use crate::lipschitz::node_exact;
 use crate::scene::*;
+use crate::warp::WarpKind;
 use rustc_hash::{FxHashMap, FxHasher};
 use std::collections::HashMap;
 use std::hash::{Hash, Hasher};
@@ -62,10 +63,10 @@ pub fn run(scene: Scene) -> Scene {
                 taken[m] = true;
             }
             let new_shape = b.map[shape.0 as usize];
-            let rep = Transform::RepeatCount {
-                spacing: spacing.map(|s| s.map(|s| exprs.constant(s))),
-                count: count.map(|n| exprs.constant(n as f64)),
-            };
+            // An axis without a spacing is not repeated: spacing 0, one copy.
+            let mut args: Vec<_> = spacing.iter().map(|s| exprs.constant(s.unwrap_or(0.0))).collect();
+            args.extend((0..3).map(|a| exprs.constant(if spacing[a].is_some() { count[a] as f64 } else { 1.0 })));
+            let rep = Transform::Warp(Warp { kind: WarpKind::of(&crate::warp::repeat::DEF), args });
             let r = b.push(NodeKind::Transform { transform: rep, child: new_shape }, node.span);
             let zero = exprs.constant(0.0);
             let one = exprs.constant(1.0);
@@ -226,7 +227,7 @@ fn symmetric_axes(scene: &Scene) -> Vec<[bool; 3]> {
         let s = match &node.kind {
             NodeKind::Prim(p) => p.def().symmetric,
             NodeKind::Material { child, .. } | NodeKind::Round { child, .. } | NodeKind::Onion { child, .. } => out[child.0 as usize],
-            NodeKind::Transform { transform: Transform::Elongate(_) | Transform::Mirror(_), child } => out[child.0 as usize],
+            NodeKind::Transform { transform: Transform::Warp(w), child } if w.def().keeps_symmetry => out[child.0 as usize],
             NodeKind::Combine { children, .. } => children.iter().fold([true; 3], |a, c| [0, 1, 2].map(|i| a[i] && out[c.0 as usize][i])),
             _ => [false; 3],
         };

@@ -76,7 +76,8 @@ impl Fold<'_> {
             NodeKind::Transform { transform, child } => {
                 let transform = match transform {
                     Transform::Translate(v) => Transform::Translate(v.map(|c| self.exprs.mul(s, c))),
-                    t @ (Transform::Rotate(_) | Transform::Mirror(_)) => t,
+                    t @ Transform::Rotate(_) => t,
+                    Transform::Warp(w) if w.def().scale_free && !w.args.iter().any(|&a| self.exprs.uses_point(a)) => Transform::Warp(w),
                     // Two scales make one, above whatever the inner one could not pass.
                     Transform::Scale(t) => {
                         let st = self.exprs.mul(s, t);

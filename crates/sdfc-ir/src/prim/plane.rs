@@ -11,7 +11,7 @@ pub const DEF: PrimDef = PrimDef {
     name: "plane",
     summary: "The half-space `dot(p, normalize(normal)) < offset`.",
     params: &[
-        ParamSpec { name: "normal", ty: ArgTy::Vec3, default: Default::Vec3([0.0, 1.0, 0.0]), domain: Domain::Any },
+        ParamSpec { name: "normal", ty: ArgTy::Vec3, default: Default::Vec3([0.0, 1.0, 0.0]), domain: Domain::Any, constant: false },
         ParamSpec::num("offset").default(0.0),
     ],
     exactness: Exactness::Exact,

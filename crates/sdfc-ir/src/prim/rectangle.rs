@@ -21,9 +21,10 @@ pub const DEF: PrimDef = PrimDef {
         math::len2(w[0].max(0.0), w[1].max(0.0)) + w[0].max(w[1]).min(0.0) - r
     },
     check: |a| match (a[0], a[1], a[2]) {
-        (Some(x), Some(y), Some(r)) if r > x.min(y) / 2.0 => {
-            Err(ArgProblem { param: 1, message: format!("a rectangle's radius must be at most half its smaller side ({}), found {r}", x.min(y) / 2.0) })
-        }
+        (Some(x), Some(y), Some(r)) if r > x.min(y) / 2.0 => Err(ArgProblem {
+            param: 1,
+            message: format!("a rectangle's radius must be at most half its smaller side ({}), found {r}", x.min(y) / 2.0),
+        }),
         _ => Ok(()),
     },
     wgsl: "fn sdfc_rectangle(p: vec3<f32>, size: vec2<f32>, radius: f32) -> f32 {

@@ -16,8 +16,8 @@ pub(crate) enum Helper {
     Mod,
     Prim(PrimKind),
     Blend(BlendKind),
-    /// A transform's own function ([`super::transform::WarpHelper`]).
-    Warp(super::transform::WarpHelper),
+    /// A warp's helper functions ([`sdfc_ir::warp::WarpDef::wgsl`]).
+    Warp(sdfc_ir::warp::WarpKind),
     /// The record evaluator of culled unions; its cases are the kinds the scene's grids hold.
     CullPrim,
     /// The integer hash `sdfc_hash3` (`sdfc_ir::noise`).

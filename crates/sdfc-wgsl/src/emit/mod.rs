@@ -50,7 +50,7 @@ pub fn is_helper(name: &str) -> bool {
         || name == "sdfc_cull_child_hit"
         || sdfc_ir::prim::ALL.iter().any(|d| d.helper() == name)
         || sdfc_ir::blend::BLENDS.iter().any(|b| b.helper() == name)
-        || transform::WarpHelper::ALL.iter().any(|w| w.name() == name)
+        || sdfc_ir::warp::ALL.iter().any(|w| w.helper() == name || w.rest_helper().is_some_and(|r| r == name))
 }
 
 /// The library part shared by every flavour: inputs struct, distance, hit and material functions.
@@ -81,7 +81,7 @@ fn helper_text(h: &Helper, mode: &Mode) -> String {
         Helper::Mod => MOD_WGSL.to_string(),
         Helper::Prim(k) => k.def().wgsl.to_string(),
         Helper::Blend(b) => b.def().wgsl.to_string(),
-        Helper::Warp(w) => w.wgsl().to_string(),
+        Helper::Warp(w) => w.def().wgsl.to_string(),
         Helper::Hash => sdfc_ir::noise::HASH_WGSL.to_string(),
         Helper::Noise => sdfc_ir::noise::NOISE_WGSL.to_string(),
         Helper::CullPrim => cull::cull_prim_wgsl(mode.cull.as_ref().expect("records only with a grid buffer"), mode.count),

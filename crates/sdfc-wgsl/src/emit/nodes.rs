@@ -6,7 +6,6 @@ use super::Mode;
 use super::cull::cull_walk;
 use super::expr::{Body, Helper, Helpers};
 use super::transform::transform_code;
-use sdfc_ir::builtins::ArgTy;
 use sdfc_ir::*;
 use std::fmt::Write as _;
 
@@ -46,30 +45,8 @@ fn combine_expr(op: CombineOp, blend: &Blend, a: &str, b: &str, body: &mut Body,
 fn prim_code(prim: &Prim, b: &mut Body, used: &mut Helpers, pt: &str) -> String {
     used.insert(Helper::Prim(prim.kind));
     let def = prim.def();
-    let mut args = vec![pt.to_string()];
-    let mut at = 0;
-    for p in def.params {
-        args.push(match p.ty {
-            ArgTy::Vec3 => {
-                at += 3;
-                b.v3(&[prim.args[at - 3], prim.args[at - 2], prim.args[at - 1]], used)
-            }
-            ArgTy::Vec2 => {
-                at += 2;
-                let (x, y) = (b.expr(prim.args[at - 2], used), b.expr(prim.args[at - 1], used));
-                format!("vec2<f32>({x}, {y})")
-            }
-            ArgTy::Int => {
-                at += 1;
-                format!("{}", b.scene.exprs.as_const(prim.args[at - 1]).unwrap_or(0.0) as i32)
-            }
-            _ => {
-                at += 1;
-                b.expr(prim.args[at - 1], used)
-            }
-        });
-    }
-    b.counted(format!("{}({})", def.helper(), args.join(", ")))
+    let args = super::transform::scalar_args(def.params, &prim.args, b, used);
+    b.counted(format!("{}({pt}{args})", def.helper()))
 }
 
 /// Whether `id` is a primitive under one transform: a leaf its parents inline at `p` rather than

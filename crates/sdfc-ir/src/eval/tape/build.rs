@@ -366,19 +366,14 @@ impl Builder<'_> {
                 scale = Some(s[0].min(s[1]).min(s[2]));
                 self.push(Op::Divide { p, s, out: q })?
             }
-            Transform::Mirror(axes) => self.push(Op::Mirror { p, axes: *axes, out: q })?,
-            Transform::Repeat(s) => self.push(Op::Repeat { p, s: s.map(|s| s.map(|e| self.v(e))), out: q })?,
-            Transform::RepeatCount { spacing, count } => {
-                self.push(Op::RepeatCount { p, s: spacing.map(|s| s.map(|e| self.v(e))), n: self.v3(count), out: q })?
-            }
-            Transform::RepeatPolar(n) => self.push(Op::Polar { p, n: self.v(*n), out: q })?,
-            Transform::Twist(k) => self.push(Op::Twist { p, k: self.v(*k), out: q })?,
-            Transform::Bend(k) => self.push(Op::Bend { p, k: self.v(*k), out: q })?,
-            Transform::Revolve(o) => self.push(Op::Revolve { p, offset: self.v(*o), out: q })?,
-            Transform::Elongate(v) => {
-                let c = self.alloc();
-                corr = Some(c);
-                self.push(Op::Elongate { p, v: self.v3(v), out: q, corr: c })?
+            Transform::Warp(w) => {
+                let mut args = [0.0; crate::warp::MAX_SCALARS];
+                for (slot, e) in args.iter_mut().zip(&w.args) {
+                    *slot = self.v(*e);
+                }
+                let rest = w.def().rest.map(|_| self.alloc());
+                corr = rest;
+                self.push(Op::Warp { kind: w.kind, args, n: w.args.len() as u8, p, out: q, rest })?
             }
         }
         Ok((scale, corr))

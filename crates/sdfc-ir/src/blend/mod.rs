@@ -1,0 +1,103 @@
+//! The blends of combinations (contract §6), one file each, and the registry every other part
+//! of sdfc reads: the union formula in f64, its WGSL helper, how much it widens bounds and how it
+//! changes the Lipschitz bound. Intersection and difference are unions of negated operands, for
+//! every blend alike. The elaborator's named arguments, the evaluators, the emitter, the bounds,
+//! the Lipschitz tracking, hover and the book's table read them; to add a blend, add a file and
+//! its name to the `blends!` list below.
+
+use crate::interval::Interval;
+
+/// Every blend's union is at most `min(a, b)` (a blend only adds material at the seam): the
+/// analysis relies on it for value boxes of blended intersections and differences, and a test
+/// checks it for each blend.
+pub struct BlendDef {
+    /// The named argument that selects it: `union(smooth: k)`.
+    pub name: &'static str,
+    /// Its second argument, if it has one (`stairs: r, steps: n`), and the default.
+    pub second: Option<(&'static str, f64)>,
+    pub summary: &'static str,
+    /// The blended union of `a` and `b` with arguments `k` (and the second).
+    pub union: fn(f64, f64, f64, f64) -> f64,
+    /// `fn sdfc_<name>_union(a: f32, b: f32, k: f32[, n: f32]) -> f32`.
+    pub wgsl: &'static str,
+    /// The blend's factor on the Lipschitz bound of its operands.
+    pub lipschitz: f64,
+    /// How far the blend may grow a union beyond its operands, from the interval of `k`.
+    pub widen: fn(Interval) -> f64,
+}
+
+/// Handle of a blend: its index in [`BLENDS`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct BlendKind(pub u8);
+
+impl BlendKind {
+    pub fn def(self) -> &'static BlendDef {
+        BLENDS[self.0 as usize]
+    }
+    pub fn by_name(name: &str) -> Option<BlendKind> {
+        BLENDS.iter().position(|b| b.name == name).map(|i| BlendKind(i as u8))
+    }
+}
+
+impl BlendDef {
+    pub fn helper(&self) -> String {
+        format!("sdfc_{}_union", self.name)
+    }
+}
+
+macro_rules! blends {
+    ($($m:ident),* $(,)?) => {
+        $(pub mod $m;)*
+        /// Every blend, in the order of the book's table.
+        pub static BLENDS: &[&BlendDef] = &[$(&$m::DEF),*];
+
+        /// A blended union at the first `m` of `N` lanes, `a` and `b` negated first and the
+        /// result after as `signs` says (intersection and difference are unions of negated
+        /// operands). The dispatch is static, so each formula is inlined into its loop.
+        #[inline(always)]
+        #[allow(clippy::too_many_arguments)]
+        pub fn union_lanes<const N: usize>(
+            kind: BlendKind,
+            signs: (f64, f64, f64),
+            k: f64,
+            second: f64,
+            m: usize,
+            a: &[f64; N],
+            b: &[f64; N],
+            out: &mut [f64; N],
+        ) {
+            let (sa, sb, so) = signs;
+            let mut index = 0usize;
+            $(
+                if kind.0 as usize == index {
+                    for i in 0..m.min(N) {
+                        out[i] = so * ($m::DEF.union)(sa * a[i], sb * b[i], k, second);
+                    }
+                    return;
+                }
+                index += 1;
+            )*
+            unreachable!("blend kind {index} is not in the registry");
+        }
+    };
+}
+
+blends!(smooth, chamfer, round, stairs);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The property `BlendDef` documents: a blended union never exceeds the hard one.
+    #[test]
+    fn every_blended_union_is_at_most_the_hard_union() {
+        for b in BLENDS {
+            for i in 0..4000 {
+                let f = |j: u32| ((i * 7 + j * 13) as f64 * 0.618_033_988_7).fract();
+                let (a, c, k, n) = (f(1) * 4.0 - 2.0, f(2) * 4.0 - 2.0, f(3) * 0.8, (f(4) * 6.0).floor());
+                let u = (b.union)(a, c, k, n);
+                assert!(u <= a.min(c) + 1e-12, "{}: union({a}, {c}, k {k}, n {n}) = {u} > min", b.name);
+            }
+        }
+    }
+}
