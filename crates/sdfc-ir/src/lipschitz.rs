@@ -10,8 +10,8 @@
 use crate::bounds::Aabb;
 use crate::scene::*;
 
-/// The factor used for a warp (twist, bend) whose rate or extent cannot be bounded at
-/// compile time.
+/// The factor used for a warp that makes a bound (a twist, a bend) whose rate or extent cannot
+/// be bounded at compile time.
 pub const UNBOUNDED_DEFORMATION: f64 = 4.0;
 
 /// Per node, indexed by node id.

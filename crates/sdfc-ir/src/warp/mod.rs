@@ -1,8 +1,8 @@
 //! The warps, one file each, and the registry every other part of sdfc reads.
 //!
 //! A warp is a method that only moves the point a shape is evaluated at (and, for elongation,
-//! adds a term to its distance after): mirrors, repetitions, twist, bend, elongation and the
-//! revolution of a profile. Each is defined once, in its file here: its parameters (order,
+//! adds a term to its distance after), from mirrors and repetitions to the revolution of a
+//! profile: [`ALL`] lists them. Each is defined once, in its file here: its parameters (order,
 //! types, defaults, domains, which must be constant), its point map in f64, the term it adds,
 //! its WGSL helper, its Lipschitz factor, its bounds (the child's box in, the warped box out),
 //! whether that box is also a value box, and the facts the optimizer reads. The elaborator binds
