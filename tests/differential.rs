@@ -275,6 +275,7 @@ const METHOD_CASES: &[(&str, &str)] = &[
     // Spacings that are ≤ 0 at run time do not repeat (`w` is 0.5).
     ("repeat", "intersection { box([0.6, 0.8, 0.5]).repeat([w - 1, 1.4 * w + 0.8, 0]) sphere(3) }"),
     ("repeat", "box([0.6, 0.8, 0.5]).repeat([w - 1, 1.4 * w + 0.8, 0], count: 3)"),
+    ("shear", "sphere(0.6).shear(-1.5 * w)"),
     ("round", "box([0.6, 0.8, 0.5]).round(0.1)"),
     ("onion", "sphere(0.7).onion(0.05)"),
     ("displace", "sphere(0.7).displace(0.05 * sin(7 * p.x) * cos(5 * p.z), lipschitz: 0.5)"),

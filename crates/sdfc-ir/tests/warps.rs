@@ -61,6 +61,9 @@ fn every_warp_keeps_the_claims_of_its_definition() {
     let mut shapes: Vec<String> = warp::ALL.iter().map(|w| w.example.to_string()).collect();
     shapes.extend(
         [
+            "sphere(0.5).translate([0.8, 0.3, 0]).shear(3)",
+            "box([0.4, 1.2, 0.3]).shear(-2).twist(20)",
+            "box([0.5, 0.5, 0.3]).shear(-1.5 * w).mirror([1, 0, 0])",
             "torus(0.6, 0.2).twist(90).bend(20)",
             // A face whose normal has equal parts along the axis and the turn: the worst case.
             "box([1.6, 0.4, 0.4]).rotate([45, 0, 0]).twist(90)",
@@ -71,4 +74,27 @@ fn every_warp_keeps_the_claims_of_its_definition() {
     );
     let failures: Vec<String> = shapes.iter().flat_map(|s| check(s)).collect();
     assert!(failures.is_empty(), "\n{}", failures.join("\n"));
+}
+
+/// `.shear(k)`'s Lipschitz factor is the largest singular value of its matrix: the fastest a
+/// sheared plane's distance changes, over every direction of its normal, and no slower.
+#[test]
+fn the_shear_factor_is_the_fastest_change_of_a_sheared_plane() {
+    for k in [0.5f64, -1.0, 3.0] {
+        let sigma = (k.abs() + (k * k + 4.0).sqrt()) / 2.0;
+        let mut fastest = 0.0f64;
+        for step in 0..3600 {
+            let a = (step as f64 / 10.0).to_radians();
+            let src = format!("scene {{ plane([{}, {}, 0], 0).shear({k}) }}", a.cos(), a.sin());
+            let scene = elaborate(FileId(0), &src, &mut NoImports).scene.unwrap();
+            let l = SceneInfo::of(&scene).lipschitz[scene.root.0 as usize];
+            assert!((l - sigma).abs() < 1e-12, "k {k}: factor {l}, want {sigma}");
+            // The distance is linear: its gradient from two differences.
+            let ev = Evaluator::new(&scene);
+            let d0 = ev.distance([0.0; 3]);
+            let g = [ev.distance([1.0, 0.0, 0.0]) - d0, ev.distance([0.0, 1.0, 0.0]) - d0];
+            fastest = fastest.max(g[0].hypot(g[1]));
+        }
+        assert!(fastest <= sigma + 1e-12 && fastest > sigma - 1e-4, "k {k}: fastest change {fastest}, factor {sigma}");
+    }
 }

@@ -149,7 +149,7 @@ macro_rules! warps {
     };
 }
 
-warps!(mirror, repeat, repeat_polar, twist, bend, elongate, revolve);
+warps!(mirror, repeat, repeat_polar, twist, bend, elongate, shear, revolve);
 
 /// No checks beyond the parameters' domains.
 pub(crate) fn no_check(_: &[Option<f64>]) -> Result<(), ArgProblem> {
