@@ -36,6 +36,6 @@ pub mod warp;
 
 pub use analysis::SceneInfo;
 pub use elaborate::{Elaborated, NoImports, SourceLoader, Value, elaborate};
-pub use eval::{Evaluator, Tape};
+pub use eval::{Evaluator, FrameEvaluator, FrameRegisters, Tape};
 pub use expr::{EvalEnv, Expr, ExprId, Exprs};
 pub use scene::*;

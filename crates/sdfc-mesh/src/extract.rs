@@ -11,7 +11,7 @@
 
 use crate::octree::Grid;
 use crate::qef;
-use crate::{Field, Mesh, MeshError, Placement};
+use crate::{ClippedDistance, Mesh, MeshError, Placement};
 use rayon::prelude::*;
 use rustc_hash::FxHashMap as HashMap;
 
@@ -68,7 +68,7 @@ enum Ref {
     Inner(u32),
 }
 
-pub fn extract(field: &Field, grid: &Grid, active: &[[u32; 3]], placement: Placement) -> Result<Mesh, MeshError> {
+pub fn extract(field: &ClippedDistance, grid: &Grid, active: &[[u32; 3]], placement: Placement) -> Result<Mesh, MeshError> {
     let cell = grid.cell;
     // Corner values, once per grid point.
     let mut corner_index: HashMap<u64, usize> = HashMap::default();
@@ -278,7 +278,7 @@ const CROSSING_STEPS: usize = 12;
 
 /// Where the surface crosses each edge: regula falsi (Illinois) from the corner values, all
 /// edges at once, kept strictly inside the edge.
-fn crossings(field: &Field, grid: &Grid, edges: &[([u32; 3], usize)], value_at: &dyn Fn([u32; 3]) -> f64) -> Vec<V> {
+fn crossings(field: &ClippedDistance, grid: &Grid, edges: &[([u32; 3], usize)], value_at: &dyn Fn([u32; 3]) -> f64) -> Vec<V> {
     let ends: Vec<(V, V, f64, f64)> = edges
         .iter()
         .map(|&(g, axis)| {

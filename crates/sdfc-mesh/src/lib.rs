@@ -32,7 +32,7 @@ pub mod simplify;
 pub mod write;
 
 use sdfc_ir::bounds::Aabb;
-use sdfc_ir::{Grids, MaterialId, Scene, SceneInfo, Tape};
+use sdfc_ir::{FrameEvaluator, Grids, MaterialId, Scene, SceneInfo};
 use std::time::{Duration, Instant};
 
 /// Cells along the longest side of the bounds by default.
@@ -98,8 +98,6 @@ pub struct Stats {
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum MeshError {
-    /// The scene has no tape (over its size limit).
-    TooLarge(String),
     /// A limit would be passed: what, and the limit's value.
     Limit(String),
 }
@@ -107,7 +105,7 @@ pub enum MeshError {
 impl std::fmt::Display for MeshError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            MeshError::TooLarge(m) | MeshError::Limit(m) => f.write_str(m),
+            MeshError::Limit(m) => f.write_str(m),
         }
     }
 }
@@ -119,20 +117,17 @@ pub fn grid_dims(bounds: &Aabb, cell: f64) -> [u64; 3] {
 
 /// The distance the mesher meshes: the scene's, intersected with the bounds' box so that a
 /// shape reaching the bounds is closed there.
-pub struct Field {
-    pub tape: Tape,
-    pub hit: Tape,
+pub struct ClippedDistance<'s> {
+    pub points: FrameEvaluator<'s>,
     pub bounds: Aabb,
     /// The Lipschitz bound of the clipped distance.
     pub lipschitz: f64,
 }
 
-impl Field {
-    fn new(scene: &Scene, info: &SceneInfo, opts: &Options) -> Result<Field, MeshError> {
-        let too_large = |_| MeshError::TooLarge("the scene is too large to evaluate on the CPU for meshing".into());
-        let tape = Tape::new(scene, info, opts.time, &opts.params, Grids::Off).map_err(too_large)?;
-        let hit = Tape::new_hit(scene, info, opts.time, &opts.params, Grids::Off).map_err(too_large)?;
-        Ok(Field { tape, hit, bounds: opts.bounds, lipschitz: info.lipschitz[scene.root.0 as usize].max(1.0) })
+impl<'s> ClippedDistance<'s> {
+    /// `points` (made with hits) clipped to `opts.bounds`.
+    pub fn new(points: FrameEvaluator<'s>, scene: &Scene, info: &SceneInfo, opts: &Options) -> ClippedDistance<'s> {
+        ClippedDistance { points, bounds: opts.bounds, lipschitz: info.lipschitz[scene.root.0 as usize].max(1.0) }
     }
 
     /// Distances at `pts`, in parallel.
@@ -140,9 +135,9 @@ impl Field {
         use rayon::prelude::*;
         let mut out = vec![0.0; pts.len()];
         out.par_chunks_mut(1024).zip(pts.par_chunks(1024)).for_each_init(
-            || self.tape.scratch(),
-            |s, (o, p)| {
-                self.tape.eval(s, p, o);
+            || self.points.registers(),
+            |r, (o, p)| {
+                self.points.distances(r, p, o);
                 for (d, q) in o.iter_mut().zip(p) {
                     *d = d.max(box_distance(&self.bounds, *q));
                 }
@@ -155,7 +150,7 @@ impl Field {
     pub fn materials(&self, pts: &[[f64; 3]]) -> Vec<MaterialId> {
         use rayon::prelude::*;
         let mut out = vec![(0.0, MaterialId(0)); pts.len()];
-        out.par_chunks_mut(1024).zip(pts.par_chunks(1024)).for_each_init(|| self.hit.scratch(), |s, (o, p)| self.hit.eval_hit(s, p, o));
+        out.par_chunks_mut(1024).zip(pts.par_chunks(1024)).for_each_init(|| self.points.registers(), |r, (o, p)| self.points.hits(r, p, o));
         out.into_iter().map(|(_, m)| m).collect()
     }
 
@@ -192,6 +187,12 @@ fn box_distance(b: &Aabb, p: [f64; 3]) -> f64 {
 /// Meshes `scene` (its root's distance) inside `opts.bounds`. The progress callback gets the
 /// name of each stage as it starts.
 pub fn mesh(scene: &Scene, info: &SceneInfo, opts: &Options, progress: &mut dyn FnMut(&str)) -> Result<(Mesh, Stats), MeshError> {
+    let points = FrameEvaluator::new(scene, info, opts.time, &opts.params, Grids::Off, true);
+    mesh_distance(&ClippedDistance::new(points, scene, info, opts), opts, progress)
+}
+
+/// Meshes `field` inside `opts.bounds` ([`mesh`] with the evaluator chosen by the caller).
+pub fn mesh_distance(field: &ClippedDistance, opts: &Options, progress: &mut dyn FnMut(&str)) -> Result<(Mesh, Stats), MeshError> {
     // The grid is shifted by a small odd fraction of a cell (and grown to cover the bounds), so
     // that faces at round coordinates, or at the bounds the compiler derived from the shape, do
     // not lie on grid planes: a surface through grid points would have its crossings pushed to
@@ -204,12 +205,11 @@ pub fn mesh(scene: &Scene, info: &SceneInfo, opts: &Options, progress: &mut dyn 
     if longest > MAX_RESOLUTION as u64 {
         return Err(MeshError::Limit(format!("{longest} cells along a side is over the limit of {MAX_RESOLUTION}")));
     }
-    let field = Field::new(scene, info, opts)?;
     let mut stats = Stats { grid: dims.map(|d| d as u32), ..Stats::default() };
     progress("octree");
     let t = Instant::now();
     let grid = octree::Grid { origin, cell: opts.cell, dims: dims.map(|d| d as u32) };
-    let active = octree::active_cells(&field, &grid, &mut stats);
+    let active = octree::active_cells(field, &grid, &mut stats);
     stats.cells_active = active.len();
     stats.octree = t.elapsed();
     if active.len() > MAX_ACTIVE_CELLS {
@@ -220,7 +220,7 @@ pub fn mesh(scene: &Scene, info: &SceneInfo, opts: &Options, progress: &mut dyn 
     }
     progress("extract");
     let t = Instant::now();
-    let mut mesh = extract::extract(&field, &grid, &active, opts.placement)?;
+    let mut mesh = extract::extract(field, &grid, &active, opts.placement)?;
     stats.extract = t.elapsed();
     stats.vertices_before_simplify = mesh.positions.len();
     stats.triangles_before_simplify = mesh.triangles.len();

@@ -6,7 +6,7 @@
 //! cells has a sign change. Declared bounds (`field`, `.displace`) are part of `L`, so thin parts
 //! are not lost to a wrong skip.
 
-use crate::{Field, Stats};
+use crate::{ClippedDistance, Stats};
 
 /// The finest grid: `dims` cells of side `cell` from `origin`.
 #[derive(Clone, Debug)]
@@ -24,7 +24,7 @@ impl Grid {
 }
 
 /// The cells of the finest grid that may hold surface, level by level from one root cube.
-pub fn active_cells(field: &Field, grid: &Grid, stats: &mut Stats) -> Vec<[u32; 3]> {
+pub fn active_cells(field: &ClippedDistance, grid: &Grid, stats: &mut Stats) -> Vec<[u32; 3]> {
     let longest = grid.dims.iter().copied().max().unwrap_or(1);
     let mut size = longest.next_power_of_two();
     let mut level: Vec<[u32; 3]> = vec![[0, 0, 0]];

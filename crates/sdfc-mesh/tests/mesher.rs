@@ -95,3 +95,28 @@ fn flat_faces_are_simplified() {
     let v = volume(&mesh);
     assert!((v - 1.3 * 0.9 * 1.1).abs() < 0.005, "{v}");
 }
+
+/// A scene too large for a tape is meshed through the tree evaluator
+/// (`sdfc_ir::FrameEvaluator`): the same mesh, vertex for vertex, as through the tape, with
+/// the same materials.
+#[test]
+fn the_tree_evaluator_meshes_what_the_tape_does() {
+    let src = "material red { color: #f00 }\nscene { union(smooth: 0.1) { box([1, 0.6, 0.8]).twist(30) sphere(0.5).translate([0.5, 0.3, 0]).material(red) } }";
+    let scene = elaborate(FileId(0), src, &mut NoImports).scene.unwrap();
+    let info = SceneInfo::of(&scene);
+    let b = info.root_bounds(&scene).unwrap();
+    let cell = 0.04;
+    let bounds = Aabb { min: b.min.map(|c| c - 2.0 * cell), max: b.max.map(|c| c + 2.0 * cell) };
+    let opts = Options { bounds, cell, placement: Placement::Sharp, simplify: true, time: 0.0, params: vec![] };
+    let by =
+        |points| sdfc_mesh::mesh_distance(&sdfc_mesh::ClippedDistance::new(points, &scene, &info, &opts), &opts, &mut |_| {}).unwrap().0;
+    let tape = sdfc_ir::FrameEvaluator::new(&scene, &info, 0.0, &[], sdfc_ir::Grids::Off, true);
+    assert!(tape.uses_tape());
+    let (a, b) = (by(tape), by(sdfc_ir::FrameEvaluator::tree(&scene, 0.0, &[], sdfc_ir::Grids::Off)));
+    assert!(a.triangles.len() > 1000);
+    assert_eq!(a.triangles, b.triangles);
+    assert_eq!(a.materials, b.materials);
+    for (p, q) in a.positions.iter().zip(&b.positions) {
+        assert!((0..3).all(|i| (p[i] - q[i]).abs() <= 1e-9), "{p:?} against {q:?}");
+    }
+}

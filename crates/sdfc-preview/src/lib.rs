@@ -19,14 +19,14 @@ use std::sync::{Arc, Condvar, Mutex};
 
 /// What one compilation gives: the scene (as the page's JSON) or the diagnostics, and the
 /// files that were read (to watch).
-pub struct Compiled {
+pub struct Compilation {
     pub result: Result<serde_json::Value, serde_json::Value>,
     pub inputs: Vec<PathBuf>,
 }
 
 /// Compiles the scene again, from its files as they are now.
 pub trait Compiler: Send + 'static {
-    fn compile(&mut self) -> Compiled;
+    fn compile(&mut self) -> Compilation;
 }
 
 /// Where the server listens.

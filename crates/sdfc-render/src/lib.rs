@@ -133,7 +133,7 @@ impl SimulatedFault {
 }
 
 /// A compiled tracer, ready to dispatch.
-pub struct Tracer {
+pub struct GpuTracer {
     pipeline: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
     /// The grids of culled unions (binding 2).
@@ -141,16 +141,16 @@ pub struct Tracer {
     /// Length of the params array in the frame uniforms, in vec4s.
     param_vec4s: usize,
     /// The children of the culled union camera rays march, whose per-frame tile lists the
-    /// tracer reads from binding 3 ([`Tracer::with_screen`]).
+    /// tracer reads from binding 3 ([`GpuTracer::with_screen`]).
     screen: Option<sdfc_ir::screen::Bodies>,
 }
 
-impl Tracer {
+impl GpuTracer {
     /// The tracer with screen-space work lists for `bodies` (`sdfc_ir::screen::Bodies::of` the
     /// scene it was emitted from): each frame then lists, per tile of pixels, the children its
     /// camera rays can meet. Without, every camera ray walks the grid.
-    pub fn with_screen(self, bodies: Option<sdfc_ir::screen::Bodies>) -> Tracer {
-        Tracer { screen: bodies, ..self }
+    pub fn with_screen(self, bodies: Option<sdfc_ir::screen::Bodies>) -> GpuTracer {
+        GpuTracer { screen: bodies, ..self }
     }
 }
 
@@ -319,7 +319,7 @@ impl Gpu {
 
     /// Builds the pipeline of a compute tracer emitted by `sdfc-wgsl`, with the contents of its
     /// `sdfc_cull` buffer (`sdfc_wgsl::emit::cull_data`).
-    pub fn tracer(&self, wgsl: &str, param_count: usize, cull: &[u32]) -> Result<(Tracer, Duration), RenderError> {
+    pub fn tracer(&self, wgsl: &str, param_count: usize, cull: &[u32]) -> Result<(GpuTracer, Duration), RenderError> {
         let start = Instant::now();
         self.check_fault()?;
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
@@ -404,12 +404,12 @@ impl Gpu {
         {
             pipeline_cache::save(path, &data);
         }
-        Ok((Tracer { pipeline, layout, cull: cull_buffer, param_vec4s: param_count.div_ceil(4).max(1), screen: None }, start.elapsed()))
+        Ok((GpuTracer { pipeline, layout, cull: cull_buffer, param_vec4s: param_count.div_ceil(4).max(1), screen: None }, start.elapsed()))
     }
 
     /// Renders a frame; returns one `u32` per pixel, row-major from the top-left (RGBA8 packed for
     /// colour AOVs, 0/0xffffffff for the mask, 0..65535 for depth).
-    pub fn render(&self, tracer: &Tracer, frame: &Frame) -> Result<(Vec<u32>, Timings), RenderError> {
+    pub fn render(&self, tracer: &GpuTracer, frame: &Frame) -> Result<(Vec<u32>, Timings), RenderError> {
         if frame.width == 0 || frame.height == 0 || frame.width > MAX_IMAGE_SIDE || frame.height > MAX_IMAGE_SIDE {
             return Err(RenderError::Limits(format!(
                 "image size {}x{} is outside 1..={MAX_IMAGE_SIDE} per side",

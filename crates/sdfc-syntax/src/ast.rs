@@ -43,24 +43,24 @@ pub enum ItemKind {
     },
     Material {
         name: Ident,
-        fields: Vec<Field>,
+        fields: Vec<Setting>,
     },
     Camera {
-        fields: Vec<Field>,
+        fields: Vec<Setting>,
     },
     Light {
-        fields: Vec<Field>,
+        fields: Vec<Setting>,
     },
     Render {
-        fields: Vec<Field>,
+        fields: Vec<Setting>,
     },
     /// `sky { … }`: `sky` is a name, not a keyword, so it is an item only at the top level.
     Sky {
-        fields: Vec<Field>,
+        fields: Vec<Setting>,
     },
     /// `volume { … }`: a participating medium (fog, cloud); like `sky`, a name elsewhere.
     Volume {
-        fields: Vec<Field>,
+        fields: Vec<Setting>,
     },
     Scene {
         body: Block,
@@ -75,7 +75,7 @@ pub struct FnParam {
 
 /// `key: value` in a settings block.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Field {
+pub struct Setting {
     pub key: Ident,
     pub value: Expr,
 }

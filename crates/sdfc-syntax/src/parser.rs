@@ -389,7 +389,7 @@ where
     let fields = ident()
         .then_ignore(just(Token::Colon))
         .then(expr.clone())
-        .map(|(key, value)| Field { key, value })
+        .map(|(key, value)| Setting { key, value })
         .separated_by(just(Token::Comma))
         .allow_trailing()
         .collect::<Vec<_>>()

@@ -10,7 +10,7 @@ use crate::args::EvalArgs;
 use crate::failure::{Failure, compile_failure, exit, internal_error};
 use crate::session::{Session, run_inputs};
 use rayon::prelude::*;
-use sdfc_ir::{Evaluator, SceneInfo};
+use sdfc_ir::{FrameEvaluator, SceneInfo};
 use std::fmt::Write as _;
 use std::io::{BufRead, Read, Write};
 
@@ -44,10 +44,8 @@ pub fn run(session: &mut Session, args: EvalArgs) -> Result<(), Failure> {
     } else {
         None
     };
-    // The contract's distance: culled unions as the unions they stand for. The tape is the fast
-    // path; the tree evaluator serves a scene too large for one.
-    let tape = sdfc_ir::Tape::new(&scene, &info, time, &params, sdfc_ir::Grids::Off).ok();
-    let ev = Evaluator::with_inputs(&scene, time, params.clone());
+    // The contract's distance: culled unions as the unions they stand for.
+    let points = FrameEvaluator::new(&scene, &info, time, &params, sdfc_ir::Grids::Off, false);
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
     let mut flush = |batch: &mut Vec<[f64; 3]>| -> Result<(), Failure> {
@@ -62,13 +60,9 @@ pub fn run(session: &mut Session, args: EvalArgs) -> Result<(), Failure> {
             }
             None => {
                 let mut ds = vec![0.0; batch.len()];
-                match &tape {
-                    Some(tape) => ds
-                        .par_chunks_mut(CHUNK)
-                        .zip(batch.par_chunks(CHUNK))
-                        .for_each_init(|| tape.scratch(), |scratch, (out, pts)| tape.eval(scratch, pts, out)),
-                    None => ds.par_iter_mut().zip(batch.par_iter()).for_each(|(d, &p)| *d = ev.distance(p)),
-                }
+                ds.par_chunks_mut(CHUNK)
+                    .zip(batch.par_chunks(CHUNK))
+                    .for_each_init(|| points.registers(), |registers, (out, pts)| points.distances(registers, pts, out));
                 for d in ds {
                     let _ = writeln!(text, "{d}");
                 }

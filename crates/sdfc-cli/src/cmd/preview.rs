@@ -8,7 +8,7 @@ use crate::loader::Files;
 use crate::report::{Format, Reporter};
 use crate::session::Session;
 use sdfc_ir::SceneInfo;
-use sdfc_preview::{Compiled, Compiler, Config, Preview};
+use sdfc_preview::{Compilation, Compiler, Config, Preview};
 use std::path::PathBuf;
 
 struct SceneCompiler {
@@ -18,7 +18,7 @@ struct SceneCompiler {
 }
 
 impl Compiler for SceneCompiler {
-    fn compile(&mut self) -> Compiled {
+    fn compile(&mut self) -> Compilation {
         let mut session =
             Session { files: Files::default(), reporter: Reporter { format: Format::Json, ..self.reporter }, opt_level: self.opt_level };
         let main = match session.read_main(&self.input) {
@@ -26,7 +26,7 @@ impl Compiler for SceneCompiler {
             Err(f) => {
                 let message = f.message.unwrap_or_else(|| "cannot read the scene".into());
                 let d = serde_json::json!([{ "file": self.input.display().to_string(), "line": 0, "column": 0, "severity": "error", "message": message, "notes": [] }]);
-                return Compiled { result: Err(d), inputs: vec![self.input.clone()] };
+                return Compilation { result: Err(d), inputs: vec![self.input.clone()] };
             }
         };
         let text = session.files.get(main).text.clone();
@@ -38,7 +38,7 @@ impl Compiler for SceneCompiler {
         let Some(scene) = el.scene else {
             let list: Vec<serde_json::Value> =
                 el.diagnostics.iter().filter(|d| d.is_error()).map(|d| session.reporter.to_json_value(&session.files, d)).collect();
-            return Compiled { result: Err(serde_json::Value::Array(list)), inputs };
+            return Compilation { result: Err(serde_json::Value::Array(list)), inputs };
         };
         let scene = sdfc_ir::opt::optimize_owned(scene, self.opt_level);
         let info = SceneInfo::of(&scene);
@@ -52,7 +52,7 @@ impl Compiler for SceneCompiler {
                     }
                 };
                 let d = serde_json::json!([{ "file": self.input.display().to_string(), "line": 0, "column": 0, "severity": "error", "message": message, "notes": [] }]);
-                return Compiled { result: Err(d), inputs };
+                return Compilation { result: Err(d), inputs };
             }
         };
         // The page starts at the camera of time 0 with the params' defaults; a moving camera is
@@ -72,7 +72,7 @@ impl Compiler for SceneCompiler {
             "render": { "width": scene.render.width, "height": scene.render.height },
             "usesTime": scene.uses_time,
         });
-        Compiled { result: Ok(scene_json), inputs }
+        Compilation { result: Ok(scene_json), inputs }
     }
 }
 

@@ -116,7 +116,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         Some(out)
     }
 
-    pub(super) fn fields<'f>(&mut self, fields: &'f [ast::Field], keys: &[&str], block: &str) -> Vec<(&'f ast::Field, Value)> {
+    pub(super) fn fields<'f>(&mut self, fields: &'f [ast::Setting], keys: &[&str], block: &str) -> Vec<(&'f ast::Setting, Value)> {
         let mut seen: HashMap<&str, Span> = HashMap::new();
         let mut out = vec![];
         for f in fields {
@@ -145,7 +145,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         out
     }
 
-    pub(super) fn material_item(&mut self, name: &'a ast::Ident, fields: &[ast::Field]) {
+    pub(super) fn material_item(&mut self, name: &'a ast::Ident, fields: &[ast::Setting]) {
         let mut m = Material::constant(&mut self.scene.exprs, Some(name.node.clone()), &MaterialAt::default());
         // Material fields see the point `p`, in the coordinates of the shape the material is
         // given to: a texture.
@@ -209,7 +209,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         self.params.insert(&name.node, index);
     }
 
-    pub(super) fn camera_item(&mut self, fields: &[ast::Field]) {
+    pub(super) fn camera_item(&mut self, fields: &[ast::Setting]) {
         for (f, v) in self.fields(fields, builtins::CAMERA_KEYS, "camera") {
             let span = f.value.span;
             let cam = self.scene.camera.clone();
@@ -257,7 +257,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
     /// `sky { zenith, horizon, ground }` (a gradient) or `sky { color }` (any colour expression of
     /// the unit direction `d`), lowered to one colour expression of `d`:
     /// `horizon + (zenith - horizon) · max(d.y, 0) + (ground - horizon) · max(-d.y, 0)`.
-    pub(super) fn sky_item(&mut self, fields: &[ast::Field], span: Span) {
+    pub(super) fn sky_item(&mut self, fields: &[ast::Setting], span: Span) {
         let d: Vec<ExprId> = (0..3).map(|i| self.scene.exprs.point(i)).collect();
         self.locals.push(("d".into(), Value::Vec(d)));
         let values = self.fields(fields, builtins::SKY_KEYS, "sky");
@@ -317,7 +317,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
 
     /// A `volume { … }` (book: Volumes): the box it fills is required, because its density is an
     /// expression of `p` that nothing else bounds.
-    pub(super) fn volume_item(&mut self, fields: &[ast::Field], span: Span) {
+    pub(super) fn volume_item(&mut self, fields: &[ast::Setting], span: Span) {
         use crate::volume::{G_LIMIT, MAX_VOLUMES, Volume};
         let p: Vec<ExprId> = (0..3).map(|i| self.scene.exprs.point(i)).collect();
         self.locals.push(("p".into(), Value::Vec(p)));
@@ -466,7 +466,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         self.scene.volumes.push(v);
     }
 
-    pub(super) fn light_item(&mut self, fields: &[ast::Field], span: Span) {
+    pub(super) fn light_item(&mut self, fields: &[ast::Setting], span: Span) {
         let mut light = Light::default_light(&mut self.scene.exprs);
         let mut kind = None;
         for (f, v) in self.fields(fields, builtins::LIGHT_KEYS, "light") {
@@ -526,7 +526,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         self.scene.lights.push(light);
     }
 
-    pub(super) fn render_item(&mut self, fields: &[ast::Field]) {
+    pub(super) fn render_item(&mut self, fields: &[ast::Setting]) {
         for (f, v) in self.fields(fields, builtins::RENDER_KEYS, "render") {
             let vs = f.value.span;
             let key = f.key.node.as_str();

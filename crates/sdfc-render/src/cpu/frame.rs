@@ -2,7 +2,7 @@
 //! pixels over all cores (rayon), the samples of each pixel and the outputs (`compute.wgsl`'s
 //! `sdfc_main`), and the colour's tonemap and packing.
 
-use super::{Field, MarchField, Scratch, TILE_SIDE, Tracer, V, add, dot, mul, norm, sub};
+use super::{Evaluators, InstantTracer, MarchField, TILE_SIDE, ThreadRegisters, V, add, dot, mul, norm, sub};
 use crate::{Aov, Frame};
 use rayon::prelude::*;
 use sdfc_ir::volume;
@@ -30,7 +30,7 @@ fn heat(x: f64) -> V {
 }
 
 /// The tracer for one instant: tapes, lights and materials at `time`.
-fn tracer_at<'s>(scene: &'s Scene, info: &SceneInfo, time: f64, params: &[f64]) -> Tracer<'s> {
+fn tracer_at<'s>(scene: &'s Scene, info: &SceneInfo, time: f64, params: &[f64]) -> InstantTracer<'s> {
     let r = &scene.render;
     let params = params.to_vec();
     // The tracer reads culled unions' grids, as the GPU's does: camera rays their shorter lists.
@@ -41,19 +41,19 @@ fn tracer_at<'s>(scene: &'s Scene, info: &SceneInfo, time: f64, params: &[f64]) 
         Tape::new(scene, info, time, &params, Grids::Camera),
     );
     let field = match tapes {
-        (Ok(distance), Ok(hit), Ok(camera)) => Field::Tapes { distance, hit, camera },
-        _ => Field::Tree { ev: tree(Grids::Shadow), camera: tree(Grids::Camera) },
+        (Ok(distance), Ok(hit), Ok(camera)) => Evaluators::Tapes { distance, hit, camera },
+        _ => Evaluators::Tree { ev: tree(Grids::Shadow), camera: tree(Grids::Camera) },
     };
     let textures = scene.has_textures().then(|| (tree(Grids::Shadow), time, params.clone()));
     let march_field = match &info.planes {
         None => MarchField::Scene,
         Some(split) => {
             let tape = match &field {
-                Field::Tapes { .. } => Tape::new_union(scene, info, time, &params, Grids::Camera, &split.rest).ok(),
-                Field::Tree { .. } => None,
+                Evaluators::Tapes { .. } => Tape::new_union(scene, info, time, &params, Grids::Camera, &split.rest).ok(),
+                Evaluators::Tree { .. } => None,
             };
             match (tape, &field) {
-                (None, Field::Tapes { .. }) => MarchField::Scene,
+                (None, Evaluators::Tapes { .. }) => MarchField::Scene,
                 (tape, _) => MarchField::Rest { tape, split: split.clone() },
             }
         }
@@ -62,7 +62,7 @@ fn tracer_at<'s>(scene: &'s Scene, info: &SceneInfo, time: f64, params: &[f64]) 
         MarchField::Scene => info.root_bounds(scene).map(|b| (b.min, b.max)),
         MarchField::Rest { split, .. } => split.rest_bounds.map(|b| (b.min, b.max)),
     };
-    Tracer {
+    InstantTracer {
         field,
         march_field,
         march_bounds,
@@ -88,7 +88,7 @@ pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
     // One tracer per instant of the exposure (motion blur: sample s of n at time + shutter s / n).
     let n = if frame.aov == Aov::Color { frame.samples.max(1) } else { 1 };
     let instants = if scene.render.shutter > 0.0 { n } else { 1 };
-    let tracers: Vec<Tracer> =
+    let tracers: Vec<InstantTracer> =
         (0..instants).map(|s| tracer_at(scene, info, time + scene.render.shutter * s as f64 / n as f64, &params)).collect();
     let c = &frame.view;
     let (fwd, right, up) = c.basis();
@@ -120,11 +120,11 @@ pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
     let tiles: Vec<(usize, usize)> = (0..rh.div_ceil(TILE_SIDE))
         .flat_map(|ty| (0..rw.div_ceil(TILE_SIDE)).map(move |tx| (rx + tx * TILE_SIDE, ry + ty * TILE_SIDE)))
         .collect();
-    let scratch = || -> Vec<Scratch> {
+    let scratch = || -> Vec<ThreadRegisters> {
         tracers
             .iter()
             .map(|tracer| match &tracer.field {
-                Field::Tapes { distance, hit, camera } => Scratch {
+                Evaluators::Tapes { distance, hit, camera } => ThreadRegisters {
                     distance: Some(distance.scratch()),
                     hit: Some(hit.scratch()),
                     camera: Some(camera.scratch()),
@@ -133,7 +133,7 @@ pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
                         _ => None,
                     },
                 },
-                Field::Tree { .. } => Scratch { distance: None, hit: None, camera: None, rest: None },
+                Evaluators::Tree { .. } => ThreadRegisters { distance: None, hit: None, camera: None, rest: None },
             })
             .collect()
     };
@@ -164,8 +164,8 @@ pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
 
 /// The pixels of one tile.
 fn render_tile(
-    tracers: &[Tracer],
-    scratch: &mut [Scratch],
+    tracers: &[InstantTracer],
+    scratch: &mut [ThreadRegisters],
     scene: &Scene,
     frame: &Frame,
     pixels: &[(usize, usize)],

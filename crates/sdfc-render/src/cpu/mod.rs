@@ -57,13 +57,13 @@ const TILE_SIDE: usize = 8;
 /// Where distances come from: the per-frame tapes, or the tree evaluator where a scene has no
 /// tape (one over `tape::MAX_OPS`). Both read culled unions' grids; `camera`, which camera rays
 /// march, reads the camera rays' shorter lists ([`sdfc_ir::CullGrid`]).
-enum Field<'s> {
+enum Evaluators<'s> {
     Tapes { distance: Tape, hit: Tape, camera: Tape },
     Tree { ev: Evaluator<'s>, camera: Evaluator<'s> },
 }
 
 /// One thread's registers for the tapes.
-struct Scratch {
+struct ThreadRegisters {
     distance: Option<tape::Scratch>,
     hit: Option<tape::Scratch>,
     camera: Option<tape::Scratch>,
@@ -78,8 +78,8 @@ enum MarchField {
     Rest { tape: Option<Tape>, split: PlaneSplit },
 }
 
-struct Tracer<'s> {
-    field: Field<'s>,
+struct InstantTracer<'s> {
+    field: Evaluators<'s>,
     march_field: MarchField,
     /// The box camera rays are clipped to: the scene's, or the rest's.
     march_bounds: Option<(V, V)>,
@@ -134,7 +134,7 @@ enum Phase {
 }
 
 impl MarchState {
-    fn new(tr: &Tracer, ro: V, rd: V, tmax: f64) -> MarchState {
+    fn new(tr: &InstantTracer, ro: V, rd: V, tmax: f64) -> MarchState {
         let (mut t0, mut t1) = (0.0f64, tmax);
         let mut phase = Phase::Marching;
         if let Some((lo, hi)) = tr.march_bounds {
@@ -165,7 +165,7 @@ impl MarchState {
         }
     }
 
-    fn end_marching(&mut self, tr: &Tracer, escaped: bool) {
+    fn end_marching(&mut self, tr: &InstantTracer, escaped: bool) {
         self.phase = if tr.refine && escaped && self.best_r < tr.eps * REFINE_DISTANCE_EPSILONS {
             Phase::Refining { j: 0, t: self.best_t }
         } else {
@@ -174,7 +174,7 @@ impl MarchState {
     }
 
     /// The distance `d` at [`MarchState::query`].
-    fn feed(&mut self, tr: &Tracer, d: f64) {
+    fn feed(&mut self, tr: &InstantTracer, d: f64) {
         match self.phase {
             Phase::Marching => {
                 let r = d.abs() / tr.lipschitz;
@@ -253,7 +253,7 @@ fn shadow_jitter(o: V) -> f64 {
 impl ShadowState {
     /// A ray from `origin` along `dir`; one that meets a plane before `tmax` is dark at once,
     /// and one that starts past the march's box may end before its first step.
-    fn new(tr: &Tracer, tmax: f64, k: f64, origin: V, dir: V) -> ShadowState {
+    fn new(tr: &InstantTracer, tmax: f64, k: f64, origin: V, dir: V) -> ShadowState {
         let done = tr.planes().is_some_and(|split| split.hit(origin, dir) < tmax).then_some(0.0);
         let mut st = ShadowState { res: 1.0, t: 0.01, ph: 1e10, i: 0, tmax, k, stride: 1.0 - 0.3 * shadow_jitter(origin), done };
         if st.done.is_none() && st.ends_past_box(tr, origin, dir) {
@@ -265,7 +265,7 @@ impl ShadowState {
     /// Whether the ray from `o` along `dir`, at its current point, is past the march's box where
     /// nothing but the planes can lower its estimate (shade.wgsl says why that holds); if so the
     /// estimate takes the planes' least term, at `tmax`.
-    fn ends_past_box(&mut self, tr: &Tracer, o: V, dir: V) -> bool {
+    fn ends_past_box(&mut self, tr: &InstantTracer, o: V, dir: V) -> bool {
         let Some((lo, hi)) = tr.march_bounds else { return false };
         let out = beyond_box(add(o, mul(dir, self.t)), lo, hi, 0.0);
         let f2 = dot(out, out);
@@ -285,7 +285,7 @@ impl ShadowState {
 
     /// One step of the ray from `o` along `dir`, whose distance at the current point is `d`;
     /// it ends where `sdfc_shadow` ends.
-    fn feed(&mut self, tr: &Tracer, d: f64, o: V, dir: V) {
+    fn feed(&mut self, tr: &InstantTracer, d: f64, o: V, dir: V) {
         let h = d / tr.lipschitz;
         if h < tr.eps * 0.5 {
             self.done = Some(0.0);
@@ -305,7 +305,7 @@ impl ShadowState {
     }
 }
 
-impl Tracer<'_> {
+impl InstantTracer<'_> {
     /// The planes split off the scene, whose hits the march and the shadows find exactly.
     fn planes(&self) -> Option<&PlaneSplit> {
         match &self.march_field {
@@ -315,10 +315,10 @@ impl Tracer<'_> {
     }
 
     /// The distance at each point, into `out`.
-    fn distances(&self, s: &mut Scratch, pts: &[V], out: &mut [f64]) {
+    fn distances(&self, s: &mut ThreadRegisters, pts: &[V], out: &mut [f64]) {
         match &self.field {
-            Field::Tapes { distance, .. } => distance.eval(s.distance.as_mut().expect("tape registers"), pts, out),
-            Field::Tree { ev, .. } => {
+            Evaluators::Tapes { distance, .. } => distance.eval(s.distance.as_mut().expect("tape registers"), pts, out),
+            Evaluators::Tree { ev, .. } => {
                 for (o, p) in out.iter_mut().zip(pts) {
                     *o = ev.distance(*p);
                 }
@@ -327,7 +327,7 @@ impl Tracer<'_> {
     }
 
     /// The material of the nearest surface at each point, with its values there.
-    fn surface_materials(&self, s: &mut Scratch, scene: &Scene, pts: &[V]) -> Vec<MaterialAt> {
+    fn surface_materials(&self, s: &mut ThreadRegisters, scene: &Scene, pts: &[V]) -> Vec<MaterialAt> {
         match &self.textures {
             Some((ev, time, params)) => pts
                 .iter()
@@ -341,19 +341,19 @@ impl Tracer<'_> {
     }
 
     /// The material of the nearest surface at each point.
-    fn materials(&self, s: &mut Scratch, pts: &[V]) -> Vec<MaterialId> {
+    fn materials(&self, s: &mut ThreadRegisters, pts: &[V]) -> Vec<MaterialId> {
         match &self.field {
-            Field::Tapes { hit, .. } => {
+            Evaluators::Tapes { hit, .. } => {
                 let mut out = vec![(0.0, MaterialId(0)); pts.len()];
                 hit.eval_hit(s.hit.as_mut().expect("tape registers"), pts, &mut out);
                 out.into_iter().map(|(_, m)| m).collect()
             }
-            Field::Tree { ev, .. } => pts.iter().map(|p| ev.hit(*p).1).collect(),
+            Evaluators::Tree { ev, .. } => pts.iter().map(|p| ev.hit(*p).1).collect(),
         }
     }
 
     /// Marches every ray from its origin in `ros` along `rds`, all of them a step at a time.
-    fn march(&self, s: &mut Scratch, ros: &[V], rds: &[V]) -> Vec<March> {
+    fn march(&self, s: &mut ThreadRegisters, ros: &[V], rds: &[V]) -> Vec<March> {
         // As `sdfc_march`: the rest marched up to the nearest plane, the plane's exact hit where
         // the rest misses.
         let planes: Vec<f64> = match &self.march_field {
@@ -386,26 +386,26 @@ impl Tracer<'_> {
     }
 
     /// The distances camera rays march by: the scene's, or the rest's.
-    fn march_distances(&self, s: &mut Scratch, pts: &[V], out: &mut [f64]) {
+    fn march_distances(&self, s: &mut ThreadRegisters, pts: &[V], out: &mut [f64]) {
         match (&self.march_field, &self.field) {
-            (MarchField::Scene, Field::Tapes { camera, .. }) => camera.eval(s.camera.as_mut().expect("tape registers"), pts, out),
-            (MarchField::Scene, Field::Tree { camera, .. }) => {
+            (MarchField::Scene, Evaluators::Tapes { camera, .. }) => camera.eval(s.camera.as_mut().expect("tape registers"), pts, out),
+            (MarchField::Scene, Evaluators::Tree { camera, .. }) => {
                 for (o, p) in out.iter_mut().zip(pts) {
                     *o = camera.distance(*p);
                 }
             }
             (MarchField::Rest { tape: Some(t), .. }, _) => t.eval(s.rest.as_mut().expect("rest registers"), pts, out),
-            (MarchField::Rest { split, .. }, Field::Tree { camera: ev, .. }) => {
+            (MarchField::Rest { split, .. }, Evaluators::Tree { camera: ev, .. }) => {
                 for (o, p) in out.iter_mut().zip(pts) {
                     *o = split.rest.iter().fold(f64::INFINITY, |d, &c| d.min(ev.node(c, *p)));
                 }
             }
-            (MarchField::Rest { tape: None, .. }, Field::Tapes { .. }) => unreachable!("a scene with tapes has a rest tape"),
+            (MarchField::Rest { tape: None, .. }, Evaluators::Tapes { .. }) => unreachable!("a scene with tapes has a rest tape"),
         }
     }
 
     /// Normals from four evaluations on a tetrahedron around each point.
-    fn normals(&self, s: &mut Scratch, ps: &[V]) -> Vec<V> {
+    fn normals(&self, s: &mut ThreadRegisters, ps: &[V]) -> Vec<V> {
         let h = (self.eps * 0.5).max(1e-5);
         let ks = [[1.0, -1.0, -1.0], [-1.0, -1.0, 1.0], [-1.0, 1.0, -1.0], [1.0, 1.0, 1.0]];
         let pts: Vec<V> = ps.iter().flat_map(|&p| ks.map(|k| add(p, mul(k, h)))).collect();
@@ -423,7 +423,7 @@ impl Tracer<'_> {
     }
 
     /// Soft shadows from each origin towards each light direction, all marched together.
-    fn shadows(&self, s: &mut Scratch, origins: &[V], dirs: &[V], tmax: &[f64], k: f64) -> Vec<f64> {
+    fn shadows(&self, s: &mut ThreadRegisters, origins: &[V], dirs: &[V], tmax: &[f64], k: f64) -> Vec<f64> {
         let mut states: Vec<ShadowState> = (0..origins.len()).map(|i| ShadowState::new(self, tmax[i], k, origins[i], dirs[i])).collect();
         let mut active: Vec<usize> = (0..origins.len()).collect();
         let (mut pts, mut ds) = (vec![], vec![]);
@@ -440,7 +440,7 @@ impl Tracer<'_> {
         states.iter().map(|st| st.done.unwrap_or(1.0)).collect()
     }
 
-    fn ambient_occlusion(&self, s: &mut Scratch, ps: &[V], ns: &[V]) -> Vec<f64> {
+    fn ambient_occlusion(&self, s: &mut ThreadRegisters, ps: &[V], ns: &[V]) -> Vec<f64> {
         let pts: Vec<V> =
             ps.iter().zip(ns).flat_map(|(&p, &n)| (0..5).map(move |i| add(p, mul(n, 0.01 + 0.12 * i as f64 / 4.0)))).collect();
         let mut ds = vec![0.0; pts.len()];
@@ -466,7 +466,7 @@ impl Tracer<'_> {
     /// What each surface reflects, as `sdfc_reflection`: the sky blurred by roughness, and
     /// for glossy surfaces what one ray along the mirror direction hits (a plane exactly, once
     /// the ray has left the march's box).
-    fn reflections(&self, s: &mut Scratch, scene: &Scene, origins: &[V], ns: &[V], rs: &[V], roughness: &[f64]) -> Vec<V> {
+    fn reflections(&self, s: &mut ThreadRegisters, scene: &Scene, origins: &[V], ns: &[V], rs: &[V], roughness: &[f64]) -> Vec<V> {
         let sky = |d: V| scene.sky_at(d, self.time, &self.params);
         let mut out: Vec<V> = (0..origins.len())
             .map(|k| {
@@ -541,7 +541,7 @@ impl Tracer<'_> {
 
     /// The shaded colour of each ray, as `sdfc_shade`, the volumes in front of it composited
     /// (their first samples jittered by `jitters`).
-    fn shade(&self, s: &mut Scratch, scene: &Scene, ros: &[V], rds: &[V], jitters: &[f64]) -> Vec<V> {
+    fn shade(&self, s: &mut ThreadRegisters, scene: &Scene, ros: &[V], rds: &[V], jitters: &[f64]) -> Vec<V> {
         let marches = self.march(s, ros, rds);
         let out = self.shade_surfaces(s, scene, ros, rds, &marches);
         if scene.volumes.is_empty() {
@@ -553,7 +553,7 @@ impl Tracer<'_> {
     }
 
     /// The colour of each ray without the volumes in front.
-    fn shade_surfaces(&self, s: &mut Scratch, scene: &Scene, ros: &[V], rds: &[V], marches: &[March]) -> Vec<V> {
+    fn shade_surfaces(&self, s: &mut ThreadRegisters, scene: &Scene, ros: &[V], rds: &[V], marches: &[March]) -> Vec<V> {
         let mut out: Vec<V> = rds.iter().map(|&d| self.background(scene, d)).collect();
         let hits: Vec<usize> = (0..rds.len()).filter(|&i| marches[i].hit).collect();
         if hits.is_empty() {

@@ -2,11 +2,11 @@
 //! constants) over the tapes, a tile's rays advanced one sample at a time so that the shadow rays
 //! of a sample go to the tape in one batch.
 
-use super::{Scratch, Tracer, V, add, dot, hadamard, mul, sub};
+use super::{InstantTracer, ThreadRegisters, V, add, dot, hadamard, mul, sub};
 use sdfc_ir::Scene;
 use sdfc_ir::volume;
 
-impl Tracer<'_> {
+impl InstantTracer<'_> {
     /// The medium at `p`: volumes' shapes by the tree evaluator.
     fn medium(&self, scene: &Scene, p: V) -> volume::MediumAt {
         match &self.volume_shapes {
@@ -38,7 +38,7 @@ impl Tracer<'_> {
     /// transmittance and the number of samples.
     pub(super) fn volumes(
         &self,
-        s: &mut Scratch,
+        s: &mut ThreadRegisters,
         scene: &Scene,
         ros: &[V],
         rds: &[V],

@@ -292,7 +292,7 @@ impl Printer<'_> {
         concat(vec![lead, text(id.node.clone())])
     }
 
-    fn fields(&mut self, fields: &[Field], close: usize) -> Doc {
+    fn fields(&mut self, fields: &[Setting], close: usize) -> Doc {
         self.list(
             fields,
             "{",
