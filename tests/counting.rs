@@ -19,7 +19,7 @@ fn counts_are_n_times_steps_at_o0_and_far_fewer_when_culled() {
     let mut totals = vec![];
     for level in [OptLevel::O0, OptLevel::O2] {
         let s = optimize(&scene, level);
-        let cull = sdfc_wgsl::emit::cull_data(&s);
+        let cull = sdfc_wgsl::abi::cull::cull_data(&s);
         let info = sdfc_ir::SceneInfo::of(&s);
         let wgsl = sdfc_wgsl::emit_compute_counting(&s, &info);
         sdfc_wgsl::validate(&wgsl).unwrap();

@@ -437,16 +437,16 @@ fn cull_records_decode_to_their_children() {
     }
     let src = format!("material a {{ color: #ff0000 }}\nscene {{ {body} }}");
     let scene = optimize(&compile("records", &src, 0.0, 0.0).scene, OptLevel::O2);
-    let data = sdfc_wgsl::emit::cull_data(&scene);
-    let offsets = sdfc_wgsl::emit::cull::record_offsets(&scene);
+    let data = sdfc_wgsl::abi::cull::cull_data(&scene);
+    let offsets = sdfc_wgsl::abi::cull::record_offsets(&scene);
     let ev = Evaluator::new(&scene);
     let (mut checked, mut groups_checked) = (0, 0);
     for (i, node) in scene.nodes.iter().enumerate() {
         let sdfc_ir::NodeKind::Culled { children, .. } = &node.kind else { continue };
         let start = offsets[i].expect("a culled union has records");
         for (k, &child) in children.iter().enumerate() {
-            let rec = sdfc_wgsl::emit::decode_child(&data, start + k * sdfc_wgsl::emit::cull::RECORD_WORDS);
-            if matches!(rec, sdfc_wgsl::emit::cull::DecodedChild::Group { .. }) {
+            let rec = sdfc_wgsl::abi::cull::decode_child(&data, start + k * sdfc_wgsl::abi::cull::RECORD_WORDS);
+            if matches!(rec, sdfc_wgsl::abi::cull::DecodedChild::Group { .. }) {
                 groups_checked += 1;
             }
             for _ in 0..16 {

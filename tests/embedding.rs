@@ -149,7 +149,7 @@ fn the_embedding_example_matches_sdfc_render() {
         args.extend(view.iter());
         if cull.is_some() {
             // The file says where the module reads it, and holds as many words as the module says.
-            let file = sdfc_wgsl::emit::cull::read_cull_file(&std::fs::read(&data).unwrap()).unwrap();
+            let file = sdfc_wgsl::abi::cull::read_cull_file(&std::fs::read(&data).unwrap()).unwrap();
             assert_eq!((file.group, file.binding, file.abi_version), (1, 0, sdfc_wgsl::ABI_VERSION));
             let text = std::fs::read_to_string(&lib).unwrap();
             assert!(text.contains(&format!("const SDFC_CULL_WORDS: u32 = {}u;", file.words.len())), "{name}: word count");
@@ -209,7 +209,7 @@ fn cull_bindings_validate_in_every_library_flavour() {
                 out.to_str().unwrap(),
             ]);
             assert_eq!(run.code, 0, "{name} --emit {flavour} --target {target}: {}", run.stderr);
-            let file = sdfc_wgsl::emit::cull::read_cull_file(&std::fs::read(out.with_extension("cull")).unwrap()).unwrap();
+            let file = sdfc_wgsl::abi::cull::read_cull_file(&std::fs::read(out.with_extension("cull")).unwrap()).unwrap();
             assert_eq!((file.group, file.binding), (0, 3));
             match (target, tool("spirv-val"), tool("glslangValidator")) {
                 ("spirv", Some(t), _) => run_tool(t, &[out.to_str().unwrap()], &out),
@@ -223,7 +223,7 @@ fn cull_bindings_validate_in_every_library_flavour() {
     let mut other_version = whole.clone();
     other_version[8] = 2;
     for (bad, why) in [(&whole[..whole.len() - 4], "header says"), (&whole[..20], "not a .cull"), (&other_version[..], "version 2")] {
-        let err = sdfc_wgsl::emit::cull::read_cull_file(bad).unwrap_err();
+        let err = sdfc_wgsl::abi::cull::read_cull_file(bad).unwrap_err();
         assert!(err.contains(why), "{err}");
     }
     let scene = root().join("examples/molecules.sdf");
@@ -262,7 +262,7 @@ fn the_compute_tracer_reads_its_grids_where_sdfc_render_binds_them() {
     let run = sdfc(&["compile", scene.to_str().unwrap(), "--emit", "compute", "-o", plain.to_str().unwrap()]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     let wgsl = std::fs::read_to_string(&culled).unwrap();
-    let file = sdfc_wgsl::emit::cull::read_cull_file(&std::fs::read(culled.with_extension("cull")).unwrap()).unwrap();
+    let file = sdfc_wgsl::abi::cull::read_cull_file(&std::fs::read(culled.with_extension("cull")).unwrap()).unwrap();
     assert_eq!((file.group, file.binding), (0, 2));
     assert!(wgsl.contains(&format!("const SDFC_CULL_WORDS: u32 = {}u;", file.words.len())) && file.words.len() > 1000);
     let plain_len = std::fs::metadata(&plain).unwrap().len();

@@ -2,8 +2,8 @@
 //! camera that reads `time` or a `param` moves without recompiling, since every tracer takes the
 //! camera of the instant it draws ([`View`]) from a uniform, computed here in f64.
 
+use crate::expr::V3;
 use crate::expr::{EvalEnv, ExprId, Exprs};
-use crate::scene::V3;
 
 /// The scene's camera, as written: position, target and up may depend on `time` and params.
 #[derive(Clone, Debug, PartialEq)]

@@ -6,7 +6,7 @@
 //! `(-∞, ∞)`.
 
 use crate::expr::{Binary, Expr, ExprId, Exprs, Ternary, Unary};
-use crate::scene::Param;
+use crate::params::Param;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Interval {

@@ -12,6 +12,7 @@
 //!
 //! Pure: files come through [`SourceLoader`]; nothing prints.
 
+pub mod aabb;
 pub mod analysis;
 pub mod blend;
 pub mod bounds;
@@ -21,12 +22,15 @@ pub mod dump;
 pub mod elaborate;
 pub mod eval;
 pub mod expr;
+pub mod ids;
 pub mod interval;
 pub mod limits;
 pub mod lipschitz;
 pub mod noise;
 pub mod opt;
+pub mod params;
 pub mod prim;
+pub mod records;
 pub mod scene;
 pub mod screen;
 pub mod shading;

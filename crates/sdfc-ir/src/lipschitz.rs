@@ -10,10 +10,6 @@
 use crate::bounds::Aabb;
 use crate::scene::*;
 
-/// The factor used for a warp that makes a bound (a twist, a bend) whose rate or extent cannot
-/// be bounded at compile time.
-pub const UNBOUNDED_DEFORMATION: f64 = 4.0;
-
 /// Per node, indexed by node id.
 pub fn node_lipschitz(scene: &Scene, bounds: &[Aabb]) -> Vec<f64> {
     let mut out: Vec<f64> = Vec::with_capacity(scene.nodes.len());

@@ -8,20 +8,15 @@
 //! and `root` is the last node, so a forward walk visits every child before its parent.
 
 use crate::blend::BlendKind;
+pub use crate::blend::CombineOp;
+pub use crate::expr::V3;
 use crate::expr::{ExprId, Exprs};
+pub use crate::ids::{MaterialId, NodeId};
+pub use crate::params::Param;
 use crate::prim::{Exactness, PrimDef, PrimKind};
+pub use crate::records::{CullGrid, Grids};
 use crate::warp::{WarpDef, WarpKind};
 use sdfc_syntax::Span;
-
-/// Handle of a shape node in [`Scene::nodes`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub struct NodeId(pub u32);
-
-/// Index into [`Scene::materials`]; 0 is the default material.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub struct MaterialId(pub u32);
-
-pub type V3 = [ExprId; 3];
 
 /// A primitive with its arguments resolved (defaults filled in, numbers broadcast to vectors),
 /// flattened to scalars in the order of its parameters ([`crate::prim`]).
@@ -44,14 +39,6 @@ impl Prim {
     pub fn is_exact(&self) -> bool {
         self.def().exactness != Exactness::Bound
     }
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum CombineOp {
-    Union,
-    Intersection,
-    /// The first child minus each of the others.
-    Difference,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -149,88 +136,6 @@ pub enum NodeKind {
         children: Vec<NodeId>,
         grid: std::sync::Arc<CullGrid>,
     },
-}
-
-/// The cells of a culled union. The grid covers the box `lo .. lo + cell * dims`, which holds
-/// every child's bounds widened by `margin`; cell `c` (x fastest) lists, in
-/// `items[starts[c] .. starts[c + 1]]`, the children whose bounds widened by `margin` meet it,
-/// and `far[c]` is a lower bound of the distance from the cell to any child's bounds.
-///
-/// Each cell's list holds two lists, one the first part of the other: camera rays read the
-/// first `camera_ends[c] - starts[c]`, the children whose bounds widened by the smaller
-/// `camera_margin` meet the cell; every other ray (shadows, occlusion, reflections, normals)
-/// reads the whole list, sized by `margin` for soft shadows. A camera ray needs exact
-/// distances only near the surface it stops at; a soft-shadow ray needs them up to about
-/// `t / k` from every surface it passes.
-#[derive(Clone, Debug, PartialEq)]
-pub struct CullGrid {
-    pub lo: [f64; 3],
-    pub cell: [f64; 3],
-    pub dims: [u32; 3],
-    pub margin: f64,
-    pub camera_margin: f64,
-    pub starts: Vec<u32>,
-    pub camera_ends: Vec<u32>,
-    pub items: Vec<u32>,
-    pub far: Vec<f64>,
-    /// `records[k]` is child `k`'s record ([`crate::opt::cull::cull_record`]), made once by
-    /// the cull pass for every back end (the tapes, the screen lists, the GPU's table).
-    pub records: Vec<crate::opt::cull::CullRecord>,
-}
-
-/// Which of a culled union's lists a tracer reads ([`CullGrid`]): none (the union's own value,
-/// the contract's distance), the camera rays' lists or every other ray's.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub enum Grids {
-    #[default]
-    Off,
-    Camera,
-    Shadow,
-}
-
-impl Grids {
-    pub fn on(self) -> bool {
-        self != Grids::Off
-    }
-}
-
-impl CullGrid {
-    /// The far corner of the grid.
-    pub fn hi(&self) -> [f64; 3] {
-        std::array::from_fn(|i| self.lo[i] + self.cell[i] * self.dims[i] as f64)
-    }
-
-    /// The children cell `cell` lists for rays of kind `lists` (not [`Grids::Off`]).
-    pub fn listed(&self, cell: usize, lists: Grids) -> &[u32] {
-        let end = if lists == Grids::Camera { self.camera_ends[cell] } else { self.starts[cell + 1] };
-        &self.items[self.starts[cell] as usize..end as usize]
-    }
-
-    /// The margin of the lists of kind `lists`.
-    pub fn margin_of(&self, lists: Grids) -> f64 {
-        if lists == Grids::Camera { self.camera_margin } else { self.margin }
-    }
-
-    /// Where `p` falls: `Err(d)` outside the grid, with `d` a lower bound of the union's
-    /// distance; `Ok((cell, stand_in))` inside, where `stand_in` is a lower bound of the distance
-    /// to every child the cell does not list for rays of kind `lists`.
-    pub fn locate(&self, p: [f64; 3], lists: Grids) -> Result<(usize, f64), f64> {
-        let hi = self.hi();
-        let outside: f64 = (0..3).map(|i| (self.lo[i] - p[i]).max(p[i] - hi[i]).max(0.0).powi(2)).sum::<f64>().sqrt();
-        if outside > 0.0 {
-            // Every child lies inside the grid shrunk by the (larger) margin.
-            return Err(outside + self.margin);
-        }
-        let mut index = 0usize;
-        let mut inner = f64::INFINITY;
-        for i in (0..3).rev() {
-            let c = (((p[i] - self.lo[i]) / self.cell[i]).floor().max(0.0) as u32).min(self.dims[i] - 1);
-            let cmin = self.lo[i] + c as f64 * self.cell[i];
-            inner = inner.min((p[i] - cmin).min(cmin + self.cell[i] - p[i]).max(0.0));
-            index = index * self.dims[i] as usize + c as usize;
-        }
-        Ok((index, self.far[index].max(self.margin_of(lists) + inner)))
-    }
 }
 
 impl NodeKind {
@@ -331,15 +236,6 @@ impl Default for RenderSettings {
             refine: true,
         }
     }
-}
-
-#[derive(Clone, Debug, PartialEq)]
-pub struct Param {
-    pub name: String,
-    pub default: f64,
-    pub min: f64,
-    pub max: f64,
-    pub span: Span,
 }
 
 /// A whole compiled program: the scene's shape plus everything needed to render it.

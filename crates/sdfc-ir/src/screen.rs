@@ -37,7 +37,7 @@
 
 use crate::analysis::SceneInfo;
 use crate::camera::View;
-use crate::opt::cull::CullRecord;
+use crate::records::CullRecord;
 use crate::scene::*;
 
 /// Side of a tile in pixels: the compute tracer's workgroup and the CPU tracer's tile.
@@ -283,7 +283,7 @@ impl ScreenLists {
 pub const UNLISTED: u32 = u32::MAX;
 
 /// The contents of the compute tracer's `sdfc_screen` buffer for one frame (read by the WGSL
-/// of `sdfc_wgsl::emit::cull`): the number of tiles across (0 where the frame has no
+/// of `sdfc_wgsl::abi::cull`): the number of tiles across (0 where the frame has no
 /// lists), then per tile its first word and count ([`UNLISTED`] where it reads the
 /// grid), then the items, three words each: the child, and the f32 depths where its bounding
 /// sphere begins and ends.

@@ -5,8 +5,8 @@
 //! (`max(x, 0)`, `clamp(x, 0, 1)`) inside the expressions, so every back end computes the same
 //! defined value; [`Light::at`] and [`Material::at`] evaluate them in f64.
 
+use crate::expr::V3;
 use crate::expr::{EvalEnv, ExprId, Exprs};
-use crate::scene::V3;
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum LightKind {

@@ -15,8 +15,8 @@
 //! is the sky's light from straight up, [`AMBIENT`] of it, weighted by [`ambient_weight`] of its
 //! transmittance and under the surfaces' shadow.
 
+use crate::expr::V3;
 use crate::expr::{EvalEnv, ExprId, Exprs};
-use crate::scene::V3;
 use sdfc_syntax::Span;
 
 /// At most this many samples per camera ray: a longer path takes longer steps.
@@ -54,7 +54,7 @@ pub struct Volume {
     pub anisotropy: ExprId,
     /// A shape whose inside the medium fills (its `shape:`), a node outside the scene's root
     /// DAG that the optimizer keeps and renumbers with the rest.
-    pub shape: Option<crate::scene::NodeId>,
+    pub shape: Option<crate::ids::NodeId>,
     /// The box the medium fills: centre and half size.
     pub center: [f64; 3],
     pub half: [f64; 3],
@@ -112,7 +112,7 @@ pub fn medium_at(
     p: [f64; 3],
     time: f64,
     params: &[f64],
-    shape: &dyn Fn(crate::scene::NodeId, [f64; 3]) -> f64,
+    shape: &dyn Fn(crate::ids::NodeId, [f64; 3]) -> f64,
 ) -> MediumAt {
     let env = EvalEnv { point: p, time, params };
     let mut m = MediumAt::default();

@@ -318,7 +318,7 @@ impl Gpu {
     }
 
     /// Builds the pipeline of a compute tracer emitted by `sdfc-wgsl`, with the contents of its
-    /// `sdfc_cull` buffer (`sdfc_wgsl::emit::cull_data`).
+    /// `sdfc_cull` buffer (`sdfc_wgsl::abi::cull::cull_data`).
     pub fn tracer(&self, wgsl: &str, param_count: usize, cull: &[u32]) -> Result<(GpuTracer, Duration), RenderError> {
         let start = Instant::now();
         self.check_fault()?;

@@ -186,7 +186,7 @@ pub fn takes_cull_binding(flavour: Flavour) -> bool {
 pub const COMPUTE_CULL_BINDING: (u32, u32) = (0, 2);
 
 /// A compiled scene: the module, and where it reads culled unions' grids from a buffer
-/// ([`Options::cull_binding`]), the buffer's words ([`crate::emit::cull::cull_file`] writes them).
+/// ([`Options::cull_binding`]), the buffer's words ([`crate::abi::cull::cull_file`] writes them).
 pub struct Compiled {
     pub output: Output,
     pub cull_words: Option<Vec<u32>>,

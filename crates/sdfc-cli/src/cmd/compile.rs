@@ -105,7 +105,7 @@ pub fn run(session: &mut Session, args: CompileArgs) -> Result<(), Failure> {
             let info = SceneInfo::of(&scene);
             let compiled = sdfc_wgsl::compile(&scene, &info, &opts).map_err(compile_failure)?;
             if let (Some(words), Some((g, b))) = (&compiled.cull_words, cull_binding) {
-                cull_data = Some(sdfc_wgsl::emit::cull::cull_file(words, hash, g, b));
+                cull_data = Some(sdfc_wgsl::abi::cull::cull_file(words, hash, g, b));
             }
             compiled.output.bytes().to_vec()
         }

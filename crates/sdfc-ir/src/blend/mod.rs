@@ -7,6 +7,15 @@
 
 use crate::interval::Interval;
 
+/// The combinations of a block (contract §6), hard or with a blend.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum CombineOp {
+    Union,
+    Intersection,
+    /// The first child minus each of the others.
+    Difference,
+}
+
 /// Every blend's union is at most `min(a, b)` (a blend only adds material at the seam): the
 /// analysis relies on it for value boxes of blended intersections and differences, and a test
 /// checks it for each blend.

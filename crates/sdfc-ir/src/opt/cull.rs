@@ -24,9 +24,9 @@
 //! other shapes) stay in an ordinary union beside the culled one.
 
 use super::rewrite;
-use crate::blend::BlendKind;
 use crate::bounds::{Aabb, node_bounds};
-use crate::prim::{MAX_RECORD_SCALARS, PrimKind};
+use crate::prim::MAX_RECORD_SCALARS;
+use crate::records::{CullRecord, PrimRecord};
 use crate::scene::*;
 use std::collections::VecDeque;
 
@@ -118,50 +118,6 @@ pub fn run(owned: Scene) -> Scene {
         id
     });
     rewritten.into_scene(owned)
-}
-
-/// A culled child as the GPU's table holds it: an exact primitive evaluated at `m · (p - t)`
-/// (`m` row-major, a rotation), with its material.
-#[derive(Clone, Debug, PartialEq)]
-pub struct PrimRecord {
-    /// A primitive whose definition is `cullable`.
-    pub kind: PrimKind,
-    /// Its scalars, as the primitive takes them (zero after the last).
-    pub args: [f64; MAX_RECORD_SCALARS],
-    pub m: [f64; 9],
-    pub t: [f64; 3],
-    pub material: MaterialId,
-}
-
-/// A culled child as the tables hold it: one primitive, or a group, a combination (a left fold,
-/// as the contract's) of a few: a blended union, or an intersection or difference, hard or
-/// blended (`blend` is `None` for hard, and then `k` and `second` are 0).
-#[derive(Clone, Debug, PartialEq)]
-pub enum CullRecord {
-    Prim(PrimRecord),
-    Group { op: CombineOp, blend: Option<BlendKind>, k: f64, second: f64, members: Vec<PrimRecord> },
-}
-
-impl CullRecord {
-    /// How much lower than its members' minimum a group can be: a blended union's widening.
-    /// An intersection or difference is never below its first member (every blend's union is at
-    /// most the minimum, so its negated forms are at least the maximum).
-    pub fn widening(&self) -> f64 {
-        match self {
-            CullRecord::Group { op: CombineOp::Union, blend: Some(blend), k, .. } => {
-                (blend.def().widen)(crate::interval::Interval::point(*k))
-            }
-            _ => 0.0,
-        }
-    }
-
-    /// Its primitives.
-    pub fn prims(&self) -> &[PrimRecord] {
-        match self {
-            CullRecord::Prim(r) => std::slice::from_ref(r),
-            CullRecord::Group { members, .. } => members,
-        }
-    }
 }
 
 /// The record of node `id`, if the cull pass can table it: a primitive ([`prim_record`]), or

@@ -1,7 +1,7 @@
 //! `box(size, radius = 0)`: a box of full extents `size`, its edges rounded by `radius`.
 
 use super::*;
-use crate::builtins::{Domain, ParamSpec};
+use crate::params::{Domain, ParamSpec};
 
 pub const DEF: PrimDef = PrimDef {
     name: "box",

@@ -1,7 +1,7 @@
 //! `box_frame(size, thickness)`: the twelve edges of a box.
 
 use super::*;
-use crate::builtins::{Domain, ParamSpec};
+use crate::params::{Domain, ParamSpec};
 
 #[inline]
 fn eval(a: &[f64], p: P3) -> f64 {

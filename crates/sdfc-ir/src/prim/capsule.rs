@@ -1,7 +1,7 @@
 //! `capsule(radius, height)`: a segment on the Y axis swept by a ball.
 
 use super::*;
-use crate::builtins::{Domain, ParamSpec};
+use crate::params::{Domain, ParamSpec};
 
 pub const DEF: PrimDef = PrimDef {
     name: "capsule",

@@ -1,7 +1,7 @@
 //! `circle(radius)`: a profile (contract §5b), the disc of `radius` about the origin of its plane.
 
 use super::*;
-use crate::builtins::{Domain, ParamSpec};
+use crate::params::{Domain, ParamSpec};
 
 pub const DEF: PrimDef = PrimDef {
     name: "circle",

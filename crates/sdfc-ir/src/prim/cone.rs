@@ -1,7 +1,7 @@
 //! `cone(radius, height, top = 0)`: a capped cone, axis Y (IQ's exact capped cone).
 
 use super::*;
-use crate::builtins::{Domain, ParamSpec};
+use crate::params::{Domain, ParamSpec};
 
 #[inline]
 fn eval(a: &[f64], p: P3) -> f64 {

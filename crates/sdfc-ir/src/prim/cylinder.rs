@@ -1,7 +1,7 @@
 //! `cylinder(radius, height)`: a capped cylinder, axis Y.
 
 use super::*;
-use crate::builtins::{Domain, ParamSpec};
+use crate::params::{Domain, ParamSpec};
 
 pub const DEF: PrimDef = PrimDef {
     name: "cylinder",

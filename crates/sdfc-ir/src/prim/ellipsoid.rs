@@ -1,7 +1,7 @@
 //! `ellipsoid(radii)`: an ellipsoid with semi-axes `radii`.
 
 use super::*;
-use crate::builtins::{Domain, ParamSpec};
+use crate::params::{Domain, ParamSpec};
 
 pub const DEF: PrimDef = PrimDef {
     name: "ellipsoid",

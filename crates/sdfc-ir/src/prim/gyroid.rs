@@ -1,7 +1,7 @@
 //! `gyroid(scale = 1, thickness = 0.1)`: the infinite gyroid sheet.
 
 use super::*;
-use crate::builtins::{Domain, ParamSpec};
+use crate::params::{Domain, ParamSpec};
 
 pub const DEF: PrimDef = PrimDef {
     name: "gyroid",

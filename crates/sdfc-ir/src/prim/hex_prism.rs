@@ -1,7 +1,7 @@
 //! `hex_prism(radius, height)`: a hexagonal prism on the Y axis (IQ's formula).
 
 use super::*;
-use crate::builtins::{Domain, ParamSpec};
+use crate::params::{Domain, ParamSpec};
 
 #[inline]
 fn eval(a: &[f64], p: P3) -> f64 {

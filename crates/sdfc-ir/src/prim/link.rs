@@ -1,7 +1,7 @@
 //! `link(length, major, minor)`: a chain link in the XY plane.
 
 use super::*;
-use crate::builtins::{Domain, ParamSpec};
+use crate::params::{Domain, ParamSpec};
 
 pub const DEF: PrimDef = PrimDef {
     name: "link",

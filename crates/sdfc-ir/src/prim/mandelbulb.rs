@@ -2,7 +2,7 @@
 //! bailout radius 2), as the conformance README writes it.
 
 use super::*;
-use crate::builtins::ParamSpec;
+use crate::params::ParamSpec;
 
 #[inline]
 fn eval(a: &[f64], p: P3) -> f64 {

@@ -1,7 +1,7 @@
 //! `menger(size = 2, iterations = 4)`: the Menger sponge (IQ's box-folding construction).
 
 use super::*;
-use crate::builtins::{Domain, ParamSpec};
+use crate::params::{Domain, ParamSpec};
 
 /// The sponge of half extent 1.
 #[inline(always)]

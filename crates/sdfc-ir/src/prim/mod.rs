@@ -12,9 +12,9 @@
 //! Arguments reach a primitive flattened to scalars in parameter order: a number or whole number
 //! is one scalar, a vec3 three.
 
-use crate::bounds::Aabb;
-use crate::builtins::{ArgTy, ParamSpec};
+use crate::aabb::Aabb;
 use crate::interval::Interval;
+use crate::params::{ArgTy, ParamSpec};
 
 pub type P3 = [f64; 3];
 

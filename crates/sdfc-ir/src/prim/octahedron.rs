@@ -1,7 +1,7 @@
 //! `octahedron(radius)`: `|x| + |y| + |z| = radius`.
 
 use super::*;
-use crate::builtins::{Domain, ParamSpec};
+use crate::params::{Domain, ParamSpec};
 
 #[inline]
 fn eval(a: &[f64], p: P3) -> f64 {

@@ -1,7 +1,7 @@
 //! `plane(normal = [0, 1, 0], offset = 0)`: a half-space.
 
 use super::*;
-use crate::builtins::{ArgTy, Default, Domain, ParamSpec};
+use crate::params::{ArgTy, Default, Domain, ParamSpec};
 
 /// The normal's length is never taken below this, so that a run-time zero normal gives the
 /// constant `-offset` instead of NaN.

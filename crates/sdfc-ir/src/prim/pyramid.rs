@@ -1,7 +1,7 @@
 //! `pyramid(base, height)`: a square pyramid standing on the plane y = 0.
 
 use super::*;
-use crate::builtins::{Domain, ParamSpec};
+use crate::params::{Domain, ParamSpec};
 
 /// Pyramid with a unit square base centred in y = 0 and its apex at (0, h, 0): IQ's formula for
 /// the slanted faces, plus the base face that IQ's version ignores.

@@ -2,7 +2,7 @@
 //! by `radius` keeping the outer size.
 
 use super::*;
-use crate::builtins::{Domain, ParamSpec};
+use crate::params::{Domain, ParamSpec};
 
 pub const DEF: PrimDef = PrimDef {
     name: "rectangle",

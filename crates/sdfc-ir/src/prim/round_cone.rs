@@ -2,7 +2,7 @@
 //! Quilez's round cone, centred on the origin).
 
 use super::*;
-use crate::builtins::{Domain, ParamSpec};
+use crate::params::{Domain, ParamSpec};
 
 #[inline]
 fn eval(a: &[f64], p: P3) -> f64 {

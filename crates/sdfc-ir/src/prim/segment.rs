@@ -1,7 +1,7 @@
 //! `segment(a, b, thickness)`: a profile (contract §5b), a bar with round ends along a segment.
 
 use super::*;
-use crate::builtins::{Domain, ParamSpec};
+use crate::params::{Domain, ParamSpec};
 
 pub const DEF: PrimDef = PrimDef {
     name: "segment",

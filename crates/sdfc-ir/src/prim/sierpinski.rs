@@ -2,7 +2,7 @@
 //! conformance README).
 
 use super::*;
-use crate::builtins::{Domain, ParamSpec};
+use crate::params::{Domain, ParamSpec};
 
 /// The tetrahedron of size 1.
 #[inline(always)]

@@ -1,7 +1,7 @@
 //! `sphere(radius)`: a ball.
 
 use super::*;
-use crate::builtins::{Domain, ParamSpec};
+use crate::params::{Domain, ParamSpec};
 
 pub const DEF: PrimDef = PrimDef {
     name: "sphere",

@@ -1,7 +1,7 @@
 //! `torus(major, minor)`: a ring in the XZ plane around the Y axis.
 
 use super::*;
-use crate::builtins::{Domain, ParamSpec};
+use crate::params::{Domain, ParamSpec};
 
 pub const DEF: PrimDef = PrimDef {
     name: "torus",

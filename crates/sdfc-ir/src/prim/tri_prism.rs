@@ -1,7 +1,7 @@
 //! `tri_prism(radius, height)`: a triangular prism on the Y axis.
 
 use super::*;
-use crate::builtins::{Domain, ParamSpec};
+use crate::params::{Domain, ParamSpec};
 
 pub const DEF: PrimDef = PrimDef {
     name: "tri_prism",

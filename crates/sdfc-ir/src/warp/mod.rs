@@ -16,9 +16,9 @@
 //!
 //! Arguments reach a warp flattened to scalars in parameter order, as a primitive's do.
 
-use crate::bounds::Aabb;
-use crate::builtins::{ArgTy, ParamSpec};
+use crate::aabb::Aabb;
 use crate::interval::Interval;
+use crate::params::{ArgTy, ParamSpec};
 use crate::prim::{ArgProblem, P3, scalar_width};
 
 pub struct WarpDef {
@@ -64,6 +64,10 @@ pub struct WarpDef {
     /// (`w` is a param of range `0..1` with value 0.5 there).
     pub example: &'static str,
 }
+
+/// The factor used for a warp that makes a bound (a twist, a bend) whose rate or extent cannot
+/// be bounded at compile time.
+pub const UNBOUNDED_DEFORMATION: f64 = 4.0;
 
 /// Most scalars any warp takes.
 pub const MAX_SCALARS: usize = 6;
@@ -176,7 +180,7 @@ pub(crate) fn shear_norm(s: f64) -> f64 {
 /// lever `r` it acts on: `factor(|k| · r)`, or a fixed bound where either is unknown.
 pub(crate) fn rate_lipschitz(k: &Interval, unit: f64, r: f64, factor: fn(f64) -> f64) -> f64 {
     let s = k.magnitude() * unit * r;
-    if s.is_finite() { factor(s) } else { crate::lipschitz::UNBOUNDED_DEFORMATION }
+    if s.is_finite() { factor(s) } else { UNBOUNDED_DEFORMATION }
 }
 
 #[cfg(test)]

@@ -3,7 +3,7 @@
 //! copies without end there.
 
 use super::*;
-use crate::builtins::Default;
+use crate::params::Default;
 
 pub const DEF: WarpDef = WarpDef {
     name: "repeat",

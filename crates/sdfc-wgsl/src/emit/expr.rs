@@ -156,3 +156,15 @@ fn unary_name(op: Unary) -> &'static str {
         Unary::Round => "round",
     }
 }
+
+/// The type the hit functions return: `SdfcHit` (distance and material), or in a scene with
+/// textured materials `SdfcHitAt`, which also carries the point in the coordinates of the shape
+/// the material was given to.
+pub(crate) fn hit_type(scene: &Scene) -> &'static str {
+    if scene.has_textures() { "SdfcHitAt" } else { "SdfcHit" }
+}
+
+/// A hit value of [`hit_type`] from its distance, material and point.
+pub(crate) fn hit_value(scene: &Scene, d: &str, m: &str, point: &str) -> String {
+    if scene.has_textures() { format!("SdfcHitAt({d}, {m}, {point})") } else { format!("SdfcHit({d}, {m})") }
+}

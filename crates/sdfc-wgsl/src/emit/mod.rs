@@ -18,11 +18,10 @@ pub mod nodes;
 pub mod settings;
 pub mod transform;
 
-pub use cull::{cull_data, decode_child, decode_record};
 pub use expr::{lit, param_field, vec3_lit};
 pub use nodes::CHUNK;
 
-use cull::CullLayout;
+use crate::abi::cull::CullLayout;
 use expr::{Body, Helper, Helpers, MOD_WGSL};
 use sdfc_ir::*;
 use std::fmt::Write as _;
@@ -32,14 +31,7 @@ const COMPUTE_WGSL: &str = include_str!("../wgsl/compute.wgsl");
 const POINTS_WGSL: &str = include_str!("../wgsl/points.wgsl");
 const PREVIEW_WGSL: &str = include_str!("../wgsl/preview.wgsl");
 
-/// Version of the library ABI: the names, signatures and meaning of everything `emit_library`
-/// writes. Bump it with any change a caller could notice (`tests/abi.rs` enforces this).
-pub const ABI_VERSION: u32 = 1;
-/// Additions within [`ABI_VERSION`] (names added, none changed or removed), so that a host can
-/// detect them: 1 added the run-time camera (`SdfcCamera`, `sdfc_camera`, `sdfc_ray`), textured
-/// materials (`SdfcHitAt`, `sdfc_hit_at`, `sdfc_material_at`, `sdfc_surface_material`) and
-/// `sdfc_shade_surface`.
-pub const ABI_MINOR: u32 = 3;
+pub use crate::abi::{ABI_MINOR, ABI_VERSION};
 
 /// Whether `name` is an internal helper function of the emitted code (a primitive's or blend's
 /// formula, `sdfc_mod`, the culled unions' record evaluators), not part of the library ABI.
@@ -207,7 +199,7 @@ fn emit_library_in(scene: &Scene, info: &SceneInfo, mode: &Mode) -> Library {
         );
     }
     let at = match info.uniform_material[root as usize] {
-        Some(m) => nodes::hit_value(scene, &format!("sdfc_d{root}(p, inp)"), &format!("{}u", m.0), "p"),
+        Some(m) => expr::hit_value(scene, &format!("sdfc_d{root}(p, inp)"), &format!("{}u", m.0), "p"),
         None => format!("sdfc_h{root}(p, inp)"),
     };
     let (hit, hit_at) = if scene.has_textures() {
@@ -291,7 +283,7 @@ pub fn param_vec4s(scene: &Scene) -> usize {
 
 /// The library whose culled unions read their grids from a storage buffer the embedder binds at
 /// `group` and `binding` (`sdfc compile --cull-binding`), filled with the words of
-/// the words returned beside it (their number is `SDFC_CULL_WORDS`; [`cull::cull_file`] writes
+/// the words returned beside it (their number is `SDFC_CULL_WORDS`; [`crate::abi::cull::cull_file`] writes
 /// them). A scene without culled unions declares the buffer and leaves it unused.
 pub fn emit_library_culled(scene: &Scene, info: &SceneInfo, group: u32, binding: u32) -> (Library, Vec<u32>) {
     let mode = Mode { count: false, cull: Some(CullLayout::new(scene)), screen: None };
@@ -311,7 +303,7 @@ pub fn emit_library_culled(scene: &Scene, info: &SceneInfo, group: u32, binding:
 
 /// The compute tracer that `sdfc render` runs: the library plus frame uniforms and `sdfc_main`.
 /// Culled unions read their grids from the `sdfc_cull` buffer at binding 2, filled with
-/// [`cull_data`].
+/// [`crate::abi::cull::cull_data`].
 pub fn emit_compute(scene: &Scene, info: &SceneInfo) -> String {
     emit_render(scene, info).0
 }

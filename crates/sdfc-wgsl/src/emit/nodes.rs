@@ -4,7 +4,7 @@
 
 use super::Mode;
 use super::cull::cull_walk;
-use super::expr::{Body, Helper, Helpers};
+use super::expr::{Body, Helper, Helpers, hit_type, hit_value};
 use super::transform::transform_code;
 use sdfc_ir::*;
 use std::fmt::Write as _;
@@ -202,18 +202,6 @@ pub(crate) fn emit_distance_fn(scene: &Scene, mode: &Mode, id: NodeId, node: &No
         }
     };
     let _ = write!(out, "fn sdfc_d{n}{SIG} {{\n{}    return {ret};\n}}\n\n", b.lets);
-}
-
-/// The type the hit functions return: `SdfcHit` (distance and material), or in a scene with
-/// textured materials `SdfcHitAt`, which also carries the point in the coordinates of the shape
-/// the material was given to.
-pub(crate) fn hit_type(scene: &Scene) -> &'static str {
-    if scene.has_textures() { "SdfcHitAt" } else { "SdfcHit" }
-}
-
-/// A hit value of [`hit_type`] from its distance, material and point.
-pub(crate) fn hit_value(scene: &Scene, d: &str, m: &str, point: &str) -> String {
-    if scene.has_textures() { format!("SdfcHitAt({d}, {m}, {point})") } else { format!("SdfcHit({d}, {m})") }
 }
 
 /// The hit (distance and material) of `c` at `pt`: a constant material where its subtree has

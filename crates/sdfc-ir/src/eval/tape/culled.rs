@@ -47,9 +47,9 @@ pub(super) enum Tabled {
 }
 
 impl Tabled {
-    pub(super) fn new(r: &crate::opt::cull::CullRecord) -> Tabled {
-        use crate::opt::cull::CullRecord;
-        let record = |r: &crate::opt::cull::PrimRecord| {
+    pub(super) fn new(r: &crate::records::CullRecord) -> Tabled {
+        use crate::records::CullRecord;
+        let record = |r: &crate::records::PrimRecord| {
             let mut args = [0.0; MAX_SCALARS];
             args[..r.args.len()].copy_from_slice(&r.args);
             Record { eval: r.kind.def().eval, args, n: r.kind.def().scalars(), m: r.m, t: r.t, material: r.material.0 as f64 }
