@@ -14,8 +14,8 @@
 //! near-miss refinement) and compares steps per pixel and hit masks with the plain sphere tracer.
 
 use sdfc_ir::opt::{OptLevel, optimize};
-use sdfc_ir::{NoImports, elaborate};
-use sdfc_render::Aov;
+use sdfc_ir::{NoImports, Prepared, elaborate};
+use sdfc_render::{Aov, Backend, CpuBackend, Frame, GpuBackend};
 use sdfc_syntax::FileId;
 use std::time::Instant;
 
@@ -95,23 +95,11 @@ fn tracer_table(size: u32, filter: &str) {
         for &(relaxation, refine) in &settings {
             scene.render.relaxation = relaxation;
             scene.render.refine = refine;
-            let info = sdfc_ir::SceneInfo::of(&scene);
-            let (wgsl, cull) = sdfc_wgsl::emit::emit_render(&scene, &info);
-            let (tracer, _) = gpu.tracer(&wgsl, scene.params.len(), &cull).unwrap();
-            let tracer = tracer.with_screen(sdfc_ir::screen::Bodies::of(&scene, &info));
-            let mut frame = sdfc_render::Frame {
-                width: size,
-                height: size,
-                time: 0.0,
-                aov: Aov::StepCount,
-                samples: 1,
-                params: scene.default_params().iter().map(|&p| p as f32).collect(),
-                view: scene.default_view(),
-                region: None,
-            };
-            let (steps, _) = gpu.render(&tracer, &frame).unwrap();
-            frame.aov = Aov::Mask;
-            let (mask, _) = gpu.render(&tracer, &frame).unwrap();
+            let prepared = Prepared::new(scene.clone());
+            let backend = GpuBackend::for_frames(&gpu, &prepared, None).unwrap();
+            let frame = Frame::still(&prepared, size, size).with_samples(1);
+            let (steps, _) = backend.render(&frame.clone().with_aov(Aov::StepCount)).unwrap();
+            let (mask, _) = backend.render(&frame.with_aov(Aov::Mask)).unwrap();
             runs.push((steps, mask));
         }
         pixels += runs[0].0.len();
@@ -152,33 +140,19 @@ fn horizon_table(size: u32) {
         let src = std::fs::read_to_string(&file).unwrap();
         let mut loader = DirLoader { dirs: vec![file.parent().unwrap().to_path_buf()] };
         let Some(scene) = elaborate(FileId(0), &src, &mut loader).scene else { continue };
-        let scene = optimize(&scene, OptLevel::O2);
-        let info = sdfc_ir::SceneInfo::of(&scene);
-        if info.planes.is_none() {
+        let split = Prepared::optimized(scene, OptLevel::O2);
+        if split.info().planes.is_none() {
             continue;
         }
+        let mut whole_info = split.info().clone();
+        whole_info.planes = None;
+        let whole = Prepared::with_info(split.scene().clone(), whole_info);
         let mut runs = vec![];
-        for split in [false, true] {
-            let mut info = info.clone();
-            if !split {
-                info.planes = None;
-            }
-            let (wgsl, cull) = sdfc_wgsl::emit::emit_render(&scene, &info);
-            let (tracer, _) = gpu.tracer(&wgsl, scene.params.len(), &cull).unwrap();
-            let tracer = tracer.with_screen(sdfc_ir::screen::Bodies::of(&scene, &info));
-            let mut frame = sdfc_render::Frame {
-                width: size,
-                height: size,
-                time: 0.0,
-                aov: Aov::StepCount,
-                samples: 1,
-                params: scene.default_params().iter().map(|&p| p as f32).collect(),
-                view: scene.default_view(),
-                region: None,
-            };
-            let (steps, _) = gpu.render(&tracer, &frame).unwrap();
-            frame.aov = Aov::Mask;
-            let (mask, _) = gpu.render(&tracer, &frame).unwrap();
+        for prepared in [&whole, &split] {
+            let backend = GpuBackend::for_frames(&gpu, prepared, None).unwrap();
+            let frame = Frame::still(prepared, size, size).with_samples(1);
+            let (steps, _) = backend.render(&frame.clone().with_aov(Aov::StepCount)).unwrap();
+            let (mask, _) = backend.render(&frame.with_aov(Aov::Mask)).unwrap();
             runs.push((steps, mask));
         }
         let stats = |steps: &[u32]| {
@@ -251,35 +225,22 @@ fn volume_table() {
         if scene.volumes.is_empty() {
             continue;
         }
-        let scene = optimize(&scene, OptLevel::O2);
-        let info = sdfc_ir::SceneInfo::of(&scene);
-        let (wgsl, cull) = sdfc_wgsl::emit::emit_render(&scene, &info);
-        let (tracer, _) = gpu.tracer(&wgsl, scene.params.len(), &cull).unwrap();
-        let tracer = tracer.with_screen(sdfc_ir::screen::Bodies::of(&scene, &info));
-        let mut frame = sdfc_render::Frame {
-            width: 640,
-            height: 360,
-            time: 0.0,
-            aov: Aov::StepCount,
-            samples: 1,
-            params: scene.default_params().iter().map(|&p| p as f32).collect(),
-            view: scene.default_view(),
-            region: None,
-        };
-        let (steps, _) = gpu.render(&tracer, &frame).unwrap();
+        let prepared = Prepared::optimized(scene, OptLevel::O2);
+        let backend = GpuBackend::for_frames(&gpu, &prepared, None).unwrap();
+        let frame = Frame::still(&prepared, 640, 360).with_samples(1);
+        let (steps, _) = backend.render(&frame.clone().with_aov(Aov::StepCount)).unwrap();
         let mean = steps.iter().map(|&s| s as f64).sum::<f64>() / steps.len() as f64;
-        frame.aov = Aov::Color;
-        let _ = gpu.render(&tracer, &frame).unwrap();
+        let _ = backend.render(&frame).unwrap();
         let mut times: Vec<f64> = (0..3)
             .map(|_| {
                 let t = std::time::Instant::now();
-                gpu.render(&tracer, &frame).unwrap();
+                backend.render(&frame).unwrap();
                 t.elapsed().as_secs_f64() * 1e3
             })
             .collect();
         times.sort_by(f64::total_cmp);
         let t = std::time::Instant::now();
-        let _ = sdfc_render::cpu::render(&scene, &info, &frame);
+        let _ = CpuBackend::new(&prepared).render(&frame).unwrap();
         let cpu = t.elapsed().as_secs_f64() * 1e3;
         let name = file.strip_prefix(&here).unwrap_or(&file).display().to_string();
         println!("| {name} | {:.0} | {cpu:.0} | {mean:.1} |", times[1]);
@@ -329,24 +290,12 @@ fn main() {
             let t = Instant::now();
             let el = elaborate(FileId(0), &src, &mut NoImports);
             let Some(scene) = el.scene else { panic!("{name} does not compile: {:?}", el.diagnostics) };
-            let scene = optimize(&scene, level);
-            let info = sdfc_ir::SceneInfo::of(&scene);
-            let (wgsl, cull) = sdfc_wgsl::emit::emit_render(&scene, &info);
-            let t_sdfc = t.elapsed();
-            let t = Instant::now();
-            sdfc_wgsl::validate(&wgsl).expect("valid WGSL");
-            let t_naga = t.elapsed();
-            let params: Vec<f32> = scene.default_params().iter().map(|&p| p as f32).collect();
-            let mut frame = sdfc_render::Frame {
-                width: size,
-                height: size,
-                time: 0.0,
-                aov: Aov::Color,
-                samples: 1,
-                params,
-                view: scene.default_view(),
-                region: None,
-            };
+            let prepared = Prepared::optimized(scene, level);
+            let t_front = t.elapsed();
+            let source = sdfc_wgsl::tracer_source(&prepared).expect("valid WGSL");
+            let (t_sdfc, t_naga, wgsl) = (t_front + source.emit, source.naga, source.wgsl.clone());
+            let scene = prepared.scene();
+            let frame = Frame::still(&prepared, size, size).with_samples(1);
             let prims = scene.nodes.iter().filter(|n| matches!(n.kind, sdfc_ir::NodeKind::Prim(_))).count();
             // The -O0 tracer of 10 000 shapes takes minutes to build on lavapipe: its steps come
             // from the CPU backend, which traces the same -O0 distance, and its primitive
@@ -354,8 +303,7 @@ fn main() {
             // counting build confirms the rule on every smaller row).
             if level == OptLevel::O0 && prims >= 5_000 {
                 let t = Instant::now();
-                frame.aov = Aov::StepCount;
-                let steps = sdfc_render::cpu::render(&scene, &info, &frame);
+                let (steps, _) = CpuBackend::new(&prepared).render(&frame.clone().with_aov(Aov::StepCount)).unwrap();
                 let mean = steps.iter().map(|&s| s as f64).sum::<f64>() / steps.len() as f64;
                 println!(
                     "| {name} | -O0 | {:.1} | {:.1} | {:.0} | — | — (CPU backend: {:.0} s) | {mean:.1} | {:.0} (= {prims} × steps) |",
@@ -367,21 +315,18 @@ fn main() {
                 );
                 continue;
             }
-            let (tracer, t_pipe) = gpu.tracer(&wgsl, scene.params.len(), &cull).unwrap();
-            let tracer = tracer.with_screen(sdfc_ir::screen::Bodies::of(&scene, &info));
+            let backend = GpuBackend::for_frames(&gpu, &prepared, Some(source)).unwrap();
             // lavapipe compiles the shader at its first dispatch: time the second frame.
-            let (_, first) = gpu.render(&tracer, &frame).unwrap();
-            let t_pipe = t_pipe + first.render;
-            let (_, timings) = gpu.render(&tracer, &frame).unwrap();
-            frame.aov = Aov::StepCount;
-            let (steps, _) = gpu.render(&tracer, &frame).unwrap();
+            let (_, first) = backend.render(&frame).unwrap();
+            let t_pipe = backend.pipeline_time() + first.render;
+            let (_, timings) = backend.render(&frame).unwrap();
+            let (steps, _) = backend.render(&frame.clone().with_aov(Aov::StepCount)).unwrap();
             let mean = steps.iter().map(|&s| s as f64).sum::<f64>() / steps.len() as f64;
-            drop(tracer);
+            drop(backend);
             // Primitive evaluations, from the counting build of the same tracer.
-            let (counting, _) = gpu.tracer(&sdfc_wgsl::emit_compute_counting(&scene, &info), scene.params.len(), &cull).unwrap();
-            let counting = counting.with_screen(sdfc_ir::screen::Bodies::of(&scene, &info));
-            frame.aov = Aov::PrimEvals;
-            let (evals, _) = gpu.render(&counting, &frame).unwrap();
+            let counting = sdfc_wgsl::counting_tracer_source(&prepared).expect("valid WGSL");
+            let counting = GpuBackend::for_frames(&gpu, &prepared, Some(counting)).unwrap();
+            let (evals, _) = counting.render(&frame.with_aov(Aov::PrimEvals)).unwrap();
             let evals = evals.iter().map(|&s| s as f64).sum::<f64>() / evals.len() as f64;
             println!(
                 "| {name} | -O{} | {:.1} | {:.1} | {:.0} | {:.0} | {:.0} | {mean:.1} | {evals:.1} |",

@@ -3,8 +3,9 @@
 //! backend in every output; never a panic.
 #![no_main]
 
-use sdfc_ir::SceneInfo;
-use sdfc_ir::opt::{OptLevel, optimize};
+use sdfc_ir::Prepared;
+use sdfc_ir::opt::OptLevel;
+use sdfc_render::{Backend, CpuBackend, Frame};
 
 libfuzzer_sys::fuzz_target!(|data: &[u8]| {
     let Ok(src) = std::str::from_utf8(data) else { return };
@@ -14,26 +15,16 @@ libfuzzer_sys::fuzz_target!(|data: &[u8]| {
         return;
     };
     for level in [OptLevel::O0, OptLevel::O2] {
-        let s = optimize(&scene, level);
-        let info = SceneInfo::of(&s);
-        let wgsl = sdfc_wgsl::emit_compute(&s, &info);
+        let prepared = Prepared::optimized(scene.clone(), level);
+        let wgsl = sdfc_wgsl::emit_compute(prepared.scene(), prepared.info());
         if let Err(e) = sdfc_wgsl::validate(&wgsl) {
             panic!("accepted program gives invalid WGSL: {e}");
         }
-        let ev = sdfc_ir::Evaluator::new(&s);
-        let _ = ev.distance([0.3, -0.2, 0.7]);
+        let cpu = CpuBackend::new(&prepared);
+        let _ = cpu.distances(&[[0.3, -0.2, 0.7]], 0.5, &prepared.default_params());
         for aov in sdfc_render::Aov::ALL {
-            let frame = sdfc_render::Frame {
-                width: 4,
-                height: 3,
-                time: 0.5,
-                aov,
-                samples: 2,
-                params: s.default_params().iter().map(|&p| p as f32).collect(),
-                view: s.default_view(),
-                region: None,
-            };
-            let _ = sdfc_render::cpu::render(&s, &info, &frame);
+            let frame = Frame::of(&prepared, 0.5, &prepared.default_params()).with_size(4, 3).with_samples(2).with_aov(aov);
+            let _ = cpu.render(&frame);
         }
     }
 });

@@ -140,7 +140,7 @@ pub struct RenderArgs {
     /// shapes) on the CPU when the adapter is a software one (lavapipe), several times faster
     /// there; `gpu` requires an adapter; `cpu` uses all cores.
     #[arg(long, value_enum, default_value = "auto")]
-    pub backend: Backend,
+    pub backend: BackendArg,
     /// Print time per stage and the adapter used (`--stats json` for one JSON object).
     #[arg(long, num_args = 0..=1, default_missing_value = "text", value_enum)]
     pub stats: Option<StatsFormat>,
@@ -205,10 +205,21 @@ pub enum StatsFormat {
 }
 
 #[derive(Clone, Copy, ValueEnum, PartialEq, Debug)]
-pub enum Backend {
+pub enum BackendArg {
     Auto,
     Gpu,
     Cpu,
+}
+
+impl BackendArg {
+    /// The request `sdfc_render::backend::Picking` decides on (its policy is `auto`'s).
+    pub fn request(self) -> sdfc_render::backend::Request {
+        match self {
+            BackendArg::Auto => sdfc_render::backend::Request::Auto,
+            BackendArg::Gpu => sdfc_render::backend::Request::Gpu,
+            BackendArg::Cpu => sdfc_render::backend::Request::Cpu,
+        }
+    }
 }
 
 #[derive(Clone, Copy, ValueEnum, PartialEq, Debug)]

@@ -59,3 +59,23 @@ pub fn internal_error(what: &str, detail: &str, wgsl: &str) -> Failure {
         )),
     }
 }
+
+/// A request over the GPU's limits is the command line's problem; anything else is the GPU's.
+pub fn device_failure(e: sdfc_render::RenderError) -> Failure {
+    match e {
+        sdfc_render::RenderError::Limits(m) => Failure::usage(m),
+        sdfc_render::RenderError::Pipeline(m) => internal_error("the GPU driver rejected the generated shader", &m, ""),
+        other => Failure { code: exit::GPU, message: Some(format!("error: {other}")) },
+    }
+}
+
+/// Why a backend could not render or evaluate, as the command's failure.
+pub fn backend_failure(e: sdfc_render::BackendError) -> Failure {
+    match e {
+        sdfc_render::BackendError::Compile(e) => compile_failure(e),
+        sdfc_render::BackendError::Driver { message, wgsl } => {
+            internal_error("the GPU driver rejected the generated shader", &message, &wgsl)
+        }
+        sdfc_render::BackendError::Gpu(e) => device_failure(e),
+    }
+}

@@ -112,25 +112,34 @@ fn real_main() -> ExitCode {
 
 #[cfg(test)]
 mod tests {
-    /// The workspace tests in the top-level `tests/` folder are registered by hand in this
-    /// crate's `Cargo.toml` (`autotests = false`, since they live outside the crate): one that
-    /// is not registered would never run, so this test fails for it.
+    /// The workspace tests are one binary, `tests/it/main.rs`, registered in this crate's
+    /// `Cargo.toml`; a file in `tests/it/` that `main.rs` does not declare as a module, or a
+    /// test file left directly in `tests/`, would never run, so this test fails for it.
     #[test]
-    fn every_workspace_test_file_is_registered() {
-        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-        let manifest = std::fs::read_to_string(root.join("Cargo.toml")).unwrap();
+    fn every_workspace_test_file_is_a_module_of_the_one_binary() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests");
+        let manifest = std::fs::read_to_string(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("Cargo.toml")).unwrap();
+        assert!(
+            manifest.contains("path = \"../../tests/it/main.rs\""),
+            "tests/it/main.rs is not the [[test]] of crates/sdfc-cli/Cargo.toml"
+        );
+        let main = std::fs::read_to_string(root.join("it/main.rs")).unwrap();
         let mut files = 0;
-        for entry in std::fs::read_dir(root.join("../../tests")).unwrap() {
+        for entry in std::fs::read_dir(&root).unwrap() {
             let path = entry.unwrap().path();
-            if path.extension().is_some_and(|e| e == "rs") {
-                let name = path.file_name().unwrap().to_string_lossy().into_owned();
+            assert!(path.extension().is_none_or(|e| e != "rs"), "{} is outside tests/it/, so it never runs", path.display());
+        }
+        for entry in std::fs::read_dir(root.join("it")).unwrap() {
+            let path = entry.unwrap().path();
+            let Some(stem) = path.file_stem().map(|s| s.to_string_lossy().into_owned()) else { continue };
+            if path.extension().is_some_and(|e| e == "rs") && stem != "main" {
                 assert!(
-                    manifest.contains(&format!("path = \"../../tests/{name}\"")),
-                    "tests/{name} is not registered as a [[test]] in crates/sdfc-cli/Cargo.toml, so it never runs"
+                    main.lines().any(|l| l == format!("mod {stem};")),
+                    "tests/it/{stem}.rs is not a module of tests/it/main.rs, so it never runs"
                 );
                 files += 1;
             }
         }
-        assert!(files >= 8, "found only {files} workspace test files");
+        assert!(files >= 8, "found only {files} workspace test modules");
     }
 }

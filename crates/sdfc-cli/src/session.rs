@@ -2,14 +2,13 @@
 //! run-time inputs the command line sets.
 
 use crate::args::InputArgs;
-use crate::failure::{Failure, compile_failure};
+use crate::failure::Failure;
 use crate::loader::{self, Files};
 use crate::report::Reporter;
-use sdfc_ir::{Scene, SceneInfo};
+use sdfc_ir::Scene;
 use sdfc_syntax::{Diagnostic, FileId};
 use std::io::Read;
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
 
 pub struct Session {
     pub files: Files,
@@ -54,6 +53,11 @@ impl Session {
         Ok(sdfc_ir::opt::optimize_owned(scene, self.opt_level))
     }
 
+    /// The optimized scene with its analysis, as every back end reads it.
+    pub fn prepare(&mut self, input: &Path) -> Result<sdfc_ir::Prepared, Failure> {
+        Ok(sdfc_ir::Prepared::new(self.scene(input)?))
+    }
+
     pub fn input_paths(&self) -> Vec<PathBuf> {
         self.files.files.iter().filter_map(|f| f.path.clone()).collect()
     }
@@ -79,17 +83,4 @@ pub fn run_inputs(scene: &Scene, args: &InputArgs) -> Result<(f64, Vec<f64>), Fa
         params[i] = *value;
     }
     Ok((args.time, params))
-}
-
-/// The compute tracer and its `sdfc_cull` buffer, validated, with the time to emit and to
-/// validate.
-pub fn compile_wgsl(scene: &Scene, info: &SceneInfo) -> Result<(String, Vec<u32>, Duration, Duration), Failure> {
-    let start = Instant::now();
-    let (wgsl, cull) = sdfc_wgsl::emit::emit_render(scene, info);
-    let t_emit = start.elapsed();
-    let start = Instant::now();
-    match sdfc_wgsl::check(wgsl) {
-        Ok((wgsl, _)) => Ok((wgsl, cull, t_emit, start.elapsed())),
-        Err(e) => Err(compile_failure(e)),
-    }
 }

@@ -2,7 +2,7 @@
 //! every kind of shape, transforms, blends, loops, `time` and a param), at every `-O`, with and
 //! without grids, at run-time inputs other than the defaults: within 1e-12.
 
-#[path = "../../../tests/support/programs.rs"]
+#[path = "../../../tests/it/support/programs.rs"]
 mod programs;
 
 use proptest::strategy::{Strategy, ValueTree};

@@ -21,7 +21,7 @@ pub const MAX_MESSAGE_BYTES: usize = 64 << 20;
 
 /// One framed message as read: the message, or what to answer instead.
 #[derive(Debug)]
-pub enum Frame {
+pub enum Incoming {
     Message(Message),
     /// A message that cannot be taken: the error to answer, with the id if one was readable.
     Bad {
@@ -31,8 +31,8 @@ pub enum Frame {
     },
 }
 
-/// Reads the next frame; `None` at the end of the input.
-pub fn read_frame(input: &mut impl BufRead) -> std::io::Result<Option<Frame>> {
+/// Reads the next framed message; `None` at the end of the input.
+pub fn read_incoming(input: &mut impl BufRead) -> std::io::Result<Option<Incoming>> {
     let mut length: Option<usize> = None;
     let mut bad_length = None;
     let mut any_header = false;
@@ -67,11 +67,11 @@ pub fn read_frame(input: &mut impl BufRead) -> std::io::Result<Option<Frame>> {
             Some(v) => format!("the Content-Length header is not a number: {v:?}"),
             None => "the message has no Content-Length header".into(),
         };
-        return Ok(Some(Frame::Bad { id, code: ErrorCode::InvalidRequest, message: why }));
+        return Ok(Some(Incoming::Bad { id, code: ErrorCode::InvalidRequest, message: why }));
     };
     if length > MAX_MESSAGE_BYTES {
         std::io::copy(&mut input.take(length as u64), &mut std::io::sink())?;
-        return Ok(Some(Frame::Bad {
+        return Ok(Some(Incoming::Bad {
             id: None,
             code: ErrorCode::InvalidRequest,
             message: format!("the message is {length} bytes; the limit is {MAX_MESSAGE_BYTES}"),
@@ -81,18 +81,24 @@ pub fn read_frame(input: &mut impl BufRead) -> std::io::Result<Option<Frame>> {
     input.read_exact(&mut body)?;
     let value: serde_json::Value = match serde_json::from_slice(&body) {
         Ok(v) => v,
-        Err(e) => return Ok(Some(Frame::Bad { id: None, code: ErrorCode::ParseError, message: format!("the message is not JSON: {e}") })),
+        Err(e) => {
+            return Ok(Some(Incoming::Bad { id: None, code: ErrorCode::ParseError, message: format!("the message is not JSON: {e}") }));
+        }
     };
     let id = id_of(&value);
     // lsp-server reads any object with an id as a response; JSON-RPC wants a method, or a
     // result or an error.
     if !["method", "result", "error"].iter().any(|k| value.get(k).is_some()) {
-        return Ok(Some(Frame::Bad { id, code: ErrorCode::InvalidRequest, message: "the message has no method, result or error".into() }));
+        return Ok(Some(Incoming::Bad {
+            id,
+            code: ErrorCode::InvalidRequest,
+            message: "the message has no method, result or error".into(),
+        }));
     }
     Ok(Some(match serde_json::from_value::<Message>(value) {
-        Ok(m) => Frame::Message(m),
+        Ok(m) => Incoming::Message(m),
         Err(e) => {
-            Frame::Bad { id, code: ErrorCode::InvalidRequest, message: format!("not a JSON-RPC request, notification or response: {e}") }
+            Incoming::Bad { id, code: ErrorCode::InvalidRequest, message: format!("not a JSON-RPC request, notification or response: {e}") }
         }
     }))
 }
@@ -106,7 +112,7 @@ fn id_of(v: &serde_json::Value) -> Option<RequestId> {
     }
 }
 
-/// The JSON-RPC error response to a bad frame (with `"id": null` when the id is unknown, as the
+/// The JSON-RPC error response to a bad message (with `"id": null` when the id is unknown, as the
 /// specification asks; lsp-server's `Response` cannot carry a null id).
 fn error_response(id: Option<RequestId>, code: ErrorCode, message: &str) -> serde_json::Value {
     let id = match id {
@@ -133,15 +139,15 @@ pub fn stdio() -> (Connection, Vec<std::thread::JoinHandle<()>>) {
     let reader = std::thread::spawn(move || {
         let mut input = std::io::stdin().lock();
         loop {
-            match read_frame(&mut input) {
+            match read_incoming(&mut input) {
                 Ok(None) => break,
-                Ok(Some(Frame::Message(m))) => {
+                Ok(Some(Incoming::Message(m))) => {
                     let exit = matches!(&m, Message::Notification(n) if n.method == "exit");
                     if to_server.send(m).is_err() || exit {
                         break;
                     }
                 }
-                Ok(Some(Frame::Bad { id, code, message })) => {
+                Ok(Some(Incoming::Bad { id, code, message })) => {
                     eprintln!("sdfc lsp: {message}");
                     if write_framed(&out, &error_response(id, code, &message).to_string()).is_err() {
                         break;
@@ -190,12 +196,12 @@ mod tests {
     fn frames(input: &str) -> Vec<String> {
         let mut r = std::io::BufReader::new(input.as_bytes());
         let mut out = vec![];
-        while let Some(f) = read_frame(&mut r).unwrap() {
+        while let Some(f) = read_incoming(&mut r).unwrap() {
             out.push(match f {
-                Frame::Message(Message::Request(r)) => format!("request {}", r.method),
-                Frame::Message(Message::Notification(n)) => format!("notification {}", n.method),
-                Frame::Message(Message::Response(_)) => "response".into(),
-                Frame::Bad { id, code, .. } => format!("bad {} {}", code as i32, id.map_or("null".into(), |i| i.to_string())),
+                Incoming::Message(Message::Request(r)) => format!("request {}", r.method),
+                Incoming::Message(Message::Notification(n)) => format!("notification {}", n.method),
+                Incoming::Message(Message::Response(_)) => "response".into(),
+                Incoming::Bad { id, code, .. } => format!("bad {} {}", code as i32, id.map_or("null".into(), |i| i.to_string())),
             });
         }
         out

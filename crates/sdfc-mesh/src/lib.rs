@@ -32,7 +32,7 @@ pub mod simplify;
 pub mod write;
 
 use sdfc_ir::bounds::Aabb;
-use sdfc_ir::{FrameEvaluator, Grids, MaterialId, Scene, SceneInfo};
+use sdfc_ir::{FrameEvaluator, Grids, MaterialId, Prepared, Scene, SceneInfo};
 use std::time::{Duration, Instant};
 
 /// Cells along the longest side of the bounds by default.
@@ -184,9 +184,10 @@ fn box_distance(b: &Aabb, p: [f64; 3]) -> f64 {
     outside + q[0].max(q[1]).max(q[2]).min(0.0)
 }
 
-/// Meshes `scene` (its root's distance) inside `opts.bounds`. The progress callback gets the
+/// Meshes the prepared scene (its root's distance) inside `opts.bounds`. The progress callback gets the
 /// name of each stage as it starts.
-pub fn mesh(scene: &Scene, info: &SceneInfo, opts: &Options, progress: &mut dyn FnMut(&str)) -> Result<(Mesh, Stats), MeshError> {
+pub fn mesh(prepared: &Prepared, opts: &Options, progress: &mut dyn FnMut(&str)) -> Result<(Mesh, Stats), MeshError> {
+    let (scene, info) = (prepared.scene(), prepared.info());
     let points = FrameEvaluator::new(scene, info, opts.time, &opts.params, Grids::Off, true);
     mesh_distance(&ClippedDistance::new(points, scene, info, opts), opts, progress)
 }

@@ -12,19 +12,19 @@ use sdfc_syntax::FileId;
 /// vertex within half a cell of the surface; returns the mesh and the cell size.
 fn check(src: &str, resolution: u32, placement: Placement, euler: i64) -> (Mesh, f64) {
     let scene = elaborate(FileId(0), src, &mut NoImports).scene.unwrap_or_else(|| panic!("{src} does not compile"));
-    let scene = sdfc_ir::opt::optimize(&scene, sdfc_ir::opt::OptLevel::O2);
-    let info = SceneInfo::of(&scene);
-    let b = info.root_bounds(&scene).expect("a bounded scene");
+    let prepared = sdfc_ir::Prepared::optimized(scene, sdfc_ir::opt::OptLevel::O2);
+    let scene = prepared.scene();
+    let b = prepared.bounds().expect("a bounded scene");
     let longest = (0..3).map(|i| b.max[i] - b.min[i]).fold(0.0, f64::max);
     let cell = longest / resolution as f64;
     let bounds = Aabb { min: b.min.map(|c| c - 2.0 * cell), max: b.max.map(|c| c + 2.0 * cell) };
     let opts = Options { bounds, cell, placement, simplify: true, time: 0.0, params: scene.default_params() };
-    let (mesh, _) = sdfc_mesh::mesh(&scene, &info, &opts, &mut |_| {}).unwrap();
+    let (mesh, _) = sdfc_mesh::mesh(&prepared, &opts, &mut |_| {}).unwrap();
     let report = check_mesh(&mesh, 1e-14 * cell * cell);
     assert!(report.is_watertight_manifold(), "{src}: {report:?}");
     assert_eq!(report.unused_vertices, 0, "{src}: {report:?}");
     assert_eq!(report.euler, euler, "{src}: {report:?}");
-    let ev = Evaluator::new(&scene);
+    let ev = Evaluator::new(scene);
     for p in &mesh.positions {
         let d = ev.distance(*p);
         assert!(d.abs() <= cell / 2.0, "{src}: vertex {p:?} is {d} from the surface (cell {cell})");

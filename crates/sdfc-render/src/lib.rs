@@ -4,9 +4,13 @@
 //! The image is rendered in tiles: each tile is its own dispatch and submission, so no single
 //! dispatch runs long enough to trip a GPU watchdog, and GPU memory stays bounded by one tile.
 
+pub mod backend;
 pub mod cpu;
 pub mod pipeline_cache;
 
+pub use backend::{Backend, BackendError, CpuBackend, GpuBackend};
+
+use sdfc_wgsl::abi::tracer::{EvalFrame, TracerFrame};
 use std::time::{Duration, Instant};
 
 /// Side of a square tile, in pixels.
@@ -172,6 +176,41 @@ pub struct Frame {
 }
 
 impl Frame {
+    /// A `width × height` colour frame through `view` at time 0, one sample per pixel, for a
+    /// shader with no params (a host's own module).
+    pub fn new(width: u32, height: u32, view: sdfc_ir::View) -> Frame {
+        Frame { width, height, time: 0.0, aov: Aov::Color, samples: 1, params: vec![], view, region: None }
+    }
+
+    /// A frame of the prepared scene at `time` with `params`, as its render settings say: their
+    /// size and samples, colour, and the scene's camera at that time.
+    pub fn of(prepared: &sdfc_ir::Prepared, time: f64, params: &[f64]) -> Frame {
+        let scene = prepared.scene();
+        Frame {
+            time: time as f32,
+            samples: scene.render.samples,
+            params: params.iter().map(|&p| p as f32).collect(),
+            ..Frame::new(scene.render.width, scene.render.height, scene.view_at(time, params))
+        }
+    }
+
+    /// A `width × height` still at time 0 with every param at its default.
+    pub fn still(prepared: &sdfc_ir::Prepared, width: u32, height: u32) -> Frame {
+        Frame::of(prepared, 0.0, &prepared.default_params()).with_size(width, height)
+    }
+
+    pub fn with_size(self, width: u32, height: u32) -> Frame {
+        Frame { width, height, ..self }
+    }
+
+    pub fn with_aov(self, aov: Aov) -> Frame {
+        Frame { aov, ..self }
+    }
+
+    pub fn with_samples(self, samples: u32) -> Frame {
+        Frame { samples, ..self }
+    }
+
     /// `[x, y, w, h]` of what is rendered.
     pub fn crop(&self) -> [u32; 4] {
         self.region.unwrap_or([0, 0, self.width, self.height])
@@ -184,28 +223,6 @@ pub struct Timings {
     pub pipeline: Duration,
     pub render: Duration,
     pub readback: Duration,
-}
-
-/// The fixed part of `SdfcFrame` in `compute.wgsl`, field for field; the params array follows.
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct FrameHeader {
-    width: u32,
-    height: u32,
-    tile_x: u32,
-    tile_y: u32,
-    time: f32,
-    aov: u32,
-    samples: u32,
-    tile_width: u32,
-    camera_position: [f32; 3],
-    tan_half_fov: f32,
-    camera_forward: [f32; 3],
-    focus: f32,
-    camera_right: [f32; 3],
-    aperture: f32,
-    camera_up: [f32; 3],
-    ortho: f32,
 }
 
 const NO_ADAPTER_HELP: &str = "no GPU adapter found: sdfc renders with wgpu on a GPU or on lavapipe (software Vulkan).\n\
@@ -419,7 +436,7 @@ impl Gpu {
         self.check_fault()?;
         let mut timings = Timings::default();
         let tile_bytes = (TILE * TILE * 4) as u64;
-        let uniform_size = (std::mem::size_of::<FrameHeader>() + tracer.param_vec4s * 16) as u64;
+        let uniform_size = (std::mem::size_of::<TracerFrame>() + tracer.param_vec4s * 16) as u64;
         let uniforms = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("sdfc frame"),
             size: uniform_size,
@@ -469,7 +486,7 @@ impl Gpu {
             for tx in (rx..rx + rw).step_by(TILE as usize) {
                 let tw = TILE.min(rx + rw - tx);
                 let th = TILE.min(ry + rh - ty);
-                let header = FrameHeader {
+                let header = TracerFrame {
                     width: frame.width,
                     height: frame.height,
                     tile_x: tx,
@@ -522,12 +539,10 @@ impl Gpu {
 }
 
 /// The fixed part of `SdfcEvalFrame` in `emit_points`, field for field; the params array follows.
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct EvalHeader {
-    count: u32,
-    time: f32,
-    pad: [u32; 2],
+
+/// A point-evaluation shader built into a pipeline ([`Gpu::point_shader`]).
+pub struct PointShader {
+    pipeline: wgpu::ComputePipeline,
 }
 
 impl Gpu {
@@ -543,6 +558,14 @@ impl Gpu {
         if points.is_empty() {
             return Ok(vec![]);
         }
+        let shader = self.point_shader(wgsl)?;
+        self.eval_with(&shader, params, time, points)
+    }
+
+    /// Builds a point-evaluation shader into a pipeline, once for any number of
+    /// [`Gpu::eval_with`] calls.
+    pub fn point_shader(&self, wgsl: &str) -> Result<PointShader, RenderError> {
+        self.check_fault()?;
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = self.device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("sdfc points"),
@@ -559,11 +582,21 @@ impl Gpu {
         if let Some(err) = pollster::block_on(scope.pop()) {
             return Err(RenderError::Pipeline(format!("the point shader did not build into a pipeline: {err}")));
         }
+        Ok(PointShader { pipeline })
+    }
+
+    /// The distance at `points` (with their fourth components) by a built point shader.
+    pub fn eval_with(&self, shader: &PointShader, params: &[f32], time: f32, points: &[[f32; 4]]) -> Result<Vec<f32>, RenderError> {
+        if points.is_empty() {
+            return Ok(vec![]);
+        }
+        self.check_fault()?;
+        let pipeline = &shader.pipeline;
         use wgpu::util::DeviceExt;
         let vec4s = params.len().div_ceil(4).max(1);
         let mut p = params.to_vec();
         p.resize(vec4s * 4, 0.0);
-        let mut header = bytemuck::bytes_of(&EvalHeader { count: points.len() as u32, time, pad: [0; 2] }).to_vec();
+        let mut header = bytemuck::bytes_of(&EvalFrame { count: points.len() as u32, time, pad: [0; 2] }).to_vec();
         header.extend_from_slice(bytemuck::cast_slice(&p));
         let uniforms = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("sdfc eval frame"),

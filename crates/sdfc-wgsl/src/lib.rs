@@ -70,3 +70,35 @@ pub fn compile_compute(scene: &sdfc_ir::Scene, info: &sdfc_ir::SceneInfo) -> Res
 pub fn compile_points(scene: &sdfc_ir::Scene, info: &sdfc_ir::SceneInfo) -> Result<String, CompileError> {
     check(emit_points(scene, info)).map(|(wgsl, _)| wgsl)
 }
+
+/// The tracer `sdfc render` runs on a GPU, validated, with its `sdfc_cull` buffer (the grids of
+/// culled unions) and the time each step took, for `--stats`.
+#[derive(Debug, Clone)]
+pub struct TracerSource {
+    pub wgsl: String,
+    pub cull: Vec<u32>,
+    pub emit: std::time::Duration,
+    pub naga: std::time::Duration,
+}
+
+/// The render tracer of a prepared scene: emitted, then validated by naga.
+pub fn tracer_source(prepared: &sdfc_ir::Prepared) -> Result<TracerSource, CompileError> {
+    let start = std::time::Instant::now();
+    let (wgsl, cull) = emit::emit_render(prepared.scene(), prepared.info());
+    let emit = start.elapsed();
+    let start = std::time::Instant::now();
+    let (wgsl, _) = check(wgsl)?;
+    Ok(TracerSource { wgsl, cull, emit, naga: start.elapsed() })
+}
+
+/// The tracer that also counts primitive evaluations per pixel (`Aov::PrimEvals`), for the
+/// benchmark and its tests: [`tracer_source`] with a counter at every primitive.
+pub fn counting_tracer_source(prepared: &sdfc_ir::Prepared) -> Result<TracerSource, CompileError> {
+    let start = std::time::Instant::now();
+    let wgsl = emit_compute_counting(prepared.scene(), prepared.info());
+    let cull = abi::cull::cull_data(prepared.scene());
+    let emit = start.elapsed();
+    let start = std::time::Instant::now();
+    let (wgsl, _) = check(wgsl)?;
+    Ok(TracerSource { wgsl, cull, emit, naga: start.elapsed() })
+}

@@ -5,7 +5,7 @@
 use proptest::prelude::*;
 
 // The generator is shared with the workspace's differential test.
-#[path = "../../../tests/support/programs.rs"]
+#[path = "../../../tests/it/support/programs.rs"]
 mod programs;
 use programs::program;
 use sdfc_ir::opt::{OptLevel, optimize};

@@ -4,7 +4,6 @@ use crate::args::{CompileArgs, Emit, TargetArg};
 use crate::failure::{Failure, compile_failure};
 use crate::output::{self, Target};
 use crate::session::Session;
-use sdfc_ir::SceneInfo;
 
 pub fn run(session: &mut Session, args: CompileArgs) -> Result<(), Failure> {
     let CompileArgs { input, output, emit, target, prefix, group, binding, cull_binding } = args;
@@ -64,15 +63,14 @@ pub fn run(session: &mut Session, args: CompileArgs) -> Result<(), Failure> {
             if !sdfc_wgsl::flavour::is_valid_prefix(&prefix) {
                 unreachable!("checked above");
             }
-            let scene = session.scene(&input)?;
-            let info = SceneInfo::of(&scene);
-            let m = sdfc_wgsl::manifest::manifest(&scene, &info, &prefix, group, binding).map_err(compile_failure)?;
+            let prepared = session.prepare(&input)?;
+            let m = sdfc_wgsl::manifest::manifest(prepared.scene(), prepared.info(), &prefix, group, binding).map_err(compile_failure)?;
             let mut text = serde_json::to_string_pretty(&m).expect("a JSON value prints");
             text.push('\n');
             text.into_bytes()
         }
         shader => {
-            let scene = session.scene(&input)?;
+            let prepared = session.prepare(&input)?;
             let flavour = flavour_of(shader, group, binding).expect("the stages are matched above");
             let target_lang = match target {
                 TargetArg::Wgsl => sdfc_wgsl::Target::Wgsl,
@@ -102,8 +100,7 @@ pub fn run(session: &mut Session, args: CompileArgs) -> Result<(), Failure> {
             }
             let hash = sdfc_wgsl::flavour::source_hash(session.files.files.iter().map(|f| f.text.as_str()));
             let opts = sdfc_wgsl::Options { flavour, target: target_lang, prefix, source_hash: hash, cull_binding };
-            let info = SceneInfo::of(&scene);
-            let compiled = sdfc_wgsl::compile(&scene, &info, &opts).map_err(compile_failure)?;
+            let compiled = sdfc_wgsl::compile(prepared.scene(), prepared.info(), &opts).map_err(compile_failure)?;
             if let (Some(words), Some((g, b))) = (&compiled.cull_words, cull_binding) {
                 cull_data = Some(sdfc_wgsl::abi::cull::cull_file(words, hash, g, b));
             }

@@ -7,17 +7,15 @@
 //! (`1 2 3`, `1,2,3`, `1, 2, 3`); empty lines and lines starting with `#` are skipped.
 
 use crate::args::EvalArgs;
-use crate::failure::{Failure, compile_failure, exit, internal_error};
+use crate::failure::{Failure, backend_failure, device_failure};
 use crate::session::{Session, run_inputs};
-use rayon::prelude::*;
-use sdfc_ir::{FrameEvaluator, SceneInfo};
+use sdfc_ir::Prepared;
+use sdfc_render::backend::{Backend, Chosen, CpuBackend, GpuBackend, Picking, Request, Workload};
 use std::fmt::Write as _;
 use std::io::{BufRead, Read, Write};
 
 /// Points evaluated (and held in memory) at a time.
 const BATCH: usize = 1 << 16;
-/// Points per task of the parallel evaluation.
-const CHUNK: usize = 1024;
 
 /// One point of a points file: three finite numbers, separated by whitespace or commas.
 pub fn parse_point_line(line: &str) -> Option<[f64; 3]> {
@@ -35,38 +33,25 @@ pub fn run(session: &mut Session, args: EvalArgs) -> Result<(), Failure> {
     if args.at.is_empty() && args.points.is_none() {
         return Err(Failure::usage("eval needs points: `--at x,y,z` or `--points FILE`"));
     }
-    let info = SceneInfo::of(&scene);
-    let gpu = if args.gpu {
-        let wgsl = sdfc_wgsl::compile_points(&scene, &info).map_err(compile_failure)?;
-        let device =
-            sdfc_render::Gpu::new(&sdfc_render::AdapterChoice { name: args.adapter.clone() }).map_err(|e| gpu_failure(e, &wgsl))?;
-        Some((device, wgsl))
-    } else {
-        None
+    let prepared = Prepared::new(scene);
+    // The contract's distance in f64 on the CPU (culled unions as the unions they stand for),
+    // or the emitted WGSL's in f32 on the GPU with `--gpu`.
+    let request = if args.gpu { Request::Gpu } else { Request::Cpu };
+    let (chosen, _) = Picking::start(request, args.adapter.clone()).choose(&prepared, &Workload::default()).map_err(device_failure)?;
+    let gpu;
+    let backend: Box<dyn Backend + '_> = match chosen {
+        Chosen::Cpu => Box::new(CpuBackend::new(&prepared)),
+        Chosen::Gpu(g) => {
+            gpu = g;
+            Box::new(GpuBackend::new(&gpu, &prepared))
+        }
     };
-    // The contract's distance: culled unions as the unions they stand for.
-    let points = FrameEvaluator::new(&scene, &info, time, &params, sdfc_ir::Grids::Off, false);
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
     let mut flush = |batch: &mut Vec<[f64; 3]>| -> Result<(), Failure> {
         let mut text = String::with_capacity(batch.len() * 20);
-        match &gpu {
-            Some((device, wgsl)) => {
-                let p32: Vec<f32> = params.iter().map(|&x| x as f32).collect();
-                let pts: Vec<[f32; 3]> = batch.iter().map(|p| p.map(|c| c as f32)).collect();
-                for d in device.eval_points(wgsl, &p32, time as f32, &pts).map_err(|e| gpu_failure(e, wgsl))? {
-                    let _ = writeln!(text, "{d}");
-                }
-            }
-            None => {
-                let mut ds = vec![0.0; batch.len()];
-                ds.par_chunks_mut(CHUNK)
-                    .zip(batch.par_chunks(CHUNK))
-                    .for_each_init(|| points.registers(), |registers, (out, pts)| points.distances(registers, pts, out));
-                for d in ds {
-                    let _ = writeln!(text, "{d}");
-                }
-            }
+        for d in backend.distances(batch, time, &params).map_err(backend_failure)? {
+            let _ = writeln!(text, "{d}");
         }
         batch.clear();
         out.write_all(text.as_bytes()).map_err(|e| Failure::user(format!("cannot write the distances: {e}")))
@@ -109,13 +94,6 @@ pub fn run(session: &mut Session, args: EvalArgs) -> Result<(), Failure> {
     }
     flush(&mut batch)?;
     out.flush().map_err(|e| Failure::user(format!("cannot write the distances: {e}")))
-}
-
-fn gpu_failure(e: sdfc_render::RenderError, wgsl: &str) -> Failure {
-    match e {
-        sdfc_render::RenderError::Pipeline(m) => internal_error("the GPU driver rejected the generated shader", &m, wgsl),
-        other => Failure { code: exit::GPU, message: Some(format!("error: {other}")) },
-    }
 }
 
 #[cfg(test)]

@@ -6,7 +6,7 @@ use crate::failure::Failure;
 use crate::output;
 use crate::session::{Session, run_inputs};
 use sdfc_ir::bounds::Aabb;
-use sdfc_ir::{NodeKind, SceneInfo};
+use sdfc_ir::{NodeKind, Prepared, SceneInfo};
 use sdfc_mesh::write::Format;
 use sdfc_mesh::{DEFAULT_RESOLUTION, MAX_RESOLUTION, Options, Placement};
 use sdfc_syntax::Diagnostic;
@@ -48,10 +48,11 @@ pub fn run(session: &mut Session, args: MeshArgs) -> Result<(), Failure> {
     }
     output::check_writable(&args.output, &session.input_paths()).map_err(Failure::user)?;
     let (time, params) = run_inputs(&scene, &args.inputs)?;
-    let info = SceneInfo::of(&scene);
+    let prepared = Prepared::new(scene);
+    let (scene, info) = (prepared.scene(), prepared.info());
     let bounds = match args.bounds {
         Some(b) => Aabb { min: [b[0], b[1], b[2]], max: [b[3], b[4], b[5]] },
-        None => match info.root_bounds(&scene) {
+        None => match prepared.bounds() {
             Some(b) => b,
             None if info.bounds[scene.root.0 as usize].is_empty() => {
                 // Nothing to mesh: the scene has no shape, or only shapes that hold no point.
@@ -61,7 +62,7 @@ pub fn run(session: &mut Session, args: MeshArgs) -> Result<(), Failure> {
                 )));
             }
             None => {
-                session.report(&[unbounded_diagnostic(&scene, &info)]);
+                session.report(&[unbounded_diagnostic(scene, info)]);
                 return Err(Failure::errors());
             }
         },
@@ -88,12 +89,12 @@ pub fn run(session: &mut Session, args: MeshArgs) -> Result<(), Failure> {
         None if args.stats.is_none() => eprintln!("mesh: {name}"),
         None => {}
     };
-    let (mesh, stats) = sdfc_mesh::mesh(&scene, &info, &opts, &mut stage).map_err(|e| Failure::user(e.to_string()))?;
+    let (mesh, stats) = sdfc_mesh::mesh(&prepared, &opts, &mut stage).map_err(|e| Failure::user(e.to_string()))?;
     if let Some(bar) = &progress {
         bar.finish_and_clear();
     }
     let t = Instant::now();
-    let materials = &sdfc_mesh::write::file_materials(&scene, opts.time, &opts.params);
+    let materials = &sdfc_mesh::write::file_materials(scene, opts.time, &opts.params);
     match format {
         Format::Stl => output::write_file(&args.output, &sdfc_mesh::write::stl(&mesh)).map_err(Failure::user)?,
         Format::Ply => output::write_file(&args.output, &sdfc_mesh::write::ply(&mesh, materials)).map_err(Failure::user)?,

@@ -7,7 +7,6 @@ use crate::failure::Failure;
 use crate::loader::Files;
 use crate::report::{Format, Reporter};
 use crate::session::Session;
-use sdfc_ir::SceneInfo;
 use sdfc_preview::{Compilation, Compiler, Config, Preview};
 use std::path::PathBuf;
 
@@ -40,9 +39,9 @@ impl Compiler for SceneCompiler {
                 el.diagnostics.iter().filter(|d| d.is_error()).map(|d| session.reporter.to_json_value(&session.files, d)).collect();
             return Compilation { result: Err(serde_json::Value::Array(list)), inputs };
         };
-        let scene = sdfc_ir::opt::optimize_owned(scene, self.opt_level);
-        let info = SceneInfo::of(&scene);
-        let wgsl = match sdfc_wgsl::check(sdfc_wgsl::emit::emit_preview(&scene, &info)) {
+        let prepared = sdfc_ir::Prepared::optimized(scene, self.opt_level);
+        let scene = prepared.scene();
+        let wgsl = match sdfc_wgsl::check(sdfc_wgsl::emit::emit_preview(scene, prepared.info())) {
             Ok((wgsl, _)) => wgsl,
             Err(e) => {
                 let message = match e {
@@ -66,7 +65,7 @@ impl Compiler for SceneCompiler {
             "file": self.input.display().to_string(),
             "wgsl": wgsl,
             "params": params,
-            "paramVec4s": sdfc_wgsl::emit::param_vec4s(&scene),
+            "paramVec4s": sdfc_wgsl::emit::param_vec4s(scene),
             "camera": { "position": c.position, "target": c.target, "up": c.up, "fov": c.fov },
             "cameraMoves": scene.camera.moves(&scene.exprs),
             "render": { "width": scene.render.width, "height": scene.render.height },

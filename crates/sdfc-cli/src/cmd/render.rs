@@ -2,14 +2,15 @@
 //! `--stats` for time per stage; the frame lists, shards, regions and manifest a render farm
 //! drives it with (book, Rendering on a farm).
 
-use crate::args::{Backend, RenderArgs, StatsFormat};
-use crate::failure::{Failure, exit, internal_error};
+use crate::args::{RenderArgs, StatsFormat};
+use crate::failure::{Failure, backend_failure, compile_failure, device_failure};
 use crate::image::{AnimationFormat, AnimationWriter, Kind, StillFormat, encode_png, encode_still, frame_path, kind_of};
 use crate::output;
-use crate::session::{Session, compile_wgsl, run_inputs};
-use sdfc_ir::SceneInfo;
+use crate::session::{Session, run_inputs};
+use sdfc_ir::Prepared;
 use sdfc_ir::limits::{MAX_FRAMES, MAX_IMAGE_SIDE, MAX_SAMPLES};
 use sdfc_render::Aov;
+use sdfc_render::backend::{Backend, Chosen, CpuBackend, GpuBackend, Picking, Workload};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -54,14 +55,6 @@ fn parse_region(s: &str, w: u32, h: u32) -> Result<[u32; 4], Failure> {
     Ok([x, y, rw, rh])
 }
 
-/// The most samples (pixels × samples per pixel) of a still that `--backend auto` gives to the
-/// CPU backend on a software adapter. Lavapipe compiles the tracer at its first dispatch and then
-/// shades a sample about twice as fast as the CPU backend, so below about this many samples the
-/// compile costs more than the CPU's whole frame (`bench/backends.sh` measures the crossover; the
-/// book's *Performance* chapter has the table). Animations pay the compile once, and volumes
-/// march faster on lavapipe: those keep the adapter.
-const CPU_STILL_SAMPLES: u64 = 1 << 19;
-
 pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
     let t0 = Instant::now();
     if !(args.fps.is_finite() && args.fps > 0.0) {
@@ -85,12 +78,8 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
     if let Some(first) = outputs.first() {
         output::check_writable(first, &[]).map_err(Failure::user)?;
     }
-    // The adapter is picked on a thread while the scene compiles (a Vulkan instance and the
-    // list of adapters take tens of milliseconds).
-    let picking = (args.backend != Backend::Cpu).then(|| {
-        let choice = sdfc_render::AdapterChoice { name: args.adapter.clone() };
-        std::thread::spawn(move || sdfc_render::PickedAdapter::pick(&choice))
-    });
+    // The adapter is picked on a thread while the scene compiles.
+    let picking = Picking::start(args.backend.request(), args.adapter.clone());
     let elaborated = session.elaborate(&args.input)?;
     let t_front = t0.elapsed();
     let t = Instant::now();
@@ -132,29 +121,19 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
         return Err(Failure::usage(format!("samples must be from 1 to {MAX_SAMPLES}, found {}", r.samples)));
     }
     let t = Instant::now();
-    let info = SceneInfo::of(&scene);
+    let prepared = Prepared::new(scene);
+    let scene = prepared.scene();
     let t_analysis = t.elapsed();
     // The WGSL is made while the adapter is picked, unless the backend may turn out to be the
     // CPU's (which needs none): then after, and only for the GPU.
-    let cpu_first = args.backend == Backend::Cpu || (args.backend == Backend::Auto && info.has_grid[scene.root.0 as usize]);
-    let mut compiled = if cpu_first { None } else { Some(compile_wgsl(&scene, &info)?) };
-    let device_fail = |e: sdfc_render::RenderError| match e {
-        sdfc_render::RenderError::Limits(m) => Failure::usage(m),
-        other => Failure { code: exit::GPU, message: Some(format!("error: {other}")) },
-    };
-    let mut frame = sdfc_render::Frame {
-        width: full_w,
-        height: full_h,
-        time: time as f32,
-        aov: args.aov.aov(),
-        samples: scene.render.samples,
-        params: params.iter().map(|&p| p as f32).collect(),
-        view: camera.view(&scene, time, &params)?,
-        region,
-    };
+    let mut source =
+        if picking.may_choose_cpu(&prepared) { None } else { Some(sdfc_wgsl::tracer_source(&prepared).map_err(compile_failure)?) };
+    let mut frame =
+        sdfc_render::Frame { view: camera.view(scene, time, &params)?, region, ..sdfc_render::Frame::of(&prepared, time, &params) }
+            .with_aov(args.aov.aov());
     // A moving camera is checked at every frame before any is drawn.
     for &f in &frame_numbers {
-        camera.view(&scene, time + f as f64 / args.fps, &params)?;
+        camera.view(scene, time + f as f64 / args.fps, &params)?;
     }
     // --skip-existing: a file that exists is whole (every file is written atomically).
     let mut todo: Vec<usize> = vec![];
@@ -166,70 +145,42 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
             _ => todo.push(k),
         }
     }
-    // A shard or a region is one task of a farm job, whose every task must render on the same
-    // backend (the same bytes everywhere, book chapter Rendering on a farm): those keep the
-    // adapter however small they are.
-    let small_still = frame_numbers.len() == 1
-        && args.shard.is_none()
-        && args.region.is_none()
-        && w as u64 * h as u64 * scene.render.samples as u64 <= CPU_STILL_SAMPLES;
+    let workload = Workload {
+        frames: frame_numbers.len(),
+        samples_per_frame: w as u64 * h as u64 * scene.render.samples as u64,
+        farm_task: args.shard.is_some() || args.region.is_some(),
+    };
     let t = Instant::now();
-    let picked = picking.map(|p| p.join().unwrap_or_else(|_| Err(sdfc_render::RenderError::Device("picking an adapter failed".into()))));
-    let gpu = match (args.backend, picked) {
-        (Backend::Cpu, _) | (_, None) => None,
-        (Backend::Gpu, Some(p)) => Some(p.and_then(|a| a.open()).map_err(device_fail)?),
-        // On a software adapter (lavapipe) the CPU backend takes a scene with a culled union,
-        // which it renders several times faster (the Performance chapter's scattered scenes:
-        // 4–7×), and a small still without volumes, where lavapipe's compile at its first
-        // dispatch costs more than the CPU's whole frame (CPU_STILL_SAMPLES; not a farm's shard
-        // or region). A named --adapter is always used.
-        (Backend::Auto, Some(Ok(a)))
-            if a.is_software()
-                && args.adapter.is_none()
-                && (info.has_grid[scene.root.0 as usize] || (small_still && scene.volumes.is_empty())) =>
-        {
-            None
-        }
-        (Backend::Auto, Some(p)) => match p.and_then(|a| a.open()) {
-            Ok(g) => Some(g),
-            Err(sdfc_render::RenderError::NoAdapter(_)) if args.adapter.is_none() => {
-                eprintln!(
-                    "warning: no GPU adapter found; rendering on the CPU (install mesa-vulkan-drivers for lavapipe, or pass --backend cpu)"
-                );
-                None
-            }
-            Err(e) => return Err(device_fail(e)),
-        },
-    };
-    let t_adapter = t.elapsed();
-    if gpu.is_some() && compiled.is_none() {
-        compiled = Some(compile_wgsl(&scene, &info)?);
+    let (chosen, warning) = picking.choose(&prepared, &workload).map_err(device_failure)?;
+    if let Some(w) = warning {
+        eprintln!("warning: {w}");
     }
-    let (wgsl, cull, t_emit, t_naga) = compiled.unwrap_or_default();
-    let gpu_fail = |e: sdfc_render::RenderError| match e {
-        sdfc_render::RenderError::Pipeline(m) => internal_error("the GPU driver rejected the generated shader", &m, &wgsl),
-        other => device_fail(other),
-    };
+    let t_adapter = t.elapsed();
     // A test hook: `SDFC_SIMULATE_GPU_FAULT=pipeline|device-lost` makes the GPU fail for real
     // (book, For contributors), so that tests see what users see.
     let fault = std::env::var("SDFC_SIMULATE_GPU_FAULT").ok().and_then(|v| sdfc_render::SimulatedFault::parse(&v));
-    if let (Some(g), Some(f @ sdfc_render::SimulatedFault::Pipeline)) = (&gpu, fault) {
-        g.simulate_fault(f);
-    }
-    let (tracer, t_pipeline) = match &gpu {
-        Some(g) => {
-            let (tr, d) = g.tracer(&wgsl, scene.params.len(), &cull).map_err(gpu_fail)?;
-            (Some(tr.with_screen(sdfc_ir::screen::Bodies::of(&scene, &info))), d)
+    let mut t_pipeline = Duration::ZERO;
+    let gpu;
+    let backend: Box<dyn Backend + '_> = match chosen {
+        Chosen::Cpu => Box::new(CpuBackend::new(&prepared)),
+        Chosen::Gpu(g) => {
+            gpu = g;
+            if source.is_none() {
+                source = Some(sdfc_wgsl::tracer_source(&prepared).map_err(compile_failure)?);
+            }
+            if let Some(f @ sdfc_render::SimulatedFault::Pipeline) = fault {
+                gpu.simulate_fault(f);
+            }
+            let backend = GpuBackend::for_frames(&gpu, &prepared, source.clone()).map_err(backend_failure)?;
+            if let Some(f @ sdfc_render::SimulatedFault::DeviceLost) = fault {
+                gpu.simulate_fault(f);
+            }
+            t_pipeline = backend.pipeline_time();
+            Box::new(backend)
         }
-        None => (None, Duration::ZERO),
     };
-    if let (Some(g), Some(f @ sdfc_render::SimulatedFault::DeviceLost)) = (&gpu, fault) {
-        g.simulate_fault(f);
-    }
-    let adapter = match &gpu {
-        Some(g) => g.describe(),
-        None => format!("CPU ({} threads)", std::thread::available_parallelism().map_or(1, |n| n.get())),
-    };
+    let (t_emit, t_naga) = source.as_ref().map_or((Duration::ZERO, Duration::ZERO), |s| (s.emit, s.naga));
+    let adapter = backend.describe();
     let count = todo.len();
     let progress = if count > 1 && std::io::stderr().is_terminal() {
         indicatif::ProgressBar::new(count as u64)
@@ -260,7 +211,7 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
         let started = Instant::now();
         let t = time + frame_numbers[i] as f64 / args.fps;
         if !undefined_checked && (done == 0 || scene.uses_time) {
-            if let Some(d) = sdfc_ir::undefined::undefined_value(&scene, t, &params) {
+            if let Some(d) = sdfc_ir::undefined::undefined_value(scene, t, &params) {
                 session.report(&[d]);
                 undefined_checked = true;
             }
@@ -269,15 +220,8 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
         }
         let frame_time = t;
         frame.time = t as f32;
-        frame.view = camera.view(&scene, t, &params)?;
-        let (pixels, tm) = match (&gpu, &tracer) {
-            (Some(g), Some(tr)) => g.render(tr, &frame).map_err(gpu_fail)?,
-            _ => {
-                let t = Instant::now();
-                let px = sdfc_render::cpu::render(&scene, &info, &frame);
-                (px, sdfc_render::Timings { render: t.elapsed(), ..Default::default() })
-            }
-        };
+        frame.view = camera.view(scene, t, &params)?;
+        let (pixels, tm) = backend.render(&frame).map_err(backend_failure)?;
         timings.render += tm.render;
         timings.readback += tm.readback;
         let t = Instant::now();
@@ -340,10 +284,7 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
     // Steps per pixel of the last frame, from one more pass that returns raw step counts.
     let steps = if args.stats.is_some() {
         frame.aov = Aov::StepCount;
-        let counts = match (&gpu, &tracer) {
-            (Some(g), Some(tr)) => g.render(tr, &frame).map_err(gpu_fail)?.0,
-            _ => sdfc_render::cpu::render(&scene, &info, &frame),
-        };
+        let counts = backend.render(&frame).map_err(backend_failure)?.0;
         let mut sorted = counts.clone();
         sorted.sort_unstable();
         let mean = counts.iter().map(|&c| c as f64).sum::<f64>() / counts.len() as f64;

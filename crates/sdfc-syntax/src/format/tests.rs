@@ -1,5 +1,5 @@
 //! The formatter's layout decisions, one snapshot per case; the properties over every scene of
-//! the repository (idempotence, same AST, same comments) are in `tests/format.rs`.
+//! the repository (idempotence, same AST, same comments) are in `tests/it/format.rs`.
 
 use super::*;
 

@@ -1,14 +1,16 @@
 //! The host side of the embedding contract: the ABI's version, a `#[repr(C)]` twin of the
-//! standalone flavour's uniform struct (`SdfcUniforms`) and how params are packed after it, and
-//! the binary layout of culled unions' buffer and of the `.cull` file ([`cull`]). A host fills a
+//! standalone flavour's uniform struct (`SdfcUniforms`) and how params are packed after it, the
+//! binary layout of culled unions' buffer and of the `.cull` file ([`cull`]), and the twins of
+//! the uniforms of sdfc's own tracer and point shader ([`tracer`]). A host fills a
 //! [`StandaloneUniforms`], appends the params with [`standalone_uniform_bytes`] and writes the
-//! bytes into the uniform buffer. `tests/embedding.rs` checks every offset against naga's layout
+//! bytes into the uniform buffer. `tests/it/embedding.rs` checks every offset against naga's layout
 //! of the emitted struct, so the twin cannot drift from the WGSL.
 
 pub mod cull;
+pub mod tracer;
 
 /// Version of the library ABI: the names, signatures and meaning of everything `emit_library`
-/// writes. Bump it with any change a caller could notice (`tests/abi.rs` enforces this).
+/// writes. Bump it with any change a caller could notice (`tests/it/abi.rs` enforces this).
 pub const ABI_VERSION: u32 = 1;
 /// Additions within [`ABI_VERSION`] (names added, none changed or removed), so that a host can
 /// detect them: 1 added the run-time camera (`SdfcCamera`, `sdfc_camera`, `sdfc_ray`), textured

@@ -7,12 +7,11 @@
 //! Chromium must be installed (`.ci/run` installs Debian's `chromium`); without it these tests
 //! fail, they do not skip.
 
-mod support;
+use crate::support::*;
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-use support::*;
 
 /// A child process stopped by its PID when dropped.
 struct Killed(Child);

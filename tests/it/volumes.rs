@@ -2,11 +2,10 @@
 //! `exp(-σt · d)`), a purely absorbing volume darkening an emissive wall by that factor, the
 //! jitter deterministic from run to run, the medium's transmittance AOV, and the light that a
 //! shaft gathers staying inside the hall (no light through solid walls). The CPU-vs-GPU images
-//! of the examples (`fog_valley`, `cloud`, `light_shafts`) are in `tests/examples.rs`, with the
+//! of the examples (`fog_valley`, `cloud`, `light_shafts`) are in `tests/it/examples.rs`, with the
 //! other examples, and two of them have golden images there.
 
-mod support;
-use support::*;
+use crate::support::*;
 
 /// Renders `src` (the scene's text) with `args` on `backend`; the PNG's bytes.
 fn render(name: &str, src: &str, backend: &str, args: &[&str]) -> Vec<u8> {

@@ -2,8 +2,7 @@
 //! `eval --points` against `.points` (CPU tolerance), and `render --aov mask` against `.mask.png`
 //! (on the GPU adapter in use: lavapipe in CI). A failure names the scene, the point and both values.
 
-mod support;
-use support::*;
+use crate::support::*;
 
 /// Every scene, as its path without the extension: the suite's, and `next/`'s (contract additions
 /// that sdfc implements: §5b profiles).

@@ -2,10 +2,9 @@
 //! SPIR-V also passes `spirv-val`, GLSL `glslangValidator` (Debian's spirv-tools and
 //! glslang-tools, installed by `.ci/run`). Output is byte-for-byte deterministic.
 
-mod support;
+use crate::support::*;
 use std::path::Path;
 use std::process::Command;
-use support::*;
 
 /// An external validator; in CI its absence is a failure, elsewhere the check says it is missing.
 fn tool(name: &str) -> Option<&str> {
@@ -125,7 +124,7 @@ fn the_embedding_example_matches_sdfc_render() {
     // cargo builds examples with the tests; the binary sits beside the test binaries' folder.
     let exe = std::env::current_exe().unwrap().parent().unwrap().parent().unwrap().join("examples/embed_wgpu");
     if !exe.exists() {
-        // `cargo test --test embedding` alone does not build examples; `cargo test` does.
+        // `cargo test --test it embedding::` alone does not build examples; `cargo test` does.
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
         let st = Command::new(cargo).args(["build", "-p", "sdfc-cli", "--example", "embed_wgpu"]).status().unwrap();
         assert!(st.success(), "cannot build the embed_wgpu example");
@@ -271,16 +270,7 @@ fn the_compute_tracer_reads_its_grids_where_sdfc_render_binds_them() {
     let (tracer, _) = gpu.tracer(&wgsl, 0, &file.words).expect("the module builds a pipeline");
     let view =
         sdfc_ir::View { position: [8.5, 6.0, 10.0], target: [0.0, 0.6, 0.0], up: [0.0, 1.0, 0.0], fov: 42.0, lens: Default::default() };
-    let frame = sdfc_render::Frame {
-        width: 160,
-        height: 90,
-        time: 0.0,
-        aov: sdfc_render::Aov::Color,
-        samples: 1,
-        params: vec![],
-        view,
-        region: None,
-    };
+    let frame = sdfc_render::Frame::new(160, 90, view);
     let (pixels, _) = gpu.render(&tracer, &frame).unwrap();
     let reference = dir.join("reference.png");
     let run = sdfc(&[

@@ -3,13 +3,12 @@
 //! hover, definition across an import, completion after `.`, formatting, shutdown, exit), every
 //! answer awaited with a timeout, and the exit status checked.
 
-mod support;
+use crate::support::*;
 use serde_json::{Value, json};
 use std::io::{BufRead, BufReader, Read, Write};
 use std::process::{Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
-use support::*;
 
 fn frame(v: &Value) -> Vec<u8> {
     let body = serde_json::to_vec(v).unwrap();

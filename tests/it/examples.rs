@@ -1,8 +1,7 @@
 //! Every scene in `examples/` compiles to naga-valid WGSL and renders; a few are compared with
 //! small golden images (per-channel tolerance, not byte equality).
 
-mod support;
-use support::*;
+use crate::support::*;
 
 fn examples() -> Vec<std::path::PathBuf> {
     let v = example_scenes();
@@ -70,7 +69,7 @@ fn every_example_renders() {
 }
 
 /// Golden images in `tests/golden/`, rendered at 160×90, 1 sample. Each was looked at when it was
-/// made (`SDFC_BLESS=1 cargo test --test examples golden` rewrites them).
+/// made (`SDFC_BLESS=1 cargo test --test it examples::golden` rewrites them).
 #[test]
 fn golden_images_match() {
     let dir = scratch("golden");

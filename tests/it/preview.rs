@@ -2,11 +2,10 @@
 //! a missing or wrong token, a foreign `Host` header, path traversal, the listening address; the
 //! reload event after a save, the diagnostics of a broken edit and the recovery after the fix.
 
-mod support;
+use crate::support::*;
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;
 use std::time::Duration;
-use support::*;
 
 /// A running `sdfc preview`, stopped (by its PID) when dropped.
 /// One raw HTTP/1.1 request; returns the status and the body.

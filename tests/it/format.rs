@@ -3,15 +3,12 @@
 //! (idempotent, the same AST, every comment kept), and the command's behaviour (`--check`,
 //! stdin, refusing files that do not parse).
 
-#[path = "support/programs.rs"]
-mod programs;
-mod support;
-
+use crate::support::programs;
+use crate::support::*;
 use proptest::strategy::{Strategy, ValueTree};
 use sdfc_syntax::FileId;
 use sdfc_syntax::format::{comments, format, shape};
 use std::path::{Path, PathBuf};
-use support::*;
 
 /// The formatter's properties on one text that parses: formatting is idempotent, keeps the AST
 /// (spans aside) and every comment in order. Returns the formatted text.

@@ -5,12 +5,11 @@
 //! animation, frame for frame equal to one process's render; and the Kubernetes Job validated
 //! against the API schema.
 
-mod support;
+use crate::support::*;
 use sha2::Digest;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-use support::*;
 
 fn scene() -> String {
     root().join("examples/animated.sdf").to_string_lossy().into_owned()

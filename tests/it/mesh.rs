@@ -3,11 +3,10 @@
 //! validator (npm `gltf-validator`, run with node); bounded examples mesh; bad input gets a
 //! clear error, exit code 1 and no file.
 
-mod support;
+use crate::support::*;
 use sdfc_ir::MaterialId;
 use sdfc_mesh::Mesh;
 use std::collections::HashMap;
-use support::*;
 
 /// Two materials, a hole and a sharp-edged box: what every format must carry.
 const PART: &str = "material red { color: #d03a2f, roughness: 0.4 }\nmaterial steel { color: #b9c0c8, roughness: 0.3, metallic: 0.9 }\n\

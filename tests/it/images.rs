@@ -3,10 +3,9 @@
 //! (`image`'s decoders), MP4 through a real ffmpeg (read back by ffprobe), and the clear errors
 //! for formats it cannot write and for a missing ffmpeg.
 
-mod support;
+use crate::support::*;
 use image::AnimationDecoder;
 use std::process::{Command, Stdio};
-use support::*;
 
 /// A scene whose camera orbits with time, so that frames differ.
 const ORBIT: &str = "camera { position: [4 * sin(radians(time * 90)), 1.5, 4 * cos(radians(time * 90))], target: [0, 0.3, 0] }\n\

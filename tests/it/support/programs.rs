@@ -1,7 +1,7 @@
 //! Random programs, grammar-aware: [`shape`] gives mostly valid shapes (every primitive kind the
 //! generator knows, transforms, blends, loops, run-time `time` and a param `w`), [`program`]
 //! wraps one in a scene and sometimes breaks it. Shared by `crates/sdfc-wgsl/tests/generated.rs`
-//! (robustness) and `tests/differential.rs` (the evaluators against each other).
+//! (robustness) and `tests/it/differential.rs` (the evaluators against each other).
 
 #![allow(dead_code)]
 

@@ -3,8 +3,9 @@
 //! primitive, so the count is exactly N × steps for each pixel; at -O2 a culled union evaluates
 //! only a cell's few children.
 
-use sdfc_ir::opt::{OptLevel, optimize};
-use sdfc_ir::{NoImports, elaborate};
+use sdfc_ir::opt::OptLevel;
+use sdfc_ir::{NoImports, Prepared, elaborate};
+use sdfc_render::{Aov, Backend, GpuBackend};
 use sdfc_syntax::FileId;
 
 #[test]
@@ -18,26 +19,12 @@ fn counts_are_n_times_steps_at_o0_and_far_fewer_when_culled() {
     let gpu = sdfc_render::Gpu::new(&Default::default()).expect("a GPU adapter (lavapipe in CI)");
     let mut totals = vec![];
     for level in [OptLevel::O0, OptLevel::O2] {
-        let s = optimize(&scene, level);
-        let cull = sdfc_wgsl::abi::cull::cull_data(&s);
-        let info = sdfc_ir::SceneInfo::of(&s);
-        let wgsl = sdfc_wgsl::emit_compute_counting(&s, &info);
-        sdfc_wgsl::validate(&wgsl).unwrap();
-        let (tracer, _) = gpu.tracer(&wgsl, 0, &cull).unwrap();
-        let tracer = tracer.with_screen(sdfc_ir::screen::Bodies::of(&s, &info));
-        let mut frame = sdfc_render::Frame {
-            width: 48,
-            height: 32,
-            time: 0.0,
-            aov: sdfc_render::Aov::StepCount,
-            samples: 1,
-            params: vec![],
-            view: scene.default_view(),
-            region: None,
-        };
-        let (steps, _) = gpu.render(&tracer, &frame).unwrap();
-        frame.aov = sdfc_render::Aov::PrimEvals;
-        let (evals, _) = gpu.render(&tracer, &frame).unwrap();
+        let prepared = Prepared::optimized(scene.clone(), level);
+        let counting = sdfc_wgsl::counting_tracer_source(&prepared).unwrap();
+        let backend = GpuBackend::for_frames(&gpu, &prepared, Some(counting)).unwrap();
+        let frame = sdfc_render::Frame::still(&prepared, 48, 32).with_samples(1);
+        let (steps, _) = backend.render(&frame.clone().with_aov(Aov::StepCount)).unwrap();
+        let (evals, _) = backend.render(&frame.with_aov(Aov::PrimEvals)).unwrap();
         if level == OptLevel::O0 {
             for (s, e) in steps.iter().zip(&evals) {
                 assert_eq!(*e, s * n, "-O0 evaluations are not N × steps");

@@ -4,10 +4,9 @@
 //! matrix on a real adapter (lavapipe in CI), and the naga-oil flavour composed by naga_oil
 //! itself, as Bevy does.
 
-mod support;
+use crate::support::*;
 use sdfc_wgsl::abi::{self, StandaloneUniforms};
 use std::mem::offset_of;
-use support::*;
 
 /// naga's layout of `SdfcUniforms` in a standalone module: (member, offset), and the size.
 fn naga_layout(wgsl: &str) -> (Vec<(String, u32)>, u32) {

@@ -6,12 +6,11 @@
 //! temporary is left (after SIGKILL, the next run removes it), the mode is the umask's, and the
 //! exit code and message say what happened.
 
-mod support;
+use crate::support::*;
 use std::os::unix::fs::{FileTypeExt, PermissionsExt};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-use support::*;
 
 const STILL: &str = "camera { position: [0, 1, 4], target: [0, 0, 0] }\nscene { sphere(1) box(0.5).translate([1, 0, 0]) }\n";
 const MOVING: &str = "camera { position: [0, 1, 4], target: [0, 0, 0] }\nscene { sphere(0.5).translate([sin(time), 0, 0]) }\n";

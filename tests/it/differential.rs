@@ -7,10 +7,7 @@
 //! Many scenes share one GPU pipeline: each scene's distance function is emitted with its own
 //! prefix into one module, and each point carries the index of its scene.
 
-#[path = "support/programs.rs"]
-mod programs;
-mod support;
-
+use crate::support::programs;
 use proptest::strategy::{Strategy, ValueTree};
 use sdfc_ir::builtins::{ArgTy, Default as Given, Domain};
 use sdfc_ir::opt::{OptLevel, optimize};
@@ -367,21 +364,15 @@ fn generated_programs_render_a_tiny_image_on_the_cpu() {
         let src = programs::program().new_tree(&mut runner).unwrap().current();
         let Some(scene) = elaborate(FileId(0), &src, &mut NoImports).scene else { continue };
         for level in [OptLevel::O0, OptLevel::O2] {
-            let s = optimize(&scene, level);
-            let info = SceneInfo::of(&s);
+            let prepared = sdfc_ir::Prepared::optimized(scene.clone(), level);
+            let backend = sdfc_render::CpuBackend::new(&prepared);
             for aov in sdfc_render::Aov::ALL {
-                let frame = sdfc_render::Frame {
-                    width: 8,
-                    height: 6,
-                    time: 0.4,
-                    aov,
-                    samples: 2,
-                    params: s.default_params().iter().map(|&p| p as f32).collect(),
-                    view: s.default_view(),
-                    region: None,
-                };
-                let pixels = std::panic::catch_unwind(|| sdfc_render::cpu::render(&s, &info, &frame))
-                    .unwrap_or_else(|_| panic!("the CPU backend panics ({aov:?}):\n{src}"));
+                let frame =
+                    sdfc_render::Frame::of(&prepared, 0.4, &prepared.default_params()).with_size(8, 6).with_samples(2).with_aov(aov);
+                let pixels = std::panic::catch_unwind(|| sdfc_render::Backend::render(&backend, &frame))
+                    .unwrap_or_else(|_| panic!("the CPU backend panics ({aov:?}):\n{src}"))
+                    .unwrap()
+                    .0;
                 assert_eq!(pixels.len(), 48);
             }
         }

@@ -2,12 +2,11 @@
 //! snapshot holds the source, the exit code and the rendered diagnostics together (the human
 //! format, without colour), so a reviewer sees the input beside what users see.
 
-mod support;
-use support::*;
+use crate::support::*;
 
 #[test]
 fn diagnostics() {
-    insta::glob!("diagnostics/*.sdf", |path| {
+    insta::glob!("../diagnostics", "*.sdf", |path| {
         let rel = path.strip_prefix(root()).unwrap().to_string_lossy().into_owned();
         let src = std::fs::read_to_string(path).unwrap();
         // Run from the repository root with a relative path, so snapshots do not hold absolute paths.

@@ -6,8 +6,7 @@
 //! them), and the new surface is recorded (`SDFC_BLESS=1`), so that each file is the whole
 //! surface of its minor version.
 
-mod support;
-use support::*;
+use crate::support::*;
 
 /// The public surface: every `fn`, `struct` (with fields) and `const` whose name is not internal
 /// (`sdfc_d<N>`, `sdfc_h<N>` node functions and chunks, primitive and blend helpers).

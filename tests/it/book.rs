@@ -2,8 +2,7 @@
 //! on the `> error: …` line right after it. The book's structure (the
 //! SUMMARY's links) is checked too, so the book builds with mdbook.
 
-mod support;
-use support::*;
+use crate::support::*;
 
 #[test]
 fn book_code_blocks_compile_or_fail_as_stated() {
@@ -48,7 +47,7 @@ fn book_code_blocks_compile_or_fail_as_stated() {
                 sdfc_with_stdin(&["check", "--diagnostic-format", "short", "-"], Some(code.as_bytes()))
             };
             match tag.trim() {
-                // `unformatted`: a scene shown before `sdfc fmt` (tests/format.rs checks the next block is its layout).
+                // `unformatted`: a scene shown before `sdfc fmt` (tests/it/format.rs checks the next block is its layout).
                 "" | ",unformatted" => assert_eq!(run.code, 0, "{page}: a block that should compile:\n{code}\n{}", run.stderr),
                 ",fails" => {
                     assert_eq!(run.code, 1, "{page}: a block marked `fails` compiles:\n{code}");

@@ -1,7 +1,6 @@
 //! End-to-end tests of the `sdfc` command line: subcommands, exit codes, outputs and their files.
 
-mod support;
-use support::*;
+use crate::support::*;
 
 /// One CLI case: arguments (with `{dir}` replaced by a scratch directory), optional stdin, the
 /// expected exit code, and text that stdout and stderr must contain.
@@ -840,7 +839,7 @@ fn gpu_faults_are_one_clear_error_and_leave_no_file() {
     let ex = root().join("examples/snowman.sdf");
     for (fault, code, says) in [("device-lost", 3, "the GPU device was lost"), ("pipeline", 4, "internal compiler error")] {
         let out = dir.join(format!("{fault}.png"));
-        let run = support::sdfc_env(
+        let run = crate::support::sdfc_env(
             &["render", ex.to_str().unwrap(), "-o", out.to_str().unwrap(), "--backend", "gpu", "--width", "64", "--height", "64"],
             &[("SDFC_SIMULATE_GPU_FAULT", fault)],
         );
@@ -1153,7 +1152,7 @@ fn a_damaged_pipeline_cache_is_ignored_and_replaced() {
 /// backend takes a scene with a culled union (several times faster there) and a still of at most
 /// 2^19 samples without volumes that is not a farm's shard or region (where lavapipe's compile
 /// costs more than the CPU's frame); the same image either way (CPU and GPU images agree,
-/// `tests/examples.rs`).
+/// `tests/it/examples.rs`).
 #[test]
 fn auto_takes_the_faster_backend_on_a_software_adapter() {
     let dir = scratch("auto-backend");
