@@ -13,8 +13,9 @@
 //! renders every example and conformance scene with each tracer setting (over-relaxation factor,
 //! near-miss refinement) and compares steps per pixel and hit masks with the plain sphere tracer.
 
+use sdfc_elaborate::{NoImports, elaborate};
+use sdfc_ir::Prepared;
 use sdfc_ir::opt::{OptLevel, optimize};
-use sdfc_ir::{NoImports, Prepared, elaborate};
 use sdfc_render::{Aov, Backend, CpuBackend, Frame, GpuBackend};
 use sdfc_syntax::FileId;
 use std::time::Instant;
@@ -49,7 +50,7 @@ struct DirLoader {
     dirs: Vec<std::path::PathBuf>,
 }
 
-impl sdfc_ir::SourceLoader for DirLoader {
+impl sdfc_elaborate::SourceLoader for DirLoader {
     fn load(&mut self, from: FileId, path: &str) -> Result<(FileId, String), String> {
         let file = self.dirs[from.0 as usize].join(path);
         let text = std::fs::read_to_string(&file).map_err(|e| format!("{}: {e}", file.display()))?;

@@ -9,7 +9,7 @@ use sdfc_render::{Backend, CpuBackend, Frame};
 
 libfuzzer_sys::fuzz_target!(|data: &[u8]| {
     let Ok(src) = std::str::from_utf8(data) else { return };
-    let el = sdfc_ir::elaborate(sdfc_syntax::FileId(0), src, &mut sdfc_ir::NoImports);
+    let el = sdfc_elaborate::elaborate(sdfc_syntax::FileId(0), src, &mut sdfc_elaborate::NoImports);
     let Some(scene) = el.scene else {
         assert!(el.diagnostics.iter().any(|d| d.is_error()), "no scene and no error");
         return;

@@ -14,7 +14,7 @@ struct DirLoader {
     dirs: Vec<std::path::PathBuf>,
 }
 
-impl sdfc_ir::SourceLoader for DirLoader {
+impl sdfc_elaborate::SourceLoader for DirLoader {
     fn load(&mut self, from: FileId, path: &str) -> Result<(FileId, String), String> {
         let file = self.dirs[from.0 as usize].join(path);
         let text = std::fs::read_to_string(&file).map_err(|e| format!("{}: {e}", file.display()))?;
@@ -49,7 +49,7 @@ fn the_cpu_and_gpu_backends_agree_on_every_example() {
     for file in example_scenes() {
         let src = std::fs::read_to_string(&file).unwrap();
         let mut loader = DirLoader { dirs: vec![file.parent().unwrap().to_path_buf()] };
-        let el = sdfc_ir::elaborate(FileId(0), &src, &mut loader);
+        let el = sdfc_elaborate::elaborate(FileId(0), &src, &mut loader);
         let scene = el.scene.unwrap_or_else(|| panic!("{} does not compile: {:?}", file.display(), el.diagnostics));
         check(&gpu, &file.display().to_string(), &Prepared::optimized(scene, OptLevel::O2));
         checked += 1;

@@ -3,8 +3,9 @@
 //! primitive, so the count is exactly N × steps for each pixel; at -O2 a culled union evaluates
 //! only a cell's few children.
 
+use sdfc_elaborate::{NoImports, elaborate};
+use sdfc_ir::Prepared;
 use sdfc_ir::opt::OptLevel;
-use sdfc_ir::{NoImports, Prepared, elaborate};
 use sdfc_render::{Aov, Backend, GpuBackend};
 use sdfc_syntax::FileId;
 

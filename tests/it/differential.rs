@@ -9,9 +9,10 @@
 
 use crate::support::programs;
 use proptest::strategy::{Strategy, ValueTree};
+use sdfc_elaborate::{NoImports, elaborate};
 use sdfc_ir::builtins::{ArgTy, Default as Given, Domain};
 use sdfc_ir::opt::{OptLevel, optimize};
-use sdfc_ir::{Evaluator, NoImports, Scene, SceneInfo, elaborate};
+use sdfc_ir::{Evaluator, Scene, SceneInfo};
 use sdfc_syntax::FileId;
 
 /// A deterministic generator of numbers (the tests must be repeatable).

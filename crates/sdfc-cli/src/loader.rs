@@ -3,7 +3,7 @@
 //! Keeps every file it read (path and text) so that diagnostics can show any of them, and so that
 //! watch mode knows which files a scene depends on.
 
-use sdfc_ir::SourceLoader;
+use sdfc_elaborate::SourceLoader;
 use sdfc_syntax::FileId;
 use std::path::{Path, PathBuf};
 

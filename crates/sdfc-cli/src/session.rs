@@ -42,7 +42,7 @@ impl Session {
     pub fn elaborate(&mut self, input: &Path) -> Result<Scene, Failure> {
         let main = self.read_main(input)?;
         let text = self.files.get(main).text.clone();
-        let el = sdfc_ir::elaborate(main, &text, &mut self.files);
+        let el = sdfc_elaborate::elaborate(main, &text, &mut self.files);
         self.report(&el.diagnostics);
         el.scene.ok_or_else(Failure::errors)
     }

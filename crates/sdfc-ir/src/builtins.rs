@@ -227,7 +227,7 @@ pub fn primitive_names() -> impl Iterator<Item = &'static str> {
 }
 
 /// Shapes called like primitives that the elaborator lowers itself: `polygon` takes any number
-/// of vertices (`elaborate/polygon.rs`).
+/// of vertices (`sdfc-elaborate`, `polygon.rs`).
 pub const SHAPES_NOT_IN_THE_REGISTRY: &[&str] = &["polygon"];
 pub fn block_shape(name: &str) -> Option<&'static Signature> {
     BLOCK_SHAPES.iter().find(|s| s.name == name)

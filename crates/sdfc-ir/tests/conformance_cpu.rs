@@ -1,7 +1,8 @@
 //! CPU evaluation against the conformance suite's `.points` files, read from
 //! the repository's `tests/conformance/`.
 
-use sdfc_ir::{Evaluator, Grids, SourceLoader, elaborate};
+use sdfc_elaborate::{SourceLoader, elaborate};
+use sdfc_ir::{Evaluator, Grids};
 use sdfc_syntax::FileId;
 use std::path::{Path, PathBuf};
 

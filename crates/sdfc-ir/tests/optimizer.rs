@@ -3,8 +3,9 @@
 //! within 1e-5 wherever the unoptimized |d| is below 0.01. Bounded: a fixed number of cases.
 
 use proptest::prelude::*;
+use sdfc_elaborate::{NoImports, elaborate};
 use sdfc_ir::opt::{OptLevel, optimize};
-use sdfc_ir::{Evaluator, Grids, NoImports, elaborate};
+use sdfc_ir::{Evaluator, Grids};
 use sdfc_syntax::FileId;
 
 fn num(lo: f64, hi: f64) -> impl Strategy<Value = String> {

@@ -7,7 +7,8 @@
 //! distance outside is `min_t |p - c(t)| - r(t)`, a convex function of `t` minimised here by
 //! ternary search.
 
-use sdfc_ir::{Evaluator, NoImports, elaborate};
+use sdfc_elaborate::{NoImports, elaborate};
+use sdfc_ir::Evaluator;
 use sdfc_syntax::FileId;
 
 fn reference(p: [f64; 3], r1: f64, h: f64, r2: f64) -> f64 {

@@ -6,9 +6,10 @@
 //! surface and equals the union's distance wherever that is below the camera margin.
 
 use proptest::prelude::*;
+use sdfc_elaborate::{NoImports, elaborate};
 use sdfc_ir::opt::{OptLevel, optimize};
 use sdfc_ir::screen::Bodies;
-use sdfc_ir::{Evaluator, NoImports, NodeKind, elaborate};
+use sdfc_ir::{Evaluator, NodeKind};
 use sdfc_syntax::FileId;
 
 fn norm(a: [f64; 3]) -> [f64; 3] {

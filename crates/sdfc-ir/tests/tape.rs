@@ -6,8 +6,9 @@
 mod programs;
 
 use proptest::strategy::{Strategy, ValueTree};
+use sdfc_elaborate::{NoImports, elaborate};
 use sdfc_ir::opt::{OptLevel, optimize};
-use sdfc_ir::{Evaluator, Grids, NoImports, Tape, elaborate};
+use sdfc_ir::{Evaluator, Grids, Tape};
 use sdfc_syntax::FileId;
 
 #[test]

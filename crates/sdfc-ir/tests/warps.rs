@@ -3,7 +3,8 @@
 //! distance changes no faster than the Lipschitz bound says, and outside a value box the
 //! distance is at least the distance to the box.
 
-use sdfc_ir::{Evaluator, NoImports, SceneInfo, elaborate, warp};
+use sdfc_elaborate::{NoImports, elaborate};
+use sdfc_ir::{Evaluator, SceneInfo, warp};
 use sdfc_syntax::FileId;
 
 /// Checks the analysis of `shape` against its distance at points of `[-6, 6]³` and at pairs of

@@ -1,5 +1,5 @@
 //! One program seen from the editor: the main document and the files it imports, their
-//! diagnostics from the compiler's own checker (`sdfc_ir::elaborate`, the same as `sdfc check`),
+//! diagnostics from the compiler's own checker (`sdfc_elaborate::elaborate`, the same as `sdfc check`),
 //! the folded values of its `let`s, and an index of every user name's definition and uses.
 //!
 //! Invariant: the index follows the elaborator's scoping (contract §4): top-level names of every
@@ -100,7 +100,7 @@ pub fn analyze(docs: &mut Documents, path: &Path) -> Analysis {
     let main = docs.id(path);
     let text = docs.text(path).unwrap_or_default();
     let mut loader = Loader { docs, texts: HashMap::new() };
-    let el = sdfc_ir::elaborate(main, &text, &mut loader);
+    let el = sdfc_elaborate::elaborate(main, &text, &mut loader);
     let mut files = vec![(main, text.clone(), sdfc_syntax::parse(main, &text).0)];
     for id in el.files.iter().skip(1) {
         if let Some(t) = loader.texts.get(id) {

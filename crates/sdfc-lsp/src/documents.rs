@@ -3,7 +3,7 @@
 //! encoding (UTF-16 by default, UTF-8 when the client offers it, LSP 3.17 `positionEncoding`).
 
 use lsp_types::{Position, Range, Uri};
-use sdfc_ir::SourceLoader;
+use sdfc_elaborate::SourceLoader;
 use sdfc_syntax::{FileId, Span};
 use std::collections::HashMap;
 use std::path::{Component, Path, PathBuf};

@@ -2,8 +2,9 @@
 //! the expected topology (Euler characteristic), accuracy (vertices near the surface, enclosed
 //! volumes near the exact ones, sharp corners where the shape has them).
 
+use sdfc_elaborate::{NoImports, elaborate};
 use sdfc_ir::bounds::Aabb;
-use sdfc_ir::{Evaluator, NoImports, SceneInfo, elaborate};
+use sdfc_ir::{Evaluator, SceneInfo};
 use sdfc_mesh::{Mesh, Options, Placement, check::check as check_mesh};
 use sdfc_syntax::FileId;
 

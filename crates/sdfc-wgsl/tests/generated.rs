@@ -8,8 +8,9 @@ use proptest::prelude::*;
 #[path = "../../../tests/it/support/programs.rs"]
 mod programs;
 use programs::program;
+use sdfc_elaborate::{NoImports, elaborate};
+use sdfc_ir::Evaluator;
 use sdfc_ir::opt::{OptLevel, optimize};
-use sdfc_ir::{Evaluator, NoImports, elaborate};
 use sdfc_syntax::FileId;
 
 static COMPILED: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);

@@ -1,6 +1,6 @@
 //! Every conformance scene without imports compiles to WGSL that naga accepts.
 
-use sdfc_ir::{NoImports, elaborate};
+use sdfc_elaborate::{NoImports, elaborate};
 use sdfc_syntax::FileId;
 
 #[test]

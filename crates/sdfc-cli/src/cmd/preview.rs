@@ -29,7 +29,7 @@ impl Compiler for SceneCompiler {
             }
         };
         let text = session.files.get(main).text.clone();
-        let el = sdfc_ir::elaborate(main, &text, &mut session.files);
+        let el = sdfc_elaborate::elaborate(main, &text, &mut session.files);
         let inputs = session.input_paths();
         // The terminal sees the diagnostics too, as `sdfc check` prints them.
         let human = Reporter { format: self.reporter.format, ..self.reporter };

@@ -59,7 +59,7 @@ mod tests {
 
     fn scene() -> (sdfc_ir::Scene, sdfc_ir::SceneInfo) {
         let src = "param k = 1 in 0..2\nscene { sphere(k) }";
-        let scene = sdfc_ir::elaborate(sdfc_syntax::FileId(0), src, &mut sdfc_ir::NoImports).scene.unwrap();
+        let scene = sdfc_elaborate::elaborate(sdfc_syntax::FileId(0), src, &mut sdfc_elaborate::NoImports).scene.unwrap();
         let info = sdfc_ir::SceneInfo::of(&scene);
         (scene, info)
     }

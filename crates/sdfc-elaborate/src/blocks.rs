@@ -2,10 +2,10 @@
 //! block-scoped `let`s and `for` loops unrolled (up to the limit).
 
 use super::{Elaborator, Value, limits};
-use crate::blend::BlendKind;
-use crate::builtins;
-use crate::expr::ExprId;
-use crate::scene::*;
+use sdfc_ir::blend::BlendKind;
+use sdfc_ir::builtins;
+use sdfc_ir::expr::ExprId;
+use sdfc_ir::scene::*;
 use sdfc_syntax::ast::{self, BlockItem};
 use sdfc_syntax::{Diagnostic, Span};
 
@@ -92,7 +92,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             );
         }
         // A blend's second argument without the blend (`steps` without `stairs`).
-        for b in crate::blend::BLENDS {
+        for b in sdfc_ir::blend::BLENDS {
             let Some((second, _)) = b.second else { continue };
             let used = matches!(blend, Blend::Soft { kind, .. } if kind.def().name == b.name);
             if let (Some((_, s)), false) = (sig.params.iter().position(|q| q.name == second).and_then(get), used) {

@@ -1,7 +1,7 @@
 //! Elaboration: ASTs of a program's files to the scene IR.
 //!
 //! This is name resolution, type checking and compile-time evaluation in one walk: `let`, `fn`
-//! and `for` are evaluated away, arguments are bound to the tables in [`crate::builtins`], and
+//! and `for` are evaluated away, arguments are bound to the tables in [`sdfc_ir::builtins`], and
 //! what is left is a shape DAG whose numbers are (folded) expressions. Errors never stop the walk:
 //! a failed expression becomes [`Value::Error`], which is silently accepted everywhere, so each
 //! mistake is reported once.
@@ -25,11 +25,11 @@ mod polygon;
 mod scope;
 mod settings;
 
-use crate::builtins;
-use crate::expr::ExprId;
-use crate::limits;
-use crate::scene::*;
 use scope::item_name_span;
+use sdfc_ir::builtins;
+use sdfc_ir::expr::ExprId;
+use sdfc_ir::limits;
+use sdfc_ir::scene::*;
 use sdfc_syntax::ast::{self, ItemKind};
 use sdfc_syntax::{Diagnostic, FileId, Span};
 use std::collections::{HashMap, HashSet};
@@ -165,7 +165,7 @@ struct Elaborator<'a, 'd> {
 
 impl<'a, 'd> Elaborator<'a, 'd> {
     fn new(files: &'a [(FileId, ast::File)], diags: &'d mut Vec<Diagnostic>) -> Self {
-        let mut exprs = crate::expr::Exprs::default();
+        let mut exprs = sdfc_ir::expr::Exprs::default();
         let materials = vec![Material::constant(&mut exprs, None, &MaterialAt::default())];
         let camera = Camera::constant(&mut exprs, &View::default());
         let scene = Scene {

@@ -5,9 +5,9 @@
 //! expression (`max(x, 0)`, `clamp(x, 0, 1)`), so every back end computes the same value.
 
 use super::{Elaborator, Value};
-use crate::builtins;
-use crate::expr::{Binary, ExprId, Exprs, Ternary};
-use crate::scene::*;
+use sdfc_ir::builtins;
+use sdfc_ir::expr::{Binary, ExprId, Exprs, Ternary};
+use sdfc_ir::scene::*;
 use sdfc_syntax::ast;
 use sdfc_syntax::diagnostic::did_you_mean;
 use sdfc_syntax::{Diagnostic, Span};
@@ -218,7 +218,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 "target" => self.scene.camera.target = self.runtime_vec3(&v, span, "the camera target", None).unwrap_or(cam.target),
                 "up" => self.scene.camera.up = self.runtime_vec3(&v, span, "the camera's up", None).unwrap_or(cam.up),
                 "fov" => {
-                    let (lo, hi) = (crate::camera::FOV_MIN, crate::camera::FOV_MAX);
+                    let (lo, hi) = (sdfc_ir::camera::FOV_MIN, sdfc_ir::camera::FOV_MAX);
                     self.scene.camera.fov = self.runtime_num(&v, span, "fov (degrees)", Some(lo), Some(hi)).unwrap_or(cam.fov)
                 }
                 key @ ("aperture" | "focus" | "orthographic") => {
@@ -262,7 +262,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         self.locals.push(("d".into(), Value::Vec(d)));
         let values = self.fields(fields, builtins::SKY_KEYS, "sky");
         self.locals.pop();
-        let linear = |ex: &mut Exprs, c: [f64; 3]| c.map(|x| ex.constant(crate::shading::srgb_to_linear(x)));
+        let linear = |ex: &mut Exprs, c: [f64; 3]| c.map(|x| ex.constant(sdfc_ir::shading::srgb_to_linear(x)));
         let mut zenith = linear(&mut self.scene.exprs, [0.36, 0.55, 0.85]);
         let mut horizon = linear(&mut self.scene.exprs, [0.82, 0.86, 0.9]);
         let mut ground = linear(&mut self.scene.exprs, [0.3, 0.28, 0.26]);
@@ -318,7 +318,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
     /// A `volume { … }` (book: Volumes): the box it fills is required, because its density is an
     /// expression of `p` that nothing else bounds.
     pub(super) fn volume_item(&mut self, fields: &[ast::Setting], span: Span) {
-        use crate::volume::{G_LIMIT, MAX_VOLUMES, Volume};
+        use sdfc_ir::volume::{G_LIMIT, MAX_VOLUMES, Volume};
         let p: Vec<ExprId> = (0..3).map(|i| self.scene.exprs.point(i)).collect();
         self.locals.push(("p".into(), Value::Vec(p)));
         let values = self.fields(fields, builtins::VOLUME_KEYS, "volume");
@@ -421,7 +421,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             && ok
             && let Some(n) = v.shape
         {
-            let b = crate::bounds::node_bounds(&self.scene)[n.0 as usize];
+            let b = sdfc_ir::bounds::node_bounds(&self.scene)[n.0 as usize];
             if b.is_finite() && !b.is_empty() {
                 center.get_or_insert([0, 1, 2].map(|i| 0.5 * (b.min[i] + b.max[i])));
                 size = Some([0, 1, 2].map(|i| (b.max[i] - b.min[i]).max(1e-6)));
@@ -485,7 +485,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                         if f.key.node == "direction" {
                             let c = x.map(|e| self.scene.exprs.as_const(e));
                             if let [Some(a), Some(b), Some(c)] = c
-                                && (a * a + b * b + c * c).sqrt() <= crate::shading::DIRECTION_MIN
+                                && (a * a + b * b + c * c).sqrt() <= sdfc_ir::shading::DIRECTION_MIN
                             {
                                 self.diags.push(Diagnostic::error("light", "a light's direction must not be zero").at(vs, "zero vector"));
                             }
@@ -534,9 +534,9 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 "width" | "height" | "samples" | "max_steps" => {
                     let Some(x) = self.const_num(&v, vs, key) else { continue };
                     let max = match key {
-                        "samples" => crate::limits::MAX_SAMPLES,
-                        "max_steps" => crate::limits::MAX_STEPS,
-                        _ => crate::limits::MAX_IMAGE_SIDE,
+                        "samples" => sdfc_ir::limits::MAX_SAMPLES,
+                        "max_steps" => sdfc_ir::limits::MAX_STEPS,
+                        _ => sdfc_ir::limits::MAX_IMAGE_SIDE,
                     } as f64;
                     if x.fract() != 0.0 || x < 1.0 || x > max {
                         self.diags.push(

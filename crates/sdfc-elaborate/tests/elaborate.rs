@@ -1,6 +1,7 @@
 //! Elaboration cases: a source and what must come of it, through one `check` helper.
 
-use sdfc_ir::{Evaluator, NoImports, elaborate};
+use sdfc_elaborate::{NoImports, elaborate};
+use sdfc_ir::Evaluator;
 use sdfc_syntax::FileId;
 
 /// Elaborates `src`; returns the error codes, and the distance at `at` when it compiled.
@@ -86,7 +87,7 @@ fn negative_sizes_are_errors_or_clamped() {
     }
     // A param set below the range's lower end at run time: the height is taken as 0, a ball.
     let src = "param h = 0.5 in -1..2\nscene { capsule(0.3, h) }";
-    let scene = sdfc_ir::elaborate(FileId(0), src, &mut NoImports).scene.unwrap();
+    let scene = sdfc_elaborate::elaborate(FileId(0), src, &mut NoImports).scene.unwrap();
     let ev = Evaluator::with_inputs(&scene, 0.0, vec![-0.1]);
     assert!((ev.distance([1.0, 0.0, 0.0]) - 0.7).abs() < 1e-12);
     assert!((ev.distance([0.0, 1.0, 0.0]) - 0.7).abs() < 1e-12);
@@ -98,7 +99,7 @@ fn negative_sizes_are_errors_or_clamped() {
 fn run_time_repeat_spacing_below_zero_does_not_repeat() {
     let src =
         "param s = 2 in -1..3\nscene { sphere(0.3).repeat([time, 0, 0]) sphere(0.3).translate([0, 5, 0]).repeat([s, 0, 0], count: 3) }";
-    let scene = sdfc_ir::elaborate(FileId(0), src, &mut NoImports).scene.unwrap();
+    let scene = sdfc_elaborate::elaborate(FileId(0), src, &mut NoImports).scene.unwrap();
     let at = |time: f64, s: f64, p: [f64; 3]| Evaluator::with_inputs(&scene, time, vec![s]).distance(p);
     assert!((at(0.0, 2.0, [0.0, 0.0, 0.0]) + 0.3).abs() < 1e-12);
     // No copy at x = 2 without repetition.

@@ -5,8 +5,8 @@
 //! unchanged (the polygon lies inside it) and gives it bounds.
 
 use super::{Elaborator, Value, limits};
-use crate::expr::{Binary, ExprId, Exprs, Ternary, Unary};
-use crate::scene::*;
+use sdfc_ir::expr::{Binary, ExprId, Exprs, Ternary, Unary};
+use sdfc_ir::scene::*;
 use sdfc_syntax::ast;
 use sdfc_syntax::{Diagnostic, Span};
 
@@ -59,7 +59,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         let (lo, hi) = consts.iter().fold(([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]), |(lo, hi), v| {
             ([lo[0].min(v[0]), lo[1].min(v[1])], [hi[0].max(v[0]), hi[1].max(v[1])])
         });
-        let kind = crate::prim::PrimKind::of(&crate::prim::rectangle::DEF);
+        let kind = sdfc_ir::prim::PrimKind::of(&sdfc_ir::prim::rectangle::DEF);
         let ex = &mut self.scene.exprs;
         let args = vec![ex.constant(hi[0] - lo[0]), ex.constant(hi[1] - lo[1]), ex.constant(0.0)];
         let rect = self.push_node(NodeKind::Prim(Prim { kind, args }), span);
@@ -134,7 +134,8 @@ pub fn polygon_distance(ex: &mut Exprs, vs: &[[ExprId; 2]]) -> ExprId {
 
 #[cfg(test)]
 mod tests {
-    use crate::{Evaluator, NoImports, elaborate};
+    use crate::{NoImports, elaborate};
+    use sdfc_ir::Evaluator;
     use sdfc_syntax::FileId;
 
     fn eval(src: &str, p: [f64; 3]) -> f64 {

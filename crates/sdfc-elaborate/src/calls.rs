@@ -1,14 +1,14 @@
 //! Calls: user `fn`s (bound by the one binder and evaluated in their own scope), built-in
-//! functions, block shapes, and primitives, bound from their definitions in [`crate::prim`] and
+//! functions, block shapes, and primitives, bound from their definitions in [`sdfc_ir::prim`] and
 //! checked against their parameters' domains.
 
 use super::bind::{Callee, Formal};
 use super::scope::{item_name, item_name_span};
 use super::{Elaborator, Global, GlobalKind, Value, limits};
-use crate::builtins::{self, ArgTy, Domain, MIN_POSITIVE};
-use crate::expr::{Binary, ExprId};
-use crate::prim::{PrimDef, PrimKind};
-use crate::scene::*;
+use sdfc_ir::builtins::{self, ArgTy, Domain, MIN_POSITIVE};
+use sdfc_ir::expr::{Binary, ExprId};
+use sdfc_ir::prim::{PrimDef, PrimKind};
+use sdfc_ir::scene::*;
 use sdfc_syntax::ast::{self, ItemKind};
 use sdfc_syntax::diagnostic::did_you_mean;
 use sdfc_syntax::{Diagnostic, Span};

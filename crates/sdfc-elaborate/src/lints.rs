@@ -2,14 +2,14 @@
 //! declared Lipschitz bounds that the expression's measured gradient exceeds.
 
 use super::Elaborator;
-use crate::scene::*;
+use sdfc_ir::scene::*;
 use sdfc_syntax::Diagnostic;
 use sdfc_syntax::ast::ItemKind;
 
 impl<'a, 'd> Elaborator<'a, 'd> {
     /// `round` and `onion` assume an exact distance: on a bound they give a different shape.
     pub(super) fn bound_warnings(&mut self) {
-        let exact = crate::lipschitz::node_exact(&self.scene);
+        let exact = sdfc_ir::lipschitz::node_exact(&self.scene);
         for node in &self.scene.nodes {
             let (child, what) = match &node.kind {
                 NodeKind::Round { child, .. } => (*child, "round"),
@@ -35,21 +35,21 @@ impl<'a, 'd> Elaborator<'a, 'd> {
     /// shape), at time 0 with the params at their defaults; a bound is reported when the largest
     /// gradient measured is over 1.2 times it. Reported once per place in the source.
     pub(super) fn lipschitz_warnings(&mut self) {
-        let bounds = crate::bounds::node_bounds(&self.scene);
+        let bounds = sdfc_ir::bounds::node_bounds(&self.scene);
         let params = self.scene.default_params();
         let mut seen = std::collections::HashSet::new();
         for node in &self.scene.nodes {
             let (expr, declared, what, b) = match &node.kind {
                 NodeKind::Displace { expr, lipschitz, child } => (*expr, *lipschitz, "displacement", bounds[child.0 as usize]),
-                NodeKind::Field { expr, lipschitz } => (*expr, *lipschitz, "field", crate::bounds::Aabb::INFINITE),
+                NodeKind::Field { expr, lipschitz } => (*expr, *lipschitz, "field", sdfc_ir::bounds::Aabb::INFINITE),
                 _ => continue,
             };
             if !self.scene.exprs.uses_point(expr) || !seen.insert((node.span.file, node.span.start, node.span.end)) {
                 continue;
             }
-            let b = if b.is_finite() && !b.is_empty() { b } else { crate::bounds::Aabb::symmetric([2.0; 3]) };
+            let b = if b.is_finite() && !b.is_empty() { b } else { sdfc_ir::bounds::Aabb::symmetric([2.0; 3]) };
             let ex = &self.scene.exprs;
-            let f = |p: [f64; 3]| ex.eval(expr, &crate::expr::EvalEnv { point: p, time: 0.0, params: &params });
+            let f = |p: [f64; 3]| ex.eval(expr, &sdfc_ir::expr::EvalEnv { point: p, time: 0.0, params: &params });
             let size = (0..3).map(|i| b.max[i] - b.min[i]).fold(0.0f64, f64::max).max(1e-6);
             let h = 1e-4 * size;
             let mut measured = 0.0f64;

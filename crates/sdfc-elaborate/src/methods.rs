@@ -1,10 +1,10 @@
 //! Shape methods (contract §7): transforms, modifiers, `.displace`, `.material` and `.color`.
 
 use super::{Elaborator, Value};
-use crate::builtins;
-use crate::expr::{ExprId, Unary};
-use crate::scene::*;
-use crate::warp::WarpKind;
+use sdfc_ir::builtins;
+use sdfc_ir::expr::{ExprId, Unary};
+use sdfc_ir::scene::*;
+use sdfc_ir::warp::WarpKind;
 use sdfc_syntax::ast;
 use sdfc_syntax::diagnostic::did_you_mean;
 use sdfc_syntax::{Diagnostic, Span};
@@ -263,7 +263,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                     return Value::Error;
                 };
                 let args = vec![self.scene.exprs.constant(x), self.scene.exprs.constant(y), zero];
-                transform(self, Transform::Warp(Warp { kind: WarpKind::of(&crate::warp::mirror::DEF), args }))
+                transform(self, Transform::Warp(Warp { kind: WarpKind::of(&sdfc_ir::warp::mirror::DEF), args }))
             }
             "round" | "onion" => {
                 let Some(k) = self.to_num(&v, s) else { return Value::Error };
@@ -283,11 +283,11 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                     }
                     Some(_) => h,
                     // A run-time height is taken to 0 where it is negative, as every length is.
-                    None => self.scene.exprs.binary(crate::expr::Binary::Max, h, zero),
+                    None => self.scene.exprs.binary(sdfc_ir::expr::Binary::Max, h, zero),
                 };
                 Value::Shape(self.push_node(NodeKind::Extrude { height: h, child }, span))
             }
-            "revolve" => match self.warp(WarpKind::of(&crate::warp::revolve::DEF), b, child, span) {
+            "revolve" => match self.warp(WarpKind::of(&sdfc_ir::warp::revolve::DEF), b, child, span) {
                 Some(node) => Value::Shape(node),
                 None => Value::Error,
             },
@@ -296,13 +296,13 @@ impl<'a, 'd> Elaborator<'a, 'd> {
     }
 }
 
-fn cos_sin(ex: &mut crate::expr::Exprs, degrees: ExprId) -> (ExprId, ExprId) {
+fn cos_sin(ex: &mut sdfc_ir::expr::Exprs, degrees: ExprId) -> (ExprId, ExprId) {
     let r = ex.unary(Unary::Radians, degrees);
     (ex.unary(Unary::Cos, r), ex.unary(Unary::Sin, r))
 }
 
 /// `R = Rz(z) · Ry(y) · Rx(x)`: about X first, then the fixed Y, then the fixed Z (contract §7).
-fn euler(ex: &mut crate::expr::Exprs, a: [ExprId; 3]) -> [ExprId; 9] {
+fn euler(ex: &mut sdfc_ir::expr::Exprs, a: [ExprId; 3]) -> [ExprId; 9] {
     let zero = ex.constant(0.0);
     let one = ex.constant(1.0);
     let (cx, sx) = cos_sin(ex, a[0]);
@@ -319,7 +319,7 @@ fn euler(ex: &mut crate::expr::Exprs, a: [ExprId; 3]) -> [ExprId; 9] {
 }
 
 /// Rodrigues' rotation by `angle` degrees about `axis` (normalized here).
-fn axis_angle(ex: &mut crate::expr::Exprs, angle: ExprId, axis: V3) -> [ExprId; 9] {
+fn axis_angle(ex: &mut sdfc_ir::expr::Exprs, angle: ExprId, axis: V3) -> [ExprId; 9] {
     let mut l2 = ex.constant(0.0);
     for a in axis {
         let sq = ex.mul(a, a);
@@ -330,7 +330,7 @@ fn axis_angle(ex: &mut crate::expr::Exprs, angle: ExprId, axis: V3) -> [ExprId; 
     let (c, s) = cos_sin(ex, angle);
     let one = ex.constant(1.0);
     let t = ex.sub(one, c);
-    let m = |ex: &mut crate::expr::Exprs, a: ExprId, b: ExprId| {
+    let m = |ex: &mut sdfc_ir::expr::Exprs, a: ExprId, b: ExprId| {
         let ab = ex.mul(a, b);
         ex.mul(t, ab)
     };

@@ -2,7 +2,7 @@
 //! of blocks, loops and calls, and the built-in constants.
 
 use super::{Elaborator, GlobalKind, LetState, Value};
-use crate::builtins;
+use sdfc_ir::builtins;
 use sdfc_syntax::ast::{self, ItemKind};
 use sdfc_syntax::diagnostic::did_you_mean;
 use sdfc_syntax::{Diagnostic, Span};

@@ -2,7 +2,7 @@
 //! component-wise with broadcasting.
 
 use super::{Elaborator, Value};
-use crate::expr::{Binary, ExprId, Ternary, Unary};
+use sdfc_ir::expr::{Binary, ExprId, Ternary, Unary};
 use sdfc_syntax::{Diagnostic, Span};
 
 impl<'a, 'd> Elaborator<'a, 'd> {
@@ -80,7 +80,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 .error(Diagnostic::error("type", format!("`{name}` needs two vectors of the same size")).at(span, "mismatched sizes"));
         }
         let ex = &mut self.scene.exprs;
-        let dot = |ex: &mut crate::expr::Exprs, a: &[ExprId], b: &[ExprId]| {
+        let dot = |ex: &mut sdfc_ir::expr::Exprs, a: &[ExprId], b: &[ExprId]| {
             let mut acc = ex.constant(0.0);
             for (x, y) in a.iter().zip(b) {
                 let m = ex.mul(*x, *y);
@@ -128,7 +128,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
 }
 
 impl<'a, 'd> Elaborator<'a, 'd> {
-    /// `noise(p)`, `worley(p)` (`crate::noise`) and
+    /// `noise(p)`, `worley(p)` (`sdfc_ir::noise`) and
     /// `fbm(p, octaves, lacunarity = 2, gain = 0.5) = Σ_{k < octaves} gain^k · noise(lacunarity^k · p)`,
     /// `octaves` a compile-time whole number from 1 to 16.
     fn noise_fn(&mut self, name: &str, v: &[Value], spans: &[Span], span: Span) -> Value {

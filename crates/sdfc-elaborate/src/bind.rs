@@ -3,7 +3,7 @@
 //! callee reports the same mistakes the same way.
 
 use super::{Elaborator, Value};
-use crate::builtins::{self, ParamSpec};
+use sdfc_ir::builtins::{self, ParamSpec};
 use sdfc_syntax::ast;
 use sdfc_syntax::diagnostic::did_you_mean;
 use sdfc_syntax::{Diagnostic, Span};

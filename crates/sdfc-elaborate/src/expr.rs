@@ -2,9 +2,9 @@
 //! swizzles; constants fold as they are built.
 
 use super::{Elaborator, Value};
-use crate::builtins;
-use crate::expr::{Binary, ExprId};
-use crate::scene::*;
+use sdfc_ir::builtins;
+use sdfc_ir::expr::{Binary, ExprId};
+use sdfc_ir::scene::*;
 use sdfc_syntax::ast::{self, BinOp, ExprKind};
 use sdfc_syntax::diagnostic::did_you_mean;
 use sdfc_syntax::{Diagnostic, Span};
@@ -146,7 +146,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         sa: Span,
         sb: Span,
         what: &str,
-        f: impl Fn(&mut crate::expr::Exprs, ExprId, ExprId) -> ExprId,
+        f: impl Fn(&mut sdfc_ir::expr::Exprs, ExprId, ExprId) -> ExprId,
     ) -> Value {
         let ex = &mut self.scene.exprs;
         match (a, b) {
