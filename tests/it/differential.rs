@@ -10,9 +10,10 @@
 use crate::support::programs;
 use proptest::strategy::{Strategy, ValueTree};
 use sdfc_elaborate::{NoImports, elaborate};
+use sdfc_eval::Evaluator;
 use sdfc_ir::builtins::{ArgTy, Default as Given, Domain};
 use sdfc_ir::opt::{OptLevel, optimize};
-use sdfc_ir::{Evaluator, Scene, SceneInfo};
+use sdfc_ir::{Scene, SceneInfo};
 use sdfc_syntax::FileId;
 
 /// A deterministic generator of numbers (the tests must be repeatable).
@@ -589,7 +590,7 @@ fn every_combination_of_the_language_compiles_and_agrees() {
             let same = |g: f64, want: f64| (g - want).abs() <= 1e-9 * want.abs().max(1.0) || (g.is_infinite() && want.is_infinite());
             for (l, s) in levels.iter().enumerate() {
                 let ev = Evaluator::with_inputs(s, time, params.clone());
-                let tape = sdfc_ir::Tape::new(s, &SceneInfo::of(s), time, &params, sdfc_ir::Grids::Off).ok();
+                let tape = sdfc_eval::Tape::new(s, &SceneInfo::of(s), time, &params, sdfc_ir::Grids::Off).ok();
                 let mut by_tape = vec![0.0; pts.len()];
                 if let Some(t) = &tape {
                     t.eval(&mut t.scratch(), &pts, &mut by_tape);

@@ -1,4 +1,4 @@
-//! Elaboration: ASTs of a program's files to the scene IR.
+//! `sdfc-elaborate`: ASTs of a program's files to the scene IR. Pure.
 //!
 //! This is name resolution, type checking and compile-time evaluation in one walk: `let`, `fn`
 //! and `for` are evaluated away, arguments are bound to the tables in [`sdfc_ir::builtins`], and

@@ -135,7 +135,7 @@ pub fn polygon_distance(ex: &mut Exprs, vs: &[[ExprId; 2]]) -> ExprId {
 #[cfg(test)]
 mod tests {
     use crate::{NoImports, elaborate};
-    use sdfc_ir::Evaluator;
+    use sdfc_eval::Evaluator;
     use sdfc_syntax::FileId;
 
     fn eval(src: &str, p: [f64; 3]) -> f64 {

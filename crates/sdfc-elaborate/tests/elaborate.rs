@@ -1,7 +1,7 @@
 //! Elaboration cases: a source and what must come of it, through one `check` helper.
 
 use sdfc_elaborate::{NoImports, elaborate};
-use sdfc_ir::Evaluator;
+use sdfc_eval::Evaluator;
 use sdfc_syntax::FileId;
 
 /// Elaborates `src`; returns the error codes, and the distance at `at` when it compiled.

@@ -19,7 +19,6 @@ pub mod bounds;
 pub mod builtins;
 pub mod camera;
 pub mod dump;
-pub mod eval;
 pub mod expr;
 pub mod ids;
 pub mod interval;
@@ -39,7 +38,6 @@ pub mod volume;
 pub mod warp;
 
 pub use analysis::SceneInfo;
-pub use eval::{Evaluator, FrameEvaluator, FrameRegisters, Tape};
 pub use expr::{EvalEnv, Expr, ExprId, Exprs};
 pub use prepared::Prepared;
 pub use scene::*;

@@ -1,5 +1,5 @@
 //! A scene made ready once for every back end: the optimized IR and its analysis. The renderer
-//! (GPU and CPU), the point evaluator, the mesher and the preview all read one `Prepared`, so
+//! (GPU and CPU), the CPU evaluators, the mesher and the preview all read one `Prepared`, so
 //! the analysis is computed once and no command glues the stages together by hand.
 //!
 //! Invariant: `info` is `SceneInfo::of(&scene)` (or, for the benchmark's experiments alone,
@@ -8,9 +8,7 @@
 
 use crate::aabb::Aabb;
 use crate::analysis::SceneInfo;
-use crate::eval::FrameEvaluator;
 use crate::opt::{OptLevel, optimize_owned};
-use crate::records::Grids;
 use crate::scene::Scene;
 
 pub struct Prepared {
@@ -54,12 +52,6 @@ impl Prepared {
     /// the mesher meshes).
     pub fn bounds(&self) -> Option<Aabb> {
         self.info.root_bounds(&self.scene)
-    }
-
-    /// The contract's distance at points, on the CPU in f64: culled unions evaluated as the
-    /// unions they stand for.
-    pub fn point_evaluator(&self, time: f64, params: &[f64]) -> FrameEvaluator<'_> {
-        FrameEvaluator::new(&self.scene, &self.info, time, params, Grids::Off, false)
     }
 
     /// The default value of every param, in declaration order.

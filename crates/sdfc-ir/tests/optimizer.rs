@@ -4,8 +4,9 @@
 
 use proptest::prelude::*;
 use sdfc_elaborate::{NoImports, elaborate};
+use sdfc_eval::Evaluator;
+use sdfc_ir::Grids;
 use sdfc_ir::opt::{OptLevel, optimize};
-use sdfc_ir::{Evaluator, Grids};
 use sdfc_syntax::FileId;
 
 fn num(lo: f64, hi: f64) -> impl Strategy<Value = String> {

@@ -8,7 +8,7 @@
 //! ternary search.
 
 use sdfc_elaborate::{NoImports, elaborate};
-use sdfc_ir::Evaluator;
+use sdfc_eval::Evaluator;
 use sdfc_syntax::FileId;
 
 fn reference(p: [f64; 3], r1: f64, h: f64, r2: f64) -> f64 {

@@ -7,9 +7,10 @@
 
 use proptest::prelude::*;
 use sdfc_elaborate::{NoImports, elaborate};
+use sdfc_eval::Evaluator;
+use sdfc_ir::NodeKind;
 use sdfc_ir::opt::{OptLevel, optimize};
 use sdfc_ir::screen::Bodies;
-use sdfc_ir::{Evaluator, NodeKind};
 use sdfc_syntax::FileId;
 
 fn norm(a: [f64; 3]) -> [f64; 3] {

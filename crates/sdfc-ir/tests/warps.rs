@@ -4,7 +4,8 @@
 //! distance is at least the distance to the box.
 
 use sdfc_elaborate::{NoImports, elaborate};
-use sdfc_ir::{Evaluator, SceneInfo, warp};
+use sdfc_eval::Evaluator;
+use sdfc_ir::{SceneInfo, warp};
 use sdfc_syntax::FileId;
 
 /// Checks the analysis of `shape` against its distance at points of `[-6, 6]³` and at pairs of

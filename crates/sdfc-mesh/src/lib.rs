@@ -21,7 +21,7 @@
 //! - [`write`]: binary STL, OBJ with its `.mtl`, binary PLY with normals and colours, and GLB
 //!   (glTF 2.0, one primitive per material with PBR materials); bytes out, the caller writes them.
 //!
-//! The distance comes from the per-frame tape ([`sdfc_ir::Tape`]), exact (culled unions as the
+//! The distance comes from the per-frame tape ([`sdfc_eval::Tape`]), exact (culled unions as the
 //! unions they stand for), evaluated in batches on all cores.
 
 pub mod check;
@@ -31,8 +31,9 @@ pub mod qef;
 pub mod simplify;
 pub mod write;
 
+use sdfc_eval::FrameEvaluator;
 use sdfc_ir::bounds::Aabb;
-use sdfc_ir::{FrameEvaluator, Grids, MaterialId, Prepared, Scene, SceneInfo};
+use sdfc_ir::{Grids, MaterialId, Prepared, Scene, SceneInfo};
 use std::time::{Duration, Instant};
 
 /// Cells along the longest side of the bounds by default.

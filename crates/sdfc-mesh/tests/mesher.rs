@@ -3,8 +3,9 @@
 //! volumes near the exact ones, sharp corners where the shape has them).
 
 use sdfc_elaborate::{NoImports, elaborate};
+use sdfc_eval::Evaluator;
+use sdfc_ir::SceneInfo;
 use sdfc_ir::bounds::Aabb;
-use sdfc_ir::{Evaluator, SceneInfo};
 use sdfc_mesh::{Mesh, Options, Placement, check::check as check_mesh};
 use sdfc_syntax::FileId;
 
@@ -98,7 +99,7 @@ fn flat_faces_are_simplified() {
 }
 
 /// A scene too large for a tape is meshed through the tree evaluator
-/// (`sdfc_ir::FrameEvaluator`): the same mesh, vertex for vertex, as through the tape, with
+/// (`sdfc_eval::FrameEvaluator`): the same mesh, vertex for vertex, as through the tape, with
 /// the same materials.
 #[test]
 fn the_tree_evaluator_meshes_what_the_tape_does() {
@@ -111,9 +112,9 @@ fn the_tree_evaluator_meshes_what_the_tape_does() {
     let opts = Options { bounds, cell, placement: Placement::Sharp, simplify: true, time: 0.0, params: vec![] };
     let by =
         |points| sdfc_mesh::mesh_distance(&sdfc_mesh::ClippedDistance::new(points, &scene, &info, &opts), &opts, &mut |_| {}).unwrap().0;
-    let tape = sdfc_ir::FrameEvaluator::new(&scene, &info, 0.0, &[], sdfc_ir::Grids::Off, true);
+    let tape = sdfc_eval::FrameEvaluator::new(&scene, &info, 0.0, &[], sdfc_ir::Grids::Off, true);
     assert!(tape.uses_tape());
-    let (a, b) = (by(tape), by(sdfc_ir::FrameEvaluator::tree(&scene, 0.0, &[], sdfc_ir::Grids::Off)));
+    let (a, b) = (by(tape), by(sdfc_eval::FrameEvaluator::tree(&scene, 0.0, &[], sdfc_ir::Grids::Off)));
     assert!(a.triangles.len() > 1000);
     assert_eq!(a.triangles, b.triangles);
     assert_eq!(a.materials, b.materials);

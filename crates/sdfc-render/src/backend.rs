@@ -170,7 +170,7 @@ impl Backend for CpuBackend<'_> {
     }
 
     fn distances(&self, points: &[[f64; 3]], time: f64, params: &[f64]) -> Result<Vec<f64>, BackendError> {
-        let evaluator = self.prepared.point_evaluator(time, params);
+        let evaluator = sdfc_eval::FrameEvaluator::points(self.prepared, time, params);
         let mut ds = vec![0.0; points.len()];
         ds.par_chunks_mut(CPU_CHUNK)
             .zip(points.par_chunks(CPU_CHUNK))

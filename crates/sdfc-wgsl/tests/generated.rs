@@ -9,7 +9,7 @@ use proptest::prelude::*;
 mod programs;
 use programs::program;
 use sdfc_elaborate::{NoImports, elaborate};
-use sdfc_ir::Evaluator;
+use sdfc_eval::Evaluator;
 use sdfc_ir::opt::{OptLevel, optimize};
 use sdfc_syntax::FileId;
 

@@ -110,3 +110,31 @@ mod tests {
         }
     }
 }
+
+/// Whether a combination's material comes from child `b` (distance `db`) rather than from what
+/// came before it (`da`): the nearer surface for a union, the farther for an intersection, and
+/// never for the subtracted shapes of a difference.
+#[inline]
+pub fn picks_child(op: CombineOp, da: f64, db: f64) -> bool {
+    match op {
+        CombineOp::Union => db < da,
+        CombineOp::Intersection => db > da,
+        CombineOp::Difference => false,
+    }
+}
+
+/// One step of a combination's left fold: `a ∘ b`, hard or with a blend and its arguments.
+/// Intersection and difference are unions of negated operands (contract §6).
+#[inline]
+pub fn combine(op: CombineOp, blend: Option<(BlendKind, f64, f64)>, a: f64, b: f64) -> f64 {
+    let (sa, sb, flip) = match op {
+        CombineOp::Union => (a, b, false),
+        CombineOp::Intersection => (-a, -b, true),
+        CombineOp::Difference => (-a, b, true),
+    };
+    let u = match blend {
+        None => sa.min(sb),
+        Some((kind, k, second)) => (kind.def().union)(sa, sb, k, second),
+    };
+    if flip { -u } else { u }
+}

@@ -181,7 +181,7 @@ pub fn cull_boxes(record: &CullRecord, bounds: Aabb) -> Vec<Aabb> {
 
 /// Whether a group's members, with these boxes ([`record_box`]) and blend argument `k`, lie
 /// apart: the union of their boxes is wider (across its diagonal) than `n|k|`. Only then can a
-/// point be far enough from some member for the fold to leave it out (`eval::tape`'s
+/// point be far enough from some member for the fold to leave it out (`sdfc_eval::tape`'s
 /// `fold_near`): every member is otherwise within `n|k|` of the nearest box, which is at most
 /// its value away.
 pub fn members_apart(k: f64, boxes: &[Aabb]) -> bool {

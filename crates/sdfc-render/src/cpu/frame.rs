@@ -5,8 +5,9 @@
 use super::{Evaluators, InstantTracer, MarchField, TILE_SIDE, ThreadRegisters, V, add, dot, mul, norm, sub};
 use crate::{Aov, Frame};
 use rayon::prelude::*;
+use sdfc_eval::{Evaluator, Tape};
 use sdfc_ir::volume;
-use sdfc_ir::{Evaluator, Grids, MaterialId, Scene, SceneInfo, Tape};
+use sdfc_ir::{Grids, MaterialId, Scene, SceneInfo};
 
 fn tonemap(c: V) -> V {
     c.map(|x| {

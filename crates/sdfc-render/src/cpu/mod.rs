@@ -2,7 +2,7 @@
 //! f64, over all cores. It renders where no GPU adapter exists, and it is the oracle GPU images
 //! are compared against. Keep it in step with the WGSL.
 //!
-//! The scene is specialised per frame into tapes ([`sdfc_ir::Tape`]: one for distances, one for
+//! The scene is specialised per frame into tapes ([`sdfc_eval::Tape`]: one for distances, one for
 //! hits with materials), and the image is traced in tiles of 8×8 pixels: a tile's rays march
 //! together, each step evaluating the distance of every ray still marching in one batch, with
 //! finished rays left out. Normals, soft shadows and ambient occlusion are batched the same way.
@@ -18,10 +18,11 @@ mod volumes;
 
 pub use frame::render;
 
+use sdfc_eval::tape;
+use sdfc_eval::{Evaluator, Tape};
 use sdfc_ir::analysis::PlaneSplit;
-use sdfc_ir::eval::tape;
 use sdfc_ir::scene::{REFINE_DISTANCE_EPSILONS, REFINE_STEPS, REFLECT_ROUGHNESS, REFLECT_STEPS, RELAX_MIN_DISTANCE_EPSILONS};
-use sdfc_ir::{Evaluator, LightAt, MaterialAt, MaterialId, Scene, Tape};
+use sdfc_ir::{LightAt, MaterialAt, MaterialId, Scene};
 
 type V = [f64; 3];
 

@@ -151,7 +151,7 @@ impl DecodedChild {
             DecodedChild::Prim(r) => r.distance(p),
             DecodedChild::Group { op, blend, k, second, members } => members[1..]
                 .iter()
-                .fold(members[0].distance(p), |d, m| sdfc_ir::eval::tree::combine(*op, blend.map(|b| (b, *k, *second)), d, m.distance(p))),
+                .fold(members[0].distance(p), |d, m| sdfc_ir::blend::combine(*op, blend.map(|b| (b, *k, *second)), d, m.distance(p))),
         }
     }
 }

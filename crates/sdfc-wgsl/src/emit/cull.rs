@@ -72,7 +72,7 @@ fn group_wgsl(layout: &CullLayout, count: bool) -> String {
         let first_material = if hit { format!("\n            m = sdfc_cull[ri + {material}u];") } else { String::new() };
         let _ = writeln!(s, "        if (i == 0u) {{\n            d = dm;{first_material}\n            continue;\n        }}");
         if hit {
-            // `sdfc_ir::eval::tree::picks_child`.
+            // `sdfc_ir::blend::picks_child`.
             let picks = if layout.csg { "op != 2u && select((dm < d), (dm > d), op == 1u)" } else { "dm < d" };
             let _ = writeln!(s, "        if ({picks}) {{\n            m = sdfc_cull[ri + {material}u];\n        }}");
         }

@@ -5,8 +5,8 @@
 
 use super::tape::{Scratch, Tape};
 use super::tree::Evaluator;
-use crate::analysis::SceneInfo;
-use crate::scene::{Grids, MaterialId, Scene};
+use sdfc_ir::analysis::SceneInfo;
+use sdfc_ir::scene::{Grids, MaterialId, Scene};
 
 /// A scene's distance (and, when asked for, the nearest material) at one instant and one
 /// assignment of its params.
@@ -37,6 +37,12 @@ impl<'s> FrameEvaluator<'s> {
             _ => How::Tree(Evaluator { grids, ..Evaluator::with_inputs(scene, time, params.to_vec()) }),
         };
         FrameEvaluator { how }
+    }
+
+    /// The contract's distance at points of a prepared scene, at `time` with `params`: culled
+    /// unions evaluated as the unions they stand for, no materials.
+    pub fn points(prepared: &'s sdfc_ir::Prepared, time: f64, params: &[f64]) -> FrameEvaluator<'s> {
+        FrameEvaluator::new(prepared.scene(), prepared.info(), time, params, Grids::Off, false)
     }
 
     /// The tree evaluator alone: what a scene too large for a tape gets (and what tests compare

@@ -7,7 +7,7 @@
 //! A register holds one value for each of [`LANES`] points (structure of arrays), and every
 //! instruction is a loop over the lanes, so the compiler vectorises the simple ones; a
 //! primitive's formula is called through its registry's static dispatch
-//! ([`crate::prim::eval_lanes`]), inlined into its loop.
+//! ([`sdfc_ir::prim::eval_lanes`]), inlined into its loop.
 //!
 //! Invariant: for every point, [`Tape::eval`] computes the same operations on the same values as
 //! the tree evaluator ([`super::tree`]) in the same order, so the two agree to rounding (the
@@ -18,15 +18,16 @@
 //! This file holds the instructions and their evaluation; [`build`] lowers a scene to them, and
 //! [`culled`] holds a culled union's grid and records.
 
-use super::tree::{combine, extrude, picks_child, rotate_transposed};
-use crate::analysis::SceneInfo;
-use crate::blend::BlendKind;
-use crate::expr::{Binary, Ternary, Unary};
-use crate::expr::{apply_binary, apply_ternary, apply_unary};
-use crate::prim::{self, MAX_SCALARS, PrimKind};
-use crate::scene::*;
-use crate::warp::{self, WarpKind};
+use super::tree::{extrude, rotate_transposed};
 use culled::{Grid, culled_hit};
+use sdfc_ir::analysis::SceneInfo;
+use sdfc_ir::blend::BlendKind;
+use sdfc_ir::blend::{combine, picks_child};
+use sdfc_ir::expr::{Binary, Ternary, Unary};
+use sdfc_ir::expr::{apply_binary, apply_ternary, apply_unary};
+use sdfc_ir::prim::{self, MAX_SCALARS, PrimKind};
+use sdfc_ir::scene::*;
+use sdfc_ir::warp::{self, WarpKind};
 
 mod build;
 mod culled;
@@ -218,14 +219,14 @@ pub struct Scratch {
     regs: Vec<Lane>,
     boxes: Vec<([f64; 3], [f64; 3])>,
     /// The children of the camera rays' culled union that the points' tile of pixels can meet
-    /// ([`crate::screen`]), in a camera tape.
-    listed: Option<crate::screen::TileList>,
+    /// ([`sdfc_ir::screen`]), in a camera tape.
+    listed: Option<sdfc_ir::screen::TileList>,
 }
 
 impl Scratch {
     /// From now on, the culled union camera rays march evaluates only these children (the
     /// list of the tile of pixels whose rays the points are on), or its grid with `None`.
-    pub fn set_listed(&mut self, list: Option<crate::screen::TileList>) {
+    pub fn set_listed(&mut self, list: Option<sdfc_ir::screen::TileList>) {
         self.listed = list;
     }
 }
@@ -239,7 +240,7 @@ impl Tape {
         Tape::build(scene, info, time, params, grids, false, None)
     }
 
-    /// The hard union of some nodes only (the tracer's rest, [`crate::analysis::PlaneSplit`]);
+    /// The hard union of some nodes only (the tracer's rest, [`sdfc_ir::analysis::PlaneSplit`]);
     /// `+∞` for none.
     pub fn new_union(
         scene: &Scene,
@@ -430,7 +431,7 @@ impl Tape {
                                 CombineOp::Intersection => (-1.0, -1.0, -1.0),
                                 CombineOp::Difference => (-1.0, 1.0, -1.0),
                             };
-                            crate::blend::union_lanes(*kind, signs, *kk, *second, m, a, b, o);
+                            sdfc_ir::blend::union_lanes(*kind, signs, *kk, *second, m, a, b, o);
                         }
                         _ => {
                             for k in 0..m {

@@ -1,4 +1,4 @@
-//! Evaluating a scene's distance on the CPU.
+//! `sdfc-eval`: evaluating a scene's distance (and materials) on the CPU, in f64. Pure.
 //!
 //! - [`tree`]: the tree evaluator, the contract's formulas applied node by node in f64: the slow,
 //!   obvious reference (`sdfc eval` falls back to it, hits and materials use it).

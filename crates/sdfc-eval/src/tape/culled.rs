@@ -3,12 +3,12 @@
 //! the tree evaluator walks the grid, with the same functions in the same order; a group folds
 //! only its members near enough to change its value ([`fold_near`]), which is the same fold.
 
-use super::super::tree::combine;
-use crate::blend::BlendKind;
-use crate::bounds::Aabb;
-use crate::opt::cull::MAX_GROUP_MEMBERS;
-use crate::prim::MAX_SCALARS;
-use crate::scene::*;
+use sdfc_ir::blend::BlendKind;
+use sdfc_ir::blend::combine;
+use sdfc_ir::bounds::Aabb;
+use sdfc_ir::opt::cull::MAX_GROUP_MEMBERS;
+use sdfc_ir::prim::MAX_SCALARS;
+use sdfc_ir::scene::*;
 
 /// A culled union's child as a record: a primitive with constant scalars at `m · (p - t)`.
 #[derive(Clone, Debug)]
@@ -47,9 +47,9 @@ pub(super) enum Tabled {
 }
 
 impl Tabled {
-    pub(super) fn new(r: &crate::records::CullRecord) -> Tabled {
-        use crate::records::CullRecord;
-        let record = |r: &crate::records::PrimRecord| {
+    pub(super) fn new(r: &sdfc_ir::records::CullRecord) -> Tabled {
+        use sdfc_ir::records::CullRecord;
+        let record = |r: &sdfc_ir::records::PrimRecord| {
             let mut args = [0.0; MAX_SCALARS];
             args[..r.args.len()].copy_from_slice(&r.args);
             Record { eval: r.kind.def().eval, args, n: r.kind.def().scalars(), m: r.m, t: r.t, material: r.material.0 as f64 }
@@ -57,7 +57,7 @@ impl Tabled {
         match r {
             CullRecord::Prim(r) => Tabled::Prim(record(r)),
             CullRecord::Group { op, blend, k, second, members } => {
-                let boxes: Vec<Aabb> = members.iter().map(crate::opt::cull::record_box).collect();
+                let boxes: Vec<Aabb> = members.iter().map(sdfc_ir::opt::cull::record_box).collect();
                 Tabled::Group {
                     op: *op,
                     blend: blend.map(|b| (b, *k, *second)),
@@ -67,7 +67,7 @@ impl Tabled {
                     // than finding the near ones. An intersection or difference needs every member.
                     boxes: match (op, blend) {
                         (CombineOp::Union, Some(_)) if members.len() >= MIN_NEAR_FOLD => {
-                            crate::opt::cull::members_apart(*k, &boxes).then_some(boxes)
+                            sdfc_ir::opt::cull::members_apart(*k, &boxes).then_some(boxes)
                         }
                         _ => None,
                     },
@@ -95,7 +95,7 @@ impl Tabled {
             Tabled::Group { op, blend, members, .. } => {
                 members[1..].iter().fold((members[0].distance(p), members[0].material), |(d, mat), m| {
                     let dm = m.distance(p);
-                    (combine(*op, *blend, d, dm), if crate::eval::tree::picks_child(*op, d, dm) { m.material } else { mat })
+                    (combine(*op, *blend, d, dm), if sdfc_ir::blend::picks_child(*op, d, dm) { m.material } else { mat })
                 })
             }
         }
@@ -162,7 +162,7 @@ pub(super) struct Grid {
     pub(super) grid: std::sync::Arc<CullGrid>,
     /// The lists this tape reads.
     pub(super) lists: Grids,
-    /// Whether this is the culled union camera rays march ([`crate::SceneInfo::march_culled`]): in a
+    /// Whether this is the culled union camera rays march ([`sdfc_ir::SceneInfo::march_culled`]): in a
     /// camera tape, it reads the tile's list ([`super::Scratch::set_listed`]) where one is set.
     pub(super) screen: bool,
     pub(super) records: Vec<Tabled>,

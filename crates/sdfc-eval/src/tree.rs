@@ -6,10 +6,10 @@
 //! Culled unions are evaluated as the unions they stand for unless [`Evaluator::grids`] is set:
 //! a grid's stand-in distance is a bound for tracing, not the contract's value.
 
-use crate::blend::BlendKind;
-use crate::expr::{EvalEnv, ExprId};
-use crate::prim::MAX_SCALARS;
-use crate::scene::*;
+use sdfc_ir::blend::{combine, picks_child};
+use sdfc_ir::expr::{EvalEnv, ExprId};
+use sdfc_ir::prim::MAX_SCALARS;
+use sdfc_ir::scene::*;
 
 pub type P3 = [f64; 3];
 
@@ -183,8 +183,8 @@ impl<'s> Evaluator<'s> {
         }
     }
 
-    fn warp_args(&self, w: &Warp, p: P3) -> [f64; crate::warp::MAX_SCALARS] {
-        let mut a = [0.0; crate::warp::MAX_SCALARS];
+    fn warp_args(&self, w: &Warp, p: P3) -> [f64; sdfc_ir::warp::MAX_SCALARS] {
+        let mut a = [0.0; sdfc_ir::warp::MAX_SCALARS];
         for (slot, e) in a.iter_mut().zip(&w.args) {
             *slot = self.x(*e, p);
         }
@@ -198,34 +198,6 @@ impl<'s> Evaluator<'s> {
         }
         (prim.def().eval)(&a[..prim.args.len()], p)
     }
-}
-
-/// Whether a combination's material comes from child `b` (distance `db`) rather than from what
-/// came before it (`da`): the nearer surface for a union, the farther for an intersection, and
-/// never for the subtracted shapes of a difference.
-#[inline]
-pub fn picks_child(op: CombineOp, da: f64, db: f64) -> bool {
-    match op {
-        CombineOp::Union => db < da,
-        CombineOp::Intersection => db > da,
-        CombineOp::Difference => false,
-    }
-}
-
-/// One step of a combination's left fold: `a ∘ b`, hard or with a blend and its arguments.
-/// Intersection and difference are unions of negated operands (contract §6).
-#[inline]
-pub fn combine(op: CombineOp, blend: Option<(BlendKind, f64, f64)>, a: f64, b: f64) -> f64 {
-    let (sa, sb, flip) = match op {
-        CombineOp::Union => (a, b, false),
-        CombineOp::Intersection => (-a, -b, true),
-        CombineOp::Difference => (-a, b, true),
-    };
-    let u = match blend {
-        None => sa.min(sb),
-        Some((kind, k, second)) => (kind.def().union)(sa, sb, k, second),
-    };
-    if flip { -u } else { u }
 }
 
 /// `transpose(R) · p` for a row-major `R`.

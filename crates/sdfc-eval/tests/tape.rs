@@ -7,8 +7,9 @@ mod programs;
 
 use proptest::strategy::{Strategy, ValueTree};
 use sdfc_elaborate::{NoImports, elaborate};
+use sdfc_eval::{Evaluator, Tape};
+use sdfc_ir::Grids;
 use sdfc_ir::opt::{OptLevel, optimize};
-use sdfc_ir::{Evaluator, Grids, Tape};
 use sdfc_syntax::FileId;
 
 #[test]

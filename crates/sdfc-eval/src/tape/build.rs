@@ -5,12 +5,12 @@
 
 use super::culled::{Grid, Tabled};
 use super::{MAX_OPS, Op, P, Reg, Tape, TapeError, UNION_GROUP};
-use crate::analysis::SceneInfo;
-use crate::blend::BlendKind;
-use crate::bounds::Aabb;
-use crate::expr::{Expr, ExprId, apply_binary, apply_ternary, apply_unary};
-use crate::prim::MAX_SCALARS;
-use crate::scene::*;
+use sdfc_ir::analysis::SceneInfo;
+use sdfc_ir::blend::BlendKind;
+use sdfc_ir::bounds::Aabb;
+use sdfc_ir::expr::{Expr, ExprId, apply_binary, apply_ternary, apply_unary};
+use sdfc_ir::prim::MAX_SCALARS;
+use sdfc_ir::scene::*;
 
 /// The tape of `scene` (its distance, its hit with `hit`, or with `union` the hard union of those
 /// children), lowered for one frame.
@@ -367,7 +367,7 @@ impl Builder<'_> {
                 self.push(Op::Divide { p, s, out: q })?
             }
             Transform::Warp(w) => {
-                let mut args = [0.0; crate::warp::MAX_SCALARS];
+                let mut args = [0.0; sdfc_ir::warp::MAX_SCALARS];
                 for (slot, e) in args.iter_mut().zip(&w.args) {
                     *slot = self.v(*e);
                 }

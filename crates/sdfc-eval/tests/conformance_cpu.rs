@@ -2,7 +2,8 @@
 //! the repository's `tests/conformance/`.
 
 use sdfc_elaborate::{SourceLoader, elaborate};
-use sdfc_ir::{Evaluator, Grids};
+use sdfc_eval::Evaluator;
+use sdfc_ir::Grids;
 use sdfc_syntax::FileId;
 use std::path::{Path, PathBuf};
 
@@ -106,7 +107,7 @@ fn tape_matches_the_tree_evaluator_on_every_scene() {
         for level in [OptLevel::O0, OptLevel::O1, OptLevel::O2] {
             let s = optimize(&scene, level);
             for grids in [Grids::Off, Grids::Camera, Grids::Shadow] {
-                let tape = sdfc_ir::Tape::new(&s, &sdfc_ir::SceneInfo::of(&s), 0.0, &s.default_params(), grids).unwrap();
+                let tape = sdfc_eval::Tape::new(&s, &sdfc_ir::SceneInfo::of(&s), 0.0, &s.default_params(), grids).unwrap();
                 let mut scratch = tape.scratch();
                 let mut got = vec![0.0; pts.len()];
                 tape.eval(&mut scratch, &pts, &mut got);
