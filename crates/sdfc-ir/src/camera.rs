@@ -4,6 +4,7 @@
 
 use crate::expr::V3;
 use crate::expr::{EvalEnv, ExprId, Exprs};
+use glam::DVec3;
 
 /// The scene's camera, as written: position, target and up may depend on `time` and params.
 #[derive(Clone, Debug, PartialEq)]
@@ -87,22 +88,22 @@ impl View {
     /// Whether position, target and up fail to define a view (target at the position, or up
     /// along the view direction).
     pub fn is_degenerate(&self) -> bool {
-        let f = sub(self.target, self.position);
-        let u = self.up;
-        let c = cross(f, u);
-        !(len(f) >= 1e-9 && len(c) >= 1e-9 * len(f) * len(u).max(1e-300))
+        let f = DVec3::from(self.target) - DVec3::from(self.position);
+        let u = DVec3::from(self.up);
+        let c = f.cross(u);
+        !(f.length() >= 1e-9 && c.length() >= 1e-9 * f.length() * u.length().max(1e-300))
     }
 
     /// `forward`, `right` and `up'` of contract §8.
     pub fn basis(&self) -> ([f64; 3], [f64; 3], [f64; 3]) {
-        let forward = normalize(sub(self.target, self.position));
-        let right = normalize(cross(forward, self.up));
-        (forward, right, cross(right, forward))
+        let forward = normalize(DVec3::from(self.target) - DVec3::from(self.position));
+        let right = normalize(forward.cross(DVec3::from(self.up)));
+        (forward.to_array(), right.to_array(), right.cross(forward).to_array())
     }
 
     /// The distance to the plane in focus: the lens's, or the target's.
     pub fn focus_distance(&self) -> f64 {
-        self.lens.focus.unwrap_or_else(|| len(sub(self.target, self.position)))
+        self.lens.focus.unwrap_or_else(|| (DVec3::from(self.target) - DVec3::from(self.position)).length())
     }
 
     pub fn tan_half_fov(&self) -> f64 {
@@ -110,19 +111,8 @@ impl View {
     }
 }
 
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
-
-fn len(a: [f64; 3]) -> f64 {
-    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
-}
-
-fn normalize(a: [f64; 3]) -> [f64; 3] {
-    let l = len(a);
-    a.map(|x| x / l)
+/// `a / |a|`, dividing each component as the WGSL's `normalize` is specified (glam's multiplies
+/// by the reciprocal, which rounds differently).
+fn normalize(a: DVec3) -> DVec3 {
+    a / a.length()
 }

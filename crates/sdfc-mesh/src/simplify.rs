@@ -8,17 +8,12 @@
 //! cannot be cut into triangles of positive area.
 
 use crate::Mesh;
+use glam::DVec3;
 
-type V = [f64; 3];
-
-fn sub(a: V, b: V) -> V {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn cross(a: V, b: V) -> V {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
-fn dot(a: V, b: V) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+/// The normal of triangle `abc` scaled by twice its area.
+fn area_normal([a, b, c]: [[f64; 3]; 3]) -> DVec3 {
+    let a = DVec3::from(a);
+    (DVec3::from(b) - a).cross(DVec3::from(c) - a)
 }
 
 /// Passes over the vertices: removals open up further ones in the next pass.
@@ -51,22 +46,20 @@ pub fn flat_regions(mesh: &mut Mesh, cell: f64) {
             let Some(ring) = ring_of(v, &fan, &mesh.triangles) else { continue };
             let p = mesh.positions[v as usize];
             // The fan's plane, and every triangle of it facing the same way (a star).
-            let mut n = [0.0; 3];
+            let mut n = DVec3::ZERO;
             for &t in &fan {
-                let [a, b, c] = mesh.triangles[t as usize].map(|i| mesh.positions[i as usize]);
-                let tn = cross(sub(b, a), sub(c, a));
-                n = [n[0] + tn[0], n[1] + tn[1], n[2] + tn[2]];
+                n += area_normal(mesh.triangles[t as usize].map(|i| mesh.positions[i as usize]));
             }
-            let len = dot(n, n).sqrt();
+            let len = n.length();
             if !(len > 0.0) {
                 continue;
             }
-            let n = n.map(|c| c / len);
-            let coplanar = ring.iter().all(|&r| dot(sub(mesh.positions[r as usize], p), n).abs() <= flat)
+            let n = n / len;
+            let p = DVec3::from(p);
+            let coplanar = ring.iter().all(|&r| (DVec3::from(mesh.positions[r as usize]) - p).dot(n).abs() <= flat)
                 && fan.iter().all(|&t| {
-                    let [a, b, c] = mesh.triangles[t as usize].map(|i| mesh.positions[i as usize]);
-                    let tn = cross(sub(b, a), sub(c, a));
-                    dot(tn, n) > 0.0 && dot(tn, n) >= (1.0 - 1e-9) * dot(tn, tn).sqrt()
+                    let tn = area_normal(mesh.triangles[t as usize].map(|i| mesh.positions[i as usize]));
+                    tn.dot(n) > 0.0 && tn.dot(n) >= (1.0 - 1e-9) * tn.length()
                 });
             if !coplanar {
                 continue;
@@ -168,12 +161,10 @@ fn ring_of(v: u32, fan: &[u32], triangles: &[[u32; 3]]) -> Option<Vec<u32>> {
 
 /// Triangles covering the polygon `ring` (counter-clockwise around normal `n`), by ear clipping,
 /// each of area above `min_area`; `None` where the polygon cannot be cut so.
-fn ear_clip(ring: &[u32], positions: &[V], n: V, min_area: f64) -> Option<Vec<[u32; 3]>> {
+fn ear_clip(ring: &[u32], positions: &[[f64; 3]], n: DVec3, min_area: f64) -> Option<Vec<[u32; 3]>> {
     let mut poly: Vec<u32> = ring.to_vec();
     let mut out = Vec::with_capacity(ring.len() - 2);
-    let area2 = |a: u32, b: u32, c: u32| {
-        dot(cross(sub(positions[b as usize], positions[a as usize]), sub(positions[c as usize], positions[a as usize])), n)
-    };
+    let area2 = |a: u32, b: u32, c: u32| area_normal([a, b, c].map(|i| positions[i as usize])).dot(n);
     while poly.len() > 3 {
         let m = poly.len();
         let ear = (0..m).find(|&i| {
