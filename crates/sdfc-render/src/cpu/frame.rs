@@ -2,7 +2,7 @@
 //! pixels over all cores (rayon), the samples of each pixel and the outputs (`compute.wgsl`'s
 //! `sdfc_main`), and the colour's tonemap and packing.
 
-use super::{Evaluators, InstantTracer, MarchField, TILE_SIDE, ThreadRegisters, V, add, dot, mul, norm, sub};
+use super::{Evaluators, InstantTracer, MarchField, P, TILE_SIDE, ThreadRegisters, V, norm};
 use crate::{Aov, Frame};
 use rayon::prelude::*;
 use sdfc_eval::{Evaluator, Tape};
@@ -27,7 +27,7 @@ fn pack(c: V) -> u32 {
 
 fn heat(x: f64) -> V {
     let t = x.clamp(0.0, 1.0);
-    [(1.5 * t).clamp(0.0, 1.0), (2.0 * t - 0.5).clamp(0.0, 1.0), (4.0 * t * (1.0 - t) + (3.0 * t - 2.0).max(0.0)).clamp(0.0, 1.0)]
+    V::new((1.5 * t).clamp(0.0, 1.0), (2.0 * t - 0.5).clamp(0.0, 1.0), (4.0 * t * (1.0 - t) + (3.0 * t - 2.0).max(0.0)).clamp(0.0, 1.0))
 }
 
 /// The tracer for one instant: tapes, lights and materials at `time`.
@@ -60,8 +60,8 @@ fn tracer_at<'s>(scene: &'s Scene, info: &SceneInfo, time: f64, params: &[f64]) 
         }
     };
     let march_bounds = match &march_field {
-        MarchField::Scene => info.root_bounds(scene).map(|b| (b.min, b.max)),
-        MarchField::Rest { split, .. } => split.rest_bounds.map(|b| (b.min, b.max)),
+        MarchField::Scene => info.root_bounds(scene).map(|b| (V::from(b.min), V::from(b.max))),
+        MarchField::Rest { split, .. } => split.rest_bounds.map(|b| (V::from(b.min), V::from(b.max))),
     };
     InstantTracer {
         field,
@@ -77,7 +77,7 @@ fn tracer_at<'s>(scene: &'s Scene, info: &SceneInfo, time: f64, params: &[f64]) 
         eps: r.epsilon,
         relaxation: r.relaxation,
         refine: info.refines_near_misses(scene),
-        background: r.background,
+        background: V::from(r.background),
         time,
         params: params.clone(),
     }
@@ -93,6 +93,7 @@ pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
         (0..instants).map(|s| tracer_at(scene, info, time + scene.render.shutter * s as f64 / n as f64, &params)).collect();
     let c = &frame.view;
     let (fwd, right, up) = c.basis();
+    let (fwd, right, up, position) = (V::from(fwd), V::from(right), V::from(up), V::from(c.position));
     let tan_half = c.tan_half_fov();
     let (w, h) = (frame.width as usize, frame.height as usize);
     let (lens, focus) = (c.lens, c.focus_distance());
@@ -102,16 +103,16 @@ pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
         let (nx, ny) = (2.0 * px / w as f64 - 1.0, 1.0 - 2.0 * py / h as f64);
         let (mut origin, mut dir) = if lens.ortho > 0.0 {
             let (x, y) = (nx * (w as f64 / h as f64) * 0.5 * lens.ortho, ny * 0.5 * lens.ortho);
-            (add(c.position, add(mul(right, x), mul(up, y))), fwd)
+            (position + (right * x + up * y), fwd)
         } else {
-            let dc = norm([nx * (w as f64 / h as f64) * tan_half, ny * tan_half, -1.0]);
-            (c.position, norm(add(add(mul(right, dc[0]), mul(up, dc[1])), mul(fwd, -dc[2]))))
+            let dc = norm(V::new(nx * (w as f64 / h as f64) * tan_half, ny * tan_half, -1.0));
+            (position, norm(right * dc.x + up * dc.y + fwd * -dc.z))
         };
         if lens.aperture > 0.0 {
-            let through = add(origin, mul(dir, focus / dot(dir, fwd)));
+            let through = origin + dir * (focus / dir.dot(fwd));
             let (r, a) = (lens.aperture * u.sqrt(), std::f64::consts::TAU * v);
-            origin = add(origin, mul(add(mul(right, a.cos()), mul(up, a.sin())), r));
-            dir = norm(sub(through, origin));
+            origin += (right * a.cos() + up * a.sin()) * r;
+            dir = norm(through - origin);
         }
         (origin, dir)
     };
@@ -181,16 +182,16 @@ fn render_tile(
             let jitters: Vec<f64> = pixels.iter().map(|&(x, y)| volume::jitter(x as u32, y as u32, 0)).collect();
             tracer.volumes(s, scene, &ros, &rds, &tmax, &jitters)
         } else {
-            vec![([0.0; 3], 1.0, 0); pixels.len()]
+            vec![(V::ZERO, 1.0, 0); pixels.len()]
         };
-        let ps: Vec<V> = ros.iter().zip(&rds).zip(&marches).map(|((&ro, &rd), m)| add(ro, mul(rd, m.t))).collect();
+        let ps: Vec<V> = ros.iter().zip(&rds).zip(&marches).map(|((&ro, &rd), m)| ro + rd * m.t).collect();
         let hit_ps: Vec<V> = ps.iter().zip(&marches).filter(|(_, m)| m.hit).map(|(p, _)| *p).collect();
         let mut normals = match frame.aov {
             Aov::Normal => tracer.normals(s, &hit_ps).into_iter(),
             _ => vec![].into_iter(),
         };
         let mut materials = match frame.aov {
-            Aov::Material => tracer.materials(s, &hit_ps).into_iter(),
+            Aov::Material => tracer.materials(s, &hit_ps.iter().map(|p| p.to_array()).collect::<Vec<P>>()).into_iter(),
             _ => vec![].into_iter(),
         };
         return marches
@@ -210,22 +211,22 @@ fn render_tile(
                 Aov::StepCount => m.steps + vol.2,
                 // The CPU has no counting build.
                 Aov::PrimEvals => 0,
-                _ if !m.hit => pack([0.0; 3]),
-                Aov::Normal => pack(add(mul(normals.next().expect("a normal per hit"), 0.5), [0.5; 3])),
+                _ if !m.hit => pack(V::ZERO),
+                Aov::Normal => pack(normals.next().expect("a normal per hit") * 0.5 + V::splat(0.5)),
                 _ => {
                     let MaterialId(id) = materials.next().expect("a material per hit");
                     let f = id as f64;
-                    let hsh = [f * 12.9898 + 1.0, f * 78.233 + 2.0, f * 37.719 + 3.0].map(|a| {
+                    let hsh = V::new(f * 12.9898 + 1.0, f * 78.233 + 2.0, f * 37.719 + 3.0).map(|a| {
                         let s = a.sin() * 43758.5453;
                         s - s.floor()
                     });
-                    pack(if id == 0 { [0.5; 3] } else { add(mul(hsh, 0.8), [0.2; 3]) })
+                    pack(if id == 0 { V::splat(0.5) } else { hsh * 0.8 + V::splat(0.2) })
                 }
             })
             .collect();
     }
     let n = frame.samples.max(1);
-    let mut acc = vec![[0.0; 3]; pixels.len()];
+    let mut acc = vec![V::ZERO; pixels.len()];
     for sample in 0..n {
         let off = if n > 1 {
             let f = |a: f64| {
@@ -250,8 +251,8 @@ fn render_tile(
         let k = (sample as usize).min(tracers.len() - 1);
         let jitters: Vec<f64> = pixels.iter().map(|&(x, y)| volume::jitter(x as u32, y as u32, sample)).collect();
         for (a, c) in acc.iter_mut().zip(tracers[k].shade(&mut scratch[k], scene, &ros, &rds, &jitters)) {
-            *a = add(*a, tonemap(c));
+            *a += tonemap(c);
         }
     }
-    acc.iter().map(|a| pack(to_srgb(mul(*a, 1.0 / n as f64)))).collect()
+    acc.iter().map(|a| pack(to_srgb(*a * (1.0 / n as f64)))).collect()
 }

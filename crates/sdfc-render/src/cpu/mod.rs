@@ -18,38 +18,26 @@ mod volumes;
 
 pub use frame::render;
 
+use glam::DVec3;
 use sdfc_eval::tape;
 use sdfc_eval::{Evaluator, Tape};
 use sdfc_ir::analysis::PlaneSplit;
 use sdfc_ir::scene::{REFINE_DISTANCE_EPSILONS, REFINE_STEPS, REFLECT_ROUGHNESS, REFLECT_STEPS, RELAX_MIN_DISTANCE_EPSILONS};
 use sdfc_ir::{LightAt, MaterialAt, MaterialId, Scene};
 
-type V = [f64; 3];
+/// Vectors and colours: glam's, whose operations are the plain IEEE ones in the WGSL's order.
+type V = DVec3;
+/// A point handed to the evaluators, in their lane type.
+type P = [f64; 3];
 
-fn add(a: V, b: V) -> V {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-fn sub(a: V, b: V) -> V {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn mul(a: V, s: f64) -> V {
-    [a[0] * s, a[1] * s, a[2] * s]
-}
-fn hadamard(a: V, b: V) -> V {
-    [a[0] * b[0], a[1] * b[1], a[2] * b[2]]
-}
-fn dot(a: V, b: V) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
+/// WGSL's `normalize`, with the shader's fallback for a zero vector.
 fn norm(a: V) -> V {
-    let l = dot(a, a).sqrt();
-    if l < 1e-300 { [0.0, 1.0, 0.0] } else { mul(a, 1.0 / l) }
+    let l = a.dot(a).sqrt();
+    if l < 1e-300 { V::Y } else { a * (1.0 / l) }
 }
+/// WGSL's `mix` (`a · (1 − t) + b · t`; glam's `lerp` rounds differently).
 fn mix(a: V, b: V, t: f64) -> V {
-    add(mul(a, 1.0 - t), mul(b, t))
-}
-fn cross(a: V, b: V) -> V {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    a * (1.0 - t) + b * t
 }
 
 /// Side of the square tiles rays are traced in (two batches of the tape's lanes).
@@ -240,7 +228,7 @@ struct ShadowState {
 
 /// How far `q` lies beyond the box `lo..hi` grown by `grow`, per axis (0 inside it).
 fn beyond_box(q: V, lo: V, hi: V, grow: f64) -> V {
-    std::array::from_fn(|i| q[i] - q[i].clamp(lo[i] - grow, hi[i] + grow))
+    V::from(std::array::from_fn::<f64, 3, _>(|i| q[i] - q[i].clamp(lo[i] - grow, hi[i] + grow)))
 }
 
 /// `sdfc_shadow_jitter`: a hash of the shadow ray's origin, in 1/1024 cells, to [0, 1). It
@@ -255,7 +243,7 @@ impl ShadowState {
     /// A ray from `origin` along `dir`; one that meets a plane before `tmax` is dark at once,
     /// and one that starts past the march's box may end before its first step.
     fn new(tr: &InstantTracer, tmax: f64, k: f64, origin: V, dir: V) -> ShadowState {
-        let done = tr.planes().is_some_and(|split| split.hit(origin, dir) < tmax).then_some(0.0);
+        let done = tr.planes().is_some_and(|split| split.hit(origin.to_array(), dir.to_array()) < tmax).then_some(0.0);
         let mut st = ShadowState { res: 1.0, t: 0.01, ph: 1e10, i: 0, tmax, k, stride: 1.0 - 0.3 * shadow_jitter(origin), done };
         if st.done.is_none() && st.ends_past_box(tr, origin, dir) {
             st.finish();
@@ -268,13 +256,13 @@ impl ShadowState {
     /// estimate takes the planes' least term, at `tmax`.
     fn ends_past_box(&mut self, tr: &InstantTracer, o: V, dir: V) -> bool {
         let Some((lo, hi)) = tr.march_bounds else { return false };
-        let out = beyond_box(add(o, mul(dir, self.t)), lo, hi, 0.0);
-        let f2 = dot(out, out);
-        if !(f2 > 0.0 && self.t * dot(dir, out) >= f2 && 0.866_025_4 * self.k * f2.sqrt() >= self.res * tr.lipschitz * self.t) {
+        let out = beyond_box(o + dir * self.t, lo, hi, 0.0);
+        let f2 = out.dot(out);
+        if !(f2 > 0.0 && self.t * dir.dot(out) >= f2 && 0.866_025_4 * self.k * f2.sqrt() >= self.res * tr.lipschitz * self.t) {
             return false;
         }
         if let Some(split) = tr.planes() {
-            self.res = self.res.min(self.k * split.distance(add(o, mul(dir, self.tmax))) / (tr.lipschitz * self.tmax));
+            self.res = self.res.min(self.k * split.distance((o + dir * self.tmax).to_array()) / (tr.lipschitz * self.tmax));
         }
         true
     }
@@ -316,7 +304,7 @@ impl InstantTracer<'_> {
     }
 
     /// The distance at each point, into `out`.
-    fn distances(&self, s: &mut ThreadRegisters, pts: &[V], out: &mut [f64]) {
+    fn distances(&self, s: &mut ThreadRegisters, pts: &[P], out: &mut [f64]) {
         match &self.field {
             Evaluators::Tapes { distance, .. } => distance.eval(s.distance.as_mut().expect("tape registers"), pts, out),
             Evaluators::Tree { ev, .. } => {
@@ -328,7 +316,7 @@ impl InstantTracer<'_> {
     }
 
     /// The material of the nearest surface at each point, with its values there.
-    fn surface_materials(&self, s: &mut ThreadRegisters, scene: &Scene, pts: &[V]) -> Vec<MaterialAt> {
+    fn surface_materials(&self, s: &mut ThreadRegisters, scene: &Scene, pts: &[P]) -> Vec<MaterialAt> {
         match &self.textures {
             Some((ev, time, params)) => pts
                 .iter()
@@ -342,7 +330,7 @@ impl InstantTracer<'_> {
     }
 
     /// The material of the nearest surface at each point.
-    fn materials(&self, s: &mut ThreadRegisters, pts: &[V]) -> Vec<MaterialId> {
+    fn materials(&self, s: &mut ThreadRegisters, pts: &[P]) -> Vec<MaterialId> {
         match &self.field {
             Evaluators::Tapes { hit, .. } => {
                 let mut out = vec![(0.0, MaterialId(0)); pts.len()];
@@ -359,7 +347,7 @@ impl InstantTracer<'_> {
         // the rest misses.
         let planes: Vec<f64> = match &self.march_field {
             MarchField::Scene => vec![f64::INFINITY; rds.len()],
-            MarchField::Rest { split, .. } => ros.iter().zip(rds).map(|(&ro, &rd)| split.hit(ro, rd)).collect(),
+            MarchField::Rest { split, .. } => ros.iter().zip(rds).map(|(&ro, &rd)| split.hit(ro.to_array(), rd.to_array())).collect(),
         };
         let mut states: Vec<MarchState> =
             ros.iter().zip(rds).zip(&planes).map(|((&ro, &rd), &tp)| MarchState::new(self, ro, rd, self.max_distance.min(tp))).collect();
@@ -368,7 +356,7 @@ impl InstantTracer<'_> {
         while !active.is_empty() {
             active.retain(|&i| states[i].query().is_some());
             pts.clear();
-            pts.extend(active.iter().map(|&i| add(ros[i], mul(rds[i], states[i].query().unwrap()))));
+            pts.extend(active.iter().map(|&i| (ros[i] + rds[i] * states[i].query().unwrap()).to_array()));
             ds.resize(pts.len(), 0.0);
             self.march_distances(s, &pts, &mut ds);
             for (&i, &d) in active.iter().zip(&ds) {
@@ -387,7 +375,7 @@ impl InstantTracer<'_> {
     }
 
     /// The distances camera rays march by: the scene's, or the rest's.
-    fn march_distances(&self, s: &mut ThreadRegisters, pts: &[V], out: &mut [f64]) {
+    fn march_distances(&self, s: &mut ThreadRegisters, pts: &[P], out: &mut [f64]) {
         match (&self.march_field, &self.field) {
             (MarchField::Scene, Evaluators::Tapes { camera, .. }) => camera.eval(s.camera.as_mut().expect("tape registers"), pts, out),
             (MarchField::Scene, Evaluators::Tree { camera, .. }) => {
@@ -408,15 +396,15 @@ impl InstantTracer<'_> {
     /// Normals from four evaluations on a tetrahedron around each point.
     fn normals(&self, s: &mut ThreadRegisters, ps: &[V]) -> Vec<V> {
         let h = (self.eps * 0.5).max(1e-5);
-        let ks = [[1.0, -1.0, -1.0], [-1.0, -1.0, 1.0], [-1.0, 1.0, -1.0], [1.0, 1.0, 1.0]];
-        let pts: Vec<V> = ps.iter().flat_map(|&p| ks.map(|k| add(p, mul(k, h)))).collect();
+        let ks = [V::new(1.0, -1.0, -1.0), V::new(-1.0, -1.0, 1.0), V::new(-1.0, 1.0, -1.0), V::new(1.0, 1.0, 1.0)];
+        let pts: Vec<P> = ps.iter().flat_map(|&p| ks.map(|k| (p + k * h).to_array())).collect();
         let mut ds = vec![0.0; pts.len()];
         self.distances(s, &pts, &mut ds);
         ds.chunks(4)
             .map(|d| {
-                let mut n = [0.0; 3];
+                let mut n = V::ZERO;
                 for (k, dk) in ks.iter().zip(d) {
-                    n = add(n, mul(*k, *dk));
+                    n += *k * *dk;
                 }
                 norm(n)
             })
@@ -431,7 +419,7 @@ impl InstantTracer<'_> {
         while !active.is_empty() {
             active.retain(|&i| states[i].done.is_none());
             pts.clear();
-            pts.extend(active.iter().map(|&i| add(origins[i], mul(dirs[i], states[i].t))));
+            pts.extend(active.iter().map(|&i| (origins[i] + dirs[i] * states[i].t).to_array()));
             ds.resize(pts.len(), 0.0);
             self.distances(s, &pts, &mut ds);
             for (&i, &d) in active.iter().zip(&ds) {
@@ -442,8 +430,8 @@ impl InstantTracer<'_> {
     }
 
     fn ambient_occlusion(&self, s: &mut ThreadRegisters, ps: &[V], ns: &[V]) -> Vec<f64> {
-        let pts: Vec<V> =
-            ps.iter().zip(ns).flat_map(|(&p, &n)| (0..5).map(move |i| add(p, mul(n, 0.01 + 0.12 * i as f64 / 4.0)))).collect();
+        let pts: Vec<P> =
+            ps.iter().zip(ns).flat_map(|(&p, &n)| (0..5).map(move |i| (p + n * (0.01 + 0.12 * i as f64 / 4.0)).to_array())).collect();
         let mut ds = vec![0.0; pts.len()];
         self.distances(s, &pts, &mut ds);
         ds.chunks(5)
@@ -461,33 +449,33 @@ impl InstantTracer<'_> {
 
     /// What a ray that misses shows in direction `d`, as `sdfc_background`.
     fn background(&self, scene: &Scene, d: V) -> V {
-        if scene.sky.is_some() { scene.sky_at(d, self.time, &self.params) } else { self.background }
+        if scene.sky.is_some() { V::from(scene.sky_at(d.to_array(), self.time, &self.params)) } else { self.background }
     }
 
     /// What each surface reflects, as `sdfc_reflection`: the sky blurred by roughness, and
     /// for glossy surfaces what one ray along the mirror direction hits (a plane exactly, once
     /// the ray has left the march's box).
     fn reflections(&self, s: &mut ThreadRegisters, scene: &Scene, origins: &[V], ns: &[V], rs: &[V], roughness: &[f64]) -> Vec<V> {
-        let sky = |d: V| scene.sky_at(d, self.time, &self.params);
+        let sky = |d: V| V::from(scene.sky_at(d.to_array(), self.time, &self.params));
         let mut out: Vec<V> = (0..origins.len())
             .map(|k| {
                 let (r, n) = (rs[k], ns[k]);
                 let rough = roughness[k].clamp(0.0, 1.0);
                 let spread = 0.5 * rough * rough;
-                let helper = if r[0].abs() > 0.9 { [0.0, 1.0, 0.0] } else { [1.0, 0.0, 0.0] };
-                let t1 = norm(cross(helper, r));
-                let t2 = cross(r, t1);
+                let helper = if r.x.abs() > 0.9 { V::Y } else { V::X };
+                let t1 = norm(helper.cross(r));
+                let t2 = r.cross(t1);
                 let mut env = sky(r);
                 let turn = std::f64::consts::TAU * shadow_jitter(origins[k]);
                 for i in 0..4 {
                     let a = turn + std::f64::consts::FRAC_PI_2 * i as f64;
-                    let mut dk = norm(add(r, mul(add(mul(t1, a.cos()), mul(t2, a.sin())), spread)));
-                    if dot(dk, n) < 0.0 {
-                        dk = sub(dk, mul(n, 2.0 * dot(dk, n)));
+                    let mut dk = norm(r + (t1 * a.cos() + t2 * a.sin()) * spread);
+                    if dk.dot(n) < 0.0 {
+                        dk -= n * (2.0 * dk.dot(n));
                     }
-                    env = add(env, sky(dk));
+                    env += sky(dk);
                 }
-                mul(env, 0.2)
+                env * 0.2
             })
             .collect();
         // One ray each for the glossy ones, all marched a step at a time.
@@ -499,7 +487,7 @@ impl InstantTracer<'_> {
                 break;
             }
             pts.clear();
-            pts.extend(active.iter().map(|&k| add(origins[k], mul(rs[k], ts[k]))));
+            pts.extend(active.iter().map(|&k| (origins[k] + rs[k] * ts[k]).to_array()));
             ds.resize(pts.len(), 0.0);
             self.distances(s, &pts, &mut ds);
             let mut next = vec![];
@@ -515,13 +503,13 @@ impl InstantTracer<'_> {
                 }
                 // Leaving the march's box, the ray can meet only a plane (shade.wgsl).
                 if let Some((lo, hi)) = self.march_bounds {
-                    let q = add(origins[k], mul(rs[k], ts[k]));
+                    let q = origins[k] + rs[k] * ts[k];
                     let out = beyond_box(q, lo, hi, self.eps * self.lipschitz);
-                    if dot(out, out) > 0.0 && dot(rs[k], out) >= 0.0 {
+                    if out.dot(out) > 0.0 && rs[k].dot(out) >= 0.0 {
                         if let Some(split) = self.planes() {
-                            let t = ts[k] + split.hit(q, rs[k]);
+                            let t = ts[k] + split.hit(q.to_array(), rs[k].to_array());
                             if t <= self.max_distance {
-                                hit_at.push((k, add(origins[k], mul(rs[k], t))));
+                                hit_at.push((k, (origins[k] + rs[k] * t).to_array()));
                             }
                         }
                         continue;
@@ -531,10 +519,11 @@ impl InstantTracer<'_> {
             }
             active = next;
         }
-        let qs: Vec<V> = hit_at.iter().map(|&(_, q)| q).collect();
+        let qs: Vec<P> = hit_at.iter().map(|&(_, q)| q).collect();
         let mats = self.surface_materials(s, scene, &qs);
         for (&(k, _), m) in hit_at.iter().zip(&mats) {
-            let seen = add(m.emission, mul(hadamard(m.color, scene.sky_ambient_at(mul(rs[k], -1.0), self.time, &self.params)), 0.6));
+            let ambient = V::from(scene.sky_ambient_at((rs[k] * -1.0).to_array(), self.time, &self.params));
+            let seen = V::from(m.emission) + V::from(m.color) * ambient * 0.6;
             out[k] = mix(seen, out[k], roughness[k].clamp(0.0, 1.0) / REFLECT_ROUGHNESS);
         }
         out
@@ -550,7 +539,7 @@ impl InstantTracer<'_> {
         }
         let tmax: Vec<f64> = marches.iter().map(|m| if m.hit { m.t } else { self.max_distance }).collect();
         let vols = self.volumes(s, scene, ros, rds, &tmax, jitters);
-        out.iter().zip(vols).map(|(&c, (light, tr, _))| add(mul(c, tr), light)).collect()
+        out.iter().zip(vols).map(|(&c, (light, tr, _))| c * tr + light).collect()
     }
 
     /// The colour of each ray without the volumes in front.
@@ -560,23 +549,23 @@ impl InstantTracer<'_> {
         if hits.is_empty() {
             return out;
         }
-        let ps: Vec<V> = hits.iter().map(|&i| add(ros[i], mul(rds[i], marches[i].t))).collect();
+        let ps: Vec<V> = hits.iter().map(|&i| ros[i] + rds[i] * marches[i].t).collect();
         let ns = self.normals(s, &ps);
-        let mats = self.surface_materials(s, scene, &ps);
-        let origins: Vec<V> = ps.iter().zip(&ns).map(|(&p, &n)| add(p, mul(n, self.eps * 4.0))).collect();
-        let mut cols: Vec<V> = mats.iter().map(|m| m.emission).collect();
+        let mats = self.surface_materials(s, scene, &ps.iter().map(|p| p.to_array()).collect::<Vec<P>>());
+        let origins: Vec<V> = ps.iter().zip(&ns).map(|(&p, &n)| p + n * (self.eps * 4.0)).collect();
+        let mut cols: Vec<V> = mats.iter().map(|m| V::from(m.emission)).collect();
         for light in &self.lights {
             let mut lit = vec![];
             let (mut ls, mut dists, mut falloffs) = (vec![], vec![], vec![]);
             for (k, (&o, &n)) in origins.iter().zip(&ns).enumerate() {
                 let (l, dist, falloff) = if light.directional {
-                    (light.vector, self.max_distance, 1.0)
+                    (V::from(light.vector), self.max_distance, 1.0)
                 } else {
-                    let to = sub(light.vector, o);
-                    let dist = dot(to, to).sqrt();
-                    (mul(to, 1.0 / dist), dist, 1.0 / (dist * dist).max(1e-4))
+                    let to = V::from(light.vector) - o;
+                    let dist = to.dot(to).sqrt();
+                    (to * (1.0 / dist), dist, 1.0 / (dist * dist).max(1e-4))
                 };
-                if dot(n, l) > 0.0 {
+                if n.dot(l) > 0.0 {
                     lit.push(k);
                     ls.push(l);
                     dists.push(dist);
@@ -590,29 +579,29 @@ impl InstantTracer<'_> {
                 vec![1.0; lit.len()]
             };
             for (j, &k) in lit.iter().enumerate() {
-                let v = mul(rds[hits[k]], -1.0);
+                let v = rds[hits[k]] * -1.0;
                 // Volumes between the surface and the light shade it too.
                 let through = if scene.volumes.is_empty() { 1.0 } else { self.volume_transmittance(scene, origins[k], ls[j], dists[j]) };
-                let radiance = mul(light.radiance, falloffs[j] * shadows[j] * through);
-                cols[k] = add(cols[k], hadamard(radiance, brdf(ns[k], v, ls[j], &mats[k])));
+                let radiance = V::from(light.radiance) * (falloffs[j] * shadows[j] * through);
+                cols[k] += radiance * brdf(ns[k], v, ls[j], &mats[k]);
             }
         }
         let aos = if scene.render.ao { self.ambient_occlusion(s, &ps, &ns) } else { vec![1.0; ps.len()] };
-        let rs: Vec<V> = hits.iter().zip(&ns).map(|(&i, &n)| sub(rds[i], mul(n, 2.0 * dot(n, rds[i])))).collect();
+        let rs: Vec<V> = hits.iter().zip(&ns).map(|(&i, &n)| rds[i] - n * (2.0 * n.dot(rds[i]))).collect();
         let roughness: Vec<f64> = mats.iter().map(|m| m.roughness).collect();
         let envs = self.reflections(s, scene, &origins, &ns, &rs, &roughness);
         for (k, &i) in hits.iter().enumerate() {
             let (n, mat, ao, rd) = (ns[k], &mats[k], aos[k], rds[i]);
-            let v = mul(rd, -1.0);
+            let v = rd * -1.0;
             let mut col = cols[k];
-            let sky = scene.sky_ambient_at(n, self.time, &self.params);
-            col = add(col, mul(hadamard(mul(mat.color, 1.0 - mat.metallic), sky), 0.35 * ao));
+            let sky = V::from(scene.sky_ambient_at(n.to_array(), self.time, &self.params));
+            col += V::from(mat.color) * (1.0 - mat.metallic) * sky * (0.35 * ao);
             let env = envs[k];
-            let f0 = mix([0.04; 3], mat.color, mat.metallic);
-            let ndv = dot(n, v).max(0.0);
+            let f0 = mix(V::splat(0.04), V::from(mat.color), mat.metallic);
+            let ndv = n.dot(v).max(0.0);
             let gloss = 1.0 - mat.roughness.clamp(0.0, 1.0);
-            let fenv: V = std::array::from_fn(|c| f0[c] + (gloss.max(f0[c]) - f0[c]) * (1.0 - ndv).powi(5));
-            col = add(col, mul(hadamard(env, fenv), ao * (0.25 + 0.75 * gloss)));
+            let fenv = f0.map(|f| f + (gloss.max(f) - f) * (1.0 - ndv).powi(5));
+            col += env * fenv * (ao * (0.25 + 0.75 * gloss));
             if scene.render.fog > 0.0 {
                 col = mix(self.background(scene, rd), col, (-scene.render.fog * marches[i].t).exp());
             }
@@ -625,14 +614,14 @@ impl InstantTracer<'_> {
 }
 
 fn brdf(n: V, v: V, l: V, m: &MaterialAt) -> V {
-    let ndl = dot(n, l).max(0.0);
-    let hv = norm(add(l, v));
-    let ndh = dot(n, hv).max(0.0);
+    let ndl = n.dot(l).max(0.0);
+    let hv = norm(l + v);
+    let ndh = n.dot(hv).max(0.0);
     let r = m.roughness.clamp(0.03, 1.0);
     let shininess = 2.0 / r.powi(4) - 2.0;
-    let f0 = mix([0.04; 3], m.color, m.metallic);
-    let fres = add(f0, mul(sub([1.0; 3], f0), (1.0 - dot(hv, v).max(0.0)).powi(5)));
-    let spec = mul(fres, (shininess + 8.0) / 25.132741 * ndh.powf(shininess));
-    let diffuse = hadamard(mul(m.color, 1.0 - m.metallic), sub([1.0; 3], fres));
-    mul(add(diffuse, mul(spec, std::f64::consts::PI)), ndl)
+    let f0 = mix(V::splat(0.04), V::from(m.color), m.metallic);
+    let fres = f0 + (V::ONE - f0) * (1.0 - hv.dot(v).max(0.0)).powi(5);
+    let spec = fres * ((shininess + 8.0) / 25.132741 * ndh.powf(shininess));
+    let diffuse = V::from(m.color) * (1.0 - m.metallic) * (V::ONE - fres);
+    (diffuse + spec * std::f64::consts::PI) * ndl
 }
