@@ -9,6 +9,7 @@
 use crate::bounds::{Aabb, node_bounds};
 use crate::lipschitz::{node_exact, node_lipschitz};
 use crate::scene::*;
+use glam::DVec3;
 
 #[derive(Clone, Debug)]
 pub struct SceneInfo {
@@ -96,10 +97,11 @@ fn plane_split(scene: &Scene, bounds: &[Aabb]) -> Option<PlaneSplit> {
 impl PlaneSplit {
     /// Where the ray `ro + t rd` meets the nearest plane (0 from inside one; ∞ for none).
     pub fn hit(&self, ro: [f64; 3], rd: [f64; 3]) -> f64 {
-        let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        let (ro, rd) = (DVec3::from(ro), DVec3::from(rd));
         self.planes.iter().fold(f64::INFINITY, |best, &(n, o)| {
-            let s = dot(ro, n) - o;
-            let v = dot(rd, n);
+            let n = DVec3::from(n);
+            let s = ro.dot(n) - o;
+            let v = rd.dot(n);
             let t = if s <= 0.0 {
                 0.0
             } else if v < 0.0 {
@@ -113,7 +115,8 @@ impl PlaneSplit {
 
     /// The distance from `p` to the nearest plane.
     pub fn distance(&self, p: [f64; 3]) -> f64 {
-        self.planes.iter().fold(f64::INFINITY, |best, &(n, o)| best.min(p[0] * n[0] + p[1] * n[1] + p[2] * n[2] - o))
+        let p = DVec3::from(p);
+        self.planes.iter().fold(f64::INFINITY, |best, &(n, o)| best.min(p.dot(DVec3::from(n)) - o))
     }
 }
 

@@ -39,6 +39,7 @@ use crate::analysis::SceneInfo;
 use crate::camera::View;
 use crate::records::CullRecord;
 use crate::scene::*;
+use glam::DVec3;
 
 /// Side of a tile in pixels: the compute tracer's workgroup and the CPU tracer's tile.
 pub const TILE: u32 = 8;
@@ -156,11 +157,11 @@ impl Bodies {
         }
         let (tiles_x, tiles_y) = (width.div_ceil(TILE), height.div_ceil(TILE));
         let (fwd, right, up) = view.basis();
+        let (fwd, right, up) = (DVec3::from(fwd), DVec3::from(right), DVec3::from(up));
         let (w, h) = (width as f64, height as f64);
         let aspect = w / h;
         let tan_half = view.tan_half_fov();
         let ortho = view.lens.ortho;
-        let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
         // Image-plane coordinates to pixels (`sdfc_camera_ray` and the CPU's ray, inverted).
         let (sx, sy) = if ortho > 0.0 { (aspect * 0.5 * ortho, 0.5 * ortho) } else { (aspect * tan_half, tan_half) };
         let to_px = |x: f64| (x / sx + 1.0) * 0.5 * w;
@@ -171,8 +172,8 @@ impl Bodies {
         let mut per_tile: Vec<Vec<(u32, f64, f64)>> = vec![vec![]; (tiles_x * tiles_y) as usize];
         let mut overflow = vec![false; per_tile.len()];
         for (&(centre, r), &k) in self.spheres.iter().zip(&self.child) {
-            let c = [centre[0] - view.position[0], centre[1] - view.position[1], centre[2] - view.position[2]];
-            let (cf, cr, cu) = (dot(c, fwd), dot(c, right), dot(c, up));
+            let c = DVec3::from(centre) - DVec3::from(view.position);
+            let (cf, cr, cu) = (c.dot(fwd), c.dot(right), c.dot(up));
             // Rays go forwards from the camera's plane: a body wholly behind it is never met.
             if cf + r <= 0.0 {
                 continue;
@@ -239,7 +240,7 @@ impl Bodies {
             items,
             near,
             far,
-            depth: Depth { eye: view.position, forward: fwd, skip_behind: relaxation <= 1.0 },
+            depth: Depth { eye: view.position, forward: fwd.to_array(), skip_behind: relaxation <= 1.0 },
         })
     }
 }

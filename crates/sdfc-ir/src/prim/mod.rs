@@ -204,7 +204,7 @@ pub(crate) mod math {
         x.max(lo).min(hi)
     }
     pub fn len(p: P3) -> f64 {
-        (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt()
+        glam::DVec3::from(p).length()
     }
     pub fn len2(x: f64, y: f64) -> f64 {
         (x * x + y * y).sqrt()
