@@ -8,10 +8,10 @@
 //!
 //! Files come from a [`SourceLoader`] supplied by the driver, which keeps this crate free of IO.
 //!
-//! One module per part of the language: [`imports`], [`scope`] (names), [`settings`] (the
-//! settings items), [`expr`] (expressions), [`bind`] (the one argument binder), [`calls`]
-//! (functions and primitives), [`blocks`] (blocks and loops), [`functions`] (built-in
-//! functions), [`methods`] (shape methods) and [`lints`] (warnings).
+//! One module per part of the language: `imports`, `scope` (names), `settings` (the
+//! settings items), `expr` (expressions), `bind` (the one argument binder), `calls`
+//! (functions and primitives), `blocks` (blocks and loops), `functions` (built-in
+//! functions), `methods` (shape methods) and `lints` (warnings).
 
 mod bind;
 mod blocks;

@@ -15,8 +15,8 @@
 //! Culled unions read their grids when the tape is built for tracing, as the tree evaluator does
 //! with [`super::Evaluator::grids`].
 //!
-//! This file holds the instructions and their evaluation; [`build`] lowers a scene to them, and
-//! [`culled`] holds a culled union's grid and records.
+//! This file holds the instructions and their evaluation; `build` lowers a scene to them, and
+//! `culled` holds a culled union's grid and records.
 
 use super::tree::{extrude, rotate_transposed};
 use culled::{Grid, culled_hit};

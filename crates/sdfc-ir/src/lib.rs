@@ -1,16 +1,18 @@
-//! `sdfc-ir`: the middle of sdfc. Elaborates ASTs into the scene IR, and evaluates it on the CPU.
+//! `sdfc-ir`: the middle of sdfc, the scene IR and what is known about it. Pure.
 //!
-//! - [`elaborate()`]: parse + resolve + evaluate compile-time values → [`Scene`].
-//! - [`expr`]: folded scalar expressions in an arena.
 //! - [`scene`]: shape nodes, materials, camera, lights, render settings; [`camera`] and
 //!   [`shading`]: the camera, lights and materials, whose fields may vary at run time.
-//! - [`eval`]: the CPU distance evaluator (what `sdfc eval` prints; the oracle of GPU tests).
-//! - [`prim`]: one file per primitive, and the registry everything else reads; [`blend`]: the blends.
+//! - [`expr`]: folded scalar expressions in an arena.
+//! - [`prim`], [`warp`], [`blend`]: one file per primitive, warp and blend, and the registries
+//!   everything else reads.
 //! - [`analysis`]: the facts back ends need (bounds, Lipschitz bounds, exactness, reachability,
-//!   uniform materials), computed once per scene.
-//! - [`lipschitz`]: per-node bounds on the gradient of the distance, which the tracer divides by.
+//!   uniform materials), computed once per scene; [`lipschitz`]: per-node bounds on the gradient
+//!   of the distance, which the tracer divides by.
+//! - [`opt`]: the optimizer, one pass per file.
+//! - [`Prepared`]: a scene with its analysis, made once and read by every back end.
 //!
-//! Pure: files come through [`SourceLoader`]; nothing prints.
+//! The elaborator (`sdfc-elaborate`) builds a [`Scene`] from source; the CPU evaluators
+//! (`sdfc-eval`) and the emitter (`sdfc-wgsl`) read it. Nothing here reads files or prints.
 
 pub mod aabb;
 pub mod analysis;

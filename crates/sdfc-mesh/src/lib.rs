@@ -18,7 +18,7 @@
 //!   plane are removed when the hole they leave can be re-triangulated in that plane.
 //! - [`check`]: the mesh checks (every edge in exactly two triangles, consistent orientation, no
 //!   degenerate or duplicate triangles, the Euler characteristic).
-//! - [`write`]: binary STL, OBJ with its `.mtl`, binary PLY with normals and colours, and GLB
+//! - [`write`](mod@write): binary STL, OBJ with its `.mtl`, binary PLY with normals and colours, and GLB
 //!   (glTF 2.0, one primitive per material with PBR materials); bytes out, the caller writes them.
 //!
 //! The distance comes from the per-frame tape ([`sdfc_eval::Tape`]), exact (culled unions as the

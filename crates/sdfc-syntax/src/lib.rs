@@ -4,7 +4,7 @@
 //! - [`diagnostic`]: the one diagnostic type ([`Diagnostic`]).
 //! - [`lexer`]: logos tokens.
 //! - [`parser`]: chumsky grammar with error recovery, producing [`ast::File`].
-//! - [`format`]: the canonical layout (`sdfc fmt`), comments kept.
+//! - [`format`](mod@format): the canonical layout (`sdfc fmt`), comments kept.
 
 pub mod ast;
 pub mod diagnostic;

@@ -10,7 +10,7 @@
 //! nothing but speed. f64 keeps the CPU the reference the GPU's f32 is compared with.
 //!
 //! This module holds the tracer (marching, normals, shadows, occlusion, reflections, surface
-//! shading); [`frame`] the frame around it (instants, rays, tiles, outputs); [`volumes`] the
+//! shading); `frame` the frame around it (instants, rays, tiles, outputs); `volumes` the
 //! participating media, marched the same way.
 
 mod frame;

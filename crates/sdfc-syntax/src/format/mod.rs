@@ -1,6 +1,6 @@
 //! `sdfc fmt`: the one canonical layout of a `.sdf` file (book, Editor support).
 //!
-//! The AST is printed through [`doc`]'s layout engine, with the comments ([`comments`]) put back
+//! The AST is printed through `doc`'s layout engine, with the comments ([`comments`]) put back
 //! where they were written and blank lines between items kept (collapsed to one). Numbers and
 //! strings keep the text the user wrote (`.5` is written `0.5`, colours in lower case), so values
 //! never pass through a float conversion. A file with syntax errors is refused.
