@@ -64,7 +64,6 @@ pub fn internal_error(what: &str, detail: &str, wgsl: &str) -> Failure {
 pub fn device_failure(e: sdfc_render::RenderError) -> Failure {
     match e {
         sdfc_render::RenderError::Limits(m) => Failure::usage(m),
-        sdfc_render::RenderError::Pipeline(m) => internal_error("the GPU driver rejected the generated shader", &m, ""),
         other => Failure { code: exit::GPU, message: Some(format!("error: {other}")) },
     }
 }

@@ -546,14 +546,9 @@ pub struct PointShader {
 }
 
 impl Gpu {
-    /// Evaluates the distance at `points` with a point-evaluation shader from `sdfc-wgsl`.
-    pub fn eval_points(&self, wgsl: &str, params: &[f32], time: f32, points: &[[f32; 3]]) -> Result<Vec<f32>, RenderError> {
-        let pts: Vec<[f32; 4]> = points.iter().map(|p| [p[0], p[1], p[2], 0.0]).collect();
-        self.eval_points4(wgsl, params, time, &pts)
-    }
-
-    /// [`Gpu::eval_points`] with a fourth component per point that the shader may read (a
-    /// shader holding several scenes reads which one a point is for).
+    /// The distance at `points` by a point-evaluation shader from `sdfc-wgsl`, built for this
+    /// call; the fourth component of each point is the shader's to read (a shader holding
+    /// several scenes reads which one a point is for).
     pub fn eval_points4(&self, wgsl: &str, params: &[f32], time: f32, points: &[[f32; 4]]) -> Result<Vec<f32>, RenderError> {
         if points.is_empty() {
             return Ok(vec![]);

@@ -83,20 +83,19 @@ pub struct TracerSource {
 
 /// The render tracer of a prepared scene: emitted, then validated by naga.
 pub fn tracer_source(prepared: &sdfc_ir::Prepared) -> Result<TracerSource, CompileError> {
-    let start = std::time::Instant::now();
-    let (wgsl, cull) = emit::emit_render(prepared.scene(), prepared.info());
-    let emit = start.elapsed();
-    let start = std::time::Instant::now();
-    let (wgsl, _) = check(wgsl)?;
-    Ok(TracerSource { wgsl, cull, emit, naga: start.elapsed() })
+    timed_source(|| emit::emit_render(prepared.scene(), prepared.info()))
 }
 
 /// The tracer that also counts primitive evaluations per pixel (`Aov::PrimEvals`), for the
 /// benchmark and its tests: [`tracer_source`] with a counter at every primitive.
 pub fn counting_tracer_source(prepared: &sdfc_ir::Prepared) -> Result<TracerSource, CompileError> {
+    timed_source(|| (emit_compute_counting(prepared.scene(), prepared.info()), abi::cull::cull_data(prepared.scene())))
+}
+
+/// A tracer and its cull words from `emit`, validated, with the time of each step.
+fn timed_source(emit: impl FnOnce() -> (String, Vec<u32>)) -> Result<TracerSource, CompileError> {
     let start = std::time::Instant::now();
-    let wgsl = emit_compute_counting(prepared.scene(), prepared.info());
-    let cull = abi::cull::cull_data(prepared.scene());
+    let (wgsl, cull) = emit();
     let emit = start.elapsed();
     let start = std::time::Instant::now();
     let (wgsl, _) = check(wgsl)?;

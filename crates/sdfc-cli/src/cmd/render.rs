@@ -128,6 +128,7 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
     // CPU's (which needs none): then after, and only for the GPU.
     let mut source =
         if picking.may_choose_cpu(&prepared) { None } else { Some(sdfc_wgsl::tracer_source(&prepared).map_err(compile_failure)?) };
+    let mut t_source = source.as_ref().map_or((Duration::ZERO, Duration::ZERO), |s| (s.emit, s.naga));
     let mut frame =
         sdfc_render::Frame { view: camera.view(scene, time, &params)?, region, ..sdfc_render::Frame::of(&prepared, time, &params) }
             .with_aov(args.aov.aov());
@@ -165,13 +166,15 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
         Chosen::Cpu => Box::new(CpuBackend::new(&prepared)),
         Chosen::Gpu(g) => {
             gpu = g;
-            if source.is_none() {
-                source = Some(sdfc_wgsl::tracer_source(&prepared).map_err(compile_failure)?);
-            }
+            let source = match source.take() {
+                Some(s) => s,
+                None => sdfc_wgsl::tracer_source(&prepared).map_err(compile_failure)?,
+            };
+            t_source = (source.emit, source.naga);
             if let Some(f @ sdfc_render::SimulatedFault::Pipeline) = fault {
                 gpu.simulate_fault(f);
             }
-            let backend = GpuBackend::for_frames(&gpu, &prepared, source.clone()).map_err(backend_failure)?;
+            let backend = GpuBackend::for_frames(&gpu, &prepared, Some(source)).map_err(backend_failure)?;
             if let Some(f @ sdfc_render::SimulatedFault::DeviceLost) = fault {
                 gpu.simulate_fault(f);
             }
@@ -179,7 +182,7 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
             Box::new(backend)
         }
     };
-    let (t_emit, t_naga) = source.as_ref().map_or((Duration::ZERO, Duration::ZERO), |s| (s.emit, s.naga));
+    let (t_emit, t_naga) = t_source;
     let adapter = backend.describe();
     let count = todo.len();
     let progress = if count > 1 && std::io::stderr().is_terminal() {
