@@ -10,6 +10,9 @@ use sdfc_render::{Backend, CpuBackend, Frame};
 libfuzzer_sys::fuzz_target!(|data: &[u8]| {
     let Ok(src) = std::str::from_utf8(data) else { return };
     let el = sdfc_elaborate::elaborate(sdfc_syntax::FileId(0), src, &mut sdfc_elaborate::NoImports);
+    if let Some(d) = el.diagnostics.iter().find(|d| d.code == "internal") {
+        panic!("{}", d.message);
+    }
     let Some(scene) = el.scene else {
         assert!(el.diagnostics.iter().any(|d| d.is_error()), "no scene and no error");
         return;

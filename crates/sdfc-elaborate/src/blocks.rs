@@ -1,6 +1,7 @@
 //! Blocks of shapes: `scene`, `union`/`intersection`/`difference` with their blends, `field`,
 //! block-scoped `let`s and `for` loops unrolled (up to the limit).
 
+use super::names::{Binding, Implicit};
 use super::{Elaborator, Value, limits};
 use sdfc_ir::blend::BlendKind;
 use sdfc_ir::builtins;
@@ -133,7 +134,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
     /// Runs `f` with the point `p` in scope (fields, displacements, materials).
     pub(super) fn with_point_values<T>(&mut self, f: impl FnOnce(&mut Self) -> T) -> T {
         let p: Vec<ExprId> = (0..3).map(|i| self.scene.exprs.point(i)).collect();
-        self.locals.push(("p".into(), Value::Vec(p)));
+        self.locals.push((Binding::Implicit(Implicit::Point), Value::Vec(p)));
         let v = f(self);
         self.locals.pop();
         v
@@ -153,7 +154,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             match item {
                 BlockItem::Let { name, value } => {
                     let v = self.expr(value);
-                    self.locals.push((name.node.clone(), v));
+                    self.locals.push((self.binding(name), v));
                 }
                 BlockItem::Expr(e) => match self.expr(e) {
                     v @ (Value::Shape(_) | Value::Profile(_)) => {
@@ -195,7 +196,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                         }
                         let i = self.scene.exprs.constant(a + k as f64);
                         let mark = self.locals.len();
-                        self.locals.push((var.node.clone(), Value::Num(i)));
+                        self.locals.push((self.binding(var), Value::Num(i)));
                         self.block_items(&body.items, out);
                         self.locals.truncate(mark);
                         if self.unrolled > limits::MAX_UNROLLED_SHAPES {

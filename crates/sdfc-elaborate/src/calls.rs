@@ -3,6 +3,7 @@
 //! checked against their parameters' domains.
 
 use super::bind::{Callee, Formal};
+use super::names::Resolved;
 use super::scope::{item_name, item_name_span};
 use super::{Elaborator, Global, GlobalKind, Value, limits};
 use sdfc_ir::builtins::{self, ArgTy, Domain, MIN_POSITIVE};
@@ -10,18 +11,19 @@ use sdfc_ir::expr::{Binary, ExprId};
 use sdfc_ir::prim::{PrimDef, PrimKind};
 use sdfc_ir::scene::*;
 use sdfc_syntax::ast::{self, ItemKind};
-use sdfc_syntax::diagnostic::did_you_mean;
 use sdfc_syntax::{Diagnostic, Span};
-use std::collections::HashMap;
 
 impl<'a, 'd> Elaborator<'a, 'd> {
     pub(super) fn call(&mut self, callee: &ast::Ident, args: Option<&[ast::Arg]>, block: Option<&ast::Block>, span: Span) -> Value {
         let name = callee.node.as_str();
         let no_args: &[ast::Arg] = &[];
         let arg_list = args.unwrap_or(no_args);
-        // Locals shadow everything, but are never callable.
-        if self.locals.iter().any(|(n, _)| n == name) {
-            return self.error(Diagnostic::error("type", format!("`{name}` is a value, not a function")).at(callee.span, "not callable"));
+        // A local is never callable (`names` said so), and a name that refers to nothing was
+        // reported there.
+        match self.names.at(callee.span) {
+            Some(Resolved::Def(d)) if self.names.defs[d].scope.is_none() => {}
+            Some(Resolved::Builtin) => {}
+            _ => return Value::Error,
         }
         if let Some(g) = self.globals.get(name).copied() {
             self.used.insert(item_name(g.item));
@@ -76,18 +78,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             let r = self.builtin_fn(name, &values, &spans, span);
             return self.check_finite(r, span);
         }
-        if self.lost_to_syntax_error(name) {
-            return Value::Error;
-        }
-        let mut candidates: Vec<&str> = self.globals.keys().copied().collect();
-        candidates.extend(builtins::primitive_names().map(|n| -> &str { n }));
-        candidates.extend(builtins::BLOCK_SHAPES.iter().map(|s| s.name));
-        candidates.extend(builtins::FUNCTIONS.iter().map(|f| f.name));
-        let mut d = Diagnostic::error("unknown-name", format!("unknown function or shape `{name}`")).at(callee.span, "not defined");
-        if let Some(s) = did_you_mean(name, candidates) {
-            d = d.note(format!("help: did you mean `{s}`?"));
-        }
-        self.error(d)
+        unreachable!("`names` resolves a callee to a built-in only if it is one")
     }
 
     fn call_fn(&mut self, g: Global<'a>, args: &[ast::Arg], span: Span) -> Value {
@@ -135,28 +126,13 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 Some((v, _)) => v,
                 None => self.expr(p.default.as_ref().expect("the binder reported missing required arguments")),
             };
-            self.locals.push((p.name.node.clone(), v));
+            self.locals.push((self.binding(&p.name), v));
         }
         let result = self.expr(body);
         self.calling.pop();
         self.call_depth -= 1;
         self.locals = saved;
         result
-    }
-
-    /// A `fn` whose parameters repeat a name cannot be called meaningfully: reported once, at
-    /// the definition.
-    pub(super) fn check_fn_params(&mut self, params: &[ast::FnParam]) {
-        let mut seen: HashMap<&str, Span> = HashMap::new();
-        for p in params {
-            if let Some(first) = seen.insert(&p.name.node, p.name.span) {
-                self.diags.push(
-                    Diagnostic::error("duplicate", format!("parameter `{}` is declared twice", p.name.node))
-                        .at(p.name.span, "second declaration")
-                        .with(first, "first declaration"),
-                );
-            }
-        }
     }
 
     /// Bound arguments of a built-in with parameters (a primitive's, a warp's), converted to

@@ -8,7 +8,8 @@
 //!
 //! Files come from a [`SourceLoader`] supplied by the driver, which keeps this crate free of IO.
 //!
-//! One module per part of the language: `imports`, `scope` (names), `settings` (the
+//! One module per part of the language: `imports`, `names` (every name resolved once, lexically,
+//! before evaluation), `scope` (the values of names), `settings` (the
 //! settings items), `expr` (expressions), `bind` (the one argument binder), `calls`
 //! (functions and primitives), `blocks` (blocks and loops), `functions` (built-in
 //! functions), `methods` (shape methods) and `lints` (warnings).
@@ -21,12 +22,14 @@ mod functions;
 mod imports;
 mod lints;
 mod methods;
+mod names;
 mod polygon;
 mod scope;
 mod settings;
 
+use names::Binding;
+pub use names::{Def, DefId, DefKind, Implicit, Names};
 use scope::item_name_span;
-use sdfc_ir::builtins;
 use sdfc_ir::expr::ExprId;
 use sdfc_ir::limits;
 use sdfc_ir::scene::*;
@@ -58,6 +61,8 @@ pub struct Elaborated {
     /// language writes it (`0.5`, `[1, 0, 0]`, `true`), else its type (`a shape`, `a number that
     /// depends on time or params`). For the language server's hover.
     pub values: Vec<(Span, String)>,
+    /// Every definition of the program and every use of one, for the language server.
+    pub names: Names,
 }
 
 /// Parses `src` (file `main`) and everything it imports, and elaborates the program.
@@ -74,15 +79,26 @@ pub fn elaborate(main: FileId, src: &str, loader: &mut dyn SourceLoader) -> Elab
     // After a syntax error the AST is partial: a missing scene or an unused name is then most
     // likely a consequence, not a second mistake, so those reports are held back.
     let syntax_errors = sdfc_syntax::diagnostic::has_errors(&diags);
-    let mut el = Elaborator::new(&files, &mut diags);
+    let names = names::resolve(&files, syntax_errors, &mut diags);
+    let mut el = Elaborator::new(&files, &names, &mut diags);
     el.quiet_cascades = syntax_errors;
     el.run();
     let values = el.let_values();
     let scene = el.finish();
     // Reading order: by file, then position; diagnostics without a span keep their place at the end.
-    diags.sort_by_key(|d| d.primary_span().map_or((u32::MAX, u32::MAX), |s| (s.file.0, s.start)));
+    let key = |d: &Diagnostic| d.primary_span().map_or((u32::MAX, u32::MAX), |s| (s.file.0, s.start));
+    diags.sort_by_key(key);
+    // A function's body is evaluated at each call: what is wrong in it is said once.
+    let mut once: Vec<Diagnostic> = Vec::with_capacity(diags.len());
+    for d in diags {
+        let said = once.iter().rev().take_while(|o| key(o) == key(&d)).any(|o| *o == d);
+        if !said {
+            once.push(d);
+        }
+    }
+    let diags = once;
     let ok = !sdfc_syntax::diagnostic::has_errors(&diags);
-    Elaborated { scene: if ok { scene } else { None }, diagnostics: diags, files: file_ids, values }
+    Elaborated { scene: if ok { scene } else { None }, diagnostics: diags, files: file_ids, values, names }
 }
 
 /// A folded constant as a scene would write it: the shortest text that reads back the same f64.
@@ -142,13 +158,15 @@ enum LetState {
 
 struct Elaborator<'a, 'd> {
     files: &'a [(FileId, ast::File)],
+    names: &'a Names,
     diags: &'d mut Vec<Diagnostic>,
     globals: HashMap<&'a str, Global<'a>>,
     lets: HashMap<&'a str, LetState>,
     params: HashMap<&'a str, u32>,
     materials_by_name: HashMap<&'a str, MaterialId>,
     used: HashSet<&'a str>,
-    locals: Vec<(String, Value)>,
+    /// The values of the names in scope, innermost last.
+    locals: Vec<(Binding, Value)>,
     call_depth: usize,
     /// The functions being called, outermost first (recursion is found here), and those whose
     /// recursion was reported.
@@ -164,7 +182,7 @@ struct Elaborator<'a, 'd> {
 }
 
 impl<'a, 'd> Elaborator<'a, 'd> {
-    fn new(files: &'a [(FileId, ast::File)], diags: &'d mut Vec<Diagnostic>) -> Self {
+    fn new(files: &'a [(FileId, ast::File)], names: &'a Names, diags: &'d mut Vec<Diagnostic>) -> Self {
         let mut exprs = sdfc_ir::expr::Exprs::default();
         let materials = vec![Material::constant(&mut exprs, None, &MaterialAt::default())];
         let camera = Camera::constant(&mut exprs, &View::default());
@@ -183,6 +201,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         };
         Elaborator {
             files,
+            names,
             diags,
             globals: HashMap::new(),
             lets: HashMap::new(),
@@ -214,38 +233,16 @@ impl<'a, 'd> Elaborator<'a, 'd> {
     }
 
     fn run(&mut self) {
-        // Global names, imported files included.
-        for (_, file) in self.files.iter() {
-            for item in &file.items {
-                let (name, kind) = match &item.kind {
-                    ItemKind::Let { name, .. } => (name, GlobalKind::Let),
-                    ItemKind::Fn { name, .. } => (name, GlobalKind::Fn),
-                    ItemKind::Param { name, .. } => (name, GlobalKind::Param),
-                    ItemKind::Material { name, .. } => (name, GlobalKind::Material),
-                    _ => continue,
-                };
-                if builtins::CONSTANTS.contains(&name.node.as_str()) || name.node == "p" {
-                    self.diags.push(
-                        Diagnostic::error("duplicate", format!("`{}` is a built-in name and cannot be redefined", name.node))
-                            .at(name.span, "choose another name"),
-                    );
-                    continue;
-                }
-                if let Some(prev) = self.globals.get(name.node.as_str()) {
-                    let prev_span = item_name_span(prev.item);
-                    self.diags.push(
-                        Diagnostic::error("duplicate", format!("`{}` is defined twice", name.node))
-                            .at(name.span, "second definition")
-                            .with(prev_span, "first definition")
-                            .note("note: top-level names must be unique, imported ones included"),
-                    );
-                    continue;
-                }
-                if let ItemKind::Fn { params, .. } = &item.kind {
-                    self.check_fn_params(params);
-                }
-                self.globals.insert(&name.node, Global { kind, item });
-            }
+        // Global names, imported files included: each name's first definition (`names`).
+        for (f, i) in self.names.global_items() {
+            let item = &self.files[f].1.items[i];
+            let kind = match &item.kind {
+                ItemKind::Let { .. } => GlobalKind::Let,
+                ItemKind::Fn { .. } => GlobalKind::Fn,
+                ItemKind::Param { .. } => GlobalKind::Param,
+                _ => GlobalKind::Material,
+            };
+            self.globals.insert(scope::item_name(item), Global { kind, item });
         }
         // Materials and params first: they are values that other items refer to.
         for (_, file) in self.files {

@@ -1,5 +1,6 @@
 //! Shape methods (contract §7): transforms, modifiers, `.displace`, `.material` and `.color`.
 
+use super::names::method_arg_sees_point;
 use super::{Elaborator, Value};
 use sdfc_ir::builtins;
 use sdfc_ir::expr::{ExprId, Unary};
@@ -19,18 +20,11 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             return self.error(d);
         };
         // A colour may be a texture: it sees `p`, in the coordinates of the shape it colours.
-        let values = if sig.name == "color" {
-            self.with_point_values(|el| el.eval_args(args))
-        } else if sig.name == "displace" {
-            let mut vs = vec![];
-            for (i, a) in args.iter().enumerate() {
-                let is_expr = a.name.as_ref().map_or(i == 0, |n| n.node == "expr");
-                vs.push(if is_expr { self.with_point(|el| el.expr(&a.value)) } else { self.expr(&a.value) });
-            }
-            vs
-        } else {
-            self.eval_args(args)
-        };
+        let mut values = vec![];
+        for (i, a) in args.iter().enumerate() {
+            let point = method_arg_sees_point(sig.name, i, a);
+            values.push(if point { self.with_point(|el| el.expr(&a.value)) } else { self.expr(&a.value) });
+        }
         match recv {
             Value::Shape(_) if matches!(sig.name, "extrude" | "revolve") => self.error(
                 Diagnostic::error("type", format!("`.{}` lifts a profile into a solid, but this is already a shape", sig.name))

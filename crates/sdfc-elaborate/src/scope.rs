@@ -1,10 +1,9 @@
-//! Names: globals (of every file), `let`s evaluated on first use with cycle detection, locals
-//! of blocks, loops and calls, and the built-in constants.
+//! The values of names, as `names` resolved them: globals (of every file), `let`s evaluated on
+//! first use with cycle detection, the locals of blocks, loops and calls, and the constants.
 
+use super::names::{Binding, Resolved};
 use super::{Elaborator, GlobalKind, LetState, Value};
-use sdfc_ir::builtins;
 use sdfc_syntax::ast::{self, ItemKind};
-use sdfc_syntax::diagnostic::did_you_mean;
 use sdfc_syntax::{Diagnostic, Span};
 
 impl<'a, 'd> Elaborator<'a, 'd> {
@@ -32,76 +31,64 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         v
     }
 
-    /// Whether `name` is an item whose definition did not parse: the syntax error is the one
-    /// to fix, and its uses are not reported as unknown as well.
-    pub(super) fn lost_to_syntax_error(&self, name: &str) -> bool {
-        self.files.iter().any(|(_, f)| f.unparsed_names.iter().any(|n| n == name))
+    /// The value of the name written at `span`, as `names` resolved it. A name that refers to
+    /// nothing was reported there and is an error here.
+    pub(super) fn lookup(&mut self, name: &str, span: Span) -> Value {
+        let binding = match self.names.at(span) {
+            None => return Value::Error,
+            Some(Resolved::Constant) => {
+                return match name {
+                    "pi" => Value::Num(self.scene.exprs.constant(std::f64::consts::PI)),
+                    "tau" => Value::Num(self.scene.exprs.constant(std::f64::consts::TAU)),
+                    _ => {
+                        self.scene.uses_time = true;
+                        Value::Num(self.scene.exprs.time())
+                    }
+                };
+            }
+            Some(Resolved::Builtin) => return Value::Error,
+            Some(Resolved::Implicit(i)) => Binding::Implicit(i),
+            Some(Resolved::Def(d)) if self.names.defs[d].scope.is_some() => Binding::Def(d),
+            Some(Resolved::Def(_)) => return self.global(name, span),
+        };
+        match self.locals.iter().rev().find(|(b, _)| *b == binding) {
+            Some((_, v)) => v.clone(),
+            // The evaluator binds every local whose scope it evaluates: `names` and it disagree.
+            None => self.error(
+                Diagnostic::error("internal", format!("internal compiler error: `{name}` was resolved to a name not bound here"))
+                    .at(span, "this name")
+                    .note("note: this is a bug in sdfc, not in your scene; please report it with the scene"),
+            ),
+        }
     }
 
-    pub(super) fn lookup(&mut self, name: &str, span: Span) -> Value {
-        if let Some((_, v)) = self.locals.iter().rev().find(|(n, _)| n == name) {
-            return v.clone();
+    /// The value of the top-level name `name`, used at `span`.
+    fn global(&mut self, name: &str, span: Span) -> Value {
+        let Some(g) = self.globals.get(name).copied() else { return Value::Error };
+        let gname: &'a str = item_name(g.item);
+        self.used.insert(gname);
+        match g.kind {
+            GlobalKind::Let => self.global_let(gname, g.item),
+            GlobalKind::Param => match self.params.get(name) {
+                Some(&i) => Value::Num(self.scene.exprs.param(i)),
+                None => Value::Error,
+            },
+            GlobalKind::Material => match self.materials_by_name.get(name) {
+                Some(&m) => Value::Material(m),
+                None => Value::Error,
+            },
+            GlobalKind::Fn => self.error(
+                Diagnostic::error("type", format!("`{name}` is a function; call it with arguments"))
+                    .at(span, format!("write `{name}(…)`"))
+                    .with(item_name_span(g.item), "defined here"),
+            ),
         }
-        if let Some(g) = self.globals.get(name).copied() {
-            let gname: &'a str = item_name(g.item);
-            self.used.insert(gname);
-            return match g.kind {
-                GlobalKind::Let => self.global_let(gname, g.item),
-                GlobalKind::Param => match self.params.get(name) {
-                    Some(&i) => Value::Num(self.scene.exprs.param(i)),
-                    None => Value::Error,
-                },
-                GlobalKind::Material => match self.materials_by_name.get(name) {
-                    Some(&m) => Value::Material(m),
-                    None => Value::Error,
-                },
-                GlobalKind::Fn => self.error(
-                    Diagnostic::error("type", format!("`{name}` is a function; call it with arguments"))
-                        .at(span, format!("write `{name}(…)`"))
-                        .with(item_name_span(g.item), "defined here"),
-                ),
-            };
-        }
-        match name {
-            "pi" => return Value::Num(self.scene.exprs.constant(std::f64::consts::PI)),
-            "tau" => return Value::Num(self.scene.exprs.constant(std::f64::consts::TAU)),
-            "time" => {
-                self.scene.uses_time = true;
-                return Value::Num(self.scene.exprs.time());
-            }
-            _ => {}
-        }
-        if builtins::primitive(name).is_some() || builtins::block_shape(name).is_some() {
-            // After a syntax error this is the parser's recovery (a call whose arguments did
-            // not parse), not a second mistake.
-            if self.quiet_cascades {
-                return Value::Error;
-            }
-            return self.error(
-                Diagnostic::error("syntax", format!("`{name}` is a shape; call it with its arguments"))
-                    .at(span, format!("write `{name}(…)`")),
-            );
-        }
-        if name == "p" {
-            return self.error(
-                Diagnostic::error(
-                    "unknown-name",
-                    "`p` is only defined inside `field { … }`, `.displace(…)`, `.color(…)` and `material` blocks",
-                )
-                .at(span, "not inside a field, displacement or material"),
-            );
-        }
-        if self.lost_to_syntax_error(name) {
-            return Value::Error;
-        }
-        let mut candidates: Vec<String> = self.locals.iter().map(|(n, _)| n.clone()).collect();
-        candidates.extend(self.globals.keys().map(|s| s.to_string()));
-        candidates.extend(builtins::CONSTANTS.iter().map(|s| s.to_string()));
-        let mut d = Diagnostic::error("unknown-name", format!("unknown name `{name}`")).at(span, "not defined");
-        if let Some(s) = did_you_mean(name, candidates.iter().map(String::as_str)) {
-            d = d.note(format!("help: did you mean `{s}`?"));
-        }
-        self.error(d)
+    }
+
+    /// The binding of the definition whose name is at `name`, for the evaluator to push.
+    pub(super) fn binding(&self, name: &ast::Ident) -> Binding {
+        // Every local definition was seen by `names`; the fallback cannot be looked up.
+        Binding::Def(self.names.def_named_at(name.span).unwrap_or(usize::MAX))
     }
 }
 

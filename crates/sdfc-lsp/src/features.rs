@@ -231,7 +231,7 @@ pub fn completion(a: &Analysis, file: FileId, offset: usize) -> Vec<Candidate> {
     if let Some(call) = open_call(&tokens, &stack) {
         if call.method && call.name == "material" {
             return a
-                .index
+                .names
                 .defs
                 .iter()
                 .filter(|d| d.kind == DefKind::Material)
@@ -248,7 +248,7 @@ pub fn completion(a: &Analysis, file: FileId, offset: usize) -> Vec<Candidate> {
         }
     }
     let mut seen = std::collections::HashSet::new();
-    for d in a.index.visible(file, offset) {
+    for d in a.names.visible(file, offset) {
         if seen.insert(d.name.clone()) {
             out.push(c(&d.name, CandidateKind::Name, d.kind.word().into()));
         }
@@ -273,8 +273,8 @@ pub fn completion(a: &Analysis, file: FileId, offset: usize) -> Vec<Candidate> {
 
 /// Hover text (Markdown) and the span it is about.
 pub fn hover(a: &Analysis, file: FileId, offset: usize) -> Option<(String, Span)> {
-    if let Some(d) = a.index.def_at(file, offset) {
-        let def = &a.index.defs[d];
+    if let Some(d) = a.names.def_at(file, offset) {
+        let def = &a.names.defs[d];
         let text = a.text(def.whole.file)?;
         let lines = if matches!(def.kind, DefKind::LoopVar | DefKind::FnParam) { 1 } else { 8 };
         let mut source: String = text[def.whole.range()].lines().take(lines).collect::<Vec<_>>().join("\n");
@@ -289,7 +289,7 @@ pub fn hover(a: &Analysis, file: FileId, offset: usize) -> Option<(String, Span)
             md.push_str(&format!(": `{v}`"));
         }
         let span =
-            a.index.occurrences(d).into_iter().find(|s| s.file == file && (s.start as usize) <= offset && offset <= s.end as usize)?;
+            a.names.occurrences(d).into_iter().find(|s| s.file == file && (s.start as usize) <= offset && offset <= s.end as usize)?;
         return Some((md, span));
     }
     let text = a.text(file)?;
@@ -340,13 +340,13 @@ pub fn hover(a: &Analysis, file: FileId, offset: usize) -> Option<(String, Span)
 
 /// The definition of the name at `offset`.
 pub fn definition(a: &Analysis, file: FileId, offset: usize) -> Option<Span> {
-    a.index.def_at(file, offset).map(|d| a.index.defs[d].span)
+    a.names.def_at(file, offset).map(|d| a.names.defs[d].span)
 }
 
 /// Every occurrence of the name at `offset`, its definition first (or not, per the request).
 pub fn references(a: &Analysis, file: FileId, offset: usize, include_definition: bool) -> Vec<Span> {
-    let Some(d) = a.index.def_at(file, offset) else { return vec![] };
-    let mut v = a.index.occurrences(d);
+    let Some(d) = a.names.def_at(file, offset) else { return vec![] };
+    let mut v = a.names.occurrences(d);
     if !include_definition {
         v.remove(0);
     }
@@ -364,12 +364,12 @@ pub fn rename(a: &Analysis, file: FileId, offset: usize, new_name: &str) -> Resu
     if builtins::NAMES.iter().any(|(n, _)| *n == new_name) {
         return Err(format!("`{new_name}` is a built-in name"));
     }
-    let d = a.index.def_at(file, offset).ok_or("only names defined in the scene can be renamed")?;
-    let def = &a.index.defs[d];
-    if def.scope.is_none() && a.index.defs.iter().any(|o| o.scope.is_none() && o.name == new_name) {
+    let d = a.names.def_at(file, offset).ok_or("only names defined in the scene can be renamed")?;
+    let def = &a.names.defs[d];
+    if def.scope.is_none() && a.names.defs.iter().any(|o| o.scope.is_none() && o.name == new_name) {
         return Err(format!("`{new_name}` is already a top-level name of this program"));
     }
-    Ok(a.index.occurrences(d))
+    Ok(a.names.occurrences(d))
 }
 
 /// The main file's items: name, kind and the spans of the whole item and of its name.

@@ -195,6 +195,32 @@ fn definitions_references_and_rename_cross_imports() {
 }
 
 #[test]
+fn names_mean_what_the_compiler_means() {
+    // `d` inside `sky` is the view direction and inside the loop the loop variable, not the
+    // top-level `d`; the uncalled function's use is one.
+    const TEXT: &str = "let d = 0.5\nfn unused_yet(x) = sphere(x + d)\nsky { color: [0.2, 0.3, d.y] }\nscene {\n    sphere(d)\n    union { for d in 0..2 { box(0.1).translate([d, 1, 0]) } }\n}\n";
+    let mut c = Client::start("scoping", false);
+    c.open("main.sdf", TEXT);
+    let (l, ch) = pos(TEXT, "sphere(d)", 7);
+    let mut params = c.at("main.sdf", l, ch);
+    params["newName"] = json!("r");
+    let edit = c.request("textDocument/rename", params);
+    let mut lines: Vec<u64> =
+        edit["changes"][&c.uri("main.sdf")].as_array().unwrap().iter().map(|e| e["range"]["start"]["line"].as_u64().unwrap()).collect();
+    lines.sort();
+    assert_eq!(lines, [0, 1, 4], "{edit}");
+    // The sky's `d` is not a user name: there is nothing to go to.
+    let (l, ch) = pos(TEXT, "d.y", 0);
+    let def = c.request("textDocument/definition", c.at("main.sdf", l, ch));
+    assert!(def.is_null(), "{def}");
+    // The loop's `d` goes to the loop variable.
+    let (l, ch) = pos(TEXT, "[d, 1", 1);
+    let def = c.request("textDocument/definition", c.at("main.sdf", l, ch));
+    assert_eq!(def["range"]["start"], json!({ "line": 5, "character": 16 }), "{def}");
+    c.stop();
+}
+
+#[test]
 fn completion_knows_methods_keys_arguments_materials_and_names() {
     let mut c = Client::start("completion", false);
     c.open("lib.sdf", LIB);

@@ -1,6 +1,6 @@
 //! Random programs, grammar-aware but often wrong: every one either compiles to WGSL that naga
-//! accepts and whose CPU evaluation is never NaN, or gets diagnostics. None panics. Bounded: a
-//! fixed number of cases (robustness; the fuzz targets go further).
+//! accepts and whose CPU evaluation is never NaN, or gets diagnostics, none of them internal.
+//! None panics. Bounded: a fixed number of cases (robustness; the fuzz targets go further).
 
 use proptest::prelude::*;
 
@@ -35,6 +35,8 @@ proptest! {
     #[test]
     fn generated_programs_compile_or_get_diagnostics(src in program()) {
         let el = elaborate(FileId(0), &src, &mut NoImports);
+        let internal: Vec<_> = el.diagnostics.iter().filter(|d| d.code == "internal").map(|d| &d.message).collect();
+        prop_assert!(internal.is_empty(), "internal errors {internal:?}:\n{src}");
         match el.scene {
             None => prop_assert!(el.diagnostics.iter().any(|d| d.is_error()), "no scene and no error:\n{src}"),
             Some(scene) => {
