@@ -63,6 +63,8 @@ pub struct Elaborated {
     pub values: Vec<(Span, String)>,
     /// Every definition of the program and every use of one, for the language server.
     pub names: Names,
+    /// The syntax tree of each file that was read, the main file first.
+    pub parsed: Vec<(FileId, ast::File)>,
 }
 
 /// Parses `src` (file `main`) and everything it imports, and elaborates the program.
@@ -98,7 +100,7 @@ pub fn elaborate(main: FileId, src: &str, loader: &mut dyn SourceLoader) -> Elab
     }
     let diags = once;
     let ok = !sdfc_syntax::diagnostic::has_errors(&diags);
-    Elaborated { scene: if ok { scene } else { None }, diagnostics: diags, files: file_ids, values, names }
+    Elaborated { scene: if ok { scene } else { None }, diagnostics: diags, files: file_ids, values, names, parsed: files }
 }
 
 /// A folded constant as a scene would write it: the shortest text that reads back the same f64.

@@ -34,10 +34,12 @@ pub fn analyze(docs: &mut Documents, path: &Path) -> Analysis {
     let text = docs.text(path).unwrap_or_default();
     let mut loader = Loader { docs, texts: HashMap::new() };
     let el = sdfc_elaborate::elaborate(main, &text, &mut loader);
-    let mut files = vec![(main, text.clone(), sdfc_syntax::parse(main, &text).0)];
-    for id in el.files.iter().skip(1) {
-        if let Some(t) = loader.texts.get(id) {
-            files.push((*id, t.clone(), sdfc_syntax::parse(*id, t).0));
+    // The elaborator's own syntax trees: nothing is parsed twice.
+    let mut files = vec![];
+    for (id, ast) in el.parsed {
+        let t = if id == main { Some(&text) } else { loader.texts.get(&id) };
+        if let Some(t) = t {
+            files.push((id, t.clone(), ast));
         }
     }
     let mut diagnostics = el.diagnostics;
