@@ -1,7 +1,10 @@
 //! `sdfc mesh` end to end: every format written, read back by readers of this test (not the
 //! crates that wrote them) and checked closed and manifold; the GLB also by the Khronos glTF
-//! validator (npm `gltf-validator`, run with node); bounded examples mesh; bad input gets a
-//! clear error, exit code 1 and no file.
+//! validator (npm `gltf-validator`, run with node); bounded examples mesh and are certified;
+//! bad input gets a clear error, exit code 1 and no file. The
+//! certificate (`sdfc verify`, `sdfc mesh --verify`): each broken promise named on meshes made
+//! here to break it, every format certified against its scene, and its measures against
+//! trimesh's (PyPI, an independent reader).
 
 use crate::support::*;
 use sdfc_ir::MaterialId;
@@ -194,6 +197,16 @@ fn every_example_meshes_closed() {
         }
         assert_eq!(run.code, 0, "{}: {}", ex.display(), run.stderr);
         assert_closed(&weld(&read_stl(&std::fs::read(&out).unwrap())), &ex.display().to_string());
+        // The certificate agrees on each promise the mesher makes by construction. (Where two
+        // sheets of surface pass through one cell, their patches can still cross: that promise
+        // is not yet the mesher's, and is reported, not asserted, here.)
+        let verify = sdfc(&["verify", out.to_str().unwrap(), "--json"]);
+        let v: serde_json::Value = serde_json::from_str(&verify.stdout).expect(&verify.stdout);
+        for p in v["promises"].as_array().unwrap() {
+            if p["name"] != "no self-intersections" {
+                assert_eq!(p["kept"], true, "{}: {p}", ex.display());
+            }
+        }
     }
     assert!(bounded >= 1, "no bounded example");
 }
@@ -249,4 +262,150 @@ fn bad_input_gets_a_clear_error_and_no_file() {
     let (run, out) = mesh_cmd(&dir, "scene { plane() sphere(1) }", "ok.stl", &["--bounds", "-2,-1,-2,2,1.5,2", "--resolution", "32"]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     assert_closed(&weld(&read_stl(&std::fs::read(out).unwrap())), "clipped at the bounds");
+}
+
+/// A tetrahedron's corners and its four faces wound counter-clockwise seen from outside.
+const TETRA: ([[f64; 3]; 4], [[usize; 3]; 4]) =
+    ([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]]);
+
+/// An OBJ of the tetrahedra moved by `offsets`, with `faces` rewritten by `edit` (indices into
+/// the whole vertex list).
+fn tetra_obj(offsets: &[[f64; 3]], edit: impl Fn(&mut Vec<[usize; 3]>, &mut Vec<[f64; 3]>)) -> String {
+    let (mut vs, mut fs) = (vec![], vec![]);
+    for o in offsets {
+        let base = vs.len();
+        vs.extend(TETRA.0.iter().map(|p| [p[0] + o[0], p[1] + o[1], p[2] + o[2]]));
+        fs.extend(TETRA.1.iter().map(|f| f.map(|i| i + base)));
+    }
+    edit(&mut fs, &mut vs);
+    let mut s = String::new();
+    for v in &vs {
+        s.push_str(&format!("v {} {} {}\n", v[0], v[1], v[2]));
+    }
+    for f in &fs {
+        s.push_str(&format!("f {} {} {}\n", f[0] + 1, f[1] + 1, f[2] + 1));
+    }
+    s
+}
+
+#[test]
+fn verify_names_each_broken_promise() {
+    let dir = scratch("mesh-verify");
+    let keep = |_: &mut Vec<[usize; 3]>, _: &mut Vec<[f64; 3]>| {};
+    // (case, OBJ text, the promise broken: None when all hold)
+    let cases: Vec<(&str, String, Option<&str>)> = vec![
+        ("intact", tetra_obj(&[[0.0; 3]], keep), None),
+        ("two_apart", tetra_obj(&[[0.0; 3], [3.0, 0.0, 0.0]], keep), None),
+        ("hole", tetra_obj(&[[0.0; 3]], |f, _| drop(f.pop())), Some("closed")),
+        ("flipped_triangle", tetra_obj(&[[0.0; 3]], |f, _| f[0].swap(1, 2)), Some("consistently oriented")),
+        ("inside_out", tetra_obj(&[[0.0; 3]], |f, _| f.iter_mut().for_each(|t| t.swap(1, 2))), Some("consistently oriented")),
+        // A second tetrahedron on the first one's edge 0–1: that edge is in four triangles.
+        (
+            "non_manifold_edge",
+            tetra_obj(&[[0.0; 3], [0.0, -1.0, -1.0]], |f, v| {
+                v[4] = v[0];
+                v[5] = v[1];
+                for t in f.iter_mut() {
+                    for i in t.iter_mut() {
+                        *i = match *i {
+                            4 => 0,
+                            5 => 1,
+                            x => x,
+                        };
+                    }
+                }
+                // Its other corners, across the edge from the first one's.
+                v[6] = [0.5, -1.0, 0.0];
+                v[7] = [0.5, 0.0, -1.0];
+            }),
+            Some("manifold"),
+        ),
+        // Two tetrahedra that touch at one corner.
+        ("non_manifold_vertex", tetra_obj(&[[0.0; 3], [-1.0, 0.0, 0.0]], |_, _| {}), Some("manifold")),
+        // Two that pass through each other.
+        ("self_intersecting", tetra_obj(&[[0.0; 3], [0.2, 0.2, 0.2]], keep), Some("no self-intersections")),
+        (
+            "degenerate",
+            // The apex moved onto the base's far edge: one side has no area.
+            tetra_obj(&[[0.0; 3]], |_, v| v[3] = [0.5, 0.5, 0.0]),
+            Some("no degenerate triangles"),
+        ),
+    ];
+    for (name, obj, broken) in &cases {
+        let path = dir.join(format!("{name}.obj"));
+        std::fs::write(&path, obj).unwrap();
+        let run = sdfc(&["verify", path.to_str().unwrap()]);
+        let failed: Vec<&str> = run.stdout.lines().filter_map(|l| l.trim_start().strip_prefix("NO ")).map(|l| l.trim()).collect();
+        match broken {
+            None => assert!(run.code == 0 && failed.is_empty(), "{name}: {}{}", run.stdout, run.stderr),
+            Some(promise) => {
+                assert_eq!(run.code, 1, "{name}: {}{}", run.stdout, run.stderr);
+                assert!(failed.iter().any(|l| l.starts_with(promise)), "{name} should break `{promise}`:\n{}", run.stdout);
+                assert!(run.stdout.contains("a promise is broken"), "{name}: {}", run.stdout);
+            }
+        }
+    }
+    // The JSON form says the same, and the intact pair has genus 0 in two components.
+    let run = sdfc(&["verify", dir.join("two_apart.obj").to_str().unwrap(), "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&run.stdout).expect(&run.stdout);
+    assert_eq!((v["holds"].as_bool(), v["genus"].as_i64(), v["components"].as_u64()), (Some(true), Some(0), Some(2)), "{v}");
+    let run = sdfc(&["verify", dir.join("self_intersecting.obj").to_str().unwrap(), "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&run.stdout).expect(&run.stdout);
+    assert!(v["self_intersections"].as_u64().unwrap() > 0 && v["holds"] == false, "{v}");
+    // Files that are not meshes get a clear error and exit 1.
+    for (file, text, says) in [
+        ("bad.obj", "v 0 0 0\nf 1 2 3\n", "vertex 2 is not defined"),
+        ("empty.stl", "", "not an STL file"),
+        ("part.xyz", "", "cannot tell the mesh format"),
+    ] {
+        let path = dir.join(file);
+        std::fs::write(&path, text).unwrap();
+        let run = sdfc(&["verify", path.to_str().unwrap()]);
+        assert!(run.code == 1 && run.stderr.contains(says), "{file}: {}", run.stderr);
+    }
+}
+
+#[test]
+fn mesh_verify_certifies_every_format_against_the_scene() {
+    let dir = scratch("mesh-certify");
+    let scene = dir.join("part.sdf");
+    std::fs::write(&scene, PART).unwrap();
+    for ext in ["stl", "obj", "ply", "glb"] {
+        let (run, out) = mesh_cmd(&dir, PART, &format!("part.{ext}"), &["--resolution", "48", "--verify"]);
+        assert_eq!(run.code, 0, "{ext}: {}{}", run.stdout, run.stderr);
+        assert!(run.stdout.contains("every promise holds") && run.stdout.contains("ok  within tolerance"), "{ext}: {}", run.stdout);
+        // The file, read back by `sdfc verify`, against the scene within a tenth of the box.
+        let run = sdfc(&["verify", out.to_str().unwrap(), "--scene", scene.to_str().unwrap(), "--tolerance", "0.05", "--json"]);
+        let v: serde_json::Value = serde_json::from_str(&run.stdout).expect(&run.stdout);
+        assert!(run.code == 0 && v["holds"] == true && v["genus"] == 1, "{ext}: {v}");
+        assert!(v["distance"]["max"].as_f64().unwrap() < 0.05 && v["distance"]["unbounded_samples"] == 0, "{ext}: {v}");
+    }
+    // Measured against another scene, the same mesh is out of tolerance.
+    let other = dir.join("other.sdf");
+    std::fs::write(&other, "scene { sphere(0.7) }").unwrap();
+    let run = sdfc(&["verify", dir.join("part.stl").to_str().unwrap(), "--scene", other.to_str().unwrap(), "--tolerance", "0.05"]);
+    assert_eq!(run.code, 1, "{}", run.stdout);
+    assert!(run.stdout.contains("NO  within tolerance"), "{}", run.stdout);
+}
+
+/// trimesh, an independent reader, agrees with the certificate on what both measure.
+#[test]
+fn the_certificate_agrees_with_trimesh() {
+    let dir = scratch("mesh-trimesh");
+    let (run, out) = mesh_cmd(&dir, PART, "part.stl", &["--resolution", "48"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let run = sdfc(&["verify", out.to_str().unwrap(), "--json"]);
+    let ours: serde_json::Value = serde_json::from_str(&run.stdout).expect(&run.stdout);
+    let script = "import json, sys, trimesh\nm = trimesh.load(sys.argv[1])\nprint(json.dumps({'watertight': bool(m.is_watertight), 'winding': bool(m.is_winding_consistent), 'euler': int(m.euler_number), 'volume': float(m.volume), 'area': float(m.area), 'bodies': len(m.split(only_watertight=False))}))";
+    let py = std::process::Command::new("python3").args(["-c", script, out.to_str().unwrap()]).output().expect("python3 runs");
+    assert!(py.status.success(), "trimesh: {}", String::from_utf8_lossy(&py.stderr));
+    let theirs: serde_json::Value = serde_json::from_slice(&py.stdout).unwrap();
+    assert_eq!(theirs["watertight"], true, "{theirs}");
+    assert_eq!(theirs["winding"], true, "{theirs}");
+    assert_eq!(theirs["euler"], ours["euler"], "{theirs} {ours}");
+    assert_eq!(theirs["bodies"], ours["components"], "{theirs} {ours}");
+    for k in ["volume", "area"] {
+        let (a, b) = (theirs[k].as_f64().unwrap(), ours[k].as_f64().unwrap());
+        assert!((a - b).abs() <= 1e-6 * a.abs().max(1.0), "{k}: trimesh {a}, sdfc {b}");
+    }
 }

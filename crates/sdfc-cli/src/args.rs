@@ -48,6 +48,10 @@ pub enum Command {
     /// Export the scene's surface as a closed, manifold triangle mesh (STL, OBJ, PLY or GLB by
     /// the output's extension).
     Mesh(MeshArgs),
+    /// Certify a mesh file (STL, OBJ, PLY or GLB): closed, manifold, consistently oriented, no
+    /// self-intersections, no degenerate triangles, and with `--scene` its distance to the
+    /// scene's surface. Exits 1 if a promise is broken.
+    Verify(VerifyArgs),
     /// Preview the scene live in the browser (WebGPU): orbit, slide its params, scrub its time;
     /// it reloads on every save. Runs until Ctrl-C.
     Preview(PreviewArgs),
@@ -361,6 +365,37 @@ pub struct MeshArgs {
     /// for one JSON object).
     #[arg(long, num_args = 0..=1, default_missing_value = "text", value_enum)]
     pub stats: Option<StatsFormat>,
+    /// Certify the mesh written (see `sdfc verify`), its distance to the surface included;
+    /// exit 1 if a promise is broken.
+    #[arg(long)]
+    pub verify: bool,
+    /// With `--verify`: the largest distance from the surface it accepts, in scene units
+    /// (default: one cell).
+    #[arg(long, requires = "verify", allow_hyphen_values = true, value_parser = parse_finite)]
+    pub tolerance: Option<f64>,
+    #[command(flatten)]
+    pub inputs: InputArgs,
+}
+
+#[derive(Args, Clone)]
+pub struct VerifyArgs {
+    /// The mesh file: `.stl`, `.obj`, `.ply` or `.glb`.
+    pub mesh: PathBuf,
+    /// A scene to measure the mesh against: its distance to the scene's surface at samples on
+    /// every triangle.
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
+    /// With `--scene`: the largest distance from the surface accepted, in scene units (a promise
+    /// of its own; without it the distance is reported, not judged).
+    #[arg(long, requires = "scene", allow_hyphen_values = true, value_parser = parse_finite)]
+    pub tolerance: Option<f64>,
+    /// With `--scene`: the spacing of the samples on each triangle (default: the mesh's longest
+    /// side over 256).
+    #[arg(long, requires = "scene", allow_hyphen_values = true, value_parser = parse_finite)]
+    pub spacing: Option<f64>,
+    /// Print the certificate as one JSON object.
+    #[arg(long)]
+    pub json: bool,
     #[command(flatten)]
     pub inputs: InputArgs,
 }

@@ -45,6 +45,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Mesh(args) => cmd::mesh::run(&mut session, args),
         Command::Preview(args) => cmd::preview::run(&mut session, args),
         Command::Stitch(args) => cmd::stitch::run(args),
+        Command::Verify(args) => cmd::verify::run(&mut session, args),
         Command::Fmt { inputs, check } => cmd::fmt::run(&mut session, &inputs, check),
         Command::Lsp => match sdfc_lsp::run_stdio() {
             sdfc_lsp::Exit::Clean => Ok(()),

@@ -17,6 +17,8 @@ pub const MAX_NODES: usize = 1_000_000;
 pub const MAX_ITERATIONS: u32 = 64;
 /// Bytes of one source file (or of standard input).
 pub const MAX_SOURCE_BYTES: u64 = 16 * 1024 * 1024;
+/// Bytes of a mesh file read by `sdfc verify` (fifty million triangles of binary STL).
+pub const MAX_MESH_FILE_BYTES: u64 = 2560 * 1024 * 1024;
 /// Bytes of one line of a points file (`sdfc eval --points`).
 pub const MAX_POINT_LINE_BYTES: u64 = 4096;
 /// Pixels per side of an image.

@@ -18,16 +18,22 @@
 //!   plane are removed when the hole they leave can be re-triangulated in that plane.
 //! - [`check`]: the mesh checks (every edge in exactly two triangles, consistent orientation, no
 //!   degenerate or duplicate triangles, the Euler characteristic).
+//! - [`certify`]: the certificate, every promise checked: the above, no self-intersections (a
+//!   bounding-volume hierarchy and exact predicates), genus, area, volume, and the distance to
+//!   the scene's surface bounded at samples on every triangle.
+//! - [`read`]: STL, OBJ, PLY and GLB files in, so that another tool's mesh can be certified.
 //! - [`write`](mod@write): binary STL, OBJ with its `.mtl`, binary PLY with normals and colours, and GLB
 //!   (glTF 2.0, one primitive per material with PBR materials); bytes out, the caller writes them.
 //!
 //! The distance comes from the per-frame tape ([`sdfc_eval::Tape`]), exact (culled unions as the
 //! unions they stand for), evaluated in batches on all cores.
 
+pub mod certify;
 pub mod check;
 pub mod extract;
 pub mod octree;
 pub mod qef;
+pub mod read;
 pub mod simplify;
 pub mod write;
 
@@ -126,6 +132,13 @@ pub struct ClippedDistance<'s> {
 }
 
 impl<'s> ClippedDistance<'s> {
+    /// The prepared scene's distance (with materials) clipped to `opts.bounds`.
+    pub fn of(prepared: &'s Prepared, opts: &Options) -> ClippedDistance<'s> {
+        let (scene, info) = (prepared.scene(), prepared.info());
+        let points = FrameEvaluator::new(scene, info, opts.time, &opts.params, Grids::Off, true);
+        ClippedDistance::new(points, scene, info, opts)
+    }
+
     /// `points` (made with hits) clipped to `opts.bounds`.
     pub fn new(points: FrameEvaluator<'s>, scene: &Scene, info: &SceneInfo, opts: &Options) -> ClippedDistance<'s> {
         ClippedDistance { points, bounds: opts.bounds, lipschitz: info.lipschitz[scene.root.0 as usize].max(1.0) }
@@ -188,9 +201,7 @@ fn box_distance(b: &Aabb, p: [f64; 3]) -> f64 {
 /// Meshes the prepared scene (its root's distance) inside `opts.bounds`. The progress callback gets the
 /// name of each stage as it starts.
 pub fn mesh(prepared: &Prepared, opts: &Options, progress: &mut dyn FnMut(&str)) -> Result<(Mesh, Stats), MeshError> {
-    let (scene, info) = (prepared.scene(), prepared.info());
-    let points = FrameEvaluator::new(scene, info, opts.time, &opts.params, Grids::Off, true);
-    mesh_distance(&ClippedDistance::new(points, scene, info, opts), opts, progress)
+    mesh_distance(&ClippedDistance::of(prepared, opts), opts, progress)
 }
 
 /// Meshes `field` inside `opts.bounds` ([`mesh`] with the evaluator chosen by the caller).

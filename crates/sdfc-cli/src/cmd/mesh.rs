@@ -7,6 +7,7 @@ use crate::output;
 use crate::session::{Session, run_inputs};
 use sdfc_ir::bounds::Aabb;
 use sdfc_ir::{NodeKind, Prepared, SceneInfo};
+use sdfc_mesh::certify::{Surface, certify};
 use sdfc_mesh::write::Format;
 use sdfc_mesh::{DEFAULT_RESOLUTION, MAX_RESOLUTION, Options, Placement};
 use sdfc_syntax::Diagnostic;
@@ -75,6 +76,11 @@ pub fn run(session: &mut Session, args: MeshArgs) -> Result<(), Failure> {
     if cells_per_side > MAX_RESOLUTION as u64 {
         return Err(Failure::user(format!("--cell {cell} gives {cells_per_side} cells along a side, over the limit of {MAX_RESOLUTION}")));
     }
+    if let Some(t) = args.tolerance
+        && !(t > 0.0)
+    {
+        return Err(Failure::user(format!("--tolerance must be a positive size, found {t}")));
+    }
     let placement = if args.smooth { Placement::Smooth } else { Placement::Sharp };
     let opts = Options { bounds, cell, placement, simplify: !args.no_simplify, time, params };
     let progress = if std::io::stderr().is_terminal() && args.stats.is_none() {
@@ -107,6 +113,19 @@ pub fn run(session: &mut Session, args: MeshArgs) -> Result<(), Failure> {
         }
     }
     let t_write = t.elapsed();
+    // The certificate measures the mesh against the distance it was made from.
+    let t = Instant::now();
+    let certificate = args.verify.then(|| {
+        let field = sdfc_mesh::ClippedDistance::of(&prepared, &opts);
+        let distances = |pts: &[[f64; 3]]| field.eval(pts);
+        let surface = Surface { distances: &distances, lipschitz: field.lipschitz };
+        certify(&mesh, Some((&surface, cell)))
+    });
+    let t_verify = t.elapsed();
+    let tolerance = args.tolerance.unwrap_or(cell);
+    if let Some(c) = &certificate {
+        super::verify::print(&args.output.display().to_string(), c, Some(tolerance), matches!(args.stats, Some(StatsFormat::Json)));
+    }
     if let Some(fmt) = args.stats {
         let report = sdfc_mesh::check::check(&mesh, 0.0);
         let ms = |d: std::time::Duration| d.as_secs_f64() * 1000.0;
@@ -126,6 +145,7 @@ pub fn run(session: &mut Session, args: MeshArgs) -> Result<(), Failure> {
             ("simplify_ms", format!("{:.2}", ms(stats.simplify))),
             ("attributes_ms", format!("{:.2}", ms(stats.attributes))),
             ("write_ms", format!("{:.2}", ms(t_write))),
+            ("verify_ms", format!("{:.2}", ms(t_verify))),
             ("total_ms", format!("{:.2}", ms(t0.elapsed()))),
         ];
         match fmt {
@@ -149,7 +169,10 @@ pub fn run(session: &mut Session, args: MeshArgs) -> Result<(), Failure> {
             }
         }
     }
-    Ok(())
+    match certificate {
+        Some(c) if !c.holds(Some(tolerance)) => Err(Failure::errors()),
+        _ => Ok(()),
+    }
 }
 
 /// Which shape makes the scene unbounded: the first reachable node with infinite bounds whose

@@ -9,4 +9,5 @@ pub mod mesh;
 pub mod preview;
 pub mod render;
 pub mod stitch;
+pub mod verify;
 pub mod watch;
