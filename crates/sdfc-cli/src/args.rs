@@ -369,9 +369,11 @@ pub struct MeshArgs {
     /// exit 1 if a promise is broken.
     #[arg(long)]
     pub verify: bool,
-    /// With `--verify`: the largest distance from the surface it accepts, in scene units
-    /// (default: one cell).
-    #[arg(long, requires = "verify", allow_hyphen_values = true, value_parser = parse_finite)]
+    /// The largest distance from the scene's surface the mesh may have, in scene units:
+    /// triangles are merged while they stay within it (default: a tenth of a cell; 0 keeps
+    /// every triangle of the extraction). `--verify` holds the mesh to it (without it, to one
+    /// cell).
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_finite)]
     pub tolerance: Option<f64>,
     #[command(flatten)]
     pub inputs: InputArgs,

@@ -40,6 +40,8 @@ pub struct Deviation {
     /// Upper bounds of the samples' distances to the surface: the largest, the 99th percentile
     /// and the mean.
     pub max: f64,
+    /// The sample where `max` is.
+    pub max_at: [f64; 3],
     pub p99: f64,
     pub mean: f64,
     /// The largest lower bound (`|d| / L`): the true largest distance lies between it and `max`.
@@ -373,26 +375,33 @@ fn build(boxes: &[(P, P)], order: &mut [u32], start: usize, end: usize, nodes: &
 pub fn samples(mesh: &Mesh, spacing: f64) -> Vec<P> {
     let mut out = mesh.positions.clone();
     for t in &mesh.triangles {
-        let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
-        let len = |x: P, y: P| ((x[0] - y[0]).powi(2) + (x[1] - y[1]).powi(2) + (x[2] - y[2]).powi(2)).sqrt();
-        let longest = len(a, b).max(len(b, c)).max(len(c, a));
-        let n = ((longest / spacing).ceil() as usize).clamp(1, 16);
-        for i in 0..=n {
-            for j in 0..=n - i {
-                let k = n - i - j;
-                // The corners are in already.
-                if i == n || j == n || k == n {
-                    continue;
-                }
-                let (u, v, w) = (i as f64 / n as f64, j as f64 / n as f64, k as f64 / n as f64);
-                out.push(std::array::from_fn(|q| u * a[q] + v * b[q] + w * c[q]));
-            }
-        }
-        if n == 1 {
-            out.push(std::array::from_fn(|q| (a[q] + b[q] + c[q]) / 3.0));
-        }
+        let tri = t.map(|i| glam::DVec3::from(mesh.positions[i as usize]));
+        inner_grid(&tri, spacing, 16, &mut out);
     }
     out
+}
+
+/// The points of a barycentric grid on `tri` at most `step` apart, `max_steps` along an edge at
+/// the most, without the corners (the mesh's vertices, which the callers have); the centre when
+/// one step spans the triangle.
+pub(crate) fn inner_grid(tri: &[glam::DVec3; 3], step: f64, max_steps: usize, out: &mut Vec<P>) {
+    let [a, b, c] = *tri;
+    let longest = (b - a).length().max((c - b).length()).max((a - c).length());
+    let n = ((longest / step).ceil() as usize).clamp(1, max_steps);
+    if n == 1 {
+        out.push(((a + b + c) / 3.0).to_array());
+        return;
+    }
+    for i in 0..=n {
+        for j in 0..=n - i {
+            let k = n - i - j;
+            if i == n || j == n || k == n {
+                continue;
+            }
+            let (u, v, w) = (i as f64 / n as f64, j as f64 / n as f64, k as f64 / n as f64);
+            out.push((a * u + b * v + c * w).to_array());
+        }
+    }
 }
 
 /// The distance from `mesh` to `surface` at [`samples`] of spacing `spacing`, bounded from above
@@ -461,13 +470,14 @@ pub fn measure(mesh: &Mesh, surface: &Surface, spacing: f64) -> Deviation {
         looking = still;
     }
     let unbounded = upper.iter().filter(|u| u.is_nan()).count();
+    let max_at = (0..pts.len()).filter(|&i| !upper[i].is_nan()).max_by(|&a, &b| upper[a].total_cmp(&upper[b])).map_or([0.0; 3], |i| pts[i]);
     let mut bounded: Vec<f64> = upper.iter().copied().filter(|u| !u.is_nan()).collect();
     bounded.sort_by(f64::total_cmp);
     let max = bounded.last().copied().unwrap_or(0.0);
     let p99 = bounded.get(((bounded.len() as f64 * 0.99) as usize).min(bounded.len().saturating_sub(1))).copied().unwrap_or(0.0);
     let mean = if bounded.is_empty() { 0.0 } else { bounded.iter().sum::<f64>() / bounded.len() as f64 };
     let max_lower = d.iter().filter(|x| x.is_finite()).map(|x| x.abs() / l).fold(0.0, f64::max);
-    Deviation { samples: pts.len(), max, p99, mean, max_lower, unbounded }
+    Deviation { samples: pts.len(), max, max_at, p99, mean, max_lower, unbounded }
 }
 
 fn dist(a: P, b: P) -> f64 {

@@ -16,6 +16,10 @@
 //!   face-consistent disambiguation).
 //! - [`simplify`]: flat regions are not over-tessellated: vertices whose triangles all lie in one
 //!   plane are removed when the hole they leave can be re-triangulated in that plane.
+//! - [`decimate`]: adaptive output: edges collapsed in the order of their quadric error while
+//!   the surface stays within the tolerance of the scene's distance, closed and manifold kept.
+//!   Then the positions are rounded to f32, as the files store them, and triangles the rounding
+//!   flattens are collapsed, so that the mesh checked is the mesh written.
 //! - [`check`]: the mesh checks (every edge in exactly two triangles, consistent orientation, no
 //!   degenerate or duplicate triangles, the Euler characteristic).
 //! - [`certify`]: the certificate, every promise checked: the above, no self-intersections (a
@@ -30,6 +34,7 @@
 
 pub mod certify;
 pub mod check;
+pub mod decimate;
 pub mod extract;
 pub mod octree;
 pub mod qef;
@@ -46,6 +51,8 @@ use std::time::{Duration, Instant};
 pub const DEFAULT_RESOLUTION: u32 = 256;
 /// The most cells along any side.
 pub const MAX_RESOLUTION: u32 = 4096;
+/// The default tolerance of [`decimate`], in cells of the finest grid.
+pub const DEFAULT_TOLERANCE_CELLS: f64 = 0.1;
 /// The most triangles a mesh may have.
 pub const MAX_TRIANGLES: usize = 50_000_000;
 /// The most cells of the finest grid that may hold surface (each costs its corners' distances
@@ -71,6 +78,9 @@ pub struct Options {
     pub placement: Placement,
     /// Remove vertices inside flat regions.
     pub simplify: bool,
+    /// Merge triangles while the surface stays within this distance of the scene's (scene
+    /// units; [`decimate`]); `None` keeps the extraction's triangles.
+    pub tolerance: Option<f64>,
     pub time: f64,
     pub params: Vec<f64>,
 }
@@ -97,9 +107,14 @@ pub struct Stats {
     pub grid: [u32; 3],
     pub vertices_before_simplify: usize,
     pub triangles_before_simplify: usize,
+    pub triangles_before_decimate: usize,
+    pub collapses: usize,
+    /// Triangles that rounding to f32 left without area (their collapse was refused).
+    pub degenerate_after_rounding: usize,
     pub octree: Duration,
     pub extract: Duration,
     pub simplify: Duration,
+    pub decimate: Duration,
     pub attributes: Duration,
 }
 
@@ -160,6 +175,14 @@ impl<'s> ClippedDistance<'s> {
         out
     }
 
+    /// Distances at `pts` on this thread, with its own registers (small batches, many times).
+    pub fn eval_on(&self, registers: &mut sdfc_eval::FrameRegisters, pts: &[[f64; 3]], out: &mut [f64]) {
+        self.points.distances(registers, pts, out);
+        for (d, q) in out.iter_mut().zip(pts) {
+            *d = d.max(box_distance(&self.bounds, *q));
+        }
+    }
+
     /// The material of the nearest surface at each point.
     pub fn materials(&self, pts: &[[f64; 3]]) -> Vec<MaterialId> {
         use rayon::prelude::*;
@@ -168,8 +191,14 @@ impl<'s> ClippedDistance<'s> {
         out.into_iter().map(|(_, m)| m).collect()
     }
 
-    /// Unit gradients at `pts` (central differences of step `h`).
-    pub fn normals(&self, pts: &[[f64; 3]], h: f64) -> Vec<[f64; 3]> {
+    /// The length of the gradient at `pts` (central differences of step `h`).
+    pub fn gradients(&self, pts: &[[f64; 3]], h: f64) -> Vec<f64> {
+        let d = self.eval(&Self::probes(pts, h));
+        d.chunks(6).map(|d| ((d[0] - d[1]).powi(2) + (d[2] - d[3]).powi(2) + (d[4] - d[5]).powi(2)).sqrt() / (2.0 * h)).collect()
+    }
+
+    /// The six points `p ± h` along each axis, for each of `pts`.
+    fn probes(pts: &[[f64; 3]], h: f64) -> Vec<[f64; 3]> {
         let mut probes = Vec::with_capacity(pts.len() * 6);
         for p in pts {
             for axis in 0..3 {
@@ -180,7 +209,12 @@ impl<'s> ClippedDistance<'s> {
                 }
             }
         }
-        let d = self.eval(&probes);
+        probes
+    }
+
+    /// Unit gradients at `pts` (central differences of step `h`).
+    pub fn normals(&self, pts: &[[f64; 3]], h: f64) -> Vec<[f64; 3]> {
+        let d = self.eval(&Self::probes(pts, h));
         d.chunks(6)
             .map(|d| {
                 let g = [d[0] - d[1], d[2] - d[3], d[4] - d[5]];
@@ -243,6 +277,15 @@ pub fn mesh_distance(field: &ClippedDistance, opts: &Options, progress: &mut dyn
         simplify::flat_regions(&mut mesh, opts.cell);
         stats.simplify = t.elapsed();
     }
+    stats.triangles_before_decimate = mesh.triangles.len();
+    if let Some(tolerance) = opts.tolerance {
+        progress("decimate");
+        let t = Instant::now();
+        stats.collapses = decimate::decimate(&mut mesh, field, tolerance, opts.cell);
+        stats.decimate = t.elapsed();
+    }
+    // The files store f32: the mesh is rounded here, so that what is checked is what is written.
+    stats.degenerate_after_rounding = decimate::round_to_f32(&mut mesh);
     progress("attributes");
     let t = Instant::now();
     mesh.normals = field.normals(&mesh.positions, opts.cell * 1e-3);

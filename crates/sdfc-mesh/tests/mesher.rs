@@ -20,7 +20,7 @@ fn check(src: &str, resolution: u32, placement: Placement, euler: i64) -> (Mesh,
     let longest = (0..3).map(|i| b.max[i] - b.min[i]).fold(0.0, f64::max);
     let cell = longest / resolution as f64;
     let bounds = Aabb { min: b.min.map(|c| c - 2.0 * cell), max: b.max.map(|c| c + 2.0 * cell) };
-    let opts = Options { bounds, cell, placement, simplify: true, time: 0.0, params: scene.default_params() };
+    let opts = Options { bounds, cell, placement, simplify: true, tolerance: None, time: 0.0, params: scene.default_params() };
     let (mesh, _) = sdfc_mesh::mesh(&prepared, &opts, &mut |_| {}).unwrap();
     let report = check_mesh(&mesh, 1e-14 * cell * cell);
     assert!(report.is_watertight_manifold(), "{src}: {report:?}");
@@ -109,7 +109,7 @@ fn the_tree_evaluator_meshes_what_the_tape_does() {
     let b = info.root_bounds(&scene).unwrap();
     let cell = 0.04;
     let bounds = Aabb { min: b.min.map(|c| c - 2.0 * cell), max: b.max.map(|c| c + 2.0 * cell) };
-    let opts = Options { bounds, cell, placement: Placement::Sharp, simplify: true, time: 0.0, params: vec![] };
+    let opts = Options { bounds, cell, placement: Placement::Sharp, simplify: true, tolerance: None, time: 0.0, params: vec![] };
     let by =
         |points| sdfc_mesh::mesh_distance(&sdfc_mesh::ClippedDistance::new(points, &scene, &info, &opts), &opts, &mut |_| {}).unwrap().0;
     let tape = sdfc_eval::FrameEvaluator::new(&scene, &info, 0.0, &[], sdfc_ir::Grids::Off, true);
@@ -120,5 +120,54 @@ fn the_tree_evaluator_meshes_what_the_tape_does() {
     assert_eq!(a.materials, b.materials);
     for (p, q) in a.positions.iter().zip(&b.positions) {
         assert!((0..3).all(|i| (p[i] - q[i]).abs() <= 1e-9), "{p:?} against {q:?}");
+    }
+}
+
+/// Decimation keeps what the extraction promised (closed, manifold, the same topology, no
+/// self-intersections, nothing degenerate after rounding to f32) and stays within its tolerance
+/// of the surface beyond the extraction's own error, with a fraction of the triangles.
+#[test]
+fn decimated_meshes_keep_their_promises_with_few_triangles() {
+    use sdfc_mesh::certify::{Surface, certify};
+    let scenes = [
+        "scene { sphere(1) }",
+        "scene { torus(0.8, 0.3) }",
+        "scene { box([2, 1, 2]) - cylinder(0.4, 2) }",
+        "scene { union(smooth: 0.3) { sphere(0.6) sphere(0.5).translate([0.7, 0.2, 0]) } }",
+    ];
+    for src in scenes {
+        let scene = elaborate(FileId(0), src, &mut NoImports).scene.unwrap();
+        let prepared = sdfc_ir::Prepared::optimized(scene, sdfc_ir::opt::OptLevel::O2);
+        let b = prepared.bounds().unwrap();
+        let cell = (0..3).map(|i| b.max[i] - b.min[i]).fold(0.0, f64::max) / 96.0;
+        let bounds = Aabb { min: b.min.map(|c| c - 2.0 * cell), max: b.max.map(|c| c + 2.0 * cell) };
+        let tolerance = 0.1 * cell;
+        let run = |tolerance: Option<f64>| {
+            let opts = Options { bounds, cell, placement: Placement::Sharp, simplify: true, tolerance, time: 0.0, params: vec![] };
+            let (mesh, _) = sdfc_mesh::mesh(&prepared, &opts, &mut |_| {}).unwrap();
+            let field = sdfc_mesh::ClippedDistance::of(&prepared, &opts);
+            let distances = |p: &[[f64; 3]]| field.eval(p);
+            let surface = Surface { distances: &distances, lipschitz: field.lipschitz };
+            let c = certify(&mesh, Some((&surface, cell / 2.0)));
+            (mesh, c)
+        };
+        let (dense, base) = run(None);
+        let (mesh, c) = run(Some(tolerance));
+        let kept: Vec<_> = c.promises(None).into_iter().filter(|p| !p.kept).collect();
+        assert!(kept.is_empty(), "{src}: {kept:?}");
+        assert_eq!(c.report.euler, base.report.euler, "{src}: the topology changed");
+        let (d, d0) = (c.deviation.unwrap(), base.deviation.unwrap());
+        assert!(
+            d.unbounded == 0 && d.max <= d0.max + tolerance,
+            "{src}: {} from the surface, {} before, tolerance {tolerance}",
+            d.max,
+            d0.max
+        );
+        assert!(
+            mesh.triangles.len() * 5 <= dense.triangles.len(),
+            "{src}: {} triangles of {}",
+            mesh.triangles.len(),
+            dense.triangles.len()
+        );
     }
 }

@@ -77,12 +77,20 @@ pub fn run(session: &mut Session, args: MeshArgs) -> Result<(), Failure> {
         return Err(Failure::user(format!("--cell {cell} gives {cells_per_side} cells along a side, over the limit of {MAX_RESOLUTION}")));
     }
     if let Some(t) = args.tolerance
-        && !(t > 0.0)
+        && !(t >= 0.0)
     {
-        return Err(Failure::user(format!("--tolerance must be a positive size, found {t}")));
+        return Err(Failure::user(format!("--tolerance must be a size of 0 or more, found {t}")));
     }
+    let tolerance = args.tolerance.unwrap_or(sdfc_mesh::DEFAULT_TOLERANCE_CELLS * cell);
+    // What `--verify` holds the mesh to: the tolerance asked for, else one cell (the extraction
+    // itself is exact to about a cell where sharp features curve).
+    let promised = match args.tolerance {
+        Some(t) if t > 0.0 => t,
+        _ => cell,
+    };
     let placement = if args.smooth { Placement::Smooth } else { Placement::Sharp };
-    let opts = Options { bounds, cell, placement, simplify: !args.no_simplify, time, params };
+    let opts =
+        Options { bounds, cell, placement, simplify: !args.no_simplify, tolerance: (tolerance > 0.0).then_some(tolerance), time, params };
     let progress = if std::io::stderr().is_terminal() && args.stats.is_none() {
         let bar = indicatif::ProgressBar::new_spinner();
         bar.enable_steady_tick(std::time::Duration::from_millis(120));
@@ -122,9 +130,8 @@ pub fn run(session: &mut Session, args: MeshArgs) -> Result<(), Failure> {
         certify(&mesh, Some((&surface, cell)))
     });
     let t_verify = t.elapsed();
-    let tolerance = args.tolerance.unwrap_or(cell);
     if let Some(c) = &certificate {
-        super::verify::print(&args.output.display().to_string(), c, Some(tolerance), matches!(args.stats, Some(StatsFormat::Json)));
+        super::verify::print(&args.output.display().to_string(), c, Some(promised), matches!(args.stats, Some(StatsFormat::Json)));
     }
     if let Some(fmt) = args.stats {
         let report = sdfc_mesh::check::check(&mesh, 0.0);
@@ -138,11 +145,14 @@ pub fn run(session: &mut Session, args: MeshArgs) -> Result<(), Failure> {
             ("vertices", mesh.positions.len().to_string()),
             ("triangles", mesh.triangles.len().to_string()),
             ("triangles_before_simplify", stats.triangles_before_simplify.to_string()),
+            ("triangles_before_decimate", stats.triangles_before_decimate.to_string()),
+            ("tolerance", format!("{tolerance}")),
             ("watertight_manifold", report.is_watertight_manifold().to_string()),
             ("euler", report.euler.to_string()),
             ("octree_ms", format!("{:.2}", ms(stats.octree))),
             ("extract_ms", format!("{:.2}", ms(stats.extract))),
             ("simplify_ms", format!("{:.2}", ms(stats.simplify))),
+            ("decimate_ms", format!("{:.2}", ms(stats.decimate))),
             ("attributes_ms", format!("{:.2}", ms(stats.attributes))),
             ("write_ms", format!("{:.2}", ms(t_write))),
             ("verify_ms", format!("{:.2}", ms(t_verify))),
@@ -170,7 +180,7 @@ pub fn run(session: &mut Session, args: MeshArgs) -> Result<(), Failure> {
         }
     }
     match certificate {
-        Some(c) if !c.holds(Some(tolerance)) => Err(Failure::errors()),
+        Some(c) if !c.holds(Some(promised)) => Err(Failure::errors()),
         _ => Ok(()),
     }
 }

@@ -95,7 +95,7 @@ pub fn print(name: &str, c: &Certificate, tolerance: Option<f64>, json: bool) {
         });
         if let Some(d) = &c.deviation {
             v["distance"] = serde_json::json!({
-                "samples": d.samples, "max": d.max, "p99": d.p99, "mean": d.mean,
+                "samples": d.samples, "max": d.max, "max_at": d.max_at, "p99": d.p99, "mean": d.mean,
                 "max_lower_bound": d.max_lower, "unbounded_samples": d.unbounded,
             });
         }
@@ -111,8 +111,8 @@ pub fn print(name: &str, c: &Certificate, tolerance: Option<f64>, json: bool) {
     println!("  genus {genus}, {pieces}, volume {:.6}, area {:.6}", r.volume, r.area);
     if let Some(d) = &c.deviation {
         println!(
-            "  distance to the surface at {} samples: max {:.3e}, p99 {:.3e}, mean {:.3e} (upper bounds; the max is at least {:.3e})",
-            d.samples, d.max, d.p99, d.mean, d.max_lower
+            "  distance to the surface at {} samples: max {:.3e} (at [{:.6}, {:.6}, {:.6}]), p99 {:.3e}, mean {:.3e} (upper bounds; the max is at least {:.3e})",
+            d.samples, d.max, d.max_at[0], d.max_at[1], d.max_at[2], d.p99, d.mean, d.max_lower
         );
         if d.unbounded > 0 {
             println!("  {} samples found no surface near them", d.unbounded);
