@@ -237,7 +237,7 @@ impl Tape {
     /// with [`Grids::Off`], they are the unions they stand for, and the tape computes the
     /// contract's distance.
     pub fn new(scene: &Scene, info: &SceneInfo, time: f64, params: &[f64], grids: Grids) -> Result<Tape, TapeError> {
-        Tape::build(scene, info, time, params, grids, false, None)
+        build::lower(scene, info, time, params, grids, false, None)
     }
 
     /// The hard union of some nodes only (the tracer's rest, [`sdfc_ir::analysis::PlaneSplit`]);
@@ -250,25 +250,13 @@ impl Tape {
         grids: Grids,
         children: &[NodeId],
     ) -> Result<Tape, TapeError> {
-        Tape::build(scene, info, time, params, grids, false, Some(children))
+        build::lower(scene, info, time, params, grids, false, Some(children))
     }
 
     /// A tape that also computes the material of the nearest surface, as the tree evaluator's
     /// [`super::Evaluator::hit`] does: for shading, once per pixel.
     pub fn new_hit(scene: &Scene, info: &SceneInfo, time: f64, params: &[f64], grids: Grids) -> Result<Tape, TapeError> {
-        Tape::build(scene, info, time, params, grids, true, None)
-    }
-
-    fn build(
-        scene: &Scene,
-        info: &SceneInfo,
-        time: f64,
-        params: &[f64],
-        grids: Grids,
-        hit: bool,
-        union: Option<&[NodeId]>,
-    ) -> Result<Tape, TapeError> {
-        build::lower(scene, info, time, params, grids, hit, union)
+        build::lower(scene, info, time, params, grids, true, None)
     }
 
     /// Instructions in the tape.

@@ -60,37 +60,35 @@ pub struct Promise {
     pub detail: String,
 }
 
+impl Promise {
+    /// A promise that these counts of faults are all zero; the detail names those that are not
+    /// (each with its singular and plural wording), or says `ok`.
+    fn counted(name: &'static str, faults: &[(usize, &str, &str)], ok: &str) -> Promise {
+        let found: Vec<String> = faults.iter().filter(|f| f.0 > 0).map(|&(n, one, many)| count(n, one, many)).collect();
+        Promise { name, kept: found.is_empty(), detail: if found.is_empty() { ok.to_string() } else { found.join(", ") } }
+    }
+}
+
+/// `n` things, in the singular or the plural.
+fn count(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
 impl Certificate {
     /// The promises, in the order they are reported; "within tolerance" only when a tolerance
     /// and a deviation are both given.
     pub fn promises(&self, tolerance: Option<f64>) -> Vec<Promise> {
         let r = &self.report;
-        let count = |n: usize, one: &str, many: &str| format!("{n} {}", if n == 1 { one } else { many });
-        let listed = |parts: Vec<String>, ok: &str| if parts.is_empty() { ok.to_string() } else { parts.join(", ") };
-        let some = |n: usize, one: &str, many: &str| (n > 0).then(|| count(n, one, many));
         let mut v = vec![
-            Promise {
-                name: "closed",
-                kept: r.boundary_edges == 0,
-                detail: listed(
-                    some(r.boundary_edges, "edge on the rim of a hole", "edges on the rims of holes").into_iter().collect(),
-                    "no hole",
-                ),
-            },
-            Promise {
-                name: "manifold",
-                kept: r.non_manifold_edges == 0 && r.non_manifold_vertices == 0,
-                detail: listed(
-                    [
-                        some(r.non_manifold_edges, "edge in three or more triangles", "edges in three or more triangles"),
-                        some(r.non_manifold_vertices, "vertex where surfaces touch", "vertices where surfaces touch"),
-                    ]
-                    .into_iter()
-                    .flatten()
-                    .collect(),
-                    "every edge in two triangles, every vertex in one fan",
-                ),
-            },
+            Promise::counted("closed", &[(r.boundary_edges, "edge on the rim of a hole", "edges on the rims of holes")], "no hole"),
+            Promise::counted(
+                "manifold",
+                &[
+                    (r.non_manifold_edges, "edge in three or more triangles", "edges in three or more triangles"),
+                    (r.non_manifold_vertices, "vertex where surfaces touch", "vertices where surfaces touch"),
+                ],
+                "every edge in two triangles, every vertex in one fan",
+            ),
             Promise {
                 name: "consistently oriented",
                 kept: r.misoriented_edges == 0 && r.volume > 0.0,
@@ -124,20 +122,14 @@ impl Certificate {
                     None => "no two triangles cross or touch".into(),
                 },
             },
-            Promise {
-                name: "no degenerate triangles",
-                kept: r.degenerate == 0 && r.duplicates == 0,
-                detail: listed(
-                    [
-                        some(r.degenerate, "triangle without area", "triangles without area"),
-                        some(r.duplicates, "duplicate triangle", "duplicate triangles"),
-                    ]
-                    .into_iter()
-                    .flatten()
-                    .collect(),
-                    "every triangle has area, none repeated",
-                ),
-            },
+            Promise::counted(
+                "no degenerate triangles",
+                &[
+                    (r.degenerate, "triangle without area", "triangles without area"),
+                    (r.duplicates, "duplicate triangle", "duplicate triangles"),
+                ],
+                "every triangle has area, none repeated",
+            ),
         ];
         if let (Some(t), Some(d)) = (tolerance, &self.deviation) {
             v.push(Promise {
@@ -412,17 +404,7 @@ pub fn measure(mesh: &Mesh, surface: &Surface, spacing: f64) -> Deviation {
     let d = (surface.distances)(&pts);
     let h = spacing * 1e-3;
     // Gradient directions by central differences.
-    let mut probes = Vec::with_capacity(pts.len() * 6);
-    for p in &pts {
-        for axis in 0..3 {
-            for s in [h, -h] {
-                let mut q = *p;
-                q[axis] += s;
-                probes.push(q);
-            }
-        }
-    }
-    let g = (surface.distances)(&probes);
+    let g = (surface.distances)(&crate::axis_probes(&pts, h));
     let dirs: Vec<P> = g
         .chunks(6)
         .map(|g| {

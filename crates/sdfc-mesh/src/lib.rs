@@ -193,28 +193,13 @@ impl<'s> ClippedDistance<'s> {
 
     /// The length of the gradient at `pts` (central differences of step `h`).
     pub fn gradients(&self, pts: &[[f64; 3]], h: f64) -> Vec<f64> {
-        let d = self.eval(&Self::probes(pts, h));
+        let d = self.eval(&axis_probes(pts, h));
         d.chunks(6).map(|d| ((d[0] - d[1]).powi(2) + (d[2] - d[3]).powi(2) + (d[4] - d[5]).powi(2)).sqrt() / (2.0 * h)).collect()
-    }
-
-    /// The six points `p ± h` along each axis, for each of `pts`.
-    fn probes(pts: &[[f64; 3]], h: f64) -> Vec<[f64; 3]> {
-        let mut probes = Vec::with_capacity(pts.len() * 6);
-        for p in pts {
-            for axis in 0..3 {
-                for s in [h, -h] {
-                    let mut q = *p;
-                    q[axis] += s;
-                    probes.push(q);
-                }
-            }
-        }
-        probes
     }
 
     /// Unit gradients at `pts` (central differences of step `h`).
     pub fn normals(&self, pts: &[[f64; 3]], h: f64) -> Vec<[f64; 3]> {
-        let d = self.eval(&Self::probes(pts, h));
+        let d = self.eval(&axis_probes(pts, h));
         d.chunks(6)
             .map(|d| {
                 let g = [d[0] - d[1], d[2] - d[3], d[4] - d[5]];
@@ -223,6 +208,21 @@ impl<'s> ClippedDistance<'s> {
             })
             .collect()
     }
+}
+
+/// The six points `p ± h` along each axis, for each of `pts`: central differences.
+pub(crate) fn axis_probes(pts: &[[f64; 3]], h: f64) -> Vec<[f64; 3]> {
+    let mut probes = Vec::with_capacity(pts.len() * 6);
+    for p in pts {
+        for axis in 0..3 {
+            for s in [h, -h] {
+                let mut q = *p;
+                q[axis] += s;
+                probes.push(q);
+            }
+        }
+    }
+    probes
 }
 
 /// Signed distance to a box: negative inside.

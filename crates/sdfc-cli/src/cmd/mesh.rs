@@ -103,7 +103,9 @@ pub fn run(session: &mut Session, args: MeshArgs) -> Result<(), Failure> {
         None if args.stats.is_none() => eprintln!("mesh: {name}"),
         None => {}
     };
-    let (mesh, stats) = sdfc_mesh::mesh(&prepared, &opts, &mut stage).map_err(|e| Failure::user(e.to_string()))?;
+    // One distance for the mesher and the certificate.
+    let field = sdfc_mesh::ClippedDistance::of(&prepared, &opts);
+    let (mesh, stats) = sdfc_mesh::mesh_distance(&field, &opts, &mut stage).map_err(|e| Failure::user(e.to_string()))?;
     if let Some(bar) = &progress {
         bar.finish_and_clear();
     }
@@ -124,7 +126,6 @@ pub fn run(session: &mut Session, args: MeshArgs) -> Result<(), Failure> {
     // The certificate measures the mesh against the distance it was made from.
     let t = Instant::now();
     let certificate = args.verify.then(|| {
-        let field = sdfc_mesh::ClippedDistance::of(&prepared, &opts);
         let distances = |pts: &[[f64; 3]]| field.eval(pts);
         let surface = Surface { distances: &distances, lipschitz: field.lipschitz };
         certify(&mesh, Some((&surface, cell)))
