@@ -24,5 +24,6 @@ mod host;
 mod images;
 mod lsp;
 mod mesh;
+mod mesh_in;
 mod preview;
 mod volumes;

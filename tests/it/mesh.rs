@@ -296,7 +296,13 @@ fn verify_names_each_broken_promise() {
     let cases: Vec<(&str, String, Option<&str>)> = vec![
         ("intact", tetra_obj(&[[0.0; 3]], keep), None),
         ("two_apart", tetra_obj(&[[0.0; 3], [3.0, 0.0, 0.0]], keep), None),
-        ("hole", tetra_obj(&[[0.0; 3]], |f, _| drop(f.pop())), Some("closed")),
+        (
+            "hole",
+            tetra_obj(&[[0.0; 3]], |f, _| {
+                f.pop();
+            }),
+            Some("closed"),
+        ),
         ("flipped_triangle", tetra_obj(&[[0.0; 3]], |f, _| f[0].swap(1, 2)), Some("consistently oriented")),
         ("inside_out", tetra_obj(&[[0.0; 3]], |f, _| f.iter_mut().for_each(|t| t.swap(1, 2))), Some("consistently oriented")),
         // A second tetrahedron on the first one's edge 0–1: that edge is in four triangles.

@@ -45,6 +45,9 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         if name == "polygon" {
             return self.polygon(arg_list, span);
         }
+        if name == "mesh" {
+            return self.mesh(arg_list, span);
+        }
         if let Some(def) = builtins::primitive(name) {
             let values = self.eval_args(arg_list);
             let Some(bound) = self.bind_builtin(name, def.params, true, arg_list, values, span) else { return Value::Error };

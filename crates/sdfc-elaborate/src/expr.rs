@@ -14,6 +14,11 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         match &e.kind {
             ExprKind::Number(v) => Value::Num(self.scene.exprs.constant(*v)),
             ExprKind::Bool(b) => Value::Bool(*b),
+            ExprKind::Str(_) => self.error(
+                Diagnostic::error("type", "a string is only the path of a mesh here")
+                    .at(e.span, "a string")
+                    .note("help: `mesh(\"part.stl\")` imports a mesh; files are imported with `import \"file.sdf\"`"),
+            ),
             ExprKind::Color(c) => Value::Vec(c.iter().map(|&x| self.scene.exprs.constant(x)).collect()),
             ExprKind::Vector(items) => {
                 if !(2..=4).contains(&items.len()) {

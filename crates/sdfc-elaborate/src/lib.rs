@@ -21,6 +21,7 @@ mod expr;
 mod functions;
 mod imports;
 mod lints;
+mod meshes;
 mod methods;
 mod names;
 mod polygon;
@@ -41,6 +42,12 @@ use std::collections::{HashMap, HashSet};
 /// and returns the file's id and text. The same file must always get the same id.
 pub trait SourceLoader {
     fn load(&mut self, from: FileId, path: &str) -> Result<(FileId, String), String>;
+
+    /// The mesh at `path` (relative to file `from`) for `mesh(path)`, read and made ready to
+    /// measure ([`sdfc_ir::imported::ImportedMesh::new`]), or why it cannot be.
+    fn load_mesh(&mut self, _from: FileId, path: &str) -> Result<std::sync::Arc<sdfc_ir::imported::ImportedMesh>, String> {
+        Err(format!("meshes are not available here (`{path}`)"))
+    }
 }
 
 /// A loader for programs without imports (and tests): every import fails.
@@ -82,7 +89,8 @@ pub fn elaborate(main: FileId, src: &str, loader: &mut dyn SourceLoader) -> Elab
     // likely a consequence, not a second mistake, so those reports are held back.
     let syntax_errors = sdfc_syntax::diagnostic::has_errors(&diags);
     let names = names::resolve(&files, syntax_errors, &mut diags);
-    let mut el = Elaborator::new(&files, &names, &mut diags);
+    let meshes = meshes::load_meshes(&files, loader, &mut diags);
+    let mut el = Elaborator::new(&files, &names, &meshes, &mut diags);
     el.quiet_cascades = syntax_errors;
     el.run();
     let values = el.let_values();
@@ -161,6 +169,7 @@ enum LetState {
 struct Elaborator<'a, 'd> {
     files: &'a [(FileId, ast::File)],
     names: &'a Names,
+    meshes: &'a meshes::Meshes,
     diags: &'d mut Vec<Diagnostic>,
     globals: HashMap<&'a str, Global<'a>>,
     lets: HashMap<&'a str, LetState>,
@@ -184,7 +193,7 @@ struct Elaborator<'a, 'd> {
 }
 
 impl<'a, 'd> Elaborator<'a, 'd> {
-    fn new(files: &'a [(FileId, ast::File)], names: &'a Names, diags: &'d mut Vec<Diagnostic>) -> Self {
+    fn new(files: &'a [(FileId, ast::File)], names: &'a Names, meshes: &'a meshes::Meshes, diags: &'d mut Vec<Diagnostic>) -> Self {
         let mut exprs = sdfc_ir::expr::Exprs::default();
         let materials = vec![Material::constant(&mut exprs, None, &MaterialAt::default())];
         let camera = Camera::constant(&mut exprs, &View::default());
@@ -204,6 +213,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         Elaborator {
             files,
             names,
+            meshes,
             diags,
             globals: HashMap::new(),
             lets: HashMap::new(),

@@ -336,7 +336,7 @@ impl<'a> Resolver<'a, '_> {
                 self.expr(b);
             }
             ExprKind::Vector(items) => items.iter().for_each(|x| self.expr(x)),
-            ExprKind::Number(_) | ExprKind::Bool(_) | ExprKind::Color(_) | ExprKind::Error => {}
+            ExprKind::Number(_) | ExprKind::Bool(_) | ExprKind::Color(_) | ExprKind::Str(_) | ExprKind::Error => {}
         }
     }
 
@@ -412,7 +412,7 @@ impl<'a> Resolver<'a, '_> {
             return self.record(span, r);
         }
         if builtins::block_shape(name).is_some()
-            || name == "polygon"
+            || builtins::SHAPES_NOT_IN_THE_REGISTRY.iter().any(|&(shape, _)| shape == name)
             || builtins::primitive(name).is_some()
             || builtins::function(name).is_some()
         {

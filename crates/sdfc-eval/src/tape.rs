@@ -149,6 +149,12 @@ enum Op {
         c: Reg,
         out: Reg,
     },
+    /// The distance to an imported mesh of [`Tape::meshes`], point by point.
+    ImportedMesh {
+        mesh: u32,
+        p: P,
+        out: Reg,
+    },
     /// A culled union read through its grid.
     Culled {
         grid: u32,
@@ -212,6 +218,7 @@ pub struct Tape {
     /// The register of the material id, in a hit tape.
     material: Option<Reg>,
     grids: Vec<Grid>,
+    meshes: Vec<std::sync::Arc<sdfc_ir::imported::ImportedMesh>>,
 }
 
 /// Registers for evaluating one tape on one thread.
@@ -486,6 +493,15 @@ impl Tape {
                     for k in 0..m {
                         o[k] = apply_ternary(*op, a[k], b[k], c[k]);
                     }
+                }
+                Op::ImportedMesh { mesh, p, out } => {
+                    let mesh = &self.meshes[*mesh as usize];
+                    let (x, y, z, o) = (r(p[0]), r(p[1]), r(p[2]), w(*out));
+                    // Only the lanes that matter: a query costs far more than the vector's rest.
+                    for k in 0..n {
+                        o[k] = mesh.distance([x[k], y[k], z[k]]);
+                    }
+                    o[n..m].fill(f64::INFINITY);
                 }
                 Op::Culled { grid, p, out } => {
                     let g = &self.grids[*grid as usize];

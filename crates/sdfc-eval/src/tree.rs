@@ -63,6 +63,7 @@ impl<'s> Evaluator<'s> {
         match &self.scene.node(id).kind {
             NodeKind::Empty => f64::INFINITY,
             NodeKind::Prim(prim) => self.prim(prim, p),
+            NodeKind::ImportedMesh(mesh) => mesh.distance(p),
             NodeKind::Combine { op, blend, children } => {
                 let mut d = self.node(children[0], p);
                 for &c in &children[1..] {

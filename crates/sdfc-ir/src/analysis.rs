@@ -203,6 +203,8 @@ fn value_boxes(scene: &Scene, bounds: &[Aabb]) -> Vec<Option<Aabb>> {
         let vb = match &node.kind {
             NodeKind::Empty => None,
             NodeKind::Prim(p) => p.def().value_above_box().then_some(bounds[i]),
+            // An exact distance: never below the distance to the triangles' box.
+            NodeKind::ImportedMesh(_) => Some(bounds[i]),
             NodeKind::Combine { op: CombineOp::Union, blend: Blend::Hard, children } | NodeKind::Culled { children, .. } => {
                 children.iter().map(of).try_fold(Aabb::EMPTY, |acc, c| c.map(|c| acc.union(&c)))
             }
@@ -283,7 +285,7 @@ fn uniform_materials(scene: &Scene) -> Vec<Option<MaterialId>> {
             | NodeKind::Onion { child, .. }
             | NodeKind::Extrude { child, .. }
             | NodeKind::Displace { child, .. } => out[child.0 as usize],
-            NodeKind::Empty | NodeKind::Prim(_) | NodeKind::Field { .. } => Some(MaterialId(0)),
+            NodeKind::Empty | NodeKind::Prim(_) | NodeKind::ImportedMesh(_) | NodeKind::Field { .. } => Some(MaterialId(0)),
         };
         out.push(m);
     }

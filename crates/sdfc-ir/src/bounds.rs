@@ -40,6 +40,7 @@ pub fn node_bounds(scene: &Scene) -> Vec<Aabb> {
                     CombineOp::Difference => out[children[0].0 as usize].grow(widen),
                 }
             }
+            NodeKind::ImportedMesh(m) => m.bounds,
             NodeKind::Culled { children, .. } => children.iter().fold(Aabb::EMPTY, |a, c| a.union(&out[c.0 as usize])),
             NodeKind::Transform { transform, child } => transform_bounds(scene, transform, &out[child.0 as usize], &b, &b3),
             NodeKind::Round { radius, child } => out[child.0 as usize].grow(b(*radius)),

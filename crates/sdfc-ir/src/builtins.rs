@@ -223,12 +223,14 @@ pub fn primitive(name: &str) -> Option<&'static PrimDef> {
 }
 /// The names of every primitive.
 pub fn primitive_names() -> impl Iterator<Item = &'static str> {
-    prim::ALL.iter().map(|d| d.name).chain(SHAPES_NOT_IN_THE_REGISTRY.iter().copied())
+    prim::ALL.iter().map(|d| d.name).chain(SHAPES_NOT_IN_THE_REGISTRY.iter().map(|&(name, _)| name))
 }
 
 /// Shapes called like primitives that the elaborator lowers itself: `polygon` takes any number
-/// of vertices (`sdfc-elaborate`, `polygon.rs`).
-pub const SHAPES_NOT_IN_THE_REGISTRY: &[&str] = &["polygon"];
+/// of vertices (`sdfc-elaborate`, `polygon.rs`), `mesh` a file's path (`meshes.rs`, and
+/// [`crate::imported`]).
+/// Each with its parameters as a signature shows them.
+pub const SHAPES_NOT_IN_THE_REGISTRY: &[(&str, &str)] = &[("polygon", "v0, v1, v2, …"), ("mesh", "path")];
 pub fn block_shape(name: &str) -> Option<&'static Signature> {
     BLOCK_SHAPES.iter().find(|s| s.name == name)
 }

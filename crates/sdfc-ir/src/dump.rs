@@ -80,6 +80,7 @@ fn node_text(scene: &Scene, kind: &NodeKind) -> String {
     match kind {
         NodeKind::Empty => "empty".into(),
         NodeKind::Prim(p) => format!("{}({})", p.name(), prim_args(scene, p)),
+        NodeKind::ImportedMesh(m) => format!("mesh({:?}, {} triangles)", m.path, m.triangles),
         NodeKind::Combine { op, blend, children } => {
             let b = match blend {
                 Blend::Hard => String::new(),

@@ -8,6 +8,7 @@
 //! - [`analysis`]: the facts back ends need (bounds, Lipschitz bounds, exactness, reachability,
 //!   uniform materials), computed once per scene; [`lipschitz`]: per-node bounds on the gradient
 //!   of the distance, which the tracer divides by.
+//! - [`imported`]: meshes brought in by `mesh(path)`, their exact signed distance.
 //! - [`opt`]: the optimizer, one pass per file.
 //! - [`Prepared`]: a scene with its analysis, made once and read by every back end.
 //!
@@ -23,6 +24,7 @@ pub mod camera;
 pub mod dump;
 pub mod expr;
 pub mod ids;
+pub mod imported;
 pub mod interval;
 pub mod limits;
 pub mod lipschitz;

@@ -17,8 +17,12 @@ pub const MAX_NODES: usize = 1_000_000;
 pub const MAX_ITERATIONS: u32 = 64;
 /// Bytes of one source file (or of standard input).
 pub const MAX_SOURCE_BYTES: u64 = 16 * 1024 * 1024;
-/// Bytes of a mesh file read by `sdfc verify` (fifty million triangles of binary STL).
+/// Bytes of a mesh file read by `sdfc verify` or imported by `mesh(path)` (fifty million
+/// triangles of binary STL).
 pub const MAX_MESH_FILE_BYTES: u64 = 2560 * 1024 * 1024;
+/// Triangles of one mesh a scene imports with `mesh(path)`: twenty million, the BVH and the
+/// winding-number clusters of which take about 3 GiB.
+pub const MAX_IMPORTED_TRIANGLES: usize = 20_000_000;
 /// Bytes of one line of a points file (`sdfc eval --points`).
 pub const MAX_POINT_LINE_BYTES: u64 = 4096;
 /// Pixels per side of an image.

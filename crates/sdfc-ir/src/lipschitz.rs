@@ -17,6 +17,8 @@ pub fn node_lipschitz(scene: &Scene, bounds: &[Aabb]) -> Vec<f64> {
         let l = match &node.kind {
             NodeKind::Empty => 1.0,
             NodeKind::Prim(p) => p.def().lipschitz,
+            // A distance to the closest point of a set: 1-Lipschitz.
+            NodeKind::ImportedMesh(_) => 1.0,
             NodeKind::Combine { blend, children, .. } => {
                 let m = children.iter().map(|c| out[c.0 as usize]).fold(1.0f64, f64::max);
                 match blend {
@@ -51,6 +53,7 @@ pub fn node_exact(scene: &Scene) -> Vec<bool> {
         let e = match &node.kind {
             NodeKind::Empty => true,
             NodeKind::Prim(p) => p.is_exact(),
+            NodeKind::ImportedMesh(_) => true,
             NodeKind::Combine { children, .. } | NodeKind::Culled { children, .. } => children.iter().all(|c| out[c.0 as usize]),
             NodeKind::Transform { transform, child } => {
                 out[child.0 as usize]

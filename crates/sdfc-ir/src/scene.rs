@@ -120,6 +120,8 @@ pub enum NodeKind {
         lipschitz: f64,
         child: NodeId,
     },
+    /// `mesh(path)`: the signed distance to an imported triangle mesh (`crate::imported`).
+    ImportedMesh(std::sync::Arc<crate::imported::ImportedMesh>),
     /// A distance written as an expression of the point.
     Field {
         expr: ExprId,
@@ -149,7 +151,7 @@ impl NodeKind {
             | NodeKind::Extrude { child, .. }
             | NodeKind::Displace { child, .. }
             | NodeKind::Material { child, .. } => vec![*child],
-            NodeKind::Empty | NodeKind::Prim(_) | NodeKind::Field { .. } => vec![],
+            NodeKind::Empty | NodeKind::Prim(_) | NodeKind::ImportedMesh(_) | NodeKind::Field { .. } => vec![],
         }
     }
 
@@ -164,7 +166,7 @@ impl NodeKind {
             | NodeKind::Extrude { child, .. }
             | NodeKind::Displace { child, .. }
             | NodeKind::Material { child, .. } => *child = f(*child),
-            NodeKind::Empty | NodeKind::Prim(_) | NodeKind::Field { .. } => {}
+            NodeKind::Empty | NodeKind::Prim(_) | NodeKind::ImportedMesh(_) | NodeKind::Field { .. } => {}
         }
         k
     }

@@ -63,6 +63,7 @@ fn arguments(kind: &NodeKind) -> Vec<(String, ExprId)> {
         },
         NodeKind::Combine { .. }
         | NodeKind::Empty
+        | NodeKind::ImportedMesh(_)
         | NodeKind::Displace { .. }
         | NodeKind::Field { .. }
         | NodeKind::Material { .. }

@@ -256,8 +256,8 @@ pub fn completion(a: &Analysis, file: FileId, offset: usize) -> Vec<Candidate> {
     for p in sdfc_ir::prim::ALL {
         out.push(c(p.name, CandidateKind::Shape, format!("{}({})", p.name, builtins::signature_text(p.params))));
     }
-    for s in builtins::SHAPES_NOT_IN_THE_REGISTRY {
-        out.push(c(s, CandidateKind::Shape, format!("{s}(v0, v1, v2, …)")));
+    for (s, params) in builtins::SHAPES_NOT_IN_THE_REGISTRY {
+        out.push(c(s, CandidateKind::Shape, format!("{s}({params})")));
     }
     for b in builtins::BLOCK_SHAPES.iter() {
         out.push(c(b.name, CandidateKind::Shape, format!("{}({}) {{ … }}", b.name, builtins::signature_text(b.params))));

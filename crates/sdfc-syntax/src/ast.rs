@@ -140,6 +140,8 @@ pub enum ExprKind {
     /// `#rgb` / `#rrggbb`, already converted to linear RGB.
     Color([f64; 3]),
     Vector(Vec<Expr>),
+    /// `"text"`: only a path, the argument of `mesh("part.stl")`.
+    Str(String),
     Name(String),
     Neg(Box<Expr>),
     Binary(BinOp, Box<Expr>, Box<Expr>),

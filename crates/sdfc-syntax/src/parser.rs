@@ -302,6 +302,7 @@ where
             }
         });
         let boolean = select! { Token::True => ExprKind::Bool(true), Token::False => ExprKind::Bool(false) };
+        let string = select! { Token::Str(s) => ExprKind::Str(s.to_string()) };
         let vector = expr
             .clone()
             .separated_by(just(Token::Comma))
@@ -327,7 +328,7 @@ where
             Some(args) => ExprKind::Call { callee, args: Some(args), block: None },
         });
         let call = block_call.or(plain_call);
-        let atom = choice((number, color, boolean, vector, call))
+        let atom = choice((number, color, boolean, string, vector, call))
             .map_with(|kind, e| Expr { kind, span: e.span() })
             .or(expr.clone().delimited_by(just(Token::LParen), just(Token::RParen)))
             .recover_with(via_parser(nested_delimiters(

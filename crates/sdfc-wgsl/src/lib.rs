@@ -28,6 +28,9 @@ pub enum CompileError {
     TooLarge { bytes: usize },
     /// naga rejected the emitted WGSL: a bug of this compiler.
     Internal(InternalError),
+    /// The scene holds something that has no WGSL form (an imported mesh): the message says
+    /// what and where it can be drawn instead.
+    CpuOnly(String),
 }
 
 impl CompileError {
@@ -38,6 +41,21 @@ impl CompileError {
             bytes as f64 / (1 << 20) as f64,
             MAX_SHADER_BYTES >> 20
         )
+    }
+}
+
+/// Refuses a scene that has no WGSL form: one with an imported mesh, which only the CPU
+/// evaluators measure.
+pub fn wgsl_form(scene: &sdfc_ir::Scene) -> Result<(), CompileError> {
+    match scene.nodes.iter().find_map(|n| match &n.kind {
+        sdfc_ir::NodeKind::ImportedMesh(m) => Some(m),
+        _ => None,
+    }) {
+        Some(m) => Err(CompileError::CpuOnly(format!(
+            "the scene imports the mesh \"{}\", which has no WGSL form: render it with `--backend cpu`, and measure or mesh it with `sdfc eval` and `sdfc mesh`",
+            m.path
+        ))),
+        None => Ok(()),
     }
 }
 
@@ -63,11 +81,13 @@ pub fn validate(wgsl: &str) -> Result<naga::Module, String> {
 
 /// The compute tracer of a scene, validated.
 pub fn compile_compute(scene: &sdfc_ir::Scene, info: &sdfc_ir::SceneInfo) -> Result<String, CompileError> {
+    wgsl_form(scene)?;
     check(emit_compute(scene, info)).map(|(wgsl, _)| wgsl)
 }
 
 /// The point-evaluation shader of a scene, validated.
 pub fn compile_points(scene: &sdfc_ir::Scene, info: &sdfc_ir::SceneInfo) -> Result<String, CompileError> {
+    wgsl_form(scene)?;
     check(emit_points(scene, info)).map(|(wgsl, _)| wgsl)
 }
 
@@ -83,12 +103,14 @@ pub struct TracerSource {
 
 /// The render tracer of a prepared scene: emitted, then validated by naga.
 pub fn tracer_source(prepared: &sdfc_ir::Prepared) -> Result<TracerSource, CompileError> {
+    wgsl_form(prepared.scene())?;
     timed_source(|| emit::emit_render(prepared.scene(), prepared.info()))
 }
 
 /// The tracer that also counts primitive evaluations per pixel (`Aov::PrimEvals`), for the
 /// benchmark and its tests: [`tracer_source`] with a counter at every primitive.
 pub fn counting_tracer_source(prepared: &sdfc_ir::Prepared) -> Result<TracerSource, CompileError> {
+    wgsl_form(prepared.scene())?;
     timed_source(|| (emit_compute_counting(prepared.scene(), prepared.info()), abi::cull::cull_data(prepared.scene())))
 }
 

@@ -41,11 +41,13 @@ impl Compiler for SceneCompiler {
         };
         let prepared = sdfc_ir::Prepared::optimized(scene, self.opt_level);
         let scene = prepared.scene();
-        let wgsl = match sdfc_wgsl::check(sdfc_wgsl::emit::emit_preview(scene, prepared.info())) {
+        let wgsl = match sdfc_wgsl::wgsl_form(scene).and_then(|()| sdfc_wgsl::check(sdfc_wgsl::emit::emit_preview(scene, prepared.info())))
+        {
             Ok((wgsl, _)) => wgsl,
             Err(e) => {
                 let message = match e {
                     sdfc_wgsl::CompileError::TooLarge { bytes } => sdfc_wgsl::CompileError::too_large_message(bytes),
+                    sdfc_wgsl::CompileError::CpuOnly(m) => m,
                     sdfc_wgsl::CompileError::Internal(i) => {
                         format!("internal compiler error: naga rejected the preview shader: {}", i.message)
                     }

@@ -9,6 +9,7 @@ use sdfc_ir::analysis::SceneInfo;
 use sdfc_ir::blend::BlendKind;
 use sdfc_ir::bounds::Aabb;
 use sdfc_ir::expr::{Expr, ExprId, apply_binary, apply_ternary, apply_unary};
+use sdfc_ir::imported::ImportedMesh;
 use sdfc_ir::prim::MAX_SCALARS;
 use sdfc_ir::scene::*;
 
@@ -45,8 +46,19 @@ pub(super) fn lower(
         values[i] = v;
         uses_point[i] = u;
     }
-    let mut b =
-        Builder { scene, info, values, uses_point, grids_on: grids, ops: vec![], free: vec![], registers: 3, boxes: 0, grids: vec![] };
+    let mut b = Builder {
+        scene,
+        info,
+        values,
+        uses_point,
+        grids_on: grids,
+        ops: vec![],
+        free: vec![],
+        registers: 3,
+        boxes: 0,
+        grids: vec![],
+        meshes: vec![],
+    };
     let (result, material) = match union {
         Some([]) => {
             let out = b.alloc();
@@ -60,7 +72,7 @@ pub(super) fn lower(
         }
         None => (b.node(scene.root, [0, 1, 2])?, None),
     };
-    Ok(Tape { ops: b.ops, registers: b.registers, boxes: b.boxes, result, material, grids: b.grids })
+    Ok(Tape { ops: b.ops, registers: b.registers, boxes: b.boxes, result, material, grids: b.grids, meshes: b.meshes })
 }
 
 pub(super) struct Builder<'s> {
@@ -75,6 +87,7 @@ pub(super) struct Builder<'s> {
     registers: usize,
     boxes: usize,
     grids: Vec<Grid>,
+    meshes: Vec<std::sync::Arc<ImportedMesh>>,
 }
 
 impl Builder<'_> {
@@ -126,6 +139,18 @@ impl Builder<'_> {
                 }
                 let out = self.alloc();
                 self.push(Op::Prim { kind: prim.kind, args, n: prim.args.len() as u8, p, out })?;
+                out
+            }
+            NodeKind::ImportedMesh(mesh) => {
+                let index = match self.meshes.iter().position(|m| std::sync::Arc::ptr_eq(m, mesh)) {
+                    Some(i) => i,
+                    None => {
+                        self.meshes.push(mesh.clone());
+                        self.meshes.len() - 1
+                    }
+                };
+                let out = self.alloc();
+                self.push(Op::ImportedMesh { mesh: index as u32, p, out })?;
                 out
             }
             NodeKind::Combine { op, blend, children } => {

@@ -206,6 +206,7 @@ fn shape_hash(kind: &NodeKind) -> u64 {
     match kind {
         NodeKind::Empty => {}
         NodeKind::Prim(p) => p.hash(&mut h),
+        NodeKind::ImportedMesh(m) => m.hash.hash(&mut h),
         NodeKind::Combine { op, blend, children } => (op, blend, children).hash(&mut h),
         NodeKind::Transform { transform, child } => (transform, child).hash(&mut h),
         NodeKind::Round { radius: e, child } | NodeKind::Onion { thickness: e, child } | NodeKind::Extrude { height: e, child } => {

@@ -432,6 +432,7 @@ impl Printer<'_> {
                 text(s)
             }
             ExprKind::Bool(b) => text(if *b { "true" } else { "false" }),
+            ExprKind::Str(_) => text(self.slice(e.span).to_string()),
             ExprKind::Color(_) => text(self.slice(e.span).to_ascii_lowercase()),
             ExprKind::Name(n) => text(n.clone()),
             ExprKind::Error => text(self.slice(e.span).to_string()),
