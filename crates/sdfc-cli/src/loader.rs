@@ -6,7 +6,6 @@
 use sdfc_elaborate::SourceLoader;
 use sdfc_ir::imported::ImportedMesh;
 use sdfc_syntax::FileId;
-use std::hash::Hasher;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -109,38 +108,14 @@ impl SourceLoader for Files {
         Ok((id, text))
     }
 
-    /// Reads the mesh file (by its extension's format), made ready once per content: a watch
-    /// or preview that reloads the scene builds a mesh again only when its file changed.
+    /// Reads the mesh file for `mesh(path)` ([`sdfc_mesh::read::imported_mesh`]), listed with
+    /// the files so that watch mode and the preview follow it.
     fn load_mesh(&mut self, from: FileId, path: &str) -> Result<Arc<ImportedMesh>, String> {
-        let full = self.base_dir(from).join(path);
-        let ext = Path::new(path).extension().and_then(|e| e.to_str()).unwrap_or("");
-        let Some(format) = sdfc_mesh::write::Format::from_extension(ext) else {
-            return Err(format!("`.{ext}` is not a mesh format sdfc reads: use .stl, .obj, .ply or .glb"));
-        };
-        let canon = full.canonicalize().map_err(|e| io_message(&e))?;
+        let canon = self.base_dir(from).join(path).canonicalize().map_err(|e| io_message(&e))?;
         if !self.files.iter().any(|f| f.path.as_deref() == Some(canon.as_path())) {
-            // Listed with no text, so that watch mode and the preview follow the file.
             self.add(path.to_string(), Some(canon.clone()), String::new());
         }
         let bytes = read_bounded(&canon, sdfc_ir::limits::MAX_MESH_FILE_BYTES)?;
-        let key = {
-            let mut h = std::hash::DefaultHasher::new();
-            h.write(&bytes);
-            (h.finish(), path.to_string())
-        };
-        static BUILT: std::sync::Mutex<Vec<((u64, String), Arc<ImportedMesh>)>> = std::sync::Mutex::new(Vec::new());
-        let mut built = BUILT.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some((_, mesh)) = built.iter().find(|(k, _)| *k == key) {
-            return Ok(mesh.clone());
-        }
-        // A reader's message may run over lines (PLY's parser quotes its input): the first says it.
-        let mesh = sdfc_mesh::read::read(&bytes, format).map_err(|e| e.0.lines().next().unwrap_or_default().trim_end().to_string())?;
-        let mesh = Arc::new(ImportedMesh::new(path, &mesh.positions, &mesh.triangles).map_err(|e| e.0)?);
-        // The meshes of the last few scenes: enough for a session that edits one scene.
-        if built.len() >= 8 {
-            built.remove(0);
-        }
-        built.push((key, mesh.clone()));
-        Ok(mesh)
+        sdfc_mesh::read::imported_mesh(path, &bytes)
     }
 }

@@ -77,6 +77,23 @@ impl SourceLoader for Loader<'_> {
         self.texts.insert(id, text.clone());
         Ok((id, text))
     }
+
+    /// The mesh `mesh(path)` imports, read from the disk, so that a scene with one has no
+    /// false error in the editor.
+    fn load_mesh(&mut self, from: FileId, path: &str) -> Result<std::sync::Arc<sdfc_ir::imported::ImportedMesh>, String> {
+        use std::io::Read;
+        let base = self.docs.path(from).parent().map(Path::to_path_buf).unwrap_or_default();
+        let full = normalize(&base.join(path));
+        let limit = sdfc_ir::limits::MAX_MESH_FILE_BYTES;
+        let mut bytes = vec![];
+        std::fs::File::open(&full)
+            .and_then(|f| f.take(limit + 1).read_to_end(&mut bytes))
+            .map_err(|e| format!("cannot read {}: {e}", full.display()))?;
+        if bytes.len() as u64 > limit {
+            return Err(format!("it is more than {limit} bytes, the limit"));
+        }
+        sdfc_mesh::read::imported_mesh(path, &bytes)
+    }
 }
 
 /// `a/./b/../c` as `a/c`, without touching the disk (an unsaved document may not exist there).

@@ -142,6 +142,25 @@ fn diagnostics_follow_every_change_and_imports_come_from_unsaved_documents() {
     assert_eq!(c.stop(), sdfc_lsp::Exit::Clean);
 }
 
+/// A scene that imports a mesh from the disk has the compiler's diagnostics in the editor:
+/// none for a good mesh, the compiler's warning for an open one, its error for a missing one.
+#[test]
+fn imported_meshes_are_read_from_the_disk() {
+    let mut c = Client::start("meshes", false);
+    let tetra = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 3 1 4\n";
+    std::fs::write(c.dir.join("closed.obj"), tetra).unwrap();
+    std::fs::write(c.dir.join("open.obj"), &tetra[..tetra.rfind("f 3").unwrap()]).unwrap();
+    assert!(c.open("a.sdf", "scene {\n    mesh(\"closed.obj\").round(0.1)\n}\n").is_empty());
+    let d = c.change("a.sdf", "scene {\n    mesh(\"open.obj\")\n}\n");
+    assert!(
+        d.len() == 1 && d[0]["severity"] == 2 && d[0]["message"].as_str().unwrap().contains("3 edges border only one triangle"),
+        "{d:?}"
+    );
+    let d = c.change("a.sdf", "scene {\n    mesh(\"gone.obj\")\n}\n");
+    assert!(d.len() == 1 && d[0]["severity"] == 1 && d[0]["message"].as_str().unwrap().contains("cannot import the mesh"), "{d:?}");
+    assert_eq!(c.stop(), sdfc_lsp::Exit::Clean);
+}
+
 #[test]
 fn hover_explains_built_ins_from_the_compiler_tables_and_user_names_with_their_values() {
     let mut c = Client::start("hover", false);

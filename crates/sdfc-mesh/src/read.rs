@@ -5,12 +5,16 @@
 //! Vertices at the same position are welded into one: an STL stores every triangle's corners
 //! apart, and a GLB or PLY may split a vertex where two materials meet, and the checks ask
 //! whether the surface is closed, not how the file indexed it. Polygons are split into fans.
-//! Bytes in; the caller reads the file.
+//! Bytes in; the caller reads the file. [`imported_mesh`] makes a file's mesh the shape
+//! `mesh(path)` imports, for every loader.
 
 use crate::Mesh;
 use crate::write::Format;
 use rustc_hash::FxHashMap;
 use sdfc_ir::MaterialId;
+use sdfc_ir::imported::ImportedMesh;
+use std::hash::Hasher;
+use std::sync::{Arc, Mutex};
 
 /// Why a mesh file could not be read.
 #[derive(Clone, Debug, PartialEq)]
@@ -20,6 +24,35 @@ impl std::fmt::Display for ReadError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(&self.0)
     }
+}
+
+/// The shape `mesh(path)` imports from the bytes of the file at `path` (its format by its
+/// extension), made ready once per content and path: a watch, a preview or a language server
+/// that reloads the scene builds a mesh again only when its file changed.
+pub fn imported_mesh(path: &str, bytes: &[u8]) -> Result<Arc<ImportedMesh>, String> {
+    let ext = std::path::Path::new(path).extension().and_then(|e| e.to_str()).unwrap_or("");
+    let Some(format) = Format::from_extension(ext) else {
+        return Err(format!("`.{ext}` is not a mesh format sdfc reads: use .stl, .obj, .ply or .glb"));
+    };
+    let key = {
+        let mut h = std::hash::DefaultHasher::new();
+        h.write(bytes);
+        (h.finish(), path.to_string())
+    };
+    // The meshes of the last few scenes: enough for a session that edits one scene.
+    static BUILT: Mutex<Vec<((u64, String), Arc<ImportedMesh>)>> = Mutex::new(Vec::new());
+    if let Some((_, mesh)) = BUILT.lock().unwrap_or_else(|e| e.into_inner()).iter().find(|(k, _)| *k == key) {
+        return Ok(mesh.clone());
+    }
+    // A reader's message may run over lines (PLY's parser quotes its input): the first says it.
+    let mesh = read(bytes, format).map_err(|e| e.0.lines().next().unwrap_or_default().trim_end().to_string())?;
+    let mesh = Arc::new(ImportedMesh::new(path, &mesh.positions, &mesh.triangles).map_err(|e| e.0)?);
+    let mut built = BUILT.lock().unwrap_or_else(|e| e.into_inner());
+    if built.len() >= 8 {
+        built.remove(0);
+    }
+    built.push((key, mesh.clone()));
+    Ok(mesh)
 }
 
 /// The mesh in `bytes`, a file of `format`.
