@@ -21,6 +21,11 @@ impl sdfc_elaborate::SourceLoader for DirLoader {
         self.dirs.push(file.parent().unwrap().to_path_buf());
         Ok((FileId(self.dirs.len() as u32 - 1), text))
     }
+
+    fn load_mesh(&mut self, from: FileId, path: &str) -> Result<std::sync::Arc<sdfc_ir::imported::ImportedMesh>, String> {
+        let file = self.dirs[from.0 as usize].join(path);
+        sdfc_mesh::read::imported_mesh(path, &std::fs::read(&file).map_err(|e| format!("{}: {e}", file.display()))?)
+    }
 }
 
 fn check(gpu: &Gpu, name: &str, prepared: &Prepared) {
@@ -30,8 +35,28 @@ fn check(gpu: &Gpu, name: &str, prepared: &Prepared) {
     let want = cpu.distances(&points, 0.25, &params).unwrap();
     let got = on_gpu.distances(&points, 0.25, &params).unwrap();
     assert_eq!(want.len(), got.len());
+    // An imported mesh's GPU field is its sampled grid (`sdfc_ir::imported::grid`): within half
+    // a cell's diagonal of the distance near the surface, and a lower bound farther out.
+    let grid_error = prepared
+        .scene()
+        .nodes
+        .iter()
+        .filter_map(|n| match &n.kind {
+            sdfc_ir::NodeKind::ImportedMesh(m) => {
+                let ext = (0..3).map(|k| m.bounds.max[k] - m.bounds.min[k]).fold(0.0, f64::max);
+                Some(ext / sdfc_ir::imported::grid::DEFAULT_CELLS as f64)
+            }
+            _ => None,
+        })
+        .fold(None, |a: Option<f64>, h| Some(a.map_or(h, |a| a.max(h))));
     for ((p, w), g) in points.iter().zip(&want).zip(&got) {
-        assert!((w - g).abs() <= 2e-3 * (1.0 + w.abs()), "{name}: at {p:?} the CPU gives {w}, the GPU {g}");
+        match grid_error {
+            None => assert!((w - g).abs() <= 2e-3 * (1.0 + w.abs()), "{name}: at {p:?} the CPU gives {w}, the GPU {g}"),
+            Some(h) => assert!(
+                g.abs() <= w.abs() + 2.0 * h && (w.abs() > 4.0 * h || (w - g).abs() <= 2.0 * h),
+                "{name}: at {p:?} the CPU gives {w}, the GPU's sampled field {g} (cells of about {h})"
+            ),
+        }
     }
     let frame = Frame::still(prepared, 64, 36).with_samples(1).with_aov(Aov::Mask);
     let (cpu_mask, _) = cpu.render(&frame).unwrap();

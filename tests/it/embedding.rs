@@ -117,7 +117,7 @@ fn output_is_deterministic_and_prefixed() {
 /// `examples/embed_wgpu.rs` renders the library output with its own entry point and camera; its
 /// image matches `sdfc render` of the same scene and view: the snowman as plain functions, and
 /// the scattered molecules with their culled union read from the `.cull` file's buffer, bound
-/// where `--cull-binding` put it.
+/// where `--cull-binding` put it, and an imported mesh's sampled grid read from the same.
 #[test]
 fn the_embedding_example_matches_sdfc_render() {
     let dir = scratch("embed-wgpu");
@@ -132,6 +132,7 @@ fn the_embedding_example_matches_sdfc_render() {
     let cases: &[(&str, &[&str], Option<&str>)] = &[
         ("snowman", &["--camera", "2.2,2.2,5.2", "--target", "0,1.25,0", "--fov", "40"], None),
         ("molecules", &["--camera", "8.5,6,10", "--target", "0,0.6,0", "--fov", "42"], Some("1:0")),
+        ("imported_part", &["--camera", "2.2,1.8,2.6", "--target", "0,0.1,0", "--fov", "40"], Some("1:0")),
     ];
     for (name, view, cull) in cases {
         let scene = root().join(format!("examples/{name}.sdf"));
@@ -152,7 +153,7 @@ fn the_embedding_example_matches_sdfc_render() {
             assert_eq!((file.group, file.binding, file.abi_version), (1, 0, sdfc_wgsl::ABI_VERSION));
             let text = std::fs::read_to_string(&lib).unwrap();
             assert!(text.contains(&format!("const SDFC_CULL_WORDS: u32 = {}u;", file.words.len())), "{name}: word count");
-            assert!(file.words.len() > 1000, "{name}: no culled union in the data");
+            assert!(file.words.len() > 1000, "{name}: no culled union or mesh grid in the data");
             args.extend(["--cull", data.to_str().unwrap()]);
         } else {
             assert!(!data.exists(), "{name}: a .cull file without --cull-binding");

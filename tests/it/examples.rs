@@ -11,8 +11,16 @@ fn examples() -> Vec<std::path::PathBuf> {
 
 #[test]
 fn every_example_compiles_to_valid_wgsl() {
+    let dir = scratch("examples-compile");
     for ex in examples() {
-        let run = sdfc(&["compile", ex.to_str().unwrap()]);
+        let mut run = sdfc(&["compile", ex.to_str().unwrap()]);
+        // A scene that imports a mesh reads its grid from the buffer, which the plain compute
+        // flavour does not bind: refused, and compiled with the binding.
+        if run.code != 0 && run.stderr.contains("`sdfc_cull` buffer") {
+            let out = dir.join(ex.file_name().unwrap()).with_extension("wgsl");
+            run = sdfc(&["compile", ex.to_str().unwrap(), "--cull-binding", "0:2", "-o", out.to_str().unwrap()]);
+            run.stdout = std::fs::read_to_string(&out).unwrap_or_default();
+        }
         assert_eq!(run.code, 0, "{}: {}", ex.display(), run.stderr);
         assert!(run.stderr.is_empty(), "{} has warnings:\n{}", ex.display(), run.stderr);
         sdfc_wgsl::validate(&run.stdout).unwrap_or_else(|e| panic!("{}: {e}", ex.display()));

@@ -107,8 +107,9 @@ trimesh.Trimesh(c.vertices, c.faces[keep], process=False).export(out + "/holed.p
     eprintln!("round trip: largest difference {worst:e} at {} points near the surface, tolerance {tolerance:e}", near.len());
 }
 
-/// A shelled, cut-open imported mesh renders on the CPU (which `auto` picks for it), is
-/// refused with a clear message where only WGSL would do, and meshes closed and manifold (the
+/// A shelled, cut-open imported mesh renders alike on both backends (the GPU from the sampled
+/// grid in the `sdfc_cull` buffer), is refused with a clear message by an output without that
+/// buffer, and meshes closed and manifold (the
 /// certificate's topology, without the scene: measuring the distance of every sample to a
 /// shelled mesh is the slow part of `--verify`).
 #[test]
@@ -140,13 +141,29 @@ fn an_imported_mesh_is_a_shape_like_any_other() {
     let covered = hits.iter().filter(|&&h| h).count() as f64 / hits.len() as f64;
     assert_eq!((w, h), (160, 90));
     assert!((0.05..0.6).contains(&covered), "the part covers {covered} of the picture");
-    let run = sdfc(&["render", s, "-o", dir.join("gpu.png").to_str().unwrap(), "--backend", "gpu", "--width", "16", "--height", "9"]);
-    assert_ne!(run.code, 0);
-    assert!(run.stderr.contains("has no WGSL form") && run.stderr.contains("--backend cpu"), "{}", run.stderr);
-    assert!(!dir.join("gpu.png").exists(), "no partial output");
+    let gpu_mask = dir.join("shell-mask-gpu.png");
+    let run =
+        sdfc(&["render", s, "-o", gpu_mask.to_str().unwrap(), "--aov", "mask", "--backend", "gpu", "--width", "160", "--height", "90"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let ((_, _, a), (_, _, b)) = (load_mask(&mask), load_mask(&gpu_mask));
+    let differ = a.iter().zip(&b).filter(|(x, y)| x != y).count();
+    assert!(differ * 100 <= 160 * 90, "{differ} mask pixels differ between the CPU's exact distance and the GPU's grid");
     let run = sdfc(&["compile", s, "-o", dir.join("shell.wgsl").to_str().unwrap()]);
     assert_ne!(run.code, 0);
-    assert!(run.stderr.contains("has no WGSL form"), "{}", run.stderr);
+    assert!(run.stderr.contains("`sdfc_cull` buffer") && run.stderr.contains("--cull-binding"), "{}", run.stderr);
+    assert!(!dir.join("shell.wgsl").exists(), "no partial output");
+    let run = sdfc(&["compile", s, "--emit", "library", "--cull-binding", "0:5", "-o", dir.join("shell.wgsl").to_str().unwrap()]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert!(dir.join("shell.cull").exists(), "the grid's words are written beside the module");
+    // The point shader reads the same grid: near the surface within half a cell's diagonal of
+    // the exact distance (the grid's cells here are about 0.02).
+    let exact = sdfc(&["eval", s, "--at", "0.3,0.2,0.1", "--at", "-0.5,0.1,0.2"]);
+    let sampled = sdfc(&["eval", s, "--gpu", "--at", "0.3,0.2,0.1", "--at", "-0.5,0.1,0.2"]);
+    assert_eq!((exact.code, sampled.code), (0, 0), "{}{}", exact.stderr, sampled.stderr);
+    for (a, b) in exact.stdout.lines().zip(sampled.stdout.lines()) {
+        let (a, b): (f64, f64) = (a.parse().unwrap(), b.parse().unwrap());
+        assert!((a - b).abs() < 0.02, "exact {a}, sampled {b}");
+    }
     let stl = dir.join("shell.stl");
     let run = sdfc(&["mesh", s, "-o", stl.to_str().unwrap(), "--resolution", "48"]);
     assert_eq!(run.code, 0, "{}", run.stderr);

@@ -17,8 +17,9 @@ pub fn node_lipschitz(scene: &Scene, bounds: &[Aabb]) -> Vec<f64> {
         let l = match &node.kind {
             NodeKind::Empty => 1.0,
             NodeKind::Prim(p) => p.def().lipschitz,
-            // A distance to the closest point of a set: 1-Lipschitz.
-            NodeKind::ImportedMesh(_) => 1.0,
+            // The exact distance (the CPU's) is 1-Lipschitz; the GPU's trilinear field of its
+            // samples is at most √3 (`imported::grid`), and tracers on both step by the same.
+            NodeKind::ImportedMesh(_) => 3f64.sqrt(),
             NodeKind::Combine { blend, children, .. } => {
                 let m = children.iter().map(|c| out[c.0 as usize]).fold(1.0f64, f64::max);
                 match blend {

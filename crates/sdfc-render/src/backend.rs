@@ -94,13 +94,11 @@ impl Picking {
     /// Whether the choice may be the CPU's before the adapter is known: then the GPU's shader
     /// is made only once it is needed.
     pub fn may_choose_cpu(&self, prepared: &Prepared) -> bool {
-        self.request == Request::Cpu
-            || (self.request == Request::Auto && (Picking::prefers_cpu_on_software(prepared, None) || Picking::cpu_only(prepared)))
+        self.request == Request::Cpu || (self.request == Request::Auto && Picking::prefers_cpu_on_software(prepared, None))
     }
 
     /// The policy, in one place:
     /// - `cpu` is the CPU backend, and `gpu` the picked adapter (an error without one).
-    /// - `auto` takes the CPU backend for a scene only it can draw (an imported mesh).
     /// - `auto` takes the adapter, except on a software one (lavapipe) with no `--adapter`
     ///   named, where the CPU backend takes a scene with a culled union (which it renders
     ///   several times faster) and a small still without volumes (below [`CPU_STILL_SAMPLES`],
@@ -115,7 +113,6 @@ impl Picking {
         match request {
             Request::Cpu => Ok((Chosen::Cpu, None)),
             Request::Gpu => Ok((Chosen::Gpu(picked.and_then(|a| a.open())?), None)),
-            Request::Auto if Picking::cpu_only(prepared) => Ok((Chosen::Cpu, None)),
             Request::Auto => match picked {
                 Ok(a) if a.is_software() && adapter.is_none() && Picking::prefers_cpu_on_software(prepared, Some(work)) => {
                     Ok((Chosen::Cpu, None))
@@ -133,11 +130,6 @@ impl Picking {
                 },
             },
         }
-    }
-
-    /// Whether only the CPU can draw the scene (it imports a mesh): `auto` then takes it.
-    fn cpu_only(prepared: &Prepared) -> bool {
-        sdfc_wgsl::wgsl_form(prepared.scene()).is_err()
     }
 
     /// Whether `auto` takes the CPU on a software adapter: a culled union always, and a small
@@ -237,9 +229,9 @@ impl<'p> GpuBackend<'p> {
         if let Some(p) = self.points.get() {
             return Ok(p);
         }
-        let wgsl = sdfc_wgsl::compile_points(self.prepared.scene(), self.prepared.info()).map_err(BackendError::Compile)?;
+        let (wgsl, data) = sdfc_wgsl::compile_points(self.prepared.scene(), self.prepared.info()).map_err(BackendError::Compile)?;
         let t = Instant::now();
-        let shader = self.gpu.point_shader(&wgsl).map_err(|e| driver_error(e, &wgsl))?;
+        let shader = self.gpu.point_shader(&wgsl, data.as_deref()).map_err(|e| driver_error(e, &wgsl))?;
         self.pipeline_time.set(self.pipeline_time.get() + t.elapsed());
         Ok(self.points.get_or_init(|| (shader, wgsl)))
     }

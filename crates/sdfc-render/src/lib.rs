@@ -543,6 +543,8 @@ impl Gpu {
 /// A point-evaluation shader built into a pipeline ([`Gpu::point_shader`]).
 pub struct PointShader {
     pipeline: wgpu::ComputePipeline,
+    /// The `sdfc_cull` buffer at binding 3, for a scene that imports a mesh.
+    data: Option<wgpu::Buffer>,
 }
 
 impl Gpu {
@@ -553,13 +555,13 @@ impl Gpu {
         if points.is_empty() {
             return Ok(vec![]);
         }
-        let shader = self.point_shader(wgsl)?;
+        let shader = self.point_shader(wgsl, None)?;
         self.eval_with(&shader, params, time, points)
     }
 
     /// Builds a point-evaluation shader into a pipeline, once for any number of
     /// [`Gpu::eval_with`] calls.
-    pub fn point_shader(&self, wgsl: &str) -> Result<PointShader, RenderError> {
+    pub fn point_shader(&self, wgsl: &str, data: Option<&[u32]>) -> Result<PointShader, RenderError> {
         self.check_fault()?;
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = self.device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -577,7 +579,15 @@ impl Gpu {
         if let Some(err) = pollster::block_on(scope.pop()) {
             return Err(RenderError::Pipeline(format!("the point shader did not build into a pipeline: {err}")));
         }
-        Ok(PointShader { pipeline })
+        use wgpu::util::DeviceExt;
+        let data = data.map(|words| {
+            self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("sdfc points data"),
+                contents: bytemuck::cast_slice(words),
+                usage: wgpu::BufferUsages::STORAGE,
+            })
+        });
+        Ok(PointShader { pipeline, data })
     }
 
     /// The distance at `points` (with their fourth components) by a built point shader.
@@ -616,14 +626,18 @@ impl Gpu {
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        let mut entries = vec![
+            wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 1, resource: input.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 2, resource: output.as_entire_binding() },
+        ];
+        if let Some(data) = &shader.data {
+            entries.push(wgpu::BindGroupEntry { binding: 3, resource: data.as_entire_binding() });
+        }
         let bind = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("sdfc points"),
             layout: &pipeline.get_bind_group_layout(0),
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: input.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 2, resource: output.as_entire_binding() },
-            ],
+            entries: &entries,
         });
         let mut enc = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sdfc points") });
         {

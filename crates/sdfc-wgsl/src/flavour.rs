@@ -245,7 +245,9 @@ fn shadertoy_params(scene: &Scene) -> String {
 /// Compiles a scene in a flavour and target. The WGSL is validated by naga before anything is
 /// translated or returned; a rejection is an internal error.
 pub fn compile(scene: &Scene, info: &SceneInfo, opts: &Options) -> Result<Compiled, CompileError> {
-    crate::wgsl_form(scene)?;
+    if opts.cull_binding.is_none() || !takes_cull_binding(opts.flavour) {
+        crate::wgsl_form(scene)?;
+    }
     let (module, cull_words) = wgsl_module(scene, info, opts.flavour, opts.cull_binding);
     Ok(Compiled { output: translate(&module, opts)?, cull_words })
 }

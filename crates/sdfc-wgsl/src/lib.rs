@@ -44,15 +44,16 @@ impl CompileError {
     }
 }
 
-/// Refuses a scene that has no WGSL form: one with an imported mesh, which only the CPU
-/// evaluators measure.
+/// Refuses a scene that imports a mesh for an output without the `sdfc_cull` buffer, which
+/// holds the mesh's sampled field: the point shader, the preview, and the flavours compiled
+/// without `--cull-binding`.
 pub fn wgsl_form(scene: &sdfc_ir::Scene) -> Result<(), CompileError> {
     match scene.nodes.iter().find_map(|n| match &n.kind {
         sdfc_ir::NodeKind::ImportedMesh(m) => Some(m),
         _ => None,
     }) {
         Some(m) => Err(CompileError::CpuOnly(format!(
-            "the scene imports the mesh \"{}\", which has no WGSL form: render it with `--backend cpu`, and measure or mesh it with `sdfc eval` and `sdfc mesh`",
+            "the scene imports the mesh \"{}\", whose sampled field the GPU reads from the `sdfc_cull` buffer, and this output has none: `sdfc render` and `sdfc compile --cull-binding GROUP:BINDING` bind it; `sdfc eval` and `sdfc mesh` measure the mesh exactly on the CPU",
             m.path
         ))),
         None => Ok(()),
@@ -81,14 +82,14 @@ pub fn validate(wgsl: &str) -> Result<naga::Module, String> {
 
 /// The compute tracer of a scene, validated.
 pub fn compile_compute(scene: &sdfc_ir::Scene, info: &sdfc_ir::SceneInfo) -> Result<String, CompileError> {
-    wgsl_form(scene)?;
     check(emit_compute(scene, info)).map(|(wgsl, _)| wgsl)
 }
 
-/// The point-evaluation shader of a scene, validated.
-pub fn compile_points(scene: &sdfc_ir::Scene, info: &sdfc_ir::SceneInfo) -> Result<String, CompileError> {
-    wgsl_form(scene)?;
-    check(emit_points(scene, info)).map(|(wgsl, _)| wgsl)
+/// The point-evaluation shader of a scene, validated, and the words of its `sdfc_cull` buffer
+/// (binding 3) where the scene imports a mesh.
+pub fn compile_points(scene: &sdfc_ir::Scene, info: &sdfc_ir::SceneInfo) -> Result<(String, Option<Vec<u32>>), CompileError> {
+    let (wgsl, data) = emit::emit_points_with_data(scene, info);
+    check(wgsl).map(|(wgsl, _)| (wgsl, data))
 }
 
 /// The tracer `sdfc render` runs on a GPU, validated, with its `sdfc_cull` buffer (the grids of
@@ -103,14 +104,12 @@ pub struct TracerSource {
 
 /// The render tracer of a prepared scene: emitted, then validated by naga.
 pub fn tracer_source(prepared: &sdfc_ir::Prepared) -> Result<TracerSource, CompileError> {
-    wgsl_form(prepared.scene())?;
     timed_source(|| emit::emit_render(prepared.scene(), prepared.info()))
 }
 
 /// The tracer that also counts primitive evaluations per pixel (`Aov::PrimEvals`), for the
 /// benchmark and its tests: [`tracer_source`] with a counter at every primitive.
 pub fn counting_tracer_source(prepared: &sdfc_ir::Prepared) -> Result<TracerSource, CompileError> {
-    wgsl_form(prepared.scene())?;
     timed_source(|| (emit_compute_counting(prepared.scene(), prepared.info()), abi::cull::cull_data(prepared.scene())))
 }
 

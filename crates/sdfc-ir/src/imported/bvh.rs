@@ -89,7 +89,15 @@ impl Bvh {
 
     /// The squared distance from `p` to the closest point of any triangle.
     pub fn closest_distance_squared(&self, p: [f64; 3]) -> f64 {
-        let mut best = f64::INFINITY;
+        self.closest_distance_squared_below(p, f64::INFINITY)
+    }
+
+    /// [`Bvh::closest_distance_squared`], given a squared distance `bound` that some triangle
+    /// is known to be within (a neighbour's distance plus the way to it): boxes farther than
+    /// it are never opened.
+    pub fn closest_distance_squared_below(&self, p: [f64; 3], bound: f64) -> f64 {
+        // Widened by a little, so that rounding in the bound never hides the closest triangle.
+        let mut best = bound * (1.0 + 1e-9) + 1e-300;
         // Nodes to visit and their boxes' distances: a median split keeps the depth below 32
         // for any mesh under the limit, and each level leaves at most one node behind.
         let mut stack: [(u32, f64); 64] = [(0, 0.0); 64];

@@ -9,6 +9,7 @@
 //! loader), so this module stays pure: triangles in, distances out.
 
 mod bvh;
+pub mod grid;
 mod winding;
 
 use crate::aabb::Aabb;
@@ -35,6 +36,8 @@ pub struct ImportedMesh {
     /// Whether the winding number is an integer wherever it is defined (no boundary edges), so
     /// that an approximation within one half of it is enough for the sign.
     closed: bool,
+    /// The sampled grids made for GPUs so far, by cells and band (f64 bits).
+    grids: std::sync::Mutex<Vec<((u32, u64), std::sync::Arc<grid::SampledGrid>)>>,
 }
 
 impl std::fmt::Debug for ImportedMesh {
@@ -125,6 +128,7 @@ impl ImportedMesh {
             bvh,
             winding,
             closed: boundary_edges == 0,
+            grids: std::sync::Mutex::new(vec![]),
         })
     }
 
@@ -133,6 +137,30 @@ impl ImportedMesh {
     pub fn distance(&self, p: [f64; 3]) -> f64 {
         let d = self.bvh.closest_distance_squared(p).sqrt();
         if self.inside(p) { -d } else { d }
+    }
+
+    /// The sampled field a GPU traces ([`grid`]): `cells` cells along the longest side, exact
+    /// samples where a point may be within `band` of the surface. Made once per mesh and
+    /// setting.
+    pub fn sampled(&self, cells: u32, band: f64) -> std::sync::Arc<grid::SampledGrid> {
+        let key = (cells, band.to_bits());
+        let mut grids = self.grids.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((_, g)) = grids.iter().find(|(k, _)| *k == key) {
+            return g.clone();
+        }
+        let g = std::sync::Arc::new(grid::SampledGrid::new(self, cells, band));
+        grids.push((key, g.clone()));
+        g
+    }
+
+    /// The distance at `p` without its sign.
+    pub fn unsigned_distance(&self, p: [f64; 3]) -> f64 {
+        self.bvh.closest_distance_squared(p).sqrt()
+    }
+
+    /// The distance at `p` without its sign, given that it is at most `bound`.
+    pub fn unsigned_distance_below(&self, p: [f64; 3], bound: f64) -> f64 {
+        self.bvh.closest_distance_squared_below(p, bound * bound).sqrt()
     }
 
     /// Whether the generalized winding number at `p` exceeds one half.
@@ -214,6 +242,47 @@ mod tests {
                 if (exact - 0.5).abs() > 0.02 && m.bounds.distance_squared(p) == 0.0 {
                     assert_eq!(m.inside(p), exact > 0.5, "{p:?}");
                 }
+            }
+        }
+    }
+
+    /// The sampled grid keeps its claims: within half a cell's diagonal of the distance in
+    /// fine bricks, never above the distance (nor of another sign) elsewhere, a lower bound
+    /// outside its box, and nowhere steeper than √3.
+    #[test]
+    fn the_sampled_grid_keeps_its_bounds() {
+        let m = octahedron(false);
+        for (cells, band) in [(24, 0.05), (40, 0.2)] {
+            let g = m.sampled(cells, band);
+            assert!(g.table.iter().any(|&e| e == grid::COARSE) && g.table.iter().any(|&e| e != grid::COARSE), "both kinds of brick");
+            let mut prev: Option<([f64; 3], f64)> = None;
+            for i in 0..20_000 {
+                let f = i as f64;
+                let p = [(f * 0.377).sin() * 2.5, (f * 0.131).cos() * 2.5, (f * 0.0713).sin() * 2.5];
+                let (v, d) = (g.value(p), m.distance(p));
+                if d.abs() <= band {
+                    assert!((v - d).abs() <= g.fine_error() + 1e-6, "{p:?}: grid {v}, distance {d}");
+                }
+                assert!(
+                    v.abs() <= d.abs() + g.fine_error() + 1e-6 && (v * d >= 0.0 || d.abs() <= g.fine_error()),
+                    "{p:?}: grid {v}, distance {d}"
+                );
+                // A tracer's step from here, v / √3, does not reach the surface.
+                if let Some((q, w)) = prev {
+                    let dist = (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>().sqrt();
+                    let same_fine = d.abs() <= band && m.distance(q).abs() <= band;
+                    if same_fine && dist < g.cell {
+                        assert!((v - w).abs() <= 3f64.sqrt() * dist + 1e-6, "steeper than √3 between {q:?} and {p:?}");
+                    }
+                }
+                prev = Some((p, v));
+            }
+            // Along a line through fine bricks, neighbouring points: the slope bound.
+            for i in 0..2000 {
+                let t = i as f64 / 2000.0;
+                let (p, q) = ([0.3 + 0.4 * t, 0.2, 0.45 - 0.3 * t], [0.3 + 0.4 * t + 1e-3, 0.2 + 5e-4, 0.45 - 0.3 * t]);
+                let dist = (1e-6f64 + 0.25e-6).sqrt();
+                assert!((g.value(p) - g.value(q)).abs() <= 3f64.sqrt() * dist + 1e-6, "{p:?}");
             }
         }
     }

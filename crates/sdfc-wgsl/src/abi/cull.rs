@@ -45,6 +45,8 @@ pub struct CullLayout {
     /// intersection or a difference (its fold then reads the combination word).
     pub groups: bool,
     pub csg: bool,
+    /// By node id, the word where an imported mesh's sampled grid starts ([`mesh_words`]).
+    pub meshes: Vec<Option<usize>>,
 }
 
 impl CullLayout {
@@ -99,12 +101,74 @@ impl CullLayout {
             data.extend(member_words);
             offsets[i] = Some([starts, camera_ends, items, far, records]);
         }
+        let mut meshes = vec![None; scene.nodes.len()];
+        let bands = mesh_bands(scene);
+        for (i, n) in scene.nodes.iter().enumerate() {
+            let NodeKind::ImportedMesh(mesh) = &n.kind else { continue };
+            let b = mesh.bounds;
+            let ext = (0..3).map(|k| b.max[k] - b.min[k]).fold(0.0, f64::max);
+            let cells = sdfc_ir::imported::grid::DEFAULT_CELLS;
+            let band = bands[i] + MESH_BAND_CELLS * ext / cells as f64;
+            meshes[i] = Some(data.len());
+            let grid = mesh.sampled(cells, band);
+            let at = data.len();
+            data.extend(mesh_words(&grid, at));
+        }
         // A binding needs at least one word.
         if data.is_empty() {
             data.push(0);
         }
-        CullLayout { data, offsets, kinds, blends, groups, csg }
+        CullLayout { data, offsets, kinds, blends, groups, csg, meshes }
     }
+}
+
+/// Cells of exact samples an imported mesh's grid keeps on each side of the surface, beyond
+/// the offsets the scene applies to it.
+pub const MESH_BAND_CELLS: f64 = 4.0;
+/// Words before an imported mesh's brick table: the origin (3 f32), the cell side (f32), the
+/// bricks along each axis (3 u32), and the words where the coarse and the fine samples start.
+pub const MESH_HEADER_WORDS: usize = 9;
+
+/// An imported mesh's sampled grid (`sdfc_ir::imported::grid`) as words of the buffer, the
+/// first at word `at`: the header, the brick table (a fine brick's first sample, or `u32::MAX`
+/// for a coarse one), the coarse samples, the fine samples (f32 bits). `sdfc_mesh_grid` reads
+/// them.
+pub fn mesh_words(grid: &sdfc_ir::imported::grid::SampledGrid, at: usize) -> Vec<u32> {
+    let mut w: Vec<u32> = grid.origin.iter().map(|&c| (c as f32).to_bits()).collect();
+    w.push((grid.cell as f32).to_bits());
+    w.extend(grid.bricks);
+    let coarse = at + MESH_HEADER_WORDS + grid.table.len();
+    w.push(coarse as u32);
+    w.push((coarse + grid.coarse.len()) as u32);
+    w.extend(&grid.table);
+    w.extend(grid.coarse.iter().map(|v| v.to_bits()));
+    w.extend(grid.fine.iter().map(|v| v.to_bits()));
+    w
+}
+
+/// By node, how far from an imported mesh's surface its distance still shapes the scene: the
+/// radii of `.round`, the thicknesses of `.onion`, the blends' widths and displacements above
+/// it, summed along the way from the root (the most over its parents), in its own units. Its
+/// grid keeps exact samples that far out.
+pub fn mesh_bands(scene: &Scene) -> Vec<f64> {
+    let b = |e: sdfc_ir::ExprId| sdfc_ir::bounds::abs_bound(&scene.exprs, &scene.params, e).unwrap_or(0.0);
+    let mut above = vec![0.0f64; scene.nodes.len()];
+    for i in (0..scene.nodes.len()).rev() {
+        let here = above[i];
+        let (extra, scale) = match &scene.nodes[i].kind {
+            NodeKind::Round { radius, .. } => (b(*radius), 1.0),
+            NodeKind::Onion { thickness, .. } => (b(*thickness), 1.0),
+            NodeKind::Combine { blend: Blend::Soft { k, .. }, .. } => (b(*k), 1.0),
+            NodeKind::Displace { expr, .. } => (b(*expr), 1.0),
+            NodeKind::Transform { transform: Transform::Scale(s), .. } => (0.0, scene.exprs.as_const(*s).map_or(1.0, f64::abs)),
+            _ => (0.0, 1.0),
+        };
+        let child = (here + extra) / if scale > 0.0 { scale } else { 1.0 };
+        for c in scene.nodes[i].kind.children() {
+            above[c.0 as usize] = above[c.0 as usize].max(child);
+        }
+    }
+    above
 }
 
 fn encode_record(r: &PrimRecord) -> Vec<u32> {

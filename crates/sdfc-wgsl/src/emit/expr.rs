@@ -24,6 +24,8 @@ pub(crate) enum Helper {
     Hash,
     /// `sdfc_noise` and `sdfc_worley` (`sdfc_ir::noise`).
     Noise,
+    /// `sdfc_mesh_grid`, an imported mesh's sampled field read from the buffer.
+    MeshGrid,
 }
 
 pub(crate) type Helpers = BTreeSet<Helper>;

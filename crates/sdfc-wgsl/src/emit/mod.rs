@@ -66,7 +66,50 @@ pub(crate) struct Mode {
     /// The culled union camera rays march ([`SceneInfo::march_culled`]), which then reads its
     /// pixel's tile list from `sdfc_screen` ([`screen_data`]) where the frame has one.
     pub screen: Option<NodeId>,
+    /// The layout of `sdfc_cull` where only imported meshes read it (the point shader, whose
+    /// culled unions stay plain unions: `eval` is the contract's value).
+    pub data: Option<CullLayout>,
 }
+
+impl Mode {
+    /// The word where node `n`'s imported mesh grid starts, where the buffer is bound.
+    pub fn mesh_base(&self, n: usize) -> Option<usize> {
+        self.cull.as_ref().or(self.data.as_ref()).and_then(|c| c.meshes[n])
+    }
+}
+
+/// An imported mesh's sampled field at `p`, its grid at word `base` of `sdfc_cull`
+/// (`abi::cull::mesh_words`): the arithmetic of `sdfc_ir::imported::grid::SampledGrid::value`.
+const MESH_GRID_WGSL: &str = "fn sdfc_mesh_grid(base: u32, p: vec3<f32>) -> f32 {
+    let origin = vec3<f32>(bitcast<f32>(sdfc_cull[base]), bitcast<f32>(sdfc_cull[base + 1u]), bitcast<f32>(sdfc_cull[base + 2u]));
+    let h = bitcast<f32>(sdfc_cull[base + 3u]);
+    let n = vec3<u32>(sdfc_cull[base + 4u], sdfc_cull[base + 5u], sdfc_cull[base + 6u]);
+    let q = (p - origin) / h;
+    let c = clamp(q, vec3<f32>(0.0), vec3<f32>(n * 8u));
+    let o = length(q - c) * h;
+    let b = min(vec3<u32>(c / 8.0), n - vec3<u32>(1u));
+    let entry = sdfc_cull[base + 9u + (b.z * n.y + b.y) * n.x + b.x];
+    var v: f32;
+    if (entry == 0xffffffffu) {
+        let s = n + vec3<u32>(1u);
+        v = sdfc_mesh_trilinear(sdfc_cull[base + 7u] + (b.z * s.y + b.y) * s.x + b.x, s.x, s.x * s.y, c / 8.0 - vec3<f32>(b));
+    } else {
+        let f = c - vec3<f32>(b * 8u);
+        let i = min(vec3<u32>(f), vec3<u32>(7u));
+        v = sdfc_mesh_trilinear(sdfc_cull[base + 8u] + entry + (i.z * 9u + i.y) * 9u + i.x, 9u, 81u, f - vec3<f32>(i));
+    }
+    let w = max(v, 0.0);
+    return select(v, sqrt(o * o + w * w), o > 0.0);
+}
+
+fn sdfc_mesh_trilinear(at: u32, sy: u32, sz: u32, t: vec3<f32>) -> f32 {
+    let x00 = mix(bitcast<f32>(sdfc_cull[at]), bitcast<f32>(sdfc_cull[at + 1u]), t.x);
+    let x10 = mix(bitcast<f32>(sdfc_cull[at + sy]), bitcast<f32>(sdfc_cull[at + sy + 1u]), t.x);
+    let x01 = mix(bitcast<f32>(sdfc_cull[at + sz]), bitcast<f32>(sdfc_cull[at + sz + 1u]), t.x);
+    let x11 = mix(bitcast<f32>(sdfc_cull[at + sy + sz]), bitcast<f32>(sdfc_cull[at + sy + sz + 1u]), t.x);
+    return mix(mix(x00, x10, t.y), mix(x01, x11, t.y), t.z);
+}
+";
 
 fn helper_text(h: &Helper, mode: &Mode) -> String {
     match h {
@@ -76,6 +119,7 @@ fn helper_text(h: &Helper, mode: &Mode) -> String {
         Helper::Warp(w) => w.def().wgsl.to_string(),
         Helper::Hash => sdfc_ir::noise::HASH_WGSL.to_string(),
         Helper::Noise => sdfc_ir::noise::NOISE_WGSL.to_string(),
+        Helper::MeshGrid => MESH_GRID_WGSL.to_string(),
         Helper::CullPrim => cull::cull_prim_wgsl(mode.cull.as_ref().expect("records only with a grid buffer"), mode.count),
     }
 }
@@ -286,7 +330,7 @@ pub fn param_vec4s(scene: &Scene) -> usize {
 /// the words returned beside it (their number is `SDFC_CULL_WORDS`; [`crate::abi::cull::cull_file`] writes
 /// them). A scene without culled unions declares the buffer and leaves it unused.
 pub fn emit_library_culled(scene: &Scene, info: &SceneInfo, group: u32, binding: u32) -> (Library, Vec<u32>) {
-    let mode = Mode { count: false, cull: Some(CullLayout::new(scene)), screen: None };
+    let mode = Mode { count: false, cull: Some(CullLayout::new(scene)), screen: None, data: None };
     let mut text = emit_library_in(scene, info, &mode).text;
     let data = mode.cull.map(|c| c.data).unwrap_or_default();
     let words = data.len();
@@ -310,7 +354,7 @@ pub fn emit_compute(scene: &Scene, info: &SceneInfo) -> String {
 
 /// [`emit_compute`] and the contents of its `sdfc_cull` buffer, from one layout.
 pub fn emit_render(scene: &Scene, info: &SceneInfo) -> (String, Vec<u32>) {
-    let mode = Mode { count: false, cull: Some(CullLayout::new(scene)), screen: info.march_culled };
+    let mode = Mode { count: false, cull: Some(CullLayout::new(scene)), screen: info.march_culled, data: None };
     let wgsl = emit_compute_in(scene, info, &mode);
     (wgsl, mode.cull.map(|c| c.data).unwrap_or_default())
 }
@@ -326,7 +370,7 @@ pub fn emit_compute_plain(scene: &Scene, info: &SceneInfo) -> String {
 /// `sdfc render`; camera rays read the grid's short lists, not per-frame screen lists, which only
 /// `sdfc render`'s host makes (binding 3 stays unused).
 pub fn emit_compute_culled(scene: &Scene, info: &SceneInfo) -> (String, Vec<u32>) {
-    let mode = Mode { count: false, cull: Some(CullLayout::new(scene)), screen: None };
+    let mode = Mode { count: false, cull: Some(CullLayout::new(scene)), screen: None, data: None };
     let mut text = emit_compute_in(scene, info, &mode);
     let data = mode.cull.map(|c| c.data).unwrap_or_default();
     let _ = writeln!(text, "\nconst SDFC_CULL_WORDS: u32 = {}u;", data.len());
@@ -337,7 +381,8 @@ pub fn emit_compute_culled(scene: &Scene, info: &SceneInfo) -> (String, Vec<u32>
 /// `Frame::aov` `PrimEvals` (sdfc-render's `Aov`) then gives the evaluations of each pixel's centre
 /// ray while marching.
 pub fn emit_compute_counting(scene: &Scene, info: &SceneInfo) -> String {
-    let mut out = emit_compute_in(scene, info, &Mode { count: true, cull: Some(CullLayout::new(scene)), screen: info.march_culled });
+    let mut out =
+        emit_compute_in(scene, info, &Mode { count: true, cull: Some(CullLayout::new(scene)), screen: info.march_culled, data: None });
     out.push_str("\nfn sdfc_counted(d: f32) -> f32 {\n    sdfc_prim_evals = sdfc_prim_evals + 1u;\n    return d;\n}\n");
     out
 }
@@ -354,11 +399,22 @@ fn emit_compute_in(scene: &Scene, info: &SceneInfo, mode: &Mode) -> String {
 /// A compute shader that evaluates the distance at a list of points (`src/wgsl/points.wgsl`):
 /// the GPU side of `sdfc eval --gpu` and of the tests that compare it with the f64 evaluator.
 pub fn emit_points(scene: &Scene, info: &SceneInfo) -> String {
-    let mut out = emit_library(scene, info).text;
+    emit_points_with_data(scene, info).0
+}
+
+/// [`emit_points`], and where the scene imports a mesh, the words of the `sdfc_cull` buffer
+/// it reads the mesh's grid from (binding 3).
+pub fn emit_points_with_data(scene: &Scene, info: &SceneInfo) -> (String, Option<Vec<u32>>) {
+    let meshes = scene.nodes.iter().any(|n| matches!(n.kind, NodeKind::ImportedMesh(_)));
+    let mode = Mode { data: meshes.then(|| CullLayout::new(scene)), ..Mode::default() };
+    let mut out = emit_library_in(scene, info, &mode).text;
+    if meshes {
+        out.push_str("@group(0) @binding(3) var<storage, read> sdfc_cull: array<u32>;\n\n");
+    }
     let _ = writeln!(out, "const SDFC_PARAM_VEC4S: u32 = {}u;\n", param_vec4s(scene));
     let _ = writeln!(out, "fn sdfc_eval_inputs() -> SdfcInputs {{\n    return {};\n}}\n", inputs_from_uniform(scene, "sdfc_eval"));
     out.push_str(POINTS_WGSL);
-    out
+    (out, mode.data.map(|c| c.data))
 }
 
 /// The shader `sdfc preview` draws with (`src/wgsl/preview.wgsl`): the library plus a full-screen

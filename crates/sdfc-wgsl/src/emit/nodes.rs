@@ -134,8 +134,12 @@ pub(crate) fn emit_distance_fn(scene: &Scene, mode: &Mode, id: NodeId, node: &No
     let ret = match &node.kind {
         NodeKind::Empty => "SDFC_FAR".to_string(),
         NodeKind::Prim(prim) => prim_code(prim, &mut b, used, "p"),
-        // Refused before emission (`crate::wgsl_form`); the distance to its box is a lower
-        // bound, should a caller emit it anyway.
+        NodeKind::ImportedMesh(_) if mode.mesh_base(n as usize).is_some() => {
+            used.insert(Helper::MeshGrid);
+            b.counted(format!("sdfc_mesh_grid({}u, p)", mode.mesh_base(n as usize).unwrap_or_default()))
+        }
+        // Without the buffer, refused before emission (`crate::wgsl_form`); the distance to
+        // its box is a lower bound, should a caller emit it anyway.
         NodeKind::ImportedMesh(m) => {
             let c: [f64; 3] = std::array::from_fn(|i| (m.bounds.min[i] + m.bounds.max[i]) / 2.0);
             let h: [f64; 3] = std::array::from_fn(|i| (m.bounds.max[i] - m.bounds.min[i]) / 2.0);
