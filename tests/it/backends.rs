@@ -44,7 +44,7 @@ fn check(gpu: &Gpu, name: &str, prepared: &Prepared) {
         .filter_map(|n| match &n.kind {
             sdfc_ir::NodeKind::ImportedMesh(m) => {
                 let ext = (0..3).map(|k| m.bounds.max[k] - m.bounds.min[k]).fold(0.0, f64::max);
-                Some(ext / sdfc_ir::imported::grid::DEFAULT_CELLS as f64)
+                Some(ext / prepared.scene().render.mesh_cells as f64)
             }
             _ => None,
         })

@@ -164,6 +164,31 @@ fn an_imported_mesh_is_a_shape_like_any_other() {
         let (a, b): (f64, f64) = (a.parse().unwrap(), b.parse().unwrap());
         assert!((a - b).abs() < 0.02, "exact {a}, sampled {b}");
     }
+    // A finer grid (`render { mesh_cells }`) keeps the GPU's surface nearer the exact one: the
+    // largest gap at points near the surface shrinks with the cell.
+    let points = dir.join("near.txt");
+    let near: String =
+        (0..400).map(|i| format!("{} {} {}\n", -1.1 + 2.2 * (i as f64 / 400.0), 0.15 + 0.01 * (i % 7) as f64, 0.3)).collect();
+    std::fs::write(&points, near).unwrap();
+    let mut gaps = vec![];
+    for cells in [40, 320] {
+        let fine = dir.join(format!("cells{cells}.sdf"));
+        std::fs::write(&fine, format!("render {{ mesh_cells: {cells} }}\n\nscene {{\n    mesh(\"bracket.stl\")\n}}\n")).unwrap();
+        let f = fine.to_str().unwrap();
+        let (cpu, gpu) =
+            (sdfc(&["eval", f, "--points", points.to_str().unwrap()]), sdfc(&["eval", f, "--gpu", "--points", points.to_str().unwrap()]));
+        assert_eq!((cpu.code, gpu.code), (0, 0), "{}{}", cpu.stderr, gpu.stderr);
+        let gap = cpu
+            .stdout
+            .lines()
+            .zip(gpu.stdout.lines())
+            .map(|(a, b)| (a.parse::<f64>().unwrap(), b.parse::<f64>().unwrap()))
+            .filter(|(a, _)| a.abs() < 0.05)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        gaps.push(gap);
+    }
+    assert!(gaps[1] < gaps[0] / 2.0, "the gaps at 40 and 320 cells: {gaps:?}");
     let stl = dir.join("shell.stl");
     let run = sdfc(&["mesh", s, "-o", stl.to_str().unwrap(), "--resolution", "48"]);
     assert_eq!(run.code, 0, "{}", run.stderr);

@@ -532,6 +532,18 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             let vs = f.value.span;
             let key = f.key.node.as_str();
             match key {
+                "mesh_cells" => {
+                    let Some(x) = self.const_num(&v, vs, key) else { continue };
+                    let (lo, hi) = (2 * sdfc_ir::imported::grid::BRICK as u32, sdfc_ir::limits::MAX_MESH_CELLS);
+                    if x.fract() != 0.0 || x < lo as f64 || x > hi as f64 {
+                        self.diags.push(
+                            Diagnostic::error("range", format!("mesh_cells must be a whole number from {lo} to {hi}, found {x}"))
+                                .at(vs, "out of range"),
+                        );
+                        continue;
+                    }
+                    self.scene.render.mesh_cells = x as u32;
+                }
                 "width" | "height" | "samples" | "max_steps" => {
                     let Some(x) = self.const_num(&v, vs, key) else { continue };
                     let max = match key {

@@ -216,7 +216,7 @@ pub const VOLUME_KEYS: &[&str] = &[
     "step",
 ];
 pub const RENDER_KEYS: &[&str] =
-    &["width", "height", "samples", "max_steps", "max_distance", "epsilon", "background", "ao", "fog", "shutter"];
+    &["width", "height", "samples", "max_steps", "max_distance", "epsilon", "background", "ao", "fog", "shutter", "mesh_cells"];
 
 pub fn primitive(name: &str) -> Option<&'static PrimDef> {
     prim::ALL.iter().copied().find(|d| d.name == name)

@@ -23,6 +23,9 @@ pub const MAX_MESH_FILE_BYTES: u64 = 2560 * 1024 * 1024;
 /// Triangles of one mesh a scene imports with `mesh(path)`: twenty million, the BVH and the
 /// winding-number clusters of which take about 3 GiB.
 pub const MAX_IMPORTED_TRIANGLES: usize = 20_000_000;
+/// Cells along the longest side of an imported mesh's sampled grid (`render { mesh_cells }`):
+/// past it, the grid of a large part outgrows the storage buffers GPUs bind.
+pub const MAX_MESH_CELLS: u32 = 512;
 /// Bytes of one line of a points file (`sdfc eval --points`).
 pub const MAX_POINT_LINE_BYTES: u64 = 4096;
 /// Pixels per side of an image.

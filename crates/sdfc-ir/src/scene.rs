@@ -207,6 +207,9 @@ pub struct RenderSettings {
     /// are marched again with half steps.
     pub relaxation: f64,
     pub refine: bool,
+    /// Cells along the longest side of an imported mesh's sampled grid on the GPU
+    /// (`imported::grid`).
+    pub mesh_cells: u32,
 }
 
 /// The default over-relaxation factor: off. Relaxed steps save a few steps per ray (`bench
@@ -236,6 +239,7 @@ impl Default for RenderSettings {
             shutter: 0.0,
             relaxation: DEFAULT_RELAXATION,
             refine: true,
+            mesh_cells: crate::imported::grid::DEFAULT_CELLS,
         }
     }
 }

@@ -107,7 +107,7 @@ impl CullLayout {
             let NodeKind::ImportedMesh(mesh) = &n.kind else { continue };
             let b = mesh.bounds;
             let ext = (0..3).map(|k| b.max[k] - b.min[k]).fold(0.0, f64::max);
-            let cells = sdfc_ir::imported::grid::DEFAULT_CELLS;
+            let cells = scene.render.mesh_cells;
             let band = bands[i] + MESH_BAND_CELLS * ext / cells as f64;
             meshes[i] = Some(data.len());
             let grid = mesh.sampled(cells, band);
