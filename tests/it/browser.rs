@@ -234,6 +234,29 @@ fn the_page_renders_like_the_cpu_backend_and_follows_edits() {
     assert_eq!(d["line"], 5, "{d}");
 }
 
+/// An imported mesh in the page: its grid reaches the browser beside the shader, and the frame
+/// is the CPU backend's (whose distance is exact) but for a few pixels.
+#[test]
+fn the_page_draws_an_imported_mesh_like_the_cpu_backend() {
+    let dir = scratch("browser-mesh");
+    let tetra = "v -1 0 -1\nv 1 0 -1\nv 0 0 1\nv 0 1.4 0\nf 1 2 3\nf 1 4 2\nf 2 4 3\nf 3 4 1\n";
+    std::fs::write(dir.join("part.obj"), tetra).unwrap();
+    let scene = dir.join("scene.sdf");
+    std::fs::write(
+        &scene,
+        "camera { position: [2.5, 2, 3], target: [0, 0.5, 0], fov: 45 }\nlight { direction: [-0.5, 1, 0.4], shadow: 12 }\n\nscene {\n    mesh(\"part.obj\").round(0.05).color(#d07a3f)\n}\n",
+    )
+    .unwrap();
+    let p = preview_server(&scene);
+    let url = format!("http://127.0.0.1:{}/?token={}&selftest=1&w=96&h=54", p.port, p.token);
+    let _chromium = browser(&url, free_port(), &dir.join("profile"));
+    let first = report(&p, 1);
+    assert_eq!(first["kind"], "frame", "{first}");
+    cpu_render(&scene, &dir.join("cpu.png"));
+    let off = differing(&first, &dir.join("cpu.png"));
+    assert!(off * 50 <= 96 * 54, "{off} pixels of the browser's frame differ from the CPU backend's");
+}
+
 #[test]
 fn every_example_passes_the_browsers_wgsl_compiler() {
     let dir = scratch("browser-compile");

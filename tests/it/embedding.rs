@@ -59,7 +59,28 @@ fn every_flavour_and_target_validates() {
         let stem = ex.file_stem().unwrap().to_string_lossy().to_string();
         for (flavour, target) in combos {
             let out = dir.join(format!("{stem}.{flavour}.{target}"));
-            let run = sdfc(&["compile", ex.to_str().unwrap(), "--emit", flavour, "--target", target, "-o", out.to_str().unwrap()]);
+            let mut run = sdfc(&["compile", ex.to_str().unwrap(), "--emit", flavour, "--target", target, "-o", out.to_str().unwrap()]);
+            // A scene that imports a mesh needs the buffer its grid is in: refused without
+            // `--cull-binding`, with it where the flavour takes one, and by Shadertoy always.
+            if run.code != 0 && run.stderr.contains("`sdfc_cull` buffer") {
+                assert!(!out.exists(), "{stem} --emit {flavour}: a refused output was written");
+                if *flavour == "shadertoy" {
+                    continue;
+                }
+                let binding = if *flavour == "compute" { "0:2" } else { "1:0" };
+                run = sdfc(&[
+                    "compile",
+                    ex.to_str().unwrap(),
+                    "--emit",
+                    flavour,
+                    "--target",
+                    target,
+                    "--cull-binding",
+                    binding,
+                    "-o",
+                    out.to_str().unwrap(),
+                ]);
+            }
             assert_eq!(run.code, 0, "{stem} --emit {flavour} --target {target}: {}", run.stderr);
             match (*flavour, *target) {
                 (_, "spirv") => {

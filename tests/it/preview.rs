@@ -236,6 +236,35 @@ fn saving_an_imported_file_reloads_and_a_new_import_is_watched_too() {
     assert!(body.contains("\"version\":4") && body.contains("\"ok\":true"), "{body}");
 }
 
+/// A scene that imports a mesh: the page gets the mesh's grid beside the shader, and saving a
+/// new mesh file reloads the scene with the new grid.
+#[test]
+fn saving_an_imported_mesh_reloads_with_its_new_grid() {
+    let dir = scratch("preview-mesh");
+    let tetra = |s: f64| format!("v 0 0 0\nv {s} 0 0\nv 0 {s} 0\nv 0 0 {s}\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 3 1 4\n");
+    std::fs::write(dir.join("part.obj"), tetra(1.0)).unwrap();
+    let scene = dir.join("main.sdf");
+    std::fs::write(&scene, "scene {\n    mesh(\"part.obj\").round(0.05)\n}\n").unwrap();
+    let s = preview_server(&scene);
+    let mut events = event_stream(&s);
+    assert_eq!(next_event(&mut events), 1);
+    let words = |body: &str| -> Vec<u64> {
+        let v: serde_json::Value = serde_json::from_str(body).unwrap();
+        let data =
+            v["scene"]["data"].as_array().or(v["data"].as_array()).unwrap_or_else(|| panic!("no grid in {}", &body[..body.len().min(300)]));
+        data.iter().map(|w| w.as_u64().unwrap()).collect()
+    };
+    let (_, first) = get(&s, "/scene");
+    assert!(first.contains("sdfc_mesh_grid") && first.contains("@binding(2) var<storage, read> sdfc_cull"), "the shader reads the grid");
+    let before = words(&first);
+    std::thread::sleep(Duration::from_millis(200));
+    std::fs::write(dir.join("part.obj"), tetra(2.0)).unwrap();
+    assert_eq!(next_event(&mut events), 2);
+    let (_, second) = get(&s, "/scene");
+    assert!(second.contains("\"version\":2") && second.contains("\"ok\":true"), "{}", &second[..second.len().min(300)]);
+    assert_ne!(words(&second), before, "the grid follows the file");
+}
+
 #[test]
 fn event_streams_are_capped() {
     let dir = scratch("preview-streams");

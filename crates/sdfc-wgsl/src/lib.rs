@@ -45,8 +45,7 @@ impl CompileError {
 }
 
 /// Refuses a scene that imports a mesh for an output without the `sdfc_cull` buffer, which
-/// holds the mesh's sampled field: the point shader, the preview, and the flavours compiled
-/// without `--cull-binding`.
+/// holds the mesh's sampled field: the flavours compiled without `--cull-binding`.
 pub fn wgsl_form(scene: &sdfc_ir::Scene) -> Result<(), CompileError> {
     match scene.nodes.iter().find_map(|n| match &n.kind {
         sdfc_ir::NodeKind::ImportedMesh(m) => Some(m),

@@ -41,8 +41,8 @@ impl Compiler for SceneCompiler {
         };
         let prepared = sdfc_ir::Prepared::optimized(scene, self.opt_level);
         let scene = prepared.scene();
-        let wgsl = match sdfc_wgsl::wgsl_form(scene).and_then(|()| sdfc_wgsl::check(sdfc_wgsl::emit::emit_preview(scene, prepared.info())))
-        {
+        let (wgsl, data) = sdfc_wgsl::emit::emit_preview_with_data(scene, prepared.info());
+        let wgsl = match sdfc_wgsl::check(wgsl) {
             Ok((wgsl, _)) => wgsl,
             Err(e) => {
                 let message = match e {
@@ -66,6 +66,8 @@ impl Compiler for SceneCompiler {
             "name": name,
             "file": self.input.display().to_string(),
             "wgsl": wgsl,
+            // An imported mesh's sampled grid: the words of `sdfc_cull` (binding 2).
+            "data": data,
             "params": params,
             "paramVec4s": sdfc_wgsl::emit::param_vec4s(scene),
             "camera": { "position": c.position, "target": c.target, "up": c.up, "fov": c.fov },

@@ -91,9 +91,12 @@ async function build(scene) {
     throw new Error(`the browser's WGSL compiler rejected the shader (a bug in sdfc): ${errors[0].lineNum}: ${errors[0].message}`);
   }
   // One layout for both pipelines, so that one bind group serves the draft and the full one.
-  const bindGroupLayout = device.createBindGroupLayout({
-    entries: [{ binding: 0, visibility: GPUShaderStage.VERTEX | GPUShaderStage.FRAGMENT, buffer: { type: 'uniform' } }],
-  });
+  // A scene that imports a mesh reads its sampled grid from `sdfc_cull` at binding 2.
+  const layoutEntries = [{ binding: 0, visibility: GPUShaderStage.VERTEX | GPUShaderStage.FRAGMENT, buffer: { type: 'uniform' } }];
+  if (scene.data) {
+    layoutEntries.push({ binding: 2, visibility: GPUShaderStage.FRAGMENT, buffer: { type: 'read-only-storage' } });
+  }
+  const bindGroupLayout = device.createBindGroupLayout({ entries: layoutEntries });
   const layout = device.createPipelineLayout({ bindGroupLayouts: [bindGroupLayout] });
   const descriptor = (entryPoint) => ({
     layout,
@@ -108,7 +111,14 @@ async function build(scene) {
   if (failure) throw new Error(`the pipeline did not build: ${failure.message}`);
   const full = device.createRenderPipelineAsync(descriptor('sdfc_preview_fs'));
   const uniforms = device.createBuffer({ size: uniformSize(scene), usage: GPUBufferUsage.UNIFORM | GPUBufferUsage.COPY_DST });
-  const bindGroup = device.createBindGroup({ layout: bindGroupLayout, entries: [{ binding: 0, resource: { buffer: uniforms } }] });
+  const entries = [{ binding: 0, resource: { buffer: uniforms } }];
+  if (scene.data) {
+    const words = new Uint32Array(scene.data);
+    const data = device.createBuffer({ size: words.byteLength, usage: GPUBufferUsage.STORAGE | GPUBufferUsage.COPY_DST });
+    device.queue.writeBuffer(data, 0, words);
+    entries.push({ binding: 2, resource: { buffer: data } });
+  }
+  const bindGroup = device.createBindGroup({ layout: bindGroupLayout, entries });
   return { pipeline, full, draft: true, uniforms, bindGroup, module, cameraPipeline: null };
 }
 

@@ -422,9 +422,20 @@ pub fn emit_points_with_data(scene: &Scene, info: &SceneInfo) -> (String, Option
 /// uniform (group 0, binding 0), and writes colour or a geometric output (`aov`: 0 colour,
 /// 1 mask, 2 depth, 3 normal, 4 steps).
 pub fn emit_preview(scene: &Scene, info: &SceneInfo) -> String {
-    let mut out = emit_library(scene, info).text;
+    emit_preview_with_data(scene, info).0
+}
+
+/// [`emit_preview`], and where the scene imports a mesh, the words of the `sdfc_cull` buffer
+/// it reads the mesh's grid from (binding 2).
+pub fn emit_preview_with_data(scene: &Scene, info: &SceneInfo) -> (String, Option<Vec<u32>>) {
+    let meshes = scene.nodes.iter().any(|n| matches!(n.kind, NodeKind::ImportedMesh(_)));
+    let mode = Mode { data: meshes.then(|| CullLayout::new(scene)), ..Mode::default() };
+    let mut out = emit_library_in(scene, info, &mode).text;
+    if meshes {
+        out.push_str("@group(0) @binding(2) var<storage, read> sdfc_cull: array<u32>;\n\n");
+    }
     let _ = writeln!(out, "const SDFC_PARAM_VEC4S: u32 = {}u;\n", param_vec4s(scene));
     let _ = writeln!(out, "fn sdfc_preview_inputs() -> SdfcInputs {{\n    return {};\n}}\n", inputs_from_uniform(scene, "sdfc_view"));
     out.push_str(PREVIEW_WGSL);
-    out
+    (out, mode.data.map(|c| c.data))
 }
