@@ -79,17 +79,37 @@ fn hit_functions_are_chunked() {
     }
 }
 
-/// The preview's shader validates for every example.
+/// Imports and meshes read beside the importing file, as `sdfc` reads them.
+struct DirLoader {
+    dirs: Vec<std::path::PathBuf>,
+}
+
+impl sdfc_elaborate::SourceLoader for DirLoader {
+    fn load(&mut self, from: FileId, path: &str) -> Result<(FileId, String), String> {
+        let file = self.dirs[from.0 as usize].join(path);
+        let text = std::fs::read_to_string(&file).map_err(|e| format!("{}: {e}", file.display()))?;
+        self.dirs.push(file.parent().unwrap().to_path_buf());
+        Ok((FileId(self.dirs.len() as u32 - 1), text))
+    }
+
+    fn load_mesh(&mut self, from: FileId, path: &str) -> Result<std::sync::Arc<sdfc_ir::imported::ImportedMesh>, String> {
+        let file = self.dirs[from.0 as usize].join(path);
+        sdfc_mesh::read::imported_mesh(path, &std::fs::read(&file).map_err(|e| format!("{}: {e}", file.display()))?)
+    }
+}
+
+/// The preview's shader validates for every example (with its imports and meshes).
 #[test]
 fn the_preview_shader_validates() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
-    for e in std::fs::read_dir(dir).unwrap() {
+    for e in std::fs::read_dir(&dir).unwrap() {
         let path = e.unwrap().path();
-        if path.extension().is_none_or(|x| x != "sdf") || path.to_string_lossy().contains("imports") {
+        if path.extension().is_none_or(|x| x != "sdf") {
             continue;
         }
         let src = std::fs::read_to_string(&path).unwrap();
-        let scene = elaborate(FileId(0), &src, &mut NoImports).scene.unwrap_or_else(|| panic!("{path:?}"));
+        let mut loader = DirLoader { dirs: vec![dir.clone()] };
+        let scene = elaborate(FileId(0), &src, &mut loader).scene.unwrap_or_else(|| panic!("{path:?}"));
         let scene = sdfc_ir::opt::optimize(&scene, sdfc_ir::opt::OptLevel::O2);
         sdfc_wgsl::check(sdfc_wgsl::emit::emit_preview(&scene, &sdfc_ir::SceneInfo::of(&scene)))
             .unwrap_or_else(|e| panic!("{path:?}: {e:?}"));
