@@ -2,7 +2,8 @@
 # Regenerates every picture: the README gallery (examples/gallery/, from examples/*.sdf) and the
 # book's reference pictures (book/src/reference/pictures/, from book/src/reference/scenes/*.sdf,
 # each at the size its own render block gives; the other pages' pictures from book/src/scenes/
-# at 320x180, and the Volumes chapter's from its examples at 480x270, 4 samples), with the release
+# at 320x180, the Volumes chapter's from its examples at 480x270, 4 samples, and the Meshes in
+# chapter's from its example at 480x270), with the release
 # build of sdfc.
 # Run from anywhere: book/render-pictures.sh [GALLERY_WIDTH GALLERY_HEIGHT]
 set -euo pipefail
@@ -27,6 +28,9 @@ for scene in book/src/scenes/*.sdf; do
     echo "rendering $name"
     target/release/sdfc render "$scene" -o "book/src/pictures/$name.png" --width 320 --height 180 --samples 4
 done
+# The Meshes in chapter shows the example itself.
+echo "rendering imported_part"
+target/release/sdfc render examples/imported_part.sdf -o book/src/pictures/imported_part.png --width 480 --height 270
 for name in fog_valley cloud light_shafts; do
     echo "rendering volumes-$name"
     target/release/sdfc render "examples/$name.sdf" -o "book/src/pictures/volumes-$name.png" --width 480 --height 270 --samples 4
