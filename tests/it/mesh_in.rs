@@ -115,15 +115,8 @@ trimesh.Trimesh(c.vertices, c.faces[keep], process=False).export(out + "/holed.p
 #[test]
 fn an_imported_mesh_is_a_shape_like_any_other() {
     let dir = scratch("mesh_in_shape");
-    let run = sdfc(&[
-        "mesh",
-        root().join("examples/bracket.sdf").to_str().unwrap(),
-        "-o",
-        dir.join("bracket.stl").to_str().unwrap(),
-        "--resolution",
-        "96",
-    ]);
-    assert_eq!(run.code, 0, "{}", run.stderr);
+    // The example's mesh of the bracket (`sdfc mesh examples/bracket.sdf --resolution 64`).
+    std::fs::copy(root().join("examples/parts/bracket.stl"), dir.join("bracket.stl")).unwrap();
     let scene = dir.join("shell.sdf");
     std::fs::write(
         &scene,

@@ -41,7 +41,7 @@ pub fn compile_failure(e: sdfc_wgsl::CompileError) -> Failure {
         sdfc_wgsl::CompileError::TooLarge { bytes } => {
             Failure::user(format!("error: {}", sdfc_wgsl::CompileError::too_large_message(bytes)))
         }
-        sdfc_wgsl::CompileError::CpuOnly(m) => Failure::user(format!("error: {m}")),
+        sdfc_wgsl::CompileError::NeedsDataBuffer(m) => Failure::user(format!("error: {m}")),
         sdfc_wgsl::CompileError::Internal(e) => internal_error("naga rejected the shader that sdfc generated", &e.message, &e.wgsl),
     }
 }

@@ -318,6 +318,14 @@ impl Scene {
         }
     }
 
+    /// The meshes the scene imports (`mesh(path)`), node by node.
+    pub fn imported_meshes(&self) -> impl Iterator<Item = &std::sync::Arc<crate::imported::ImportedMesh>> {
+        self.nodes.iter().filter_map(|n| match &n.kind {
+            NodeKind::ImportedMesh(m) => Some(m),
+            _ => None,
+        })
+    }
+
     pub fn has_textures(&self) -> bool {
         self.materials.iter().any(|m| m.uses_point(&self.exprs))
     }

@@ -246,7 +246,7 @@ fn shadertoy_params(scene: &Scene) -> String {
 /// translated or returned; a rejection is an internal error.
 pub fn compile(scene: &Scene, info: &SceneInfo, opts: &Options) -> Result<Compiled, CompileError> {
     if opts.cull_binding.is_none() || !takes_cull_binding(opts.flavour) {
-        crate::wgsl_form(scene)?;
+        crate::check_data_buffer(scene)?;
     }
     let (module, cull_words) = wgsl_module(scene, info, opts.flavour, opts.cull_binding);
     Ok(Compiled { output: translate(&module, opts)?, cull_words })

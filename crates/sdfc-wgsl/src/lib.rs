@@ -28,9 +28,9 @@ pub enum CompileError {
     TooLarge { bytes: usize },
     /// naga rejected the emitted WGSL: a bug of this compiler.
     Internal(InternalError),
-    /// The scene holds something that has no WGSL form (an imported mesh): the message says
-    /// what and where it can be drawn instead.
-    CpuOnly(String),
+    /// The scene imports a mesh, whose sampled grid only an output with the `sdfc_cull`
+    /// buffer can read: the message says which outputs have one.
+    NeedsDataBuffer(String),
 }
 
 impl CompileError {
@@ -46,12 +46,9 @@ impl CompileError {
 
 /// Refuses a scene that imports a mesh for an output without the `sdfc_cull` buffer, which
 /// holds the mesh's sampled field: the flavours compiled without `--cull-binding`.
-pub fn wgsl_form(scene: &sdfc_ir::Scene) -> Result<(), CompileError> {
-    match scene.nodes.iter().find_map(|n| match &n.kind {
-        sdfc_ir::NodeKind::ImportedMesh(m) => Some(m),
-        _ => None,
-    }) {
-        Some(m) => Err(CompileError::CpuOnly(format!(
+pub fn check_data_buffer(scene: &sdfc_ir::Scene) -> Result<(), CompileError> {
+    match scene.imported_meshes().next() {
+        Some(m) => Err(CompileError::NeedsDataBuffer(format!(
             "the scene imports the mesh \"{}\", whose sampled field the GPU reads from the `sdfc_cull` buffer, and this output has none: `sdfc render` and `sdfc compile --cull-binding GROUP:BINDING` bind it; `sdfc eval` and `sdfc mesh` measure the mesh exactly on the CPU",
             m.path
         ))),

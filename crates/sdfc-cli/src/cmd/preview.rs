@@ -47,7 +47,7 @@ impl Compiler for SceneCompiler {
             Err(e) => {
                 let message = match e {
                     sdfc_wgsl::CompileError::TooLarge { bytes } => sdfc_wgsl::CompileError::too_large_message(bytes),
-                    sdfc_wgsl::CompileError::CpuOnly(m) => m,
+                    sdfc_wgsl::CompileError::NeedsDataBuffer(m) => m,
                     sdfc_wgsl::CompileError::Internal(i) => {
                         format!("internal compiler error: naga rejected the preview shader: {}", i.message)
                     }

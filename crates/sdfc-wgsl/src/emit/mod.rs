@@ -396,6 +396,19 @@ fn emit_compute_in(scene: &Scene, info: &SceneInfo, mode: &Mode) -> String {
     out
 }
 
+/// The plain library where the scene imports no mesh; where it does, the library whose meshes
+/// (and only they: culled unions stay plain unions) read their grids from `sdfc_cull` at
+/// `binding` of group 0, declared after it, and the mode that holds the buffer's layout.
+fn library_with_mesh_data(scene: &Scene, info: &SceneInfo, binding: u32) -> (String, Mode) {
+    let meshes = scene.imported_meshes().next().is_some();
+    let mode = Mode { data: meshes.then(|| CullLayout::new(scene)), ..Mode::default() };
+    let mut out = emit_library_in(scene, info, &mode).text;
+    if meshes {
+        let _ = writeln!(out, "@group(0) @binding({binding}) var<storage, read> sdfc_cull: array<u32>;\n");
+    }
+    (out, mode)
+}
+
 /// A compute shader that evaluates the distance at a list of points (`src/wgsl/points.wgsl`):
 /// the GPU side of `sdfc eval --gpu` and of the tests that compare it with the f64 evaluator.
 pub fn emit_points(scene: &Scene, info: &SceneInfo) -> String {
@@ -405,12 +418,7 @@ pub fn emit_points(scene: &Scene, info: &SceneInfo) -> String {
 /// [`emit_points`], and where the scene imports a mesh, the words of the `sdfc_cull` buffer
 /// it reads the mesh's grid from (binding 3).
 pub fn emit_points_with_data(scene: &Scene, info: &SceneInfo) -> (String, Option<Vec<u32>>) {
-    let meshes = scene.nodes.iter().any(|n| matches!(n.kind, NodeKind::ImportedMesh(_)));
-    let mode = Mode { data: meshes.then(|| CullLayout::new(scene)), ..Mode::default() };
-    let mut out = emit_library_in(scene, info, &mode).text;
-    if meshes {
-        out.push_str("@group(0) @binding(3) var<storage, read> sdfc_cull: array<u32>;\n\n");
-    }
+    let (mut out, mode) = library_with_mesh_data(scene, info, 3);
     let _ = writeln!(out, "const SDFC_PARAM_VEC4S: u32 = {}u;\n", param_vec4s(scene));
     let _ = writeln!(out, "fn sdfc_eval_inputs() -> SdfcInputs {{\n    return {};\n}}\n", inputs_from_uniform(scene, "sdfc_eval"));
     out.push_str(POINTS_WGSL);
@@ -428,12 +436,7 @@ pub fn emit_preview(scene: &Scene, info: &SceneInfo) -> String {
 /// [`emit_preview`], and where the scene imports a mesh, the words of the `sdfc_cull` buffer
 /// it reads the mesh's grid from (binding 2).
 pub fn emit_preview_with_data(scene: &Scene, info: &SceneInfo) -> (String, Option<Vec<u32>>) {
-    let meshes = scene.nodes.iter().any(|n| matches!(n.kind, NodeKind::ImportedMesh(_)));
-    let mode = Mode { data: meshes.then(|| CullLayout::new(scene)), ..Mode::default() };
-    let mut out = emit_library_in(scene, info, &mode).text;
-    if meshes {
-        out.push_str("@group(0) @binding(2) var<storage, read> sdfc_cull: array<u32>;\n\n");
-    }
+    let (mut out, mode) = library_with_mesh_data(scene, info, 2);
     let _ = writeln!(out, "const SDFC_PARAM_VEC4S: u32 = {}u;\n", param_vec4s(scene));
     let _ = writeln!(out, "fn sdfc_preview_inputs() -> SdfcInputs {{\n    return {};\n}}\n", inputs_from_uniform(scene, "sdfc_view"));
     out.push_str(PREVIEW_WGSL);

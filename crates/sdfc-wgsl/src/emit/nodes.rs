@@ -138,7 +138,7 @@ pub(crate) fn emit_distance_fn(scene: &Scene, mode: &Mode, id: NodeId, node: &No
             used.insert(Helper::MeshGrid);
             b.counted(format!("sdfc_mesh_grid({}u, p)", mode.mesh_base(n as usize).unwrap_or_default()))
         }
-        // Without the buffer, refused before emission (`crate::wgsl_form`); the distance to
+        // Without the buffer, refused before emission (`crate::check_data_buffer`); the distance to
         // its box is a lower bound, should a caller emit it anyway.
         NodeKind::ImportedMesh(m) => {
             let c: [f64; 3] = std::array::from_fn(|i| (m.bounds.min[i] + m.bounds.max[i]) / 2.0);
