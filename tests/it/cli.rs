@@ -1283,3 +1283,92 @@ fn help_and_messages_say_what_is_true() {
     assert!(run.stderr.contains("is empty") && !run.stderr.contains("unbounded"), "{}", run.stderr);
     assert!(!out.exists());
 }
+
+/// `render --section`: the plane's pixel centres, counted inside exactly, on the CPU's pruned
+/// path for a scene that is one field, its path through points for other scenes, and the GPU's;
+/// the distance picture's colours; bad sections refused with usage errors.
+#[test]
+fn sections_draw_the_plane_on_both_backends() {
+    // Pixel centres of a 64 × 64 image of [-1, 1]² within radius 0.5 of (0.2, 0).
+    let inside = |x: f64, y: f64| ((x - 0.2) * (x - 0.2) + y * y).sqrt() <= 0.5;
+    let want: usize =
+        (0..64 * 64).filter(|k| inside(-1.0 + (k % 64) as f64 / 32.0 + 1.0 / 64.0, 1.0 - (k / 64) as f64 / 32.0 - 1.0 / 64.0)).count();
+    let field = "scene { field { let q = p.xy - [0.2, 0]; length(q) - 0.5 } }";
+    let ball = "scene { sphere(0.5).translate([0.2, 0, 0]) }";
+    for (name, src, section, backend, slack) in [
+        ("field-cpu", field, "z=0.3", "cpu", 0),
+        ("ball-cpu", ball, "z=0", "cpu", 0),
+        ("ball-above", ball, "y=0", "cpu", 0),
+        ("field-gpu", field, "z=0", "gpu", 4),
+    ] {
+        check(
+            &format!("section-{name}"),
+            Case {
+                args: &[
+                    "render",
+                    "-",
+                    "-o",
+                    "{dir}/s.png",
+                    "--section",
+                    section,
+                    "--window=-1,-1,1,1",
+                    "--aov",
+                    "mask",
+                    "--width",
+                    "64",
+                    "--height",
+                    "64",
+                    "--backend",
+                    backend,
+                ],
+                stdin: Some(src),
+                code: 0,
+                stdout: &[],
+                stderr: &[],
+            },
+        );
+        let img = image::open(root().join(format!("target/test-scratch/cli-section-{name}/s.png"))).unwrap().to_luma8();
+        let got = img.pixels().filter(|p| p.0[0] == 255).count();
+        assert!(got.abs_diff(want) <= slack, "{name}: {got} pixels inside, {want} wanted");
+    }
+    // The distance picture: white on the surface, orange outside, blue inside.
+    check(
+        "section-colour",
+        Case {
+            args: &[
+                "render",
+                "-",
+                "-o",
+                "{dir}/c.png",
+                "--section",
+                "z=0",
+                "--window=-1,-1,1,1",
+                "--width",
+                "64",
+                "--height",
+                "64",
+                "--backend",
+                "cpu",
+            ],
+            stdin: Some(field),
+            code: 0,
+            stdout: &[],
+            stderr: &[],
+        },
+    );
+    let img = image::open(root().join("target/test-scratch/cli-section-colour/c.png")).unwrap().to_rgb8();
+    let (outside, centre) = (img.get_pixel(2, 2).0, img.get_pixel(38, 32).0);
+    assert!(outside[0] > outside[2], "outside is not orange: {outside:?}");
+    assert!(centre[2] > centre[0], "inside is not blue: {centre:?}");
+    for (args, message) in [
+        (&["--section", "w=1"][..], "--section takes AXIS=VALUE"),
+        (&["--section", "z=inf"][..], "--section takes AXIS=VALUE"),
+        (&["--section", "z=0", "--window", "1,1,0,0"][..], "--window takes U0,V0,U1,V1"),
+        (&["--section", "z=0", "--aov", "depth"][..], "a section is drawn as the distance picture"),
+    ] {
+        let mut all = vec!["render", "-", "-o", "{dir}/bad.png"];
+        all.extend_from_slice(args);
+        let run = check("section-bad", Case { args: &all, stdin: Some(field), code: 2, stdout: &[], stderr: &[message] });
+        assert!(!root().join("target/test-scratch/cli-section-bad/bad.png").exists(), "{}", run.stderr);
+    }
+}

@@ -242,6 +242,65 @@ fn polygons_agree_on_cpu_and_gpu() {
     assert!(failures.is_empty(), "\n{}", failures.join("\n"));
 }
 
+/// A field written as `lets` that share values, as a model exported from another tool is: `n`
+/// values, each the one before combined with a circle around a point of the plane or with an
+/// earlier value (the recent ones more often), the distance the minimum of the last few.
+fn shared_lets_field(n: usize, seed: u64) -> String {
+    let mut rng = Rng(seed);
+    let circle = |rng: &mut Rng| {
+        let (x, y, r) = (rng.range(-1.5, 1.5), rng.range(-1.5, 1.5), rng.range(0.05, 0.4));
+        format!("(length(p.xy - [{x:.3}, {y:.3}]) - {r:.3})")
+    };
+    let mut body = format!("field {{\n    let v0 = {}\n", circle(&mut rng));
+    for i in 1..n {
+        let b = if rng.next() < 0.3 {
+            circle(&mut rng)
+        } else {
+            let back = ((rng.next() * rng.next()) * i as f64) as usize + 1;
+            format!("v{}", i.saturating_sub(back))
+        };
+        let a = format!("v{}", i - 1);
+        let value = match (rng.next() * 4.0) as u32 {
+            0 => format!("min({a}, {b})"),
+            1 => format!("max({a}, -{b})"),
+            2 => format!("max({a}, {b} - 0.05)"),
+            _ => format!("0.5 * ({a} + {b})"),
+        };
+        body.push_str(&format!("    let v{i} = {value}\n"));
+    }
+    body.push_str(&format!("    min(min(v{}, v{}), max(v{}, abs(p.z) - 0.5))\n}}", n - 1, n - 2, n - 3));
+    format!("scene {{\n{body}\n}}")
+}
+
+/// Point-level `let`s: fields written as DAGs of shared values agree on the CPU and the GPU.
+/// The big one is printed as several parts (functions handing values over), the chain as 31
+/// `let`s that each read the one before twice (a tree of two billion nodes, a DAG of ninety),
+/// and a profile written as an expression is extruded like any profile.
+#[test]
+fn fields_of_shared_lets_agree_on_cpu_and_gpu() {
+    let chain: String = (0..30).map(|i| format!("let a{} = 0.5 * (a{i} + a{i} * a{i})\n", i + 1)).collect();
+    let big = shared_lets_field(3 * sdfc_wgsl::emit::expr::PART_STATEMENTS, 23);
+    let cases = vec![
+        compile("a field of shared lets", &big, 0.0, 0.0),
+        compile(
+            "a chain of lets",
+            &format!("scene {{ field {{\nlet a0 = clamp(abs(p.x) * 0.5, 0, 0.9)\n{chain}length(p) - 1 + 0.1 * a30 }} }}"),
+            0.0,
+            0.0,
+        ),
+        compile(
+            "a profile of lets",
+            "param w = 0.5 in 0..1\nscene { profile { let q = abs(p) - [0.5, 0.3 * w]; length(max(q, 0)) + min(max(q.x, q.y), 0) }.extrude(0.4) }",
+            0.0,
+            0.0,
+        ),
+    ];
+    let lib = sdfc_wgsl::emit_library(&cases[0].scene, &SceneInfo::of(&cases[0].scene)).text;
+    assert!(lib.matches("fn sdfc_part").count() >= 3, "the big field is not printed as parts");
+    let failures = compare(&cases, 512, 29);
+    assert!(failures.is_empty(), "\n{}", failures.join("\n"));
+}
+
 /// The noise functions (`sdfc_ir::noise`: the same integer hash and formulas in f64 and in
 /// WGSL) agree on the CPU and the GPU, in fields, displacements and under run-time inputs.
 #[test]

@@ -176,6 +176,15 @@ pub struct RenderArgs {
     /// a PNG that `sdfc stitch` joins with the others.
     #[arg(long)]
     pub region: Option<String>,
+    /// Draw the section of the scene on the plane AXIS=VALUE (`z=0`, `y=0.5`, `x=-1`) instead of
+    /// a camera's view: the distance picture, or with `--aov mask` white inside. A 2D field or
+    /// profile is drawn as the image it is.
+    #[arg(long, value_name = "AXIS=VALUE")]
+    pub section: Option<String>,
+    /// With --section: the rectangle U0,V0,U1,V1 of the plane the image covers (U to the right,
+    /// V up); by default the scene's bounds across the plane, or [-1, 1] high.
+    #[arg(long, value_name = "U0,V0,U1,V1", requires = "section", allow_hyphen_values = true)]
+    pub window: Option<String>,
     /// Frames per second of an animation (`time` advances by 1/fps per frame).
     #[arg(long, default_value_t = 30.0, allow_hyphen_values = true, value_parser = parse_finite)]
     pub fps: f64,

@@ -33,8 +33,9 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         };
         let values = self.eval_args(args);
         // `union(0.3)` could mean any of the blends: only `field` has one argument to give by position.
-        let Some(bound) = self.bind_builtin(name, sig.params, name == "field", args, values, callee.span) else { return Value::Error };
-        if name == "field" {
+        let written = name == "field" || name == "profile";
+        let Some(bound) = self.bind_builtin(name, sig.params, written, args, values, callee.span) else { return Value::Error };
+        if written {
             let lip = bound[0].clone().map(|(v, s)| (self.const_num(&v, s, "a field's lipschitz bound"), s));
             let lipschitz = match lip {
                 Some((Some(l), s)) if l <= 0.0 => {
@@ -43,17 +44,10 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 Some((Some(l), _)) => l,
                 _ => return Value::Error,
             };
-            let exprs: Vec<&ast::Expr> =
-                block.items.iter().filter_map(|i| if let BlockItem::Expr(e) = i { Some(e) } else { None }).collect();
-            if exprs.len() != 1 || block.items.len() != 1 {
-                return self.error(
-                    Diagnostic::error("syntax", "`field { … }` holds exactly one expression of `p`")
-                        .at(block.span, "expected one expression"),
-                );
-            }
-            let v = self.with_point(|el| el.expr(exprs[0]));
-            let Some(expr) = self.to_num(&v, exprs[0].span) else { return Value::Error };
-            return Value::Shape(self.push_node(NodeKind::Field { expr, lipschitz }, span));
+            let profile = name == "profile";
+            let Some(expr) = self.field_body(name, block, if profile { 2 } else { 3 }) else { return Value::Error };
+            let node = self.push_node(NodeKind::Field { expr, lipschitz }, span);
+            return if profile { Value::Profile(node) } else { Value::Shape(node) };
         }
         let op = match name {
             "union" => CombineOp::Union,
@@ -127,6 +121,58 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         if profile { Value::Profile(node) } else { Value::Shape(node) }
     }
 
+    /// The body of `field { … }` or `profile { … }`: `let`s of the point, then the one expression
+    /// that is the distance. The point `p` has `dimensions` components (3, or 2 in a profile).
+    /// A `let` is elaborated once, into the expression arena, whose hash-consing shares it
+    /// wherever it is used: the body is a DAG however often its names are read.
+    fn field_body(&mut self, name: &str, block: &ast::Block, dimensions: u8) -> Option<ExprId> {
+        let Some((BlockItem::Expr(last), lets)) = block.items.split_last() else {
+            let at = match block.items.last() {
+                Some(BlockItem::Let { name, value }) => name.span.to(value.span),
+                Some(BlockItem::For { span, .. }) => *span,
+                _ => block.span,
+            };
+            self.diags.push(
+                Diagnostic::error("syntax", format!("`{name} {{ … }}` ends with the expression of its distance"))
+                    .at(at, "expected the distance after this")
+                    .note(format!("help: write `{name} {{ let r = length(p); r - 1 }}`")),
+            );
+            return None;
+        };
+        let p: Vec<ExprId> = (0..dimensions).map(|i| self.scene.exprs.point(i)).collect();
+        let mark = self.locals.len();
+        self.locals.push(Binding::Implicit(Implicit::Point), Value::Vec(p));
+        let mut ok = true;
+        for item in lets {
+            match item {
+                BlockItem::Let { name, value } => {
+                    let v = self.expr(value);
+                    self.locals.push(self.binding(name), v);
+                }
+                BlockItem::For { span, .. } => {
+                    ok = false;
+                    self.diags.push(
+                        Diagnostic::error("syntax", format!("a `for` in `{name} {{ … }}` yields shapes, and a {name} is one expression"))
+                            .at(*span, "not allowed here")
+                            .note("help: unroll the sum or minimum by hand, or use `union { for … }` of fields"),
+                    );
+                }
+                BlockItem::Expr(e) => {
+                    ok = false;
+                    self.diags.push(
+                        Diagnostic::error("syntax", format!("`{name} {{ … }}` holds `let`s and then one expression"))
+                            .at(e.span, "a second expression")
+                            .note("help: name it with `let`, or combine the two with `min` or `max`"),
+                    );
+                }
+            }
+        }
+        let v = self.expr(last);
+        self.locals.truncate(mark);
+        let expr = self.to_num(&v, last.span)?;
+        ok.then_some(expr)
+    }
+
     pub(super) fn with_point(&mut self, f: impl FnOnce(&mut Self) -> Value) -> Value {
         self.with_point_values(f)
     }
@@ -134,7 +180,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
     /// Runs `f` with the point `p` in scope (fields, displacements, materials).
     pub(super) fn with_point_values<T>(&mut self, f: impl FnOnce(&mut Self) -> T) -> T {
         let p: Vec<ExprId> = (0..3).map(|i| self.scene.exprs.point(i)).collect();
-        self.locals.push((Binding::Implicit(Implicit::Point), Value::Vec(p)));
+        self.locals.push(Binding::Implicit(Implicit::Point), Value::Vec(p));
         let v = f(self);
         self.locals.pop();
         v
@@ -154,7 +200,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             match item {
                 BlockItem::Let { name, value } => {
                     let v = self.expr(value);
-                    self.locals.push((self.binding(name), v));
+                    self.locals.push(self.binding(name), v);
                 }
                 BlockItem::Expr(e) => match self.expr(e) {
                     v @ (Value::Shape(_) | Value::Profile(_)) => {
@@ -196,7 +242,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                         }
                         let i = self.scene.exprs.constant(a + k as f64);
                         let mark = self.locals.len();
-                        self.locals.push((self.binding(var), Value::Num(i)));
+                        self.locals.push(self.binding(var), Value::Num(i));
                         self.block_items(&body.items, out);
                         self.locals.truncate(mark);
                         if self.unrolled > limits::MAX_UNROLLED_SHAPES {

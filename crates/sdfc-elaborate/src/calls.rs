@@ -129,7 +129,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 Some((v, _)) => v,
                 None => self.expr(p.default.as_ref().expect("the binder reported missing required arguments")),
             };
-            self.locals.push((self.binding(&p.name), v));
+            self.locals.push(self.binding(&p.name), v);
         }
         let result = self.expr(body);
         self.calling.pop();

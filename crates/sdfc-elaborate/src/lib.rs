@@ -27,6 +27,7 @@ mod names;
 mod polygon;
 mod scope;
 mod settings;
+mod shadowing;
 
 use names::Binding;
 pub use names::{Def, DefId, DefKind, Implicit, Names};
@@ -177,7 +178,7 @@ struct Elaborator<'a, 'd> {
     materials_by_name: HashMap<&'a str, MaterialId>,
     used: HashSet<&'a str>,
     /// The values of the names in scope, innermost last.
-    locals: Vec<(Binding, Value)>,
+    locals: shadowing::Shadowing<Binding, Value>,
     call_depth: usize,
     /// The functions being called, outermost first (recursion is found here), and those whose
     /// recursion was reported.
@@ -220,7 +221,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             params: HashMap::new(),
             materials_by_name: HashMap::new(),
             used: HashSet::new(),
-            locals: vec![],
+            locals: Default::default(),
             call_depth: 0,
             calling: vec![],
             recursion_reported: HashSet::new(),

@@ -31,7 +31,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
     /// A `field` or `.displace` whose declared `lipschitz` is below its expression's gradient:
     /// the tracer divides its steps by the bound, so a low one steps through the surface (a dark,
     /// muddy render). The gradient is measured by central differences at 216 points of a grid
-    /// over the shape's box (the displaced shape's, or `[-2, 2]³` for a field or an unbounded
+    /// (64 for an expression of over a thousand operations) over the shape's box (the displaced shape's, or `[-2, 2]³` for a field or an unbounded
     /// shape), at time 0 with the params at their defaults; a bound is reported when the largest
     /// gradient measured is over 1.2 times it. Reported once per place in the source.
     pub(super) fn lipschitz_warnings(&mut self) {
@@ -48,25 +48,30 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 continue;
             }
             let b = if b.is_finite() && !b.is_empty() { b } else { sdfc_ir::bounds::Aabb::symmetric([2.0; 3]) };
-            let ex = &self.scene.exprs;
-            let f = |p: [f64; 3]| ex.eval(expr, &sdfc_ir::expr::EvalEnv { point: p, time: 0.0, params: &params });
             let size = (0..3).map(|i| b.max[i] - b.min[i]).fold(0.0f64, f64::max).max(1e-6);
             let h = 1e-4 * size;
-            let mut measured = 0.0f64;
-            const N: usize = 6;
-            for k in 0..N * N * N {
-                let (i, j, l) = (k % N, (k / N) % N, k / (N * N));
+            // Fewer samples of a big expression (a model of thousands of operations), whose
+            // gradient's peaks are no sharper for it: the lint stays a small part of the compile.
+            let n_ops = self.scene.exprs.post_order(&[expr], |_| true).len();
+            let n = if n_ops > 1000 { 4 } else { 6 };
+            // Each sample and its six neighbours for the central differences, evaluated together.
+            let mut points = Vec::with_capacity(n * n * n * 6);
+            for k in 0..n * n * n {
+                let (i, j, l) = (k % n, (k / n) % n, k / (n * n));
                 // Cell centres, nudged off the grid's symmetry planes (where many gradients vanish).
-                let t = |c: usize, a: usize| (c as f64 + 0.5 + 0.3 * ((k * 7 + a * 3) as f64 * 0.618_034).fract() - 0.15) / N as f64;
+                let t = |c: usize, a: usize| (c as f64 + 0.5 + 0.3 * ((k * 7 + a * 3) as f64 * 0.618_034).fract() - 0.15) / n as f64;
                 let p: [f64; 3] = std::array::from_fn(|a| b.min[a] + (b.max[a] - b.min[a]) * t([i, j, l][a], a));
-                let g: Vec<f64> = (0..3)
-                    .map(|a| {
-                        let (mut hi, mut lo) = (p, p);
-                        hi[a] += h;
-                        lo[a] -= h;
-                        (f(hi) - f(lo)) / (2.0 * h)
-                    })
-                    .collect();
+                for a in 0..3 {
+                    let (mut hi, mut lo) = (p, p);
+                    hi[a] += h;
+                    lo[a] -= h;
+                    points.extend([hi, lo]);
+                }
+            }
+            let d = self.scene.exprs.eval_at(expr, 0.0, &params, &points);
+            let mut measured = 0.0f64;
+            for six in d.chunks(6) {
+                let g: Vec<f64> = (0..3).map(|a| (six[2 * a] - six[2 * a + 1]) / (2.0 * h)).collect();
                 let m = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
                 if m.is_finite() {
                     measured = measured.max(m);
@@ -76,7 +81,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 let suggest = (measured * 1.1 * 10.0).ceil() / 10.0;
                 self.diags.push(
                     Diagnostic::warning("lipschitz", format!("this {what}'s gradient reaches {measured:.2}, above its declared lipschitz bound {declared}"))
-                        .at(node.span, format!("measured at {} points of its box", N * N * N))
+                        .at(node.span, format!("measured at {} points of its box", n * n * n))
                         .note(format!("help: declare `lipschitz: {suggest}`; the tracer divides its steps by the bound, so one that is too low steps through the surface and the render comes out dark and muddy")),
                 );
             }

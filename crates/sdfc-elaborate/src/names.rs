@@ -10,7 +10,7 @@
 //! The scoping: the top-level names of every file of the program form one namespace (the first
 //! definition of a name is the one; a second is an error); a function's parameters are seen by
 //! its body and by the defaults of the parameters after them; a block's `let` by the items after
-//! it and inside them; a loop variable by its body; `p` inside `field { … }`, `.displace(…)`'s
+//! it and inside them; a loop variable by its body; `p` inside `field { … }` and `profile { … }` (a vec2 there), `.displace(…)`'s
 //! expression, `.color(…)`, `material` and `volume` blocks, and `d` inside `sky`. Inner names
 //! shadow outer ones. Only the main file's settings and scene are read; imported files
 //! contribute names.
@@ -64,7 +64,7 @@ pub struct Def {
 }
 
 /// The names that the language binds without a definition.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Implicit {
     /// `p`, the point.
     Point,
@@ -156,7 +156,7 @@ pub(crate) fn method_arg_sees_point(method: &str, index: usize, arg: &ast::Arg) 
 /// Resolves every name of a program. `files` holds the main file first. `quiet` (after a syntax
 /// error) holds back the reports that are most likely the parser's recovery.
 pub(crate) fn resolve(files: &[(FileId, ast::File)], quiet: bool, diags: &mut Vec<Diagnostic>) -> Names {
-    let mut r = Resolver { names: Names::default(), scope: vec![], files, quiet, diags };
+    let mut r = Resolver { names: Names::default(), scope: Default::default(), files, quiet, diags };
     r.globals();
     for (f, (_, file)) in files.iter().enumerate() {
         for item in &file.items {
@@ -167,7 +167,7 @@ pub(crate) fn resolve(files: &[(FileId, ast::File)], quiet: bool, diags: &mut Ve
 }
 
 /// A name bound in a scope: a definition, or one the language binds.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub(crate) enum Binding {
     Def(DefId),
     Implicit(Implicit),
@@ -176,7 +176,7 @@ pub(crate) enum Binding {
 struct Resolver<'a, 'd> {
     names: Names,
     /// The names in scope, innermost last.
-    scope: Vec<(&'a str, Binding)>,
+    scope: crate::shadowing::Shadowing<&'a str, Binding>,
     files: &'a [(FileId, ast::File)],
     quiet: bool,
     diags: &'d mut Vec<Diagnostic>,
@@ -255,7 +255,7 @@ impl<'a> Resolver<'a, '_> {
                         self.expr(d);
                     }
                     let id = self.def(&p.name, DefKind::FnParam, item.span, Some(item.span));
-                    self.scope.push((&p.name.node, Binding::Def(id)));
+                    self.scope.push(&p.name.node, Binding::Def(id));
                 }
                 self.expr(body);
                 self.scope.clear();
@@ -276,7 +276,7 @@ impl<'a> Resolver<'a, '_> {
     fn with(&mut self, implicit: Option<Implicit>, f: impl FnOnce(&mut Self)) {
         let mark = self.scope.len();
         if let Some(i) = implicit {
-            self.scope.push((i.name(), Binding::Implicit(i)));
+            self.scope.push(i.name(), Binding::Implicit(i));
         }
         f(self);
         self.scope.truncate(mark);
@@ -293,13 +293,13 @@ impl<'a> Resolver<'a, '_> {
                 BlockItem::Let { name, value } => {
                     self.expr(value);
                     let id = self.def(name, DefKind::Local, name.span.to(value.span), Some(block));
-                    self.scope.push((&name.node, Binding::Def(id)));
+                    self.scope.push(&name.node, Binding::Def(id));
                 }
                 BlockItem::For { var, start, end, body, span } => {
                     self.expr(start);
                     self.expr(end);
                     let id = self.def(var, DefKind::LoopVar, *span, Some(body.span));
-                    self.scope.push((&var.node, Binding::Def(id)));
+                    self.scope.push(&var.node, Binding::Def(id));
                     self.block_items(&body.items, body.span);
                     self.scope.pop();
                 }
@@ -318,7 +318,7 @@ impl<'a> Resolver<'a, '_> {
                     self.expr(&a.value);
                 }
                 if let Some(b) = block {
-                    let point = (callee.node == "field").then_some(Implicit::Point);
+                    let point = matches!(callee.node.as_str(), "field" | "profile").then_some(Implicit::Point);
                     self.block(b, point);
                 }
             }
@@ -341,7 +341,7 @@ impl<'a> Resolver<'a, '_> {
     }
 
     fn in_scope(&self, name: &str) -> Option<Resolved> {
-        let local = self.scope.iter().rev().find(|(n, _)| *n == name).map(|(_, b)| match b {
+        let local = self.scope.find(&name).map(|b| match b {
             Binding::Def(d) => Resolved::Def(*d),
             Binding::Implicit(i) => Resolved::Implicit(*i),
         });
@@ -383,7 +383,7 @@ impl<'a> Resolver<'a, '_> {
             self.diags.push(
                 Diagnostic::error(
                     "unknown-name",
-                    "`p` is only defined inside `field { … }`, `.displace(…)`, `.color(…)`, `material` and `volume` blocks",
+                    "`p` is only defined inside `field { … }`, `profile { … }`, `.displace(…)`, `.color(…)`, `material` and `volume` blocks",
                 )
                 .at(span, "not inside a field, displacement or material"),
             );
@@ -392,7 +392,7 @@ impl<'a> Resolver<'a, '_> {
         if self.lost_to_syntax_error(name) {
             return;
         }
-        let mut candidates: Vec<&str> = self.scope.iter().map(|(n, _)| *n).collect();
+        let mut candidates: Vec<&str> = self.scope.keys().copied().collect();
         candidates.extend(self.names.globals.keys().map(String::as_str));
         candidates.extend(builtins::CONSTANTS.iter().copied());
         let mut d = Diagnostic::error("unknown-name", format!("unknown name `{name}`")).at(span, "not defined");

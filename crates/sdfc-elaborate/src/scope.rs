@@ -51,8 +51,8 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             Some(Resolved::Def(d)) if self.names.defs[d].scope.is_some() => Binding::Def(d),
             Some(Resolved::Def(_)) => return self.global(name, span),
         };
-        match self.locals.iter().rev().find(|(b, _)| *b == binding) {
-            Some((_, v)) => v.clone(),
+        match self.locals.find(&binding) {
+            Some(v) => v.clone(),
             // The evaluator binds every local whose scope it evaluates: `names` and it disagree.
             None => self.error(
                 Diagnostic::error("internal", format!("internal compiler error: `{name}` was resolved to a name not bound here"))

@@ -260,7 +260,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
     /// `horizon + (zenith - horizon) · max(d.y, 0) + (ground - horizon) · max(-d.y, 0)`.
     pub(super) fn sky_item(&mut self, fields: &[ast::Setting], span: Span) {
         let d: Vec<ExprId> = (0..3).map(|i| self.scene.exprs.point(i)).collect();
-        self.locals.push((Binding::Implicit(Implicit::Direction), Value::Vec(d)));
+        self.locals.push(Binding::Implicit(Implicit::Direction), Value::Vec(d));
         let values = self.fields(fields, builtins::SKY_KEYS, "sky");
         self.locals.pop();
         let linear = |ex: &mut Exprs, c: [f64; 3]| c.map(|x| ex.constant(sdfc_ir::shading::srgb_to_linear(x)));
@@ -321,7 +321,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
     pub(super) fn volume_item(&mut self, fields: &[ast::Setting], span: Span) {
         use sdfc_ir::volume::{G_LIMIT, MAX_VOLUMES, Volume};
         let p: Vec<ExprId> = (0..3).map(|i| self.scene.exprs.point(i)).collect();
-        self.locals.push((Binding::Implicit(Implicit::Point), Value::Vec(p)));
+        self.locals.push(Binding::Implicit(Implicit::Point), Value::Vec(p));
         let values = self.fields(fields, builtins::VOLUME_KEYS, "volume");
         self.locals.pop();
         let ex = &mut self.scene.exprs;

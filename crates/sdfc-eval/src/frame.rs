@@ -15,12 +15,18 @@ pub struct FrameEvaluator<'s> {
 }
 
 enum How<'s> {
-    Tape { distance: Tape, hit: Option<Tape> },
+    /// A scene that is one field: its expression's tape, pruned over runs of points.
+    Field(crate::expr_tape::ExprTape),
+    Tape {
+        distance: Tape,
+        hit: Option<Tape>,
+    },
     Tree(Evaluator<'s>),
 }
 
 /// One thread's working memory for a [`FrameEvaluator`].
 pub struct FrameRegisters {
+    field: crate::expr_tape::ExprScratch,
     distance: Option<Scratch>,
     hit: Option<Scratch>,
 }
@@ -29,6 +35,9 @@ impl<'s> FrameEvaluator<'s> {
     /// The evaluator of `scene` at `time` with `params`, reading culled unions' lists as
     /// `grids` says; with `hits`, it also gives the nearest material.
     pub fn new(scene: &'s Scene, info: &SceneInfo, time: f64, params: &[f64], grids: Grids, hits: bool) -> FrameEvaluator<'s> {
+        if let (sdfc_ir::NodeKind::Field { expr, .. }, false) = (&scene.node(scene.root).kind, hits) {
+            return FrameEvaluator { how: How::Field(crate::expr_tape::ExprTape::new(&scene.exprs, *expr, time, params)) };
+        }
         let distance = Tape::new(scene, info, time, params, grids);
         let hit = if hits { Some(Tape::new_hit(scene, info, time, params, grids)) } else { None };
         let how = match (distance, hit) {
@@ -53,14 +62,16 @@ impl<'s> FrameEvaluator<'s> {
 
     /// Whether the points go through the tape (the fast path) rather than the tree.
     pub fn uses_tape(&self) -> bool {
-        matches!(self.how, How::Tape { .. })
+        matches!(self.how, How::Tape { .. } | How::Field(_))
     }
 
     /// Working memory for one thread.
     pub fn registers(&self) -> FrameRegisters {
         match &self.how {
-            How::Tape { distance, hit } => FrameRegisters { distance: Some(distance.scratch()), hit: hit.as_ref().map(Tape::scratch) },
-            How::Tree(_) => FrameRegisters { distance: None, hit: None },
+            How::Tape { distance, hit } => {
+                FrameRegisters { field: Default::default(), distance: Some(distance.scratch()), hit: hit.as_ref().map(Tape::scratch) }
+            }
+            How::Field(_) | How::Tree(_) => FrameRegisters { field: Default::default(), distance: None, hit: None },
         }
     }
 
@@ -68,6 +79,7 @@ impl<'s> FrameEvaluator<'s> {
     pub fn distances(&self, registers: &mut FrameRegisters, points: &[[f64; 3]], out: &mut [f64]) {
         assert_eq!(points.len(), out.len());
         match &self.how {
+            How::Field(tape) => tape.eval_points(&mut registers.field, points, out),
             How::Tape { distance, .. } => distance.eval(registers.distance.as_mut().expect("the tape's registers"), points, out),
             How::Tree(ev) => {
                 for (o, p) in out.iter_mut().zip(points) {
@@ -91,6 +103,7 @@ impl<'s> FrameEvaluator<'s> {
                     *o = ev.hit(*p);
                 }
             }
+            How::Field(_) => unreachable!("an evaluator made with hits has the tape or the tree"),
         }
     }
 }

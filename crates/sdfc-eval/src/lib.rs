@@ -5,8 +5,12 @@
 //! - [`tape`]: the scene specialised per frame into a flat program over registers, evaluated over
 //!   batches of points in structure-of-arrays form: what the CPU renderer, `sdfc eval` and the
 //!   mesher run. It is held to the tree evaluator (within 1e-12) by its tests.
+//! - [`expr_tape`]: one expression of the point (a field's body) as a compact program that
+//!   interval arithmetic over a region shortens: the tape runs big fields through it, and 2D
+//!   sections of a field are drawn with it tile by tile.
 //! - [`frame`]: the choice between the two for a frame's points, made in one place.
 
+pub mod expr_tape;
 pub mod frame;
 pub mod tape;
 pub mod tree;

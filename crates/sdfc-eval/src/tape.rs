@@ -149,6 +149,12 @@ enum Op {
         c: Reg,
         out: Reg,
     },
+    /// A big expression of the point (`crate::expr_tape`), run over the lanes by its own tape.
+    Expr {
+        tape: u32,
+        p: P,
+        out: Reg,
+    },
     /// The distance to an imported mesh of [`Tape::meshes`], point by point.
     ImportedMesh {
         mesh: u32,
@@ -219,11 +225,15 @@ pub struct Tape {
     material: Option<Reg>,
     grids: Vec<Grid>,
     meshes: Vec<std::sync::Arc<sdfc_ir::imported::ImportedMesh>>,
+    /// The tapes of `Op::Expr`.
+    exprs: Vec<crate::expr_tape::ExprTape>,
 }
 
 /// Registers for evaluating one tape on one thread.
 pub struct Scratch {
     regs: Vec<Lane>,
+    /// The registers of the tapes of `Op::Expr`, one at a time.
+    expr: crate::expr_tape::ExprScratch,
     boxes: Vec<([f64; 3], [f64; 3])>,
     /// The children of the camera rays' culled union that the points' tile of pixels can meet
     /// ([`sdfc_ir::screen`]), in a camera tape.
@@ -276,7 +286,12 @@ impl Tape {
     }
 
     pub fn scratch(&self) -> Scratch {
-        Scratch { regs: vec![[0.0; LANES]; self.registers], boxes: vec![([0.0; 3], [0.0; 3]); self.boxes], listed: None }
+        Scratch {
+            regs: vec![[0.0; LANES]; self.registers],
+            expr: Default::default(),
+            boxes: vec![([0.0; 3], [0.0; 3]); self.boxes],
+            listed: None,
+        }
     }
 
     /// The distance at each of `points` into `out` (the same length), [`LANES`] at a time.
@@ -354,6 +369,7 @@ impl Tape {
             unsafe { std::slice::from_raw_parts_mut(base.add(slot as usize), 1) }
         };
         let listed = scratch.listed.as_ref();
+        let expr_scratch = &mut scratch.expr;
         let base = scratch.regs.as_mut_ptr();
         // SAFETY: every register index is below `self.registers` ≤ `scratch.regs.len()` (the
         // builder allocates them), and no instruction's output register is one of its inputs
@@ -493,6 +509,10 @@ impl Tape {
                     for k in 0..m {
                         o[k] = apply_ternary(*op, a[k], b[k], c[k]);
                     }
+                }
+                Op::Expr { tape, p, out } => {
+                    let (x, y, z) = (&r(p[0])[..m], &r(p[1])[..m], &r(p[2])[..m]);
+                    self.exprs[*tape as usize].eval(expr_scratch, x, y, z, &mut w(*out)[..m]);
                 }
                 Op::ImportedMesh { mesh, p, out } => {
                     let mesh = &self.meshes[*mesh as usize];

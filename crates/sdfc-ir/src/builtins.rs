@@ -56,6 +56,11 @@ pub static BLOCK_SHAPES: std::sync::LazyLock<Vec<Signature>> = std::sync::LazyLo
             summary: "A distance written as an expression of the point `p`; `lipschitz` bounds its gradient.",
             params: FIELD_PARAMS,
         },
+        Signature {
+            name: "profile",
+            summary: "A 2D profile written as an expression of the point `p` (a vec2); `lipschitz` bounds its gradient.",
+            params: FIELD_PARAMS,
+        },
     ]
 });
 

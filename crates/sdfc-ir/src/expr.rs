@@ -223,29 +223,178 @@ impl Exprs {
         out
     }
 
+    /// The operands of an expression.
+    pub fn operands(&self, id: ExprId) -> impl Iterator<Item = ExprId> {
+        let (n, ops) = match self.get(id) {
+            Expr::Unary(_, a) => (1, [a, a, a]),
+            Expr::Binary(_, a, b) => (2, [a, b, b]),
+            Expr::Ternary(_, a, b, c) => (3, [a, b, c]),
+            _ => (0, [id; 3]),
+        };
+        ops.into_iter().take(n)
+    }
+
+    /// The subexpressions of `roots`, each once and after its operands: the order in which a DAG
+    /// is evaluated without recursion (a chain of `let`s is as deep as it is long) and without
+    /// unfolding it into a tree (which a DAG of shared values makes exponentially large). The
+    /// operands of an expression that `expand` refuses are not visited; the expression itself is.
+    pub fn post_order(&self, roots: &[ExprId], mut expand: impl FnMut(ExprId) -> bool) -> Vec<ExprId> {
+        let mut seen = rustc_hash::FxHashSet::default();
+        let mut order = vec![];
+        let mut stack: Vec<(ExprId, bool)> = roots.iter().rev().map(|&r| (r, false)).collect();
+        while let Some((e, operands_done)) = stack.pop() {
+            if operands_done {
+                order.push(e);
+                continue;
+            }
+            if !seen.insert(e) {
+                continue;
+            }
+            stack.push((e, true));
+            if expand(e) {
+                let ops: Vec<ExprId> = self.operands(e).collect();
+                stack.extend(ops.into_iter().rev().filter(|o| !seen.contains(o)).map(|o| (o, false)));
+            }
+        }
+        order
+    }
+
     /// True when the expression depends on the point `p`.
     pub fn uses_point(&self, id: ExprId) -> bool {
-        match self.get(id) {
-            Expr::Point(_) => true,
-            Expr::Const(_) | Expr::Time | Expr::Param(_) => false,
-            Expr::Unary(_, a) => self.uses_point(a),
-            Expr::Binary(_, a, b) => self.uses_point(a) || self.uses_point(b),
-            Expr::Ternary(_, a, b, c) => self.uses_point(a) || self.uses_point(b) || self.uses_point(c),
-        }
+        self.post_order(&[id], |_| true).into_iter().any(|e| matches!(self.get(e), Expr::Point(_)))
     }
 
     /// Evaluates in f64 with the given run-time inputs.
     pub fn eval(&self, id: ExprId, env: &EvalEnv<'_>) -> f64 {
-        match self.get(id) {
+        // Recursion is fastest for the small expressions that are most of a scene's; a big
+        // expression, whose tree may unfold a DAG exponentially, is evaluated once per node.
+        let mut budget = RECURSION_BUDGET;
+        match self.eval_small(id, env, &mut budget) {
+            Some(v) => v,
+            None => self.eval_shared(id, env),
+        }
+    }
+
+    fn eval_small(&self, id: ExprId, env: &EvalEnv<'_>, budget: &mut u32) -> Option<f64> {
+        *budget = budget.checked_sub(1)?;
+        Some(match self.get(id) {
             Expr::Const(v) => v,
             Expr::Time => env.time,
             Expr::Param(i) => env.params.get(i as usize).copied().unwrap_or(0.0),
             Expr::Point(i) => env.point[i as usize],
-            Expr::Unary(op, a) => apply_unary(op, self.eval(a, env)),
-            Expr::Binary(op, a, b) => apply_binary(op, self.eval(a, env), self.eval(b, env)),
-            Expr::Ternary(op, a, b, c) => apply_ternary(op, self.eval(a, env), self.eval(b, env), self.eval(c, env)),
-        }
+            Expr::Unary(op, a) => apply_unary(op, self.eval_small(a, env, budget)?),
+            Expr::Binary(op, a, b) => apply_binary(op, self.eval_small(a, env, budget)?, self.eval_small(b, env, budget)?),
+            Expr::Ternary(op, a, b, c) => {
+                let (x, y) = (self.eval_small(a, env, budget)?, self.eval_small(b, env, budget)?);
+                apply_ternary(op, x, y, self.eval_small(c, env, budget)?)
+            }
+        })
     }
+
+    /// [`Self::eval`] of `root` at each of `points` with the same `time` and `params`: the DAG
+    /// ordered once, then each point a pass over it.
+    pub fn eval_at(&self, root: ExprId, time: f64, params: &[f64], points: &[[f64; 3]]) -> Vec<f64> {
+        let order = self.post_order(&[root], |_| true);
+        let index: HashMap<ExprId, usize> = order.iter().enumerate().map(|(k, &e)| (e, k)).collect();
+        let ops: Vec<(Expr, [usize; 3])> = order
+            .iter()
+            .map(|&e| {
+                let mut o = [0; 3];
+                for (k, x) in self.operands(e).enumerate() {
+                    o[k] = index[&x];
+                }
+                (self.get(e), o)
+            })
+            .collect();
+        // Points in batches, each operation once per batch: its match is paid once, and its
+        // loop over the batch vectorises.
+        const BATCH: usize = 32;
+        let mut v = vec![[0.0; BATCH]; ops.len()];
+        let mut out = Vec::with_capacity(points.len());
+        for chunk in points.chunks(BATCH) {
+            let n = chunk.len();
+            for (k, (e, [a, b, c])) in ops.iter().enumerate() {
+                let (done, rest) = v.split_at_mut(k);
+                let o = &mut rest[0];
+                match *e {
+                    Expr::Const(x) => o.fill(x),
+                    Expr::Time => o.fill(time),
+                    Expr::Param(i) => o.fill(params.get(i as usize).copied().unwrap_or(0.0)),
+                    Expr::Point(i) => (0..n).for_each(|l| o[l] = chunk[l][i as usize]),
+                    Expr::Unary(op, _) => (0..BATCH).for_each(|l| o[l] = apply_unary(op, done[*a][l])),
+                    Expr::Binary(op, ..) => (0..BATCH).for_each(|l| o[l] = apply_binary(op, done[*a][l], done[*b][l])),
+                    Expr::Ternary(op, ..) => (0..BATCH).for_each(|l| o[l] = apply_ternary(op, done[*a][l], done[*b][l], done[*c][l])),
+                }
+            }
+            out.extend_from_slice(&v[ops.len() - 1][..n]);
+        }
+        out
+    }
+
+    /// [`Self::eval`] of a big expression: every subexpression once, in the arena's order
+    /// (operands before their users), over a per-thread table that a stamp clears.
+    fn eval_shared(&self, id: ExprId, env: &EvalEnv<'_>) -> f64 {
+        SHARED.with_borrow_mut(|t| {
+            let n = self.nodes.len();
+            if t.stamp.len() < n {
+                t.stamp.resize(n, 0);
+                t.value.resize(n, 0.0);
+            }
+            t.now = t.now.wrapping_add(1);
+            if t.now == 0 {
+                t.stamp.iter_mut().for_each(|s| *s = 0);
+                t.now = 1;
+            }
+            let now = t.now;
+            let mut stack = std::mem::take(&mut t.stack);
+            stack.push((id, false));
+            while let Some((e, operands_done)) = stack.pop() {
+                let i = e.0 as usize;
+                if t.stamp[i] == now {
+                    continue;
+                }
+                let v = |o: ExprId| t.value[o.0 as usize];
+                let value = match self.get(e) {
+                    Expr::Const(v) => v,
+                    Expr::Time => env.time,
+                    Expr::Param(p) => env.params.get(p as usize).copied().unwrap_or(0.0),
+                    Expr::Point(p) => env.point[p as usize],
+                    _ if !operands_done => {
+                        stack.push((e, true));
+                        for o in self.operands(e) {
+                            if t.stamp[o.0 as usize] != now {
+                                stack.push((o, false));
+                            }
+                        }
+                        continue;
+                    }
+                    Expr::Unary(op, a) => apply_unary(op, v(a)),
+                    Expr::Binary(op, a, b) => apply_binary(op, v(a), v(b)),
+                    Expr::Ternary(op, a, b, c) => apply_ternary(op, v(a), v(b), v(c)),
+                };
+                t.value[i] = value;
+                t.stamp[i] = now;
+            }
+            t.stack = stack;
+            t.value[id.0 as usize]
+        })
+    }
+}
+
+/// Nodes an expression may visit by recursion before [`Exprs::eval`] evaluates it as a DAG.
+const RECURSION_BUDGET: u32 = 256;
+
+/// The table of [`Exprs::eval_shared`]: a value per arena node, valid where its stamp is `now`.
+#[derive(Default)]
+struct SharedTable {
+    now: u32,
+    stamp: Vec<u32>,
+    value: Vec<f64>,
+    stack: Vec<(ExprId, bool)>,
+}
+
+thread_local! {
+    static SHARED: std::cell::RefCell<SharedTable> = std::cell::RefCell::new(SharedTable::default());
 }
 
 /// Run-time inputs for evaluation: the point of the enclosing field, `time`, and param values.

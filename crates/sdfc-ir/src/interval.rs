@@ -3,7 +3,8 @@
 //!
 //! Invariant: for every assignment of the inputs (`time` any real, each param in its range, the
 //! point anywhere), the expression's value lies in its interval (NaN aside). Unknown is
-//! `(-∞, ∞)`.
+//! `(-∞, ∞)`. The arithmetic (`unary`, `binary`, `ternary`) is defined once here; the CPU's
+//! pruned evaluation over regions (`sdfc-eval`'s `expr_tape`) uses it with the point's box.
 
 use crate::expr::{Binary, Expr, ExprId, Exprs, Ternary, Unary};
 use crate::params::Param;
@@ -42,63 +43,95 @@ impl Interval {
     }
 }
 
-/// The interval of `e` over all run-time inputs.
+/// The interval of `e` over all run-time inputs (the point anywhere).
 pub fn of(exprs: &Exprs, params: &[Param], e: ExprId) -> Interval {
-    let i = |x| of(exprs, params, x);
-    match exprs.get(e) {
-        Expr::Const(c) => Interval::point(c),
-        Expr::Param(k) => params.get(k as usize).map_or(Interval::ANY, |p| Interval::new(p.min, p.max)),
-        Expr::Time | Expr::Point(_) => Interval::ANY,
-        Expr::Unary(op, a) => {
-            let a = i(a);
-            match op {
-                Unary::Neg => Interval { lo: -a.hi, hi: -a.lo },
-                Unary::Abs => {
-                    if a.lo >= 0.0 {
-                        a
-                    } else if a.hi <= 0.0 {
-                        Interval { lo: -a.hi, hi: -a.lo }
-                    } else {
-                        Interval { lo: 0.0, hi: a.magnitude() }
-                    }
-                }
-                Unary::Sin | Unary::Cos => Interval { lo: -1.0, hi: 1.0 },
-                Unary::Sign => Interval { lo: -1.0, hi: 1.0 },
-                Unary::Fract => Interval { lo: 0.0, hi: 1.0 },
-                Unary::Radians => Interval::new(a.lo.to_radians(), a.hi.to_radians()),
-                Unary::Degrees => Interval::new(a.lo.to_degrees(), a.hi.to_degrees()),
-                Unary::Floor => Interval::new(a.lo.floor(), a.hi.floor()),
-                Unary::Ceil => Interval::new(a.lo.ceil(), a.hi.ceil()),
-                Unary::Round => Interval::new(a.lo.round(), a.hi.round()),
-                Unary::Sqrt if a.lo >= 0.0 => Interval::new(a.lo.sqrt(), a.hi.sqrt()),
-                Unary::Exp => Interval::new(a.lo.exp(), a.hi.exp()),
-                Unary::Atan => Interval::new(a.lo.atan(), a.hi.atan()),
-                _ => Interval::ANY,
+    // Iteratively over the DAG, each subexpression once.
+    let mut done: rustc_hash::FxHashMap<ExprId, Interval> = Default::default();
+    for x in exprs.post_order(&[e], |_| true) {
+        let i = |o: ExprId| done[&o];
+        let v = match exprs.get(x) {
+            Expr::Const(c) => Interval::point(c),
+            Expr::Param(k) => params.get(k as usize).map_or(Interval::ANY, |p| Interval::new(p.min, p.max)),
+            Expr::Time | Expr::Point(_) => Interval::ANY,
+            Expr::Unary(op, a) => unary(op, i(a)),
+            Expr::Binary(op, a, b) if a == b => square_or(op, i(a)),
+            Expr::Binary(op, a, b) => binary(op, i(a), i(b)),
+            Expr::Ternary(op, a, b, c) => ternary(op, i(a), i(b), i(c)),
+        };
+        done.insert(x, v);
+    }
+    done[&e]
+}
+
+/// `op(x, x)`: as [`binary`], tighter for a square, which is never negative.
+pub fn square_or(op: Binary, x: Interval) -> Interval {
+    match op {
+        Binary::Mul => {
+            let (l, h) = (x.lo * x.lo, x.hi * x.hi);
+            if l.is_nan() || h.is_nan() {
+                Interval::ANY
+            } else if x.lo >= 0.0 || x.hi <= 0.0 {
+                Interval { lo: l.min(h), hi: l.max(h) }
+            } else {
+                Interval { lo: 0.0, hi: l.max(h) }
             }
         }
-        Expr::Binary(op, a, b) => {
-            let (a, b) = (i(a), i(b));
-            match op {
-                Binary::Add => Interval::new(a.lo + b.lo, a.hi + b.hi),
-                Binary::Sub => Interval::new(a.lo - b.hi, a.hi - b.lo),
-                Binary::Mul => Interval::hull([a.lo * b.lo, a.lo * b.hi, a.hi * b.lo, a.hi * b.hi]),
-                Binary::Div if b.lo > 0.0 || b.hi < 0.0 => Interval::hull([a.lo / b.lo, a.lo / b.hi, a.hi / b.lo, a.hi / b.hi]),
-                Binary::Min => Interval::new(a.lo.min(b.lo), a.hi.min(b.hi)),
-                Binary::Max => Interval::new(a.lo.max(b.lo), a.hi.max(b.hi)),
-                Binary::Step => Interval { lo: 0.0, hi: 1.0 },
-                Binary::Atan2 => Interval { lo: -std::f64::consts::PI, hi: std::f64::consts::PI },
-                _ => Interval::ANY,
+        _ => binary(op, x, x),
+    }
+}
+
+/// The interval of `op(a)` for every value of `a` in its interval.
+pub fn unary(op: Unary, a: Interval) -> Interval {
+    match op {
+        Unary::Neg => Interval { lo: -a.hi, hi: -a.lo },
+        Unary::Abs => {
+            if a.lo >= 0.0 {
+                a
+            } else if a.hi <= 0.0 {
+                Interval { lo: -a.hi, hi: -a.lo }
+            } else {
+                Interval { lo: 0.0, hi: a.magnitude() }
             }
         }
-        Expr::Ternary(Ternary::Clamp, x, lo, hi) => {
-            let (x, lo, hi) = (i(x), i(lo), i(hi));
-            // min(max(x, lo), hi)
-            Interval::new(x.lo.max(lo.lo).min(hi.lo), x.hi.max(lo.hi).min(hi.hi))
-        }
-        Expr::Ternary(Ternary::Smoothstep, ..) => Interval { lo: 0.0, hi: 1.0 },
-        Expr::Ternary(Ternary::Mix, ..) => Interval::ANY,
-        Expr::Ternary(Ternary::Noise, ..) => Interval { lo: -crate::noise::NOISE_BOUND, hi: crate::noise::NOISE_BOUND },
-        Expr::Ternary(Ternary::Worley, ..) => Interval { lo: 0.0, hi: crate::noise::WORLEY_BOUND },
+        Unary::Sin | Unary::Cos => Interval { lo: -1.0, hi: 1.0 },
+        Unary::Sign => Interval { lo: -1.0, hi: 1.0 },
+        Unary::Fract => Interval { lo: 0.0, hi: 1.0 },
+        Unary::Radians => Interval::new(a.lo.to_radians(), a.hi.to_radians()),
+        Unary::Degrees => Interval::new(a.lo.to_degrees(), a.hi.to_degrees()),
+        Unary::Floor => Interval::new(a.lo.floor(), a.hi.floor()),
+        Unary::Ceil => Interval::new(a.lo.ceil(), a.hi.ceil()),
+        Unary::Round => Interval::new(a.lo.round(), a.hi.round()),
+        Unary::Sqrt if a.lo >= 0.0 => Interval::new(a.lo.sqrt(), a.hi.sqrt()),
+        Unary::Exp => Interval::new(a.lo.exp(), a.hi.exp()),
+        Unary::Atan => Interval::new(a.lo.atan(), a.hi.atan()),
+        _ => Interval::ANY,
+    }
+}
+
+/// The interval of `op(a, b)` for every pair of values in `a` and `b`.
+pub fn binary(op: Binary, a: Interval, b: Interval) -> Interval {
+    match op {
+        Binary::Add => Interval::new(a.lo + b.lo, a.hi + b.hi),
+        Binary::Sub => Interval::new(a.lo - b.hi, a.hi - b.lo),
+        Binary::Mul => Interval::hull([a.lo * b.lo, a.lo * b.hi, a.hi * b.lo, a.hi * b.hi]),
+        Binary::Div if b.lo > 0.0 || b.hi < 0.0 => Interval::hull([a.lo / b.lo, a.lo / b.hi, a.hi / b.lo, a.hi / b.hi]),
+        Binary::Min => Interval::new(a.lo.min(b.lo), a.hi.min(b.hi)),
+        Binary::Max => Interval::new(a.lo.max(b.lo), a.hi.max(b.hi)),
+        Binary::Step => Interval { lo: 0.0, hi: 1.0 },
+        Binary::Atan2 => Interval { lo: -std::f64::consts::PI, hi: std::f64::consts::PI },
+        _ => Interval::ANY,
+    }
+}
+
+/// The interval of `op(a, b, c)` for every triple of values in `a`, `b` and `c`.
+pub fn ternary(op: Ternary, a: Interval, b: Interval, c: Interval) -> Interval {
+    match op {
+        // min(max(x, lo), hi)
+        Ternary::Clamp => Interval::new(a.lo.max(b.lo).min(c.lo), a.hi.max(b.hi).min(c.hi)),
+        Ternary::Smoothstep => Interval { lo: 0.0, hi: 1.0 },
+        Ternary::Mix => Interval::ANY,
+        Ternary::Noise => Interval { lo: -crate::noise::NOISE_BOUND, hi: crate::noise::NOISE_BOUND },
+        Ternary::Worley => Interval { lo: 0.0, hi: crate::noise::WORLEY_BOUND },
     }
 }
 

@@ -24,6 +24,32 @@ pub trait Backend {
 
     /// The distance at each point at `time` with `params` (f64 on the CPU, f32 on a GPU).
     fn distances(&self, points: &[[f64; 3]], time: f64, params: &[f64]) -> Result<Vec<f64>, BackendError>;
+
+    /// One frame of a section (`crate::section`) at `time` with `params`: the distances at its
+    /// pixels' centres, coloured as the frame's AOV says.
+    fn section(
+        &self,
+        section: &crate::section::Section,
+        frame: &Frame,
+        time: f64,
+        params: &[f64],
+    ) -> Result<(Vec<u32>, Timings), BackendError> {
+        let t = Instant::now();
+        let d = self.distances(&section.points(frame), time, params)?;
+        Ok((section.pixels(frame, &d), Timings { render: t.elapsed(), ..Timings::default() }))
+    }
+}
+
+/// A section of a scene that is one field (`field { … }`, a 2D model): its expression's tape
+/// over the pixels' grid, pruned tile by tile (`sdfc_eval::expr_tape`); the mask needs only the
+/// signs, so tiles of one sign are filled. `None` for other scenes.
+fn field_section(prepared: &Prepared, section: &crate::section::Section, frame: &Frame, time: f64, params: &[f64]) -> Option<Vec<u32>> {
+    let scene = prepared.scene();
+    let sdfc_ir::NodeKind::Field { expr, .. } = scene.node(scene.root).kind else { return None };
+    let tape = sdfc_eval::expr_tape::ExprTape::new(&scene.exprs, expr, time, params);
+    let (corner, right, down, w, h) = section.grid(frame);
+    let d = tape.grid(corner, right, down, w, h, frame.aov == crate::Aov::Mask);
+    Some(section.pixels(frame, &d))
 }
 
 /// Why a backend could not render or evaluate.
@@ -156,7 +182,7 @@ impl<'p> CpuBackend<'p> {
 }
 
 /// Points per task of the CPU's parallel point evaluation.
-const CPU_CHUNK: usize = 1024;
+const CPU_CHUNK: usize = 4096;
 
 impl Backend for CpuBackend<'_> {
     fn describe(&self) -> String {
@@ -166,6 +192,21 @@ impl Backend for CpuBackend<'_> {
     fn render(&self, frame: &Frame) -> Result<(Vec<u32>, Timings), BackendError> {
         let t = Instant::now();
         let pixels = crate::cpu::render(self.prepared.scene(), self.prepared.info(), frame);
+        Ok((pixels, Timings { render: t.elapsed(), ..Default::default() }))
+    }
+
+    fn section(
+        &self,
+        section: &crate::section::Section,
+        frame: &Frame,
+        time: f64,
+        params: &[f64],
+    ) -> Result<(Vec<u32>, Timings), BackendError> {
+        let t = Instant::now();
+        let pixels = match field_section(self.prepared, section, frame, time, params) {
+            Some(p) => p,
+            None => section.pixels(frame, &self.distances(&section.points(frame), time, params)?),
+        };
         Ok((pixels, Timings { render: t.elapsed(), ..Default::default() }))
     }
 

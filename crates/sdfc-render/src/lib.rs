@@ -8,6 +8,7 @@ pub mod backend;
 pub mod cpu;
 pub mod pipeline_cache;
 mod points;
+pub mod section;
 
 pub use backend::{Backend, BackendError, CpuBackend, GpuBackend};
 pub use points::PointShader;

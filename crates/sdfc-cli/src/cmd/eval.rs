@@ -58,42 +58,66 @@ pub fn run(session: &mut Session, args: EvalArgs) -> Result<(), Failure> {
     };
     let mut batch: Vec<[f64; 3]> = args.at.clone();
     if let Some(file) = &args.points {
-        let reader: Box<dyn BufRead> = if file.as_os_str() == "-" {
-            Box::new(std::io::stdin().lock())
+        let reader: Box<dyn BufRead + Send> = if file.as_os_str() == "-" {
+            Box::new(std::io::BufReader::new(std::io::stdin()))
         } else {
             let f = std::fs::File::open(file).map_err(|e| Failure::user(format!("cannot read {}: {e}", file.display())))?;
             Box::new(std::io::BufReader::new(f))
         };
-        let mut reader = reader;
-        let mut buf = String::new();
-        for n in 0.. {
-            buf.clear();
-            let limit = sdfc_ir::limits::MAX_POINT_LINE_BYTES;
-            let read = (&mut reader)
-                .take(limit + 1)
-                .read_line(&mut buf)
-                .map_err(|e| Failure::user(format!("cannot read {}: {e}", file.display())))?;
-            if read == 0 {
-                break;
+        flush(&mut batch)?;
+        // The points are read and parsed on a thread of their own while the batch before is
+        // evaluated and printed.
+        std::thread::scope(|scope| -> Result<(), Failure> {
+            let (send, receive) = std::sync::mpsc::sync_channel::<Result<Vec<[f64; 3]>, Failure>>(1);
+            scope.spawn(move || {
+                let mut batch = Vec::with_capacity(BATCH);
+                let result = read_points(reader, file, |p| {
+                    batch.push(p);
+                    if batch.len() == BATCH {
+                        // A closed channel means the evaluation failed: stop reading.
+                        return send.send(Ok(std::mem::replace(&mut batch, Vec::with_capacity(BATCH)))).is_ok();
+                    }
+                    true
+                });
+                let _ = send.send(result.map(|()| batch));
+            });
+            for b in receive {
+                flush(&mut b?)?;
             }
-            if read as u64 > limit {
-                return Err(Failure::user(format!("{}:{}: the line is longer than {limit} bytes, the limit", file.display(), n + 1)));
-            }
-            let line = buf.trim();
-            if line.is_empty() || line.starts_with('#') {
-                continue;
-            }
-            let p = parse_point_line(line).ok_or_else(|| {
-                Failure::user(format!("{}:{}: expected three numbers `x y z` (or `x,y,z`), found `{line}`", file.display(), n + 1))
-            })?;
-            batch.push(p);
-            if batch.len() == BATCH {
-                flush(&mut batch)?;
-            }
-        }
+            Ok(())
+        })?;
     }
     flush(&mut batch)?;
     out.flush().map_err(|e| Failure::user(format!("cannot write the distances: {e}")))
+}
+
+/// Reads `reader`'s points (named `file` in errors), handing each to `each` until it returns
+/// false.
+fn read_points(mut reader: Box<dyn BufRead + Send>, file: &std::path::Path, mut each: impl FnMut([f64; 3]) -> bool) -> Result<(), Failure> {
+    let mut buf = String::new();
+    for n in 0.. {
+        buf.clear();
+        let limit = sdfc_ir::limits::MAX_POINT_LINE_BYTES;
+        let read =
+            (&mut reader).take(limit + 1).read_line(&mut buf).map_err(|e| Failure::user(format!("cannot read {}: {e}", file.display())))?;
+        if read == 0 {
+            break;
+        }
+        if read as u64 > limit {
+            return Err(Failure::user(format!("{}:{}: the line is longer than {limit} bytes, the limit", file.display(), n + 1)));
+        }
+        let line = buf.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let p = parse_point_line(line).ok_or_else(|| {
+            Failure::user(format!("{}:{}: expected three numbers `x y z` (or `x,y,z`), found `{line}`", file.display(), n + 1))
+        })?;
+        if !each(p) {
+            break;
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

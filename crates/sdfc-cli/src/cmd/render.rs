@@ -2,7 +2,7 @@
 //! `--stats` for time per stage; the frame lists, shards, regions and manifest a render farm
 //! drives it with (book, Rendering on a farm).
 
-use crate::args::{RenderArgs, StatsFormat};
+use crate::args::{AovArg, RenderArgs, StatsFormat};
 use crate::failure::{Failure, backend_failure, compile_failure, device_failure};
 use crate::image::{AnimationFormat, AnimationWriter, Kind, StillFormat, encode_png, encode_still, frame_path, kind_of};
 use crate::output;
@@ -11,6 +11,7 @@ use sdfc_ir::Prepared;
 use sdfc_ir::limits::{MAX_FRAMES, MAX_IMAGE_SIDE, MAX_SAMPLES};
 use sdfc_render::Aov;
 use sdfc_render::backend::{Backend, Chosen, CpuBackend, GpuBackend, Picking, Workload};
+use sdfc_render::section::Section;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -42,6 +43,35 @@ fn frame_list(args: &RenderArgs) -> Result<(Vec<u64>, bool), Failure> {
         None => all,
     };
     Ok((frames, animation || args.shard.is_some()))
+}
+
+/// `--section AXIS=VALUE` and `--window U0,V0,U1,V1` for a `w × h` frame of `prepared`.
+fn parse_section(section: &str, window: Option<&str>, prepared: &Prepared, w: u32, h: u32) -> Result<Section, Failure> {
+    let bad = || Failure::usage(format!("--section takes AXIS=VALUE, such as z=0 or y=0.5, found `{section}`"));
+    let (axis, at) = section.split_once('=').ok_or_else(bad)?;
+    let axis = match axis.trim() {
+        "x" => 0,
+        "y" => 1,
+        "z" => 2,
+        _ => return Err(bad()),
+    };
+    let at: f64 = at.trim().parse().map_err(|_| bad())?;
+    if !at.is_finite() {
+        return Err(bad());
+    }
+    let window = match window {
+        None => Section::default_window(axis, Some(prepared.info().bounds[prepared.scene().root.0 as usize]), w, h),
+        Some(text) => {
+            let bad = || Failure::usage(format!("--window takes U0,V0,U1,V1 with U0 < U1 and V0 < V1, found `{text}`"));
+            let v: Vec<f64> = text.split(',').map(|c| c.trim().parse()).collect::<Result<_, _>>().map_err(|_| bad())?;
+            let window = <[f64; 4]>::try_from(v).map_err(|_| bad())?;
+            if !window.iter().all(|x| x.is_finite()) || window[0] >= window[2] || window[1] >= window[3] {
+                return Err(bad());
+            }
+            window
+        }
+    };
+    Ok(Section { axis, at, window })
 }
 
 /// `X,Y,W,H` inside a `w × h` frame.
@@ -132,6 +162,10 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
     let mut frame =
         sdfc_render::Frame { view: camera.view(scene, time, &params)?, region, ..sdfc_render::Frame::of(&prepared, time, &params) }
             .with_aov(args.aov.aov());
+    let section = args.section.as_deref().map(|s| parse_section(s, args.window.as_deref(), &prepared, full_w, full_h)).transpose()?;
+    if section.is_some() && !matches!(args.aov, AovArg::Color | AovArg::Mask) {
+        return Err(Failure::usage("a section is drawn as the distance picture (`--aov color`) or the mask (`--aov mask`)"));
+    }
     // A moving camera is checked at every frame before any is drawn.
     for &f in &frame_numbers {
         camera.view(scene, time + f as f64 / args.fps, &params)?;
@@ -224,7 +258,11 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
         let frame_time = t;
         frame.time = t as f32;
         frame.view = camera.view(scene, t, &params)?;
-        let (pixels, tm) = backend.render(&frame).map_err(backend_failure)?;
+        let (pixels, tm) = match &section {
+            Some(s) => backend.section(s, &frame, frame_time, &params),
+            None => backend.render(&frame),
+        }
+        .map_err(backend_failure)?;
         timings.render += tm.render;
         timings.readback += tm.readback;
         let t = Instant::now();
@@ -285,7 +323,8 @@ pub fn run(session: &mut Session, args: RenderArgs) -> Result<(), Failure> {
     // The total is the render's own: the pass below is for the statistics only.
     let t_total = t0.elapsed();
     // Steps per pixel of the last frame, from one more pass that returns raw step counts.
-    let steps = if args.stats.is_some() {
+    // A section marches no rays.
+    let steps = if args.stats.is_some() && section.is_none() {
         frame.aov = Aov::StepCount;
         let counts = backend.render(&frame).map_err(backend_failure)?.0;
         let mut sorted = counts.clone();

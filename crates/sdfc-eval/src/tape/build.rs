@@ -58,6 +58,7 @@ pub(super) fn lower(
         boxes: 0,
         grids: vec![],
         meshes: vec![],
+        exprs: vec![],
     };
     let (result, material) = match union {
         Some([]) => {
@@ -72,7 +73,7 @@ pub(super) fn lower(
         }
         None => (b.node(scene.root, [0, 1, 2])?, None),
     };
-    Ok(Tape { ops: b.ops, registers: b.registers, boxes: b.boxes, result, material, grids: b.grids, meshes: b.meshes })
+    Ok(Tape { ops: b.ops, registers: b.registers, boxes: b.boxes, result, material, grids: b.grids, meshes: b.meshes, exprs: b.exprs })
 }
 
 pub(super) struct Builder<'s> {
@@ -88,7 +89,13 @@ pub(super) struct Builder<'s> {
     boxes: usize,
     grids: Vec<Grid>,
     meshes: Vec<std::sync::Arc<ImportedMesh>>,
+    exprs: Vec<crate::expr_tape::ExprTape>,
 }
+
+/// Operations of the point above which an expression is one `Op::Expr` of its own compact tape
+/// rather than an instruction each: the scene tape's instructions are larger, and each costs
+/// a dispatch per batch.
+const BIG_EXPRESSION: usize = 64;
 
 impl Builder<'_> {
     fn alloc(&mut self) -> Reg {
@@ -473,88 +480,54 @@ impl Builder<'_> {
     /// An expression of the point in `p` (a `field` or a displacement), its point-independent
     /// parts folded; shared subexpressions are computed once.
     fn expr(&mut self, root: ExprId, p: P) -> Result<Reg, TapeError> {
-        // Uses of each subexpression that depends on the point, so that its register is released
-        // after its last use.
+        // The DAG in evaluation order (iteratively: a chain of `let`s is as deep as it is long),
+        // with the uses of each subexpression, so that its register is released after its last.
         let exprs = &self.scene.exprs;
-        let mut uses: std::collections::HashMap<ExprId, u32> = Default::default();
-        let mut stack = vec![root];
-        while let Some(e) = stack.pop() {
-            let first = !uses.contains_key(&e);
-            *uses.entry(e).or_insert(0) += 1;
-            if first && self.uses_point[e.0 as usize] {
-                match exprs.get(e) {
-                    Expr::Unary(_, a) => stack.push(a),
-                    Expr::Binary(_, a, b) => stack.extend([a, b]),
-                    Expr::Ternary(_, a, b, c) => stack.extend([a, b, c]),
-                    _ => {}
+        let uses_point = &self.uses_point;
+        let order = exprs.post_order(&[root], |e| uses_point[e.0 as usize]);
+        if order.iter().filter(|e| uses_point[e.0 as usize]).count() > BIG_EXPRESSION {
+            let values = &self.values;
+            let tape = crate::expr_tape::ExprTape::lower(exprs, root, &|e| uses_point[e.0 as usize], &|e| values[e.0 as usize]);
+            self.exprs.push(tape);
+            let out = self.alloc();
+            self.push(Op::Expr { tape: (self.exprs.len() - 1) as u32, p, out })?;
+            return Ok(out);
+        }
+        let mut uses: rustc_hash::FxHashMap<ExprId, u32> = Default::default();
+        for &e in &order {
+            if uses_point[e.0 as usize] {
+                for o in exprs.operands(e) {
+                    *uses.entry(o).or_insert(0) += 1;
                 }
             }
         }
-        let mut done: std::collections::HashMap<ExprId, Reg> = Default::default();
-        self.expr_reg(root, p, &mut uses, &mut done)
-    }
-
-    fn expr_reg(
-        &mut self,
-        e: ExprId,
-        p: P,
-        uses: &mut std::collections::HashMap<ExprId, u32>,
-        done: &mut std::collections::HashMap<ExprId, Reg>,
-    ) -> Result<Reg, TapeError> {
-        let reg = match done.get(&e) {
-            Some(&r) => r,
-            None => {
-                let out;
-                if !self.uses_point[e.0 as usize] {
-                    out = self.alloc();
-                    self.push(Op::Const { c: self.v(e), out })?;
-                } else {
-                    match self.scene.exprs.get(e) {
-                        Expr::Point(i) => {
-                            out = self.alloc();
-                            self.push(Op::Copy { a: p[i as usize], out })?;
-                        }
-                        Expr::Unary(op, a) => {
-                            let ra = self.expr_reg(a, p, uses, done)?;
-                            out = self.alloc();
-                            self.push(Op::Unary { op, a: ra, out })?;
-                            self.used(a, uses, done);
-                        }
-                        Expr::Binary(op, a, b) => {
-                            let (ra, rb) = (self.expr_reg(a, p, uses, done)?, self.expr_reg(b, p, uses, done)?);
-                            out = self.alloc();
-                            self.push(Op::Binary { op, a: ra, b: rb, out })?;
-                            self.used(a, uses, done);
-                            self.used(b, uses, done);
-                        }
-                        Expr::Ternary(op, a, b, c) => {
-                            let ra = self.expr_reg(a, p, uses, done)?;
-                            let rb = self.expr_reg(b, p, uses, done)?;
-                            let rc = self.expr_reg(c, p, uses, done)?;
-                            out = self.alloc();
-                            self.push(Op::Ternary { op, a: ra, b: rb, c: rc, out })?;
-                            self.used(a, uses, done);
-                            self.used(b, uses, done);
-                            self.used(c, uses, done);
-                        }
-                        Expr::Const(_) | Expr::Time | Expr::Param(_) => unreachable!("these do not depend on the point"),
+        let mut reg: rustc_hash::FxHashMap<ExprId, Reg> = Default::default();
+        for e in order {
+            let out = self.alloc();
+            if !self.uses_point[e.0 as usize] {
+                self.push(Op::Const { c: self.v(e), out })?;
+            } else {
+                let r = |x: ExprId| reg[&x];
+                let op = match self.scene.exprs.get(e) {
+                    Expr::Point(i) => Op::Copy { a: p[i as usize], out },
+                    Expr::Unary(op, a) => Op::Unary { op, a: r(a), out },
+                    Expr::Binary(op, a, b) => Op::Binary { op, a: r(a), b: r(b), out },
+                    Expr::Ternary(op, a, b, c) => Op::Ternary { op, a: r(a), b: r(b), c: r(c), out },
+                    Expr::Const(_) | Expr::Time | Expr::Param(_) => unreachable!("these do not depend on the point"),
+                };
+                self.push(op)?;
+                for o in self.scene.exprs.operands(e) {
+                    let n = uses.get_mut(&o).expect("every operand was counted");
+                    *n -= 1;
+                    if *n == 0
+                        && let Some(x) = reg.remove(&o)
+                    {
+                        self.release(x);
                     }
                 }
-                done.insert(e, out);
-                out
             }
-        };
-        Ok(reg)
-    }
-
-    /// One use of subexpression `e` is over: its register is released after the last.
-    fn used(&mut self, e: ExprId, uses: &mut std::collections::HashMap<ExprId, u32>, done: &mut std::collections::HashMap<ExprId, Reg>) {
-        let n = uses.get_mut(&e).expect("every subexpression was counted");
-        *n -= 1;
-        if *n == 0
-            && let Some(r) = done.remove(&e)
-        {
-            self.release(r);
+            reg.insert(e, out);
         }
+        Ok(reg[&root])
     }
 }

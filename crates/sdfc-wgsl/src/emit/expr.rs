@@ -26,6 +26,8 @@ pub(crate) enum Helper {
     Noise,
     /// `sdfc_mesh_grid`, an imported mesh's sampled field read from the buffer.
     MeshGrid,
+    /// The parts of a big expression ([`Parts`]).
+    Parts(ExprId),
 }
 
 pub(crate) type Helpers = BTreeSet<Helper>;
@@ -72,60 +74,35 @@ impl<'s> Body<'s> {
         if self.mode.count { format!("sdfc_counted({d})") } else { d }
     }
 
+    /// The text of `e` where it needs no `let`: a constant, an input, the point, or a
+    /// subexpression this function already holds.
+    fn leaf(&self, e: ExprId) -> Option<String> {
+        leaf_text(self.scene, e, &self.point).or_else(|| self.cache.get(&e).cloned())
+    }
+
     pub fn expr(&mut self, e: ExprId, used: &mut Helpers) -> String {
-        let ex = &self.scene.exprs;
-        let text = match ex.get(e) {
-            Expr::Const(c) => return lit(c),
-            Expr::Time => return "inp.time".into(),
-            Expr::Param(i) => return format!("inp.{}", param_field(&self.scene.params[i as usize].name)),
-            Expr::Point(i) => return format!("{}.{}", self.point, ["x", "y", "z"][i as usize]),
-            _ if self.cache.contains_key(&e) => return self.cache[&e].clone(),
-            Expr::Unary(op, a) => {
-                let a = self.expr(a, used);
-                match op {
-                    Unary::Neg => format!("-({a})"),
-                    _ => format!("{}({a})", unary_name(op)),
-                }
-            }
-            Expr::Binary(op, a, b) => {
-                let (a, b) = (self.expr(a, used), self.expr(b, used));
-                match op {
-                    Binary::Add => format!("{a} + {b}"),
-                    Binary::Sub => format!("{a} - {b}"),
-                    Binary::Mul => format!("{a} * {b}"),
-                    Binary::Div => format!("{a} / {b}"),
-                    Binary::Mod => {
-                        used.insert(Helper::Mod);
-                        format!("sdfc_mod({a}, {b})")
-                    }
-                    Binary::Min => format!("min({a}, {b})"),
-                    Binary::Max => format!("max({a}, {b})"),
-                    Binary::Pow => format!("pow({a}, {b})"),
-                    Binary::Atan2 => format!("atan2({a}, {b})"),
-                    Binary::Step => format!("step({a}, {b})"),
-                }
-            }
-            Expr::Ternary(op, a, b, c) => {
-                let (a, b, c) = (self.expr(a, used), self.expr(b, used), self.expr(c, used));
-                let f = match op {
-                    Ternary::Clamp => "clamp",
-                    Ternary::Mix => "mix",
-                    Ternary::Smoothstep => "smoothstep",
-                    Ternary::Noise | Ternary::Worley => {
-                        used.insert(Helper::Noise);
-                        used.insert(Helper::Hash);
-                        if op == Ternary::Noise { "sdfc_noise" } else { "sdfc_worley" }
-                    }
-                };
-                if matches!(op, Ternary::Noise | Ternary::Worley) {
-                    format!("{f}(vec3<f32>({a}, {b}, {c}))")
-                } else {
-                    format!("{f}({a}, {b}, {c})")
-                }
-            }
-        };
+        if let Some(t) = self.leaf(e) {
+            return t;
+        }
+        // Iteratively, in the DAG's order: a chain of `let`s is as deep as it is long.
+        let order = self.scene.exprs.post_order(&[e], |x| self.leaf(x).is_none());
+        let statements: Vec<ExprId> = order.into_iter().filter(|&x| self.leaf(x).is_none()).collect();
         let name = format!("e{}", e.0);
-        let _ = writeln!(self.lets, "    let {name} = {text};");
+        if statements.len() > PART_STATEMENTS {
+            let parts = Parts::of(self.scene, e, used);
+            used.insert(Helper::Parts(e));
+            for j in 0..parts.count {
+                let _ = writeln!(self.lets, "    sdfc_part{}_{j}({}, inp);", e.0, self.point);
+            }
+            let _ = writeln!(self.lets, "    let {name} = sdfc_spill{}[{}];", e.0, parts.root_slot);
+        } else {
+            for x in statements {
+                let text = statement(self.scene, x, &|o| self.leaf(o).expect("operands come first"), used);
+                let n = format!("e{}", x.0);
+                let _ = writeln!(self.lets, "    let {n} = {text};");
+                self.cache.insert(x, n);
+            }
+        }
         self.cache.insert(e, name.clone());
         name
     }
@@ -133,6 +110,141 @@ impl<'s> Body<'s> {
     pub fn v3(&mut self, v: &[ExprId; 3], used: &mut Helpers) -> String {
         let c: Vec<String> = v.iter().map(|e| self.expr(*e, used)).collect();
         if c[0] == c[1] && c[1] == c[2] { format!("vec3<f32>({})", c[0]) } else { format!("vec3<f32>({}, {}, {})", c[0], c[1], c[2]) }
+    }
+}
+
+/// The most statements of one expression a function holds; a bigger expression is printed as
+/// parts, functions of this many statements each, because naga's parse and validation of a
+/// function grow with the square of its statements.
+pub const PART_STATEMENTS: usize = 256;
+
+/// The text of a constant, an input or a component of the point named `point`.
+fn leaf_text(scene: &Scene, e: ExprId, point: &str) -> Option<String> {
+    Some(match scene.exprs.get(e) {
+        Expr::Const(c) => lit(c),
+        Expr::Time => "inp.time".into(),
+        Expr::Param(i) => format!("inp.{}", param_field(&scene.params[i as usize].name)),
+        Expr::Point(i) => format!("{point}.{}", ["x", "y", "z"][i as usize]),
+        _ => return None,
+    })
+}
+
+/// The right-hand side of the `let` of the operation `e`, its operands named by `name`.
+fn statement(scene: &Scene, e: ExprId, name: &dyn Fn(ExprId) -> String, used: &mut Helpers) -> String {
+    match scene.exprs.get(e) {
+        Expr::Unary(op, a) => {
+            let a = name(a);
+            match op {
+                Unary::Neg => format!("-({a})"),
+                _ => format!("{}({a})", unary_name(op)),
+            }
+        }
+        Expr::Binary(op, a, b) => {
+            let (a, b) = (name(a), name(b));
+            match op {
+                Binary::Add => format!("{a} + {b}"),
+                Binary::Sub => format!("{a} - {b}"),
+                Binary::Mul => format!("{a} * {b}"),
+                Binary::Div => format!("{a} / {b}"),
+                Binary::Mod => {
+                    used.insert(Helper::Mod);
+                    format!("sdfc_mod({a}, {b})")
+                }
+                Binary::Min => format!("min({a}, {b})"),
+                Binary::Max => format!("max({a}, {b})"),
+                Binary::Pow => format!("pow({a}, {b})"),
+                Binary::Atan2 => format!("atan2({a}, {b})"),
+                Binary::Step => format!("step({a}, {b})"),
+            }
+        }
+        Expr::Ternary(op, a, b, c) => {
+            let (a, b, c) = (name(a), name(b), name(c));
+            let f = match op {
+                Ternary::Clamp => "clamp",
+                Ternary::Mix => "mix",
+                Ternary::Smoothstep => "smoothstep",
+                Ternary::Noise | Ternary::Worley => {
+                    used.insert(Helper::Noise);
+                    used.insert(Helper::Hash);
+                    if op == Ternary::Noise { "sdfc_noise" } else { "sdfc_worley" }
+                }
+            };
+            if matches!(op, Ternary::Noise | Ternary::Worley) {
+                format!("{f}(vec3<f32>({a}, {b}, {c}))")
+            } else {
+                format!("{f}({a}, {b}, {c})")
+            }
+        }
+        Expr::Const(_) | Expr::Time | Expr::Param(_) | Expr::Point(_) => unreachable!("leaves have no statement"),
+    }
+}
+
+/// A big expression printed as parts: functions `sdfc_part{root}_{j}(p, inp)` of at most
+/// [`PART_STATEMENTS`] statements each, called in order, which hand the values a later part (or
+/// the caller: the root's) reads over in the private array `sdfc_spill{root}`. A slot is reused
+/// once the value in it has been read for the last time. The text depends on the expression
+/// alone, so every function that evaluates it calls the same parts, printed once.
+pub(crate) struct Parts {
+    pub count: usize,
+    pub root_slot: usize,
+    pub text: String,
+}
+
+impl Parts {
+    pub fn of(scene: &Scene, root: ExprId, used: &mut Helpers) -> Parts {
+        let order = scene.exprs.post_order(&[root], |x| leaf_text(scene, x, "p").is_none());
+        let statements: Vec<ExprId> = order.into_iter().filter(|&x| leaf_text(scene, x, "p").is_none()).collect();
+        let part: HashMap<ExprId, usize> = statements.iter().enumerate().map(|(i, &x)| (x, i / PART_STATEMENTS)).collect();
+        let count = statements.len().div_ceil(PART_STATEMENTS);
+        // The last part that reads each value; the root's reader is the caller, after them all.
+        let mut last_read: HashMap<ExprId, usize> = HashMap::new();
+        for &x in &statements {
+            for o in scene.exprs.operands(x) {
+                if part.contains_key(&o) {
+                    let r = last_read.entry(o).or_insert(0);
+                    *r = (*r).max(part[&x]);
+                }
+            }
+        }
+        last_read.insert(root, count);
+        let mut slot: HashMap<ExprId, usize> = HashMap::new();
+        let (mut free, mut slots) = (Vec::<usize>::new(), 0usize);
+        let mut text = String::new();
+        let mut functions = String::new();
+        for (j, chunk) in statements.chunks(PART_STATEMENTS).enumerate() {
+            let mut body = String::new();
+            for &x in chunk {
+                let name = |o: ExprId| match leaf_text(scene, o, "p") {
+                    Some(t) => t,
+                    None if part[&o] == j => format!("e{}", o.0),
+                    None => format!("sdfc_spill{}[{}]", root.0, slot[&o]),
+                };
+                let rhs = statement(scene, x, &name, used);
+                let _ = writeln!(body, "    let e{} = {rhs};", x.0);
+            }
+            // The slots whose values were read for the last time in this part are free for the
+            // values it hands on, which are written after every read of it.
+            for (&x, &s) in &slot {
+                if last_read[&x] == j {
+                    free.push(s);
+                }
+            }
+            slot.retain(|x, _| last_read[x] != j);
+            free.sort_unstable_by(|a, b| b.cmp(a));
+            for &x in chunk {
+                if last_read.get(&x).is_some_and(|&r| r > j) {
+                    let s = free.pop().unwrap_or_else(|| {
+                        slots += 1;
+                        slots - 1
+                    });
+                    slot.insert(x, s);
+                    let _ = writeln!(body, "    sdfc_spill{}[{s}] = e{};", root.0, x.0);
+                }
+            }
+            let _ = write!(functions, "fn sdfc_part{}_{j}(p: vec3<f32>, inp: SdfcInputs) {{\n{body}}}\n\n", root.0);
+        }
+        let _ = write!(text, "var<private> sdfc_spill{}: array<f32, {}>;\n\n{functions}", root.0, slots.max(1));
+        Parts { count, root_slot: slot[&root], text }
     }
 }
 

@@ -111,7 +111,7 @@ fn sdfc_mesh_trilinear(at: u32, sy: u32, sz: u32, t: vec3<f32>) -> f32 {
 }
 ";
 
-fn helper_text(h: &Helper, mode: &Mode) -> String {
+fn helper_text(h: &Helper, scene: &Scene, mode: &Mode) -> String {
     match h {
         Helper::Mod => MOD_WGSL.to_string(),
         Helper::Prim(k) => k.def().wgsl.to_string(),
@@ -120,6 +120,7 @@ fn helper_text(h: &Helper, mode: &Mode) -> String {
         Helper::Hash => sdfc_ir::noise::HASH_WGSL.to_string(),
         Helper::Noise => sdfc_ir::noise::NOISE_WGSL.to_string(),
         Helper::MeshGrid => MESH_GRID_WGSL.to_string(),
+        Helper::Parts(root) => expr::Parts::of(scene, *root, &mut Helpers::new()).text,
         Helper::CullPrim => cull::cull_prim_wgsl(mode.cull.as_ref().expect("records only with a grid buffer"), mode.count),
     }
 }
@@ -193,7 +194,7 @@ fn emit_library_in(scene: &Scene, info: &SceneInfo, mode: &Mode) -> Library {
     let _ = writeln!(out, "const SDFC_MARCH_BOUNDS_MAX: vec3<f32> = {};\n", vec3_lit(mmax));
     out.push_str("// ---- helpers ---------------------------------------------------------------------------------\n");
     for h in &used {
-        out.push_str(&helper_text(h, mode));
+        out.push_str(&helper_text(h, scene, mode));
     }
     out.push_str("\n// ---- distance and hit functions, one per IR node ----------------------------------------------\n");
     out.push_str(&funcs);
