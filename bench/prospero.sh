@@ -9,7 +9,9 @@
 #   printing the distances included) against fidget's brute mode (`--mode brute`: every pixel,
 #   no pruning);
 # - `sdfc compile` (parse to validated WGSL);
-# - the two masks compared pixel by pixel, and the pixels that differ away from the edges.
+# - the two masks compared pixel by pixel, and the pixels that differ away from the edges;
+# - `sdfc compile` of generated fields of 4 000 to 32 000 shared `let`s, to show the compile is
+#   linear in the size of the expression.
 #
 # The model is not copied into this repository: it is read from a fetched snapshot of
 # mkeeter/fidget and translated by bench/vm-to-sdf.py; fidget-cli is built from the same
@@ -77,3 +79,24 @@ edge = w.min(axis=(2, 3)) != w.max(axis=(2, 3))
 d = a != b
 print(f"masks: {int(d.sum())} of {a.size} pixels differ, {int((d & ~edge).sum())} of them away from an edge")
 PY
+
+echo
+echo "| generated field, shared lets | compile to validated WGSL | per 1 000 lets |"
+echo "|---:|---:|---:|"
+for n in 4000 8000 16000 32000; do
+    python3 - "$n" > "$tmp/lets.sdf" <<'PY'
+import random, sys
+n = int(sys.argv[1])
+random.seed(1)
+out = ["scene {", "    field {", "        let v0 = length(p.xy) - 0.5"]
+for i in range(1, n):
+    b = f"v{max(0, i - 1 - int(random.random() * random.random() * i))}"
+    if random.random() < 0.3:
+        b = f"(length(p.xy - [{random.uniform(-1, 1):.3f}, {random.uniform(-1, 1):.3f}]) - 0.1)"
+    op = random.choice(["min(v{a}, {b})", "max(v{a}, -{b})", "0.5 * (v{a} + {b})"])
+    out.append(f"        let v{i} = " + op.format(a=i - 1, b=b))
+print("\n".join(out + [f"        v{n - 1}", "    }", "}"]))
+PY
+    secs=$(median 3 "$sdfc" compile "$tmp/lets.sdf" -o "$tmp/lets.wgsl")
+    printf '| %d | %.2f s | %.3f s |\n' "$n" "$secs" "$(echo "$secs * 1000 / $n" | bc -l)"
+done

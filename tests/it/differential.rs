@@ -275,7 +275,8 @@ fn shared_lets_field(n: usize, seed: u64) -> String {
 /// Point-level `let`s: fields written as DAGs of shared values agree on the CPU and the GPU.
 /// The big one is printed as several parts (functions handing values over), the chain as 31
 /// `let`s that each read the one before twice (a tree of two billion nodes, a DAG of ninety),
-/// and a profile written as an expression is extruded like any profile.
+/// a profile written as an expression is extruded like any profile, and `value { … }` blocks
+/// name values in a function's body and a displacement.
 #[test]
 fn fields_of_shared_lets_agree_on_cpu_and_gpu() {
     let chain: String = (0..30).map(|i| format!("let a{} = 0.5 * (a{i} + a{i} * a{i})\n", i + 1)).collect();
@@ -285,6 +286,13 @@ fn fields_of_shared_lets_agree_on_cpu_and_gpu() {
         compile(
             "a chain of lets",
             &format!("scene {{ field {{\nlet a0 = clamp(abs(p.x) * 0.5, 0, 0.9)\n{chain}length(p) - 1 + 0.1 * a30 }} }}"),
+            0.0,
+            0.0,
+        ),
+        compile(
+            "value blocks in a function and a displacement",
+            "fn ring(q, r = 1) = value {\nlet d = length(q.xz) - r\nlength([d, q.y]) - 0.2\n}\n\
+             scene { field { ring(p) } sphere(0.5).displace(value { let n = sin(9 * p.x) * sin(9 * p.z); 0.05 * n * n }, lipschitz: 1) }",
             0.0,
             0.0,
         ),

@@ -33,6 +33,14 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         };
         let values = self.eval_args(args);
         // `union(0.3)` could mean any of the blends: only `field` has one argument to give by position.
+        if name == "value" {
+            if let Some(a) = args.first() {
+                return self.error(
+                    Diagnostic::error("arguments", "`value { … }` takes no arguments").at(a.value.span, "not an argument of `value`"),
+                );
+            }
+            return self.let_body(name, "value", block);
+        }
         let written = name == "field" || name == "profile";
         let Some(bound) = self.bind_builtin(name, sig.params, written, args, values, callee.span) else { return Value::Error };
         if written {
@@ -123,25 +131,38 @@ impl<'a, 'd> Elaborator<'a, 'd> {
 
     /// The body of `field { … }` or `profile { … }`: `let`s of the point, then the one expression
     /// that is the distance. The point `p` has `dimensions` components (3, or 2 in a profile).
-    /// A `let` is elaborated once, into the expression arena, whose hash-consing shares it
-    /// wherever it is used: the body is a DAG however often its names are read.
     fn field_body(&mut self, name: &str, block: &ast::Block, dimensions: u8) -> Option<ExprId> {
+        let p: Vec<ExprId> = (0..dimensions).map(|i| self.scene.exprs.point(i)).collect();
+        let mark = self.locals.len();
+        self.locals.push(Binding::Implicit(Implicit::Point), Value::Vec(p));
+        let v = self.let_body(name, "distance", block);
+        self.locals.truncate(mark);
+        let last = match block.items.last() {
+            Some(BlockItem::Expr(e)) => e.span,
+            _ => block.span,
+        };
+        self.to_num(&v, last)
+    }
+
+    /// A body of `let`s and then one expression, whose value is the body's (`what` says what it
+    /// is: a field's distance, a `value { … }`'s value). A `let` is elaborated once, into the
+    /// expression arena, whose hash-consing shares it wherever it is used: the body is a DAG
+    /// however often its names are read.
+    pub(super) fn let_body(&mut self, name: &str, what: &str, block: &ast::Block) -> Value {
+        let example = if name == "value" { "value { let r = length(q.xz); r - 1 }" } else { "field { let r = length(p); r - 1 }" };
         let Some((BlockItem::Expr(last), lets)) = block.items.split_last() else {
             let at = match block.items.last() {
                 Some(BlockItem::Let { name, value }) => name.span.to(value.span),
                 Some(BlockItem::For { span, .. }) => *span,
                 _ => block.span,
             };
-            self.diags.push(
-                Diagnostic::error("syntax", format!("`{name} {{ … }}` ends with the expression of its distance"))
-                    .at(at, "expected the distance after this")
-                    .note(format!("help: write `{name} {{ let r = length(p); r - 1 }}`")),
+            return self.error(
+                Diagnostic::error("syntax", format!("`{name} {{ … }}` ends with the expression of its {what}"))
+                    .at(at, format!("expected the {what} after this"))
+                    .note(format!("help: write `{example}`")),
             );
-            return None;
         };
-        let p: Vec<ExprId> = (0..dimensions).map(|i| self.scene.exprs.point(i)).collect();
         let mark = self.locals.len();
-        self.locals.push(Binding::Implicit(Implicit::Point), Value::Vec(p));
         let mut ok = true;
         for item in lets {
             match item {
@@ -154,7 +175,9 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                     self.diags.push(
                         Diagnostic::error("syntax", format!("a `for` in `{name} {{ … }}` yields shapes, and a {name} is one expression"))
                             .at(*span, "not allowed here")
-                            .note("help: unroll the sum or minimum by hand, or use `union { for … }` of fields"),
+                            .note(
+                                "help: unroll the sum or minimum by hand, or put the loop in a block of shapes, such as `union { for … }`",
+                            ),
                     );
                 }
                 BlockItem::Expr(e) => {
@@ -169,8 +192,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         }
         let v = self.expr(last);
         self.locals.truncate(mark);
-        let expr = self.to_num(&v, last.span)?;
-        ok.then_some(expr)
+        if ok { v } else { Value::Error }
     }
 
     pub(super) fn with_point(&mut self, f: impl FnOnce(&mut Self) -> Value) -> Value {

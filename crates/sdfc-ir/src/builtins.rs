@@ -57,6 +57,11 @@ pub static BLOCK_SHAPES: std::sync::LazyLock<Vec<Signature>> = std::sync::LazyLo
             params: FIELD_PARAMS,
         },
         Signature {
+            name: "value",
+            summary: "The value of the expression at the end of the block, after the block's `let`s (each evaluated once): a function's body or a displacement with names of its own.",
+            params: &[],
+        },
+        Signature {
             name: "profile",
             summary: "A 2D profile written as an expression of the point `p` (a vec2); `lipschitz` bounds its gradient.",
             params: FIELD_PARAMS,

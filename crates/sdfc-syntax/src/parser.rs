@@ -20,7 +20,7 @@ pub const MAX_NESTING: usize = 256;
 pub const CONTEXTUAL_ITEMS: &[&str] = &["sky", "volume"];
 
 /// The names that take a `{ … }` block after them.
-pub const BLOCK_CALLS: &[&str] = &["union", "intersection", "difference", "field", "profile"];
+pub const BLOCK_CALLS: &[&str] = &["union", "intersection", "difference", "field", "profile", "value"];
 
 type Extra<'t, 's> = extra::Err<Rich<'t, Token<'s>, Span>>;
 

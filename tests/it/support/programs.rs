@@ -120,6 +120,17 @@ pub fn shape() -> impl Strategy<Value = String> {
         n().prop_map(|r| format!("field(lipschitz: 2) {{ length(p) - {r} + 0.1 * sin(5 * p.x + time) }}")),
         n().prop_map(|r| format!("sphere({r}).displace(0.05 * sin(9 * p.y), lipschitz: 0.5)")),
         n().prop_map(|r| format!("sphere({r}).displace(0.05 * fbm(p * 3, 3) + 0.02 * worley(p * 4), lipschitz: 1)")),
+        // Point-level `let`s sharing values, long enough that the CPU runs them as one
+        // expression tape and the WGSL as parts.
+        prop::collection::vec((n(), n()), 8..30).prop_map(|balls| {
+            let mut body = String::from("field { let v0 = length(p) - 0.3; ");
+            for (k, (x, r)) in balls.iter().enumerate() {
+                let (a, b) = (format!("v{k}"), format!("v{}", k / 2));
+                body.push_str(&format!("let v{} = min({a}, max(length(p - [{x}, 0, {r}]) - {r} * 0.5, -{b})); ", k + 1));
+            }
+            format!("{body}v{} }}", balls.len())
+        }),
+        (n(), n()).prop_map(|(r, h)| format!("profile {{ let c = clamp(p.x, -{r}, {r}); length(p - [c, 0]) - 0.2 }}.extrude({h})")),
         (profile(), n()).prop_map(|(f, h)| format!("{f}.extrude({h})")),
         (profile(), n()).prop_map(|(f, o)| format!("{f}.revolve({o})")),
     ];

@@ -408,9 +408,14 @@ impl Printer<'_> {
             false,
             close_pos,
             |a| (a.name.as_ref().map_or(a.value.span.start, |n| n.span.start) as usize, a.value.span.end as usize),
-            |pr, a| match &a.name {
-                None => pr.expr(&a.value),
-                Some(n) => concat(vec![pr.ident(n), text(": "), pr.expr(&a.value)]),
+            |pr, a| {
+                // An argument holding a block (`value { … }`, a shape block) puts every argument
+                // on a line of its own, the block indented once under its call.
+                let lead = if holds_block(&a.value) { Doc::BreakParent } else { concat(vec![]) };
+                match &a.name {
+                    None => concat(vec![lead, pr.expr(&a.value)]),
+                    Some(n) => concat(vec![lead, pr.ident(n), text(": "), pr.expr(&a.value)]),
+                }
             },
         )
     }
@@ -548,6 +553,19 @@ impl Printer<'_> {
             docs.extend([text(c.text.clone()), Doc::BreakParent, Doc::Hard]);
         }
         concat(docs)
+    }
+}
+
+/// Whether `e` holds a `{ … }` block anywhere.
+fn holds_block(e: &Expr) -> bool {
+    match &e.kind {
+        ExprKind::Call { block: Some(_), .. } => true,
+        ExprKind::Call { args, .. } => args.iter().flatten().any(|a| holds_block(&a.value)),
+        ExprKind::Method { receiver, args, .. } => holds_block(receiver) || args.iter().any(|a| holds_block(&a.value)),
+        ExprKind::Member { receiver, .. } | ExprKind::Neg(receiver) => holds_block(receiver),
+        ExprKind::Binary(_, a, b) => holds_block(a) || holds_block(b),
+        ExprKind::Vector(items) => items.iter().any(holds_block),
+        ExprKind::Number(_) | ExprKind::Bool(_) | ExprKind::Color(_) | ExprKind::Str(_) | ExprKind::Name(_) | ExprKind::Error => false,
     }
 }
 

@@ -207,6 +207,11 @@ impl Parts {
             }
         }
         last_read.insert(root, count);
+        // The values whose last read is in each part.
+        let mut expiring: Vec<Vec<ExprId>> = vec![vec![]; count + 1];
+        for (&x, &r) in &last_read {
+            expiring[r].push(x);
+        }
         let mut slot: HashMap<ExprId, usize> = HashMap::new();
         let (mut free, mut slots) = (Vec::<usize>::new(), 0usize);
         let mut text = String::new();
@@ -224,12 +229,11 @@ impl Parts {
             }
             // The slots whose values were read for the last time in this part are free for the
             // values it hands on, which are written after every read of it.
-            for (&x, &s) in &slot {
-                if last_read[&x] == j {
+            for x in &expiring[j] {
+                if let Some(s) = slot.remove(x) {
                     free.push(s);
                 }
             }
-            slot.retain(|x, _| last_read[x] != j);
             free.sort_unstable_by(|a, b| b.cmp(a));
             for &x in chunk {
                 if last_read.get(&x).is_some_and(|&r| r > j) {
