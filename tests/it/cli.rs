@@ -1295,11 +1295,14 @@ fn sections_draw_the_plane_on_both_backends() {
         (0..64 * 64).filter(|k| inside(-1.0 + (k % 64) as f64 / 32.0 + 1.0 / 64.0, 1.0 - (k / 64) as f64 / 32.0 - 1.0 / 64.0)).count();
     let field = "scene { field { let q = p.xy - [0.2, 0]; length(q) - 0.5 } }";
     let ball = "scene { sphere(0.5).translate([0.2, 0, 0]) }";
-    for (name, src, section, backend, slack) in [
-        ("field-cpu", field, "z=0.3", "cpu", 0),
-        ("ball-cpu", ball, "z=0", "cpu", 0),
-        ("ball-above", ball, "y=0", "cpu", 0),
-        ("field-gpu", field, "z=0", "gpu", 4),
+    let slab = "scene { profile { let q = p - [0.2, 0]; length(q) - 0.5 }.extrude(1) }";
+    for (name, src, section, backend, want, slack) in [
+        ("field-cpu", field, "z=0.3", "cpu", want, 0),
+        ("ball-cpu", ball, "z=0", "cpu", want, 0),
+        ("ball-above", ball, "y=0", "cpu", want, 0),
+        ("slab-cpu", slab, "z=0.3", "cpu", want, 0),
+        ("slab-missed", slab, "z=0.6", "cpu", 0, 0),
+        ("field-gpu", field, "z=0", "gpu", want, 4),
     ] {
         check(
             &format!("section-{name}"),

@@ -372,10 +372,13 @@ impl<'a> Resolver<'a, '_> {
             // After a syntax error this is the parser's recovery (a call whose arguments did
             // not parse), not a second mistake.
             if !self.quiet {
-                self.diags.push(
+                let d = if builtins::block_shape(name).is_some() {
+                    Diagnostic::error("syntax", format!("`{name}` takes a block")).at(span, format!("write `{name} {{ … }}`"))
+                } else {
                     Diagnostic::error("syntax", format!("`{name}` is a shape; call it with its arguments"))
-                        .at(span, format!("write `{name}(…)`")),
-                );
+                        .at(span, format!("write `{name}(…)`"))
+                };
+                self.diags.push(d);
             }
             return;
         }

@@ -40,15 +40,33 @@ pub trait Backend {
     }
 }
 
-/// A section of a scene that is one field (`field { … }`, a 2D model): its expression's tape
-/// over the pixels' grid, pruned tile by tile (`sdfc_eval::expr_tape`); the mask needs only the
-/// signs, so tiles of one sign are filled. `None` for other scenes.
+/// A section of a scene that is one field (`field { … }`, a 2D model), or one profile written
+/// as a field and extruded: the expression's tape over the pixels' grid, pruned tile by tile
+/// (`sdfc_eval::expr_tape`), then the extrusion's formula at each pixel. The mask needs only
+/// the signs, so tiles of one sign are filled (the extrusion keeps a sign-correct value's sign).
+/// `None` for other scenes.
 fn field_section(prepared: &Prepared, section: &crate::section::Section, frame: &Frame, time: f64, params: &[f64]) -> Option<Vec<u32>> {
     let scene = prepared.scene();
-    let sdfc_ir::NodeKind::Field { expr, .. } = scene.node(scene.root).kind else { return None };
+    let (expr, height) = match &scene.node(scene.root).kind {
+        sdfc_ir::NodeKind::Field { expr, .. } => (*expr, None),
+        sdfc_ir::NodeKind::Extrude { height, child } => match scene.node(*child).kind {
+            sdfc_ir::NodeKind::Field { expr, .. } => (expr, Some(*height)),
+            _ => return None,
+        },
+        _ => return None,
+    };
     let tape = sdfc_eval::expr_tape::ExprTape::new(&scene.exprs, expr, time, params);
     let (corner, right, down, w, h) = section.grid(frame);
-    let d = tape.grid(corner, right, down, w, h, frame.aov == crate::Aov::Mask);
+    let mut d = tape.grid(corner, right, down, w, h, frame.aov == crate::Aov::Mask);
+    if let Some(height) = height {
+        let env = sdfc_ir::EvalEnv { point: [0.0; 3], time, params };
+        let hv = scene.exprs.eval(height, &env);
+        for (k, v) in d.iter_mut().enumerate() {
+            let (i, j) = ((k % w) as f64 + 0.5, (k / w) as f64 + 0.5);
+            let z = corner[2] + i * right[2] + j * down[2];
+            *v = sdfc_eval::extrude(*v, z, hv);
+        }
+    }
     Some(section.pixels(frame, &d))
 }
 
