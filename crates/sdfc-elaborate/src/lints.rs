@@ -44,7 +44,10 @@ impl<'a, 'd> Elaborator<'a, 'd> {
                 NodeKind::Field { expr, lipschitz } => (*expr, *lipschitz, "field", sdfc_ir::bounds::Aabb::INFINITE),
                 _ => continue,
             };
-            if !self.scene.exprs.uses_point(expr) || !seen.insert((node.span.file, node.span.start, node.span.end)) {
+            let ex = &self.scene.exprs;
+            let order = ex.post_order(&[expr], |_| true);
+            let uses_point = order.iter().any(|&e| matches!(ex.get(e), sdfc_ir::Expr::Point(_)));
+            if !uses_point || !seen.insert((node.span.file, node.span.start, node.span.end)) {
                 continue;
             }
             let b = if b.is_finite() && !b.is_empty() { b } else { sdfc_ir::bounds::Aabb::symmetric([2.0; 3]) };
@@ -52,8 +55,7 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             let h = 1e-4 * size;
             // Fewer samples of a big expression (a model of thousands of operations), whose
             // gradient's peaks are no sharper for it: the lint stays a small part of the compile.
-            let n_ops = self.scene.exprs.post_order(&[expr], |_| true).len();
-            let n = if n_ops > 1000 { 4 } else { 6 };
+            let n = if order.len() > 1000 { 4 } else { 6 };
             // Each sample and its six neighbours for the central differences, evaluated together.
             let mut points = Vec::with_capacity(n * n * n * 6);
             for k in 0..n * n * n {

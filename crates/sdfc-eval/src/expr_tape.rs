@@ -82,16 +82,18 @@ impl ExprTape {
     pub fn new(exprs: &Exprs, root: ExprId, time: f64, params: &[f64]) -> ExprTape {
         let uses_point = point_dependence(exprs, root);
         let env = EvalEnv { point: [0.0; 3], time, params };
-        ExprTape::lower(exprs, root, &|e| uses_point.contains(&e), &|e| exprs.eval(e, &env))
+        let order = exprs.post_order(&[root], |e| uses_point.contains(&e));
+        ExprTape::lower(exprs, &order, &|e| uses_point.contains(&e), &|e| exprs.eval(e, &env))
     }
 
-    /// The tape of `root`, given which subexpressions depend on the point and the values of
-    /// those that do not (the scene tape's builder knows both for every expression).
-    pub fn lower(exprs: &Exprs, root: ExprId, uses_point: &dyn Fn(ExprId) -> bool, value: &dyn Fn(ExprId) -> f64) -> ExprTape {
-        let order = exprs.post_order(&[root], uses_point);
+    /// The tape of an expression given as its `order` (`Exprs::post_order` of its root, not
+    /// expanded past what does not depend on the point: the root last), which subexpressions
+    /// depend on the point, and the values of those that do not (the scene tape's builder knows
+    /// all three).
+    pub fn lower(exprs: &Exprs, order: &[ExprId], uses_point: &dyn Fn(ExprId) -> bool, value: &dyn Fn(ExprId) -> f64) -> ExprTape {
         let mut index: rustc_hash::FxHashMap<ExprId, u32> = Default::default();
         let mut values = Vec::with_capacity(order.len());
-        for e in order {
+        for &e in order {
             let v = if !uses_point(e) {
                 Value::Const(value(e))
             } else {

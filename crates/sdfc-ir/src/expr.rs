@@ -261,7 +261,26 @@ impl Exprs {
 
     /// True when the expression depends on the point `p`.
     pub fn uses_point(&self, id: ExprId) -> bool {
-        self.post_order(&[id], |_| true).into_iter().any(|e| matches!(self.get(e), Expr::Point(_)))
+        // As `eval`: recursion for the small expressions, each node once for a big one.
+        let mut budget = RECURSION_BUDGET;
+        self.uses_point_small(id, &mut budget)
+            .unwrap_or_else(|| self.post_order(&[id], |_| true).into_iter().any(|e| matches!(self.get(e), Expr::Point(_))))
+    }
+
+    fn uses_point_small(&self, id: ExprId, budget: &mut u32) -> Option<bool> {
+        *budget = budget.checked_sub(1)?;
+        Some(match self.get(id) {
+            Expr::Point(_) => true,
+            Expr::Const(_) | Expr::Time | Expr::Param(_) => false,
+            _ => {
+                for o in self.operands(id) {
+                    if self.uses_point_small(o, budget)? {
+                        return Some(true);
+                    }
+                }
+                false
+            }
+        })
     }
 
     /// Evaluates in f64 with the given run-time inputs.

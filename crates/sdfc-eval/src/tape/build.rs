@@ -487,7 +487,7 @@ impl Builder<'_> {
         let order = exprs.post_order(&[root], |e| uses_point[e.0 as usize]);
         if order.iter().filter(|e| uses_point[e.0 as usize]).count() > BIG_EXPRESSION {
             let values = &self.values;
-            let tape = crate::expr_tape::ExprTape::lower(exprs, root, &|e| uses_point[e.0 as usize], &|e| values[e.0 as usize]);
+            let tape = crate::expr_tape::ExprTape::lower(exprs, &order, &|e| uses_point[e.0 as usize], &|e| values[e.0 as usize]);
             self.exprs.push(tape);
             let out = self.alloc();
             self.push(Op::Expr { tape: (self.exprs.len() - 1) as u32, p, out })?;

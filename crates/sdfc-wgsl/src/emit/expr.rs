@@ -80,13 +80,18 @@ impl<'s> Body<'s> {
         leaf_text(self.scene, e, &self.point).or_else(|| self.cache.get(&e).cloned())
     }
 
+    /// Whether `e` is a [`Self::leaf`], without printing it.
+    fn is_leaf(&self, e: ExprId) -> bool {
+        is_leaf(self.scene, e) || self.cache.contains_key(&e)
+    }
+
     pub fn expr(&mut self, e: ExprId, used: &mut Helpers) -> String {
         if let Some(t) = self.leaf(e) {
             return t;
         }
         // Iteratively, in the DAG's order: a chain of `let`s is as deep as it is long.
-        let order = self.scene.exprs.post_order(&[e], |x| self.leaf(x).is_none());
-        let statements: Vec<ExprId> = order.into_iter().filter(|&x| self.leaf(x).is_none()).collect();
+        let order = self.scene.exprs.post_order(&[e], |x| !self.is_leaf(x));
+        let statements: Vec<ExprId> = order.into_iter().filter(|&x| !self.is_leaf(x)).collect();
         let name = format!("e{}", e.0);
         if statements.len() > PART_STATEMENTS {
             let parts = Parts::of(self.scene, e, used);
@@ -127,6 +132,11 @@ fn leaf_text(scene: &Scene, e: ExprId, point: &str) -> Option<String> {
         Expr::Point(i) => format!("{point}.{}", ["x", "y", "z"][i as usize]),
         _ => return None,
     })
+}
+
+/// Whether `e` is a constant, an input or a component of the point ([`leaf_text`]'s).
+fn is_leaf(scene: &Scene, e: ExprId) -> bool {
+    matches!(scene.exprs.get(e), Expr::Const(_) | Expr::Time | Expr::Param(_) | Expr::Point(_))
 }
 
 /// The right-hand side of the `let` of the operation `e`, its operands named by `name`.
@@ -192,8 +202,8 @@ pub(crate) struct Parts {
 
 impl Parts {
     pub fn of(scene: &Scene, root: ExprId, used: &mut Helpers) -> Parts {
-        let order = scene.exprs.post_order(&[root], |x| leaf_text(scene, x, "p").is_none());
-        let statements: Vec<ExprId> = order.into_iter().filter(|&x| leaf_text(scene, x, "p").is_none()).collect();
+        let order = scene.exprs.post_order(&[root], |x| !is_leaf(scene, x));
+        let statements: Vec<ExprId> = order.into_iter().filter(|&x| !is_leaf(scene, x)).collect();
         let part: HashMap<ExprId, usize> = statements.iter().enumerate().map(|(i, &x)| (x, i / PART_STATEMENTS)).collect();
         let count = statements.len().div_ceil(PART_STATEMENTS);
         // The last part that reads each value; the root's reader is the caller, after them all.
