@@ -1,11 +1,12 @@
-//! Fuzz target: mesh files in (`sdfc verify`). Any bytes, read as each of the four formats,
-//! either give a clear error or a mesh whose certificate is computed; never a panic or a hang.
+//! Fuzz target: mesh files in (`sdfc verify`, `mesh(path)`). Any bytes, read as each of the five
+//! formats, either give a clear error or a mesh whose certificate is computed; never a panic or
+//! a hang. Bytes that are text are also read as a 3MF model part (the XML inside the zip).
 #![no_main]
 
 use sdfc_mesh::write::Format;
 
 libfuzzer_sys::fuzz_target!(|data: &[u8]| {
-    for format in [Format::Stl, Format::Obj, Format::Ply, Format::Glb] {
+    for format in [Format::Stl, Format::Obj, Format::Ply, Format::Glb, Format::ThreeMf] {
         if let Ok(mesh) = sdfc_mesh::read::read(data, format) {
             // Against a unit ball, so that the distance measurement runs too.
             let ball = |pts: &[[f64; 3]]| pts.iter().map(|p| (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt() - 1.0).collect();
@@ -13,5 +14,11 @@ libfuzzer_sys::fuzz_target!(|data: &[u8]| {
             let c = sdfc_mesh::certify::certify(&mesh, Some((&surface, 0.1)));
             assert_eq!(c.report.triangles, mesh.triangles.len());
         }
+    }
+    if let Ok(text) = std::str::from_utf8(data)
+        && let Ok(doc) = sdfc_3mf::read::parse(text)
+        && let Ok(model) = sdfc_3mf::read::Model::of(&doc)
+    {
+        let _ = model.build_mesh();
     }
 });

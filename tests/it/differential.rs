@@ -620,7 +620,8 @@ fn enumeration() -> Vec<(String, String)> {
 }
 
 /// Every program of the enumeration compiles to WGSL that naga accepts at -O0 and -O2, and its
-/// f64 distance is the same at every level, by the tree and by the tape; a sample of them
+/// f64 distance is the same at every level, by the tree, by the tape and as the scene's one
+/// expression (`sdfc_ir::as_expr`); a sample of them
 /// agrees on the GPU within f32 tolerance, and bounded ones of a sample mesh closed.
 #[test]
 fn every_combination_of_the_language_compiles_and_agrees() {
@@ -662,6 +663,11 @@ fn every_combination_of_the_language_compiles_and_agrees() {
                 if let Some(t) = &tape {
                     t.eval(&mut t.scratch(), &pts, &mut by_tape);
                 }
+                // The scene as one expression (what 3MF exports carry).
+                let expr = match sdfc_ir::as_expr::scene_expr(s, time, &params) {
+                    Ok(e) => e,
+                    Err(e) => return Some(format!("{name} at -O{l}: no expression: {}\n{src}", e.what)),
+                };
                 for (k, &p) in pts.iter().enumerate() {
                     let tree = ev.distance(p);
                     if !same(tree, reference[k]) {
@@ -669,6 +675,10 @@ fn every_combination_of_the_language_compiles_and_agrees() {
                     }
                     if tape.is_some() && !same(by_tape[k], tree) {
                         return Some(format!("{name}: the tape gives {} and the tree {tree} at -O{l}, {p:?}\n{src}", by_tape[k]));
+                    }
+                    let by_expr = expr.exprs.eval(expr.distance, &sdfc_ir::EvalEnv { point: p, time: 0.0, params: &[] });
+                    if !same(by_expr, tree) {
+                        return Some(format!("{name}: the scene's expression gives {by_expr} and the tree {tree} at -O{l}, {p:?}\n{src}"));
                     }
                 }
             }

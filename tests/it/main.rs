@@ -26,4 +26,5 @@ mod lsp;
 mod mesh;
 mod mesh_in;
 mod preview;
+mod three_mf;
 mod volumes;

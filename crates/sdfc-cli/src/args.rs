@@ -45,9 +45,12 @@ pub enum Command {
     Watch(RenderArgs),
     /// Evaluate the scene's distance at points on the CPU; one distance per line.
     Eval(EvalArgs),
-    /// Export the scene's surface as a closed, manifold triangle mesh (STL, OBJ, PLY or GLB by
-    /// the output's extension).
+    /// Export the scene's surface as a closed, manifold triangle mesh (STL, OBJ, PLY, GLB or 3MF
+    /// by the output's extension).
     Mesh(MeshArgs),
+    /// Export the scene itself, not a mesh of it: its distance as a 3MF implicit function with a
+    /// level set over its bounds (the 3MF Volumetric and Implicit extensions).
+    Export(ExportArgs),
     /// Certify a mesh file (STL, OBJ, PLY or GLB): closed, manifold, consistently oriented, no
     /// self-intersections, no degenerate triangles, and with `--scene` its distance to the
     /// scene's surface. Exits 1 if a promise is broken.
@@ -348,9 +351,13 @@ pub struct EvalArgs {
 pub struct MeshArgs {
     pub input: PathBuf,
     /// The mesh to write: `.stl` (binary), `.obj` (with a `.mtl` beside it), `.ply` (binary, with
-    /// normals and colours) or `.glb` (glTF 2.0 binary).
+    /// normals and colours), `.glb` (glTF 2.0 binary) or `.3mf` (with its colours).
     #[arg(short, long)]
     pub output: PathBuf,
+    /// With a `.3mf` output: the unit of the scene's lengths (`micron`, `millimeter`,
+    /// `centimeter`, `inch`, `foot`, `meter`).
+    #[arg(long, value_parser = parse_unit, default_value = "millimeter")]
+    pub unit: sdfc_3mf::Unit,
     /// Cells along the longest side of the bounds.
     #[arg(long, allow_hyphen_values = true, conflicts_with = "cell")]
     pub resolution: Option<i64>,
@@ -386,6 +393,31 @@ pub struct MeshArgs {
     pub tolerance: Option<f64>,
     #[command(flatten)]
     pub inputs: InputArgs,
+}
+
+#[derive(Args, Clone)]
+pub struct ExportArgs {
+    pub input: PathBuf,
+    /// The file to write: `.3mf`.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// The unit of the scene's lengths (`micron`, `millimeter`, `centimeter`, `inch`, `foot`,
+    /// `meter`).
+    #[arg(long, value_parser = parse_unit, default_value = "millimeter")]
+    pub unit: sdfc_3mf::Unit,
+    /// The level set's evaluation box, `xmin,ymin,zmin,xmax,ymax,zmax` (needed for unbounded
+    /// scenes; default: the scene's bounds, grown by a hundredth of their size).
+    #[arg(long, value_parser = parse_bounds, allow_hyphen_values = true)]
+    pub bounds: Option<[f64; 6]>,
+    #[command(flatten)]
+    pub inputs: InputArgs,
+}
+
+fn parse_unit(s: &str) -> Result<sdfc_3mf::Unit, String> {
+    sdfc_3mf::Unit::by_name(s).ok_or_else(|| {
+        let names: Vec<&str> = sdfc_3mf::Unit::ALL.iter().map(|u| u.name()).collect();
+        format!("`{s}` is not a 3MF unit: use one of {}", names.join(", "))
+    })
 }
 
 #[derive(Args, Clone)]

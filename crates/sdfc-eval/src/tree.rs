@@ -204,12 +204,11 @@ impl<'s> Evaluator<'s> {
 /// `transpose(R) · p` for a row-major `R`.
 #[inline]
 pub fn rotate_transposed(m: &[f64; 9], p: P3) -> P3 {
-    [m[0] * p[0] + m[3] * p[1] + m[6] * p[2], m[1] * p[0] + m[4] * p[1] + m[7] * p[2], m[2] * p[0] + m[5] * p[1] + m[8] * p[2]]
+    sdfc_ir::real::math::rotate_transposed(m, p)
 }
 
-#[inline]
 /// `.extrude(h)` (contract §5b): the profile's distance `d` at `p.xy`, cut to `|z| ≤ h / 2`.
+#[inline]
 pub fn extrude(d: f64, z: f64, h: f64) -> f64 {
-    let w = [d, z.abs() - h / 2.0];
-    w[0].max(w[1]).min(0.0) + (w[0].max(0.0).powi(2) + w[1].max(0.0).powi(2)).sqrt()
+    sdfc_ir::real::math::extrude(d, z, h)
 }

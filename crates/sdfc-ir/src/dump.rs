@@ -26,6 +26,7 @@ pub fn expr(scene: &Scene, e: ExprId) -> String {
                 _ => format!("{}({a}, {b})", format!("{op:?}").to_lowercase()),
             }
         }
+        Expr::Ternary(Ternary::Select, a, b, c) => format!("select({} < 0, {}, {})", expr(scene, a), expr(scene, b), expr(scene, c)),
         Expr::Ternary(op, a, b, c) => {
             let f = match op {
                 Ternary::Clamp => "clamp",
@@ -33,6 +34,7 @@ pub fn expr(scene: &Scene, e: ExprId) -> String {
                 Ternary::Smoothstep => "smoothstep",
                 Ternary::Noise => "noise",
                 Ternary::Worley => "worley",
+                Ternary::Select => unreachable!("printed above"),
             };
             format!("{f}({}, {}, {})", expr(scene, a), expr(scene, b), expr(scene, c))
         }

@@ -63,6 +63,9 @@ pub enum Ternary {
     Noise,
     /// `worley([a, b, c])` (`noise.rs`).
     Worley,
+    /// `b` where `a < 0`, else `c` (a NaN `a` gives `c`): the branches of formulas written over
+    /// [`crate::real::Real`]; not a function of the language.
+    Select,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -186,6 +189,11 @@ impl Exprs {
     pub fn ternary(&mut self, op: Ternary, a: ExprId, b: ExprId, c: ExprId) -> ExprId {
         if let (Some(x), Some(y), Some(z)) = (self.as_const(a), self.as_const(b), self.as_const(c)) {
             return self.constant(apply_ternary(op, x, y, z));
+        }
+        if op == Ternary::Select
+            && let Some(x) = self.as_const(a)
+        {
+            return if x < 0.0 { b } else { c };
         }
         self.intern(Expr::Ternary(op, a, b, c))
     }
@@ -490,6 +498,13 @@ pub fn apply_ternary(op: Ternary, a: f64, b: f64, c: f64) -> f64 {
         }
         Ternary::Noise => crate::noise::noise([a, b, c]),
         Ternary::Worley => crate::noise::worley([a, b, c]),
+        Ternary::Select => {
+            if a < 0.0 {
+                b
+            } else {
+                c
+            }
+        }
     }
 }
 

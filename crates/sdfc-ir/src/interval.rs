@@ -132,6 +132,9 @@ pub fn ternary(op: Ternary, a: Interval, b: Interval, c: Interval) -> Interval {
         Ternary::Mix => Interval::ANY,
         Ternary::Noise => Interval { lo: -crate::noise::NOISE_BOUND, hi: crate::noise::NOISE_BOUND },
         Ternary::Worley => Interval { lo: 0.0, hi: crate::noise::WORLEY_BOUND },
+        Ternary::Select if a.hi < 0.0 => b,
+        Ternary::Select if a.lo >= 0.0 => c,
+        Ternary::Select => Interval::new(b.lo.min(c.lo), b.hi.max(c.hi)),
     }
 }
 

@@ -17,6 +17,7 @@
 
 pub mod aabb;
 pub mod analysis;
+pub mod as_expr;
 pub mod blend;
 pub mod bounds;
 pub mod builtins;
@@ -33,6 +34,7 @@ pub mod opt;
 pub mod params;
 pub mod prepared;
 pub mod prim;
+pub mod real;
 pub mod records;
 pub mod scene;
 pub mod screen;

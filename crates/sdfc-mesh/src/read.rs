@@ -1,4 +1,5 @@
-//! Mesh files in: STL (binary or ASCII), OBJ, PLY (ASCII or binary) and GLB, read into a
+//! Mesh files in: STL (binary or ASCII), OBJ, PLY (ASCII or binary), GLB and 3MF (the build's
+//! meshes, placed by their transforms: `sdfc-3mf`), read into a
 //! [`Mesh`] of positions and triangles, so that a mesh from any tool can be checked
 //! ([`crate::certify`]).
 //!
@@ -32,7 +33,7 @@ impl std::fmt::Display for ReadError {
 pub fn imported_mesh(path: &str, bytes: &[u8]) -> Result<Arc<ImportedMesh>, String> {
     let ext = std::path::Path::new(path).extension().and_then(|e| e.to_str()).unwrap_or("");
     let Some(format) = Format::from_extension(ext) else {
-        return Err(format!("`.{ext}` is not a mesh format sdfc reads: use .stl, .obj, .ply or .glb"));
+        return Err(format!("`.{ext}` is not a mesh format sdfc reads: use .stl, .obj, .ply, .glb or .3mf"));
     };
     let key = {
         let mut h = std::hash::DefaultHasher::new();
@@ -62,6 +63,10 @@ pub fn read(bytes: &[u8], format: Format) -> Result<Mesh, ReadError> {
         Format::Obj => obj(bytes)?,
         Format::Ply => ply(bytes)?,
         Format::Glb => glb(bytes)?,
+        Format::ThreeMf => {
+            let (_, mesh) = sdfc_3mf::read::build_mesh(bytes).map_err(|e| ReadError(format!("not a 3MF mesh: {e}")))?;
+            (mesh.positions, mesh.triangles.iter().map(|t| t.map(|i| i as usize).to_vec()).collect())
+        }
     };
     welded(positions, polygons)
 }

@@ -23,7 +23,7 @@ pub fn run(session: &mut Session, args: MeshArgs) -> Result<(), Failure> {
     let ext = args.output.extension().and_then(|e| e.to_str()).unwrap_or("");
     let Some(format) = Format::from_extension(ext) else {
         return Err(Failure::user(format!(
-            "cannot tell the mesh format of {}: use an output ending in .stl, .obj, .ply or .glb",
+            "cannot tell the mesh format of {}: use an output ending in .stl, .obj, .ply, .glb or .3mf",
             args.output.display()
         )));
     };
@@ -63,7 +63,7 @@ pub fn run(session: &mut Session, args: MeshArgs) -> Result<(), Failure> {
                 )));
             }
             None => {
-                session.report(&[unbounded_diagnostic(scene, info)]);
+                session.report(&[unbounded_diagnostic(scene, info, "the region to mesh")]);
                 return Err(Failure::errors());
             }
         },
@@ -115,6 +115,10 @@ pub fn run(session: &mut Session, args: MeshArgs) -> Result<(), Failure> {
         Format::Stl => output::write_file(&args.output, &sdfc_mesh::write::stl(&mesh)).map_err(Failure::user)?,
         Format::Ply => output::write_file(&args.output, &sdfc_mesh::write::ply(&mesh, materials)).map_err(Failure::user)?,
         Format::Glb => output::write_file(&args.output, &sdfc_mesh::write::glb(&mesh, materials)).map_err(Failure::user)?,
+        Format::ThreeMf => {
+            let name = args.input.file_stem().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "scene".into());
+            output::write_file(&args.output, &sdfc_mesh::write::three_mf(&mesh, materials, &name, args.unit)).map_err(Failure::user)?
+        }
         Format::Obj => {
             let mtl_name = mtl.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
             let (obj, mtl_text) = sdfc_mesh::write::obj(&mesh, materials, &mtl_name);
@@ -188,7 +192,9 @@ pub fn run(session: &mut Session, args: MeshArgs) -> Result<(), Failure> {
 
 /// Which shape makes the scene unbounded: the first reachable node with infinite bounds whose
 /// children are all bounded (the shape itself, not the union around it).
-fn unbounded_diagnostic(scene: &sdfc_ir::Scene, info: &SceneInfo) -> Diagnostic {
+/// An unbounded scene's error, at the shape that makes it unbounded: sdfc cannot choose `what`.
+pub(crate) fn unbounded_diagnostic(scene: &sdfc_ir::Scene, info: &SceneInfo, what: &str) -> Diagnostic {
+    let region = what;
     let infinite = |i: usize| !info.bounds[i].is_finite();
     let culprit = (0..scene.nodes.len())
         .find(|&i| info.reachable[i] && infinite(i) && scene.nodes[i].kind.children().iter().all(|c| !infinite(c.0 as usize)));
@@ -199,7 +205,7 @@ fn unbounded_diagnostic(scene: &sdfc_ir::Scene, info: &SceneInfo) -> Diagnostic 
         NodeKind::Transform { .. } => "an infinite repetition (or a transform with run-time values) has no bounds".to_string(),
         _ => "this shape has no bounds".to_string(),
     };
-    let mut d = Diagnostic::error("unbounded", "the scene is unbounded, so sdfc cannot choose the region to mesh");
+    let mut d = Diagnostic::error("unbounded", format!("the scene is unbounded, so sdfc cannot choose {region}"));
     if let Some(i) = culprit {
         d = d.at(scene.nodes[i].span, what(&scene.nodes[i].kind));
     }

@@ -4,6 +4,7 @@
 pub mod check;
 pub mod compile;
 pub mod eval;
+pub mod export;
 pub mod fmt;
 pub mod mesh;
 pub mod preview;

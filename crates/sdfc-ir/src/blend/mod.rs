@@ -6,6 +6,10 @@
 //! its name to the `blends!` list below.
 
 use crate::interval::Interval;
+pub(crate) use crate::real::{Real, Sym};
+
+/// A blend's union over symbols: `a`, `b`, `k` and the second argument.
+pub type UnionExpr = for<'a> fn(Sym<'a>, Sym<'a>, Sym<'a>, Sym<'a>) -> Sym<'a>;
 
 /// The combinations of a block (contract §6), hard or with a blend.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -27,6 +31,8 @@ pub struct BlendDef {
     pub summary: &'static str,
     /// The blended union of `a` and `b` with arguments `k` (and the second).
     pub union: fn(f64, f64, f64, f64) -> f64,
+    /// The same formula as an expression (`crate::real`): both are one generic function.
+    pub union_expr: UnionExpr,
     /// `fn sdfc_<name>_union(a: f32, b: f32, k: f32[, n: f32]) -> f32`.
     pub wgsl: &'static str,
     /// The blend's factor on the Lipschitz bound of its operands.
@@ -127,14 +133,48 @@ pub fn picks_child(op: CombineOp, da: f64, db: f64) -> bool {
 /// Intersection and difference are unions of negated operands (contract §6).
 #[inline]
 pub fn combine(op: CombineOp, blend: Option<(BlendKind, f64, f64)>, a: f64, b: f64) -> f64 {
-    let (sa, sb, flip) = match op {
-        CombineOp::Union => (a, b, false),
-        CombineOp::Intersection => (-a, -b, true),
-        CombineOp::Difference => (-a, b, true),
-    };
-    let u = match blend {
-        None => sa.min(sb),
-        Some((kind, k, second)) => (kind.def().union)(sa, sb, k, second),
-    };
-    if flip { -u } else { u }
+    combine_by(op, a, b, |a, b| match blend {
+        None => a.min(b),
+        Some((kind, k, second)) => (kind.def().union)(a, b, k, second),
+    })
+}
+
+/// [`combine`] over any [`Real`], the union (hard or blended) given.
+#[inline]
+pub fn combine_by<R: Real>(op: CombineOp, a: R, b: R, union: impl FnOnce(R, R) -> R) -> R {
+    match op {
+        CombineOp::Union => union(a, b),
+        CombineOp::Intersection => -union(-a, -b),
+        CombineOp::Difference => -union(-a, b),
+    }
+}
+
+/// Every blend's expression is its union, at widths and step counts on both sides of the
+/// formulas' branches.
+#[cfg(test)]
+mod expression_tests {
+    use super::*;
+    use crate::expr::EvalEnv;
+    use crate::real::SymArena;
+
+    #[test]
+    fn every_blend_is_its_expression() {
+        for b in BLENDS {
+            for (k, n) in [(0.3, 3.0), (0.0, 2.0), (-0.2, 4.0), (0.4, 0.5)] {
+                let arena = SymArena::default();
+                let [x, y] = [0, 1].map(|i| {
+                    let id = arena.exprs.borrow_mut().point(i);
+                    arena.sym(id)
+                });
+                let e = (b.union_expr)(x, y, arena.constant(k), arena.constant(n)).id;
+                let exprs = arena.exprs.borrow();
+                for i in 0..400 {
+                    let f = i as f64;
+                    let (da, db) = ((f * 0.7).sin() * 1.3, (f * 1.1).cos() * 0.9);
+                    let got = exprs.eval(e, &EvalEnv { point: [da, db, 0.0], time: 0.0, params: &[] });
+                    assert_eq!(got, (b.union)(da, db, k, n), "{} at {da}, {db}, k {k}, n {n}", b.name);
+                }
+            }
+        }
+    }
 }

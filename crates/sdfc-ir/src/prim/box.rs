@@ -11,7 +11,8 @@ pub const DEF: PrimDef = PrimDef {
     lipschitz: 1.0,
     symmetric: [true; 3],
     bounds: |a| Aabb::symmetric([mag(&a[0]) / 2.0, mag(&a[1]) / 2.0, mag(&a[2]) / 2.0]),
-    eval: |a, p| math::sd_box(p, [a[0] / 2.0, a[1] / 2.0, a[2] / 2.0], a[3]),
+    eval: formula::<f64>,
+    expr: Some(|a, p| formula(a, p)),
     check: no_check,
     wgsl: "fn sdfc_box(p: vec3<f32>, size: vec3<f32>, radius: f32) -> f32 {
     let q = abs(p) - size * 0.5 + vec3<f32>(radius);
@@ -25,3 +26,8 @@ pub const DEF: PrimDef = PrimDef {
     half_space: false,
     profile: false,
 };
+
+#[inline(always)]
+fn formula<R: Real>(a: &[R], p: [R; 3]) -> R {
+    math::sd_box(p, [a[0] / 2.0, a[1] / 2.0, a[2] / 2.0], a[3])
+}

@@ -3,13 +3,13 @@
 use super::*;
 use crate::params::{Domain, ParamSpec};
 
-#[inline]
-fn eval(a: &[f64], p: P3) -> f64 {
+#[inline(always)]
+fn formula<R: Real>(a: &[R], p: [R; 3]) -> R {
     let b = [a[0] / 2.0, a[1] / 2.0, a[2] / 2.0];
     let e = a[3] / 2.0;
     let p = [p[0].abs() - b[0], p[1].abs() - b[1], p[2].abs() - b[2]];
     let q = [(p[0] + e).abs() - e, (p[1] + e).abs() - e, (p[2] + e).abs() - e];
-    let part = |x: f64, y: f64, z: f64| math::len([x.max(0.0), y.max(0.0), z.max(0.0)]) + x.max(y.max(z)).min(0.0);
+    let part = |x: R, y: R, z: R| math::len([x.max_f(0.0), y.max_f(0.0), z.max_f(0.0)]) + x.max(y.max(z)).min_f(0.0);
     part(p[0], q[1], q[2]).min(part(q[0], p[1], q[2])).min(part(q[0], q[1], p[2]))
 }
 
@@ -21,7 +21,8 @@ pub const DEF: PrimDef = PrimDef {
     lipschitz: 1.0,
     symmetric: [true; 3],
     bounds: |a| Aabb::symmetric([mag(&a[0]) / 2.0, mag(&a[1]) / 2.0, mag(&a[2]) / 2.0]),
-    eval,
+    eval: formula::<f64>,
+    expr: Some(|a, p| formula(a, p)),
     check: no_check,
     wgsl: "fn sdfc_box_frame(p: vec3<f32>, size: vec3<f32>, thickness: f32) -> f32 {
     let e = thickness * 0.5;

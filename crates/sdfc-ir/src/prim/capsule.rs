@@ -11,10 +11,8 @@ pub const DEF: PrimDef = PrimDef {
     lipschitz: 1.0,
     symmetric: [true; 3],
     bounds: |a| Aabb::symmetric([mag(&a[0]), mag(&a[1]) / 2.0 + mag(&a[0]), mag(&a[0])]),
-    eval: |a, p| {
-        let h = a[1] / 2.0;
-        math::len([p[0], p[1] - math::clamp(p[1], -h, h), p[2]]) - a[0]
-    },
+    eval: formula::<f64>,
+    expr: Some(|a, p| formula(a, p)),
     check: no_check,
     wgsl: "fn sdfc_capsule(p: vec3<f32>, radius: f32, height: f32) -> f32 {
     let h = height * 0.5;
@@ -28,3 +26,9 @@ pub const DEF: PrimDef = PrimDef {
     half_space: false,
     profile: false,
 };
+
+#[inline(always)]
+fn formula<R: Real>(a: &[R], p: [R; 3]) -> R {
+    let h = a[1] / 2.0;
+    math::len([p[0], p[1] - math::clamp(p[1], -h, h), p[2]]) - a[0]
+}

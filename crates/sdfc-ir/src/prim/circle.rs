@@ -11,7 +11,8 @@ pub const DEF: PrimDef = PrimDef {
     lipschitz: 1.0,
     symmetric: [true; 3],
     bounds: |a| Aabb::profile([-mag(&a[0]), -mag(&a[0])], [mag(&a[0]), mag(&a[0])]),
-    eval: |a, p| math::len2(p[0], p[1]) - a[0],
+    eval: formula::<f64>,
+    expr: Some(|a, p| formula(a, p)),
     check: no_check,
     wgsl: "fn sdfc_circle(p: vec3<f32>, radius: f32) -> f32 {
     return length(p.xy) - radius;
@@ -24,3 +25,8 @@ pub const DEF: PrimDef = PrimDef {
     half_space: false,
     profile: true,
 };
+
+#[inline(always)]
+fn formula<R: Real>(a: &[R], p: [R; 3]) -> R {
+    math::len2(p[0], p[1]) - a[0]
+}

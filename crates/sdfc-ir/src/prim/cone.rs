@@ -3,18 +3,19 @@
 use super::*;
 use crate::params::{Domain, ParamSpec};
 
-#[inline]
-fn eval(a: &[f64], p: P3) -> f64 {
+#[inline(always)]
+fn formula<R: Real>(a: &[R], p: [R; 3]) -> R {
     let (r1, h, r2) = (a[0], a[1] / 2.0, a[2]);
     let q = [math::len2(p[0], p[2]), p[1]];
     let k1 = [r2, h];
-    let k2 = [r2 - r1, 2.0 * h];
-    let ca = [q[0] - q[0].min(if q[1] < 0.0 { r1 } else { r2 }), q[1].abs() - h];
-    let dot2 = |v: [f64; 2]| v[0] * v[0] + v[1] * v[1];
-    let t = math::clamp(((k1[0] - q[0]) * k2[0] + (k1[1] - q[1]) * k2[1]) / dot2(k2), 0.0, 1.0);
+    let k2 = [r2 - r1, h * 2.0];
+    let ca = [q[0] - q[0].min(q[1].if_neg(|| r1, || r2)), q[1].abs() - h];
+    let dot2 = |v: [R; 2]| v[0] * v[0] + v[1] * v[1];
+    let t = (((k1[0] - q[0]) * k2[0] + (k1[1] - q[1]) * k2[1]) / dot2(k2)).max_f(0.0).min_f(1.0);
     let cb = [q[0] - k1[0] + k2[0] * t, q[1] - k1[1] + k2[1] * t];
-    let s = if cb[0] < 0.0 && ca[1] < 0.0 { -1.0 } else { 1.0 };
-    s * dot2(ca).min(dot2(cb)).sqrt()
+    let m = dot2(ca).min(dot2(cb)).sqrt();
+    // Inside where both the side and the caps say so.
+    cb[0].if_neg(|| ca[1].if_neg(|| -m, || m), || m)
 }
 
 pub const DEF: PrimDef = PrimDef {
@@ -33,7 +34,8 @@ pub const DEF: PrimDef = PrimDef {
         let r = mag(&a[0]).max(mag(&a[2]));
         Aabb::symmetric([r, mag(&a[1]) / 2.0, r])
     },
-    eval,
+    eval: formula::<f64>,
+    expr: Some(|a, p| formula(a, p)),
     check: no_check,
     wgsl: "fn sdfc_cone(p: vec3<f32>, radius: f32, height: f32, top: f32) -> f32 {
     let h = height * 0.5;

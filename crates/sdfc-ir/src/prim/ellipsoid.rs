@@ -13,7 +13,8 @@ pub const DEF: PrimDef = PrimDef {
     symmetric: [true; 3],
     bounds: |a| Aabb::symmetric([mag(&a[0]), mag(&a[1]), mag(&a[2])]),
     // A 1-Lipschitz bound (IQ's k0 (k0 - 1) / k1 is not): |∇ |p / r|| ≤ 1 / min(r).
-    eval: |a, p| (math::len([p[0] / a[0], p[1] / a[1], p[2] / a[2]]) - 1.0) * a[0].min(a[1]).min(a[2]),
+    eval: formula::<f64>,
+    expr: Some(|a, p| formula(a, p)),
     check: no_check,
     wgsl: "fn sdfc_ellipsoid(p: vec3<f32>, radii: vec3<f32>) -> f32 {
     return (length(p / radii) - 1.0) * min(radii.x, min(radii.y, radii.z));
@@ -26,3 +27,8 @@ pub const DEF: PrimDef = PrimDef {
     half_space: false,
     profile: false,
 };
+
+#[inline(always)]
+fn formula<R: Real>(a: &[R], p: [R; 3]) -> R {
+    (math::len([p[0] / a[0], p[1] / a[1], p[2] / a[2]]) - 1.0) * a[0].min(a[1]).min(a[2])
+}

@@ -13,12 +13,8 @@ pub const DEF: PrimDef = PrimDef {
     lipschitz: std::f64::consts::SQRT_2,
     symmetric: [false; 3],
     bounds: |_| Aabb::INFINITE,
-    eval: |a, p| {
-        let s = a[0];
-        let q = p.map(|c| c * s);
-        let g = q[0].sin() * q[1].cos() + q[1].sin() * q[2].cos() + q[2].sin() * q[0].cos();
-        (g.abs() - a[1]) / (s * 3f64.sqrt())
-    },
+    eval: formula::<f64>,
+    expr: Some(|a, p| formula(a, p)),
     check: no_check,
     wgsl: "fn sdfc_gyroid(p: vec3<f32>, scale: f32, thickness: f32) -> f32 {
     let q = p * scale;
@@ -33,3 +29,11 @@ pub const DEF: PrimDef = PrimDef {
     half_space: false,
     profile: false,
 };
+
+#[inline(always)]
+fn formula<R: Real>(a: &[R], p: [R; 3]) -> R {
+    let s = a[0];
+    let q = p.map(|c| c * s);
+    let g = q[0].sin() * q[1].cos() + q[1].sin() * q[2].cos() + q[2].sin() * q[0].cos();
+    (g.abs() - a[1]) / (s * 3f64.sqrt())
+}

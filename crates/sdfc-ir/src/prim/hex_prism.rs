@@ -3,19 +3,19 @@
 use super::*;
 use crate::params::{Domain, ParamSpec};
 
-#[inline]
-fn eval(a: &[f64], p: P3) -> f64 {
+#[inline(always)]
+fn formula<R: Real>(a: &[R], p: [R; 3]) -> R {
     let (r, h) = (a[0], a[1] / 2.0);
     // The hexagon in IQ's xy plane is our xz plane; IQ's z axis is our y.
     let k = [-0.866_025_403_784_438_6, 0.5, 0.577_350_269_189_625_8];
     let mut q = [p[0].abs(), p[2].abs(), p[1].abs()];
-    let d = 2.0 * (k[0] * q[0] + k[1] * q[1]).min(0.0);
-    q[0] -= d * k[0];
-    q[1] -= d * k[1];
-    let cx = math::clamp(q[0], -k[2] * r, k[2] * r);
+    let d = (q[0] * k[0] + q[1] * k[1]).min_f(0.0) * 2.0;
+    q[0] = q[0] - d * k[0];
+    q[1] = q[1] - d * k[1];
+    let cx = math::clamp(q[0], r * -k[2], r * k[2]);
     let dx = math::len2(q[0] - cx, q[1] - r) * math::sign(q[1] - r);
     let dy = q[2] - h;
-    dx.max(dy).min(0.0) + math::len2(dx.max(0.0), dy.max(0.0))
+    dx.max(dy).min_f(0.0) + math::len2(dx.max_f(0.0), dy.max_f(0.0))
 }
 
 pub const DEF: PrimDef = PrimDef {
@@ -29,7 +29,8 @@ pub const DEF: PrimDef = PrimDef {
         let r = mag(&a[0]);
         Aabb::symmetric([r * 2.0 / 3f64.sqrt(), mag(&a[1]) / 2.0, r])
     },
-    eval,
+    eval: formula::<f64>,
+    expr: Some(|a, p| formula(a, p)),
     check: no_check,
     wgsl: "fn sdfc_hex_prism(p: vec3<f32>, radius: f32, height: f32) -> f32 {
     let k = vec3<f32>(-0.8660254, 0.5, 0.57735027);

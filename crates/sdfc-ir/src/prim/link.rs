@@ -18,10 +18,8 @@ pub const DEF: PrimDef = PrimDef {
         let (l, r, t) = (mag(&a[0]), mag(&a[1]), mag(&a[2]));
         Aabb::symmetric([r + t, l / 2.0 + r + t, t])
     },
-    eval: |a, p| {
-        let qy = (p[1].abs() - a[0] / 2.0).max(0.0);
-        math::len2(math::len2(p[0], qy) - a[1], p[2]) - a[2]
-    },
+    eval: formula::<f64>,
+    expr: Some(|a, p| formula(a, p)),
     check: no_check,
     wgsl: "fn sdfc_link(p: vec3<f32>, len: f32, major: f32, minor: f32) -> f32 {
     // `length` would shadow the built-in.
@@ -36,3 +34,9 @@ pub const DEF: PrimDef = PrimDef {
     half_space: false,
     profile: false,
 };
+
+#[inline(always)]
+fn formula<R: Real>(a: &[R], p: [R; 3]) -> R {
+    let qy = (p[1].abs() - a[0] / 2.0).max_f(0.0);
+    math::len2(math::len2(p[0], qy) - a[1], p[2]) - a[2]
+}

@@ -4,35 +4,37 @@
 use super::*;
 use crate::params::ParamSpec;
 
-#[inline]
-fn eval(a: &[f64], p: P3) -> f64 {
-    let (power, iterations) = (a[0], a[1] as u32);
+#[inline(always)]
+fn formula<R: Real>(a: &[R], p: [R; 3]) -> R {
+    let (power, iterations) = (a[0], a[1].count("mandelbulb's iterations"));
     let mut z = p;
-    let mut dr = 1.0;
+    let mut dr = p[0].lit(1.0);
     for _ in 0..iterations {
         let r = math::len(z);
-        if r > 2.0 {
-            break;
-        }
-        if r < 1e-300 {
-            // z^power vanishes at the origin: the next z is p and dr restarts at 1.
-            z = p;
-            dr = 1.0;
-            continue;
-        }
-        let theta = math::clamp(z[1] / r, -1.0, 1.0).acos();
-        let phi = z[0].atan2(z[2]);
-        dr = power * r.powf(power - 1.0) * dr + 1.0;
-        let zr = r.powf(power);
-        let (st, ct) = (power * theta).sin_cos();
-        let (sp, cp) = (power * phi).sin_cos();
-        z = [zr * st * sp + p[0], zr * ct + p[1], zr * st * cp + p[2]];
+        // Past the bailout the point stays where it is, as a loop that stops would leave it.
+        let [x, y, w, d] = r.lit(2.0).if_lt_all(
+            r,
+            || [z[0], z[1], z[2], dr],
+            || {
+                r.if_lt_all(
+                    r.lit(1e-300),
+                    || [p[0], p[1], p[2], r.lit(1.0)],
+                    || {
+                        let theta = (z[1] / r).max_f(-1.0).min_f(1.0).acos();
+                        let phi = z[0].atan2(z[2]);
+                        let dr = power * r.powf(power - 1.0) * dr + 1.0;
+                        let zr = r.powf(power);
+                        let (st, ct) = ((power * theta).sin(), (power * theta).cos());
+                        let (sp, cp) = ((power * phi).sin(), (power * phi).cos());
+                        [zr * st * sp + p[0], zr * ct + p[1], zr * st * cp + p[2], dr]
+                    },
+                )
+            },
+        );
+        (z, dr) = ([x, y, w], d);
     }
     let r = math::len(z);
-    if r < 1e-300 {
-        return -1.0;
-    }
-    0.5 * r.ln() * r / dr
+    r.if_lt(r.lit(1e-300), || r.lit(-1.0), || r.ln() * 0.5 * r / dr)
 }
 
 /// The radius outside which the estimate is positive. A point at distance `R > 1` from the
@@ -53,7 +55,8 @@ pub const DEF: PrimDef = PrimDef {
     lipschitz: 1.0,
     symmetric: [false; 3],
     bounds: |a| Aabb::symmetric([radius(a[0]); 3]),
-    eval,
+    eval: formula::<f64>,
+    expr: Some(|a, p| formula(a, p)),
     check: no_check,
     wgsl: "fn sdfc_mandelbulb(p: vec3<f32>, power: f32, iterations: i32) -> f32 {
     var z = p;
@@ -104,7 +107,7 @@ mod tests {
                 let (th, ph) = ((2.0 * u - 1.0).acos(), std::f64::consts::TAU * v);
                 let dir = [th.sin() * ph.cos(), th.cos(), th.sin() * ph.sin()];
                 let p = dir.map(|c| c * r * 1.0001);
-                assert!(eval(&[power, 12.0], p) > 0.0, "power {power}: inside at {p:?}, radius {r}");
+                assert!(formula::<f64>(&[power, 12.0], p) > 0.0, "power {power}: inside at {p:?}, radius {r}");
             }
         }
     }

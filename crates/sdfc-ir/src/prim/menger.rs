@@ -5,22 +5,28 @@ use crate::params::{Domain, ParamSpec};
 
 /// The sponge of half extent 1.
 #[inline(always)]
-fn unit(p: P3, iterations: u32) -> f64 {
-    let mut d = math::sd_box(p, [1.0; 3], 0.0);
+fn unit<R: Real>(p: [R; 3], iterations: u32) -> R {
+    let mut d = math::sd_box(p, [p[0].lit(1.0); 3], p[0].lit(0.0));
     let mut s = 1.0;
     for _ in 0..iterations {
         let a = p.map(|c| {
             let x = c * s;
-            (x - 2.0 * (x / 2.0).floor()) - 1.0
+            (x - (x / 2.0).floor() * 2.0) - 1.0
         });
         s *= 3.0;
-        let r = a.map(|c| (1.0 - 3.0 * c.abs()).abs());
+        let r = a.map(|c| (c.abs() * 3.0).from_f(1.0).abs());
         let da = r[0].max(r[1]);
         let db = r[1].max(r[2]);
         let dc = r[2].max(r[0]);
         d = d.max((da.min(db).min(dc) - 1.0) / s);
     }
     d
+}
+
+#[inline(always)]
+fn formula<R: Real>(a: &[R], p: [R; 3]) -> R {
+    let h = a[0] / 2.0;
+    h * unit(p.map(|c| c / h), a[1].count("menger's iterations"))
 }
 
 pub const DEF: PrimDef = PrimDef {
@@ -32,10 +38,8 @@ pub const DEF: PrimDef = PrimDef {
     lipschitz: 1.0,
     symmetric: [true; 3],
     bounds: |a| Aabb::symmetric([mag(&a[0]) / 2.0; 3]),
-    eval: |a, p| {
-        let h = a[0] / 2.0;
-        h * unit(p.map(|c| c / h), a[1] as u32)
-    },
+    eval: formula::<f64>,
+    expr: Some(|a, p| formula(a, p)),
     check: no_check,
     wgsl: "fn sdfc_menger(p: vec3<f32>, size: f32, iterations: i32) -> f32 {
     let h = size * 0.5;

@@ -15,8 +15,12 @@
 use crate::aabb::Aabb;
 use crate::interval::Interval;
 use crate::params::{ArgTy, ParamSpec};
+pub(crate) use crate::real::{Real, Sym};
 
 pub type P3 = [f64; 3];
+
+/// A primitive's formula over symbols: its expression at a point, from its scalars'.
+pub type PrimExpr = for<'a> fn(&[Sym<'a>], [Sym<'a>; 3]) -> Sym<'a>;
 
 /// Whether the formula gives the true Euclidean distance.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -59,6 +63,9 @@ pub struct PrimDef {
     /// The contract's formula in f64, at `p`, with the scalars in parameter order. Total: it
     /// returns a number (or ±∞) for every input, never panics.
     pub eval: fn(&[f64], P3) -> f64,
+    /// The same formula as an expression of the point (`crate::real`): both are one generic
+    /// function, at f64 and at `Sym`. `None` where the formula cannot be one (an escape loop).
+    pub expr: Option<PrimExpr>,
     /// Checks of constant arguments beyond the parameters' domains.
     pub check: fn(&[Option<f64>]) -> Result<(), ArgProblem>,
     /// `fn sdfc_<name>(p: vec3<f32>, <params>) -> f32`, the parameters as the language has them
@@ -198,34 +205,18 @@ pub(crate) fn no_check(_: &[Option<f64>]) -> Result<(), ArgProblem> {
 /// Helpers of the formulas. `clamp` is WGSL's (`min(max(x, lo), hi)`), total where Rust's
 /// `f64::clamp` panics on `lo > hi`, so the CPU and the GPU agree on every input.
 pub(crate) mod math {
-    use super::P3;
+    use crate::real::Real;
+    pub use crate::real::math::{len, len2, sd_box};
 
-    pub fn clamp(x: f64, lo: f64, hi: f64) -> f64 {
-        x.max(lo).min(hi)
+    pub fn clamp<R: Real>(x: R, lo: R, hi: R) -> R {
+        x.clamp(lo, hi)
     }
-    pub fn len(p: P3) -> f64 {
-        glam::DVec3::from(p).length()
-    }
-    pub fn len2(x: f64, y: f64) -> f64 {
-        (x * x + y * y).sqrt()
-    }
-    pub fn sign(x: f64) -> f64 {
-        if x > 0.0 {
-            1.0
-        } else if x < 0.0 {
-            -1.0
-        } else {
-            0.0
-        }
+    pub fn sign<R: Real>(x: R) -> R {
+        x.sign()
     }
     /// `p` as a vec3 from scalars `a[i..i + 3]`.
-    pub fn v3(a: &[f64], i: usize) -> P3 {
+    pub fn v3<R: Real>(a: &[R], i: usize) -> [R; 3] {
         [a[i], a[i + 1], a[i + 2]]
-    }
-    /// Box of half extents `b` with edges rounded by `r` (outer size kept).
-    pub fn sd_box(p: P3, b: P3, r: f64) -> f64 {
-        let q = [p[0].abs() - b[0] + r, p[1].abs() - b[1] + r, p[2].abs() - b[2] + r];
-        len(q.map(|c| c.max(0.0))) + q[0].max(q[1]).max(q[2]).min(0.0) - r
     }
 }
 
@@ -288,5 +279,42 @@ mod tests {
         names.sort();
         names.dedup();
         assert_eq!(names.len(), ALL.len());
+    }
+}
+
+/// Every primitive's expression is its formula: the same value at points inside, near and
+/// outside it, for arguments of each kind (whole numbers a small count).
+#[cfg(test)]
+mod expression_tests {
+    use super::*;
+    use crate::expr::EvalEnv;
+    use crate::real::SymArena;
+
+    #[test]
+    fn every_primitive_is_its_expression() {
+        for d in ALL {
+            let Some(expr) = d.expr else { panic!("{} has no expression", d.name) };
+            let mut a = vec![];
+            for p in d.params {
+                for k in 0..scalar_width(p.ty) {
+                    a.push(if p.ty == ArgTy::Int { 3.0 } else { 0.45 + 0.17 * (a.len() + k) as f64 });
+                }
+            }
+            let arena = SymArena::default();
+            let args: Vec<Sym<'_>> = a.iter().map(|&v| arena.constant(v)).collect();
+            let point = [0, 1, 2].map(|i| {
+                let id = arena.exprs.borrow_mut().point(i);
+                arena.sym(id)
+            });
+            let e = expr(&args, point).id;
+            assert!(arena.unexpressible.borrow().is_none(), "{}", d.name);
+            let exprs = arena.exprs.borrow();
+            for i in 0..400 {
+                let f = i as f64;
+                let p = [(f * 0.7).sin() * 1.3, (f * 1.3).cos() * 0.9, (f * 0.37).sin() * 1.7];
+                let (want, got) = ((d.eval)(&a, p), exprs.eval(e, &EvalEnv { point: p, time: 0.0, params: &[] }));
+                assert!(want == got || (want - got).abs() <= 1e-12 * want.abs().max(1.0), "{}: {want} against {got} at {p:?}", d.name);
+            }
+        }
     }
 }

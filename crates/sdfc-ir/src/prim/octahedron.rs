@@ -3,22 +3,26 @@
 use super::*;
 use crate::params::{Domain, ParamSpec};
 
-#[inline]
-fn eval(a: &[f64], p: P3) -> f64 {
+#[inline(always)]
+fn formula<R: Real>(a: &[R], p: [R; 3]) -> R {
     let s = a[0];
-    let p = p.map(f64::abs);
+    let p = p.map(|c| c.abs());
     let m = p[0] + p[1] + p[2] - s;
-    let q = if 3.0 * p[0] < m {
-        p
-    } else if 3.0 * p[1] < m {
-        [p[1], p[2], p[0]]
-    } else if 3.0 * p[2] < m {
-        [p[2], p[0], p[1]]
-    } else {
-        return m * 0.577_350_269_189_625_8;
+    let near = |q: [R; 3]| {
+        let k = ((q[2] - q[1] + s) * 0.5).max_f(0.0).min(s);
+        math::len([q[0], q[1] - s + k, q[2] - k])
     };
-    let k = math::clamp(0.5 * (q[2] - q[1] + s), 0.0, s);
-    math::len([q[0], q[1] - s + k, q[2] - k])
+    (p[0] * 3.0).if_lt(
+        m,
+        || near(p),
+        || {
+            (p[1] * 3.0).if_lt(
+                m,
+                || near([p[1], p[2], p[0]]),
+                || (p[2] * 3.0).if_lt(m, || near([p[2], p[0], p[1]]), || m * 0.577_350_269_189_625_8),
+            )
+        },
+    )
 }
 
 pub const DEF: PrimDef = PrimDef {
@@ -29,7 +33,8 @@ pub const DEF: PrimDef = PrimDef {
     lipschitz: 1.0,
     symmetric: [true; 3],
     bounds: |a| Aabb::symmetric([mag(&a[0]); 3]),
-    eval,
+    eval: formula::<f64>,
+    expr: Some(|a, p| formula(a, p)),
     check: no_check,
     wgsl: "fn sdfc_octahedron(p: vec3<f32>, radius: f32) -> f32 {
     let a = abs(p);

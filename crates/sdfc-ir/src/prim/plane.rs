@@ -18,7 +18,8 @@ pub const DEF: PrimDef = PrimDef {
     lipschitz: 1.0,
     symmetric: [false; 3],
     bounds: |_| Aabb::INFINITE,
-    eval: |a, p| (p[0] * a[0] + p[1] * a[1] + p[2] * a[2]) / math::len(math::v3(a, 0)).max(MIN_NORMAL) - a[3],
+    eval: formula::<f64>,
+    expr: Some(|a, p| formula(a, p)),
     check: |a| match (a[0], a[1], a[2]) {
         (Some(x), Some(y), Some(z)) if x == 0.0 && y == 0.0 && z == 0.0 => {
             Err(ArgProblem { param: 0, message: "a plane's normal must not be zero".into() })
@@ -36,3 +37,8 @@ pub const DEF: PrimDef = PrimDef {
     half_space: true,
     profile: false,
 };
+
+#[inline(always)]
+fn formula<R: Real>(a: &[R], p: [R; 3]) -> R {
+    (p[0] * a[0] + p[1] * a[1] + p[2] * a[2]) / math::len(math::v3(a, 0)).max_f(MIN_NORMAL) - a[3]
+}

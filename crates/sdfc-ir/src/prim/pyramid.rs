@@ -6,29 +6,35 @@ use crate::params::{Domain, ParamSpec};
 /// Pyramid with a unit square base centred in y = 0 and its apex at (0, h, 0): IQ's formula for
 /// the slanted faces, plus the base face that IQ's version ignores.
 #[inline(always)]
-fn unit(p: P3, h: f64) -> f64 {
-    if p[1] < 0.0 {
-        // Below the base plane the nearest point of the solid is on the base square.
-        let dx = (p[0].abs() - 0.5).max(0.0);
-        let dz = (p[2].abs() - 0.5).max(0.0);
-        return (dx * dx + p[1] * p[1] + dz * dz).sqrt();
-    }
-    let m2 = h * h + 0.25;
-    let (mut px, py, mut pz) = (p[0].abs(), p[1], p[2].abs());
-    if pz > px {
-        std::mem::swap(&mut px, &mut pz);
-    }
-    px -= 0.5;
-    pz -= 0.5;
-    let q = [pz, h * py - 0.5 * px, h * px + 0.5 * py];
-    let s = (-q[0]).max(0.0);
-    let t = math::clamp((q[1] - 0.5 * pz) / (m2 + 0.25), 0.0, 1.0);
-    let a = m2 * (q[0] + s) * (q[0] + s) + q[1] * q[1];
-    let b = m2 * (q[0] + 0.5 * t) * (q[0] + 0.5 * t) + (q[1] - m2 * t) * (q[1] - m2 * t);
-    let d2 = if q[1].min(-q[0] * m2 - q[1] * 0.5) > 0.0 { 0.0 } else { a.min(b) };
-    let d = ((d2 + q[2] * q[2]) / m2).sqrt() * math::sign(q[2].max(-py));
-    // Inside, the base face may be nearer than the slanted ones.
-    if d < 0.0 { d.max(-py) } else { d }
+fn unit<R: Real>(p: [R; 3], h: R) -> R {
+    p[1].if_neg(
+        || {
+            // Below the base plane the nearest point of the solid is on the base square.
+            let dx = (p[0].abs() - 0.5).max_f(0.0);
+            let dz = (p[2].abs() - 0.5).max_f(0.0);
+            (dx * dx + p[1] * p[1] + dz * dz).sqrt()
+        },
+        || {
+            let m2 = h * h + 0.25;
+            let py = p[1];
+            // The nearer of the x and z faces: the larger coordinate is x.
+            let (px, pz) = (p[0].abs().max(p[2].abs()) - 0.5, p[0].abs().min(p[2].abs()) - 0.5);
+            let q = [pz, h * py - px * 0.5, h * px + py * 0.5];
+            let s = (-q[0]).max_f(0.0);
+            let t = ((q[1] - pz * 0.5) / (m2 + 0.25)).max_f(0.0).min_f(1.0);
+            let a = m2 * (q[0] + s) * (q[0] + s) + q[1] * q[1];
+            let b = m2 * (q[0] + t * 0.5) * (q[0] + t * 0.5) + (q[1] - m2 * t) * (q[1] - m2 * t);
+            let d2 = py.lit(0.0).if_lt(q[1].min(-q[0] * m2 - q[1] * 0.5), || py.lit(0.0), || a.min(b));
+            let d = ((d2 + q[2] * q[2]) / m2).sqrt() * math::sign(q[2].max(-py));
+            // Inside, the base face may be nearer than the slanted ones.
+            d.if_neg(|| d.max(-py), || d)
+        },
+    )
+}
+
+#[inline(always)]
+fn formula<R: Real>(a: &[R], p: [R; 3]) -> R {
+    a[0] * unit(p.map(|c| c / a[0]), a[1] / a[0])
 }
 
 pub const DEF: PrimDef = PrimDef {
@@ -43,7 +49,8 @@ pub const DEF: PrimDef = PrimDef {
         let h = mag(&a[0]) / 2.0;
         Aabb { min: [-h, 0.0, -h], max: [h, mag(&a[1]), h] }
     },
-    eval: |a, p| a[0] * unit(p.map(|c| c / a[0]), a[1] / a[0]),
+    eval: formula::<f64>,
+    expr: Some(|a, p| formula(a, p)),
     check: no_check,
     wgsl: "fn sdfc_pyramid(p: vec3<f32>, base: f32, height: f32) -> f32 {
     // On the pyramid scaled to a unit base, then scaled back.

@@ -15,11 +15,8 @@ pub const DEF: PrimDef = PrimDef {
         let (x, y) = (mag(&a[0]) / 2.0, mag(&a[1]) / 2.0);
         Aabb::profile([-x, -y], [x, y])
     },
-    eval: |a, p| {
-        let r = a[2];
-        let w = [p[0].abs() - a[0] / 2.0 + r, p[1].abs() - a[1] / 2.0 + r];
-        math::len2(w[0].max(0.0), w[1].max(0.0)) + w[0].max(w[1]).min(0.0) - r
-    },
+    eval: formula::<f64>,
+    expr: Some(|a, p| formula(a, p)),
     check: |a| match (a[0], a[1], a[2]) {
         (Some(x), Some(y), Some(r)) if r > x.min(y) / 2.0 => Err(ArgProblem {
             param: 1,
@@ -39,3 +36,10 @@ pub const DEF: PrimDef = PrimDef {
     half_space: false,
     profile: true,
 };
+
+#[inline(always)]
+fn formula<R: Real>(a: &[R], p: [R; 3]) -> R {
+    let r = a[2];
+    let w = [p[0].abs() - a[0] / 2.0 + r, p[1].abs() - a[1] / 2.0 + r];
+    math::len2(w[0].max_f(0.0), w[1].max_f(0.0)) + w[0].max(w[1]).min_f(0.0) - r
+}

@@ -4,26 +4,23 @@
 use super::*;
 use crate::params::{Domain, ParamSpec};
 
-#[inline]
-fn eval(a: &[f64], p: P3) -> f64 {
+#[inline(always)]
+fn formula<R: Real>(a: &[R], p: [R; 3]) -> R {
     let (r1, h, r2) = (a[0], a[1], a[2]);
     let q = [math::len2(p[0], p[2]), p[1] + h / 2.0];
     let bottom = math::len2(q[0], q[1]) - r1;
     let top = math::len2(q[0], q[1] - h) - r2;
-    // One ball holds the other: the hull is the larger ball.
-    if h <= (r1 - r2).abs() {
-        return bottom.min(top);
-    }
-    let b = (r1 - r2) / h;
-    let c = (1.0 - b * b).sqrt();
-    let k = -b * q[0] + c * q[1];
-    if k < 0.0 {
-        bottom
-    } else if k > c * h {
-        top
-    } else {
-        c * q[0] + b * q[1] - r1
-    }
+    (r1 - r2).abs().if_lt(
+        h,
+        || {
+            let b = (r1 - r2) / h;
+            let c = (b * b).from_f(1.0).sqrt();
+            let k = -b * q[0] + c * q[1];
+            k.if_neg(|| bottom, || (c * h).if_lt(k, || top, || c * q[0] + b * q[1] - r1))
+        },
+        // One ball holds the other: the hull is the larger ball.
+        || bottom.min(top),
+    )
 }
 
 pub const DEF: PrimDef = PrimDef {
@@ -42,7 +39,8 @@ pub const DEF: PrimDef = PrimDef {
         let r = r1.max(r2);
         Aabb { min: [-r, -h / 2.0 - r1, -r], max: [r, h / 2.0 + r2, r] }
     },
-    eval,
+    eval: formula::<f64>,
+    expr: Some(|a, p| formula(a, p)),
     check: no_check,
     wgsl: "fn sdfc_round_cone(p: vec3<f32>, radius: f32, height: f32, top: f32) -> f32 {
     let q = vec2<f32>(length(p.xz), p.y + height * 0.5);

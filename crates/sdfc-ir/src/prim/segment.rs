@@ -16,12 +16,8 @@ pub const DEF: PrimDef = PrimDef {
         let (y0, y1) = (a[1].lo.min(a[3].lo), a[1].hi.max(a[3].hi));
         Aabb::profile([x0 - t, y0 - t], [x1 + t, y1 + t])
     },
-    eval: |a, p| {
-        let (pa, ba) = ([p[0] - a[0], p[1] - a[1]], [a[2] - a[0], a[3] - a[1]]);
-        // A segment of no length is its end point: `h` is 0 where the contract's quotient is 0/0.
-        let h = math::clamp((pa[0] * ba[0] + pa[1] * ba[1]) / (ba[0] * ba[0] + ba[1] * ba[1]).max(1e-30), 0.0, 1.0);
-        math::len2(pa[0] - ba[0] * h, pa[1] - ba[1] * h) - a[4] / 2.0
-    },
+    eval: formula::<f64>,
+    expr: Some(|a, p| formula(a, p)),
     check: no_check,
     wgsl: "fn sdfc_segment(p: vec3<f32>, a: vec2<f32>, b: vec2<f32>, thickness: f32) -> f32 {
     let pa = p.xy - a;
@@ -37,3 +33,11 @@ pub const DEF: PrimDef = PrimDef {
     half_space: false,
     profile: true,
 };
+
+#[inline(always)]
+fn formula<R: Real>(a: &[R], p: [R; 3]) -> R {
+    let (pa, ba) = ([p[0] - a[0], p[1] - a[1]], [a[2] - a[0], a[3] - a[1]]);
+    // A segment of no length is its end point: `h` is 0 where the contract's quotient is 0/0.
+    let h = ((pa[0] * ba[0] + pa[1] * ba[1]) / (ba[0] * ba[0] + ba[1] * ba[1]).max_f(1e-30)).max_f(0.0).min_f(1.0);
+    math::len2(pa[0] - ba[0] * h, pa[1] - ba[1] * h) - a[4] / 2.0
+}

@@ -6,24 +6,27 @@ use crate::params::{Domain, ParamSpec};
 
 /// The tetrahedron of size 1.
 #[inline(always)]
-fn unit(p: P3, iterations: u32) -> f64 {
+fn unit<R: Real>(p: [R; 3], iterations: u32) -> R {
     let [mut x, mut y, mut z] = p;
     for _ in 0..iterations {
-        if x + y < 0.0 {
-            (x, y) = (-y, -x);
-        }
-        if x + z < 0.0 {
-            (x, z) = (-z, -x);
-        }
-        if y + z < 0.0 {
-            (y, z) = (-z, -y);
-        }
-        x = 2.0 * x - 1.0;
-        y = 2.0 * y - 1.0;
-        z = 2.0 * z - 1.0;
+        // Each fold reflects the point across a plane through the origin where it is behind it.
+        let s = x + y;
+        (x, y) = (s.if_neg(|| -y, || x), s.if_neg(|| -x, || y));
+        let s = x + z;
+        (x, z) = (s.if_neg(|| -z, || x), s.if_neg(|| -x, || z));
+        let s = y + z;
+        (y, z) = (s.if_neg(|| -z, || y), s.if_neg(|| -y, || z));
+        x = x * 2.0 - 1.0;
+        y = y * 2.0 - 1.0;
+        z = z * 2.0 - 1.0;
     }
     let m = (-x - y - z).max(x + y - z).max(x - y + z).max(-x + y + z);
     (m - 1.0) / 3f64.sqrt() * 2f64.powi(-(iterations as i32))
+}
+
+#[inline(always)]
+fn formula<R: Real>(a: &[R], p: [R; 3]) -> R {
+    a[0] * unit(p.map(|c| c / a[0]), a[1].count("sierpinski's iterations"))
 }
 
 pub const DEF: PrimDef = PrimDef {
@@ -35,7 +38,8 @@ pub const DEF: PrimDef = PrimDef {
     lipschitz: 1.0,
     symmetric: [false; 3],
     bounds: |a| Aabb::symmetric([mag(&a[0]); 3]),
-    eval: |a, p| a[0] * unit(p.map(|c| c / a[0]), a[1] as u32),
+    eval: formula::<f64>,
+    expr: Some(|a, p| formula(a, p)),
     check: no_check,
     wgsl: "fn sdfc_sierpinski(p: vec3<f32>, size: f32, iterations: i32) -> f32 {
     var z = p / size;

@@ -14,7 +14,8 @@ pub const DEF: PrimDef = PrimDef {
         let (r, t) = (mag(&a[0]), mag(&a[1]));
         Aabb::symmetric([r + t, t, r + t])
     },
-    eval: |a, p| math::len2(math::len2(p[0], p[2]) - a[0], p[1]) - a[1],
+    eval: formula::<f64>,
+    expr: Some(|a, p| formula(a, p)),
     check: no_check,
     wgsl: "fn sdfc_torus(p: vec3<f32>, major: f32, minor: f32) -> f32 {
     return length(vec2<f32>(length(p.xz) - major, p.y)) - minor;
@@ -27,3 +28,8 @@ pub const DEF: PrimDef = PrimDef {
     half_space: false,
     profile: false,
 };
+
+#[inline(always)]
+fn formula<R: Real>(a: &[R], p: [R; 3]) -> R {
+    math::len2(math::len2(p[0], p[2]) - a[0], p[1]) - a[1]
+}

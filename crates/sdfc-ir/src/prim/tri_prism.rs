@@ -15,10 +15,8 @@ pub const DEF: PrimDef = PrimDef {
         let h = mag(&a[1]) / 2.0;
         Aabb { min: [-(3f64.sqrt()) * r, -h, -r], max: [3f64.sqrt() * r, h, 2.0 * r] }
     },
-    eval: |a, p| {
-        let k = 3f64.sqrt() / 2.0;
-        (p[1].abs() - a[1] / 2.0).max((p[0].abs() * k + p[2] * 0.5).max(-p[2]) - a[0])
-    },
+    eval: formula::<f64>,
+    expr: Some(|a, p| formula(a, p)),
     check: no_check,
     wgsl: "fn sdfc_tri_prism(p: vec3<f32>, radius: f32, height: f32) -> f32 {
     return max(abs(p.y) - height * 0.5, max(abs(p.x) * 0.8660254 + p.z * 0.5, -p.z) - radius);
@@ -31,3 +29,9 @@ pub const DEF: PrimDef = PrimDef {
     half_space: false,
     profile: false,
 };
+
+#[inline(always)]
+fn formula<R: Real>(a: &[R], p: [R; 3]) -> R {
+    let k = 3f64.sqrt() / 2.0;
+    (p[1].abs() - a[1] / 2.0).max((p[0].abs() * k + p[2] * 0.5).max(-p[2]) - a[0])
+}

@@ -17,14 +17,10 @@ pub const DEF: WarpDef = WarpDef {
     value_box: |a, c| Some(bounds(a, c)),
     keeps_symmetry: true,
     scale_free: false,
-    map: |a, p| {
-        let w = gap(a, p);
-        std::array::from_fn(|i| crate::prim::math::sign(p[i]) * w[i].max(0.0))
-    },
-    rest: Some(|a, p| {
-        let w = gap(a, p);
-        w[0].max(w[1]).max(w[2]).min(0.0)
-    }),
+    map: map::<f64>,
+    rest: Some(rest::<f64>),
+    map_expr: |a, p| map(a, p),
+    rest_expr: Some(|a, p| rest(a, p)),
     wgsl: "fn sdfc_warp_elongate(p: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
     return sign(p) * max(abs(p) - v * 0.5, vec3<f32>(0.0));
 }
@@ -37,11 +33,23 @@ fn sdfc_warp_elongate_rest(p: vec3<f32>, v: vec3<f32>) -> f32 {
 };
 
 /// `abs(p) - v / 2`.
-fn gap(a: &[f64], p: P3) -> P3 {
+fn gap<R: Real>(a: &[R], p: [R; 3]) -> [R; 3] {
     std::array::from_fn(|i| p[i].abs() - a[i] / 2.0)
 }
 
 fn bounds(a: &[Interval], c: &Aabb) -> Aabb {
     let h: [f64; 3] = std::array::from_fn(|i| a[i].magnitude() / 2.0);
     Aabb { min: std::array::from_fn(|i| c.min[i] - h[i]), max: std::array::from_fn(|i| c.max[i] + h[i]) }
+}
+
+#[inline(always)]
+fn map<R: Real>(a: &[R], p: [R; 3]) -> [R; 3] {
+    let w = gap(a, p);
+    std::array::from_fn(|i| p[i].sign() * w[i].max_f(0.0))
+}
+
+#[inline(always)]
+fn rest<R: Real>(a: &[R], p: [R; 3]) -> R {
+    let w = gap(a, p);
+    w[0].max(w[1]).max(w[2]).min_f(0.0)
 }

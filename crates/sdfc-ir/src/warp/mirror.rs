@@ -16,8 +16,10 @@ pub const DEF: WarpDef = WarpDef {
     value_box: |a, c| Some(bounds(a, c)),
     keeps_symmetry: true,
     scale_free: true,
-    map: |a, p| std::array::from_fn(|i| if a[i] != 0.0 { p[i].abs() } else { p[i] }),
+    map: map::<f64>,
     rest: None,
+    map_expr: |a, p| map(a, p),
+    rest_expr: None,
     wgsl: "fn sdfc_warp_mirror(p: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
     return select(p, abs(p), v != vec3<f32>(0.0));
 }
@@ -43,4 +45,10 @@ fn bounds(a: &[Interval], c: &Aabb) -> Aabb {
         }
     }
     o
+}
+
+#[inline(always)]
+fn map<R: Real>(a: &[R], p: [R; 3]) -> [R; 3] {
+    // An axis is mirrored where its flag is not 0: where `-|flag| < 0`.
+    std::array::from_fn(|i| (-a[i].abs()).if_neg(|| p[i].abs(), || p[i]))
 }

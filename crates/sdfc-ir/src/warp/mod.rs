@@ -20,6 +20,12 @@ use crate::aabb::Aabb;
 use crate::interval::Interval;
 use crate::params::{ArgTy, ParamSpec};
 use crate::prim::{ArgProblem, P3, scalar_width};
+pub(crate) use crate::real::{Real, Sym};
+
+/// A warp's point map over symbols.
+pub type WarpExpr = for<'a> fn(&[Sym<'a>], [Sym<'a>; 3]) -> [Sym<'a>; 3];
+/// A warp's added term over symbols.
+pub type RestExpr = for<'a> fn(&[Sym<'a>], [Sym<'a>; 3]) -> Sym<'a>;
 
 pub struct WarpDef {
     /// The method's name: `.twist(k)`.
@@ -55,6 +61,10 @@ pub struct WarpDef {
     pub map: fn(&[f64], P3) -> P3,
     /// The term added to the child's distance after, if it has one.
     pub rest: Option<fn(&[f64], P3) -> f64>,
+    /// [`WarpDef::map`] and [`WarpDef::rest`] as expressions of the point (`crate::real`): each
+    /// pair is one generic function, at f64 and at `Sym`.
+    pub map_expr: WarpExpr,
+    pub rest_expr: Option<RestExpr>,
     /// `fn sdfc_warp_<name>(p: vec3<f32>, <params>) -> vec3<f32>`, and, with
     /// [`WarpDef::rest`], `fn sdfc_warp_<name>_rest(p: vec3<f32>, <params>) -> f32`: the
     /// parameters as the language has them. Each declares its names in its own scope, so any
@@ -233,5 +243,56 @@ mod tests {
         names.dedup();
         assert_eq!(names.len(), ALL.len());
         assert!(names.iter().all(|n| crate::prim::PrimKind::by_name(n).is_none()));
+    }
+}
+
+/// Every warp's expressions are its map and its term: the same values at points all around,
+/// for arguments of each kind.
+#[cfg(test)]
+mod expression_tests {
+    use super::*;
+    use crate::expr::EvalEnv;
+    use crate::real::SymArena;
+
+    #[test]
+    fn every_warp_is_its_expression() {
+        for d in ALL {
+            for args in [0.45, -0.3, 0.0] {
+                let mut a = vec![];
+                for p in d.params {
+                    for k in 0..scalar_width(p.ty) {
+                        a.push(if p.ty == ArgTy::Int { 3.0 } else { args + 0.17 * (a.len() + k) as f64 });
+                    }
+                }
+                let arena = SymArena::default();
+                let syms: Vec<Sym<'_>> = a.iter().map(|&v| arena.constant(v)).collect();
+                let point = [0, 1, 2].map(|i| {
+                    let id = arena.exprs.borrow_mut().point(i);
+                    arena.sym(id)
+                });
+                let map = (d.map_expr)(&syms, point).map(|s| s.id);
+                let rest = d.rest_expr.map(|r| r(&syms, point).id);
+                assert_eq!(rest.is_some(), d.rest.is_some(), "{}", d.name);
+                let exprs = arena.exprs.borrow();
+                for i in 0..400 {
+                    let f = i as f64;
+                    let p = [(f * 0.7).sin() * 2.3, (f * 1.3).cos() * 1.9, (f * 0.37).sin() * 2.7];
+                    let env = EvalEnv { point: p, time: 0.0, params: &[] };
+                    let want = (d.map)(&a, p);
+                    for k in 0..3 {
+                        let got = exprs.eval(map[k], &env);
+                        assert!(
+                            want[k] == got || (want[k].is_nan() && got.is_nan()) || (want[k] - got).abs() <= 1e-12 * want[k].abs().max(1.0),
+                            "{}: {want:?} against {got} at {p:?}",
+                            d.name
+                        );
+                    }
+                    if let (Some(r), Some(f)) = (rest, d.rest) {
+                        let (want, got) = (f(&a, p), exprs.eval(r, &env));
+                        assert!(want == got || (want.is_nan() && got.is_nan()), "{}: {want} against {got} at {p:?}", d.name);
+                    }
+                }
+            }
+        }
     }
 }

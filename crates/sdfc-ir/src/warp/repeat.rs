@@ -25,8 +25,10 @@ pub const DEF: WarpDef = WarpDef {
     value_box: |a, c| Some(bounds(a, c)),
     keeps_symmetry: false,
     scale_free: false,
-    map: |a, p| std::array::from_fn(|i| axis(p[i], a[i], a[i + 3])),
+    map: map::<f64>,
     rest: None,
+    map_expr: |a, p| map(a, p),
+    rest_expr: None,
     wgsl: "fn sdfc_warp_repeat(p: vec3<f32>, spacing: vec3<f32>, count: vec3<f32>) -> vec3<f32> {
     let h = (count - 1.0) * 0.5;
     let counted = p - spacing * (clamp(round(p / spacing + h), vec3<f32>(0.0), count - 1.0) - h);
@@ -39,16 +41,22 @@ pub const DEF: WarpDef = WarpDef {
 
 /// One axis: a spacing ≤ 0 (possible at run time) does not repeat.
 #[inline]
-pub fn axis(x: f64, s: f64, n: f64) -> f64 {
-    if !(s > 0.0) {
-        x
-    } else if n >= 1.0 {
-        let h = (n - 1.0) / 2.0;
-        let cell = crate::prim::math::clamp((x / s + h).round_ties_even(), 0.0, n - 1.0) - h;
-        x - s * cell
-    } else {
-        x - s * (x / s).round_ties_even()
-    }
+pub fn axis<R: Real>(x: R, s: R, n: R) -> R {
+    s.lit(0.0).if_lt(
+        s,
+        || {
+            n.if_lt(
+                n.lit(1.0),
+                || x - s * (x / s).round(),
+                || {
+                    let h = (n - 1.0) / 2.0;
+                    let cell = (x / s + h).round().max_f(0.0).min(n - 1.0) - h;
+                    x - s * cell
+                },
+            )
+        },
+        || x,
+    )
 }
 
 fn bounds(a: &[Interval], c: &Aabb) -> Aabb {
@@ -68,4 +76,9 @@ fn bounds(a: &[Interval], c: &Aabb) -> Aabb {
         }
     }
     o
+}
+
+#[inline(always)]
+fn map<R: Real>(a: &[R], p: [R; 3]) -> [R; 3] {
+    std::array::from_fn(|i| axis(p[i], a[i], a[i + 3]))
 }

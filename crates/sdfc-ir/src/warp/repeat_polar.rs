@@ -21,14 +21,10 @@ pub const DEF: WarpDef = WarpDef {
     value_box: |a, c| Some(bounds(a, c)),
     keeps_symmetry: false,
     scale_free: true,
-    map: |a, p| {
-        let s = std::f64::consts::TAU / a[0];
-        let mut t = p[2].atan2(p[0]);
-        t -= s * (t / s).round_ties_even();
-        let r = (p[0] * p[0] + p[2] * p[2]).sqrt();
-        [r * t.cos(), p[1], r * t.sin()]
-    },
+    map: map::<f64>,
     rest: None,
+    map_expr: |a, p| map(a, p),
+    rest_expr: None,
     wgsl: "fn sdfc_warp_repeat_polar(p: vec3<f32>, n: f32) -> vec3<f32> {
     let sector = 6.2831853 / n;
     let a0 = atan2(p.z, p.x);
@@ -44,4 +40,13 @@ pub const DEF: WarpDef = WarpDef {
 fn bounds(_: &[Interval], c: &Aabb) -> Aabb {
     let r = c.radius_xz();
     Aabb { min: [-r, c.min[1], -r], max: [r, c.max[1], r] }
+}
+
+#[inline(always)]
+fn map<R: Real>(a: &[R], p: [R; 3]) -> [R; 3] {
+    let s = a[0].lit(std::f64::consts::TAU) / a[0];
+    let t = p[2].atan2(p[0]);
+    let t = t - s * (t / s).round();
+    let r = (p[0] * p[0] + p[2] * p[2]).sqrt();
+    [r * t.cos(), p[1], r * t.sin()]
 }

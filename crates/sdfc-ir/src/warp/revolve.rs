@@ -19,8 +19,10 @@ pub const DEF: WarpDef = WarpDef {
     value_box: |a, c| (a[0].lo >= 0.0 && c.min[0] >= -a[0].lo).then(|| bounds(a, c)),
     keeps_symmetry: false,
     scale_free: false,
-    map: |a, p| [(p[0] * p[0] + p[2] * p[2]).sqrt() - a[0], p[1], 0.0],
+    map: map::<f64>,
     rest: None,
+    map_expr: |a, p| map(a, p),
+    rest_expr: None,
     wgsl: "fn sdfc_warp_revolve(p: vec3<f32>, offset: f32) -> vec3<f32> {
     return vec3<f32>(length(p.xz) - offset, p.y, 0.0);
 }
@@ -32,4 +34,9 @@ pub const DEF: WarpDef = WarpDef {
 fn bounds(a: &[Interval], c: &Aabb) -> Aabb {
     let r = (c.max[0] + a[0].magnitude()).max(0.0);
     Aabb { min: [-r, c.min[1], -r], max: [r, c.max[1], r] }
+}
+
+#[inline(always)]
+fn map<R: Real>(a: &[R], p: [R; 3]) -> [R; 3] {
+    [(p[0] * p[0] + p[2] * p[2]).sqrt() - a[0], p[1], p[0].lit(0.0)]
 }

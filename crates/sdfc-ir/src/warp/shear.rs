@@ -19,8 +19,10 @@ pub const DEF: WarpDef = WarpDef {
     value_box: |_, _| None,
     keeps_symmetry: false,
     scale_free: true,
-    map: |a, p| [p[0] - a[0] * p[1], p[1], p[2]],
+    map: map::<f64>,
     rest: None,
+    map_expr: |a, p| map(a, p),
+    rest_expr: None,
     wgsl: "fn sdfc_warp_shear(p: vec3<f32>, k: f32) -> vec3<f32> {
     return vec3<f32>(p.x - k * p.y, p.y, p.z);
 }
@@ -44,4 +46,9 @@ fn bounds(a: &[Interval], c: &Aabb) -> Aabb {
         o.max[0] += products.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     }
     o
+}
+
+#[inline(always)]
+fn map<R: Real>(a: &[R], p: [R; 3]) -> [R; 3] {
+    [p[0] - a[0] * p[1], p[1], p[2]]
 }

@@ -19,11 +19,10 @@ pub const DEF: WarpDef = WarpDef {
     value_box: |a, c| Some(bounds(a, c)),
     keeps_symmetry: false,
     scale_free: false,
-    map: |a, p| {
-        let (s, c) = (a[0] * p[1]).to_radians().sin_cos();
-        [c * p[0] - s * p[2], p[1], s * p[0] + c * p[2]]
-    },
+    map: map::<f64>,
     rest: None,
+    map_expr: |a, p| map(a, p),
+    rest_expr: None,
     wgsl: "fn sdfc_warp_twist(p: vec3<f32>, k: f32) -> vec3<f32> {
     let th = radians(k * p.y);
     let c = cos(th);
@@ -37,4 +36,11 @@ pub const DEF: WarpDef = WarpDef {
 fn bounds(_: &[Interval], c: &Aabb) -> Aabb {
     let r = c.radius_xz();
     Aabb { min: [-r, c.min[1], -r], max: [r, c.max[1], r] }
+}
+
+#[inline(always)]
+fn map<R: Real>(a: &[R], p: [R; 3]) -> [R; 3] {
+    let t = (a[0] * p[1]).to_radians();
+    let (s, c) = (t.sin(), t.cos());
+    [c * p[0] - s * p[2], p[1], s * p[0] + c * p[2]]
 }

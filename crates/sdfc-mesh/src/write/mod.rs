@@ -1,7 +1,8 @@
 //! Mesh file formats, chosen by the output's extension: binary STL, OBJ (with its `.mtl`, one
-//! group per material), binary PLY (per-vertex normals and colours) and GLB (glTF 2.0 binary, one
-//! primitive per material with PBR materials, normals included). Each returns bytes; the
-//! command line writes them atomically.
+//! group per material), binary PLY (per-vertex normals and colours), GLB (glTF 2.0 binary, one
+//! primitive per material with PBR materials, normals included) and 3MF (a colour group, a
+//! colour per triangle, `sdfc-3mf`). Each returns bytes; the command line writes them
+//! atomically.
 //!
 //! Crates do the containers where one is well kept: `stl_io` (STL), `ply-rs-bw` (PLY, the
 //! maintained fork of `ply-rs`), `gltf-json` and `gltf` (glTF's JSON and the GLB container). OBJ
@@ -11,11 +12,13 @@ mod glb;
 mod obj;
 mod ply;
 mod stl;
+mod three_mf;
 
 pub use glb::glb;
 pub use obj::obj;
 pub use ply::ply;
 pub use stl::stl;
+pub use three_mf::three_mf;
 
 use sdfc_ir::{MaterialAt, MaterialId, Scene};
 
@@ -44,6 +47,7 @@ pub enum Format {
     Obj,
     Ply,
     Glb,
+    ThreeMf,
 }
 
 impl Format {
@@ -53,6 +57,7 @@ impl Format {
             "obj" => Some(Format::Obj),
             "ply" => Some(Format::Ply),
             "glb" => Some(Format::Glb),
+            "3mf" => Some(Format::ThreeMf),
             _ => None,
         }
     }

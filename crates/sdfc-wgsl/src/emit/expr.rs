@@ -167,12 +167,14 @@ fn statement(scene: &Scene, e: ExprId, name: &dyn Fn(ExprId) -> String, used: &m
                 Binary::Step => format!("step({a}, {b})"),
             }
         }
+        Expr::Ternary(Ternary::Select, a, b, c) => format!("select({}, {}, {} < 0.0)", name(c), name(b), name(a)),
         Expr::Ternary(op, a, b, c) => {
             let (a, b, c) = (name(a), name(b), name(c));
             let f = match op {
                 Ternary::Clamp => "clamp",
                 Ternary::Mix => "mix",
                 Ternary::Smoothstep => "smoothstep",
+                Ternary::Select => unreachable!("printed above"),
                 Ternary::Noise | Ternary::Worley => {
                     used.insert(Helper::Noise);
                     used.insert(Helper::Hash);

@@ -1,0 +1,282 @@
+//! A package's model read back: its build as triangles in build coordinates (every item's
+//! object, its mesh or its components', placed by the item's and the components'
+//! transforms), its unit, and the level sets it holds (`crate::implicit`'s graphs as
+//! expressions).
+//!
+//! Everything the core specification requires of a reader is checked: the model's namespace,
+//! the unit, vertex indices within their mesh, references to objects that exist, components
+//! without cycles. Colour and material properties are read past.
+
+use crate::{Error, Unit, err, ns, package};
+use roxmltree::{Document, Node, ParsingOptions};
+use std::collections::HashMap;
+
+/// A 4×3 affine transform as 3MF writes it: `m00 m01 m02 m10 … m32`, a point `(x, y, z)` going
+/// to `(x m00 + y m10 + z m20 + m30, …)`.
+pub type Matrix = [f64; 12];
+
+pub const IDENTITY: Matrix = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
+
+/// `m` applied to `p`.
+pub fn apply(m: &Matrix, p: [f64; 3]) -> [f64; 3] {
+    std::array::from_fn(|j| p[0] * m[j] + p[1] * m[3 + j] + p[2] * m[6 + j] + m[9 + j])
+}
+
+/// `a` then `b`.
+pub fn then(a: &Matrix, b: &Matrix) -> Matrix {
+    let mut out = [0.0; 12];
+    for r in 0..4 {
+        for c in 0..3 {
+            let mut v = if r == 3 { b[9 + c] } else { 0.0 };
+            for k in 0..3 {
+                v += a[r * 3 + k] * b[k * 3 + c];
+            }
+            out[r * 3 + c] = v;
+        }
+    }
+    out
+}
+
+/// The triangles of a model's build, in build coordinates.
+#[derive(Clone, Debug, Default)]
+pub struct BuildMesh {
+    pub positions: Vec<[f64; 3]>,
+    pub triangles: Vec<[u32; 3]>,
+}
+
+/// A model's XML, parsed.
+pub struct Model<'x> {
+    pub unit: Unit,
+    doc: &'x Document<'x>,
+    objects: HashMap<u32, Node<'x, 'x>>,
+    functions: HashMap<u32, Node<'x, 'x>>,
+    items: Vec<(u32, Matrix)>,
+}
+
+/// The root model part of a package, as text.
+pub fn model_text(bytes: &[u8]) -> Result<String, Error> {
+    package::model_text(bytes)
+}
+
+/// Nesting deeper than this is refused: no model needs it, and a reader must not recurse
+/// without end on a hostile one.
+const MAX_DEPTH: u32 = 64;
+
+pub fn parse(text: &str) -> Result<Document<'_>, Error> {
+    let options = ParsingOptions { allow_dtd: false, ..ParsingOptions::default() };
+    Document::parse_with_options(text, options).map_err(|e| Error(format!("the model is not well-formed XML: {e}")))
+}
+
+fn number(node: Node<'_, '_>, name: &str) -> Result<f64, Error> {
+    let text = node.attribute(name).ok_or_else(|| Error(format!("a `{}` has no `{name}`", node.tag_name().name())))?;
+    let v = match text.trim() {
+        "INF" | "+INF" => f64::INFINITY,
+        "-INF" => f64::NEG_INFINITY,
+        t => t.parse::<f64>().map_err(|_| Error(format!("`{name}` of a `{}` is not a number: `{t}`", node.tag_name().name())))?,
+    };
+    Ok(v)
+}
+
+pub(crate) fn id(node: Node<'_, '_>, name: &str) -> Result<u32, Error> {
+    let text = node.attribute(name).ok_or_else(|| Error(format!("a `{}` has no `{name}`", node.tag_name().name())))?;
+    text.trim().parse::<u32>().map_err(|_| Error(format!("`{name}` of a `{}` is not a resource id: `{text}`", node.tag_name().name())))
+}
+
+fn matrix(node: Node<'_, '_>, name: &str) -> Result<Matrix, Error> {
+    let Some(text) = node.attribute(name) else { return Ok(IDENTITY) };
+    let v: Vec<f64> = text
+        .split_whitespace()
+        .map(str::parse)
+        .collect::<Result<_, _>>()
+        .map_err(|_| Error(format!("`{name}` is not twelve numbers: `{text}`")))?;
+    let m: Matrix = v.try_into().map_err(|_| Error(format!("`{name}` is not twelve numbers: `{text}`")))?;
+    if m.iter().any(|x| !x.is_finite()) {
+        return err(format!("`{name}` holds a number that is not finite"));
+    }
+    Ok(m)
+}
+
+impl<'x> Model<'x> {
+    pub fn of(doc: &'x Document<'x>) -> Result<Model<'x>, Error> {
+        let root = doc.root_element();
+        if !(root.tag_name().name() == "model" && root.tag_name().namespace() == Some(ns::CORE)) {
+            return err(format!("the model part's root is not a 3MF model (`model` in {})", ns::CORE));
+        }
+        let unit = match root.attribute("unit") {
+            None => Unit::Millimeter,
+            Some(u) => Unit::by_name(u).ok_or_else(|| Error(format!("`{u}` is not a 3MF unit")))?,
+        };
+        let child = |n: Node<'x, 'x>, name: &str| n.children().find(|c| c.is_element() && c.tag_name().name() == name);
+        let resources = child(root, "resources").ok_or_else(|| Error("the model has no resources".into()))?;
+        let (mut objects, mut functions) = (HashMap::new(), HashMap::new());
+        for r in resources.children().filter(|c| c.is_element()) {
+            match (r.tag_name().namespace(), r.tag_name().name()) {
+                (Some(ns::CORE), "object") => {
+                    objects.insert(id(r, "id")?, r);
+                }
+                (Some(ns::IMPLICIT), "implicitfunction") => {
+                    functions.insert(id(r, "id")?, r);
+                }
+                _ => {}
+            }
+        }
+        let build = child(root, "build").ok_or_else(|| Error("the model has no build".into()))?;
+        let mut items = vec![];
+        for item in build.children().filter(|c| c.is_element() && c.tag_name().name() == "item") {
+            let object = id(item, "objectid")?;
+            if !objects.contains_key(&object) {
+                return err(format!("a build item names object {object}, which the model does not define"));
+            }
+            items.push((object, matrix(item, "transform")?));
+        }
+        Ok(Model { unit, doc, objects, functions, items })
+    }
+
+    pub fn document(&self) -> &'x Document<'x> {
+        self.doc
+    }
+
+    /// The build items: each object and its transform to build coordinates.
+    pub fn items(&self) -> &[(u32, Matrix)] {
+        &self.items
+    }
+
+    pub fn object(&self, id: u32) -> Option<Node<'x, 'x>> {
+        self.objects.get(&id).copied()
+    }
+
+    pub fn function(&self, id: u32) -> Option<Node<'x, 'x>> {
+        self.functions.get(&id).copied()
+    }
+
+    /// Every mesh of the build, placed, in one list of triangles.
+    pub fn build_mesh(&self) -> Result<BuildMesh, Error> {
+        let mut out = BuildMesh::default();
+        for (object, m) in &self.items {
+            self.add_object(*object, m, 0, &mut out)?;
+        }
+        Ok(out)
+    }
+
+    /// The mesh of object `id` (its own, or its components') placed by `m`.
+    pub fn add_object(&self, id: u32, m: &Matrix, depth: u32, out: &mut BuildMesh) -> Result<(), Error> {
+        if depth > MAX_DEPTH {
+            return err(format!("components nest deeper than {MAX_DEPTH} objects (or refer to each other in a cycle) at object {id}"));
+        }
+        let object = self.object(id).ok_or_else(|| Error(format!("object {id} is referred to but not defined")))?;
+        for part in object.children().filter(|c| c.is_element()) {
+            match part.tag_name().name() {
+                "mesh" => mesh(part, m, out)?,
+                "components" => {
+                    for c in part.children().filter(|c| c.is_element() && c.tag_name().name() == "component") {
+                        let inner = then(&matrix(c, "transform")?, m);
+                        self.add_object(crate::read::id(c, "objectid")?, &inner, depth + 1, out)?;
+                    }
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A `<mesh>`'s triangles, placed by `m`.
+pub fn mesh(node: Node<'_, '_>, m: &Matrix, out: &mut BuildMesh) -> Result<(), Error> {
+    let base = out.positions.len();
+    let section = |name: &str| node.children().find(|c| c.is_element() && c.tag_name().name() == name);
+    let vertices = section("vertices").ok_or_else(|| Error("a mesh has no vertices".into()))?;
+    for v in vertices.children().filter(|c| c.is_element() && c.tag_name().name() == "vertex") {
+        let p = [number(v, "x")?, number(v, "y")?, number(v, "z")?];
+        if p.iter().any(|c| !c.is_finite()) {
+            return err("a vertex has a coordinate that is not finite");
+        }
+        out.positions.push(apply(m, p));
+    }
+    let count = out.positions.len() - base;
+    let triangles = section("triangles").ok_or_else(|| Error("a mesh has no triangles".into()))?;
+    for t in triangles.children().filter(|c| c.is_element() && c.tag_name().name() == "triangle") {
+        let mut tri = [0u32; 3];
+        for (k, name) in ["v1", "v2", "v3"].iter().enumerate() {
+            let i = id(t, name)? as usize;
+            if i >= count {
+                return err(format!("a triangle refers to vertex {i} of a mesh of {count} vertices"));
+            }
+            tri[k] = (base + i) as u32;
+        }
+        out.triangles.push(tri);
+    }
+    Ok(())
+}
+
+/// The build of the package in `bytes` as triangles.
+pub fn build_mesh(bytes: &[u8]) -> Result<(Unit, BuildMesh), Error> {
+    let text = model_text(bytes)?;
+    let doc = parse(&text)?;
+    let model = Model::of(&doc)?;
+    let mesh = model.build_mesh()?;
+    if mesh.triangles.is_empty() {
+        return err("the model's build holds no mesh triangles");
+    }
+    Ok((model.unit, mesh))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn model(resources: &str, build: &str) -> String {
+        format!("<model xmlns=\"{}\" unit=\"millimeter\"><resources>{resources}</resources><build>{build}</build></model>", ns::CORE)
+    }
+
+    const TRIANGLE: &str = "<mesh><vertices><vertex x=\"0\" y=\"0\" z=\"0\"/><vertex x=\"1\" y=\"0\" z=\"0\"/><vertex x=\"0\" y=\"1\" z=\"0\"/></vertices><triangles><triangle v1=\"0\" v2=\"1\" v3=\"2\"/></triangles></mesh>";
+
+    fn read(text: &str) -> Result<BuildMesh, Error> {
+        let doc = parse(text)?;
+        Model::of(&doc)?.build_mesh()
+    }
+
+    #[test]
+    fn a_placed_mesh_reads_back() {
+        let text = model(&format!("<object id=\"1\">{TRIANGLE}</object>"), "<item objectid=\"1\" transform=\"1 0 0 0 1 0 0 0 1 5 0 0\"/>");
+        let mesh = read(&text).unwrap();
+        assert_eq!(mesh.triangles, vec![[0, 1, 2]]);
+        assert_eq!(mesh.positions[1], [6.0, 0.0, 0.0]);
+    }
+
+    /// Malformed models: each is refused with a sentence that says what is wrong.
+    #[test]
+    fn malformed_models_say_what_is_wrong() {
+        let cases = [
+            ("<model", "not well-formed XML"),
+            ("<model xmlns=\"urn:other\"/>", "not a 3MF model"),
+            (&model("", "").replace("millimeter", "furlong"), "not a 3MF unit"),
+            (&model("", "<item objectid=\"7\"/>"), "does not define"),
+            (
+                &model(&format!("<object id=\"1\">{}</object>", TRIANGLE.replace("v3=\"2\"", "v3=\"9\"")), "<item objectid=\"1\"/>"),
+                "vertex 9",
+            ),
+            (
+                &model(&format!("<object id=\"1\">{}</object>", TRIANGLE.replace("x=\"1\"", "x=\"one\"")), "<item objectid=\"1\"/>"),
+                "not a number",
+            ),
+            (
+                &model(
+                    "<object id=\"1\"><components><component objectid=\"2\"/></components></object><object id=\"2\"><components><component objectid=\"1\"/></components></object>",
+                    "<item objectid=\"1\"/>",
+                ),
+                "cycle",
+            ),
+            (&model(&format!("<object id=\"1\">{TRIANGLE}</object>"), "<item objectid=\"1\" transform=\"1 2 3\"/>"), "twelve numbers"),
+        ];
+        for (text, says) in cases {
+            let e = read(text).err().unwrap_or_else(|| panic!("{text} is read"));
+            assert!(e.0.contains(says), "{text}: {}", e.0);
+        }
+        for (bytes, says) in
+            [(&b"PK\x03\x04 not really"[..], "not a readable zip"), (&crate::package::package("<model/>")[..], "not a 3MF model")]
+        {
+            let e = build_mesh(bytes).err().unwrap();
+            assert!(e.0.contains(says), "{}", e.0);
+        }
+    }
+}

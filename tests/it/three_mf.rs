@@ -1,0 +1,180 @@
+//! 3MF out, read back by lib3mf (the 3MF Consortium's library, `tests/oracles/lib3mf_read.py`):
+//! coloured meshes (`sdfc mesh -o x.3mf`) with their triangles and colour group, and every
+//! example as a procedural 3MF (`sdfc export`), whose implicit function, as lib3mf reads it and
+//! as an evaluator written from the specification computes it, is the scene's distance.
+
+use crate::support::*;
+use serde_json::Value;
+use std::path::Path;
+
+/// Points per exported scene.
+const POINTS: usize = 10_000;
+
+/// lib3mf's report of each file (with the level sets' values at `points`, if given).
+fn lib3mf(files: &[&Path], points: Option<&Path>) -> Vec<Value> {
+    let mut cmd = std::process::Command::new("python3");
+    cmd.arg(root().join("tests/oracles/lib3mf_read.py")).args(files);
+    if let Some(p) = points {
+        cmd.arg("--points").arg(p);
+    }
+    let out = cmd.output().expect("python3 runs");
+    assert!(out.status.success(), "lib3mf: {}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8_lossy(&out.stdout).lines().map(|l| serde_json::from_str(l).unwrap()).collect()
+}
+
+/// One file's report, held to what a reader must find: no error, no warning.
+fn check_read(report: &Value) {
+    assert!(report.get("error").is_none(), "lib3mf refuses {}: {}", report["file"], report["error"]);
+    assert_eq!(report["warnings"], Value::Array(vec![]), "lib3mf warns on {}", report["file"]);
+}
+
+#[test]
+fn coloured_meshes_read_back_in_lib3mf() {
+    let dir = scratch("three_mf_meshes");
+    let scene = dir.join("two.sdf");
+    std::fs::write(
+        &scene,
+        "material red { color: #e02020 }\nmaterial blue { color: #2040e0 }\nscene {\n    sphere(0.6).material(red)\n    box(0.8).translate([0.9, 0, 0]).material(blue)\n}\n",
+    )
+    .unwrap();
+    // (scene, colours in its colour group)
+    let cases = [(root().join("examples/bracket.sdf"), 1), (scene, 2)];
+    for (i, (input, colours)) in cases.iter().enumerate() {
+        for unit in ["millimeter", "inch"] {
+            let out = dir.join(format!("mesh{i}_{unit}.3mf"));
+            let run = sdfc(&[
+                "mesh",
+                input.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+                "--resolution",
+                "64",
+                "--unit",
+                unit,
+                "--stats",
+                "json",
+            ]);
+            assert_eq!(run.code, 0, "{}", run.stderr);
+            let stats: Value = serde_json::from_str(run.stderr.lines().last().unwrap()).unwrap();
+            let report = &lib3mf(&[&out], None)[0];
+            check_read(report);
+            assert_eq!(report["unit"].as_str().unwrap().to_lowercase(), unit, "{}", out.display());
+            let meshes = report["meshes"].as_array().unwrap();
+            assert_eq!(meshes.len(), 1, "one object");
+            assert_eq!(meshes[0]["triangles"], stats["triangles"], "{}: the triangles", out.display());
+            let groups = report["color_groups"].as_array().unwrap();
+            assert_eq!(groups.len(), 1, "one colour group");
+            assert_eq!(groups[0].as_array().unwrap().len(), *colours, "{}: the colours", out.display());
+            if *colours == 2 {
+                // sRGB of the scene's colours, as written in the scene.
+                let colours: Vec<Vec<u64>> = groups[0]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|c| c.as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect())
+                    .collect();
+                assert_eq!(colours, vec![vec![0xe0, 0x20, 0x20, 255], vec![0x20, 0x40, 0xe0, 255]]);
+            }
+        }
+    }
+}
+
+/// A 3MF is a mesh sdfc reads too: `sdfc verify` and `mesh("part.3mf")` take one.
+#[test]
+fn a_coloured_mesh_3mf_is_a_mesh_sdfc_reads() {
+    let dir = scratch("three_mf_mesh_in");
+    let part = dir.join("bracket.3mf");
+    let run = sdfc(&["mesh", root().join("examples/bracket.sdf").to_str().unwrap(), "-o", part.to_str().unwrap(), "--resolution", "64"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let verify = sdfc(&["verify", part.to_str().unwrap()]);
+    assert_eq!(verify.code, 0, "{}{}", verify.stdout, verify.stderr);
+    let scene = dir.join("again.sdf");
+    std::fs::write(&scene, "scene {\n    mesh(\"bracket.3mf\")\n}\n").unwrap();
+    let inside = sdfc(&["eval", scene.to_str().unwrap(), "--at", "10,10,10"]);
+    assert_eq!(inside.code, 0, "{}", inside.stderr);
+    assert!(inside.stdout.trim().parse::<f64>().unwrap() > 1.0, "{}", inside.stdout);
+}
+
+/// Every example is exported as a procedural 3MF, or refused with a diagnostic that names the
+/// shape a 3MF implicit function cannot hold; lib3mf reads each export without a warning, and
+/// its function evaluated from the specification at 10 000 points is `sdfc eval`'s distance.
+#[test]
+fn every_example_exports_as_its_own_distance() {
+    let dir = scratch("three_mf_export");
+    let mut rng = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        rng = rng.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (rng >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let points = dir.join("points");
+    let text: Vec<String> = (0..POINTS).map(|_| format!("{} {} {}", next() * 6.0 - 3.0, next() * 4.0 - 1.0, next() * 6.0 - 3.0)).collect();
+    std::fs::write(&points, text.join("\n")).unwrap();
+    let (mut exported, mut refused) = (vec![], vec![]);
+    for ex in example_scenes() {
+        let name = ex.file_stem().unwrap().to_string_lossy().into_owned();
+        let out = dir.join(format!("{name}.3mf"));
+        let mut run = sdfc(&["export", ex.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+        if run.code != 0 && run.stderr.contains("unbounded") {
+            run = sdfc(&["export", ex.to_str().unwrap(), "-o", out.to_str().unwrap(), "--bounds", "-3,-1,-3,3,3,3"]);
+        }
+        if run.code != 0 {
+            assert!(
+                run.stderr.contains("has no formula") || run.stderr.contains("no formula in the 3MF implicit"),
+                "{name}: refused without saying which shape: {}",
+                run.stderr
+            );
+            assert!(!out.exists(), "{name}: a refused export leaves no file");
+            refused.push(name);
+            continue;
+        }
+        let eval = sdfc(&["eval", ex.to_str().unwrap(), "--points", points.to_str().unwrap()]);
+        assert_eq!(eval.code, 0, "{name}: {}", eval.stderr);
+        let want: Vec<f64> = eval.stdout.lines().map(|l| l.parse().unwrap()).collect();
+        exported.push((name, out, want));
+    }
+    assert!(exported.len() >= 12, "only {} examples export ({} refused: {refused:?})", exported.len(), refused.len());
+    let files: Vec<&Path> = exported.iter().map(|(_, p, _)| p.as_path()).collect();
+    let reports = lib3mf(&files, Some(&points));
+    for ((name, _, want), report) in exported.iter().zip(&reports) {
+        check_read(report);
+        let sets = report["level_sets"].as_array().unwrap();
+        assert_eq!(sets.len(), 1, "{name}: one level set");
+        assert_eq!(sets[0]["channel"], "distance");
+        let got: Vec<f64> = sets[0]["values"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap_or(f64::NAN)).collect();
+        assert_eq!(got.len(), want.len());
+        let bad: Vec<String> = got
+            .iter()
+            .zip(want)
+            .enumerate()
+            .filter(|(_, (g, w))| {
+                !((*g - *w).abs() <= 1e-6 * w.abs().max(1.0) || (g.is_infinite() && w.is_infinite() && g.signum() == w.signum()))
+            })
+            .take(5)
+            .map(|(k, (g, w))| format!("point {k}: {g} against sdfc's {w}"))
+            .collect();
+        assert!(bad.is_empty(), "{name}: the 3MF's function is not the scene's distance:\n{}", bad.join("\n"));
+    }
+}
+
+/// What a 3MF implicit function cannot hold is refused, naming it, and writes nothing.
+#[test]
+fn shapes_without_a_formula_are_refused_by_name() {
+    let dir = scratch("three_mf_refused");
+    let cases = [
+        ("noise", "scene {\n    sphere(1).displace(noise(p * 3) * 0.1)\n}\n", "`noise` has no formula"),
+        ("bad_unit", "scene {\n    sphere(1)\n}\n", "is not a 3MF unit"),
+    ];
+    for (name, src, says) in cases {
+        let scene = dir.join(format!("{name}.sdf"));
+        std::fs::write(&scene, src).unwrap();
+        let out = dir.join(format!("{name}.3mf"));
+        let mut args = vec!["export", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--bounds", "-2,-2,-2,2,2,2"];
+        if name == "bad_unit" {
+            args.extend(["--unit", "furlong"]);
+        }
+        let run = sdfc(&args);
+        assert_ne!(run.code, 0, "{name}");
+        assert!(run.stderr.contains(says), "{name}: {}", run.stderr);
+        assert!(!out.exists(), "{name}: nothing is written");
+    }
+}
