@@ -31,6 +31,9 @@ done
 # The Meshes in chapter shows the example itself.
 echo "rendering imported_part"
 target/release/sdfc render examples/imported_part.sdf -o book/src/pictures/imported_part.png --width 480 --height 270
+# The 3MF chapter shows the two-colour example.
+echo "rendering two_colour_knob"
+target/release/sdfc render examples/two_colour_knob.sdf -o book/src/pictures/two_colour_knob.png --width 640 --height 360
 for name in fog_valley cloud light_shafts; do
     echo "rendering volumes-$name"
     target/release/sdfc render "examples/$name.sdf" -o "book/src/pictures/volumes-$name.png" --width 480 --height 270 --samples 4

@@ -1,6 +1,7 @@
 //! Fuzz target: mesh files in (`sdfc verify`, `mesh(path)`). Any bytes, read as each of the five
 //! formats, either give a clear error or a mesh whose certificate is computed; never a panic or
-//! a hang. Bytes that are text are also read as a 3MF model part (the XML inside the zip).
+//! a hang. The bytes are read as a 3MF level set too, and bytes that are text as a 3MF model
+//! part (the XML inside the zip).
 #![no_main]
 
 use sdfc_mesh::write::Format;
@@ -14,6 +15,10 @@ libfuzzer_sys::fuzz_target!(|data: &[u8]| {
             let c = sdfc_mesh::certify::certify(&mesh, Some((&surface, 0.1)));
             assert_eq!(c.report.triangles, mesh.triangles.len());
         }
+    }
+    // The same bytes as a level set, and its distance at a point where it reads.
+    if let Ok(field) = sdfc_3mf::read::level_set(data, "fuzz.3mf") {
+        let _ = field.exprs.eval(field.distance, &sdfc_ir::EvalEnv { point: [0.1, 0.2, 0.3], time: 0.0, params: &[] });
     }
     if let Ok(text) = std::str::from_utf8(data)
         && let Ok(doc) = sdfc_3mf::read::parse(text)

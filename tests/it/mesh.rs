@@ -249,7 +249,7 @@ fn bad_input_gets_a_clear_error_and_no_file() {
         ("scene { sphere(1) }", "c.stl", vec!["--resolution", "0"], "--resolution must be at least 1"),
         ("scene { sphere(1) }", "d.stl", vec!["--resolution", "-5"], "--resolution must be at least 1"),
         ("scene { sphere(1) }", "e.stl", vec!["--resolution", "5000"], "over the limit of 4096"),
-        ("scene { sphere(1) }", "f.xyz", vec![], ".stl, .obj, .ply or .glb"),
+        ("scene { sphere(1) }", "f.xyz", vec![], ".stl, .obj, .ply, .glb or .3mf"),
         ("scene { sphere(1) }", "g.stl", vec!["--cell", "0"], "--cell must be a positive size"),
         ("scene { sphere(1) }", "h.stl", vec!["--cell", "0.0001"], "over the limit of 4096"),
     ] {

@@ -1,7 +1,9 @@
 //! 3MF out, read back by lib3mf (the 3MF Consortium's library, `tests/oracles/lib3mf_read.py`):
 //! coloured meshes (`sdfc mesh -o x.3mf`) with their triangles and colour group, and every
 //! example as a procedural 3MF (`sdfc export`), whose implicit function, as lib3mf reads it and
-//! as an evaluator written from the specification computes it, is the scene's distance.
+//! as an evaluator written from the specification computes it, is the scene's distance; and
+//! 3MF in: `levelset(path)` of those exports and of files lib3mf's own API wrote
+//! (`tests/oracles/lib3mf_make.py`), held to the same evaluator, and `mesh(path)` of a 3MF.
 
 use crate::support::*;
 use serde_json::Value;
@@ -95,6 +97,97 @@ fn a_coloured_mesh_3mf_is_a_mesh_sdfc_reads() {
     assert!(inside.stdout.trim().parse::<f64>().unwrap() > 1.0, "{}", inside.stdout);
 }
 
+/// The distance of a box `[x0, y0, z0, x1, y1, z1]` at `p`.
+fn box_distance(b: &[f64], p: [f64; 3]) -> f64 {
+    let q: Vec<f64> = (0..3).map(|a| (p[a] - (b[a] + b[a + 3]) / 2.0).abs() - (b[a + 3] - b[a]) / 2.0).collect();
+    let outside = q.iter().map(|c| c.max(0.0).powi(2)).sum::<f64>().sqrt();
+    outside + q[0].max(q[1]).max(q[2]).min(0.0)
+}
+
+fn read_points(path: &Path) -> Vec<[f64; 3]> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| {
+            let v: Vec<f64> = l.split_whitespace().map(|w| w.parse().unwrap()).collect();
+            [v[0], v[1], v[2]]
+        })
+        .collect()
+}
+
+/// `sdfc eval` of a scene that is `shape` alone, written beside the files it reads.
+fn eval_shape(dir: &Path, name: &str, shape: &str, points: &Path) -> Vec<f64> {
+    let scene = dir.join(format!("{name}.sdf"));
+    std::fs::write(&scene, format!("scene {{\n    {shape}\n}}\n")).unwrap();
+    let run = sdfc(&["eval", scene.to_str().unwrap(), "--points", points.to_str().unwrap()]);
+    assert_eq!(run.code, 0, "{name}: {}", run.stderr);
+    run.stdout.lines().map(|l| l.parse().unwrap()).collect()
+}
+
+fn close(got: f64, want: f64) -> bool {
+    (got - want).abs() <= 1e-6 * want.abs().max(1.0) || (got.is_infinite() && want.is_infinite() && got.signum() == want.signum())
+}
+
+/// Files lib3mf's own API made are read: the level set as the distance the specification's
+/// evaluator gives (through the build item's transform, cut to the evaluation box), the meshes
+/// as a closed mesh of both build items.
+#[test]
+fn files_lib3mf_made_are_read() {
+    let dir = scratch("three_mf_made");
+    let py =
+        std::process::Command::new("python3").arg(root().join("tests/oracles/lib3mf_make.py")).arg(&dir).output().expect("python3 runs");
+    assert!(py.status.success(), "lib3mf: {}", String::from_utf8_lossy(&py.stderr));
+    let mut rng = 7u64;
+    let mut next = move || {
+        rng = rng.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (rng >> 11) as f64 / (1u64 << 53) as f64
+    };
+    // The level set is moved by (0.25, 0, 0): the points in build coordinates, and the same
+    // points in the function's.
+    let pts: Vec<[f64; 3]> = (0..POINTS).map(|_| [next() * 3.0 - 1.25, next() * 2.4 - 1.2, next() * 2.4 - 1.2]).collect();
+    let (build, local) = (dir.join("build.points"), dir.join("local.points"));
+    std::fs::write(&build, pts.iter().map(|p| format!("{} {} {}", p[0], p[1], p[2])).collect::<Vec<_>>().join("\n")).unwrap();
+    std::fs::write(&local, pts.iter().map(|p| format!("{} {} {}", p[0] - 0.25, p[1], p[2])).collect::<Vec<_>>().join("\n")).unwrap();
+    let report = &lib3mf(&[&dir.join("made_levelset.3mf")], Some(&local))[0];
+    check_read(report);
+    let set = &report["level_sets"][0];
+    let f: Vec<f64> = set["values"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let b: Vec<f64> = set["box"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let got = eval_shape(&dir, "levelset", "levelset(\"made_levelset.3mf\")", &build);
+    let local_pts = read_points(&local);
+    let bad: Vec<String> = (0..POINTS)
+        .filter_map(|k| {
+            let want = f[k].max(box_distance(&b, local_pts[k]));
+            (!close(got[k], want)).then(|| format!("{:?}: {} against {want}", pts[k], got[k]))
+        })
+        .take(5)
+        .collect();
+    assert!(bad.is_empty(), "the level set lib3mf wrote is not read as its distance:\n{}", bad.join("\n"));
+    // The meshes: a tetrahedron and a box moved to x = 3, closed, in two pieces.
+    let verify = sdfc(&["verify", dir.join("made_mesh.3mf").to_str().unwrap(), "--json"]);
+    assert_eq!(verify.code, 0, "{}{}", verify.stdout, verify.stderr);
+    let c: Value = serde_json::from_str(&verify.stdout).unwrap();
+    assert_eq!((c["triangles"].as_u64(), c["components"].as_u64()), (Some(16), Some(2)), "{c}");
+    let at = sdfc(&[
+        "eval",
+        eval_scene(&dir, "mesh(\"made_mesh.3mf\")").to_str().unwrap(),
+        "--at",
+        "3.5,0.5,0.5",
+        "--at",
+        "0.1,0.1,0.1",
+        "--at",
+        "2,0.5,0.5",
+    ]);
+    let d: Vec<f64> = at.stdout.lines().map(|l| l.parse().unwrap()).collect();
+    assert!(close(d[0], -0.5) && d[1] < 0.0 && close(d[2], 1.0), "{d:?}");
+}
+
+fn eval_scene(dir: &Path, shape: &str) -> std::path::PathBuf {
+    let scene = dir.join("at.sdf");
+    std::fs::write(&scene, format!("scene {{\n    {shape}\n}}\n")).unwrap();
+    scene
+}
+
 /// Every example is exported as a procedural 3MF, or refused with a diagnostic that names the
 /// shape a 3MF implicit function cannot hold; lib3mf reads each export without a warning, and
 /// its function evaluated from the specification at 10 000 points is `sdfc eval`'s distance.
@@ -153,6 +246,21 @@ fn every_example_exports_as_its_own_distance() {
             .map(|(k, (g, w))| format!("point {k}: {g} against sdfc's {w}"))
             .collect();
         assert!(bad.is_empty(), "{name}: the 3MF's function is not the scene's distance:\n{}", bad.join("\n"));
+    }
+    // And back in: `levelset(path)` of each export is the scene's distance, cut to its box.
+    let pts = read_points(&points);
+    for ((name, out, want), report) in exported.iter().zip(&reports) {
+        let b: Vec<f64> = report["level_sets"][0]["box"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        let shape = format!("levelset(\"{}\")", out.file_name().unwrap().to_string_lossy());
+        let got = eval_shape(&dir, &format!("{name}_in"), &shape, &points);
+        let bad: Vec<String> = (0..POINTS)
+            .filter_map(|k| {
+                let w = want[k].max(box_distance(&b, pts[k]));
+                (!close(got[k], w)).then(|| format!("point {k}: {} against {w}", got[k]))
+            })
+            .take(5)
+            .collect();
+        assert!(bad.is_empty(), "{name}: its export read back is not its distance:\n{}", bad.join("\n"));
     }
 }
 

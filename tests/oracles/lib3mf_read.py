@@ -188,6 +188,9 @@ def main():
         while it.MoveNext():
             ls = it.GetCurrentLevelSet()
             entry = {"channel": ls.GetChannelName(), "bbox_only": ls.GetMeshBBoxOnly()}
+            mesh = ls.GetMesh()
+            corners = [mesh.GetVertex(k).Coordinates for k in range(mesh.GetVertexCount())]
+            entry["box"] = [min(c[a] for c in corners) for a in range(3)] + [max(c[a] for c in corners) for a in range(3)]
             # The level set hands back its function as a plain `Function`; the model's resource of
             # that id is the implicit function itself.
             function = model.GetResourceByID(ls.GetFunction().GetUniqueResourceID())

@@ -230,3 +230,322 @@ pub fn function_element(exprs: &Exprs, root: ExprId, id: u32, name: &str) -> Res
     out.push_str("  </i:implicitfunction>\n");
     Ok(out)
 }
+
+/// A value of a graph being read: a scalar, a vector or a resource id.
+#[derive(Clone, Copy, Debug)]
+pub enum Value {
+    Scalar(ExprId),
+    Vector([ExprId; 3]),
+    Resource(u32),
+}
+
+/// The most function calls deep a graph may nest.
+const MAX_CALL_DEPTH: u32 = 32;
+/// The most nodes a function may hold.
+pub const MAX_NODES: usize = 4_000_000;
+
+/// How a function is read: the model's other functions (for `functioncall`) by id.
+pub struct Reader<'m, 'x> {
+    pub functions: &'m dyn Fn(u32) -> Option<roxmltree::Node<'x, 'x>>,
+}
+
+pub(crate) fn refs<'x>(node: roxmltree::Node<'x, 'x>, section: &str) -> Vec<roxmltree::Node<'x, 'x>> {
+    node.children()
+        .filter(|c| c.is_element() && c.tag_name().name() == section)
+        .flat_map(|s| s.children().filter(|c| c.is_element()))
+        .collect()
+}
+
+impl Reader<'_, '_> {
+    /// The outputs of the function `f` given its inputs, as expressions in `exprs`.
+    pub fn outputs(
+        &self,
+        f: roxmltree::Node<'_, '_>,
+        inputs: &HashMap<String, Value>,
+        exprs: &mut Exprs,
+        depth: u32,
+    ) -> Result<HashMap<String, Value>, Error> {
+        if depth > MAX_CALL_DEPTH {
+            return err(format!("function calls nest deeper than {MAX_CALL_DEPTH} (or call each other in a cycle)"));
+        }
+        let fname = f.attribute("displayname").or(f.attribute("id")).unwrap_or("?").to_string();
+        let nodes: Vec<roxmltree::Node<'_, '_>> =
+            f.children().filter(|c| c.is_element() && !matches!(c.tag_name().name(), "in" | "out")).collect();
+        if nodes.len() > MAX_NODES {
+            return err(format!("function {fname} holds more than {MAX_NODES} nodes"));
+        }
+        let mut by_name: HashMap<&str, usize> = HashMap::new();
+        for (k, n) in nodes.iter().enumerate() {
+            let id = n
+                .attribute("identifier")
+                .ok_or_else(|| Error(format!("a `{}` node of function {fname} has no identifier", n.tag_name().name())))?;
+            if by_name.insert(id, k).is_some() {
+                return err(format!("function {fname} has two nodes named `{id}`"));
+            }
+        }
+        // The nodes each node reads, then an order in which each follows them (iteratively:
+        // graphs are deep), refusing cycles.
+        let reads = |n: roxmltree::Node<'_, '_>| -> Result<Vec<(String, String, String)>, Error> {
+            refs(n, "in")
+                .into_iter()
+                .map(|r| {
+                    let port = r.attribute("identifier").unwrap_or("").to_string();
+                    let reference =
+                        r.attribute("ref").ok_or_else(|| Error(format!("input `{port}` of a node of function {fname} has no `ref`")))?;
+                    let (src, out) =
+                        reference.split_once('.').ok_or_else(|| Error(format!("`{reference}` is not a reference `node.output`")))?;
+                    Ok((port, src.to_string(), out.to_string()))
+                })
+                .collect()
+        };
+        let inputs_of: Vec<Vec<(String, String, String)>> = nodes.iter().map(|&n| reads(n)).collect::<Result<_, _>>()?;
+        let outs = refs(f, "out");
+        let mut values: HashMap<(String, String), Value> = inputs.iter().map(|(k, v)| (("inputs".to_string(), k.clone()), *v)).collect();
+        let mut state = vec![0u8; nodes.len()]; // 0 new, 1 open, 2 done
+        for o in &outs {
+            let reference = o.attribute("ref").ok_or_else(|| Error(format!("an output of function {fname} has no `ref`")))?;
+            let (src, _) = reference.split_once('.').ok_or_else(|| Error(format!("`{reference}` is not a reference `node.output`")))?;
+            if src == "inputs" {
+                continue;
+            }
+            let root =
+                *by_name.get(src).ok_or_else(|| Error(format!("function {fname} refers to node `{src}`, which it does not hold")))?;
+            let mut stack = vec![(root, false)];
+            while let Some((k, expanded)) = stack.pop() {
+                if expanded {
+                    let outputs = self.node(nodes[k], &inputs_of[k], &values, exprs, depth, &fname)?;
+                    let name = nodes[k].attribute("identifier").unwrap_or_default().to_string();
+                    for (out, v) in outputs {
+                        values.insert((name.clone(), out), v);
+                    }
+                    state[k] = 2;
+                    continue;
+                }
+                match state[k] {
+                    2 => continue,
+                    1 => {
+                        return err(format!(
+                            "the graph of function {fname} has a cycle through node `{}`",
+                            nodes[k].attribute("identifier").unwrap_or("?")
+                        ));
+                    }
+                    _ => {}
+                }
+                state[k] = 1;
+                stack.push((k, true));
+                for (_, src, _) in &inputs_of[k] {
+                    if src == "inputs" {
+                        continue;
+                    }
+                    let j = *by_name
+                        .get(src.as_str())
+                        .ok_or_else(|| Error(format!("function {fname} refers to node `{src}`, which it does not hold")))?;
+                    match state[j] {
+                        2 => {}
+                        1 => return err(format!("the graph of function {fname} has a cycle through node `{src}`")),
+                        _ => stack.push((j, false)),
+                    }
+                }
+            }
+        }
+        let mut result = HashMap::new();
+        for o in &outs {
+            let reference = o.attribute("ref").unwrap_or_default();
+            let (src, out) = reference.split_once('.').unwrap_or_default();
+            let v = values
+                .get(&(src.to_string(), out.to_string()))
+                .ok_or_else(|| Error(format!("function {fname}'s output refers to `{reference}`, which no node gives")))?;
+            result.insert(o.attribute("identifier").unwrap_or_default().to_string(), *v);
+        }
+        Ok(result)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn node(
+        &self,
+        n: roxmltree::Node<'_, '_>,
+        reads: &[(String, String, String)],
+        values: &HashMap<(String, String), Value>,
+        exprs: &mut Exprs,
+        depth: u32,
+        fname: &str,
+    ) -> Result<Vec<(String, Value)>, Error> {
+        let kind = n.tag_name().name();
+        let ident = n.attribute("identifier").unwrap_or("?");
+        let mut input: HashMap<&str, Value> = HashMap::new();
+        for (port, src, out) in reads {
+            let v = values
+                .get(&(src.clone(), out.clone()))
+                .ok_or_else(|| Error(format!("node `{ident}` of function {fname} reads `{src}.{out}`, which no node gives")))?;
+            input.insert(port.as_str(), *v);
+        }
+        let get = |port: &str| {
+            input.get(port).copied().ok_or_else(|| Error(format!("node `{ident}` ({kind}) of function {fname} has no input `{port}`")))
+        };
+        let attr = |name: &str| -> Result<f64, Error> {
+            let t = n.attribute(name).ok_or_else(|| Error(format!("node `{ident}` ({kind}) has no `{name}`")))?;
+            match t.trim() {
+                "INF" | "+INF" => Ok(f64::INFINITY),
+                "-INF" => Ok(f64::NEG_INFINITY),
+                t => t.parse().map_err(|_| Error(format!("`{name}` of node `{ident}` is not a number: `{t}`"))),
+            }
+        };
+        let result = |v: Value| Ok(vec![("result".to_string(), v)]);
+        let scalar = |v: Value, port: &str| match v {
+            Value::Scalar(s) => Ok(s),
+            _ => err(format!("input `{port}` of node `{ident}` ({kind}) must be a scalar")),
+        };
+        let vector = |v: Value, port: &str| match v {
+            Value::Vector(s) => Ok(s),
+            _ => err(format!("input `{port}` of node `{ident}` ({kind}) must be a vector")),
+        };
+        // Scalars and vectors alike, component by component.
+        let each =
+            |exprs: &mut Exprs, ports: &[&str], f: &dyn Fn(&mut Exprs, &[ExprId]) -> ExprId| -> Result<Vec<(String, Value)>, Error> {
+                let vs: Vec<Value> = ports.iter().map(|p| get(p)).collect::<Result<_, _>>()?;
+                if vs.iter().all(|v| matches!(v, Value::Scalar(_))) {
+                    let a: Vec<ExprId> = vs.iter().map(|v| if let Value::Scalar(s) = v { *s } else { unreachable!() }).collect();
+                    return result(Value::Scalar(f(exprs, &a)));
+                }
+                if vs.iter().all(|v| matches!(v, Value::Vector(_))) {
+                    let mut out = [ExprId(0); 3];
+                    for (c, slot) in out.iter_mut().enumerate() {
+                        let a: Vec<ExprId> = vs.iter().map(|v| if let Value::Vector(s) = v { s[c] } else { unreachable!() }).collect();
+                        *slot = f(exprs, &a);
+                    }
+                    return result(Value::Vector(out));
+                }
+                err(format!("the inputs of node `{ident}` ({kind}) must all be scalars or all vectors"))
+            };
+        let un = |op: Unary| move |e: &mut Exprs, a: &[ExprId]| e.unary(op, a[0]);
+        let bin = |op: Binary| move |e: &mut Exprs, a: &[ExprId]| e.binary(op, a[0], a[1]);
+        match kind {
+            "constant" => Ok(vec![("value".to_string(), Value::Scalar(exprs.constant(attr("value")?)))]),
+            "constvec" => {
+                let v = [attr("x")?, attr("y")?, attr("z")?].map(|c| exprs.constant(c));
+                Ok(vec![("vector".to_string(), Value::Vector(v))])
+            }
+            "constresourceid" => {
+                let t =
+                    n.attribute("value").or(n.attribute("resourceid")).ok_or_else(|| Error(format!("node `{ident}` has no `value`")))?;
+                let id: u32 = t.trim().parse().map_err(|_| Error(format!("`{t}` of node `{ident}` is not a resource id")))?;
+                Ok(vec![("value".to_string(), Value::Resource(id))])
+            }
+            "composevector" => result(Value::Vector([scalar(get("x")?, "x")?, scalar(get("y")?, "y")?, scalar(get("z")?, "z")?])),
+            "vectorfromscalar" => {
+                let a = scalar(get("A")?, "A")?;
+                result(Value::Vector([a; 3]))
+            }
+            "decomposevector" => {
+                let v = vector(get("A")?, "A")?;
+                Ok(["x", "y", "z"].iter().zip(v).map(|(k, c)| (k.to_string(), Value::Scalar(c))).collect())
+            }
+            "length" => {
+                let v = vector(get("A")?, "A")?;
+                let sq: Vec<ExprId> = v.iter().map(|&c| exprs.mul(c, c)).collect();
+                let s = exprs.add(sq[0], sq[1]);
+                let s = exprs.add(s, sq[2]);
+                result(Value::Scalar(exprs.unary(Unary::Sqrt, s)))
+            }
+            "dot" => {
+                let (a, b) = (vector(get("A")?, "A")?, vector(get("B")?, "B")?);
+                let m: Vec<ExprId> = (0..3).map(|c| exprs.mul(a[c], b[c])).collect();
+                let s = exprs.add(m[0], m[1]);
+                result(Value::Scalar(exprs.add(s, m[2])))
+            }
+            "cross" => {
+                let (a, b) = (vector(get("A")?, "A")?, vector(get("B")?, "B")?);
+                let mut c = [ExprId(0); 3];
+                for (i, slot) in c.iter_mut().enumerate() {
+                    let (j, k) = ((i + 1) % 3, (i + 2) % 3);
+                    let (l, r) = (exprs.mul(a[j], b[k]), exprs.mul(a[k], b[j]));
+                    *slot = exprs.sub(l, r);
+                }
+                result(Value::Vector(c))
+            }
+            "addition" => each(exprs, &["A", "B"], &bin(Binary::Add)),
+            "subtraction" => each(exprs, &["A", "B"], &bin(Binary::Sub)),
+            "multiplication" => each(exprs, &["A", "B"], &bin(Binary::Mul)),
+            "division" => each(exprs, &["A", "B"], &bin(Binary::Div)),
+            "min" => each(exprs, &["A", "B"], &bin(Binary::Min)),
+            "max" => each(exprs, &["A", "B"], &bin(Binary::Max)),
+            "pow" => each(exprs, &["A", "B"], &bin(Binary::Pow)),
+            "mod" => each(exprs, &["A", "B"], &bin(Binary::Mod)),
+            "atan2" | "arctan2" => each(exprs, &["A", "B"], &bin(Binary::Atan2)),
+            // A - B · trunc(A / B), trunc(q) = q < 0 ? ceil(q) : floor(q)
+            "fmod" => each(exprs, &["A", "B"], &|e, a| {
+                let q = e.div(a[0], a[1]);
+                let (c, f) = (e.unary(Unary::Ceil, q), e.unary(Unary::Floor, q));
+                let t = e.ternary(Ternary::Select, q, c, f);
+                let m = e.mul(a[1], t);
+                e.sub(a[0], m)
+            }),
+            "abs" => each(exprs, &["A"], &un(Unary::Abs)),
+            "sqrt" => each(exprs, &["A"], &un(Unary::Sqrt)),
+            "exp" => each(exprs, &["A"], &un(Unary::Exp)),
+            "log" => each(exprs, &["A"], &un(Unary::Log)),
+            "log2" | "log10" => {
+                let base: f64 = if kind == "log2" { std::f64::consts::LN_2 } else { std::f64::consts::LN_10 };
+                each(exprs, &["A"], &move |e, a| {
+                    let l = e.unary(Unary::Log, a[0]);
+                    let k = e.constant(1.0 / base);
+                    e.mul(l, k)
+                })
+            }
+            "sin" => each(exprs, &["A"], &un(Unary::Sin)),
+            "cos" => each(exprs, &["A"], &un(Unary::Cos)),
+            "tan" => each(exprs, &["A"], &un(Unary::Tan)),
+            "asin" | "arcsin" => each(exprs, &["A"], &un(Unary::Asin)),
+            "acos" | "arccos" => each(exprs, &["A"], &un(Unary::Acos)),
+            "atan" | "arctan" => each(exprs, &["A"], &un(Unary::Atan)),
+            // (e^x ± e^-x) / 2 and their quotient
+            "sinh" | "cosh" | "tanh" => {
+                let which = kind.to_string();
+                each(exprs, &["A"], &move |e, a| {
+                    let p = e.unary(Unary::Exp, a[0]);
+                    let na = e.neg(a[0]);
+                    let m = e.unary(Unary::Exp, na);
+                    let (s, c) = (e.sub(p, m), e.add(p, m));
+                    let half = e.constant(0.5);
+                    match which.as_str() {
+                        "sinh" => e.mul(s, half),
+                        "cosh" => e.mul(c, half),
+                        _ => e.div(s, c),
+                    }
+                })
+            }
+            "round" => each(exprs, &["A"], &un(Unary::Round)),
+            "ceil" => each(exprs, &["A"], &un(Unary::Ceil)),
+            "floor" => each(exprs, &["A"], &un(Unary::Floor)),
+            "sign" => each(exprs, &["A"], &un(Unary::Sign)),
+            "fract" => each(exprs, &["A"], &un(Unary::Fract)),
+            // A < B ? C : D
+            "select" => each(exprs, &["A", "B", "C", "D"], &|e, a| {
+                let s = e.sub(a[0], a[1]);
+                e.ternary(Ternary::Select, s, a[2], a[3])
+            }),
+            // max(min, min(A, max))
+            "clamp" => each(exprs, &["A", "min", "max"], &|e, a| {
+                let m = e.binary(Binary::Min, a[0], a[2]);
+                e.binary(Binary::Max, a[1], m)
+            }),
+            "functioncall" => {
+                let Value::Resource(id) = get("functionID")? else {
+                    return err(format!("`functionID` of node `{ident}` must be a resource id"));
+                };
+                let called = (self.functions)(id)
+                    .ok_or_else(|| Error(format!("node `{ident}` calls function {id}, which the model does not define")))?;
+                let args: HashMap<String, Value> =
+                    input.iter().filter(|(k, _)| **k != "functionID").map(|(k, v)| (k.to_string(), *v)).collect();
+                let outs = self.outputs(called, &args, exprs, depth + 1)?;
+                Ok(outs.into_iter().collect())
+            }
+            "mesh" | "unsignedmesh" => err(format!(
+                "node `{ident}` of function {fname} measures the distance to a mesh, which sdfc does not read in a level set yet"
+            )),
+            other => err(format!(
+                "node `{ident}` of function {fname} is a `{other}`, a node sdfc does not read (it reads the scalar and vector nodes, not matrices)"
+            )),
+        }
+    }
+}

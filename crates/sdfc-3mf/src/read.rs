@@ -7,8 +7,13 @@
 //! the unit, vertex indices within their mesh, references to objects that exist, components
 //! without cycles. Colour and material properties are read past.
 
+use crate::implicit::{Reader, Value};
 use crate::{Error, Unit, err, ns, package};
 use roxmltree::{Document, Node, ParsingOptions};
+use sdfc_ir::aabb::Aabb;
+use sdfc_ir::expr::{ExprId, Exprs};
+use sdfc_ir::imported::field::ImportedField;
+use sdfc_ir::real::{Real, Sym, SymArena, math};
 use std::collections::HashMap;
 
 /// A 4×3 affine transform as 3MF writes it: `m00 m01 m02 m10 … m32`, a point `(x, y, z)` going
@@ -220,6 +225,124 @@ pub fn build_mesh(bytes: &[u8]) -> Result<(Unit, BuildMesh), Error> {
     Ok((model.unit, mesh))
 }
 
+/// `m`'s inverse, if it has one.
+pub fn inverse(m: &Matrix) -> Option<Matrix> {
+    let a = |r: usize, c: usize| m[r * 3 + c];
+    let det = a(0, 0) * (a(1, 1) * a(2, 2) - a(1, 2) * a(2, 1)) - a(0, 1) * (a(1, 0) * a(2, 2) - a(1, 2) * a(2, 0))
+        + a(0, 2) * (a(1, 0) * a(2, 1) - a(1, 1) * a(2, 0));
+    if !(det.abs() > 1e-300) || !det.is_finite() {
+        return None;
+    }
+    let mut n = [0.0; 12];
+    for r in 0..3 {
+        for c in 0..3 {
+            // The cofactor of (c, r), over the determinant.
+            let (r1, r2) = ((c + 1) % 3, (c + 2) % 3);
+            let (c1, c2) = ((r + 1) % 3, (r + 2) % 3);
+            n[r * 3 + c] = (a(r1, c1) * a(r2, c2) - a(r1, c2) * a(r2, c1)) / det;
+        }
+    }
+    for c in 0..3 {
+        n[9 + c] = -(0..3).map(|r| m[9 + r] * n[r * 3 + c]).sum::<f64>();
+    }
+    Some(n)
+}
+
+/// `m` applied to the point `p` of expressions.
+fn apply_expr(m: &Matrix, p: [ExprId; 3], exprs: &mut Exprs) -> [ExprId; 3] {
+    std::array::from_fn(|c| {
+        let mut acc = exprs.constant(m[9 + c]);
+        for r in 0..3 {
+            let k = exprs.constant(m[r * 3 + c]);
+            let t = exprs.mul(p[r], k);
+            acc = exprs.add(t, acc);
+        }
+        acc
+    })
+}
+
+/// The level sets of a package's build as one distance field: the union of each build item's
+/// level set, its function's channel at the point (through the item's and the level set's
+/// transforms), cut to the box of its evaluation mesh.
+pub fn level_set(bytes: &[u8], path: &str) -> Result<ImportedField, Error> {
+    let text = model_text(bytes)?;
+    let doc = parse(&text)?;
+    let model = Model::of(&doc)?;
+    let mut exprs = Exprs::default();
+    let point = [0, 1, 2].map(|i| exprs.point(i));
+    let mut distance: Option<ExprId> = None;
+    let mut bounds = Aabb::EMPTY;
+    let functions = |id: u32| model.function(id);
+    let reader = Reader { functions: &functions };
+    for (object, item) in model.items() {
+        let node = model.object(*object).expect("build items name objects the model defines");
+        let Some(ls) = node
+            .children()
+            .find(|c| c.is_element() && c.tag_name().name() == "levelset" && c.tag_name().namespace() == Some(ns::VOLUMETRIC))
+        else {
+            continue;
+        };
+        let function = model.function(id(ls, "functionid")?).ok_or_else(|| {
+            Error(format!(
+                "a level set names function {}, which the model does not define as an implicit function",
+                ls.attribute("functionid").unwrap_or("?")
+            ))
+        })?;
+        let channel = ls.attribute("channel").ok_or_else(|| Error("a level set has no `channel`".into()))?;
+        let mut domain = BuildMesh::default();
+        model.add_object(id(ls, "meshid")?, &IDENTITY, 0, &mut domain)?;
+        if domain.positions.is_empty() {
+            return err("a level set's evaluation mesh has no vertices");
+        }
+        let mut b = Aabb::EMPTY;
+        for p in &domain.positions {
+            b = b.union(&Aabb { min: *p, max: *p });
+        }
+        let bbox_only = matches!(ls.attribute("meshbboxonly"), Some("true") | Some("1"));
+        let is_box = domain.positions.iter().all(|p| (0..3).all(|a| p[a] == b.min[a] || p[a] == b.max[a]));
+        if !bbox_only && !is_box {
+            return err(
+                "a level set is cut by an evaluation mesh that is not a box, which sdfc does not read yet (it reads level sets over their mesh's bounding box)",
+            );
+        }
+        let to_object = inverse(item).ok_or_else(|| Error("a build item's transform has no inverse".into()))?;
+        let object_point = apply_expr(&to_object, point, &mut exprs);
+        let function_point = apply_expr(&matrix(ls, "transform")?, object_point, &mut exprs);
+        let inputs: Vec<String> =
+            crate::implicit::refs(function, "in").iter().filter_map(|i| i.attribute("identifier")).map(str::to_string).collect();
+        if let Some(other) = inputs.iter().find(|i| *i != "pos") {
+            return err(format!("a level set's function takes the input `{other}` besides `pos`"));
+        }
+        let given = HashMap::from([("pos".to_string(), Value::Vector(function_point))]);
+        let outs = reader.outputs(function, &given, &mut exprs, 0)?;
+        let value = match outs.get(channel) {
+            Some(Value::Scalar(s)) => *s,
+            Some(_) => return err(format!("the level set's channel `{channel}` is not a scalar")),
+            None => return err(format!("the level set's function has no output `{channel}`")),
+        };
+        // Nothing outside the evaluation box: the box's distance at the object's point.
+        let arena = SymArena::new(std::mem::take(&mut exprs));
+        let o = object_point.map(|e| arena.sym(e));
+        let centre: [f64; 3] = std::array::from_fn(|a| (b.min[a] + b.max[a]) / 2.0);
+        let half: [Sym<'_>; 3] = std::array::from_fn(|a| arena.constant((b.max[a] - b.min[a]) / 2.0));
+        let local: [Sym<'_>; 3] = std::array::from_fn(|a| o[a] - centre[a]);
+        let cut = arena.sym(value).max(math::sd_box(local, half, arena.constant(0.0))).id;
+        exprs = arena.exprs.into_inner();
+        distance = Some(match distance {
+            None => cut,
+            Some(d) => exprs.binary(sdfc_ir::expr::Binary::Min, d, cut),
+        });
+        // The box in build coordinates: its corners placed.
+        for k in 0..8 {
+            let corner = [0, 1, 2].map(|a| if k >> a & 1 == 0 { b.min[a] } else { b.max[a] });
+            let p = apply(item, corner);
+            bounds = bounds.union(&Aabb { min: p, max: p });
+        }
+    }
+    let Some(distance) = distance else { return err("the model's build holds no level set") };
+    Ok(ImportedField::new(path, exprs, distance, bounds))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -241,6 +364,37 @@ mod tests {
         let mesh = read(&text).unwrap();
         assert_eq!(mesh.triangles, vec![[0, 1, 2]]);
         assert_eq!(mesh.positions[1], [6.0, 0.0, 0.0]);
+    }
+
+    /// An expression written as a procedural package reads back as the same expression's value,
+    /// cut to the box; its inverse trigonometry under both names.
+    #[test]
+    fn a_written_level_set_reads_back() {
+        use sdfc_ir::expr::{Binary, Unary};
+        let mut exprs = Exprs::default();
+        let p = [0, 1, 2].map(|i| exprs.point(i));
+        let a = exprs.binary(Binary::Atan2, p[2], p[0]);
+        let s = exprs.unary(Unary::Sin, a);
+        let r = exprs.mul(p[1], p[1]);
+        let d = exprs.add(s, r);
+        let half = exprs.constant(0.5);
+        let d = exprs.sub(d, half);
+        let scene = sdfc_ir::as_expr::SceneExpr { exprs, distance: d };
+        let bounds = Aabb { min: [-2.0; 3], max: [2.0; 3] };
+        let bytes = crate::write::implicit_package(&scene, &bounds, Unit::Millimeter, "t").unwrap();
+        let field = level_set(&bytes, "t.3mf").unwrap();
+        assert_eq!(field.bounds.min, bounds.min);
+        for k in 0..50 {
+            let t = k as f64 * 0.37;
+            let q = [t.sin() * 1.5, t.cos(), (t * 0.7).sin()];
+            let env = sdfc_ir::EvalEnv { point: q, time: 0.0, params: &[] };
+            // Inside the box of side 4: the box's distance is its nearest face's.
+            let inside = -q.iter().map(|c| 2.0 - c.abs()).fold(f64::INFINITY, f64::min);
+            assert_eq!(field.exprs.eval(field.distance, &env), scene.exprs.eval(d, &env).max(inside), "at {q:?}");
+        }
+        let text = model_text(&bytes).unwrap().replace("<i:atan2 ", "<i:arctan2 ").replace("</i:atan2>", "</i:arctan2>");
+        let renamed = crate::package::package(&text);
+        assert!(level_set(&renamed, "t.3mf").is_ok());
     }
 
     /// Malformed models: each is refused with a sentence that says what is wrong.

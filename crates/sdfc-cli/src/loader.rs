@@ -118,4 +118,13 @@ impl SourceLoader for Files {
         let bytes = read_bounded(&canon, sdfc_ir::limits::MAX_MESH_FILE_BYTES)?;
         sdfc_mesh::read::imported_mesh(path, &bytes)
     }
+
+    fn load_field(&mut self, from: FileId, path: &str) -> Result<Arc<sdfc_ir::imported::field::ImportedField>, String> {
+        let canon = self.base_dir(from).join(path).canonicalize().map_err(|e| io_message(&e))?;
+        if !self.files.iter().any(|f| f.path.as_deref() == Some(canon.as_path())) {
+            self.add(path.to_string(), Some(canon.clone()), String::new());
+        }
+        let bytes = read_bounded(&canon, sdfc_ir::limits::MAX_MESH_FILE_BYTES)?;
+        sdfc_3mf::read::level_set(&bytes, path).map(Arc::new).map_err(|e| e.0)
+    }
 }

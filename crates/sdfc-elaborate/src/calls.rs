@@ -48,6 +48,9 @@ impl<'a, 'd> Elaborator<'a, 'd> {
         if name == "mesh" {
             return self.mesh(arg_list, span);
         }
+        if name == "levelset" {
+            return self.levelset(arg_list, span);
+        }
         if let Some(def) = builtins::primitive(name) {
             let values = self.eval_args(arg_list);
             let Some(bound) = self.bind_builtin(name, def.params, true, arg_list, values, span) else { return Value::Error };

@@ -49,6 +49,13 @@ pub trait SourceLoader {
     fn load_mesh(&mut self, _from: FileId, path: &str) -> Result<std::sync::Arc<sdfc_ir::imported::ImportedMesh>, String> {
         Err(format!("meshes are not available here (`{path}`)"))
     }
+
+    /// The level set at `path` (relative to file `from`) for `levelset(path)`: a 3MF's implicit
+    /// function read as an expression ([`sdfc_ir::imported::field::ImportedField`]), or why it
+    /// cannot be.
+    fn load_field(&mut self, _from: FileId, path: &str) -> Result<std::sync::Arc<sdfc_ir::imported::field::ImportedField>, String> {
+        Err(format!("level sets are not available here (`{path}`)"))
+    }
 }
 
 /// A loader for programs without imports (and tests): every import fails.
@@ -170,7 +177,7 @@ enum LetState {
 struct Elaborator<'a, 'd> {
     files: &'a [(FileId, ast::File)],
     names: &'a Names,
-    meshes: &'a meshes::Meshes,
+    meshes: &'a meshes::Imported,
     diags: &'d mut Vec<Diagnostic>,
     globals: HashMap<&'a str, Global<'a>>,
     lets: HashMap<&'a str, LetState>,
@@ -194,7 +201,7 @@ struct Elaborator<'a, 'd> {
 }
 
 impl<'a, 'd> Elaborator<'a, 'd> {
-    fn new(files: &'a [(FileId, ast::File)], names: &'a Names, meshes: &'a meshes::Meshes, diags: &'d mut Vec<Diagnostic>) -> Self {
+    fn new(files: &'a [(FileId, ast::File)], names: &'a Names, meshes: &'a meshes::Imported, diags: &'d mut Vec<Diagnostic>) -> Self {
         let mut exprs = sdfc_ir::expr::Exprs::default();
         let materials = vec![Material::constant(&mut exprs, None, &MaterialAt::default())];
         let camera = Camera::constant(&mut exprs, &View::default());

@@ -240,7 +240,7 @@ pub fn primitive_names() -> impl Iterator<Item = &'static str> {
 /// of vertices (`sdfc-elaborate`, `polygon.rs`), `mesh` a file's path (`meshes.rs`, and
 /// [`crate::imported`]).
 /// Each with its parameters as a signature shows them.
-pub const SHAPES_NOT_IN_THE_REGISTRY: &[(&str, &str)] = &[("polygon", "v0, v1, v2, …"), ("mesh", "path")];
+pub const SHAPES_NOT_IN_THE_REGISTRY: &[(&str, &str)] = &[("polygon", "v0, v1, v2, …"), ("mesh", "path"), ("levelset", "path")];
 pub fn block_shape(name: &str) -> Option<&'static Signature> {
     BLOCK_SHAPES.iter().find(|s| s.name == name)
 }

@@ -68,6 +68,25 @@ pub struct Loader<'d> {
     pub texts: HashMap<FileId, String>,
 }
 
+impl Loader<'_> {
+    /// The bytes of a file a scene imports (a mesh, a level set), relative to file `from`, within
+    /// the limit on their size.
+    fn imported_bytes(&self, from: FileId, path: &str) -> Result<Vec<u8>, String> {
+        use std::io::Read;
+        let base = self.docs.path(from).parent().map(Path::to_path_buf).unwrap_or_default();
+        let full = normalize(&base.join(path));
+        let limit = sdfc_ir::limits::MAX_MESH_FILE_BYTES;
+        let mut bytes = vec![];
+        std::fs::File::open(&full)
+            .and_then(|f| f.take(limit + 1).read_to_end(&mut bytes))
+            .map_err(|e| format!("cannot read {}: {e}", full.display()))?;
+        if bytes.len() as u64 > limit {
+            return Err(format!("it is more than {limit} bytes, the limit"));
+        }
+        Ok(bytes)
+    }
+}
+
 impl SourceLoader for Loader<'_> {
     fn load(&mut self, from: FileId, path: &str) -> Result<(FileId, String), String> {
         let base = self.docs.path(from).parent().map(Path::to_path_buf).unwrap_or_default();
@@ -81,18 +100,12 @@ impl SourceLoader for Loader<'_> {
     /// The mesh `mesh(path)` imports, read from the disk, so that a scene with one has no
     /// false error in the editor.
     fn load_mesh(&mut self, from: FileId, path: &str) -> Result<std::sync::Arc<sdfc_ir::imported::ImportedMesh>, String> {
-        use std::io::Read;
-        let base = self.docs.path(from).parent().map(Path::to_path_buf).unwrap_or_default();
-        let full = normalize(&base.join(path));
-        let limit = sdfc_ir::limits::MAX_MESH_FILE_BYTES;
-        let mut bytes = vec![];
-        std::fs::File::open(&full)
-            .and_then(|f| f.take(limit + 1).read_to_end(&mut bytes))
-            .map_err(|e| format!("cannot read {}: {e}", full.display()))?;
-        if bytes.len() as u64 > limit {
-            return Err(format!("it is more than {limit} bytes, the limit"));
-        }
-        sdfc_mesh::read::imported_mesh(path, &bytes)
+        sdfc_mesh::read::imported_mesh(path, &self.imported_bytes(from, path)?)
+    }
+
+    /// The level set `levelset(path)` imports, read from the disk likewise.
+    fn load_field(&mut self, from: FileId, path: &str) -> Result<std::sync::Arc<sdfc_ir::imported::field::ImportedField>, String> {
+        sdfc_3mf::read::level_set(&self.imported_bytes(from, path)?, path).map(std::sync::Arc::new).map_err(|e| e.0)
     }
 }
 

@@ -2,13 +2,12 @@
 //! Implicit extension's math nodes) and a level set of it over the scene's bounds (the
 //! Volumetric extension), written atomically.
 
-use super::mesh::unbounded_diagnostic;
+use super::mesh::region;
 use crate::args::ExportArgs;
 use crate::failure::Failure;
 use crate::output;
 use crate::session::{Session, run_inputs};
 use sdfc_ir::Prepared;
-use sdfc_ir::bounds::Aabb;
 use sdfc_syntax::Diagnostic;
 
 /// The evaluation box's margin around the compiler's bounds, as a share of their longest side,
@@ -25,26 +24,13 @@ pub fn run(session: &mut Session, args: ExportArgs) -> Result<(), Failure> {
     output::check_writable(&args.output, &session.input_paths()).map_err(Failure::user)?;
     let (time, params) = run_inputs(&scene, &args.inputs)?;
     let prepared = Prepared::new(scene);
-    let (scene, info) = (prepared.scene(), prepared.info());
+    let bounds = region(session, &prepared, args.bounds, &args.input, ("the level set's evaluation box", "level set to export"))?;
+    // The compiler's bounds get a margin; a box the user gave is written as given.
     let bounds = match args.bounds {
-        Some(b) => Aabb { min: [b[0], b[1], b[2]], max: [b[3], b[4], b[5]] },
-        None => match prepared.bounds() {
-            Some(b) => {
-                let longest = (0..3).map(|i| b.max[i] - b.min[i]).fold(0.0, f64::max);
-                b.grow(MARGIN * longest.max(1e-6))
-            }
-            None if info.bounds[scene.root.0 as usize].is_empty() => {
-                return Err(Failure::user(format!(
-                    "{} is empty: its scene holds no shape, so there is no level set to export",
-                    args.input.display()
-                )));
-            }
-            None => {
-                session.report(&[unbounded_diagnostic(scene, info, "the level set's evaluation box")]);
-                return Err(Failure::errors());
-            }
-        },
+        Some(_) => bounds,
+        None => bounds.grow(MARGIN * (0..3).map(|i| bounds.max[i] - bounds.min[i]).fold(0.0, f64::max).max(1e-6)),
     };
+    let scene = prepared.scene();
     if (0..3).any(|i| !(bounds.min[i] < bounds.max[i]) || !bounds.min[i].is_finite() || !bounds.max[i].is_finite()) {
         return Err(Failure::user("--bounds must give a box with each minimum below its maximum"));
     }

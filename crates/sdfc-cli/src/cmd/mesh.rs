@@ -50,24 +50,8 @@ pub fn run(session: &mut Session, args: MeshArgs) -> Result<(), Failure> {
     output::check_writable(&args.output, &session.input_paths()).map_err(Failure::user)?;
     let (time, params) = run_inputs(&scene, &args.inputs)?;
     let prepared = Prepared::new(scene);
-    let (scene, info) = (prepared.scene(), prepared.info());
-    let bounds = match args.bounds {
-        Some(b) => Aabb { min: [b[0], b[1], b[2]], max: [b[3], b[4], b[5]] },
-        None => match prepared.bounds() {
-            Some(b) => b,
-            None if info.bounds[scene.root.0 as usize].is_empty() => {
-                // Nothing to mesh: the scene has no shape, or only shapes that hold no point.
-                return Err(Failure::user(format!(
-                    "{} is empty: its scene holds no shape, so there is no surface to mesh",
-                    args.input.display()
-                )));
-            }
-            None => {
-                session.report(&[unbounded_diagnostic(scene, info, "the region to mesh")]);
-                return Err(Failure::errors());
-            }
-        },
-    };
+    let scene = prepared.scene();
+    let bounds = region(session, &prepared, args.bounds, &args.input, ("the region to mesh", "surface to mesh"))?;
     let longest = (0..3).map(|i| bounds.max[i] - bounds.min[i]).fold(0.0, f64::max);
     let cell = args.cell.unwrap_or(longest / resolution);
     // The compiler's bounds get a margin; bounds the user gave are meshed as given.
@@ -192,6 +176,33 @@ pub fn run(session: &mut Session, args: MeshArgs) -> Result<(), Failure> {
 
 /// Which shape makes the scene unbounded: the first reachable node with infinite bounds whose
 /// children are all bounded (the shape itself, not the union around it).
+/// The region a command works in: the one given, else the compiler's bounds of the scene; an
+/// empty scene and an unbounded one are errors (`what`: the region's name, and what there
+/// would be none of).
+pub(crate) fn region(
+    session: &mut Session,
+    prepared: &Prepared,
+    given: Option<[f64; 6]>,
+    input: &std::path::Path,
+    what: (&str, &str),
+) -> Result<Aabb, Failure> {
+    let (scene, info) = (prepared.scene(), prepared.info());
+    match given {
+        Some(b) => Ok(Aabb { min: [b[0], b[1], b[2]], max: [b[3], b[4], b[5]] }),
+        None => match prepared.bounds() {
+            Some(b) => Ok(b),
+            // The scene has no shape, or only shapes that hold no point.
+            None if info.bounds[scene.root.0 as usize].is_empty() => {
+                Err(Failure::user(format!("{} is empty: its scene holds no shape, so there is no {}", input.display(), what.1)))
+            }
+            None => {
+                session.report(&[unbounded_diagnostic(scene, info, what.0)]);
+                Err(Failure::errors())
+            }
+        },
+    }
+}
+
 /// An unbounded scene's error, at the shape that makes it unbounded: sdfc cannot choose `what`.
 pub(crate) fn unbounded_diagnostic(scene: &sdfc_ir::Scene, info: &SceneInfo, what: &str) -> Diagnostic {
     let region = what;

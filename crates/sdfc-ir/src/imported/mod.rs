@@ -9,6 +9,7 @@
 //! loader), so this module stays pure: triangles in, distances out.
 
 mod bvh;
+pub mod field;
 pub mod grid;
 mod winding;
 
