@@ -34,6 +34,9 @@ target/release/sdfc render examples/imported_part.sdf -o book/src/pictures/impor
 # The 3MF chapter shows the two-colour example.
 echo "rendering two_colour_knob"
 target/release/sdfc render examples/two_colour_knob.sdf -o book/src/pictures/two_colour_knob.png --width 640 --height 360
+# ... and its 3MF mesh, drawn from the file in the colours of its colour group.
+target/release/sdfc mesh examples/two_colour_knob.sdf -o target/knob.3mf
+cargo run --release -q -p sdfc-cli --example mesh_preview -- target/knob.3mf book/src/pictures/knob_mesh.png 480 300
 for name in fog_valley cloud light_shafts; do
     echo "rendering volumes-$name"
     target/release/sdfc render "examples/$name.sdf" -o "book/src/pictures/volumes-$name.png" --width 480 --height 270 --samples 4

@@ -1,5 +1,5 @@
-//! Draws a binary STL flat-shaded with its triangle edges, to a PNG: how the book's Meshing
-//! chapter shows an exported mesh (read back from the file, not from sdfc's memory).
+//! Draws a binary STL, or a 3MF in its colours, flat-shaded with its triangle edges, to a PNG:
+//! how the book shows an exported mesh (read back from the file, not from sdfc's memory).
 //!
 //! `cargo run --release -p sdfc-cli --example mesh_preview -- part.stl part.png [WIDTH HEIGHT]`
 
@@ -13,14 +13,23 @@ fn main() {
     }
     let (w, h): (u32, u32) =
         (args.get(3).and_then(|s| s.parse().ok()).unwrap_or(640), args.get(4).and_then(|s| s.parse().ok()).unwrap_or(400));
-    let bytes = std::fs::read(&args[1]).expect("the STL file");
-    let n = u32::from_le_bytes(bytes[80..84].try_into().unwrap()) as usize;
-    let tris: Vec<[[f64; 3]; 3]> = (0..n)
-        .map(|i| {
-            let f = |k: usize| f32::from_le_bytes(bytes[84 + 50 * i + 4 * k..88 + 50 * i + 4 * k].try_into().unwrap()) as f64;
-            [[f(3), f(4), f(5)], [f(6), f(7), f(8)], [f(9), f(10), f(11)]]
-        })
-        .collect();
+    let bytes = std::fs::read(&args[1]).expect("the mesh file");
+    // The triangles and their colours (sRGB; a light grey without one).
+    let (tris, colors): (Vec<[[f64; 3]; 3]>, Vec<[f64; 3]>) = if args[1].ends_with(".3mf") {
+        let (_, mesh) = sdfc_3mf::read::build_mesh(&bytes).expect("a 3MF mesh");
+        let tris = mesh.triangles.iter().map(|t| t.map(|i| mesh.positions[i as usize])).collect();
+        let colors = mesh.colors.iter().map(|c| c.map_or([200.0, 204.0, 210.0], |c| [c[0] as f64, c[1] as f64, c[2] as f64])).collect();
+        (tris, colors)
+    } else {
+        let n = u32::from_le_bytes(bytes[80..84].try_into().unwrap()) as usize;
+        let tris = (0..n)
+            .map(|i| {
+                let f = |k: usize| f32::from_le_bytes(bytes[84 + 50 * i + 4 * k..88 + 50 * i + 4 * k].try_into().unwrap()) as f64;
+                [[f(3), f(4), f(5)], [f(6), f(7), f(8)], [f(9), f(10), f(11)]]
+            })
+            .collect();
+        (tris, vec![[200.0, 204.0, 210.0]; n])
+    };
     let (mut lo, mut hi) = ([f64::MAX; 3], [f64::MIN; 3]);
     for p in tris.iter().flatten() {
         for k in 0..3 {
@@ -45,7 +54,7 @@ fn main() {
     let light = norm([-0.4, 0.8, 0.45]);
     let mut img = RgbImage::from_pixel(w, h, Rgb([38, 42, 50]));
     let mut depth = vec![f64::INFINITY; (w * h) as usize];
-    for t in &tris {
+    for (t, color) in tris.iter().zip(&colors) {
         let n = norm(cross(sub(t[1], t[0]), sub(t[2], t[0])));
         if dot(n, fwd) > 0.0 {
             continue;
@@ -82,7 +91,7 @@ fn main() {
                     let edge = (0..3)
                         .map(|k| b[k] * area.abs() / ((s[(k + 1) % 3][0] - s[(k + 2) % 3][0]).hypot(s[(k + 1) % 3][1] - s[(k + 2) % 3][1])))
                         .fold(f64::MAX, f64::min);
-                    let base = [200.0, 204.0, 210.0].map(|c| c * shade);
+                    let base = color.map(|c| c * shade);
                     let c = if edge < 0.6 { base.map(|c| c * 0.45) } else { base };
                     img.put_pixel(x, y, Rgb(c.map(|c| c.clamp(0.0, 255.0) as u8)));
                 }

@@ -264,6 +264,41 @@ fn every_example_exports_as_its_own_distance() {
     }
 }
 
+/// The colour goes with the distance: the level set's volume data is the material of the
+/// nearest surface, each point one of the scene's colours, the sphere's red by the sphere and
+/// the box's blue by the box.
+#[test]
+fn a_procedural_export_carries_its_colours() {
+    let dir = scratch("three_mf_colour");
+    let scene = dir.join("two.sdf");
+    std::fs::write(
+        &scene,
+        "material red { color: #e02020 }\nmaterial blue { color: #2040e0 }\nscene {\n    union(smooth: 0.1) {\n        sphere(0.6).material(red)\n        box(0.8).translate([0.9, 0, 0]).material(blue)\n    }\n}\n",
+    )
+    .unwrap();
+    let out = dir.join("two.3mf");
+    let run = sdfc(&["export", scene.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let pts = [[-0.65, 0.0, 0.0], [0.0, 0.62, 0.0], [1.35, 0.0, 0.0], [0.9, 0.0, 0.45], [0.2, -0.3, 0.1]];
+    let points = dir.join("points");
+    std::fs::write(&points, pts.iter().map(|p| format!("{} {} {}", p[0], p[1], p[2])).collect::<Vec<_>>().join("\n")).unwrap();
+    let report = &lib3mf(&[&out], Some(&points))[0];
+    check_read(report);
+    let set = &report["level_sets"][0];
+    assert_eq!(set["color_channel"], "color", "{set}");
+    let linear = |c: u8| {
+        let s = c as f64 / 255.0;
+        if s <= 0.04045 { s / 12.92 } else { ((s + 0.055) / 1.055).powf(2.4) }
+    };
+    let (red, blue) = ([0xe0, 0x20, 0x20].map(linear), [0x20, 0x40, 0xe0].map(linear));
+    let colours: Vec<Vec<f64>> =
+        set["colors"].as_array().unwrap().iter().map(|c| c.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect()).collect();
+    let is = |c: &[f64], want: [f64; 3]| c.iter().zip(want).all(|(a, b)| (a - b).abs() < 1e-9);
+    for (k, want) in [red, red, blue, blue, red].into_iter().enumerate() {
+        assert!(is(&colours[k], want), "at {:?}: {:?}, not {want:?}", pts[k], colours[k]);
+    }
+}
+
 /// What a 3MF implicit function cannot hold is refused, naming it, and writes nothing.
 #[test]
 fn shapes_without_a_formula_are_refused_by_name() {

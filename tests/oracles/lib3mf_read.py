@@ -198,6 +198,20 @@ def main():
                 outputs, kinds = evaluate(function, points)
                 entry["values"] = [float(v) for v in outputs[ls.GetChannelName()]]
                 entry["node_types"] = sorted(kinds)
+            # The colour: the volume data's colour function, its channel at the points
+            # (truncated to [0, 1], as the specification says a consumer does).
+            volume = ls.GetVolumeData()
+            if volume is not None:
+                try:
+                    color = volume.GetColor()
+                except Exception:
+                    color = None
+                if color is not None:
+                    entry["color_channel"] = color.GetChannelName()
+                    if points is not None:
+                        cf = model.GetResourceByID(color.GetFunctionResourceID())
+                        outputs, _ = evaluate(cf, points)
+                        entry["colors"] = np.clip(outputs[color.GetChannelName()], 0.0, 1.0).tolist()
             sets.append(entry)
         report["level_sets"] = sets
         print(json.dumps(report))

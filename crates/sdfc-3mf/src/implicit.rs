@@ -207,14 +207,48 @@ impl Graph<'_> {
     }
 }
 
-/// The `<i:implicitfunction>` element of resource `id`: input `pos` (a vector), output
-/// [`CHANNEL`], the value of `root` at `pos`.
-pub fn function_element(exprs: &Exprs, root: ExprId, id: u32, name: &str) -> Result<String, Error> {
+/// An output of a function written: a scalar or a vector of expressions.
+#[derive(Clone, Copy)]
+pub enum Output {
+    Scalar(ExprId),
+    Vector([ExprId; 3]),
+}
+
+/// The output a function exports the colour under: the `channel` its volume data's colour names.
+pub const COLOR_CHANNEL: &str = "color";
+
+/// The `<i:implicitfunction>` element of resource `id`: input `pos` (a vector), and each of
+/// `outputs` (its identifier and its value at `pos`), the nodes they share written once.
+pub fn function_element(exprs: &Exprs, outputs: &[(&str, Output)], id: u32, name: &str) -> Result<String, Error> {
     let mut g = Graph { exprs, text: String::new(), refs: HashMap::new(), constants: HashMap::new(), uses_point: false };
-    let order = exprs.post_order(&[root], |_| true);
+    let roots: Vec<ExprId> = outputs
+        .iter()
+        .flat_map(|(_, o)| match o {
+            Output::Scalar(e) => vec![*e],
+            Output::Vector(v) => v.to_vec(),
+        })
+        .collect();
+    let order = exprs.post_order(&roots, |_| true);
     for (k, &e) in order.iter().enumerate() {
         let r = g.write(e, k)?;
         g.refs.insert(e, r);
+    }
+    let mut outs = String::new();
+    for (k, (ident, o)) in outputs.iter().enumerate() {
+        match o {
+            Output::Scalar(e) => {
+                let _ = writeln!(outs, "    <i:scalarref identifier=\"{ident}\" ref=\"{}\"/>", g.refs[e]);
+            }
+            Output::Vector(v) => {
+                let name = format!("out{k}");
+                let _ = writeln!(
+                    g.text,
+                    "   <i:composevector identifier=\"{name}\"><i:in><i:scalarref identifier=\"x\" ref=\"{}\"/><i:scalarref identifier=\"y\" ref=\"{}\"/><i:scalarref identifier=\"z\" ref=\"{}\"/></i:in><i:out><i:vector identifier=\"result\"/></i:out></i:composevector>",
+                    g.refs[&v[0]], g.refs[&v[1]], g.refs[&v[2]]
+                );
+                let _ = writeln!(outs, "    <i:vectorref identifier=\"{ident}\" ref=\"{name}.result\"/>");
+            }
+        }
     }
     let mut out = String::new();
     let _ = writeln!(out, "  <i:implicitfunction id=\"{id}\" displayname=\"{}\">", escape(name));
@@ -226,7 +260,7 @@ pub fn function_element(exprs: &Exprs, root: ExprId, id: u32, name: &str) -> Res
         );
     }
     out.push_str(&g.text);
-    let _ = writeln!(out, "   <i:out><i:scalarref identifier=\"{CHANNEL}\" ref=\"{}\"/></i:out>", g.refs[&root]);
+    let _ = write!(out, "   <i:out>\n{outs}   </i:out>\n");
     out.push_str("  </i:implicitfunction>\n");
     Ok(out)
 }

@@ -42,11 +42,24 @@ pub fn then(a: &Matrix, b: &Matrix) -> Matrix {
     out
 }
 
-/// The triangles of a model's build, in build coordinates.
+/// The triangles of a model's build, in build coordinates, and the colour of each (sRGB with
+/// alpha) where a colour group gives it one.
 #[derive(Clone, Debug, Default)]
 pub struct BuildMesh {
     pub positions: Vec<[f64; 3]>,
     pub triangles: Vec<[u32; 3]>,
+    pub colors: Vec<Option<[u8; 4]>>,
+}
+
+/// `#RRGGBB` or `#RRGGBBAA`.
+fn color(text: &str) -> Option<[u8; 4]> {
+    let h = text.strip_prefix('#')?;
+    let byte = |i: usize| h.get(i..i + 2).and_then(|b| u8::from_str_radix(b, 16).ok());
+    match h.len() {
+        6 => Some([byte(0)?, byte(2)?, byte(4)?, 255]),
+        8 => Some([byte(0)?, byte(2)?, byte(4)?, byte(6)?]),
+        _ => None,
+    }
 }
 
 /// A model's XML, parsed.
@@ -55,6 +68,8 @@ pub struct Model<'x> {
     doc: &'x Document<'x>,
     objects: HashMap<u32, Node<'x, 'x>>,
     functions: HashMap<u32, Node<'x, 'x>>,
+    /// The materials extension's colour groups, by id.
+    color_groups: HashMap<u32, Vec<[u8; 4]>>,
     items: Vec<(u32, Matrix)>,
 }
 
@@ -113,7 +128,7 @@ impl<'x> Model<'x> {
         };
         let child = |n: Node<'x, 'x>, name: &str| n.children().find(|c| c.is_element() && c.tag_name().name() == name);
         let resources = child(root, "resources").ok_or_else(|| Error("the model has no resources".into()))?;
-        let (mut objects, mut functions) = (HashMap::new(), HashMap::new());
+        let (mut objects, mut functions, mut color_groups) = (HashMap::new(), HashMap::new(), HashMap::new());
         for r in resources.children().filter(|c| c.is_element()) {
             match (r.tag_name().namespace(), r.tag_name().name()) {
                 (Some(ns::CORE), "object") => {
@@ -121,6 +136,17 @@ impl<'x> Model<'x> {
                 }
                 (Some(ns::IMPLICIT), "implicitfunction") => {
                     functions.insert(id(r, "id")?, r);
+                }
+                (Some(ns::MATERIAL), "colorgroup") => {
+                    let colors = r
+                        .children()
+                        .filter(|c| c.is_element() && c.tag_name().name() == "color")
+                        .map(|c| {
+                            let t = c.attribute("color").unwrap_or_default();
+                            color(t).ok_or_else(|| Error(format!("`{t}` is not a colour `#RRGGBB` or `#RRGGBBAA`")))
+                        })
+                        .collect::<Result<_, _>>()?;
+                    color_groups.insert(id(r, "id")?, colors);
                 }
                 _ => {}
             }
@@ -134,7 +160,7 @@ impl<'x> Model<'x> {
             }
             items.push((object, matrix(item, "transform")?));
         }
-        Ok(Model { unit, doc, objects, functions, items })
+        Ok(Model { unit, doc, objects, functions, color_groups, items })
     }
 
     pub fn document(&self) -> &'x Document<'x> {
@@ -171,7 +197,11 @@ impl<'x> Model<'x> {
         let object = self.object(id).ok_or_else(|| Error(format!("object {id} is referred to but not defined")))?;
         for part in object.children().filter(|c| c.is_element()) {
             match part.tag_name().name() {
-                "mesh" => mesh(part, m, out)?,
+                "mesh" => {
+                    let first = out.triangles.len();
+                    mesh(part, m, out)?;
+                    self.color_triangles(object, part, first, out);
+                }
                 "components" => {
                     for c in part.children().filter(|c| c.is_element() && c.tag_name().name() == "component") {
                         let inner = then(&matrix(c, "transform")?, m);
@@ -182,6 +212,25 @@ impl<'x> Model<'x> {
             }
         }
         Ok(())
+    }
+}
+
+impl Model<'_> {
+    /// The colours of the triangles from `first` on, of `mesh` in `object`: a triangle's own
+    /// property (`pid`, `p1`), else the object's (`pid`, `pindex`), where it is a colour group's.
+    fn color_triangles(&self, object: Node<'_, '_>, mesh: Node<'_, '_>, first: usize, out: &mut BuildMesh) {
+        let pick = |pid: Option<&str>, index: Option<&str>| -> Option<[u8; 4]> {
+            let group = self.color_groups.get(&pid?.trim().parse().ok()?)?;
+            group.get(index?.trim().parse::<usize>().ok()?).copied()
+        };
+        let default = pick(object.attribute("pid"), object.attribute("pindex"));
+        let triangles = mesh.children().find(|c| c.is_element() && c.tag_name().name() == "triangles");
+        let mut own = triangles.into_iter().flat_map(|t| t.children().filter(|c| c.is_element() && c.tag_name().name() == "triangle"));
+        for _ in first..out.triangles.len() {
+            let t = own.next();
+            let c = t.and_then(|t| pick(t.attribute("pid").or(object.attribute("pid")), t.attribute("p1"))).or(default);
+            out.colors.push(c);
+        }
     }
 }
 
@@ -364,6 +413,15 @@ mod tests {
         let mesh = read(&text).unwrap();
         assert_eq!(mesh.triangles, vec![[0, 1, 2]]);
         assert_eq!(mesh.positions[1], [6.0, 0.0, 0.0]);
+        assert_eq!(mesh.colors, vec![None]);
+        // A colour group: the object's colour, and a triangle's own.
+        let group = format!(
+            "<m:colorgroup xmlns:m=\"{}\" id=\"5\"><m:color color=\"#102030\"/><m:color color=\"#A0B0C080\"/></m:colorgroup>",
+            ns::MATERIAL
+        );
+        let two = TRIANGLE.replace("</triangles>", "<triangle v1=\"0\" v2=\"2\" v3=\"1\" p1=\"1\"/></triangles>");
+        let text = model(&format!("{group}<object id=\"1\" pid=\"5\" pindex=\"0\">{two}</object>"), "<item objectid=\"1\"/>");
+        assert_eq!(read(&text).unwrap().colors, vec![Some([0x10, 0x20, 0x30, 255]), Some([0xa0, 0xb0, 0xc0, 0x80])]);
     }
 
     /// An expression written as a procedural package reads back as the same expression's value,
@@ -379,7 +437,7 @@ mod tests {
         let d = exprs.add(s, r);
         let half = exprs.constant(0.5);
         let d = exprs.sub(d, half);
-        let scene = sdfc_ir::as_expr::SceneExpr { exprs, distance: d };
+        let scene = sdfc_ir::as_expr::SceneExpr { exprs, distance: d, color: None };
         let bounds = Aabb { min: [-2.0; 3], max: [2.0; 3] };
         let bytes = crate::write::implicit_package(&scene, &bounds, Unit::Millimeter, "t").unwrap();
         let field = level_set(&bytes, "t.3mf").unwrap();

@@ -1,7 +1,7 @@
 //! Models as XML, packaged: a mesh object with per-triangle (or per-vertex) colours, and a
 //! scene's distance as an implicit function and a level set.
 
-use crate::implicit::{CHANNEL, escape, function_element, number};
+use crate::implicit::{CHANNEL, COLOR_CHANNEL, Output, escape, function_element, number};
 use crate::package::package;
 use crate::{Error, Unit, ns};
 use sdfc_ir::aabb::Aabb;
@@ -64,10 +64,15 @@ pub fn mesh_package(mesh: &ColoredMesh<'_>, unit: Unit) -> Vec<u8> {
     package(&out)
 }
 
-/// A package with the scene's distance as an implicit function, a box mesh over `bounds` as
-/// its evaluation domain and a level set of the function over the box: the one build item.
+/// A package with the scene's distance (and its colour, where it has one) as an implicit
+/// function, a box mesh over `bounds` as its evaluation domain and a level set of the function
+/// over the box (with the colour as its volume data): the one build item.
 pub fn implicit_package(scene: &SceneExpr, bounds: &Aabb, unit: Unit, name: &str) -> Result<Vec<u8>, Error> {
-    let function = function_element(&scene.exprs, scene.distance, 1, name)?;
+    let mut outputs = vec![(CHANNEL, Output::Scalar(scene.distance))];
+    if let Some(c) = scene.color {
+        outputs.push((COLOR_CHANNEL, Output::Vector(c)));
+    }
+    let function = function_element(&scene.exprs, &outputs, 1, name)?;
     let mut out = String::with_capacity(function.len() + 4096);
     header(&mut out, unit, &format!(" xmlns:v=\"{}\" xmlns:i=\"{}\"", ns::VOLUMETRIC, ns::IMPLICIT), "v i");
     out.push_str(&function);
@@ -100,8 +105,15 @@ pub fn implicit_package(scene: &SceneExpr, bounds: &Aabb, unit: Unit, name: &str
         let _ = writeln!(out, "     <triangle v1=\"{}\" v2=\"{}\" v3=\"{}\"/>", t[0], t[1], t[2]);
     }
     out.push_str("    </triangles>\n   </mesh>\n  </object>\n");
+    // The colour, as volume data the level set refers to.
+    let volume = if scene.color.is_some() {
+        let _ = writeln!(out, "  <v:volumedata id=\"4\"><v:color functionid=\"1\" channel=\"{COLOR_CHANNEL}\"/></v:volumedata>");
+        " volumeid=\"4\""
+    } else {
+        ""
+    };
     let _ = writeln!(out, "  <object id=\"3\" type=\"model\" name=\"{}\">", escape(name));
-    let _ = writeln!(out, "   <v:levelset functionid=\"1\" channel=\"{CHANNEL}\" meshid=\"2\" meshbboxonly=\"true\"/>");
+    let _ = writeln!(out, "   <v:levelset functionid=\"1\" channel=\"{CHANNEL}\" meshid=\"2\" meshbboxonly=\"true\"{volume}/>");
     out.push_str("  </object>\n </resources>\n <build>\n  <item objectid=\"3\"/>\n </build>\n</model>\n");
     Ok(package(&out))
 }

@@ -41,19 +41,6 @@ pub(super) fn load_meshes(files: &[(FileId, ast::File)], loader: &mut dyn Source
                         .note("note: level set paths are relative to the scene file; 3MF files with an implicit function and a level set are read"),
                 ),
                 Ok(field) => {
-                    if field.measured > NOT_A_DISTANCE {
-                        diags.push(
-                            Diagnostic::warning(
-                                "not-a-distance",
-                                format!(
-                                    "the level set \"{path}\" is not a distance: its gradient reaches {:.3}, so it is traced with the bound {:.3}",
-                                    field.measured, field.lipschitz
-                                ),
-                            )
-                            .at(span, "this level set")
-                            .note("note: rendering it takes smaller steps; its surface is where it is 0 all the same"),
-                        );
-                    }
                     meshes.fields.insert(span, field);
                 }
             }
@@ -136,28 +123,38 @@ impl<'a, 'd> Elaborator<'a, 'd> {
 impl<'a, 'd> Elaborator<'a, 'd> {
     /// `levelset(path)`: the level set read before evaluation, as a `field` of its expression.
     pub(super) fn levelset(&mut self, args: &[ast::Arg], span: Span) -> Value {
-        let help = "help: `levelset(\"part.3mf\")`, the path a string relative to the scene file";
-        let path = match args {
-            [ast::Arg { name: None, value: ast::Expr { kind: ExprKind::Str(_), span: at } }] => *at,
+        let help = "help: `levelset(\"part.3mf\")` (the path a string relative to the scene file), or `levelset(\"part.3mf\", lipschitz: 2)` with the bound to trace it with";
+        let (path, rest) = match args {
+            [ast::Arg { name: None, value: ast::Expr { kind: ExprKind::Str(_), span: at } }, rest @ ..] => (*at, rest),
             [] => {
                 return self
                     .error(Diagnostic::error("arguments", "`levelset` takes the path of a 3MF file").at(span, "no path").note(help));
             }
-            [one] => {
+            [one, ..] => {
                 return self.error(
                     Diagnostic::error("arguments", "`levelset` takes the path of a 3MF file as a string written in the call")
                         .at(one.value.span, "not a string")
                         .note(help),
                 );
             }
-            [_, extra, ..] => {
+        };
+        // `lipschitz:`, the bound the level set is traced with, given by the user.
+        let mut declared = None;
+        for a in rest {
+            if a.name.as_ref().map(|n| n.node.as_str()) != Some("lipschitz") || declared.is_some() {
                 return self.error(
-                    Diagnostic::error("arguments", "`levelset` takes one argument, the path")
-                        .at(extra.value.span, "extra argument")
+                    Diagnostic::error("arguments", "`levelset` takes the path and, named, `lipschitz:`")
+                        .at(a.value.span, "extra argument")
                         .note(help),
                 );
             }
-        };
+            let v = self.eval_args(std::slice::from_ref(a)).pop().unwrap_or(Value::Error);
+            match self.const_num(&v, a.value.span, "a level set's lipschitz bound") {
+                Some(l) if l > 0.0 => declared = Some((l, a.value.span)),
+                Some(_) => return self.error(Diagnostic::error("range", "lipschitz must be positive").at(a.value.span, "not positive")),
+                None => return Value::Error,
+            }
+        }
         let Some(field) = self.meshes.fields.get(&path).cloned() else { return Value::Error };
         if self.scene.nodes.len() + 1 >= limits::MAX_NODES {
             return self.error(
@@ -180,7 +177,28 @@ impl<'a, 'd> Elaborator<'a, 'd> {
             copied.insert(e, id);
         }
         let expr = copied[&field.distance];
-        Value::Shape(self.push_node(NodeKind::Field { expr, lipschitz: field.lipschitz }, span))
+        let pathname = &field.path;
+        let lipschitz = match declared {
+            // A declared bound is held to the measured gradient by the Lipschitz lint, as a `field`'s is.
+            Some((l, _)) => l,
+            None => {
+                if field.measured > NOT_A_DISTANCE {
+                    self.diags.push(
+                        Diagnostic::warning(
+                            "not-a-distance",
+                            format!(
+                                "the level set \"{pathname}\" is not a distance: its gradient reaches {:.3}, so it is traced with the bound {:.3}",
+                                field.measured, field.lipschitz
+                            ),
+                        )
+                        .at(path, "this level set")
+                        .note("note: rendering it takes smaller steps; its surface is where it is 0 all the same; `lipschitz:` sets the bound and says it is known"),
+                    );
+                }
+                field.lipschitz
+            }
+        };
+        Value::Shape(self.push_node(NodeKind::Field { expr, lipschitz }, span))
     }
 }
 

@@ -12,7 +12,7 @@
 use crate::blend::combine_by;
 use crate::expr::{Expr, ExprId, Exprs};
 use crate::real::{Real, Sym, SymArena, math};
-use crate::{Blend, NodeId, NodeKind, Scene, Transform};
+use crate::{Blend, CombineOp, NodeId, NodeKind, Scene, Transform};
 use rustc_hash::FxHashMap as HashMap;
 
 /// Why a scene has no expression: the node and what it is.
@@ -26,6 +26,9 @@ pub struct Unexpressible {
 pub struct SceneExpr {
     pub exprs: Exprs,
     pub distance: ExprId,
+    /// The linear RGB colour of the material of the nearest surface at the point (as the tree
+    /// evaluator's `hit_at` picks it), where the scene gives any shape a material.
+    pub color: Option<[ExprId; 3]>,
 }
 
 /// The distance of `scene` at `time` with these params, as one expression of the point.
@@ -41,8 +44,12 @@ pub fn scene_expr(scene: &Scene, time: f64, params: &[f64]) -> Result<SceneExpr,
         return Err(Unexpressible { node: scene.root, what });
     }
     let distance = d.id;
+    let color = match scene.materials.len() > 1 {
+        true => Some(lower.hit(scene.root, p)?.1.map(|c| c.id)),
+        false => None,
+    };
     drop(lower);
-    Ok(SceneExpr { exprs: arena.exprs.into_inner(), distance })
+    Ok(SceneExpr { exprs: arena.exprs.into_inner(), distance, color })
 }
 
 struct Lower<'s, 'a> {
@@ -171,6 +178,61 @@ impl<'s, 'a> Lower<'s, 'a> {
         };
         self.nodes.insert(key, d.id);
         Ok(d)
+    }
+
+    /// The distance and the colour of the material of the nearest surface, as the tree
+    /// evaluator's `node_hit` picks it: the nearer child of a union, the farther of an
+    /// intersection, the first of a difference; the material's colour at the point where it
+    /// was given.
+    fn hit(&mut self, id: NodeId, p: [Sym<'a>; 3]) -> Result<(Sym<'a>, [Sym<'a>; 3]), Unexpressible> {
+        let color_of = |l: &mut Self, m: crate::MaterialId, p: [Sym<'a>; 3]| {
+            let c = l.scene.materials[m.0 as usize].color;
+            [0, 1, 2].map(|i| l.x(c[i], p))
+        };
+        Ok(match &self.scene.node(id).kind {
+            NodeKind::Material { material, child } => (self.node(*child, p)?, color_of(self, *material, p)),
+            NodeKind::Combine { op, blend, children } => {
+                let (mut d, mut c) = self.hit(children[0], p)?;
+                for &child in &children[1..] {
+                    let (dc, cc) = self.hit(child, p)?;
+                    c = match op {
+                        CombineOp::Union => dc.if_lt_all(d, || cc, || c),
+                        CombineOp::Intersection => d.if_lt_all(dc, || cc, || c),
+                        CombineOp::Difference => c,
+                    };
+                    d = match blend {
+                        Blend::Hard => combine_by(*op, d, dc, |a, b| a.min(b)),
+                        Blend::Soft { kind, k, second } => {
+                            let (k, n) = (self.x(*k, p), self.x(*second, p));
+                            combine_by(*op, d, dc, |a, b| (kind.def().union_expr)(a, b, k, n))
+                        }
+                    };
+                }
+                (d, c)
+            }
+            NodeKind::Culled { children, .. } => {
+                let mut best = (self.arena.constant(f64::INFINITY), color_of(self, crate::MaterialId(0), p));
+                for &child in children {
+                    let (dc, cc) = self.hit(child, p)?;
+                    best = (best.0.min(dc), dc.if_lt_all(best.0, || cc, || best.1));
+                }
+                best
+            }
+            NodeKind::Transform { child, .. } => {
+                let d = self.node(id, p)?;
+                let NodeKind::Transform { transform, .. } = &self.scene.node(id).kind else { unreachable!() };
+                let (q, _) = self.transform_point(transform, p);
+                (d, self.hit(*child, q)?.1)
+            }
+            NodeKind::Round { child, .. }
+            | NodeKind::Onion { child, .. }
+            | NodeKind::Extrude { child, .. }
+            | NodeKind::Displace { child, .. } => {
+                let c = self.hit(*child, p)?.1;
+                (self.node(id, p)?, c)
+            }
+            _ => (self.node(id, p)?, color_of(self, crate::MaterialId(0), p)),
+        })
     }
 
     /// The point the child is evaluated at, and the factor on its distance (none for 1), as the
