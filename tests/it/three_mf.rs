@@ -81,6 +81,58 @@ fn coloured_meshes_read_back_in_lib3mf() {
     }
 }
 
+/// Every example meshes to a 3MF that lib3mf reads without a warning: one object of the
+/// triangles sdfc made, and a colour group with a colour per material the mesh uses (as many
+/// as the OBJ of the same mesh has groups).
+#[test]
+fn every_example_meshes_to_a_3mf_lib3mf_reads() {
+    let dir = scratch("three_mf_every_mesh");
+    let mut files = vec![];
+    for ex in example_scenes() {
+        let name = ex.file_stem().unwrap().to_string_lossy().into_owned();
+        let out = dir.join(format!("{name}.3mf"));
+        let obj = dir.join(format!("{name}.obj"));
+        let mut args = vec![
+            "mesh".to_string(),
+            ex.to_string_lossy().into_owned(),
+            "-o".into(),
+            String::new(),
+            "--resolution".into(),
+            "40".into(),
+            "--stats".into(),
+            "json".into(),
+        ];
+        let mut triangles = None;
+        for (k, target) in [&out, &obj].into_iter().enumerate() {
+            args[3] = target.to_string_lossy().into_owned();
+            let argv: Vec<&str> = args.iter().map(String::as_str).collect();
+            let mut run = sdfc(&argv);
+            if run.code != 0 && run.stderr.contains("unbounded") {
+                let mut with = argv.clone();
+                with.extend(["--bounds", "-3,-1,-3,3,3,3"]);
+                run = sdfc(&with);
+            }
+            assert_eq!(run.code, 0, "{name}: {}", run.stderr);
+            if k == 0 {
+                let stats: Value = serde_json::from_str(run.stderr.lines().last().unwrap()).unwrap();
+                triangles = stats["triangles"].as_u64();
+            }
+        }
+        let groups = std::fs::read_to_string(&obj).unwrap().lines().filter(|l| l.starts_with("usemtl ")).count();
+        files.push((name, out, triangles, groups));
+    }
+    let paths: Vec<&Path> = files.iter().map(|(_, p, _, _)| p.as_path()).collect();
+    let reports = lib3mf(&paths, None);
+    for ((name, _, triangles, groups), report) in files.iter().zip(&reports) {
+        check_read(report);
+        let meshes = report["meshes"].as_array().unwrap();
+        assert_eq!(meshes.len(), 1, "{name}: one object");
+        assert_eq!(meshes[0]["triangles"].as_u64(), *triangles, "{name}: the triangles");
+        let colours = report["color_groups"][0].as_array().unwrap();
+        assert_eq!(colours.len(), *groups, "{name}: a colour per material used");
+    }
+}
+
 /// A 3MF is a mesh sdfc reads too: `sdfc verify` and `mesh("part.3mf")` take one.
 #[test]
 fn a_coloured_mesh_3mf_is_a_mesh_sdfc_reads() {

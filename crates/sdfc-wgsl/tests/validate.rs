@@ -96,6 +96,12 @@ impl sdfc_elaborate::SourceLoader for DirLoader {
         let file = self.dirs[from.0 as usize].join(path);
         sdfc_mesh::read::imported_mesh(path, &std::fs::read(&file).map_err(|e| format!("{}: {e}", file.display()))?)
     }
+
+    fn load_field(&mut self, from: FileId, path: &str) -> Result<std::sync::Arc<sdfc_ir::imported::field::ImportedField>, String> {
+        let file = self.dirs[from.0 as usize].join(path);
+        let bytes = std::fs::read(&file).map_err(|e| format!("{}: {e}", file.display()))?;
+        sdfc_3mf::read::level_set(&bytes, path).map(std::sync::Arc::new).map_err(|e| e.0)
+    }
 }
 
 /// The preview's shader validates for every example (with its imports and meshes).
