@@ -3,7 +3,7 @@
 # book's reference pictures (book/src/reference/pictures/, from book/src/reference/scenes/*.sdf,
 # each at the size its own render block gives; the other pages' pictures from book/src/scenes/
 # at 320x180, the Volumes chapter's from its examples at 480x270, 4 samples, and the Meshes in
-# chapter's from its example at 480x270), with the release
+# chapter's from its example at 480x270, the Fitting chapter's from its worked example), with the release
 # build of sdfc.
 # Run from anywhere: book/render-pictures.sh [GALLERY_WIDTH GALLERY_HEIGHT]
 set -euo pipefail
@@ -41,3 +41,10 @@ for name in fog_valley cloud light_shafts; do
     echo "rendering volumes-$name"
     target/release/sdfc render "examples/$name.sdf" -o "book/src/pictures/volumes-$name.png" --width 480 --height 270 --samples 4
 done
+# The Fitting chapter's worked example: the scan its script makes, the fit's loss plot and its
+# picture of the start and the fit over the scan.
+echo "fitting fit_plate"
+target/release/sdfc render examples/fit_plate.sdf -o book/src/pictures/fit_plate.png --width 480 --height 270
+python3 examples/scans/plate_scan.py target/plate_scan.xyz
+target/release/sdfc fit examples/fit_plate.sdf --points target/plate_scan.xyz \
+    --plot book/src/pictures/fit_plate_loss.svg --picture book/src/pictures/fit_plate_fit.png

@@ -1007,6 +1007,13 @@ fn limits_are_reported_with_their_value() {
         assert!(run.stderr.contains(says), "{says}: {}", run.stderr);
         assert!(run.stdout.is_empty(), "{says}: partial output");
     }
+    // A fit's points: 10 000 000.
+    let run = sdfc_with_stdin(
+        &["fit", "-", "--mesh", dir.join("part.stl").to_str().unwrap(), "--samples", "10000001"],
+        Some(b"param r = 1 in 0.5..2\nscene { sphere(r) }\n"),
+    );
+    assert_eq!(run.code, 2, "{}", run.stderr);
+    assert!(run.stderr.contains("10000000"), "{}", run.stderr);
     let run = sdfc_with_stdin(&["render", "-", "-o", dir.join("s.png").to_str().unwrap(), "--samples", "1025"], Some(SPHERE.as_bytes()));
     assert_eq!(run.code, 2);
     assert!(run.stderr.contains("1 to 1024"), "{}", run.stderr);

@@ -621,7 +621,8 @@ fn enumeration() -> Vec<(String, String)> {
 
 /// Every program of the enumeration compiles to WGSL that naga accepts at -O0 and -O2, and its
 /// f64 distance is the same at every level, by the tree, by the tape and as the scene's one
-/// expression (`sdfc_ir::as_expr`); a sample of them
+/// expression (`sdfc_ir::as_expr`); its partials in the point and in a param are the tree's
+/// central differences where it is smooth; a sample of them
 /// agrees on the GPU within f32 tolerance, and bounded ones of a sample mesh closed.
 #[test]
 fn every_combination_of_the_language_compiles_and_agrees() {
@@ -682,6 +683,33 @@ fn every_combination_of_the_language_compiles_and_agrees() {
                     }
                 }
             }
+            // The partials in the point and in `w` (`sdfc_eval::gradient`) are the central
+            // differences of the tree where the distance is smooth.
+            let tape = match sdfc_eval::gradient::GradientTape::new(&levels[0], time, &params, &[0]) {
+                Ok(t) => t,
+                Err(e) => return Some(format!("{name}: no partials: {}\n{src}", e.what)),
+            };
+            let g = tape.eval(&pts);
+            let tree = |q: [f64; 3], w: f64| Evaluator::with_inputs(&levels[0], time, vec![w]).distance(q);
+            for (k, &p) in pts.iter().enumerate() {
+                for a in 0..4 {
+                    let at = |h: f64| {
+                        let mut q = p;
+                        if a < 3 {
+                            q[a] += h;
+                            tree(q, params[0])
+                        } else {
+                            tree(q, params[0] + h)
+                        }
+                    };
+                    let Some(want) = smooth_derivative(at) else { continue };
+                    let got = if a < 3 { g.point[a][k] } else { g.params[0][k] };
+                    if (got - want).abs() > 1e-4 * (1.0 + want.abs()) {
+                        let wrt = ["x", "y", "z", "w"][a];
+                        return Some(format!("{name}: ∂d/∂{wrt} is {got}, the central difference {want} at {p:?}\n{src}"));
+                    }
+                }
+            }
             None
         })
         .collect();
@@ -705,4 +733,14 @@ fn every_combination_of_the_language_compiles_and_agrees() {
         failures.extend(compare(chunk, 48, 29));
     }
     assert!(failures.is_empty(), "\n{}", failures.join("\n"));
+}
+
+/// The central difference at 0 of `f`, where its one-sided differences agree (the function is
+/// smooth there at this scale); `None` at a crease, a jump or a non-finite value.
+fn smooth_derivative(f: impl Fn(f64) -> f64) -> Option<f64> {
+    let h = 1e-6;
+    let (lo, mid, hi) = (f(-h), f(0.0), f(h));
+    let (back, fwd) = ((mid - lo) / h, (hi - mid) / h);
+    let tolerance = 1e-5 * (1.0 + back.abs().max(fwd.abs()));
+    (mid.is_finite() && (back - fwd).abs() < tolerance).then_some((hi - lo) / (2.0 * h))
 }

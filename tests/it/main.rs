@@ -19,6 +19,7 @@ mod embedding;
 mod examples;
 mod farm;
 mod faults;
+mod fit;
 mod format;
 mod host;
 mod images;

@@ -51,6 +51,10 @@ pub enum Command {
     /// Export the scene itself, not a mesh of it: its distance as a 3MF implicit function with a
     /// level set over its bounds (the 3MF Volumetric and Implicit extensions).
     Export(ExportArgs),
+    /// Find the values of the scene's params that put its surface through a target: points on
+    /// a surface (a scan) or a mesh. Prints them as `--set` lines; `--write` makes them the
+    /// params' defaults in the scene file.
+    Fit(FitArgs),
     /// Certify a mesh file (STL, OBJ, PLY or GLB): closed, manifold, consistently oriented, no
     /// self-intersections, no degenerate triangles, and with `--scene` its distance to the
     /// scene's surface. Exits 1 if a promise is broken.
@@ -343,6 +347,55 @@ pub struct EvalArgs {
     /// With `--gpu`: use the adapter whose name contains this text.
     #[arg(long, requires = "gpu")]
     pub adapter: Option<String>,
+    /// Print the exact partial derivatives after each distance: `d ∂d/∂x ∂d/∂y ∂d/∂z`, then
+    /// `∂d/∂` each param in the scene's order (on the CPU, in f64).
+    #[arg(long, conflicts_with = "gpu")]
+    pub gradient: bool,
+    #[command(flatten)]
+    pub inputs: InputArgs,
+}
+
+#[derive(Args, Clone)]
+pub struct FitArgs {
+    pub input: PathBuf,
+    /// Points on the surface, one `x y z` per line (`-` for stdin): the loss is their mean
+    /// squared distance to the scene's surface.
+    #[arg(long, conflicts_with = "mesh")]
+    pub points: Option<PathBuf>,
+    /// A mesh (STL, OBJ, PLY, GLB or 3MF) whose surface is sampled for the points.
+    #[arg(long)]
+    pub mesh: Option<PathBuf>,
+    /// With `--mesh`: the points drawn on its surface (by area, with a fixed seed).
+    #[arg(long, default_value_t = 100_000)]
+    pub samples: usize,
+    /// A silhouette seen by the scene's camera: a PNG of the scene's image size, white where
+    /// the object is (what `sdfc render --aov mask` writes).
+    #[arg(long)]
+    pub mask: Option<PathBuf>,
+    /// The params to fit (repeatable; default: every param not fixed by `--set`).
+    #[arg(long)]
+    pub param: Vec<String>,
+    /// How residuals count: `squared` (least squares), `huber` (noise and some outliers) or
+    /// `cauchy` (many outliers). Default: `huber` for points, `squared` for a mask.
+    #[arg(long)]
+    pub loss: Option<String>,
+    /// Iterations at most.
+    #[arg(long, default_value_t = 200)]
+    pub max_iterations: usize,
+    /// Write the fitted values, the mean squared distance of every iteration and whether it
+    /// converged to this JSON file.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Make the fitted values the params' defaults in the scene file (formatted, comments kept).
+    #[arg(long)]
+    pub write: bool,
+    /// Plot the loss and the mean squared distance of every iteration to this SVG file.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Draw the scene at its starting and its fitted values side by side, under the scene's
+    /// camera, with the target's points over both, to this PNG file.
+    #[arg(long)]
+    pub picture: Option<PathBuf>,
     #[command(flatten)]
     pub inputs: InputArgs,
 }

@@ -44,6 +44,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Watch(args) => cmd::watch::run(session, args),
         Command::Mesh(args) => cmd::mesh::run(&mut session, args),
         Command::Export(args) => cmd::export::run(&mut session, args),
+        Command::Fit(args) => cmd::fit::run(&mut session, args),
         Command::Preview(args) => cmd::preview::run(&mut session, args),
         Command::Stitch(args) => cmd::stitch::run(args),
         Command::Verify(args) => cmd::verify::run(&mut session, args),

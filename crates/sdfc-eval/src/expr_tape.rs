@@ -10,8 +10,12 @@
 //! same (to rounding where two sides' bounds touch). [`ExprTape::grid`] evaluates a grid of
 //! points this way, tile by tile, fidget's and MPR's scheme.
 //!
-//! Invariant: the program is in SSA form, each value after its operands and the last one the
-//! result; [`Code`], the registers it runs in, is derived from it and never edited.
+//! A tape may have several results (an expression and its partial derivatives, which share
+//! most of their values): [`ExprTape::new_many`] and [`ExprTape::eval_many`].
+//!
+//! Invariant: the program is in SSA form, each value after its operands, and its results are
+//! listed by index, the first the one that intervals bound; [`Code`], the registers it runs in,
+//! is derived from it and never edited.
 
 use rayon::prelude::*;
 use sdfc_ir::expr::{Binary, EvalEnv, Expr, ExprId, Exprs, Ternary, Unary, apply_binary, apply_ternary, apply_unary};
@@ -47,6 +51,8 @@ pub enum Choice {
 #[derive(Clone, Debug)]
 pub struct ExprTape {
     values: Vec<Value>,
+    /// The values that are results, by index.
+    outputs: Vec<u32>,
     code: Code,
 }
 
@@ -58,7 +64,8 @@ struct Code {
     registers: usize,
     consts: Vec<(u32, f64)>,
     inputs: Vec<(u8, u32)>,
-    out: u32,
+    /// The results' registers.
+    outs: Vec<u32>,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -86,35 +93,39 @@ impl ExprTape {
         ExprTape::lower(exprs, &order, &|e| uses_point.contains(&e), &|e| exprs.eval(e, &env))
     }
 
+    /// The tape of several expressions of the point at once, their shared values computed once:
+    /// [`Self::eval_many`] gives each `roots`' value, in order.
+    pub fn new_many(exprs: &Exprs, roots: &[ExprId], time: f64, params: &[f64]) -> ExprTape {
+        assert!(!roots.is_empty(), "a tape has a result");
+        let mut uses_point = rustc_hash::FxHashSet::default();
+        for &r in roots {
+            uses_point.extend(point_dependence(exprs, r));
+        }
+        let env = EvalEnv { point: [0.0; 3], time, params };
+        let order = exprs.post_order(roots, |e| uses_point.contains(&e));
+        let (values, index) = lower_values(exprs, &order, &|e| uses_point.contains(&e), &|e| exprs.eval(e, &env));
+        let outputs = roots.iter().map(|r| index[r]).collect();
+        ExprTape::of_values(values, outputs)
+    }
+
     /// The tape of an expression given as its `order` (`Exprs::post_order` of its root, not
     /// expanded past what does not depend on the point: the root last), which subexpressions
     /// depend on the point, and the values of those that do not (the scene tape's builder knows
     /// all three).
     pub fn lower(exprs: &Exprs, order: &[ExprId], uses_point: &dyn Fn(ExprId) -> bool, value: &dyn Fn(ExprId) -> f64) -> ExprTape {
-        let mut index: rustc_hash::FxHashMap<ExprId, u32> = Default::default();
-        let mut values = Vec::with_capacity(order.len());
-        for &e in order {
-            let v = if !uses_point(e) {
-                Value::Const(value(e))
-            } else {
-                let i = |o: ExprId| index[&o];
-                match exprs.get(e) {
-                    Expr::Point(a) => Value::Input(a),
-                    Expr::Unary(op, a) => Value::Unary(op, i(a)),
-                    Expr::Binary(op, a, b) => Value::Binary(op, i(a), i(b)),
-                    Expr::Ternary(op, a, b, c) => Value::Ternary(op, i(a), i(b), i(c)),
-                    Expr::Const(_) | Expr::Time | Expr::Param(_) => unreachable!("these do not depend on the point"),
-                }
-            };
-            index.insert(e, values.len() as u32);
-            values.push(v);
-        }
-        ExprTape::of_values(values)
+        let (values, _) = lower_values(exprs, order, uses_point, value);
+        let last = values.len() as u32 - 1;
+        ExprTape::of_values(values, vec![last])
     }
 
-    fn of_values(values: Vec<Value>) -> ExprTape {
-        let code = Code::of(&values);
-        ExprTape { values, code }
+    fn of_values(values: Vec<Value>, outputs: Vec<u32>) -> ExprTape {
+        let code = Code::of(&values, &outputs);
+        ExprTape { values, outputs, code }
+    }
+
+    /// The number of results.
+    pub fn outputs(&self) -> usize {
+        self.outputs.len()
     }
 
     /// The number of values of the program: what simplification shortens.
@@ -147,7 +158,35 @@ impl ExprTape {
             regs[r as usize][..n].fill(c);
         }
         self.code.run(regs, n.next_multiple_of(8).min(EXPR_LANES));
-        out.copy_from_slice(&regs[self.code.out as usize][..n]);
+        out.copy_from_slice(&regs[self.code.outs[0] as usize][..n]);
+    }
+
+    /// Every result at `points`: `out[k]` holds result `k`'s values, one per point, in order
+    /// (each of length `points.len()`).
+    pub fn eval_many(&self, scratch: &mut ExprScratch, points: &[[f64; 3]], out: &mut [Vec<f64>]) {
+        assert_eq!(out.len(), self.outputs.len());
+        if scratch.registers.len() < self.code.registers {
+            scratch.registers.resize(self.code.registers, [0.0; EXPR_LANES]);
+        }
+        for o in out.iter_mut() {
+            o.resize(points.len(), 0.0);
+        }
+        for (c, pts) in points.chunks(EXPR_LANES).enumerate() {
+            let n = pts.len();
+            let regs = &mut scratch.registers[..self.code.registers];
+            for &(a, r) in &self.code.inputs {
+                for (k, p) in pts.iter().enumerate() {
+                    regs[r as usize][k] = p[a as usize];
+                }
+            }
+            for &(r, v) in &self.code.consts {
+                regs[r as usize][..n].fill(v);
+            }
+            self.code.run(regs, n.next_multiple_of(8).min(EXPR_LANES));
+            for (o, &r) in out.iter_mut().zip(&self.code.outs) {
+                o[c * EXPR_LANES..c * EXPR_LANES + n].copy_from_slice(&regs[r as usize][..n]);
+            }
+        }
     }
 
     /// The value's interval over the box `region` (one interval per coordinate), and in
@@ -182,7 +221,7 @@ impl ExprTape {
             };
             iv.push(i);
         }
-        *iv.last().expect("a tape has a value")
+        iv[self.outputs[0] as usize]
     }
 
     /// The tape with the sides of `min` and `max` that [`Self::interval`] left in `scratch` as
@@ -205,7 +244,9 @@ impl ExprTape {
             }
         }
         let mut live = vec![false; n];
-        live[alias[n - 1] as usize] = true;
+        for &o in &self.outputs {
+            live[alias[o as usize] as usize] = true;
+        }
         for k in (0..n).rev() {
             if live[k] && alias[k] == k as u32 {
                 for o in operands(&self.values[k]) {
@@ -229,9 +270,8 @@ impl ExprTape {
             new_index[k] = values.len() as u32;
             values.push(v);
         }
-        // The result stays last: it is the alias of the old last value, the last one kept.
-        debug_assert_eq!(new_index[alias[n - 1] as usize] as usize, values.len() - 1);
-        Some(ExprTape::of_values(values))
+        let outputs = self.outputs.iter().map(|&o| new_index[alias[o as usize] as usize]).collect();
+        Some(ExprTape::of_values(values, outputs))
     }
 
     /// The values at `points` (any number, in any order) into `out`: in runs of consecutive
@@ -382,8 +422,37 @@ fn point_dependence(exprs: &Exprs, root: ExprId) -> rustc_hash::FxHashSet<ExprId
     uses
 }
 
+/// The values of an expression given as its `order` (see [`ExprTape::lower`]), and each
+/// expression's value index.
+fn lower_values(
+    exprs: &Exprs,
+    order: &[ExprId],
+    uses_point: &dyn Fn(ExprId) -> bool,
+    value: &dyn Fn(ExprId) -> f64,
+) -> (Vec<Value>, rustc_hash::FxHashMap<ExprId, u32>) {
+    let mut index: rustc_hash::FxHashMap<ExprId, u32> = Default::default();
+    let mut values = Vec::with_capacity(order.len());
+    for &e in order {
+        let v = if !uses_point(e) {
+            Value::Const(value(e))
+        } else {
+            let i = |o: ExprId| index[&o];
+            match exprs.get(e) {
+                Expr::Point(a) => Value::Input(a),
+                Expr::Unary(op, a) => Value::Unary(op, i(a)),
+                Expr::Binary(op, a, b) => Value::Binary(op, i(a), i(b)),
+                Expr::Ternary(op, a, b, c) => Value::Ternary(op, i(a), i(b), i(c)),
+                Expr::Const(_) | Expr::Time | Expr::Param(_) => unreachable!("these do not depend on the point"),
+            }
+        };
+        index.insert(e, values.len() as u32);
+        values.push(v);
+    }
+    (values, index)
+}
+
 impl Code {
-    fn of(values: &[Value]) -> Code {
+    fn of(values: &[Value], outputs: &[u32]) -> Code {
         let n = values.len();
         let mut last_use = vec![0usize; n];
         for (k, v) in values.iter().enumerate() {
@@ -391,7 +460,9 @@ impl Code {
                 last_use[o as usize] = k;
             }
         }
-        last_use[n - 1] = usize::MAX;
+        for &o in outputs {
+            last_use[o as usize] = usize::MAX;
+        }
         let mut reg = vec![0u32; n];
         let (mut consts, mut inputs, mut ops) = (vec![], vec![], Vec::with_capacity(n));
         let mut registers = 0u32;
@@ -439,7 +510,7 @@ impl Code {
             }
         }
         drop(fresh);
-        Code { ops, registers: registers as usize, consts, inputs, out: reg[n - 1] }
+        Code { ops, registers: registers as usize, consts, inputs, outs: outputs.iter().map(|&o| reg[o as usize]).collect() }
     }
 
     fn run(&self, regs: &mut [Lanes], m: usize) {

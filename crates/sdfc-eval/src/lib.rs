@@ -8,10 +8,18 @@
 //! - [`expr_tape`]: one expression of the point (a field's body) as a compact program that
 //!   interval arithmetic over a region shortens: the tape runs big fields through it, and 2D
 //!   sections of a field are drawn with it tile by tile.
+//! - [`gradient`]: the distance and its partials in the point and in chosen params, as one tape
+//!   with several results: `sdfc eval --gradient` and `sdfc fit`.
+//! - [`fit`]: a scene's params fitted to points on a surface (Levenberg–Marquardt, robust).
+//! - [`silhouette`]: a scene's params fitted to a mask seen by its camera (each ray's closest
+//!   approach, a soft coverage, its derivative by the envelope theorem).
 //! - [`frame`]: the choice between the two for a frame's points, made in one place.
 
 pub mod expr_tape;
+pub mod fit;
 pub mod frame;
+pub mod gradient;
+pub mod silhouette;
 pub mod tape;
 pub mod tree;
 

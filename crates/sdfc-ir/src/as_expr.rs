@@ -22,7 +22,8 @@ pub struct Unexpressible {
     pub what: String,
 }
 
-/// A scene's distance as an expression whose only run-time inputs are the point's coordinates.
+/// A scene's distance as an expression whose run-time inputs are the point's coordinates (and
+/// the free params of [`scene_expr_of`]).
 pub struct SceneExpr {
     pub exprs: Exprs,
     pub distance: ExprId,
@@ -33,8 +34,15 @@ pub struct SceneExpr {
 
 /// The distance of `scene` at `time` with these params, as one expression of the point.
 pub fn scene_expr(scene: &Scene, time: f64, params: &[f64]) -> Result<SceneExpr, Unexpressible> {
+    scene_expr_of(scene, time, params, &[])
+}
+
+/// [`scene_expr`] with the params listed in `free` kept as `Expr::Param` leaves, the run-time
+/// inputs of the expression beside the point (what derivatives with respect to them read); a
+/// free param that sets a loop's count makes the scene unexpressible.
+pub fn scene_expr_of(scene: &Scene, time: f64, params: &[f64], free: &[u32]) -> Result<SceneExpr, Unexpressible> {
     let arena = SymArena::default();
-    let mut lower = Lower { scene, time, params, arena: &arena, copies: HashMap::default(), nodes: HashMap::default() };
+    let mut lower = Lower { scene, time, params, free, arena: &arena, copies: HashMap::default(), nodes: HashMap::default() };
     let p = [0, 1, 2].map(|i| {
         let id = arena.exprs.borrow_mut().point(i);
         arena.sym(id)
@@ -56,6 +64,7 @@ struct Lower<'s, 'a> {
     scene: &'s Scene,
     time: f64,
     params: &'s [f64],
+    free: &'s [u32],
     arena: &'a SymArena,
     /// A scene expression copied at a point, by the point's ids.
     copies: HashMap<(ExprId, [ExprId; 3]), ExprId>,
@@ -86,6 +95,7 @@ impl<'s, 'a> Lower<'s, 'a> {
             let id = match src.get(o) {
                 Expr::Const(v) => out.constant(v),
                 Expr::Time => out.constant(self.time),
+                Expr::Param(i) if self.free.contains(&i) => out.param(i),
                 Expr::Param(i) => out.constant(self.params.get(i as usize).copied().unwrap_or(f64::NAN)),
                 Expr::Point(i) => at[i as usize],
                 Expr::Unary(op, a) => {

@@ -39,6 +39,29 @@ pub enum Unary {
     Round,
 }
 
+impl Unary {
+    pub const ALL: [Unary; 18] = [
+        Unary::Neg,
+        Unary::Abs,
+        Unary::Sign,
+        Unary::Floor,
+        Unary::Ceil,
+        Unary::Fract,
+        Unary::Sqrt,
+        Unary::Exp,
+        Unary::Log,
+        Unary::Sin,
+        Unary::Cos,
+        Unary::Tan,
+        Unary::Asin,
+        Unary::Acos,
+        Unary::Atan,
+        Unary::Radians,
+        Unary::Degrees,
+        Unary::Round,
+    ];
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Binary {
     Add,
@@ -54,6 +77,21 @@ pub enum Binary {
     Step,
 }
 
+impl Binary {
+    pub const ALL: [Binary; 10] = [
+        Binary::Add,
+        Binary::Sub,
+        Binary::Mul,
+        Binary::Div,
+        Binary::Mod,
+        Binary::Min,
+        Binary::Max,
+        Binary::Pow,
+        Binary::Atan2,
+        Binary::Step,
+    ];
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Ternary {
     Clamp,
@@ -66,6 +104,10 @@ pub enum Ternary {
     /// `b` where `a < 0`, else `c` (a NaN `a` gives `c`): the branches of formulas written over
     /// [`crate::real::Real`]; not a function of the language.
     Select,
+}
+
+impl Ternary {
+    pub const ALL: [Ternary; 6] = [Ternary::Clamp, Ternary::Mix, Ternary::Smoothstep, Ternary::Noise, Ternary::Worley, Ternary::Select];
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]

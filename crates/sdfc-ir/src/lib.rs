@@ -22,6 +22,7 @@ pub mod blend;
 pub mod bounds;
 pub mod builtins;
 pub mod camera;
+pub mod derive;
 pub mod dump;
 pub mod expr;
 pub mod ids;

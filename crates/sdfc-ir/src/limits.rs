@@ -26,6 +26,9 @@ pub const MAX_IMPORTED_TRIANGLES: usize = 20_000_000;
 /// Cells along the longest side of an imported mesh's sampled grid (`render { mesh_cells }`):
 /// past it, the grid of a large part outgrows the storage buffers GPUs bind.
 pub const MAX_MESH_CELLS: u32 = 512;
+/// Points of a fit's target (`sdfc fit --points`, `--samples`): all of them are held, with
+/// their partials, at once.
+pub const MAX_FIT_POINTS: usize = 10_000_001;
 /// Bytes of one line of a points file (`sdfc eval --points`).
 pub const MAX_POINT_LINE_BYTES: u64 = 4096;
 /// Pixels per side of an image.

@@ -26,6 +26,7 @@
 //!   bounding-volume hierarchy and exact predicates), genus, area, volume, and the distance to
 //!   the scene's surface bounded at samples on every triangle.
 //! - [`read`]: STL, OBJ, PLY and GLB files in, so that another tool's mesh can be certified.
+//! - [`sample`]: points drawn on a mesh's surface by area, with a seed (`sdfc fit --mesh`).
 //! - [`write`](mod@write): binary STL, OBJ with its `.mtl`, binary PLY with normals and colours, and GLB
 //!   (glTF 2.0, one primitive per material with PBR materials); bytes out, the caller writes them.
 //!
@@ -39,6 +40,7 @@ pub mod extract;
 pub mod octree;
 pub mod qef;
 pub mod read;
+pub mod sample;
 pub mod simplify;
 pub mod write;
 

@@ -1,7 +1,8 @@
 //! `sdfc eval`: the contract's distance at points, one per line, in f64 on the CPU (or in f32
 //! with the emitted WGSL on the GPU). Point files are data, not source: they are streamed in
 //! batches, with memory bounded by a batch, and each batch's distances are written as soon as
-//! they are computed.
+//! they are computed. With `--gradient`, each line also holds the distance's exact partials
+//! in the point and in every param (`sdfc_eval::gradient`).
 //!
 //! The point format: one point per line, three numbers separated by whitespace or commas
 //! (`1 2 3`, `1,2,3`, `1, 2, 3`); empty lines and lines starting with `#` are skipped.
@@ -33,6 +34,15 @@ pub fn run(session: &mut Session, args: EvalArgs) -> Result<(), Failure> {
     if args.at.is_empty() && args.points.is_none() {
         return Err(Failure::usage("eval needs points: `--at x,y,z` or `--points FILE`"));
     }
+    // With `--gradient`, the distance and its partials in the point and every param.
+    let gradient = if args.gradient {
+        let free: Vec<u32> = (0..scene.params.len() as u32).collect();
+        Some(sdfc_eval::gradient::GradientTape::new(&scene, time, &params, &free).map_err(|u| {
+            Failure::user(format!("cannot differentiate the scene: {} has no formula, so `--gradient` cannot be computed", u.what))
+        })?)
+    } else {
+        None
+    };
     let prepared = Prepared::new(scene);
     // The contract's distance in f64 on the CPU (culled unions as the unions they stand for),
     // or the emitted WGSL's in f32 on the GPU with `--gpu`.
@@ -50,8 +60,20 @@ pub fn run(session: &mut Session, args: EvalArgs) -> Result<(), Failure> {
     let mut out = std::io::BufWriter::new(stdout.lock());
     let mut flush = |batch: &mut Vec<[f64; 3]>| -> Result<(), Failure> {
         let mut text = String::with_capacity(batch.len() * 20);
-        for d in backend.distances(batch, time, &params).map_err(backend_failure)? {
-            let _ = writeln!(text, "{d}");
+        if let Some(tape) = &gradient {
+            let g = tape.eval(batch);
+            for k in 0..batch.len() {
+                // `+ 0.0` writes a negative zero as `0`.
+                let _ = write!(text, "{} {} {} {}", g.distance[k] + 0.0, g.point[0][k] + 0.0, g.point[1][k] + 0.0, g.point[2][k] + 0.0);
+                for column in &g.params {
+                    let _ = write!(text, " {}", column[k] + 0.0);
+                }
+                text.push('\n');
+            }
+        } else {
+            for d in backend.distances(batch, time, &params).map_err(backend_failure)? {
+                let _ = writeln!(text, "{d}");
+            }
         }
         batch.clear();
         out.write_all(text.as_bytes()).map_err(|e| Failure::user(format!("cannot write the distances: {e}")))
@@ -93,7 +115,11 @@ pub fn run(session: &mut Session, args: EvalArgs) -> Result<(), Failure> {
 
 /// Reads `reader`'s points (named `file` in errors), handing each to `each` until it returns
 /// false.
-fn read_points(mut reader: Box<dyn BufRead + Send>, file: &std::path::Path, mut each: impl FnMut([f64; 3]) -> bool) -> Result<(), Failure> {
+pub(crate) fn read_points(
+    mut reader: Box<dyn BufRead + Send>,
+    file: &std::path::Path,
+    mut each: impl FnMut([f64; 3]) -> bool,
+) -> Result<(), Failure> {
     let mut buf = String::new();
     for n in 0.. {
         buf.clear();
@@ -111,7 +137,11 @@ fn read_points(mut reader: Box<dyn BufRead + Send>, file: &std::path::Path, mut 
             continue;
         }
         let p = parse_point_line(line).ok_or_else(|| {
-            Failure::user(format!("{}:{}: expected three numbers `x y z` (or `x,y,z`), found `{line}`", file.display(), n + 1))
+            let not_finite = line.split(|c: char| c == ',' || c.is_whitespace()).find(|s| s.parse::<f64>().is_ok_and(|v| !v.is_finite()));
+            match not_finite {
+                Some(word) => Failure::user(format!("{}:{}: `{word}` is not a finite number", file.display(), n + 1)),
+                None => Failure::user(format!("{}:{}: expected three numbers `x y z` (or `x,y,z`), found `{line}`", file.display(), n + 1)),
+            }
         })?;
         if !each(p) {
             break;

@@ -5,6 +5,7 @@ pub mod check;
 pub mod compile;
 pub mod eval;
 pub mod export;
+pub mod fit;
 pub mod fmt;
 pub mod mesh;
 pub mod preview;

@@ -48,7 +48,7 @@ pub fn run(session: &mut Session, args: VerifyArgs) -> Result<(), Failure> {
 }
 
 /// The file, refused past `MAX_MESH_FILE_BYTES` without reading further.
-fn read_limited(path: &std::path::Path) -> Result<Vec<u8>, Failure> {
+pub(crate) fn read_limited(path: &std::path::Path) -> Result<Vec<u8>, Failure> {
     let limit = sdfc_ir::limits::MAX_MESH_FILE_BYTES;
     let file = std::fs::File::open(path).map_err(|e| Failure::user(format!("cannot read {}: {e}", path.display())))?;
     let mut bytes = vec![];
