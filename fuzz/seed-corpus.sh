@@ -3,7 +3,7 @@
 # emitter bugs: several warped members in one block, warps under blends, warps on blocks).
 set -euo pipefail
 cd "$(dirname "$0")"
-for t in parse compile editor; do
+for t in parse compile editor fit; do
     mkdir -p "corpus/$t"
     cp ../examples/*.sdf ../tests/conformance/*.sdf seeds/*.sdf "corpus/$t/" 2>/dev/null || true
 done

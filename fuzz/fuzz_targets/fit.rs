@@ -1,9 +1,10 @@
 //! Fuzz target: derivatives and fitting (`sdfc eval --gradient`, `sdfc fit`). Any scene text,
-//! with points and a small mask made from the same bytes: its partials come out one per point,
-//! and a few iterations of a fit to the points and to the mask either give values inside the
+//! with points, a small mask and a small depth image made from the same bytes: its partials come
+//! out one per point, and a few iterations of a fit to each either give values inside the
 //! params' ranges or a clear error; never a panic or a hang.
 #![no_main]
 
+use sdfc_eval::depth::{Depth, fit_depth};
 use sdfc_eval::fit::{FitOptions, Free, fit_points};
 use sdfc_eval::gradient::GradientTape;
 use sdfc_eval::silhouette::{Mask, fit_silhouette};
@@ -42,5 +43,9 @@ libfuzzer_sys::fuzz_target!(|data: &[u8]| {
     let options = FitOptions { max_iterations: 2, ..FitOptions::default() };
     if let Ok(report) = fit_silhouette(&scene, 0.0, &params, &free, &mask, &options) {
         assert!(inside(&report.params), "a silhouette fit left a param's range");
+    }
+    let depth = Depth { width: 8, height: 6, distance: (0..48).map(|k| data.get(k).map(|&b| b as f64 / 32.0).filter(|_| k % 3 != 0)).collect() };
+    if let Ok(report) = fit_depth(&scene, 0.0, &params, &free, &depth, &options) {
+        assert!(inside(&report.params), "a depth fit left a param's range");
     }
 });

@@ -139,6 +139,57 @@ fn fits_recover_known_dimensions_from_a_silhouette() {
     eprintln!("relative errors:\n{}", errors.join("\n"));
 }
 
+/// From a depth image `sdfc render --aov depth` drew at the true values (16-bit, over a
+/// `max_distance` of 10), a fit started 20% off recovers a ball's radius and place within 1e-3
+/// relative: the renderer's hit lies within its `epsilon` of the surface, which bounds what a
+/// depth image can tell.
+#[test]
+fn fits_recover_known_dimensions_from_a_depth_image() {
+    let dir = scratch("fit_depth");
+    let path = dir.join("ball.sdf");
+    std::fs::write(
+        &path,
+        "param r = 0.6 in 0.05..3\nparam x = 0.16 in -1..1\nrender { width: 160, height: 120, max_distance: 10 }\ncamera { position: [0.5, 1, 4], target: [0, 0, 0], fov: 45 }\nscene {\n    sphere(r).translate([x, 0, 0])\n}\n",
+    )
+    .unwrap();
+    let depth = dir.join("depth.png");
+    let run = sdfc(&[
+        "render",
+        path.to_str().unwrap(),
+        "--aov",
+        "depth",
+        "--backend",
+        "cpu",
+        "--set",
+        "r=0.5",
+        "--set",
+        "x=0.2",
+        "-o",
+        depth.to_str().unwrap(),
+    ]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let json = dir.join("fit.json");
+    let run = sdfc(&["fit", path.to_str().unwrap(), "--depth", depth.to_str().unwrap(), "--json", json.to_str().unwrap()]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(report["converged"], true, "{}", run.stderr);
+    for (param, want) in [("r", 0.5), ("x", 0.2)] {
+        let got = report["params"][param].as_f64().unwrap();
+        let error = (got - want).abs() / want;
+        assert!(error <= 1e-3, "from the depth image: {param} = {got}, the truth {want} (relative error {error:.2e})");
+    }
+    // A mask is not a depth image, and one that sees nothing has nothing to fit to.
+    let mask = dir.join("mask.png");
+    let run = sdfc(&["render", path.to_str().unwrap(), "--aov", "mask", "--backend", "cpu", "-o", mask.to_str().unwrap()]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let run = sdfc(&["fit", path.to_str().unwrap(), "--depth", mask.to_str().unwrap()]);
+    assert!(run.code == 1 && run.stderr.contains("is not a 16-bit grey PNG"), "{}", run.stderr);
+    let empty = dir.join("empty.png");
+    image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_pixel(160, 120, image::Luma([u16::MAX])).save(&empty).unwrap();
+    let run = sdfc(&["fit", path.to_str().unwrap(), "--depth", empty.to_str().unwrap()]);
+    assert!(run.code == 1 && run.stderr.contains("sees nothing"), "{}", run.stderr);
+}
+
 /// `--write` makes the fitted values the params' defaults, the rest of the file (its comments)
 /// as it was, formatted; `--plot` and `--picture` draw the loss and the fit.
 #[test]

@@ -372,11 +372,16 @@ pub struct FitArgs {
     /// the object is (what `sdfc render --aov mask` writes).
     #[arg(long)]
     pub mask: Option<PathBuf>,
+    /// A depth image seen by the scene's camera: a 16-bit grey PNG of the scene's image size,
+    /// each pixel its distance along the ray over the scene's `max_distance`, white where the
+    /// ray misses (what `sdfc render --aov depth` writes).
+    #[arg(long)]
+    pub depth: Option<PathBuf>,
     /// The params to fit (repeatable; default: every param not fixed by `--set`).
     #[arg(long)]
     pub param: Vec<String>,
     /// How residuals count: `squared` (least squares), `huber` (noise and some outliers) or
-    /// `cauchy` (many outliers). Default: `huber` for points, `squared` for a mask.
+    /// `cauchy` (many outliers). Default: `huber` for points, `squared` for a mask or a depth.
     #[arg(long)]
     pub loss: Option<String>,
     /// Iterations at most.

@@ -13,8 +13,11 @@
 //! - [`fit`]: a scene's params fitted to points on a surface (Levenberg–Marquardt, robust).
 //! - [`silhouette`]: a scene's params fitted to a mask seen by its camera (each ray's closest
 //!   approach, a soft coverage, its derivative by the envelope theorem).
+//! - [`depth`]: a scene's params fitted to a depth image seen by its camera (each ray's hit,
+//!   its derivative by the implicit function theorem).
 //! - [`frame`]: the choice between the two for a frame's points, made in one place.
 
+pub mod depth;
 pub mod expr_tape;
 pub mod fit;
 pub mod frame;

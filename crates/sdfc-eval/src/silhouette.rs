@@ -56,17 +56,17 @@ const REFINED_SOFTNESSES: f64 = 6.0;
 /// One pixel's ray: its origin, unit direction, the range of `t` inside the scene's bounds and
 /// the pixel's footprint per unit of `t` (constant for an orthographic camera).
 #[derive(Clone, Copy, Debug)]
-struct Ray {
-    origin: [f64; 3],
-    dir: [f64; 3],
-    near: f64,
-    far: f64,
+pub(crate) struct Ray {
+    pub(crate) origin: [f64; 3],
+    pub(crate) dir: [f64; 3],
+    pub(crate) near: f64,
+    pub(crate) far: f64,
     /// The footprint at `t` is `footprint.0 + footprint.1 · t`.
-    footprint: (f64, f64),
+    pub(crate) footprint: (f64, f64),
 }
 
 impl Ray {
-    fn at(&self, t: f64) -> [f64; 3] {
+    pub(crate) fn at(&self, t: f64) -> [f64; 3] {
         std::array::from_fn(|a| self.origin[a] + self.dir[a] * t)
     }
 }
@@ -141,7 +141,7 @@ fn logistic(x: f64) -> f64 {
 
 /// The rays through the pixels' centres of a `width × height` image under the scene's camera
 /// at `time` and `params`, clipped to the scene's bounds (or its `max_distance`).
-fn rays(scene: &Scene, time: f64, params: &[f64], width: u32, height: u32) -> Vec<Ray> {
+pub(crate) fn rays(scene: &Scene, time: f64, params: &[f64], width: u32, height: u32) -> Vec<Ray> {
     let view = scene.view_at(time, params);
     let (fwd, right, up) = view.basis();
     let tan_half = view.tan_half_fov();
@@ -186,7 +186,7 @@ fn rays(scene: &Scene, time: f64, params: &[f64], width: u32, height: u32) -> Ve
 }
 
 /// The distance of `tape` at `points`, over the cores.
-fn distances(tape: &ExprTape, points: &[[f64; 3]]) -> Vec<f64> {
+pub(crate) fn distances(tape: &ExprTape, points: &[[f64; 3]]) -> Vec<f64> {
     let chunk = (EXPR_LANES * 16).max(points.len().div_ceil(rayon::current_num_threads() * 4).next_multiple_of(EXPR_LANES));
     points
         .par_chunks(chunk)

@@ -1,7 +1,7 @@
 //! `sdfc fit`: the values of a scene's `param`s that put its surface through a target — points
 //! on a surface (`--points`, the format `sdfc eval` reads), a mesh's surface sampled (`--mesh`),
-//! both solved by `sdfc_eval::fit`, or a silhouette seen by the scene's camera (`--mask`),
-//! solved by `sdfc_eval::silhouette`. It prints the fitted values as `--set` lines (and
+//! both solved by `sdfc_eval::fit`, a silhouette seen by the scene's camera (`--mask`), solved
+//! by `sdfc_eval::silhouette`, or a depth image (`--depth`), solved by `sdfc_eval::depth`. It prints the fitted values as `--set` lines (and
 //! as JSON with `--json`), the loss of every iteration on stderr (and plotted with `--plot`), a
 //! picture of the start and the fit over the target with `--picture`, and with `--write` puts
 //! them in the scene file as the params' defaults (formatted, comments kept, atomically).
@@ -9,6 +9,7 @@
 use crate::args::FitArgs;
 use crate::failure::Failure;
 use crate::session::{Session, run_inputs};
+use sdfc_eval::depth::{Depth, fit_depth};
 use sdfc_eval::fit::{FitError, FitOptions, Free, Loss, fit_points};
 use sdfc_eval::silhouette::{Mask, fit_silhouette};
 use std::fmt::Write as _;
@@ -47,7 +48,7 @@ pub fn run(session: &mut Session, args: FitArgs) -> Result<(), Failure> {
     if free.is_empty() {
         return Err(Failure::usage("every param is fixed by --set: nothing is left to fit"));
     }
-    let loss = match args.loss.as_deref().unwrap_or(if args.mask.is_some() { "squared" } else { "huber" }) {
+    let loss = match args.loss.as_deref().unwrap_or(if args.mask.is_some() || args.depth.is_some() { "squared" } else { "huber" }) {
         "squared" => Loss::Squared,
         "huber" => Loss::Huber,
         "cauchy" => Loss::Cauchy,
@@ -61,8 +62,8 @@ pub fn run(session: &mut Session, args: FitArgs) -> Result<(), Failure> {
         FitError::NoPoints => Failure::user("the target has no points"),
         FitError::NoParams => Failure::usage("nothing to fit"),
     };
-    let (report, target) = match (&args.points, &args.mesh, &args.mask) {
-        (Some(_), None, None) | (None, Some(_), None) => {
+    let (report, target) = match (&args.points, &args.mesh, &args.mask, &args.depth) {
+        (Some(_), None, None, None) | (None, Some(_), None, None) => {
             let points = match &args.points {
                 Some(file) => read_points(file)?,
                 None => sample_mesh(args.mesh.as_deref().expect("a mesh"), args.samples)?,
@@ -72,11 +73,20 @@ pub fn run(session: &mut Session, args: FitArgs) -> Result<(), Failure> {
             }
             (fit_points(&scene, time, &params, &free, &points, &options).map_err(unexpressible)?, Target::Points(points))
         }
-        (None, None, Some(file)) => {
+        (None, None, Some(file), None) => {
             let mask = read_mask(file, &scene)?;
             (fit_silhouette(&scene, time, &params, &free, &mask, &options).map_err(unexpressible)?, Target::Mask(mask))
         }
-        _ => return Err(Failure::usage("fit needs one target: `--points FILE`, `--mesh FILE` or `--mask PNG`")),
+        (None, None, None, Some(file)) => {
+            let depth = read_depth(file, &scene)?;
+            let mask = Mask {
+                width: depth.width,
+                height: depth.height,
+                coverage: depth.distance.iter().map(|d| if d.is_some() { 1.0 } else { 0.0 }).collect(),
+            };
+            (fit_depth(&scene, time, &params, &free, &depth, &options).map_err(unexpressible)?, Target::Mask(mask))
+        }
+        _ => return Err(Failure::usage("fit needs one target: `--points FILE`, `--mesh FILE`, `--mask PNG` or `--depth PNG`")),
     };
     for (k, it) in report.iterations.iter().enumerate() {
         if it.loss.is_nan() {
@@ -296,19 +306,47 @@ enum Target {
     Mask(Mask),
 }
 
+/// A depth PNG (16-bit grey, as `render --aov depth` writes it) as each pixel's distance
+/// along its ray, `None` where it is white (a miss), checked against the scene's image size.
+fn read_depth(file: &std::path::Path, scene: &sdfc_ir::Scene) -> Result<Depth, Failure> {
+    let bytes = std::fs::read(file).map_err(|e| Failure::user(format!("cannot read {}: {e}", file.display())))?;
+    let image = image::load_from_memory(&bytes).map_err(|e| Failure::user(format!("cannot read {}: {e}", file.display())))?;
+    if !matches!(image.color(), image::ColorType::L16) {
+        return Err(Failure::user(format!(
+            "{} is not a 16-bit grey PNG: a depth image is what `sdfc render --aov depth` writes",
+            file.display()
+        )));
+    }
+    let (w, h) = (image.width(), image.height());
+    check_size(file, scene, w, h)?;
+    let far = scene.render.max_distance;
+    let distance: Vec<Option<f64>> =
+        image.to_luma16().pixels().map(|p| (p.0[0] < u16::MAX).then(|| p.0[0] as f64 / 65535.0 * far)).collect();
+    if !distance.iter().any(Option::is_some) {
+        return Err(Failure::user(format!("{} sees nothing (every pixel is a miss), so there is nothing to fit to", file.display())));
+    }
+    Ok(Depth { width: w, height: h, distance })
+}
+
+/// That an image of `w × h` pixels is seen by the scene's camera at its size.
+fn check_size(file: &std::path::Path, scene: &sdfc_ir::Scene, w: u32, h: u32) -> Result<(), Failure> {
+    let (sw, sh) = (scene.render.width, scene.render.height);
+    if (w, h) != (sw, sh) {
+        return Err(Failure::user(format!(
+            "{} is {w}×{h} pixels but the scene's camera renders {sw}×{sh}: the target must be seen by the scene's camera at its size (`render {{ width: {w}, height: {h} }}` in the scene, or render the target at {sw}×{sh})",
+            file.display()
+        )));
+    }
+    Ok(())
+}
+
 /// A mask PNG as each pixel's coverage (its grey level over 255), checked against the scene's
 /// image size.
 fn read_mask(file: &std::path::Path, scene: &sdfc_ir::Scene) -> Result<Mask, Failure> {
     let bytes = std::fs::read(file).map_err(|e| Failure::user(format!("cannot read {}: {e}", file.display())))?;
     let image = image::load_from_memory(&bytes).map_err(|e| Failure::user(format!("cannot read {}: {e}", file.display())))?;
     let (w, h) = (image.width(), image.height());
-    let (sw, sh) = (scene.render.width, scene.render.height);
-    if (w, h) != (sw, sh) {
-        return Err(Failure::user(format!(
-            "{} is {w}×{h} pixels but the scene's camera renders {sw}×{sh}: the mask must be seen by the scene's camera at its size (`render {{ width: {w}, height: {h} }}` in the scene, or render the mask at {sw}×{sh})",
-            file.display()
-        )));
-    }
+    check_size(file, scene, w, h)?;
     let coverage: Vec<f64> = image.to_luma8().pixels().map(|p| p.0[0] as f64 / 255.0).collect();
     if !coverage.iter().any(|&c| c > 0.0) {
         return Err(Failure::user(format!("{} is all black: the object covers no pixel, so there is nothing to fit to", file.display())));
