@@ -286,6 +286,8 @@ fn fits_refuse_bad_input() {
         (vec![s, "--points", empty.to_str().unwrap(), "--set", "r=1"], "nothing is left to fit"),
         (vec![s, "--points", empty.to_str().unwrap(), "--loss", "l1"], "not a loss"),
     ];
+    let run = sdfc_with_stdin(&["fit", "-", "--points", nan.to_str().unwrap(), "--write"], Some(original.as_bytes()));
+    assert!(run.code == 2 && run.stderr.contains("give the scene as a file"), "{}", run.stderr);
     for (args, want) in cases {
         let mut all = vec!["fit"];
         all.extend(&args);

@@ -15,6 +15,9 @@ use sdfc_eval::silhouette::{Mask, fit_silhouette};
 use std::fmt::Write as _;
 
 pub fn run(session: &mut Session, args: FitArgs) -> Result<(), Failure> {
+    if args.write && args.input.as_os_str() == "-" {
+        return Err(Failure::usage("--write puts the values into the scene file: give the scene as a file, not `-`"));
+    }
     let scene = session.scene(&args.input)?;
     let (time, params) = run_inputs(&scene, &args.inputs)?;
     if scene.params.is_empty() {
