@@ -51,7 +51,7 @@ with open(sys.argv[2], "w") as f:
         f.write(" ".join(f"{sum(w[j] * t[3 * j + k] for j in range(3)):.7f}" for k in range(3)) + "\n")
 PY
 echo
-echo "| target | wall (median of 3) | iterations | largest error / range |"
+echo "| target | wall (median of 3) | largest error / range | iterations |"
 echo "|---|---:|---:|---:|"
 for target in "--points $tmp/points.xyz" "--mesh $tmp/truth.stl"; do
     # shellcheck disable=SC2086
@@ -67,5 +67,5 @@ worst = max(abs(report["params"][k] - float(v)) / ranges[k] for k, v in truth.it
 print(len(report["mean_squared"]) - 1, f"{worst:.1e}")
 PY
 )
-    printf '| `%s` | %.2f s | %s | %s |\n' "${target%% *}" "$t" "$iterations" "$error"
+    printf '| `%s` | %.1f s | %s | %s |\n' "${target%% *}" "$t" "$error" "$iterations"
 done
