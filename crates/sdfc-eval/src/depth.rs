@@ -87,7 +87,6 @@ pub fn fit_depth(
         }
         let mut hits: Vec<(usize, f64)> =
             march.iter().enumerate().filter_map(|(j, m)| if let March::Hit(t) = m { Some((seen[j], *t)) } else { None }).collect();
-        let mut g = None;
         for _ in 0..NEWTON_STEPS {
             let points: Vec<[f64; 3]> = hits.iter().map(|&(k, t)| rays[k].at(t)).collect();
             let gk = gradient.eval(&points);
@@ -97,10 +96,10 @@ pub fn fit_depth(
                     *t -= (gk.distance[j] - stop) / slope;
                 }
             }
-            g = Some(gk);
         }
+        // The partials at the refined hits.
         let points: Vec<[f64; 3]> = hits.iter().map(|&(k, t)| rays[k].at(t)).collect();
-        let g = if points.is_empty() { g.unwrap_or_default() } else { gradient.eval(&points) };
+        let g = gradient.eval(&points);
         let mut values = vec![0.0; rays.len()];
         let mut partials = vec![vec![0.0; rays.len()]; free.len()];
         for (j, &(k, t)) in hits.iter().enumerate() {
