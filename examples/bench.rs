@@ -7,6 +7,7 @@
 //! cargo run --release -p sdfc-cli --example bench -- 512      # another image size
 //! cargo run --release -p sdfc-cli --example bench -- 256 grid  # only scenes whose name has "grid"
 //! cargo run --release -p sdfc-cli --example bench -- tracer    # the tracer settings table
+//! cargo run --release -p sdfc-cli --example bench -- normals   # analytic normals against differences
 //! ```
 //!
 //! It prints a Markdown table (the ones in the book's Performance chapter). The `tracer` table
@@ -248,7 +249,61 @@ fn volume_table() {
     }
 }
 
+/// Frame times of every example with the normals it gets and with central differences forced
+/// (`SceneInfo::with_normals`), on the GPU adapter and the CPU backend: medians of three frames
+/// after a first one.
+fn normals_table() {
+    use sdfc_ir::normals::Normals;
+    let gpu = sdfc_render::Gpu::new(&Default::default()).expect("a GPU adapter (or lavapipe)");
+    let (width, height) = (480, 270);
+    println!("Adapter: {}; {width}x{height}, 1 sample; milliseconds a frame, median of 3.\n", gpu.describe());
+    println!("| example | normals | GPU | GPU, differences | CPU | CPU, differences |");
+    println!("|---|---|---:|---:|---:|---:|");
+    let (here, files) = scene_files("");
+    for file in files.into_iter().filter(|f| f.starts_with(here.join("examples"))) {
+        let src = std::fs::read_to_string(&file).unwrap();
+        let mut loader = DirLoader { dirs: vec![file.parent().unwrap().to_path_buf()] };
+        let Some(scene) = elaborate(FileId(0), &src, &mut loader).scene else { continue };
+        let prepared = Prepared::optimized(scene, OptLevel::O2);
+        let normals = prepared.info().normals(prepared.scene());
+        if !normals.is_analytic() {
+            continue;
+        }
+        let differences = Prepared::with_info(
+            prepared.scene().clone(),
+            sdfc_ir::SceneInfo::of(prepared.scene()).with_normals(Normals::Differences("the benchmark's comparison".into())),
+        );
+        let median = |backend: &dyn Backend, frame: &Frame| {
+            let _ = backend.render(frame).unwrap();
+            let mut t: Vec<f64> = (0..3)
+                .map(|_| {
+                    let t = Instant::now();
+                    backend.render(frame).unwrap();
+                    t.elapsed().as_secs_f64() * 1e3
+                })
+                .collect();
+            t.sort_by(f64::total_cmp);
+            t[1]
+        };
+        let mut row = vec![];
+        for p in [&prepared, &differences] {
+            let frame = Frame::still(p, width, height).with_samples(1);
+            row.push(median(&GpuBackend::for_frames(&gpu, p, None).unwrap(), &frame));
+        }
+        for p in [&prepared, &differences] {
+            let frame = Frame::still(p, width, height).with_samples(1);
+            row.push(median(&CpuBackend::new(p), &frame));
+        }
+        let name = file.file_stem().unwrap().to_string_lossy().into_owned();
+        println!("| {name} | {} | {:.1} | {:.1} | {:.0} | {:.0} |", normals.method(), row[0], row[1], row[2], row[3]);
+    }
+}
+
 fn main() {
+    if std::env::args().nth(1).as_deref() == Some("normals") {
+        normals_table();
+        return;
+    }
     if std::env::args().nth(1).as_deref() == Some("volumes") {
         volume_table();
         return;

@@ -7,32 +7,6 @@ use crate::support::*;
 use sdfc_ir::Prepared;
 use sdfc_ir::opt::OptLevel;
 use sdfc_render::{Aov, Backend, CpuBackend, Frame, Gpu, GpuBackend};
-use sdfc_syntax::FileId;
-
-/// Imports resolved beside the importing file, as `sdfc` resolves them.
-struct DirLoader {
-    dirs: Vec<std::path::PathBuf>,
-}
-
-impl sdfc_elaborate::SourceLoader for DirLoader {
-    fn load(&mut self, from: FileId, path: &str) -> Result<(FileId, String), String> {
-        let file = self.dirs[from.0 as usize].join(path);
-        let text = std::fs::read_to_string(&file).map_err(|e| format!("{}: {e}", file.display()))?;
-        self.dirs.push(file.parent().unwrap().to_path_buf());
-        Ok((FileId(self.dirs.len() as u32 - 1), text))
-    }
-
-    fn load_mesh(&mut self, from: FileId, path: &str) -> Result<std::sync::Arc<sdfc_ir::imported::ImportedMesh>, String> {
-        let file = self.dirs[from.0 as usize].join(path);
-        sdfc_mesh::read::imported_mesh(path, &std::fs::read(&file).map_err(|e| format!("{}: {e}", file.display()))?)
-    }
-
-    fn load_field(&mut self, from: FileId, path: &str) -> Result<std::sync::Arc<sdfc_ir::imported::field::ImportedField>, String> {
-        let file = self.dirs[from.0 as usize].join(path);
-        let bytes = std::fs::read(&file).map_err(|e| format!("{}: {e}", file.display()))?;
-        sdfc_3mf::read::level_set(&bytes, path).map(std::sync::Arc::new).map_err(|e| e.0)
-    }
-}
 
 fn check(gpu: &Gpu, name: &str, prepared: &Prepared) {
     let (cpu, on_gpu) = (CpuBackend::new(prepared), GpuBackend::new(gpu, prepared));
@@ -78,11 +52,7 @@ fn the_cpu_and_gpu_backends_agree_on_every_example() {
     let gpu = Gpu::new(&Default::default()).expect("a GPU adapter (lavapipe in CI)");
     let mut checked = 0;
     for file in example_scenes() {
-        let src = std::fs::read_to_string(&file).unwrap();
-        let mut loader = DirLoader { dirs: vec![file.parent().unwrap().to_path_buf()] };
-        let el = sdfc_elaborate::elaborate(FileId(0), &src, &mut loader);
-        let scene = el.scene.unwrap_or_else(|| panic!("{} does not compile: {:?}", file.display(), el.diagnostics));
-        check(&gpu, &file.display().to_string(), &Prepared::optimized(scene, OptLevel::O2));
+        check(&gpu, &file.display().to_string(), &Prepared::optimized(example_scene(&file), OptLevel::O2));
         checked += 1;
     }
     assert!(checked >= 10, "only {checked} examples");

@@ -26,6 +26,7 @@ mod images;
 mod lsp;
 mod mesh;
 mod mesh_in;
+mod normals;
 mod preview;
 mod three_mf;
 mod volumes;

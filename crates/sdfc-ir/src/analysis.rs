@@ -42,6 +42,10 @@ pub struct SceneInfo {
     /// world coordinates, so the host can find per frame which of them each tile of pixels sees
     /// ([`crate::screen`]).
     pub march_culled: Option<NodeId>,
+    /// How the renderers take normals ([`crate::normals`]), computed on first use: only
+    /// renderers and shaders read it, and the gradient is the one fact that costs more than a
+    /// pass over the nodes.
+    normals: std::sync::OnceLock<crate::normals::Normals>,
 }
 
 /// The planes among the root union's children, which the tracer intersects analytically: it
@@ -164,7 +168,21 @@ impl SceneInfo {
             has_grid,
             planes,
             march_culled,
+            normals: std::sync::OnceLock::new(),
         }
+    }
+
+    /// This analysis with the normals taken as `normals` says, not as [`Normals::of`] would
+    /// choose: for comparing the two methods on one scene (the tests and the benchmark).
+    ///
+    /// [`Normals::of`]: crate::normals::Normals::of
+    pub fn with_normals(self, normals: crate::normals::Normals) -> SceneInfo {
+        SceneInfo { normals: std::sync::OnceLock::from(normals), ..self }
+    }
+
+    /// How the renderers take the normals of `scene` (the scene this was computed from).
+    pub fn normals(&self, scene: &Scene) -> &crate::normals::Normals {
+        self.normals.get_or_init(|| crate::normals::Normals::of(scene, &self.reachable))
     }
 
     /// The root's bounds, where they are finite and not empty: what the tracer clips rays to.

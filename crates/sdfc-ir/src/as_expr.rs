@@ -41,8 +41,24 @@ pub fn scene_expr(scene: &Scene, time: f64, params: &[f64]) -> Result<SceneExpr,
 /// inputs of the expression beside the point (what derivatives with respect to them read); a
 /// free param that sets a loop's count makes the scene unexpressible.
 pub fn scene_expr_of(scene: &Scene, time: f64, params: &[f64], free: &[u32]) -> Result<SceneExpr, Unexpressible> {
+    lower_scene(scene, Some(time), params, free, usize::MAX)
+}
+
+/// The scene's distance with `time` and every param left as run-time inputs (`Expr::Time`,
+/// `Expr::Param` leaves): one expression for every frame, which a shader reads its inputs into.
+/// A param or `time` that sets a loop's count makes the scene unexpressible, and so does an
+/// expression that grows past `limit` values (a shape evaluated at many points, each level of
+/// a fractal's folds at several, grows as their product), which stops the lowering there.
+pub fn scene_expr_symbolic(scene: &Scene, limit: usize) -> Result<SceneExpr, Unexpressible> {
+    let free: Vec<u32> = (0..scene.params.len() as u32).collect();
+    lower_scene(scene, None, &[], &free, limit)
+}
+
+/// The scene's expression at `time` (kept free where it is `None`), the params not in `free`
+/// put in from `params`.
+fn lower_scene(scene: &Scene, time: Option<f64>, params: &[f64], free: &[u32], limit: usize) -> Result<SceneExpr, Unexpressible> {
     let arena = SymArena::default();
-    let mut lower = Lower { scene, time, params, free, arena: &arena, copies: HashMap::default(), nodes: HashMap::default() };
+    let mut lower = Lower { scene, time, params, free, limit, arena: &arena, copies: HashMap::default(), nodes: HashMap::default() };
     let p = [0, 1, 2].map(|i| {
         let id = arena.exprs.borrow_mut().point(i);
         arena.sym(id)
@@ -62,9 +78,12 @@ pub fn scene_expr_of(scene: &Scene, time: f64, params: &[f64], free: &[u32]) -> 
 
 struct Lower<'s, 'a> {
     scene: &'s Scene,
-    time: f64,
+    /// The instant, or `None` for `time` kept as an input.
+    time: Option<f64>,
     params: &'s [f64],
     free: &'s [u32],
+    /// The most values the expression may grow to.
+    limit: usize,
     arena: &'a SymArena,
     /// A scene expression copied at a point, by the point's ids.
     copies: HashMap<(ExprId, [ExprId; 3]), ExprId>,
@@ -94,7 +113,10 @@ impl<'s, 'a> Lower<'s, 'a> {
             let get = |id: ExprId| self.copies[&(id, at)];
             let id = match src.get(o) {
                 Expr::Const(v) => out.constant(v),
-                Expr::Time => out.constant(self.time),
+                Expr::Time => match self.time {
+                    Some(t) => out.constant(t),
+                    None => out.time(),
+                },
                 Expr::Param(i) if self.free.contains(&i) => out.param(i),
                 Expr::Param(i) => out.constant(self.params.get(i as usize).copied().unwrap_or(f64::NAN)),
                 Expr::Point(i) => at[i as usize],
@@ -125,6 +147,9 @@ impl<'s, 'a> Lower<'s, 'a> {
         let key = (id, p.map(|s| s.id));
         if let Some(&d) = self.nodes.get(&key) {
             return Ok(self.sym(d));
+        }
+        if self.arena.exprs.borrow().len() > self.limit {
+            return Err(Unexpressible { node: id, what: format!("an expression over {} values", self.limit) });
         }
         let inf = || self.arena.constant(f64::INFINITY);
         let d = match &self.scene.node(id).kind {

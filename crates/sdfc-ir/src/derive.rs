@@ -34,6 +34,12 @@ pub const NOISE_STEP: f64 = 1.0 / 1_048_576.0;
 /// `Expr::Point`, `Expr::Param`, `Expr::Time`), in `wrt`'s order; 0 for a leaf `root` does
 /// not depend on.
 pub fn gradient(exprs: &mut Exprs, root: ExprId, wrt: &[ExprId]) -> Vec<ExprId> {
+    gradient_with_noise_step(exprs, root, wrt, NOISE_STEP)
+}
+
+/// [`gradient`] with `noise` and `worley` differenced over `noise_step` instead of
+/// [`NOISE_STEP`]: a program run in f32 (WGSL) needs a step far above the argument's rounding.
+pub fn gradient_with_noise_step(exprs: &mut Exprs, root: ExprId, wrt: &[ExprId], noise_step: f64) -> Vec<ExprId> {
     let order = exprs.post_order(&[root], |_| true);
     let mut depends: HashSet<ExprId> = wrt.iter().copied().collect();
     for &e in &order {
@@ -52,7 +58,7 @@ pub fn gradient(exprs: &mut Exprs, root: ExprId, wrt: &[ExprId]) -> Vec<ExprId> 
         if exprs.as_const(g) == Some(0.0) {
             continue;
         }
-        for (operand, d) in partials(exprs, e, g, &|o| depends.contains(&o)) {
+        for (operand, d) in partials(exprs, e, g, noise_step, &|o| depends.contains(&o)) {
             let sum = match adjoint.get(&operand) {
                 Some(&s) => exprs.add(s, d),
                 None => d,
@@ -81,7 +87,7 @@ fn select(x: &mut Exprs, s: ExprId, g: ExprId, h: ExprId) -> ExprId {
 
 /// What the adjoint `g` of expression `e` passes to each of its operands that `needs` says
 /// depends on a leaf: `(operand, g · ∂e/∂operand)`.
-fn partials(x: &mut Exprs, e: ExprId, g: ExprId, needs: &dyn Fn(ExprId) -> bool) -> Vec<(ExprId, ExprId)> {
+fn partials(x: &mut Exprs, e: ExprId, g: ExprId, noise_step: f64, needs: &dyn Fn(ExprId) -> bool) -> Vec<(ExprId, ExprId)> {
     use crate::expr::Expr;
     let zero = x.constant(0.0);
     let mut out = Vec::with_capacity(3);
@@ -247,8 +253,8 @@ fn partials(x: &mut Exprs, e: ExprId, g: ExprId, needs: &dyn Fn(ExprId) -> bool)
             }
             Ternary::Noise | Ternary::Worley => {
                 let args = [a, b, c];
-                let h = x.constant(NOISE_STEP);
-                let inv = x.constant(0.5 / NOISE_STEP);
+                let h = x.constant(noise_step);
+                let inv = x.constant(0.5 / noise_step);
                 for k in 0..3 {
                     if !needs(args[k]) {
                         continue;

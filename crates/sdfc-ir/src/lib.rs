@@ -31,6 +31,7 @@ pub mod interval;
 pub mod limits;
 pub mod lipschitz;
 pub mod noise;
+pub mod normals;
 pub mod opt;
 pub mod params;
 pub mod prepared;

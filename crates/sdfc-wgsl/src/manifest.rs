@@ -99,10 +99,19 @@ pub fn manifest(scene: &Scene, info: &SceneInfo, prefix: &str, group: u32, bindi
         "bounds": bounds,
         "lipschitz": info.step_divisor(scene),
         "uses_time": scene.uses_time,
+        "normals": normals_json(info.normals(scene)),
         "sky": scene.sky.is_some(),
         "render": render,
         "uniforms": { "standalone": standalone_layout(scene, info, prefix, &camel, group, binding)? },
     }))
+}
+
+/// How `sdfc_normal` takes the normal: `{"method": "analytic"}`, or `"differences"` and why.
+fn normals_json(normals: &sdfc_ir::normals::Normals) -> Value {
+    match normals {
+        sdfc_ir::normals::Normals::Analytic(_) => json!({ "method": normals.method() }),
+        sdfc_ir::normals::Normals::Differences(why) => json!({ "method": normals.method(), "why": why }),
+    }
 }
 
 /// The standalone flavour's uniform struct as naga lays it out.

@@ -144,6 +144,44 @@ pub fn example_scenes() -> Vec<PathBuf> {
     v
 }
 
+/// Imports resolved beside the importing file, as `sdfc` resolves them.
+pub struct DirLoader {
+    pub dirs: Vec<std::path::PathBuf>,
+}
+
+impl sdfc_elaborate::SourceLoader for DirLoader {
+    fn load(&mut self, from: sdfc_syntax::FileId, path: &str) -> Result<(sdfc_syntax::FileId, String), String> {
+        let file = self.dirs[from.0 as usize].join(path);
+        let text = std::fs::read_to_string(&file).map_err(|e| format!("{}: {e}", file.display()))?;
+        self.dirs.push(file.parent().unwrap().to_path_buf());
+        Ok((sdfc_syntax::FileId(self.dirs.len() as u32 - 1), text))
+    }
+
+    fn load_mesh(&mut self, from: sdfc_syntax::FileId, path: &str) -> Result<std::sync::Arc<sdfc_ir::imported::ImportedMesh>, String> {
+        let file = self.dirs[from.0 as usize].join(path);
+        sdfc_mesh::read::imported_mesh(path, &std::fs::read(&file).map_err(|e| format!("{}: {e}", file.display()))?)
+    }
+
+    fn load_field(
+        &mut self,
+        from: sdfc_syntax::FileId,
+        path: &str,
+    ) -> Result<std::sync::Arc<sdfc_ir::imported::field::ImportedField>, String> {
+        let file = self.dirs[from.0 as usize].join(path);
+        let bytes = std::fs::read(&file).map_err(|e| format!("{}: {e}", file.display()))?;
+        sdfc_3mf::read::level_set(&bytes, path).map(std::sync::Arc::new).map_err(|e| e.0)
+    }
+}
+
+/// The scene of an example (or any file), its imports resolved beside it as `sdfc` resolves
+/// them; a file that does not compile fails the test.
+pub fn example_scene(file: &Path) -> sdfc_ir::Scene {
+    let src = std::fs::read_to_string(file).unwrap();
+    let mut loader = DirLoader { dirs: vec![file.parent().unwrap().to_path_buf()] };
+    let el = sdfc_elaborate::elaborate(sdfc_syntax::FileId(0), &src, &mut loader);
+    el.scene.unwrap_or_else(|| panic!("{} does not compile: {:?}", file.display(), el.diagnostics))
+}
+
 /// A PNG reader written for the tests, independent of the `image`/`png` crates that write the
 /// files: 8- or 16-bit greyscale, not interlaced. Returns the size and the samples (16-bit ones
 /// read big-endian, as the PNG specification stores them).

@@ -5,6 +5,7 @@
 use super::{Evaluators, InstantTracer, MarchField, P, TILE_SIDE, ThreadRegisters, V, norm};
 use crate::{Aov, Frame};
 use rayon::prelude::*;
+use sdfc_eval::expr_tape::{ExprScratch, ExprTape};
 use sdfc_eval::{Evaluator, Tape};
 use sdfc_ir::volume;
 use sdfc_ir::{Grids, MaterialId, Scene, SceneInfo};
@@ -63,8 +64,13 @@ fn tracer_at<'s>(scene: &'s Scene, info: &SceneInfo, time: f64, params: &[f64]) 
         MarchField::Scene => info.root_bounds(scene).map(|b| (V::from(b.min), V::from(b.max))),
         MarchField::Rest { split, .. } => split.rest_bounds.map(|b| (V::from(b.min), V::from(b.max))),
     };
+    let gradient = match info.normals(scene) {
+        sdfc_ir::normals::Normals::Analytic(g) => Some(ExprTape::new_many(&g.exprs, &g.gradient, time, &params)),
+        sdfc_ir::normals::Normals::Differences(_) => None,
+    };
     InstantTracer {
         field,
+        gradient,
         march_field,
         march_bounds,
         lights: scene.lights_at(time, &params),
@@ -134,8 +140,11 @@ pub fn render(scene: &Scene, info: &SceneInfo, frame: &Frame) -> Vec<u32> {
                         MarchField::Rest { tape: Some(t), .. } => Some(t.scratch()),
                         _ => None,
                     },
+                    gradient: ExprScratch::default(),
                 },
-                Evaluators::Tree { .. } => ThreadRegisters { distance: None, hit: None, camera: None, rest: None },
+                Evaluators::Tree { .. } => {
+                    ThreadRegisters { distance: None, hit: None, camera: None, rest: None, gradient: ExprScratch::default() }
+                }
             })
             .collect()
     };

@@ -19,6 +19,7 @@ mod volumes;
 pub use frame::render;
 
 use glam::DVec3;
+use sdfc_eval::expr_tape::{ExprScratch, ExprTape};
 use sdfc_eval::tape;
 use sdfc_eval::{Evaluator, Tape};
 use sdfc_ir::analysis::PlaneSplit;
@@ -35,6 +36,13 @@ fn norm(a: V) -> V {
     let l = a.dot(a).sqrt();
     if l < 1e-300 { V::Y } else { a * (1.0 / l) }
 }
+
+/// The unit vector along a gradient, up where it has no direction (`sdfc_normal`'s rule).
+fn unit_normal(n: V) -> V {
+    let l = n.length();
+    if l >= 1e-20 { n / l } else { V::Y }
+}
+
 /// WGSL's `mix` (`a · (1 − t) + b · t`; glam's `lerp` rounds differently).
 fn mix(a: V, b: V, t: f64) -> V {
     a * (1.0 - t) + b * t
@@ -58,6 +66,8 @@ struct ThreadRegisters {
     camera: Option<tape::Scratch>,
     /// The registers of the rest's tape, where the scene has planes split off.
     rest: Option<tape::Scratch>,
+    /// The registers of the gradient's tape, where normals are analytic.
+    gradient: ExprScratch,
 }
 
 /// What the camera rays march: the scene, or, where its planes are split off
@@ -69,6 +79,9 @@ enum MarchField {
 
 struct InstantTracer<'s> {
     field: Evaluators<'s>,
+    /// The scene's gradient at the frame's inputs, where its normals are analytic
+    /// (`sdfc_ir::normals`); they are taken on a tetrahedron otherwise.
+    gradient: Option<ExprTape>,
     march_field: MarchField,
     /// The box camera rays are clipped to: the scene's, or the rest's.
     march_bounds: Option<(V, V)>,
@@ -393,8 +406,18 @@ impl InstantTracer<'_> {
         }
     }
 
-    /// Normals from four evaluations on a tetrahedron around each point.
+    /// The unit normal at each point: the direction of the scene's gradient, as
+    /// `sdfc_normal` takes it.
     fn normals(&self, s: &mut ThreadRegisters, ps: &[V]) -> Vec<V> {
+        let Some(tape) = &self.gradient else { return self.tetrahedron_normals(s, ps) };
+        let pts: Vec<P> = ps.iter().map(|p| p.to_array()).collect();
+        let mut g = vec![Vec::new(); 3];
+        tape.eval_many(&mut s.gradient, &pts, &mut g);
+        (0..ps.len()).map(|i| unit_normal(V::new(g[0][i], g[1][i], g[2][i]))).collect()
+    }
+
+    /// Normals from four evaluations on a tetrahedron around each point.
+    fn tetrahedron_normals(&self, s: &mut ThreadRegisters, ps: &[V]) -> Vec<V> {
         let h = (self.eps * 0.5).max(1e-5);
         let ks = [V::new(1.0, -1.0, -1.0), V::new(-1.0, -1.0, 1.0), V::new(-1.0, 1.0, -1.0), V::new(1.0, 1.0, 1.0)];
         let pts: Vec<P> = ps.iter().flat_map(|&p| ks.map(|k| (p + k * h).to_array())).collect();
@@ -406,7 +429,7 @@ impl InstantTracer<'_> {
                 for (k, dk) in ks.iter().zip(d) {
                     n += *k * *dk;
                 }
-                norm(n)
+                unit_normal(n)
             })
             .collect()
     }

@@ -15,8 +15,8 @@ pub const ABI_VERSION: u32 = 1;
 /// Additions within [`ABI_VERSION`] (names added, none changed or removed), so that a host can
 /// detect them: 1 added the run-time camera (`SdfcCamera`, `sdfc_camera`, `sdfc_ray`), textured
 /// materials (`SdfcHitAt`, `sdfc_hit_at`, `sdfc_material_at`, `sdfc_surface_material`) and
-/// `sdfc_shade_surface`.
-pub const ABI_MINOR: u32 = 3;
+/// `sdfc_shade_surface`; 4 added `sdfc_distance_gradient`, the distance with its exact gradient.
+pub const ABI_MINOR: u32 = 4;
 
 /// The fixed part of `SdfcUniforms`, byte for byte (WGSL's uniform layout: a `vec3<f32>` is
 /// 16-byte aligned, so each is followed by a 4-byte scalar that fills its slot).

@@ -3,7 +3,7 @@
 
 use super::Mode;
 use sdfc_ir::blend::BlendKind;
-use sdfc_ir::expr::{Binary, Expr, ExprId, Ternary, Unary};
+use sdfc_ir::expr::{Binary, Expr, ExprId, Exprs, Ternary, Unary};
 use sdfc_ir::prim::PrimKind;
 use sdfc_ir::*;
 use std::collections::{BTreeSet, HashMap};
@@ -58,6 +58,8 @@ pub fn param_field(name: &str) -> String {
 /// Per-function state: `let` statements for run-time subexpressions, shared within the function.
 pub(crate) struct Body<'s> {
     pub scene: &'s Scene,
+    /// The arena the expressions are in: the scene's, or one derived from it (its gradient).
+    exprs: &'s Exprs,
     pub mode: &'s Mode,
     pub lets: String,
     cache: HashMap<ExprId, String>,
@@ -66,7 +68,12 @@ pub(crate) struct Body<'s> {
 
 impl<'s> Body<'s> {
     pub fn new(scene: &'s Scene, mode: &'s Mode, point: &str) -> Self {
-        Body { scene, mode, lets: String::new(), cache: HashMap::new(), point: point.to_string() }
+        Body::over(scene, &scene.exprs, mode, point)
+    }
+
+    /// A body of expressions of `exprs`, whose params are `scene`'s.
+    pub fn over(scene: &'s Scene, exprs: &'s Exprs, mode: &'s Mode, point: &str) -> Self {
+        Body { scene, exprs, mode, lets: String::new(), cache: HashMap::new(), point: point.to_string() }
     }
 
     /// `d`, counted as one primitive evaluation in the counting tracer.
@@ -77,12 +84,17 @@ impl<'s> Body<'s> {
     /// The text of `e` where it needs no `let`: a constant, an input, the point, or a
     /// subexpression this function already holds.
     fn leaf(&self, e: ExprId) -> Option<String> {
-        leaf_text(self.scene, e, &self.point).or_else(|| self.cache.get(&e).cloned())
+        leaf_text(self.scene, self.exprs, e, &self.point).or_else(|| self.cache.get(&e).cloned())
     }
 
     /// Whether `e` is a [`Self::leaf`], without printing it.
     fn is_leaf(&self, e: ExprId) -> bool {
-        is_leaf(self.scene, e) || self.cache.contains_key(&e)
+        is_leaf(self.exprs, e) || self.cache.contains_key(&e)
+    }
+
+    /// Whether `e` needs no statement of its own: a constant, an input or the point.
+    pub fn holds(&self, e: ExprId) -> bool {
+        self.is_leaf(e)
     }
 
     pub fn expr(&mut self, e: ExprId, used: &mut Helpers) -> String {
@@ -90,7 +102,7 @@ impl<'s> Body<'s> {
             return t;
         }
         // Iteratively, in the DAG's order: a chain of `let`s is as deep as it is long.
-        let order = self.scene.exprs.post_order(&[e], |x| !self.is_leaf(x));
+        let order = self.exprs.post_order(&[e], |x| !self.is_leaf(x));
         let statements: Vec<ExprId> = order.into_iter().filter(|&x| !self.is_leaf(x)).collect();
         let name = format!("e{}", e.0);
         if statements.len() > PART_STATEMENTS {
@@ -99,10 +111,10 @@ impl<'s> Body<'s> {
             for j in 0..parts.count {
                 let _ = writeln!(self.lets, "    sdfc_part{}_{j}({}, inp);", e.0, self.point);
             }
-            let _ = writeln!(self.lets, "    let {name} = sdfc_spill{}[{}];", e.0, parts.root_slot);
+            let _ = writeln!(self.lets, "    let {name} = sdfc_spill{}[{}];", e.0, parts.root_slots[0]);
         } else {
             for x in statements {
-                let text = statement(self.scene, x, &|o| self.leaf(o).expect("operands come first"), used);
+                let text = statement(self.exprs, x, &|o| self.leaf(o).expect("operands come first"), used);
                 let n = format!("e{}", x.0);
                 let _ = writeln!(self.lets, "    let {n} = {text};");
                 self.cache.insert(x, n);
@@ -124,8 +136,8 @@ impl<'s> Body<'s> {
 pub const PART_STATEMENTS: usize = 256;
 
 /// The text of a constant, an input or a component of the point named `point`.
-fn leaf_text(scene: &Scene, e: ExprId, point: &str) -> Option<String> {
-    Some(match scene.exprs.get(e) {
+fn leaf_text(scene: &Scene, exprs: &Exprs, e: ExprId, point: &str) -> Option<String> {
+    Some(match exprs.get(e) {
         Expr::Const(c) => lit(c),
         Expr::Time => "inp.time".into(),
         Expr::Param(i) => format!("inp.{}", param_field(&scene.params[i as usize].name)),
@@ -135,13 +147,13 @@ fn leaf_text(scene: &Scene, e: ExprId, point: &str) -> Option<String> {
 }
 
 /// Whether `e` is a constant, an input or a component of the point ([`leaf_text`]'s).
-fn is_leaf(scene: &Scene, e: ExprId) -> bool {
-    matches!(scene.exprs.get(e), Expr::Const(_) | Expr::Time | Expr::Param(_) | Expr::Point(_))
+fn is_leaf(exprs: &Exprs, e: ExprId) -> bool {
+    matches!(exprs.get(e), Expr::Const(_) | Expr::Time | Expr::Param(_) | Expr::Point(_))
 }
 
 /// The right-hand side of the `let` of the operation `e`, its operands named by `name`.
-fn statement(scene: &Scene, e: ExprId, name: &dyn Fn(ExprId) -> String, used: &mut Helpers) -> String {
-    match scene.exprs.get(e) {
+fn statement(exprs: &Exprs, e: ExprId, name: &dyn Fn(ExprId) -> String, used: &mut Helpers) -> String {
+    match exprs.get(e) {
         Expr::Unary(op, a) => {
             let a = name(a);
             match op {
@@ -191,34 +203,44 @@ fn statement(scene: &Scene, e: ExprId, name: &dyn Fn(ExprId) -> String, used: &m
     }
 }
 
-/// A big expression printed as parts: functions `sdfc_part{root}_{j}(p, inp)` of at most
+/// A big expression printed as parts: functions `sdfc_part{name}_{j}(p, inp)` of at most
 /// [`PART_STATEMENTS`] statements each, called in order, which hand the values a later part (or
-/// the caller: the root's) reads over in the private array `sdfc_spill{root}`. A slot is reused
-/// once the value in it has been read for the last time. The text depends on the expression
-/// alone, so every function that evaluates it calls the same parts, printed once.
+/// the caller: the roots') reads over in the private array `sdfc_spill{name}`. A slot is reused
+/// once the value in it has been read for the last time. The text depends on the expressions
+/// alone, so every function that evaluates them calls the same parts, printed once.
 pub(crate) struct Parts {
     pub count: usize,
-    pub root_slot: usize,
+    /// Where each root's value is left, in the order of the roots.
+    pub root_slots: Vec<usize>,
     pub text: String,
 }
 
 impl Parts {
+    /// The parts of the scene's expression `root`, named by its id.
     pub fn of(scene: &Scene, root: ExprId, used: &mut Helpers) -> Parts {
-        let order = scene.exprs.post_order(&[root], |x| !is_leaf(scene, x));
-        let statements: Vec<ExprId> = order.into_iter().filter(|&x| !is_leaf(scene, x)).collect();
+        Parts::of_many(scene, &scene.exprs, &root.0.to_string(), &[root], used)
+    }
+
+    /// The parts of `roots` of `exprs` together (the values they share computed once), named
+    /// `name`, which must be unique in the module.
+    pub fn of_many(scene: &Scene, exprs: &Exprs, name: &str, roots: &[ExprId], used: &mut Helpers) -> Parts {
+        let order = exprs.post_order(roots, |x| !is_leaf(exprs, x));
+        let statements: Vec<ExprId> = order.into_iter().filter(|&x| !is_leaf(exprs, x)).collect();
         let part: HashMap<ExprId, usize> = statements.iter().enumerate().map(|(i, &x)| (x, i / PART_STATEMENTS)).collect();
         let count = statements.len().div_ceil(PART_STATEMENTS);
-        // The last part that reads each value; the root's reader is the caller, after them all.
+        // The last part that reads each value; the roots' reader is the caller, after them all.
         let mut last_read: HashMap<ExprId, usize> = HashMap::new();
         for &x in &statements {
-            for o in scene.exprs.operands(x) {
+            for o in exprs.operands(x) {
                 if part.contains_key(&o) {
                     let r = last_read.entry(o).or_insert(0);
                     *r = (*r).max(part[&x]);
                 }
             }
         }
-        last_read.insert(root, count);
+        for &root in roots {
+            last_read.insert(root, count);
+        }
         // The values whose last read is in each part.
         let mut expiring: Vec<Vec<ExprId>> = vec![vec![]; count + 1];
         for (&x, &r) in &last_read {
@@ -231,12 +253,12 @@ impl Parts {
         for (j, chunk) in statements.chunks(PART_STATEMENTS).enumerate() {
             let mut body = String::new();
             for &x in chunk {
-                let name = |o: ExprId| match leaf_text(scene, o, "p") {
+                let operand = |o: ExprId| match leaf_text(scene, exprs, o, "p") {
                     Some(t) => t,
                     None if part[&o] == j => format!("e{}", o.0),
-                    None => format!("sdfc_spill{}[{}]", root.0, slot[&o]),
+                    None => format!("sdfc_spill{name}[{}]", slot[&o]),
                 };
-                let rhs = statement(scene, x, &name, used);
+                let rhs = statement(exprs, x, &operand, used);
                 let _ = writeln!(body, "    let e{} = {rhs};", x.0);
             }
             // The slots whose values were read for the last time in this part are free for the
@@ -254,13 +276,13 @@ impl Parts {
                         slots - 1
                     });
                     slot.insert(x, s);
-                    let _ = writeln!(body, "    sdfc_spill{}[{s}] = e{};", root.0, x.0);
+                    let _ = writeln!(body, "    sdfc_spill{name}[{s}] = e{};", x.0);
                 }
             }
-            let _ = write!(functions, "fn sdfc_part{}_{j}(p: vec3<f32>, inp: SdfcInputs) {{\n{body}}}\n\n", root.0);
+            let _ = write!(functions, "fn sdfc_part{name}_{j}(p: vec3<f32>, inp: SdfcInputs) {{\n{body}}}\n\n");
         }
-        let _ = write!(text, "var<private> sdfc_spill{}: array<f32, {}>;\n\n{functions}", root.0, slots.max(1));
-        Parts { count, root_slot: slot[&root], text }
+        let _ = write!(text, "var<private> sdfc_spill{name}: array<f32, {}>;\n\n{functions}", slots.max(1));
+        Parts { count, root_slots: roots.iter().map(|r| slot[r]).collect(), text }
     }
 }
 

@@ -14,6 +14,7 @@
 
 pub mod cull;
 pub mod expr;
+pub mod gradient;
 pub mod nodes;
 pub mod settings;
 pub mod transform;
@@ -149,6 +150,8 @@ fn emit_library_in(scene: &Scene, info: &SceneInfo, mode: &Mode) -> Library {
     emit_materials(scene, &mut used, &mut materials);
     let mut settings_text = String::new();
     settings::emit_scene_settings(scene, info, &mut used, &mut settings_text);
+    let mut gradient_text = String::new();
+    gradient::emit_gradient(scene, info, &mut used, &mut gradient_text);
     if used.contains(&Helper::CullPrim) {
         used.extend(mode.cull.as_ref().into_iter().flat_map(|c| c.kinds.iter().map(|&k| Helper::Prim(k))));
         used.extend(mode.cull.as_ref().into_iter().flat_map(|c| c.blends.iter().map(|&b| Helper::Blend(b))));
@@ -159,7 +162,7 @@ fn emit_library_in(scene: &Scene, info: &SceneInfo, mode: &Mode) -> Library {
     let _ = writeln!(out, "const SDFC_ABI_VERSION: u32 = {ABI_VERSION}u;");
     let _ = writeln!(
         out,
-        "// Additions within the version (names added, none changed): 1 = run-time camera, lights and\n// textured materials; 2 = volumes (sdfc_medium, sdfc_volume_march); 3 = sdfc_planes_distance, SdfcLight, sdfc_light.\nconst SDFC_ABI_MINOR: u32 = {ABI_MINOR}u;\n"
+        "// Additions within the version (names added, none changed): 1 = run-time camera, lights and\n// textured materials; 2 = volumes (sdfc_medium, sdfc_volume_march); 3 = sdfc_planes_distance, SdfcLight, sdfc_light;\n// 4 = sdfc_distance_gradient.\nconst SDFC_ABI_MINOR: u32 = {ABI_MINOR}u;\n"
     );
     out.push_str("// ---- scene inputs --------------------------------------------------------------------------\n");
     out.push_str("// Run-time inputs: `time` in seconds, then one field per `param`, in declaration order.\n");
@@ -261,6 +264,7 @@ fn emit_library_in(scene: &Scene, info: &SceneInfo, mode: &Mode) -> Library {
     );
     out.push_str(&materials);
     out.push_str(&settings_text);
+    out.push_str(&gradient_text);
     out.push_str(SHADE_WGSL);
     out.push_str(sdfc_ir::volume::MARCH_WGSL);
     Library { text: out }

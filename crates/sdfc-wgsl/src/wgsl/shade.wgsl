@@ -117,24 +117,6 @@ fn sdfc_march_within(ro: vec3<f32>, rd: vec3<f32>, tmax: f32, inp: SdfcInputs) -
     return SdfcMarch(SDFC_MAX_DISTANCE, i, false);
 }
 
-// Normal from four evaluations on a tetrahedron. The corners come from the loop index, so the
-// distance function is called from one place: drivers that inline every call (SwiftShader,
-// lavapipe) compile it once here instead of four times.
-fn sdfc_normal(p: vec3<f32>, inp: SdfcInputs) -> vec3<f32> {
-    let h = SDFC_NORMAL_STEP;
-    var n = vec3<f32>(0.0);
-    for (var i = sdfc_zero(inp); i < 4u; i = i + 1u) {
-        // (1,-1,-1), (-1,-1,1), (-1,1,-1), (1,1,1)
-        let k = 2.0 * vec3<f32>(f32(((i + 3u) >> 1u) & 1u), f32((i >> 1u) & 1u), f32(i & 1u)) - vec3<f32>(1.0);
-        n = n + k * sdfc_distance(p + k * h, inp);
-    }
-    let l = length(n);
-    if (l < 1e-20) {
-        return vec3<f32>(0.0, 1.0, 0.0);
-    }
-    return n / l;
-}
-
 // A hash of the shadow ray's origin (`sdfc_hash3`), in 1/1024 cells, to [0, 1) (the CPU
 // backend's `shadow_jitter`, bit for bit).
 fn sdfc_shadow_jitter(o: vec3<f32>) -> f32 {
