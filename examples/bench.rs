@@ -251,15 +251,15 @@ fn volume_table() {
 
 /// Frame times of every example with the normals it gets and with central differences forced
 /// (`SceneInfo::with_normals`), on the GPU adapter and the CPU backend: medians of three frames
-/// after a first one.
-fn normals_table() {
+/// after a first one. `bench -- normals NAME` measures only the examples whose name has NAME.
+fn normals_table(filter: &str) {
     use sdfc_ir::normals::Normals;
     let gpu = sdfc_render::Gpu::new(&Default::default()).expect("a GPU adapter (or lavapipe)");
     let (width, height) = (480, 270);
     println!("Adapter: {}; {width}x{height}, 1 sample; milliseconds a frame, median of 3.\n", gpu.describe());
     println!("| example | normals | GPU | GPU, differences | CPU | CPU, differences |");
     println!("|---|---|---:|---:|---:|---:|");
-    let (here, files) = scene_files("");
+    let (here, files) = scene_files(filter);
     for file in files.into_iter().filter(|f| f.starts_with(here.join("examples"))) {
         let src = std::fs::read_to_string(&file).unwrap();
         let mut loader = DirLoader { dirs: vec![file.parent().unwrap().to_path_buf()] };
@@ -273,27 +273,31 @@ fn normals_table() {
             prepared.scene().clone(),
             sdfc_ir::SceneInfo::of(prepared.scene()).with_normals(Normals::Differences("the benchmark's comparison".into())),
         );
-        let median = |backend: &dyn Backend, frame: &Frame| {
-            let _ = backend.render(frame).unwrap();
-            let mut t: Vec<f64> = (0..3)
-                .map(|_| {
+        // Each method's frame once, then three rounds taking them in turn, so that neither
+        // pays for what ran before it (lavapipe's threads winding down, the machine's drift).
+        let medians = |backends: [&dyn Backend; 2], frames: [&Frame; 2]| {
+            let mut times = [vec![], vec![]];
+            for k in 0..2 {
+                let _ = backends[k].render(frames[k]).unwrap();
+            }
+            for _ in 0..3 {
+                for k in 0..2 {
                     let t = Instant::now();
-                    backend.render(frame).unwrap();
-                    t.elapsed().as_secs_f64() * 1e3
-                })
-                .collect();
-            t.sort_by(f64::total_cmp);
-            t[1]
+                    backends[k].render(frames[k]).unwrap();
+                    times[k].push(t.elapsed().as_secs_f64() * 1e3);
+                }
+            }
+            times.map(|mut t| {
+                t.sort_by(f64::total_cmp);
+                t[1]
+            })
         };
-        let mut row = vec![];
-        for p in [&prepared, &differences] {
-            let frame = Frame::still(p, width, height).with_samples(1);
-            row.push(median(&GpuBackend::for_frames(&gpu, p, None).unwrap(), &frame));
-        }
-        for p in [&prepared, &differences] {
-            let frame = Frame::still(p, width, height).with_samples(1);
-            row.push(median(&CpuBackend::new(p), &frame));
-        }
+        let frames = [&prepared, &differences].map(|p| Frame::still(p, width, height).with_samples(1));
+        let gpus = [&prepared, &differences].map(|p| GpuBackend::for_frames(&gpu, p, None).unwrap());
+        let cpus = [&prepared, &differences].map(CpuBackend::new);
+        let on_gpu = medians([&gpus[0], &gpus[1]], [&frames[0], &frames[1]]);
+        let on_cpu = medians([&cpus[0], &cpus[1]], [&frames[0], &frames[1]]);
+        let row = [on_gpu[0], on_gpu[1], on_cpu[0], on_cpu[1]];
         let name = file.file_stem().unwrap().to_string_lossy().into_owned();
         println!("| {name} | {} | {:.1} | {:.1} | {:.0} | {:.0} |", normals.method(), row[0], row[1], row[2], row[3]);
     }
@@ -301,7 +305,7 @@ fn normals_table() {
 
 fn main() {
     if std::env::args().nth(1).as_deref() == Some("normals") {
-        normals_table();
+        normals_table(&std::env::args().nth(2).unwrap_or_default());
         return;
     }
     if std::env::args().nth(1).as_deref() == Some("volumes") {
