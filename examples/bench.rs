@@ -256,9 +256,9 @@ fn normals_table(filter: &str) {
     use sdfc_ir::normals::Normals;
     let gpu = sdfc_render::Gpu::new(&Default::default()).expect("a GPU adapter (or lavapipe)");
     let (width, height) = (480, 270);
-    println!("Adapter: {}; {width}x{height}, 1 sample; milliseconds a frame, median of 3.\n", gpu.describe());
-    println!("| example | normals | GPU | GPU, differences | CPU | CPU, differences |");
-    println!("|---|---|---:|---:|---:|---:|");
+    println!("Adapter: {}; {width}x{height}, 1 sample; seconds a frame, median of 3.\n", gpu.describe());
+    println!("| example | GPU | GPU, differences | CPU | CPU, differences |");
+    println!("|---|---:|---:|---:|---:|");
     let (here, files) = scene_files(filter);
     for file in files.into_iter().filter(|f| f.starts_with(here.join("examples"))) {
         let src = std::fs::read_to_string(&file).unwrap();
@@ -284,7 +284,7 @@ fn normals_table(filter: &str) {
                 for k in 0..2 {
                     let t = Instant::now();
                     backends[k].render(frames[k]).unwrap();
-                    times[k].push(t.elapsed().as_secs_f64() * 1e3);
+                    times[k].push(t.elapsed().as_secs_f64());
                 }
             }
             times.map(|mut t| {
@@ -299,7 +299,7 @@ fn normals_table(filter: &str) {
         let on_cpu = medians([&cpus[0], &cpus[1]], [&frames[0], &frames[1]]);
         let row = [on_gpu[0], on_gpu[1], on_cpu[0], on_cpu[1]];
         let name = file.file_stem().unwrap().to_string_lossy().into_owned();
-        println!("| {name} | {} | {:.1} | {:.1} | {:.0} | {:.0} |", normals.method(), row[0], row[1], row[2], row[3]);
+        println!("| {name} | {:.4} | {:.4} | {:.3} | {:.3} |", row[0], row[1], row[2], row[3]);
     }
 }
 

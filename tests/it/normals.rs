@@ -4,7 +4,7 @@
 //! differences on a tetrahedron (`SceneInfo::with_normals`), pixel by pixel where both hit, and
 //! the GPU backend's analytic normal image with the CPU's. The two methods agree but at creases
 //! (where the gradient is one-sided and the differences straddle the crease) and at
-//! silhouettes; the table they print is the one in the closing note of the change.
+//! silhouettes. The test prints a table of every example's disagreements (`--nocapture`).
 
 use crate::support::*;
 use sdfc_ir::normals::Normals;
